@@ -1,0 +1,71 @@
+//! Forward dynamics q̈ = H(q)⁻¹(τ − C(q,q̇)q̇ − G(q)), by ABA or by CRBA + Cholesky.
+
+use super::aba::aba;
+use super::check_workspace;
+use super::crba::crba;
+use super::rnea::bias_torques;
+use crate::error::{check_vector, Error, Result};
+use crate::model::Robot;
+use crate::workspace::Workspace;
+use nalgebra::DVector;
+
+/// How to solve for q̈.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ForwardDynamicsMethod {
+    /// The articulated-body algorithm, O(n).
+    #[default]
+    Aba,
+    /// H(q) by CRBA, C·q̇ + G by RNEA, then a Cholesky solve, O(n³).
+    Cholesky,
+}
+
+impl ForwardDynamicsMethod {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "aba" => Ok(ForwardDynamicsMethod::Aba),
+            "cholesky" | "crba" => Ok(ForwardDynamicsMethod::Cholesky),
+            other => Err(Error::invalid("method", "\"aba\" or \"cholesky\"", format!("{other:?}"))),
+        }
+    }
+}
+
+/// q̈ by CRBA, RNEA and a Cholesky factorisation of H. Fills `ws.qdd`.
+pub fn forward_dynamics_cholesky<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<&'w DVector<f64>> {
+    check_workspace(robot, ws)?;
+    check_vector("tau", tau, robot.n())?;
+    bias_torques(robot, ws, q, qd)?;
+    let mut rhs = std::mem::take(&mut ws.tmp_n[1]);
+    rhs.copy_from_slice(tau);
+    rhs -= &ws.tau;
+    crba(robot, ws, q)?;
+    let h = ws.mass_matrix.clone();
+    let chol = nalgebra::linalg::Cholesky::new(h).ok_or_else(|| Error::SingularMassMatrix {
+        detail: "its Cholesky factorisation failed".to_string(),
+    });
+    let result = chol.map(|c| c.solve(&rhs));
+    ws.tmp_n[1] = rhs;
+    let x = result?;
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(Error::SingularMassMatrix {
+            detail: "the solve gave non-finite accelerations".to_string(),
+        });
+    }
+    ws.qdd.copy_from(&x);
+    Ok(&ws.qdd)
+}
+
+/// q̈ by the chosen method. Fills `ws.qdd`.
+pub fn forward_dynamics<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64], method: ForwardDynamicsMethod) -> Result<&'w DVector<f64>> {
+    match method {
+        ForwardDynamicsMethod::Aba => aba(robot, ws, q, qd, tau),
+        ForwardDynamicsMethod::Cholesky => forward_dynamics_cholesky(robot, ws, q, qd, tau),
+    }
+}
+
+impl Robot {
+    /// q̈ = H⁻¹(τ − C q̇ − G), by ABA (default) or Cholesky.
+    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], method: ForwardDynamicsMethod) -> Result<DVector<f64>> {
+        let mut ws = Workspace::new(self);
+        Ok(forward_dynamics(self, &mut ws, q, qd, tau, method)?.clone())
+    }
+}

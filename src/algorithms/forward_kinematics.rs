@@ -1,0 +1,76 @@
+//! Forward kinematics: the pose of every joint frame and link frame.
+//!
+//! ⁰Mᵢ = ⁰M_λ(i) · ᵖMᵢ(qᵢ), with ᵖMᵢ(qᵢ) = placementᵢ · exp(Sᵢ qᵢ) and λ(i) the parent of
+//! i; for a DH chain this is the seed's T⁰ᵢ = A₁A₂⋯Aᵢ.
+
+use super::check_workspace;
+use crate::error::{check_vector, Result};
+use crate::model::Robot;
+use crate::spatial::{Mat4, Pose};
+use crate::workspace::Workspace;
+
+/// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
+#[inline]
+pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let li = joint.local_pose(q[i]);
+        ws.o_m_i[i] = match joint.parent {
+            Some(p) => &ws.o_m_i[p] * &li,
+            None => li,
+        };
+        ws.li_m_i[i] = li;
+    }
+}
+
+/// Pose of link `l` in the base frame, from the joint poses already in `ws`.
+#[inline]
+pub(crate) fn link_pose_from_joints(robot: &Robot, ws: &Workspace, l: usize) -> Pose {
+    let link = &robot.links[l];
+    match link.joint {
+        Some(j) => &ws.o_m_i[j] * &link.placement,
+        None => link.placement,
+    }
+}
+
+/// ⁰Mₗ of every link frame, in the order of [`Robot::link_names`]. Fills `ws.o_m_l`.
+pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Pose]> {
+    check_workspace(robot, ws)?;
+    check_vector("q", q, robot.n())?;
+    joint_poses_unchecked(robot, ws, q);
+    for l in 0..robot.links.len() {
+        ws.o_m_l[l] = link_pose_from_joints(robot, ws, l);
+    }
+    Ok(&ws.o_m_l)
+}
+
+/// The pose of the tool (`link = None`) or of link `link` in the base frame.
+pub fn frame_pose(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>) -> Result<Pose> {
+    check_workspace(robot, ws)?;
+    check_vector("q", q, robot.n())?;
+    joint_poses_unchecked(robot, ws, q);
+    Ok(target_pose(robot, ws, link))
+}
+
+/// The pose of the tool or a link from the joint poses already in `ws`.
+#[inline]
+pub(crate) fn target_pose(robot: &Robot, ws: &Workspace, link: Option<usize>) -> Pose {
+    match link {
+        Some(l) => link_pose_from_joints(robot, ws, l),
+        None => link_pose_from_joints(robot, ws, robot.tool_link) * robot.tool,
+    }
+}
+
+impl Robot {
+    /// The 4×4 pose of the tool (or of the named link) in the base frame, T⁰ₙ·T_tool.
+    pub fn forward_kinematics(&self, q: &[f64], link: Option<&str>) -> Result<Mat4> {
+        let l = link.map(|name| self.link_index("link", name)).transpose()?;
+        let mut ws = Workspace::new(self);
+        Ok(frame_pose(self, &mut ws, q, l)?.to_homogeneous())
+    }
+
+    /// T⁰ₗ of every link frame, in the order of [`Robot::link_names`].
+    pub fn link_poses(&self, q: &[f64]) -> Result<Vec<Mat4>> {
+        let mut ws = Workspace::new(self);
+        Ok(link_poses(self, &mut ws, q)?.iter().map(Pose::to_homogeneous).collect())
+    }
+}

@@ -1,0 +1,30 @@
+//! The algorithms, one per file. Each is a free function that takes the model, a
+//! [`Workspace`](crate::Workspace) and the state, fills fields of the workspace and
+//! returns a reference to its result; the allocating `Robot` methods of the same name wrap
+//! them.
+
+pub mod aba;
+pub mod coriolis;
+pub mod crba;
+pub mod energy;
+pub mod forward_dynamics;
+pub mod forward_kinematics;
+pub mod jacobian;
+pub mod rnea;
+pub mod statics;
+
+use crate::error::{Error, Result};
+use crate::model::Robot;
+use crate::workspace::Workspace;
+
+pub(crate) fn check_workspace(robot: &Robot, ws: &Workspace) -> Result<()> {
+    if ws.fits(robot) {
+        Ok(())
+    } else {
+        Err(Error::shape(
+            "workspace",
+            format!("a workspace for {} joints and {} links (Workspace::new(&robot))", robot.n(), robot.links.len()),
+            format!("one for {} joints and {} links", ws.n, ws.o_m_l.len()),
+        ))
+    }
+}

@@ -1,0 +1,158 @@
+//! Inverse dynamics by the recursive Newton–Euler algorithm (Featherstone 2008, §5.3; the
+//! seed's Newton–Euler formulation, Luh–Walker–Paul 1980).
+//!
+//! Forward pass, in each joint frame (λ(i) the parent, ⁱXλ the motion transform):
+//!   vᵢ = ⁱXλ v_λ + Sᵢ q̇ᵢ,  aᵢ = ⁱXλ a_λ + Sᵢ q̈ᵢ + vᵢ × Sᵢ q̇ᵢ,  a₀ = −g (gravity as a base
+//!   acceleration),  fᵢ = Iᵢ aᵢ + vᵢ ×* Iᵢ vᵢ;
+//! backward pass: τᵢ = Sᵢᵀ fᵢ + G²ᵢJmᵢ q̈ᵢ,  f_λ += λXᵢ* fᵢ.
+//! The result is τ = H(q) q̈ + C(q, q̇) q̇ + G(q) (+ Jᵀ F for a tool wrench F).
+
+use super::check_workspace;
+use super::forward_kinematics::target_pose;
+use crate::error::{check_finite, check_vector, Error, Result};
+use crate::model::Robot;
+use crate::spatial::{Force, Motion, Vec3};
+use crate::workspace::Workspace;
+use nalgebra::DVector;
+
+/// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
+#[inline]
+pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    for (i, joint) in robot.joints.iter().enumerate() {
+        ws.li_m_i[i] = joint.local_pose(q[i]);
+    }
+}
+
+/// Fills ⁰Mᵢ from the ⁱ⁻¹Mᵢ already in `ws`.
+#[inline]
+pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
+    for (i, joint) in robot.joints.iter().enumerate() {
+        ws.o_m_i[i] = match joint.parent {
+            Some(p) => &ws.o_m_i[p] * &ws.li_m_i[i],
+            None => ws.li_m_i[i],
+        };
+    }
+}
+
+/// The RNEA recursions with the local poses already in `ws`; `gravity` replaces the
+/// robot's (zero for the velocity-product terms alone). `f_tip` needs ⁰Mᵢ in `ws`.
+pub(crate) fn rnea_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd: &[f64], gravity: &Vec3, f_tip: Option<&[f64; 6]>) {
+    let a0 = Motion::new(Vec3::zeros(), -gravity);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let li = &ws.li_m_i[i];
+        let s = joint.subspace();
+        let vj = s * qd[i];
+        let (v, a) = match joint.parent {
+            Some(p) => {
+                let v = li.inv_act_motion(&ws.v[p]) + vj;
+                let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + v.cross_motion(&vj);
+                (v, a)
+            }
+            None => (vj, li.inv_act_motion(&a0) + s * qdd[i]),
+        };
+        let inertia = &joint.inertia;
+        let iv = inertia.mul_motion(&v);
+        ws.f[i] = inertia.mul_motion(&a) + v.cross_force(&iv);
+        ws.v[i] = v;
+        ws.a[i] = a;
+    }
+    if let Some(w) = f_tip {
+        apply_tool_wrench(robot, ws, w);
+    }
+    for i in (0..robot.n()).rev() {
+        let joint = &robot.joints[i];
+        ws.tau[i] = joint.subspace().dot(&ws.f[i]) + joint.armature() * qdd[i];
+        if let Some(p) = joint.parent {
+            let fp = ws.li_m_i[i].act_force(&ws.f[i]);
+            ws.f[p] += fp;
+        }
+    }
+}
+
+/// The tool exerts the wrench F = [f; m] (base frame, moment about the tool point) on its
+/// environment, so the environment pushes back with −F: the body carrying the tool must
+/// transmit F in addition, which adds JᵀF to τ.
+fn apply_tool_wrench(robot: &Robot, ws: &mut Workspace, w: &[f64; 6]) {
+    let Some(body) = robot.links[robot.tool_link].joint else {
+        return;
+    };
+    let p = target_pose(robot, ws, None).trans;
+    let f = Vec3::new(w[0], w[1], w[2]);
+    let m = Vec3::new(w[3], w[4], w[5]);
+    let world = Force::new(m + p.cross(&f), f);
+    let local = ws.o_m_i[body].inv_act_force(&world);
+    ws.f[body] += local;
+}
+
+/// τ = RNEA(q, q̇, q̈) with an optional tool wrench `f_tip` = [f; m] in the base frame
+/// (the wrench the tool exerts on its environment). Fills `ws.tau`.
+pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64], f_tip: Option<&[f64; 6]>) -> Result<&'w DVector<f64>> {
+    check_workspace(robot, ws)?;
+    let n = robot.n();
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_vector("qdd", qdd, n)?;
+    if let Some(w) = f_tip {
+        check_finite("f_tip", w)?;
+    }
+    local_poses_unchecked(robot, ws, q);
+    if f_tip.is_some() {
+        world_poses_from_local(robot, ws);
+    }
+    rnea_passes(robot, ws, qd, qdd, &robot.gravity, f_tip);
+    Ok(&ws.tau)
+}
+
+/// The bias torques C(q, q̇) q̇ + G(q): RNEA at q̈ = 0.
+pub fn bias_torques<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
+    let zeros = std::mem::take(&mut ws.tmp_n[0]);
+    let mut z = zeros;
+    z.fill(0.0);
+    let r = rnea(robot, ws, q, qd, z.as_slice(), None).map(|_| ());
+    ws.tmp_n[0] = z;
+    r?;
+    Ok(&ws.tau)
+}
+
+/// G(q): RNEA at q̇ = q̈ = 0.
+pub fn gravity_torques<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
+    let mut z = std::mem::take(&mut ws.tmp_n[0]);
+    z.fill(0.0);
+    let r = rnea(robot, ws, q, z.as_slice(), z.as_slice(), None).map(|_| ());
+    ws.tmp_n[0] = z;
+    r?;
+    Ok(&ws.tau)
+}
+
+pub(crate) fn parse_wrench(argument: &str, w: Option<&[f64]>) -> Result<Option<[f64; 6]>> {
+    match w {
+        None => Ok(None),
+        Some(w) if w.len() == 6 => {
+            check_finite(argument, w)?;
+            Ok(Some([w[0], w[1], w[2], w[3], w[4], w[5]]))
+        }
+        Some(w) => Err(Error::shape(argument, "a wrench of 6 values [fx, fy, fz, mx, my, mz]", format!("{} values", w.len()))),
+    }
+}
+
+impl Robot {
+    /// τ = H(q)q̈ + C(q,q̇)q̇ + G(q) + JᵀF by Newton–Euler; `f_tip` is the wrench F = [f; m]
+    /// (base frame, about the tool point) that the tool exerts on its environment.
+    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], f_tip: Option<&[f64]>) -> Result<DVector<f64>> {
+        let w = parse_wrench("f_tip", f_tip)?;
+        let mut ws = Workspace::new(self);
+        Ok(rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone())
+    }
+
+    /// G(q), the joint torques that hold the robot still against gravity.
+    pub fn gravity_torques(&self, q: &[f64]) -> Result<DVector<f64>> {
+        let mut ws = Workspace::new(self);
+        Ok(gravity_torques(self, &mut ws, q)?.clone())
+    }
+
+    /// C(q,q̇)q̇ + G(q).
+    pub fn bias_torques(&self, q: &[f64], qd: &[f64]) -> Result<DVector<f64>> {
+        let mut ws = Workspace::new(self);
+        Ok(bias_torques(self, &mut ws, q, qd)?.clone())
+    }
+}

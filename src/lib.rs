@@ -1,0 +1,54 @@
+//! # robodyn
+//!
+//! Kinematics and dynamics of robot manipulators in the language of the robotics textbook:
+//! DH (standard and modified) and URDF models, link poses and geometric Jacobians, inverse
+//! dynamics by Newton–Euler (RNEA), the mass matrix H(q) by CRBA, the Christoffel
+//! Coriolis matrix C(q, q̇) and gravity G(q), forward dynamics by ABA or Cholesky, static
+//! forces τ = JᵀF, the textbook Lagrangian formulations, simulation and control.
+//!
+//! ## Conventions
+//!
+//! - SI units and radians. Base frame z up; default gravity (0, 0, −9.81) m/s².
+//! - Equation of motion: H(q)q̈ + C(q, q̇)q̇ + G(q) = τ (+ JᵀF for a tool wrench F).
+//!   H includes the reflected motor inertia G²·Jm on its diagonal.
+//! - Geometric Jacobians are 6×n with rows [v; ω] (linear velocity of the point, angular
+//!   velocity), in the base frame unless asked for in the tool frame.
+//! - Wrenches are [f; m]: the wrench the tool exerts on its environment, base frame,
+//!   moment about the tool point.
+//! - Joint order: DH order for DH robots; a depth-first walk from the root (children in
+//!   file order) for URDF robots.
+//!
+//! ## Model and workspace
+//!
+//! A [`Robot`] is immutable; the algorithms in [`algorithms`] fill a [`Workspace`] built
+//! once per robot and allocate nothing. The `Robot` methods of the same names allocate a
+//! workspace per call, for convenience.
+//!
+//! ```
+//! use robodyn::{models, algorithms::rnea::rnea, Workspace};
+//! let robot = models::puma560();
+//! let mut ws = Workspace::new(&robot);
+//! let q = [0.0, 0.5, -0.5, 0.0, 0.3, 0.0];
+//! let tau = rnea(&robot, &mut ws, &q, &[0.0; 6], &[0.0; 6], None).unwrap();
+//! let g = robot.gravity_torques(&q).unwrap();
+//! assert!((tau - g).norm() < 1e-12);
+//! ```
+
+pub mod algorithms;
+mod dh;
+mod error;
+mod model;
+pub mod models;
+pub mod spatial;
+mod workspace;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
+pub use algorithms::jacobian::JacobianFrame;
+pub use dh::DHLink;
+pub use error::{Error, Result};
+pub use model::{inertia_from_parameters, DhConvention, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder, STANDARD_GRAVITY};
+pub use spatial::{Inertia, Motion, Force, Pose};
+pub use workspace::Workspace;

@@ -1,0 +1,461 @@
+//! Fixed-size spatial algebra (Featherstone 2008, ch. 2).
+//!
+//! Spatial vectors are stored as pairs of 3-vectors: a [`Motion`] is (ω, v) with v the
+//! velocity of the point at the frame origin, a [`Force`] is (n, f) with n the moment about
+//! the frame origin. A [`Pose`] `ᵖMᶜ` (rotation R, translation p) maps child coordinates to
+//! parent coordinates, x_p = R·x_c + p; its spatial actions move motions and forces between
+//! the two frames without forming 6×6 matrices.
+
+use nalgebra::{Matrix3, Matrix4, Vector3};
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+pub type Vec3 = Vector3<f64>;
+pub type Mat3 = Matrix3<f64>;
+pub type Mat4 = Matrix4<f64>;
+
+/// The cross-product matrix [a]ₓ, with [a]ₓ·b = a × b.
+#[inline]
+pub fn skew(a: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub rot: Mat3,
+    pub trans: Vec3,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Pose::IDENTITY
+    }
+}
+
+impl Pose {
+    pub const IDENTITY: Pose = Pose {
+        rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        trans: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    pub fn new(rot: Mat3, trans: Vec3) -> Self {
+        Pose { rot, trans }
+    }
+
+    pub fn translation(x: f64, y: f64, z: f64) -> Self {
+        Pose::new(Mat3::identity(), Vec3::new(x, y, z))
+    }
+
+    /// Rotation by `angle` about the unit vector `axis` (Rodrigues' formula).
+    pub fn rotation(axis: &Vec3, angle: f64) -> Self {
+        Pose::new(axis_angle(axis, angle), Vec3::zeros())
+    }
+
+    pub fn rot_x(angle: f64) -> Self {
+        let (s, c) = angle.sin_cos();
+        Pose::new(Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), Vec3::zeros())
+    }
+
+    pub fn rot_y(angle: f64) -> Self {
+        let (s, c) = angle.sin_cos();
+        Pose::new(Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c), Vec3::zeros())
+    }
+
+    pub fn rot_z(angle: f64) -> Self {
+        let (s, c) = angle.sin_cos();
+        Pose::new(Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0), Vec3::zeros())
+    }
+
+    /// The URDF convention: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+    pub fn from_rpy_xyz(rpy: [f64; 3], xyz: [f64; 3]) -> Self {
+        let r = Pose::rot_z(rpy[2]).rot * Pose::rot_y(rpy[1]).rot * Pose::rot_x(rpy[0]).rot;
+        Pose::new(r, Vec3::new(xyz[0], xyz[1], xyz[2]))
+    }
+
+    /// The homogeneous 4×4 matrix [R p; 0 1].
+    pub fn to_homogeneous(&self) -> Mat4 {
+        let mut m = Mat4::identity();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
+        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.trans);
+        m
+    }
+
+    /// Reads a homogeneous matrix, checking that its rotation block is orthonormal with
+    /// determinant +1 (to 1e-6) and its last row is (0, 0, 0, 1).
+    pub fn from_homogeneous(argument: &str, m: &Mat4) -> crate::Result<Self> {
+        if let Some(i) = m.iter().position(|x| !x.is_finite()) {
+            return Err(crate::Error::NonFinite {
+                argument: argument.into(),
+                index: i,
+                value: m[i],
+            });
+        }
+        let rot: Mat3 = m.fixed_view::<3, 3>(0, 0).into();
+        let orth = (rot.transpose() * rot - Mat3::identity()).amax();
+        let bottom = (m[(3, 0)].abs() + m[(3, 1)].abs() + m[(3, 2)].abs() + (m[(3, 3)] - 1.0).abs()) > 1e-9;
+        if orth > 1e-6 || rot.determinant() < 0.0 || bottom {
+            return Err(crate::Error::invalid(
+                argument,
+                "a homogeneous transform [R p; 0 0 0 1] with R a rotation matrix",
+                format!("a matrix with |RᵀR − 1| = {orth:.3e}, det R = {:.3}", rot.determinant()),
+            ));
+        }
+        Ok(Pose::new(rot, m.fixed_view::<3, 1>(0, 3).into()))
+    }
+
+    #[inline]
+    pub fn inverse(&self) -> Pose {
+        let rt = self.rot.transpose();
+        Pose::new(rt, -(rt * self.trans))
+    }
+
+    /// x_p = R·x_c + p.
+    #[inline]
+    pub fn act_point(&self, x: &Vec3) -> Vec3 {
+        self.rot * x + self.trans
+    }
+
+    /// A motion given in the child frame, expressed in the parent frame.
+    #[inline]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let ang = self.rot * m.ang;
+        Motion {
+            ang,
+            lin: self.rot * m.lin + self.trans.cross(&ang),
+        }
+    }
+
+    /// A motion given in the parent frame, expressed in the child frame.
+    #[inline]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.rot.tr_mul(&m.ang),
+            lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
+        }
+    }
+
+    /// A force given in the child frame, expressed in the parent frame.
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let lin = self.rot * f.lin;
+        Force {
+            ang: self.rot * f.ang + self.trans.cross(&lin),
+            lin,
+        }
+    }
+
+    /// A force given in the parent frame, expressed in the child frame.
+    #[inline]
+    pub fn inv_act_force(&self, f: &Force) -> Force {
+        Force {
+            ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))),
+            lin: self.rot.tr_mul(&f.lin),
+        }
+    }
+
+    /// A rigid-body inertia given in the child frame, expressed in the parent frame.
+    #[inline]
+    pub fn act_inertia(&self, i: &Inertia) -> Inertia {
+        let rh = self.rot * i.h;
+        let io = self.rot * i.io * self.rot.transpose();
+        let t = skew(&self.trans);
+        let rhx = skew(&rh);
+        let cross = rhx * t;
+        Inertia {
+            mass: i.mass,
+            h: rh + i.mass * self.trans,
+            io: io - cross - cross.transpose() - i.mass * t * t,
+        }
+    }
+}
+
+impl Mul for Pose {
+    type Output = Pose;
+    #[inline]
+    fn mul(self, rhs: Pose) -> Pose {
+        Pose::new(self.rot * rhs.rot, self.rot * rhs.trans + self.trans)
+    }
+}
+
+impl Mul<&Pose> for &Pose {
+    type Output = Pose;
+    #[inline]
+    fn mul(self, rhs: &Pose) -> Pose {
+        Pose::new(self.rot * rhs.rot, self.rot * rhs.trans + self.trans)
+    }
+}
+
+/// R = cos θ·1 + sin θ·[a]ₓ + (1 − cos θ)·a·aᵀ, for a unit vector a.
+pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let k = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Mat3::new(
+        c + k * x * x,
+        k * x * y - s * z,
+        k * x * z + s * y,
+        k * x * y + s * z,
+        c + k * y * y,
+        k * y * z - s * x,
+        k * x * z - s * y,
+        k * y * z + s * x,
+        c + k * z * z,
+    )
+}
+
+/// A spatial motion vector (twist): angular part `ang`, linear part `lin` at the origin.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    pub ang: Vec3,
+    pub lin: Vec3,
+}
+
+/// A spatial force vector (wrench): moment `ang` about the origin, force `lin`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    pub ang: Vec3,
+    pub lin: Vec3,
+}
+
+macro_rules! spatial_vector_ops {
+    ($t:ident) => {
+        impl $t {
+            pub const ZERO: $t = $t {
+                ang: Vec3::new(0.0, 0.0, 0.0),
+                lin: Vec3::new(0.0, 0.0, 0.0),
+            };
+            #[inline]
+            pub fn new(ang: Vec3, lin: Vec3) -> Self {
+                $t { ang, lin }
+            }
+        }
+        impl Add for $t {
+            type Output = $t;
+            #[inline]
+            fn add(self, o: $t) -> $t {
+                $t::new(self.ang + o.ang, self.lin + o.lin)
+            }
+        }
+        impl Sub for $t {
+            type Output = $t;
+            #[inline]
+            fn sub(self, o: $t) -> $t {
+                $t::new(self.ang - o.ang, self.lin - o.lin)
+            }
+        }
+        impl AddAssign for $t {
+            #[inline]
+            fn add_assign(&mut self, o: $t) {
+                self.ang += o.ang;
+                self.lin += o.lin;
+            }
+        }
+        impl SubAssign for $t {
+            #[inline]
+            fn sub_assign(&mut self, o: $t) {
+                self.ang -= o.ang;
+                self.lin -= o.lin;
+            }
+        }
+        impl Neg for $t {
+            type Output = $t;
+            #[inline]
+            fn neg(self) -> $t {
+                $t::new(-self.ang, -self.lin)
+            }
+        }
+        impl Mul<f64> for $t {
+            type Output = $t;
+            #[inline]
+            fn mul(self, s: f64) -> $t {
+                $t::new(self.ang * s, self.lin * s)
+            }
+        }
+    };
+}
+spatial_vector_ops!(Motion);
+spatial_vector_ops!(Force);
+
+impl Motion {
+    /// The motion cross product m × m' (Featherstone's crm).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.ang.cross(&m.ang),
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+        }
+    }
+
+    /// The force cross product m ×* f (Featherstone's crf).
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+            lin: self.ang.cross(&f.lin),
+        }
+    }
+
+    /// The power pairing m·f.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
+    }
+}
+
+/// A rigid-body spatial inertia about the frame origin: mass m, first moment h = m·c
+/// (c the centre of mass) and rotational inertia I_o = I_c − m·[c]ₓ² about the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    pub mass: f64,
+    pub h: Vec3,
+    pub io: Mat3,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Inertia::ZERO
+    }
+}
+
+impl Inertia {
+    pub const ZERO: Inertia = Inertia {
+        mass: 0.0,
+        h: Vec3::new(0.0, 0.0, 0.0),
+        io: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass, centre of mass and the inertia tensor about the centre of mass.
+    pub fn from_com(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
+        let c = skew(&com);
+        Inertia {
+            mass,
+            h: mass * com,
+            io: inertia_com - mass * c * c,
+        }
+    }
+
+    /// Centre of mass (the origin for a massless body).
+    pub fn com(&self) -> Vec3 {
+        if self.mass > 0.0 {
+            self.h / self.mass
+        } else {
+            Vec3::zeros()
+        }
+    }
+
+    /// Inertia tensor about the centre of mass.
+    pub fn inertia_com(&self) -> Mat3 {
+        let c = skew(&self.com());
+        self.io + self.mass * c * c
+    }
+
+    /// The momentum I·v: (I_o·ω + h × v, m·v − h × ω).
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            ang: self.io * v.ang + self.h.cross(&v.lin),
+            lin: self.mass * v.lin - self.h.cross(&v.ang),
+        }
+    }
+
+    /// Kinetic energy ½·vᵀ·I·v.
+    #[inline]
+    pub fn kinetic_energy(&self, v: &Motion) -> f64 {
+        0.5 * v.dot(&self.mul_motion(v))
+    }
+}
+
+impl Add for Inertia {
+    type Output = Inertia;
+    fn add(self, o: Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            io: self.io + o.io,
+        }
+    }
+}
+
+impl AddAssign for Inertia {
+    fn add_assign(&mut self, o: Inertia) {
+        self.mass += o.mass;
+        self.h += o.h;
+        self.io += o.io;
+    }
+}
+
+/// A general symmetric 6×6 spatial inertia (an articulated-body inertia), in blocks
+/// [[A, B], [Bᵀ, C]] acting on (ω, v): n = A·ω + B·v, f = Bᵀ·ω + C·v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArticulatedInertia {
+    pub a: Mat3,
+    pub b: Mat3,
+    pub c: Mat3,
+}
+
+impl Default for ArticulatedInertia {
+    fn default() -> Self {
+        ArticulatedInertia {
+            a: Mat3::zeros(),
+            b: Mat3::zeros(),
+            c: Mat3::zeros(),
+        }
+    }
+}
+
+impl From<&Inertia> for ArticulatedInertia {
+    fn from(i: &Inertia) -> Self {
+        ArticulatedInertia {
+            a: i.io,
+            b: skew(&i.h),
+            c: Mat3::from_diagonal_element(i.mass),
+        }
+    }
+}
+
+impl ArticulatedInertia {
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            ang: self.a * v.ang + self.b * v.lin,
+            lin: self.b.tr_mul(&v.ang) + self.c * v.lin,
+        }
+    }
+
+    /// self −= u·uᵀ / d, with u read as a 6-vector (ang, lin).
+    #[inline]
+    pub fn sub_outer(&mut self, u: &Force, inv_d: f64) {
+        let su = u.ang * inv_d;
+        let sl = u.lin * inv_d;
+        self.a -= su * u.ang.transpose();
+        self.b -= su * u.lin.transpose();
+        self.c -= sl * u.lin.transpose();
+    }
+
+    /// The inertia given in the child frame of `pose`, expressed in the parent frame
+    /// (Xᵀ·I·X with X the parent-to-child motion transform).
+    #[inline]
+    pub fn transformed_by(&self, pose: &Pose) -> ArticulatedInertia {
+        let r = &pose.rot;
+        let a = r * self.a * r.transpose();
+        let b = r * self.b * r.transpose();
+        let c = r * self.c * r.transpose();
+        let t = skew(&pose.trans);
+        let tc = t * c;
+        let bt = b * t;
+        ArticulatedInertia {
+            a: a - bt - bt.transpose() - tc * t,
+            b: b + tc,
+            c,
+        }
+    }
+}
+
+impl AddAssign for ArticulatedInertia {
+    #[inline]
+    fn add_assign(&mut self, o: ArticulatedInertia) {
+        self.a += o.a;
+        self.b += o.b;
+        self.c += o.c;
+    }
+}

@@ -1,0 +1,74 @@
+//! The scratch space that algorithms fill: Pinocchio's `Data`, RigidBodyDynamics.jl's
+//! `MechanismState` plus results.
+
+use crate::model::Robot;
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion, Pose};
+use nalgebra::{DMatrix, DVector};
+
+/// Buffers for every algorithm, sized for one robot. Build it once with
+/// [`Workspace::new`] and pass it to the in-place algorithms; they allocate nothing.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    pub(crate) n: usize,
+    /// ⁱ⁻¹Mᵢ: joint frame i in its parent's joint frame.
+    pub(crate) li_m_i: Vec<Pose>,
+    /// ⁰Mᵢ: joint frame i in the base frame.
+    pub(crate) o_m_i: Vec<Pose>,
+    /// Spatial velocity, acceleration and force of each body, in its joint frame.
+    pub(crate) v: Vec<Motion>,
+    pub(crate) a: Vec<Motion>,
+    pub(crate) f: Vec<Force>,
+    /// Composite rigid-body inertias (CRBA).
+    pub(crate) ic: Vec<Inertia>,
+    /// Articulated-body quantities (ABA).
+    pub(crate) ia: Vec<ArticulatedInertia>,
+    pub(crate) pa: Vec<Force>,
+    pub(crate) u: Vec<Force>,
+    pub(crate) d_inv: Vec<f64>,
+    pub(crate) uu: Vec<f64>,
+    pub(crate) c: Vec<Motion>,
+    /// ⁰Mₗ for every link frame.
+    pub(crate) o_m_l: Vec<Pose>,
+    /// Joint torques (RNEA output).
+    pub tau: DVector<f64>,
+    /// Joint accelerations (ABA output).
+    pub qdd: DVector<f64>,
+    /// Joint-space inertia matrix H(q) (CRBA output), full and symmetric.
+    pub mass_matrix: DMatrix<f64>,
+    /// 6×n geometric Jacobian (rows [v; ω]).
+    pub jacobian: DMatrix<f64>,
+    pub(crate) tmp_n: [DVector<f64>; 3],
+}
+
+impl Workspace {
+    pub fn new(robot: &Robot) -> Self {
+        let n = robot.n();
+        let l = robot.links.len();
+        Workspace {
+            n,
+            li_m_i: vec![Pose::IDENTITY; n],
+            o_m_i: vec![Pose::IDENTITY; n],
+            v: vec![Motion::ZERO; n],
+            a: vec![Motion::ZERO; n],
+            f: vec![Force::ZERO; n],
+            ic: vec![Inertia::ZERO; n],
+            ia: vec![ArticulatedInertia::default(); n],
+            pa: vec![Force::ZERO; n],
+            u: vec![Force::ZERO; n],
+            d_inv: vec![0.0; n],
+            uu: vec![0.0; n],
+            c: vec![Motion::ZERO; n],
+            o_m_l: vec![Pose::IDENTITY; l],
+            tau: DVector::zeros(n),
+            qdd: DVector::zeros(n),
+            mass_matrix: DMatrix::zeros(n, n),
+            jacobian: DMatrix::zeros(6, n),
+            tmp_n: [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)],
+        }
+    }
+
+    /// Whether this workspace was built for `robot`'s size.
+    pub(crate) fn fits(&self, robot: &Robot) -> bool {
+        self.n == robot.n() && self.o_m_l.len() == robot.links.len()
+    }
+}
