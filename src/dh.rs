@@ -8,7 +8,10 @@
 //! (d = q + offset). Inertial parameters are given in link frame i.
 
 use crate::error::{check_finite, Error, Result};
-use crate::model::{check_nonnegative, inertia_from_parameters, DhConvention, Friction, JointKind, JointLimits, Robot, RobotBuilder};
+use crate::model::{
+    check_nonnegative, inertia_from_parameters, DhConvention, Friction, JointKind, JointLimits,
+    Robot, RobotBuilder,
+};
 use crate::spatial::{Inertia, Pose};
 
 /// One row of a DH table with the link's inertial and drive parameters (SI units).
@@ -64,7 +67,13 @@ impl Default for DHLink {
 impl DHLink {
     /// A revolute row (θ = q + offset).
     pub fn revolute(a: f64, alpha: f64, d: f64, offset: f64) -> Self {
-        DHLink { a, alpha, d, offset, ..Default::default() }
+        DHLink {
+            a,
+            alpha,
+            d,
+            offset,
+            ..Default::default()
+        }
     }
 
     /// A prismatic row (d = q + offset, θ fixed).
@@ -120,13 +129,27 @@ impl DHLink {
 
     fn validate(&self, i: usize) -> Result<Inertia> {
         let arg = format!("links[{i}]");
-        check_finite(&format!("{arg} (a, alpha, d, theta, offset)"), &[self.a, self.alpha, self.d, self.theta, self.offset])?;
+        check_finite(
+            &format!("{arg} (a, alpha, d, theta, offset)"),
+            &[self.a, self.alpha, self.d, self.theta, self.offset],
+        )?;
         check_nonnegative(&format!("{arg} motor_inertia"), self.motor_inertia)?;
         check_finite(&format!("{arg} gear_ratio"), &[self.gear_ratio])?;
-        check_finite(&format!("{arg} friction"), &[self.viscous_friction, self.coulomb_friction[0], self.coulomb_friction[1]])?;
+        check_finite(
+            &format!("{arg} friction"),
+            &[
+                self.viscous_friction,
+                self.coulomb_friction[0],
+                self.coulomb_friction[1],
+            ],
+        )?;
         if let Some([lo, hi]) = self.qlim {
             if lo.is_nan() || hi.is_nan() || lo > hi {
-                return Err(Error::invalid(&format!("{arg} qlim"), "[lower, upper] with lower ≤ upper", format!("[{lo}, {hi}]")));
+                return Err(Error::invalid(
+                    &format!("{arg} qlim"),
+                    "[lower, upper] with lower ≤ upper",
+                    format!("[{lo}, {hi}]"),
+                ));
             }
         }
         inertia_from_parameters(&arg, self.mass, self.com, self.inertia)
@@ -135,10 +158,30 @@ impl DHLink {
     /// The transforms around the joint motion: Aᵢ = pre · joint(q) · post.
     fn split(&self, convention: DhConvention) -> (Pose, Pose) {
         match (convention, self.joint) {
-            (DhConvention::Standard, JointKind::Revolute) => (Pose::rot_z(self.offset), Pose::translation(0.0, 0.0, self.d) * Pose::translation(self.a, 0.0, 0.0) * Pose::rot_x(self.alpha)),
-            (DhConvention::Standard, JointKind::Prismatic) => (Pose::rot_z(self.theta) * Pose::translation(0.0, 0.0, self.offset), Pose::translation(self.a, 0.0, 0.0) * Pose::rot_x(self.alpha)),
-            (DhConvention::Modified, JointKind::Revolute) => (Pose::rot_x(self.alpha) * Pose::translation(self.a, 0.0, 0.0) * Pose::rot_z(self.offset) * Pose::translation(0.0, 0.0, self.d), Pose::IDENTITY),
-            (DhConvention::Modified, JointKind::Prismatic) => (Pose::rot_x(self.alpha) * Pose::translation(self.a, 0.0, 0.0) * Pose::rot_z(self.theta) * Pose::translation(0.0, 0.0, self.offset), Pose::IDENTITY),
+            (DhConvention::Standard, JointKind::Revolute) => (
+                Pose::rot_z(self.offset),
+                Pose::translation(0.0, 0.0, self.d)
+                    * Pose::translation(self.a, 0.0, 0.0)
+                    * Pose::rot_x(self.alpha),
+            ),
+            (DhConvention::Standard, JointKind::Prismatic) => (
+                Pose::rot_z(self.theta) * Pose::translation(0.0, 0.0, self.offset),
+                Pose::translation(self.a, 0.0, 0.0) * Pose::rot_x(self.alpha),
+            ),
+            (DhConvention::Modified, JointKind::Revolute) => (
+                Pose::rot_x(self.alpha)
+                    * Pose::translation(self.a, 0.0, 0.0)
+                    * Pose::rot_z(self.offset)
+                    * Pose::translation(0.0, 0.0, self.d),
+                Pose::IDENTITY,
+            ),
+            (DhConvention::Modified, JointKind::Prismatic) => (
+                Pose::rot_x(self.alpha)
+                    * Pose::translation(self.a, 0.0, 0.0)
+                    * Pose::rot_z(self.theta)
+                    * Pose::translation(0.0, 0.0, self.offset),
+                Pose::IDENTITY,
+            ),
         }
     }
 }
@@ -163,13 +206,24 @@ impl Robot {
         for (i, row) in links.iter().enumerate() {
             let inertia = row.validate(i)?;
             let (pre, post) = row.split(convention);
-            let j = b.add_joint(&format!("q{}", i + 1), prev, row.joint, [0.0, 0.0, 1.0], post_prev * pre, Inertia::ZERO)?;
+            let j = b.add_joint(
+                &format!("q{}", i + 1),
+                prev,
+                row.joint,
+                [0.0, 0.0, 1.0],
+                post_prev * pre,
+                Inertia::ZERO,
+            )?;
             let joint = b.joint_mut(j);
             joint.motor_inertia = row.motor_inertia;
             joint.gear_ratio = row.gear_ratio;
             joint.friction = row.joint_friction();
             if let Some([lo, hi]) = row.qlim {
-                joint.limits = JointLimits { lower: lo, upper: hi, ..JointLimits::default() };
+                joint.limits = JointLimits {
+                    lower: lo,
+                    upper: hi,
+                    ..JointLimits::default()
+                };
             }
             let link_name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
             b.add_link(&link_name, Some(j), post, inertia);

@@ -49,6 +49,9 @@ pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::DHLink;
 pub use error::{Error, Result};
-pub use model::{inertia_from_parameters, DhConvention, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder, STANDARD_GRAVITY};
-pub use spatial::{Inertia, Motion, Force, Pose};
+pub use model::{
+    inertia_from_parameters, DhConvention, Friction, Joint, JointKind, JointLimits, Link, Robot,
+    RobotBuilder, STANDARD_GRAVITY,
+};
+pub use spatial::{Force, Inertia, Motion, Pose};
 pub use workspace::Workspace;

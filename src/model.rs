@@ -35,7 +35,11 @@ impl JointKind {
         match s {
             "revolute" | "continuous" | "R" => Ok(JointKind::Revolute),
             "prismatic" | "P" => Ok(JointKind::Prismatic),
-            other => Err(Error::invalid(argument, "\"revolute\" or \"prismatic\"", format!("{other:?}"))),
+            other => Err(Error::invalid(
+                argument,
+                "\"revolute\" or \"prismatic\"",
+                format!("{other:?}"),
+            )),
         }
     }
 }
@@ -158,15 +162,27 @@ impl Joint {
                 let rot = match self.axis_kind {
                     Axis::Z => {
                         let (c0, c1) = (r.column(0), r.column(1));
-                        Mat3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, r.column(2).into_owned()])
+                        Mat3::from_columns(&[
+                            c0 * c + c1 * s,
+                            c1 * c - c0 * s,
+                            r.column(2).into_owned(),
+                        ])
                     }
                     Axis::X => {
                         let (c1, c2) = (r.column(1), r.column(2));
-                        Mat3::from_columns(&[r.column(0).into_owned(), c1 * c + c2 * s, c2 * c - c1 * s])
+                        Mat3::from_columns(&[
+                            r.column(0).into_owned(),
+                            c1 * c + c2 * s,
+                            c2 * c - c1 * s,
+                        ])
                     }
                     Axis::Y => {
                         let (c0, c2) = (r.column(0), r.column(2));
-                        Mat3::from_columns(&[c0 * c - c2 * s, r.column(1).into_owned(), c0 * s + c2 * c])
+                        Mat3::from_columns(&[
+                            c0 * c - c2 * s,
+                            r.column(1).into_owned(),
+                            c0 * s + c2 * c,
+                        ])
                     }
                     Axis::General(a) => r * axis_angle(&a, q),
                 };
@@ -203,7 +219,11 @@ impl DhConvention {
         match s {
             "standard" | "std" | "sdh" => Ok(DhConvention::Standard),
             "modified" | "mdh" | "craig" => Ok(DhConvention::Modified),
-            other => Err(Error::invalid("convention", "\"standard\" or \"modified\"", format!("{other:?}"))),
+            other => Err(Error::invalid(
+                "convention",
+                "\"standard\" or \"modified\"",
+                format!("{other:?}"),
+            )),
         }
     }
     pub fn as_str(&self) -> &'static str {
@@ -266,22 +286,33 @@ impl Robot {
     }
     /// Sum of all link masses.
     pub fn total_mass(&self) -> f64 {
-        let base: f64 = self.links.iter().filter(|l| l.joint.is_none()).map(|l| l.inertia.mass).sum();
+        let base: f64 = self
+            .links
+            .iter()
+            .filter(|l| l.joint.is_none())
+            .map(|l| l.inertia.mass)
+            .sum();
         base + self.joints.iter().map(|j| j.inertia.mass).sum::<f64>()
     }
 
     /// Whether every joint's parent is the joint before it.
     pub fn is_serial(&self) -> bool {
-        self.joints.iter().enumerate().all(|(i, j)| j.parent == i.checked_sub(1))
+        self.joints
+            .iter()
+            .enumerate()
+            .all(|(i, j)| j.parent == i.checked_sub(1))
     }
 
     /// The index of a link by name.
     pub fn link_index(&self, argument: &str, name: &str) -> Result<usize> {
-        self.links.iter().position(|l| l.name == name).ok_or_else(|| Error::UnknownLink {
-            argument: argument.to_string(),
-            name: name.to_string(),
-            known: format!("{:?}", self.link_names()),
-        })
+        self.links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| Error::UnknownLink {
+                argument: argument.to_string(),
+                name: name.to_string(),
+                known: format!("{:?}", self.link_names()),
+            })
     }
 
     /// The same robot with another gravity vector.
@@ -316,7 +347,11 @@ impl Robot {
     /// The same robot with the drive parameters (Jm, G) of joint `joint` replaced.
     pub fn with_motor(mut self, joint: usize, motor_inertia: f64, gear_ratio: f64) -> Result<Self> {
         if joint >= self.n() {
-            return Err(Error::invalid("joint", format!("a joint index below {}", self.n()), joint));
+            return Err(Error::invalid(
+                "joint",
+                format!("a joint index below {}", self.n()),
+                joint,
+            ));
         }
         check_nonnegative("motor_inertia", motor_inertia)?;
         check_finite("gear_ratio", &[gear_ratio])?;
@@ -363,7 +398,12 @@ pub(crate) fn check_nonnegative(argument: &str, x: f64) -> Result<()> {
 /// Validates mass, centre of mass and the inertia tensor about it, and returns the
 /// spatial inertia. The tensor must be symmetric (to 1e-9 relative) and positive
 /// semi-definite (eigenvalues ≥ −1e-12·trace); the triangle inequality is not enforced.
-pub fn inertia_from_parameters(argument: &str, mass: f64, com: [f64; 3], inertia: [[f64; 3]; 3]) -> Result<Inertia> {
+pub fn inertia_from_parameters(
+    argument: &str,
+    mass: f64,
+    com: [f64; 3],
+    inertia: [[f64; 3]; 3],
+) -> Result<Inertia> {
     check_nonnegative(&format!("{argument} mass"), mass)?;
     check_finite(&format!("{argument} com"), &com)?;
     let flat: Vec<f64> = inertia.iter().flatten().copied().collect();
@@ -437,7 +477,11 @@ impl RobotBuilder {
         let a = Vec3::from(axis);
         let norm = a.norm();
         if norm < 1e-12 {
-            return Err(Error::invalid(&arg, "a non-zero vector", format!("{axis:?}")));
+            return Err(Error::invalid(
+                &arg,
+                "a non-zero vector",
+                format!("{axis:?}"),
+            ));
         }
         if let Some(p) = parent {
             if p >= self.joints.len() {
@@ -467,7 +511,13 @@ impl RobotBuilder {
 
     /// Adds a named link frame fixed to the body of `joint` (or to the base) at `placement`,
     /// with its own inertia (given in the link frame), which is merged into that body.
-    pub fn add_link(&mut self, name: &str, joint: Option<usize>, placement: Pose, inertia: Inertia) -> usize {
+    pub fn add_link(
+        &mut self,
+        name: &str,
+        joint: Option<usize>,
+        placement: Pose,
+        inertia: Inertia,
+    ) -> usize {
         self.links.push(Link {
             name: name.to_string(),
             joint,
@@ -494,7 +544,10 @@ impl RobotBuilder {
         self.build_with_dh(None)
     }
 
-    pub(crate) fn build_with_dh(mut self, dh: Option<(DhConvention, Vec<crate::dh::DHLink>)>) -> Result<Robot> {
+    pub(crate) fn build_with_dh(
+        mut self,
+        dh: Option<(DhConvention, Vec<crate::dh::DHLink>)>,
+    ) -> Result<Robot> {
         if self.links.is_empty() {
             let last = self.joints.len().checked_sub(1);
             self.add_link("tool", last, Pose::IDENTITY, Inertia::ZERO);
@@ -505,7 +558,11 @@ impl RobotBuilder {
         for (i, j) in self.joints.iter().enumerate() {
             if let Some(p) = j.parent {
                 if p >= i {
-                    return Err(Error::invalid("joints", "every parent joint listed before its children", format!("joint {i} with parent {p}")));
+                    return Err(Error::invalid(
+                        "joints",
+                        "every parent joint listed before its children",
+                        format!("joint {i} with parent {p}"),
+                    ));
                 }
             }
         }
@@ -525,7 +582,13 @@ impl RobotBuilder {
                     a = self.joints[x].parent;
                 }
                 if a.is_none() {
-                    return Err(Error::invalid("joints", "joints in depth-first order (each subtree contiguous)", format!("joint {k} inside the range of joint {i}'s subtree but not below it")));
+                    return Err(Error::invalid(
+                        "joints",
+                        "joints in depth-first order (each subtree contiguous)",
+                        format!(
+                            "joint {k} inside the range of joint {i}'s subtree but not below it"
+                        ),
+                    ));
                 }
             }
         }

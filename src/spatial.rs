@@ -53,17 +53,26 @@ impl Pose {
 
     pub fn rot_x(angle: f64) -> Self {
         let (s, c) = angle.sin_cos();
-        Pose::new(Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c), Vec3::zeros())
+        Pose::new(
+            Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+            Vec3::zeros(),
+        )
     }
 
     pub fn rot_y(angle: f64) -> Self {
         let (s, c) = angle.sin_cos();
-        Pose::new(Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c), Vec3::zeros())
+        Pose::new(
+            Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+            Vec3::zeros(),
+        )
     }
 
     pub fn rot_z(angle: f64) -> Self {
         let (s, c) = angle.sin_cos();
-        Pose::new(Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0), Vec3::zeros())
+        Pose::new(
+            Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+            Vec3::zeros(),
+        )
     }
 
     /// The URDF convention: R = Rz(yaw)·Ry(pitch)·Rx(roll).
@@ -92,12 +101,16 @@ impl Pose {
         }
         let rot: Mat3 = m.fixed_view::<3, 3>(0, 0).into();
         let orth = (rot.transpose() * rot - Mat3::identity()).amax();
-        let bottom = (m[(3, 0)].abs() + m[(3, 1)].abs() + m[(3, 2)].abs() + (m[(3, 3)] - 1.0).abs()) > 1e-9;
+        let bottom =
+            (m[(3, 0)].abs() + m[(3, 1)].abs() + m[(3, 2)].abs() + (m[(3, 3)] - 1.0).abs()) > 1e-9;
         if orth > 1e-6 || rot.determinant() < 0.0 || bottom {
             return Err(crate::Error::invalid(
                 argument,
                 "a homogeneous transform [R p; 0 0 0 1] with R a rotation matrix",
-                format!("a matrix with |RᵀR − 1| = {orth:.3e}, det R = {:.3}", rot.determinant()),
+                format!(
+                    "a matrix with |RᵀR − 1| = {orth:.3e}, det R = {:.3}",
+                    rot.determinant()
+                ),
             ));
         }
         Ok(Pose::new(rot, m.fixed_view::<3, 1>(0, 3).into()))

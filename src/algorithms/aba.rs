@@ -35,10 +35,17 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
         let s = joint.subspace();
         let u = ws.ia[i].mul_motion(&s);
         let d = s.dot(&u) + joint.armature();
-        let scale = ws.ia[i].a.amax().max(ws.ia[i].c.amax()).max(joint.armature());
+        let scale = ws.ia[i]
+            .a
+            .amax()
+            .max(ws.ia[i].c.amax())
+            .max(joint.armature());
         if !(d > 1e-12 * scale) || !d.is_finite() || scale == 0.0 {
             return Err(Error::SingularMassMatrix {
-                detail: format!("joint {:?} has articulated inertia {d:.3e} about its axis", joint.name),
+                detail: format!(
+                    "joint {:?} has articulated inertia {d:.3e} about its axis",
+                    joint.name
+                ),
             });
         }
         let d_inv = 1.0 / d;
@@ -72,7 +79,13 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
 }
 
 /// q̈ = H(q)⁻¹(τ − C(q,q̇)q̇ − G(q)) by ABA. Fills `ws.qdd`.
-pub fn aba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<&'w DVector<f64>> {
+pub fn aba<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w DVector<f64>> {
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;

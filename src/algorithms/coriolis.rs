@@ -15,7 +15,12 @@ use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
 /// C(q, q̇), n×n. Uses `ws` for scratch; O(n²).
-pub fn coriolis_matrix(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
+pub fn coriolis_matrix(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<DMatrix<f64>> {
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;

@@ -24,13 +24,23 @@ impl ForwardDynamicsMethod {
         match s {
             "aba" => Ok(ForwardDynamicsMethod::Aba),
             "cholesky" | "crba" => Ok(ForwardDynamicsMethod::Cholesky),
-            other => Err(Error::invalid("method", "\"aba\" or \"cholesky\"", format!("{other:?}"))),
+            other => Err(Error::invalid(
+                "method",
+                "\"aba\" or \"cholesky\"",
+                format!("{other:?}"),
+            )),
         }
     }
 }
 
 /// q̈ by CRBA, RNEA and a Cholesky factorisation of H. Fills `ws.qdd`.
-pub fn forward_dynamics_cholesky<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<&'w DVector<f64>> {
+pub fn forward_dynamics_cholesky<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<&'w DVector<f64>> {
     check_workspace(robot, ws)?;
     check_vector("tau", tau, robot.n())?;
     bias_torques(robot, ws, q, qd)?;
@@ -55,7 +65,14 @@ pub fn forward_dynamics_cholesky<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[
 }
 
 /// q̈ by the chosen method. Fills `ws.qdd`.
-pub fn forward_dynamics<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], tau: &[f64], method: ForwardDynamicsMethod) -> Result<&'w DVector<f64>> {
+pub fn forward_dynamics<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    method: ForwardDynamicsMethod,
+) -> Result<&'w DVector<f64>> {
     match method {
         ForwardDynamicsMethod::Aba => aba(robot, ws, q, qd, tau),
         ForwardDynamicsMethod::Cholesky => forward_dynamics_cholesky(robot, ws, q, qd, tau),
@@ -64,7 +81,13 @@ pub fn forward_dynamics<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd:
 
 impl Robot {
     /// q̈ = H⁻¹(τ − C q̇ − G), by ABA (default) or Cholesky.
-    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], method: ForwardDynamicsMethod) -> Result<DVector<f64>> {
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        method: ForwardDynamicsMethod,
+    ) -> Result<DVector<f64>> {
         let mut ws = Workspace::new(self);
         Ok(forward_dynamics(self, &mut ws, q, qd, tau, method)?.clone())
     }

@@ -44,7 +44,12 @@ pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result
 }
 
 /// The pose of the tool (`link = None`) or of link `link` in the base frame.
-pub fn frame_pose(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>) -> Result<Pose> {
+pub fn frame_pose(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    link: Option<usize>,
+) -> Result<Pose> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
@@ -71,6 +76,9 @@ impl Robot {
     /// T⁰ₗ of every link frame, in the order of [`Robot::link_names`].
     pub fn link_poses(&self, q: &[f64]) -> Result<Vec<Mat4>> {
         let mut ws = Workspace::new(self);
-        Ok(link_poses(self, &mut ws, q)?.iter().map(Pose::to_homogeneous).collect())
+        Ok(link_poses(self, &mut ws, q)?
+            .iter()
+            .map(Pose::to_homogeneous)
+            .collect())
     }
 }

@@ -26,7 +26,11 @@ impl JacobianFrame {
         match s {
             "base" | "world" => Ok(JacobianFrame::Base),
             "tool" | "local" | "link" => Ok(JacobianFrame::Tool),
-            other => Err(Error::invalid("frame", "\"base\" or \"tool\"", format!("{other:?}"))),
+            other => Err(Error::invalid(
+                "frame",
+                "\"base\" or \"tool\"",
+                format!("{other:?}"),
+            )),
         }
     }
 }
@@ -34,7 +38,14 @@ impl JacobianFrame {
 /// Writes into `out` (6×n) the Jacobian of the point `p` (base frame) carried by the body
 /// of joint `body`, with rows rotated by `rot_t` (the identity for base-frame rows), from
 /// the joint poses in `ws`.
-pub(crate) fn point_jacobian_into(robot: &Robot, ws: &Workspace, body: Option<usize>, p: &Vec3, rot_t: Option<&Mat3>, out: &mut DMatrix<f64>) {
+pub(crate) fn point_jacobian_into(
+    robot: &Robot,
+    ws: &Workspace,
+    body: Option<usize>,
+    p: &Vec3,
+    rot_t: Option<&Mat3>,
+    out: &mut DMatrix<f64>,
+) {
     out.fill(0.0);
     let mut j = body;
     while let Some(i) = j {
@@ -57,7 +68,13 @@ pub(crate) fn point_jacobian_into(robot: &Robot, ws: &Workspace, body: Option<us
 
 /// The 6×n geometric Jacobian of the tool (`link = None`) or of link `link`'s origin.
 /// Fills `ws.jacobian`.
-pub fn jacobian<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], link: Option<usize>, frame: JacobianFrame) -> Result<&'w DMatrix<f64>> {
+pub fn jacobian<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    link: Option<usize>,
+    frame: JacobianFrame,
+) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
@@ -92,7 +109,12 @@ pub fn com_jacobians(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec
 
 impl Robot {
     /// The geometric Jacobian (6×n, rows [v; ω]) of the tool or of the named link.
-    pub fn jacobian(&self, q: &[f64], frame: JacobianFrame, link: Option<&str>) -> Result<DMatrix<f64>> {
+    pub fn jacobian(
+        &self,
+        q: &[f64],
+        frame: JacobianFrame,
+        link: Option<&str>,
+    ) -> Result<DMatrix<f64>> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
         Ok(jacobian(self, &mut ws, q, l, frame)?.clone())

@@ -23,7 +23,11 @@ pub(crate) fn check_workspace(robot: &Robot, ws: &Workspace) -> Result<()> {
     } else {
         Err(Error::shape(
             "workspace",
-            format!("a workspace for {} joints and {} links (Workspace::new(&robot))", robot.n(), robot.links.len()),
+            format!(
+                "a workspace for {} joints and {} links (Workspace::new(&robot))",
+                robot.n(),
+                robot.links.len()
+            ),
             format!("one for {} joints and {} links", ws.n, ws.o_m_l.len()),
         ))
     }

@@ -36,7 +36,14 @@ pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
 
 /// The RNEA recursions with the local poses already in `ws`; `gravity` replaces the
 /// robot's (zero for the velocity-product terms alone). `f_tip` needs ⁰Mᵢ in `ws`.
-pub(crate) fn rnea_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], qdd: &[f64], gravity: &Vec3, f_tip: Option<&[f64; 6]>) {
+pub(crate) fn rnea_passes(
+    robot: &Robot,
+    ws: &mut Workspace,
+    qd: &[f64],
+    qdd: &[f64],
+    gravity: &Vec3,
+    f_tip: Option<&[f64; 6]>,
+) {
     let a0 = Motion::new(Vec3::zeros(), -gravity);
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = &ws.li_m_i[i];
@@ -86,7 +93,14 @@ fn apply_tool_wrench(robot: &Robot, ws: &mut Workspace, w: &[f64; 6]) {
 
 /// τ = RNEA(q, q̇, q̈) with an optional tool wrench `f_tip` = [f; m] in the base frame
 /// (the wrench the tool exerts on its environment). Fills `ws.tau`.
-pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64], f_tip: Option<&[f64; 6]>) -> Result<&'w DVector<f64>> {
+pub fn rnea<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    f_tip: Option<&[f64; 6]>,
+) -> Result<&'w DVector<f64>> {
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;
@@ -104,7 +118,12 @@ pub fn rnea<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64], qdd
 }
 
 /// The bias torques C(q, q̇) q̇ + G(q): RNEA at q̈ = 0.
-pub fn bias_torques<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f64]) -> Result<&'w DVector<f64>> {
+pub fn bias_torques<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<&'w DVector<f64>> {
     let zeros = std::mem::take(&mut ws.tmp_n[0]);
     let mut z = zeros;
     z.fill(0.0);
@@ -115,7 +134,11 @@ pub fn bias_torques<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64], qd: &[f
 }
 
 /// G(q): RNEA at q̇ = q̈ = 0.
-pub fn gravity_torques<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
+pub fn gravity_torques<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+) -> Result<&'w DVector<f64>> {
     let mut z = std::mem::take(&mut ws.tmp_n[0]);
     z.fill(0.0);
     let r = rnea(robot, ws, q, z.as_slice(), z.as_slice(), None).map(|_| ());
@@ -131,14 +154,24 @@ pub(crate) fn parse_wrench(argument: &str, w: Option<&[f64]>) -> Result<Option<[
             check_finite(argument, w)?;
             Ok(Some([w[0], w[1], w[2], w[3], w[4], w[5]]))
         }
-        Some(w) => Err(Error::shape(argument, "a wrench of 6 values [fx, fy, fz, mx, my, mz]", format!("{} values", w.len()))),
+        Some(w) => Err(Error::shape(
+            argument,
+            "a wrench of 6 values [fx, fy, fz, mx, my, mz]",
+            format!("{} values", w.len()),
+        )),
     }
 }
 
 impl Robot {
     /// τ = H(q)q̈ + C(q,q̇)q̇ + G(q) + JᵀF by Newton–Euler; `f_tip` is the wrench F = [f; m]
     /// (base frame, about the tool point) that the tool exerts on its environment.
-    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], f_tip: Option<&[f64]>) -> Result<DVector<f64>> {
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        f_tip: Option<&[f64]>,
+    ) -> Result<DVector<f64>> {
         let w = parse_wrench("f_tip", f_tip)?;
         let mut ws = Workspace::new(self);
         Ok(rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone())

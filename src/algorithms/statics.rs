@@ -10,7 +10,13 @@ use nalgebra::DVector;
 
 /// τ = JᵀF: the joint torques with which the tool (or link `link`) exerts the wrench
 /// F = [f; m] (base frame, moment about the frame's origin) on its environment.
-pub fn static_torques(robot: &Robot, ws: &mut Workspace, q: &[f64], wrench: &[f64; 6], link: Option<usize>) -> Result<DVector<f64>> {
+pub fn static_torques(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    wrench: &[f64; 6],
+    link: Option<usize>,
+) -> Result<DVector<f64>> {
     let j = jacobian(robot, ws, q, link, JacobianFrame::Base)?;
     Ok(j.tr_mul(&DVector::from_row_slice(wrench)))
 }
@@ -19,10 +25,19 @@ pub fn static_torques(robot: &Robot, ws: &mut Workspace, q: &[f64], wrench: &[f6
 /// with |Gᵢ(q) + m·bᵢ| ≤ `torque_limits`ᵢ for every joint, where b = −J_Pᵀ g is the torque
 /// per kilogram of payload. `f64::INFINITY` when no joint is loaded by the payload;
 /// an error when the arm alone already exceeds a limit.
-pub fn max_payload(robot: &Robot, ws: &mut Workspace, q: &[f64], torque_limits: &[f64]) -> Result<f64> {
+pub fn max_payload(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    torque_limits: &[f64],
+) -> Result<f64> {
     crate::error::check_vector("torque_limits", torque_limits, robot.n())?;
     if let Some(i) = torque_limits.iter().position(|t| *t <= 0.0) {
-        return Err(Error::invalid("torque_limits", "positive limits", format!("{} at joint {i}", torque_limits[i])));
+        return Err(Error::invalid(
+            "torque_limits",
+            "positive limits",
+            format!("{} at joint {i}", torque_limits[i]),
+        ));
     }
     let g = gravity_torques(robot, ws, q)?.clone();
     let gv = robot.gravity;
@@ -34,7 +49,10 @@ pub fn max_payload(robot: &Robot, ws: &mut Workspace, q: &[f64], torque_limits: 
         if g[i].abs() > limit {
             return Err(Error::invalid(
                 "torque_limits",
-                format!("limits that hold the arm's own weight (|G_{i}| = {:.4} N·m)", g[i].abs()),
+                format!(
+                    "limits that hold the arm's own weight (|G_{i}| = {:.4} N·m)",
+                    g[i].abs()
+                ),
                 format!("{limit} at joint {i}"),
             ));
         }
@@ -49,7 +67,12 @@ pub fn max_payload(robot: &Robot, ws: &mut Workspace, q: &[f64], torque_limits: 
 
 impl Robot {
     /// τ = JᵀF for a wrench F = [f; m] exerted by the tool (or the named link).
-    pub fn static_torques(&self, q: &[f64], wrench: &[f64], link: Option<&str>) -> Result<DVector<f64>> {
+    pub fn static_torques(
+        &self,
+        q: &[f64],
+        wrench: &[f64],
+        link: Option<&str>,
+    ) -> Result<DVector<f64>> {
         let w = parse_wrench("wrench", Some(wrench))?.expect("wrench given");
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         static_torques(self, &mut Workspace::new(self), q, &w, l)

@@ -316,10 +316,9 @@ def test_forward_dynamics(pair):
     q, qd, qdd = samples(tb, seed=8)
     for k in range(len(q)):
         tau = tb.rne(q[k], qd[k], qdd[k])
-        assert_close(ours.forward_dynamics(q[k], qd[k], tau), qdd[k], rtol=1e-8,
-                     atol=1e-8 * 5.0, what=f"{name} fdyn {k}")
-        assert_close(ours.forward_dynamics(q[k], qd[k], tau), tb.accel(q[k], qd[k], tau),
-                     rtol=1e-8, atol=1e-8 * 5.0, what=f"{name} accel {k}")
+        qdd_ours = ours.forward_dynamics(q[k], qd[k], tau)
+        assert_close(qdd_ours, qdd[k], what=f"{name} fdyn {k}")
+        assert_close(qdd_ours, tb.accel(q[k], qd[k], tau), what=f"{name} accel {k}")
 
 
 def test_nominal_configurations(pair):

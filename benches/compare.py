@@ -1,0 +1,632 @@
+#!/usr/bin/env python3
+"""Side-by-side timings of robodyn and Pinocchio on the same machine, in one run.
+
+    python benches/compare.py [--robots ur5 panda talos_left_arm] [--pinocchio-bench DIR]
+
+Sections, each skipped with a note when what it needs is missing:
+
+1. Pinocchio C++: builds (once) ../shared/pinocchio-bench's timings binary into
+   target/pinocchio-timings with that directory's build.sh (needs `pin` in this Python,
+   g++ and libeigen3-dev), exports each robot with its export_model.py and runs it.
+2. robodyn Rust: `cargo bench --bench dynamics -- --noplot` with ROBODYN_URDF_DIR set to
+   example-robot-data's robots directory, then the criterion medians of `<algorithm>/<robot>`.
+3. Python, one call: robodyn vs `pin` (rnea, crba, aba), timeit, the minimum over rounds of
+   the median of repeats, the two libraries interleaved.
+4. Python, a batch of states (10,000 by default): robodyn's batched call vs a Python loop
+   over pin, and the Robotics Toolbox for Python's Puma 560 `rne` when it is importable.
+
+The Markdown report is printed and written to benches/results/latest.md (with the raw
+numbers in latest.json beside it). Benchmarks measure; nothing here asserts a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import glob
+import json
+import math
+import os
+import platform
+import shlex
+import shutil
+import statistics
+import subprocess
+import sys
+import sysconfig
+import timeit
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+# robot name -> URDF path relative to example-robot-data's robots/ directory
+URDFS = {
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+    "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "allegro_right_hand": "allegro_hand_description/urdf/allegro_right_hand.urdf",
+    "anymal": "anymal_b_simple_description/robots/anymal.urdf",
+}
+
+# our algorithm name -> the name the Pinocchio C++ timings binary prints
+CPP_NAMES = {
+    "rnea": "rnea",
+    "crba": "crba",
+    "aba": "aba",
+    "forward_kinematics": "forward_kinematics",
+    "jacobian": "joint_jacobians",  # computeJointJacobians: every joint's Jacobian, not one tool's
+    "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
+}
+RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity"]
+PY_ALGORITHMS = ["rnea", "crba", "aba"]
+
+GOAL_RUST = 0.7  # robodyn Rust time / Pinocchio C++ time, at most
+GOAL_PY_CALL = 0.8  # robodyn Python time / pin Python time, at most
+GOAL_PY_BATCH = 10.0  # robodyn batched throughput / Python loop over pin, at least
+
+
+def note(msg: str) -> None:
+    print(f"[compare] {msg}", file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------------------
+# locating things
+
+
+def robots_dir() -> str | None:
+    """example-robot-data's robots/ directory, or None."""
+    probe = URDFS["ur5"]
+    candidates = []
+    if os.environ.get("ROBODYN_URDF_DIR"):
+        candidates.append(os.environ["ROBODYN_URDF_DIR"])
+    try:  # the Python module comes with PyPI's example-robot-data-loaders
+        from example_robot_data.utils import getModelPath
+
+        candidates.append(getModelPath(probe))
+    except Exception:
+        pass
+    for p in list(sys.path) + [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]:
+        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
+        candidates.append(os.path.join(p, "..", "..", "..", "share", "example-robot-data", "robots"))
+    candidates.append(os.path.join(sys.prefix, "share", "example-robot-data", "robots"))
+    for c in candidates:
+        if c and os.path.isfile(os.path.join(c, probe)):
+            return os.path.realpath(c)
+    return None
+
+
+def target_dir() -> Path:
+    return Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+
+
+def run_text(cmd: list[str]) -> str | None:
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        text = (out.stdout or out.stderr).strip()
+        return text.splitlines()[0] if out.returncode == 0 and text else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def import_or_none(name: str):
+    try:
+        return __import__(name)
+    except Exception as exc:  # ImportError, or a broken install
+        note(f"cannot import {name}: {exc.__class__.__name__}: {exc}")
+        return None
+
+
+# --------------------------------------------------------------------------------------
+# 1. Pinocchio C++
+
+
+def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str]) -> dict:
+    """{robot: {cpp algorithm: (median_ns, min_ns)}}"""
+    if args.skip_cpp:
+        skipped.append("Pinocchio C++: skipped (--skip-cpp).")
+        return {}
+    bench = Path(args.pinocchio_bench).resolve()
+    build_sh, export_py, source = bench / "build.sh", bench / "export_model.py", bench / "timings.cpp"
+    if not (build_sh.is_file() and export_py.is_file() and source.is_file()):
+        skipped.append(f"Pinocchio C++: no build.sh/export_model.py/timings.cpp in {bench} (use --pinocchio-bench DIR).")
+        return {}
+    if urdf_dir is None:
+        skipped.append("Pinocchio C++: example-robot-data's URDFs not found.")
+        return {}
+    if import_or_none("pinocchio") is None:
+        skipped.append(f"Pinocchio C++: `pin` is not importable in {sys.executable} (pip install pin).")
+        return {}
+    binary = target_dir() / "pinocchio-timings"
+    stale = binary.is_file() and binary.stat().st_mtime < max(source.stat().st_mtime, build_sh.stat().st_mtime)
+    if not binary.is_file() or stale:
+        binary.parent.mkdir(parents=True, exist_ok=True)
+        note(f"building {binary} with {build_sh} (about 2-3 minutes)")
+        env = dict(os.environ, PYTHON=sys.executable)
+        try:
+            out = subprocess.run(["bash", str(build_sh), str(binary)], env=env, capture_output=True, text=True)
+        except OSError as exc:
+            skipped.append(f"Pinocchio C++: could not run build.sh: {exc}.")
+            return {}
+        if out.returncode != 0 or not binary.is_file():
+            msg = (out.stderr or out.stdout).strip().splitlines()[-3:]
+            skipped.append(
+                "Pinocchio C++: build failed (needs g++, `apt-get install -y libeigen3-dev` and `pin`): "
+                + " / ".join(msg)
+            )
+            return {}
+    models = target_dir() / "pinocchio-models"
+    models.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for robot in robots:
+        urdf = os.path.join(urdf_dir, URDFS[robot])
+        model_bin = models / f"{robot}.bin"
+        out = subprocess.run([sys.executable, str(export_py), urdf, str(model_bin)], capture_output=True, text=True)
+        if out.returncode != 0:
+            skipped.append(f"Pinocchio C++ {robot}: export_model.py failed: {out.stderr.strip()[-300:]}")
+            continue
+        note(f"Pinocchio C++ timings: {robot}")
+        out = subprocess.run([str(binary), str(model_bin), str(args.cpp_calls)], capture_output=True, text=True)
+        if out.returncode != 0:
+            skipped.append(f"Pinocchio C++ {robot}: timings binary failed: {out.stderr.strip()[-300:]}")
+            continue
+        rows = {}
+        for line in out.stdout.splitlines():
+            parts = line.split()
+            if len(parts) == 3:
+                try:
+                    rows[parts[0]] = (float(parts[1]), float(parts[2]))
+                except ValueError:
+                    pass
+        results[robot] = rows
+    return results
+
+
+# --------------------------------------------------------------------------------------
+# 2. robodyn Rust (criterion)
+
+
+def criterion_medians(criterion_dir: Path) -> dict:
+    """{full_id: median ns} for every benchmark criterion has results for."""
+    found = {}
+    for bj in glob.glob(str(criterion_dir / "**" / "new" / "benchmark.json"), recursive=True):
+        est = Path(bj).with_name("estimates.json")
+        try:
+            full_id = json.loads(Path(bj).read_text())["full_id"]
+            found[full_id] = float(json.loads(est.read_text())["median"]["point_estimate"])
+        except (OSError, KeyError, ValueError, TypeError):
+            continue
+    return found
+
+
+def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str]) -> dict:
+    """{robot: {algorithm: median ns}}"""
+    if args.skip_rust:
+        skipped.append("robodyn Rust: skipped (--skip-rust).")
+        return {}
+    criterion_dir = Path(os.environ.get("CRITERION_HOME", target_dir() / "criterion"))
+    if not args.reuse_rust:
+        if shutil.which("cargo") is None:
+            skipped.append("robodyn Rust: `cargo` not found; reading any earlier criterion results.")
+        elif not (REPO / "benches" / "dynamics.rs").is_file():
+            skipped.append("robodyn Rust: benches/dynamics.rs does not exist yet; reading any earlier criterion results.")
+        elif urdf_dir is None:
+            skipped.append("robodyn Rust: example-robot-data's URDFs not found (ROBODYN_URDF_DIR); not run.")
+        else:
+            log = target_dir() / "compare-cargo-bench.log"
+            log.parent.mkdir(parents=True, exist_ok=True)
+            cmd = ["cargo", "bench", "--bench", "dynamics", "--", "--noplot", *shlex.split(args.criterion_args)]
+            note(f"running {' '.join(cmd)} (log: {log}); the first build takes minutes")
+            env = dict(os.environ, ROBODYN_URDF_DIR=urdf_dir)
+            with open(log, "w") as fh:
+                rc = subprocess.run(cmd, cwd=REPO, env=env, stdout=fh, stderr=subprocess.STDOUT).returncode
+            if rc != 0:
+                tail = log.read_text(errors="replace").strip().splitlines()[-5:]
+                skipped.append(f"robodyn Rust: cargo bench failed (exit {rc}): " + " / ".join(tail))
+    medians = criterion_medians(criterion_dir)
+    if not medians:
+        skipped.append(f"robodyn Rust: no criterion results under {criterion_dir}.")
+        return {}
+    results = {}
+    for robot in robots:
+        row = {alg: medians[f"{alg}/{robot}"] for alg in RUST_ALGORITHMS if f"{alg}/{robot}" in medians}
+        if row:
+            results[robot] = row
+        else:
+            skipped.append(f"robodyn Rust: no criterion result named <algorithm>/{robot}.")
+    return results
+
+
+# --------------------------------------------------------------------------------------
+# 3-4. Python
+
+
+class PinStates:
+    """Pinocchio's model plus the same random states in both libraries' coordinates."""
+
+    def __init__(self, pin, np, urdf: str, joint_names, count: int, seed: int):
+        self.model = pin.buildModelFromUrdf(urdf)
+        self.data = self.model.createData()
+        m = self.model
+        rng = np.random.default_rng(seed)
+        n = len(joint_names)
+        ids = [m.getJointId(name) for name in joint_names]
+        if any(j >= m.njoints for j in ids) or sorted(m.idx_vs[j] for j in ids) != list(range(m.nv)):
+            raise ValueError(f"robodyn's joints {list(joint_names)} do not match Pinocchio's {list(m.names)[1:]}")
+        lo = np.array([m.lowerPositionLimit[m.idx_qs[j]] if m.nqs[j] == 1 else -math.pi for j in ids])
+        hi = np.array([m.upperPositionLimit[m.idx_qs[j]] if m.nqs[j] == 1 else math.pi for j in ids])
+        bad = ~(np.isfinite(lo) & np.isfinite(hi) & (lo < hi))
+        lo[bad], hi[bad] = -math.pi, math.pi
+        self.Q = rng.uniform(lo, hi, size=(count, n))
+        self.QD, self.QDD, self.TAU = (rng.standard_normal((count, n)) for _ in range(3))
+        iv = np.array([m.idx_vs[j] for j in ids])
+        self.Qp = np.zeros((count, m.nq))
+        for k, j in enumerate(ids):
+            if m.nqs[j] == 1:
+                self.Qp[:, m.idx_qs[j]] = self.Q[:, k]
+            else:  # continuous: (cos, sin)
+                self.Qp[:, m.idx_qs[j]] = np.cos(self.Q[:, k])
+                self.Qp[:, m.idx_qs[j] + 1] = np.sin(self.Q[:, k])
+
+        def to_v(X):
+            out = np.zeros((count, m.nv))
+            out[:, iv] = X
+            return out
+
+        self.Vp, self.Ap, self.Tp = to_v(self.QD), to_v(self.QDD), to_v(self.TAU)
+        self.iv = iv
+
+
+def min_of_medians(timers: dict, rounds: int, repeat: int) -> dict:
+    """timers: {label: timeit.Timer}; rounds interleave the labels. Seconds per call."""
+    numbers = {}
+    for label, t in timers.items():
+        n, elapsed = t.autorange()
+        numbers[label] = max(1, int(n * 0.05 / max(elapsed, 1e-9)))  # about 50 ms a repeat
+    best = {label: math.inf for label in timers}
+    for _ in range(rounds):
+        for label, t in timers.items():
+            med = statistics.median(t.repeat(repeat=repeat, number=numbers[label])) / numbers[label]
+            best[label] = min(best[label], med)
+    return best
+
+
+def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str]) -> dict:
+    out = {"call": {}, "batch": {}, "agreement": {}, "rtb": {}}
+    if args.skip_python:
+        skipped.append("Python: skipped (--skip-python).")
+        return out
+    np = import_or_none("numpy")
+    robodyn = import_or_none("robodyn")
+    pin = import_or_none("pinocchio")
+    if np is None:
+        skipped.append("Python: numpy is not importable.")
+        return out
+    if robodyn is None:
+        skipped.append("Python: robodyn is not importable (maturin develop --release, or pip install .).")
+    if pin is None:
+        skipped.append("Python: `pin` is not importable (pip install pin); no Pinocchio columns.")
+    if robodyn is not None and pin is not None and urdf_dir is not None:
+        rounds, repeat = (2, 3) if args.quick else (5, 7)
+        for robot in robots:
+            urdf = os.path.join(urdf_dir, URDFS[robot])
+            try:
+                rb = robodyn.Robot.from_urdf(urdf)
+                st = PinStates(pin, np, urdf, rb.joint_names, args.batch, seed=7)
+            except Exception as exc:
+                skipped.append(f"Python {robot}: could not load: {exc.__class__.__name__}: {exc}")
+                continue
+            model, data = st.model, st.data
+            q, qd, qdd, tau = st.Q[0].copy(), st.QD[0].copy(), st.QDD[0].copy(), st.TAU[0].copy()
+            qp, vp, ap, tp = st.Qp[0].copy(), st.Vp[0].copy(), st.Ap[0].copy(), st.Tp[0].copy()
+            # same state, same answer? (a sanity check, not a test)
+            iv = st.iv
+            diffs = {}
+            try:
+                M = np.array(pin.crba(model, data, qp))
+                M = np.triu(M) + np.triu(M, 1).T
+                pairs = {
+                    "rnea": (rb.inverse_dynamics(q, qd, qdd), np.array(pin.rnea(model, data, qp, vp, ap))[iv]),
+                    "crba": (rb.mass_matrix(q), M[np.ix_(iv, iv)]),
+                    "aba": (rb.forward_dynamics(q, qd, tau), np.array(pin.aba(model, data, qp, vp, tp))[iv]),
+                }
+                for alg, (a, b) in pairs.items():
+                    diffs[alg] = float(np.max(np.abs(np.asarray(a) - b)) / max(np.max(np.abs(b)), 1e-300))
+            except Exception as exc:
+                skipped.append(f"Python {robot}: agreement check failed: {exc.__class__.__name__}: {exc}")
+            out["agreement"][robot] = diffs
+            g = {"pin": pin, "model": model, "data": data, "qp": qp, "vp": vp, "ap": ap, "tp": tp,
+                 "rb": rb, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+            stmts = {
+                "rnea": ("rb.inverse_dynamics(q, qd, qdd)", "pin.rnea(model, data, qp, vp, ap)"),
+                "crba": ("rb.mass_matrix(q)", "pin.crba(model, data, qp)"),
+                "aba": ("rb.forward_dynamics(q, qd, tau)", "pin.aba(model, data, qp, vp, tp)"),
+            }
+            note(f"Python one-call timings: {robot}")
+            call = {}
+            for alg, (s_rb, s_pin) in stmts.items():
+                try:
+                    best = min_of_medians(
+                        {"robodyn": timeit.Timer(s_rb, globals=g), "pin": timeit.Timer(s_pin, globals=g)}, rounds, repeat
+                    )
+                    call[alg] = best
+                except Exception as exc:
+                    skipped.append(f"Python one call {robot} {alg}: {exc.__class__.__name__}: {exc}")
+            out["call"][robot] = call
+            note(f"Python batch of {args.batch}: {robot}")
+            batch = {}
+            N = args.batch
+            Q, QD, QDD, TAU = st.Q, st.QD, st.QDD, st.TAU
+            Qp, Vp, Ap, Tp = st.Qp, st.Vp, st.Ap, st.Tp
+            nv = model.nv
+
+            def loop_rnea():
+                res = np.empty((N, nv))
+                for i in range(N):
+                    res[i] = pin.rnea(model, data, Qp[i], Vp[i], Ap[i])
+                return res
+
+            def loop_crba():
+                res = np.empty((N, nv, nv))
+                for i in range(N):
+                    res[i] = pin.crba(model, data, Qp[i])
+                return res
+
+            def loop_aba():
+                res = np.empty((N, nv))
+                for i in range(N):
+                    res[i] = pin.aba(model, data, Qp[i], Vp[i], Tp[i])
+                return res
+
+            cases = {
+                "rnea": (lambda: rb.inverse_dynamics(Q, QD, QDD), loop_rnea),
+                "crba": (lambda: rb.mass_matrix(Q), loop_crba),
+                "aba": (lambda: rb.forward_dynamics(Q, QD, TAU), loop_aba),
+            }
+            brep = 2 if args.quick else 5
+            for alg, (f_rb, f_pin) in cases.items():
+                try:
+                    f_rb()  # warm up (thread pool, caches)
+                    t_rb = min(timeit.repeat(f_rb, repeat=brep, number=1))
+                    t_pin = min(timeit.repeat(f_pin, repeat=max(2, brep - 2), number=1))
+                    batch[alg] = {"robodyn": t_rb, "pin": t_pin}
+                except Exception as exc:
+                    skipped.append(f"Python batch {robot} {alg}: {exc.__class__.__name__}: {exc}")
+            out["batch"][robot] = batch
+    elif urdf_dir is None:
+        skipped.append("Python: example-robot-data's URDFs not found.")
+    # Robotics Toolbox for Python, for reference
+    rtb = None
+    try:
+        import roboticstoolbox as rtb  # noqa: F811
+    except Exception as exc:
+        skipped.append(f"Robotics Toolbox for Python: not importable ({exc.__class__.__name__}); no reference row.")
+    if rtb is not None:
+        try:
+            puma = rtb.models.DH.Puma560()
+            rng = np.random.default_rng(3)
+            q, qd, qdd = (rng.standard_normal(6) for _ in range(3))
+            timers = {"rtb": timeit.Timer(lambda: puma.rne(q, qd, qdd))}
+            rb = None
+            if robodyn is not None:
+                try:
+                    rb = robodyn.models.puma560()
+                    timers["robodyn"] = timeit.Timer(lambda: rb.inverse_dynamics(q, qd, qdd))
+                except Exception as exc:
+                    skipped.append(f"robodyn.models.puma560(): {exc.__class__.__name__}: {exc}")
+            best = min_of_medians(timers, 2 if args.quick else 5, 3 if args.quick else 7)
+            out["rtb"]["call"] = best
+            N = min(args.batch, 1000)  # rtb is slow: a smaller batch, scaled per state
+            Q, QD, QDD = (rng.standard_normal((N, 6)) for _ in range(3))
+            t_rtb = min(timeit.repeat(lambda: [puma.rne(Q[i], QD[i], QDD[i]) for i in range(N)], repeat=2, number=1))
+            out["rtb"]["batch_per_state"] = {"rtb": t_rtb / N}
+            if rb is not None:
+                t_rb = min(timeit.repeat(lambda: rb.inverse_dynamics(Q, QD, QDD), repeat=3, number=1))
+                out["rtb"]["batch_per_state"]["robodyn"] = t_rb / N
+            out["rtb"]["version"] = getattr(rtb, "__version__", "?")
+        except Exception as exc:
+            skipped.append(f"Robotics Toolbox for Python: timing failed: {exc.__class__.__name__}: {exc}")
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# report
+
+
+def fmt(x, digits=3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "—"
+    return f"{x:.{digits}g}" if abs(x) < 1000 else f"{x:,.0f}"
+
+
+def machine_info() -> dict:
+    cpu = "?"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        cpu = platform.processor() or "?"
+    info = {
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "os": platform.platform(),
+        "python": platform.python_version(),
+        "rustc": run_text(["rustc", "--version"]) or "not found",
+        "g++": run_text(["g++", "--version"]) or "not found",
+        "commit": run_text(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"]) or "uncommitted",
+    }
+    for mod, key in (("numpy", "numpy"), ("pinocchio", "pin"), ("robodyn", "robodyn")):
+        try:
+            info[key] = __import__(mod).__version__
+        except Exception:
+            info[key] = "not importable"
+    return info
+
+
+def report(args, info, robots, cpp, rust, py, skipped) -> str:
+    L = [f"# robodyn vs Pinocchio, {info['date']}", ""]
+    L += [
+        f"- CPU: {info['cpu']}, {info['cores']} cores; {info['os']}",
+        f"- Python {info['python']}, numpy {info['numpy']}, pin {info['pin']}, robodyn {info['robodyn']} (commit {info['commit']})",
+        f"- {info['rustc']}; {info['g++']}",
+        "",
+        "## Rust vs Pinocchio C++, one call, single thread (μs)",
+        "",
+        f"robodyn: criterion median of `cargo bench --bench dynamics`. Pinocchio: median of 7 runs of "
+        f"{args.cpp_calls} calls over 1024 random states (`pinocchio-bench/timings.cpp`, g++ -O3 -march=native). "
+        f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
+        "",
+        "| robot | algorithm | robodyn Rust | Pinocchio C++ | ratio | goal met |",
+        "|---|---|---|---|---|---|",
+    ]
+    any_row = False
+    for robot in robots:
+        for alg in RUST_ALGORITHMS:
+            r = rust.get(robot, {}).get(alg)
+            c = cpp.get(robot, {}).get(CPP_NAMES[alg])
+            if r is None and c is None:
+                continue
+            if alg == "gravity" and r is None:
+                continue
+            any_row = True
+            ratio = r / c[0] if r is not None and c is not None else None
+            label = alg if alg != "jacobian" else "jacobian (robodyn: tool; Pinocchio: all joints)"
+            met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST else "no")
+            L.append(
+                f"| {robot} | {label} | {fmt(r / 1e3 if r is not None else None)} | "
+                f"{fmt(c[0] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
+            )
+    if not any_row:
+        L.append("| — | no Rust or C++ numbers this run | | | | |")
+    L += [
+        "",
+        "Not quite like for like:",
+        "- `jacobian`: robodyn's benchmark computes the 6×n Jacobian of the tool link (forward kinematics included); "
+        "Pinocchio's `joint_jacobians` is `computeJointJacobians`, forward kinematics plus the world-frame Jacobian of "
+        "every joint. A tool Jacobian needs every joint axis of its chain, so on a serial arm the work is close, but "
+        "Pinocchio would still need `getFrameJacobian` (a frame shift) to give the tool's.",
+        "- `forward_kinematics`: Pinocchio's `forwardKinematics` places every joint, and no operational frames; "
+        "robodyn's benchmark measures its own `forward_kinematics`.",
+        "- `crba`: Pinocchio fills the upper triangle of H only; robodyn returns H full and symmetric.",
+        "- States: Pinocchio's binary draws q in [-1, 1] and v, a uniform in [-1, 1]; robodyn's benchmark draws its own.",
+        "",
+        f"## Python, one call (μs): minimum over rounds of the median of repeats; goal ratio ≤ {GOAL_PY_CALL}",
+        "",
+        "| robot | algorithm | robodyn | pin | ratio | goal met | rel. difference of results |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    any_row = False
+    for robot in robots:
+        for alg in PY_ALGORITHMS:
+            t = py["call"].get(robot, {}).get(alg)
+            if not t:
+                continue
+            any_row = True
+            ratio = t["robodyn"] / t["pin"]
+            d = py["agreement"].get(robot, {}).get(alg)
+            L.append(
+                f"| {robot} | {alg} | {fmt(t['robodyn'] * 1e6)} | {fmt(t['pin'] * 1e6)} | {fmt(ratio, 2)} | "
+                f"{'yes' if ratio <= GOAL_PY_CALL else 'no'} | {'—' if d is None else f'{d:.1e}'} |"
+            )
+    if not any_row:
+        L.append("| — | no Python numbers this run | | | | | |")
+    L += [
+        "",
+        "robodyn's `mass_matrix` returns a new full symmetric array; `pin.crba` returns Pinocchio's `data.M`, "
+        "upper triangle filled.",
+        "",
+        f"## Python, a batch of {args.batch} states (ms); goal speed-up ≥ {GOAL_PY_BATCH:g}×",
+        "",
+        "robodyn: one batched call on (N, n) arrays. pin: a Python loop over `pin.rnea` / `pin.crba` / `pin.aba`, "
+        "each result stored in a preallocated array. Best of several runs.",
+        "",
+        "| robot | algorithm | robodyn batched | pin loop | speed-up | goal met | robodyn states/s |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    any_row = False
+    for robot in robots:
+        for alg in PY_ALGORITHMS:
+            t = py["batch"].get(robot, {}).get(alg)
+            if not t:
+                continue
+            any_row = True
+            sp = t["pin"] / t["robodyn"]
+            L.append(
+                f"| {robot} | {alg} | {fmt(t['robodyn'] * 1e3)} | {fmt(t['pin'] * 1e3)} | {fmt(sp, 3)}× | "
+                f"{'yes' if sp >= GOAL_PY_BATCH else 'no'} | {args.batch / t['robodyn']:,.0f} |"
+            )
+    if not any_row:
+        L.append("| — | no batch numbers this run | | | | | |")
+    if py.get("rtb"):
+        rt = py["rtb"]
+        L += [
+            "",
+            f"## Reference: Robotics Toolbox for Python {rt.get('version', '?')}, Puma 560 `rne` (μs per state)",
+            "",
+            "| case | robodyn `models.puma560()` | rtb `Puma560().rne` | ratio |",
+            "|---|---|---|---|",
+        ]
+        c = rt.get("call", {})
+        if c:
+            r = c.get("robodyn")
+            L.append(f"| one call | {fmt(r * 1e6 if r else None)} | {fmt(c['rtb'] * 1e6)} | {fmt(r / c['rtb'] if r else None, 2)} |")
+        b = rt.get("batch_per_state", {})
+        if b:
+            r = b.get("robodyn")
+            L.append(
+                f"| batch (robodyn batched, rtb loop) | {fmt(r * 1e6 if r else None)} | {fmt(b['rtb'] * 1e6)} | "
+                f"{fmt(r / b['rtb'] if r else None, 2)} |"
+            )
+        L.append("")
+        L.append("rtb's Puma 560 includes friction and motor inertia; the row is for scale, not a like-for-like race.")
+    if skipped:
+        L += ["", "## Skipped or missing", ""] + [f"- {s}" for s in skipped]
+    L.append("")
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robots", nargs="+", default=["ur5", "panda", "talos_left_arm"], choices=sorted(URDFS))
+    ap.add_argument("--pinocchio-bench", default=str(REPO / ".." / "shared" / "pinocchio-bench"),
+                    help="directory with build.sh, export_model.py and timings.cpp (default ../shared/pinocchio-bench)")
+    ap.add_argument("--cpp-calls", type=int, default=100000, help="calls per timing run of the C++ binary")
+    ap.add_argument("--batch", type=int, default=10000, help="states in the Python batch section")
+    ap.add_argument("--criterion-args", default="", help="extra arguments for criterion, e.g. '--measurement-time 3'")
+    ap.add_argument("--reuse-rust", action="store_true", help="read existing criterion results, do not run cargo bench")
+    ap.add_argument("--skip-cpp", action="store_true")
+    ap.add_argument("--skip-rust", action="store_true")
+    ap.add_argument("--skip-python", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="fewer timing repeats (a smoke run)")
+    ap.add_argument("--out", default=str(REPO / "benches" / "results" / "latest.md"))
+    args = ap.parse_args(argv)
+
+    skipped: list[str] = []
+    urdf_dir = robots_dir()
+    if urdf_dir is None:
+        skipped.append(
+            "example-robot-data's URDFs not found: pip install example-robot-data (or set ROBODYN_URDF_DIR)."
+        )
+    else:
+        note(f"URDFs from {urdf_dir}")
+    cpp = cpp_timings(args, args.robots, urdf_dir, skipped)
+    rust = rust_timings(args, args.robots, urdf_dir, skipped)
+    py = python_timings(args, args.robots, urdf_dir, skipped)
+    info = machine_info()
+    text = report(args, info, args.robots, cpp, rust, py, skipped)
+    print(text)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    raw = {"machine": info, "robots": args.robots, "cpp_ns": cpp, "rust_ns": rust, "python_s": py, "skipped": skipped}
+    out.with_suffix(".json").write_text(json.dumps(raw, indent=2, default=str) + "\n")
+    note(f"wrote {out} and {out.with_suffix('.json')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
