@@ -37,6 +37,7 @@
 pub mod algorithms;
 mod dh;
 mod error;
+pub mod lagrangian;
 mod model;
 pub mod models;
 pub mod spatial;

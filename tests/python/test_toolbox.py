@@ -1,6 +1,6 @@
 # Agreement with the Robotics Toolbox for Python (Corke & Haviland) on its DH models.
 #
-# Install the Toolbox (CPython 3.11, numpy 2 works; about 35 s in a fresh venv):
+# Install the Toolbox (CPython 3.11, numpy 2 works; 35-50 s in a fresh venv, no pin of numpy needed):
 #     pip install "roboticstoolbox-python==1.5.0"
 # It brings numpy, scipy, matplotlib and spatialmath-python; verified with
 # roboticstoolbox-python 1.5.0, spatialmath-python 1.1.19, numpy 2.4.6, scipy 1.17.1.
@@ -26,10 +26,11 @@ import math
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 rtb = pytest.importorskip("roboticstoolbox")
+
+import numpy as np  # noqa: E402  (after the skip: numpy comes with the Toolbox)
 
 N_SAMPLES = 20
 DH_DATA = Path(__file__).resolve().parents[2] / "src" / "models" / "dh_data.rs"
