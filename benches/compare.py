@@ -139,7 +139,14 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
         skipped.append(f"Pinocchio C++: `pin` is not importable in {sys.executable} (pip install pin).")
         return {}
     binary = target_dir() / "pinocchio-timings"
-    stale = binary.is_file() and binary.stat().st_mtime < max(source.stat().st_mtime, build_sh.stat().st_mtime)
+    # the binary links the `pin` wheel's libraries by rpath: rebuild when that wheel moves
+    prefix = os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix")
+    stamp = binary.with_name(binary.name + ".prefix")
+    stale = binary.is_file() and (
+        binary.stat().st_mtime < max(source.stat().st_mtime, build_sh.stat().st_mtime)
+        or not stamp.is_file()
+        or stamp.read_text().strip() != prefix
+    )
     if not binary.is_file() or stale:
         binary.parent.mkdir(parents=True, exist_ok=True)
         note(f"building {binary} with {build_sh} (about 2-3 minutes)")
@@ -156,6 +163,7 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
                 + " / ".join(msg)
             )
             return {}
+        stamp.write_text(prefix + "\n")
     models = target_dir() / "pinocchio-models"
     models.mkdir(parents=True, exist_ok=True)
     results = {}
@@ -188,13 +196,13 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
 
 
 def criterion_medians(criterion_dir: Path) -> dict:
-    """{full_id: median ns} for every benchmark criterion has results for."""
+    """{full_id: (median ns, mtime)} for every benchmark criterion has results for."""
     found = {}
     for bj in glob.glob(str(criterion_dir / "**" / "new" / "benchmark.json"), recursive=True):
         est = Path(bj).with_name("estimates.json")
         try:
             full_id = json.loads(Path(bj).read_text())["full_id"]
-            found[full_id] = float(json.loads(est.read_text())["median"]["point_estimate"])
+            found[full_id] = (float(json.loads(est.read_text())["median"]["point_estimate"]), est.stat().st_mtime)
         except (OSError, KeyError, ValueError, TypeError):
             continue
     return found
@@ -206,6 +214,8 @@ def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[st
         skipped.append("robodyn Rust: skipped (--skip-rust).")
         return {}
     criterion_dir = Path(os.environ.get("CRITERION_HOME", target_dir() / "criterion"))
+    started = _dt.datetime.now().timestamp()
+    ran = False
     if not args.reuse_rust:
         if shutil.which("cargo") is None:
             skipped.append("robodyn Rust: `cargo` not found; reading any earlier criterion results.")
@@ -224,17 +234,31 @@ def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[st
             if rc != 0:
                 tail = log.read_text(errors="replace").strip().splitlines()[-5:]
                 skipped.append(f"robodyn Rust: cargo bench failed (exit {rc}): " + " / ".join(tail))
+            else:
+                ran = True
     medians = criterion_medians(criterion_dir)
     if not medians:
         skipped.append(f"robodyn Rust: no criterion results under {criterion_dir}.")
         return {}
-    results = {}
+    results, old = {}, []
     for robot in robots:
-        row = {alg: medians[f"{alg}/{robot}"] for alg in RUST_ALGORITHMS if f"{alg}/{robot}" in medians}
+        row = {}
+        for alg in RUST_ALGORITHMS:
+            if f"{alg}/{robot}" in medians:
+                ns, mtime = medians[f"{alg}/{robot}"]
+                row[alg] = ns
+                if not ran or mtime < started:
+                    old.append((f"{alg}/{robot}", mtime))
         if row:
             results[robot] = row
         else:
             skipped.append(f"robodyn Rust: no criterion result named <algorithm>/{robot}.")
+    if old:
+        when = _dt.datetime.fromtimestamp(min(m for _, m in old)).strftime("%Y-%m-%d %H:%M")
+        skipped.append(
+            f"robodyn Rust: {len(old)} criterion results were not measured in this run (oldest from {when}): "
+            + ", ".join(i for i, _ in old[:8]) + (" ..." if len(old) > 8 else "")
+        )
     return results
 
 

@@ -41,6 +41,7 @@ pub mod lagrangian;
 mod model;
 pub mod models;
 pub mod spatial;
+mod urdf;
 mod workspace;
 
 #[cfg(feature = "python")]

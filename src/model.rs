@@ -244,6 +244,8 @@ pub struct Robot {
     pub(crate) tool: Pose,
     pub(crate) gravity: Vec3,
     pub(crate) dh: Option<(DhConvention, Vec<crate::dh::DHLink>)>,
+    /// Set when the robot is a tree with no tool named: the list of its leaves.
+    pub(crate) tool_missing: Option<String>,
     /// For each joint, one past the last joint of its subtree (joints are in depth-first order).
     pub(crate) subtree_end: Vec<usize>,
 }
@@ -315,6 +317,20 @@ impl Robot {
             })
     }
 
+    /// The link index of the tool (`link = None`) or of `link`; an error for a tree with no
+    /// tool named.
+    pub(crate) fn target_link(&self, link: Option<usize>) -> Result<usize> {
+        match (link, &self.tool_missing) {
+            (Some(l), _) => Ok(l),
+            (None, None) => Ok(self.tool_link),
+            (None, Some(leaves)) => Err(Error::invalid(
+                "link",
+                format!("a link name: this robot is a tree with leaves {leaves} and no tool (pass tip= when loading it)"),
+                "no link",
+            )),
+        }
+    }
+
     /// The same robot with another gravity vector.
     pub fn with_gravity(mut self, gravity: [f64; 3]) -> Result<Self> {
         check_finite("gravity", &gravity)?;
@@ -327,7 +343,9 @@ impl Robot {
     pub fn with_tool(mut self, tool: Pose, link: Option<&str>) -> Result<Self> {
         if let Some(name) = link {
             self.tool_link = self.link_index("link", name)?;
+            self.tool_missing = None;
         }
+        self.target_link(None)?;
         self.tool = tool;
         Ok(self)
     }
@@ -608,6 +626,7 @@ impl RobotBuilder {
             tool,
             gravity: self.gravity,
             dh,
+            tool_missing: None,
             subtree_end,
         })
     }

@@ -52,6 +52,7 @@ pub fn frame_pose(
 ) -> Result<Pose> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
+    robot.target_link(link)?;
     joint_poses_unchecked(robot, ws, q);
     Ok(target_pose(robot, ws, link))
 }

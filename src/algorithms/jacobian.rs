@@ -77,9 +77,10 @@ pub fn jacobian<'w>(
 ) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
+    let target = robot.target_link(link)?;
     joint_poses_unchecked(robot, ws, q);
     let pose = target_pose(robot, ws, link);
-    let body = robot.links[link.unwrap_or(robot.tool_link)].joint;
+    let body = robot.links[target].joint;
     let rot_t = pose.rot.transpose();
     let rot = match frame {
         JacobianFrame::Base => None,

@@ -108,6 +108,7 @@ pub fn rnea<'w>(
     check_vector("qdd", qdd, n)?;
     if let Some(w) = f_tip {
         check_finite("f_tip", w)?;
+        robot.target_link(None)?;
     }
     local_poses_unchecked(robot, ws, q);
     if f_tip.is_some() {
