@@ -127,7 +127,7 @@ impl DHLink {
         }
     }
 
-    fn validate(&self, i: usize) -> Result<Inertia> {
+    pub(crate) fn validate(&self, i: usize) -> Result<Inertia> {
         let arg = format!("links[{i}]");
         check_finite(
             &format!("{arg} (a, alpha, d, theta, offset)"),

@@ -36,6 +36,7 @@
 
 pub mod algorithms;
 mod dh;
+mod display;
 mod error;
 pub mod lagrangian;
 mod model;

@@ -631,3 +631,12 @@ impl RobotBuilder {
         })
     }
 }
+
+impl Robot {
+    /// The friction torque τ_f(q̇) on every joint (opposing motion): −(B·q̇ + Tc·sign q̇).
+    pub fn friction_torques_into(&self, qd: &[f64], out: &mut [f64]) {
+        for (i, j) in self.joints.iter().enumerate() {
+            out[i] = j.friction.torque(qd[i]);
+        }
+    }
+}

@@ -48,6 +48,10 @@ ROBOTS = {
     # root link arm_left_1_link; 9 fixed joints (the gripper's mimic joints are fixed);
     # <transmission> blocks hold <joint name=...> elements that are not joints
     "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+    # branched: head, two arms with two-finger grippers (prismatic, one mimic each); 19
+    # joints, 57 links; file order, depth-first order and Pinocchio's order all differ;
+    # rotated inertial frames (inertial rpy) on the grippers; root link "base" has no inertial
+    "baxter": "baxter_description/urdf/baxter.urdf",
     # branched: four fingers on the palm; one axis (-1, 0, 0); Pinocchio order differs
     "allegro_right_hand": "allegro_hand_description/urdf/allegro_right_hand.urdf",
     # branched: four legs on the trunk (floating in real life, fixed here); order differs
@@ -56,7 +60,7 @@ ROBOTS = {
     "kinova": "kinova_description/robots/kinova.urdf",
 }
 
-DYNAMIC_GRAVITY = np.array([0.0, 0.0, -9.81])
+GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
 # --------------------------------------------------------------------------------------
@@ -70,8 +74,7 @@ def _robots_dir() -> str | None:
     if env:
         candidates.append(env)
     try:
-        import example_robot_data  # noqa: F401  (PyPI example-robot-data-loaders)
-        from example_robot_data.utils import getModelPath
+        from example_robot_data.utils import getModelPath  # PyPI example-robot-data-loaders
 
         candidates.append(getModelPath(probe))
     except Exception:  # no module, or it cannot find its data: fall back to the paths
@@ -121,6 +124,7 @@ class Urdf:
             lim = j.find("limit")
             if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
                 self.limits[name] = (float(lim.get("lower")), float(lim.get("upper")))
+        self.parent_links = set(children)
         roots = [link for link in self.links if link not in child_links]
         assert len(roots) == 1, f"{path}: roots {roots}"
         self.root = roots[0]
@@ -275,16 +279,13 @@ def links_to_check(name: str) -> list[str]:
     return urdf(name).dfs_links
 
 
-def jacobian_links(name: str) -> list[str]:
+@functools.lru_cache(maxsize=None)
+def jacobian_links(name: str) -> tuple[str, ...]:
     """The leaves (tool links, fingertips, feet) and one link half way down the first branch."""
     u = urdf(name)
-    parents = set()
-    root = ET.parse(urdf_path(name)).getroot()
-    for j in root.findall("joint"):
-        parents.add(j.find("parent").get("link"))
-    leaves = [link for link in u.dfs_links if link not in parents]
+    leaves = [link for link in u.dfs_links if link not in u.parent_links]
     middle = u.dfs_links[len(u.dfs_links) // 2]
-    return list(dict.fromkeys(leaves + [middle]))
+    return tuple(dict.fromkeys(leaves + [middle]))
 
 
 # --------------------------------------------------------------------------------------
@@ -330,7 +331,7 @@ def test_reference_mapping_is_consistent(name):
         ps = ref.poses(q, links_to_check(name))
         for link, T in ps.items():
             assert_close(ref.pose(q, link), T, f"{name}: frame placement {link}, state {i}")
-    assert np.allclose(g0.linear, DYNAMIC_GRAVITY) and np.allclose(g0.angular, 0.0)
+    assert np.allclose(g0.linear, GRAVITY) and np.allclose(g0.angular, 0.0)
     # the joint sets agree; only the order may differ
     assert sorted(u.dfs_joints) == sorted(ref.model.names[1:]), f"{name}: joints {u.dfs_joints} vs {list(ref.model.names)}"
 
@@ -375,7 +376,7 @@ def test_structure(case):
     assert set(u.links) <= set(robot.link_names), (
         f"{name}: links missing from robot.link_names: {sorted(set(u.links) - set(robot.link_names))}"
     )
-    assert_close(robot.gravity, DYNAMIC_GRAVITY, f"{name}: gravity")
+    assert_close(robot.gravity, GRAVITY, f"{name}: gravity")
 
 
 def test_link_poses(case):

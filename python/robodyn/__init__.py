@@ -1,0 +1,17 @@
+"""robodyn: kinematics and dynamics of robot manipulators.
+
+Conventions: SI units and radians; base frame z up, default gravity (0, 0, -9.81) m/s²;
+H(q) q̈ + C(q, q̇) q̇ + G(q) = τ (+ Jᵀ F for a tool wrench F); geometric Jacobians are 6×n with
+rows [v; ω]; wrenches are [f; m], exerted by the tool on its environment. Every function that
+takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
+
+>>> import robodyn
+>>> robot = robodyn.models.puma560()
+>>> robot.gravity_torques(robodyn.models.PUMA560_QN).shape
+(6,)
+"""
+
+from ._robodyn import DHLink, Robot, __version__
+from . import control, lagrangian, models, trajectory
+
+__all__ = ["Robot", "DHLink", "models", "lagrangian", "trajectory", "control", "__version__"]

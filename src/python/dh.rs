@@ -1,0 +1,180 @@
+//! The `DHLink` class.
+
+use super::to_py_err;
+use crate::{DHLink, JointKind};
+use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// One row of a DH table with its link's inertial and drive parameters (SI units).
+///
+/// A revolute joint's variable replaces θ (θ = q + offset), a prismatic joint's replaces d.
+/// `com` is the centre of mass in the link frame; `inertia` the tensor about the centre of
+/// mass in link axes: a 3×3 matrix, the diagonal (3,), or (Ixx, Iyy, Izz, Ixy, Iyz, Ixz).
+/// `motor_inertia` Jm and `gear_ratio` G add G²·Jm to Hᵢᵢ; `B` (viscous) and `Tc` =
+/// (Tc⁺, Tc⁻) (Coulomb) are motor-side friction as in the Robotics Toolbox.
+#[pyclass(name = "DHLink", module = "robodyn")]
+#[derive(Clone)]
+pub struct PyDHLink {
+    pub(crate) inner: DHLink,
+}
+
+fn inertia_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[[f64; 3]; 3]> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok([[0.0; 3]; 3]);
+    };
+    let a: PyArrayLikeDyn<f64, AllowTypeChange> = obj
+        .extract()
+        .map_err(|_| PyValueError::new_err("inertia: expected a 3×3 matrix, 3 diagonal values or 6 values (Ixx, Iyy, Izz, Ixy, Iyz, Ixz)"))?;
+    let v = a.as_array();
+    let s = a.shape().to_vec();
+    let flat: Vec<f64> = v.iter().copied().collect();
+    Ok(match s.as_slice() {
+        [3, 3] => [
+            [flat[0], flat[1], flat[2]],
+            [flat[3], flat[4], flat[5]],
+            [flat[6], flat[7], flat[8]],
+        ],
+        [3] => [
+            [flat[0], 0.0, 0.0],
+            [0.0, flat[1], 0.0],
+            [0.0, 0.0, flat[2]],
+        ],
+        [6] => [
+            [flat[0], flat[3], flat[5]],
+            [flat[3], flat[1], flat[4]],
+            [flat[5], flat[4], flat[2]],
+        ],
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "inertia: expected shape (3, 3), (3,) or (6,), got {other:?}"
+            )))
+        }
+    })
+}
+
+#[pymethods]
+impl PyDHLink {
+    #[new]
+    #[pyo3(signature = (a = 0.0, alpha = 0.0, d = 0.0, theta = 0.0, offset = 0.0, joint = "revolute", mass = 0.0, com = (0.0, 0.0, 0.0), inertia = None, motor_inertia = 0.0, gear_ratio = 1.0, qlim = None, name = None, B = 0.0, Tc = (0.0, 0.0)))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn new(
+        a: f64,
+        alpha: f64,
+        d: f64,
+        theta: f64,
+        offset: f64,
+        joint: &str,
+        mass: f64,
+        com: (f64, f64, f64),
+        inertia: Option<&Bound<'_, PyAny>>,
+        motor_inertia: f64,
+        gear_ratio: f64,
+        qlim: Option<(f64, f64)>,
+        name: Option<String>,
+        B: f64,
+        Tc: (f64, f64),
+    ) -> PyResult<Self> {
+        let kind = JointKind::parse("joint", joint).map_err(to_py_err)?;
+        let inner = DHLink {
+            a,
+            alpha,
+            d,
+            theta,
+            offset,
+            joint: kind,
+            mass,
+            com: [com.0, com.1, com.2],
+            inertia: inertia_arg(inertia)?,
+            motor_inertia,
+            gear_ratio,
+            viscous_friction: B,
+            coulomb_friction: [Tc.0, Tc.1],
+            qlim: qlim.map(|(lo, hi)| [lo, hi]),
+            name,
+        };
+        inner
+            .validate(0)
+            .map_err(|e| PyValueError::new_err(e.to_string().replacen("links[0] ", "", 1)))?;
+        Ok(PyDHLink { inner })
+    }
+
+    #[getter]
+    fn a(&self) -> f64 {
+        self.inner.a
+    }
+    #[getter]
+    fn alpha(&self) -> f64 {
+        self.inner.alpha
+    }
+    #[getter]
+    fn d(&self) -> f64 {
+        self.inner.d
+    }
+    #[getter]
+    fn theta(&self) -> f64 {
+        self.inner.theta
+    }
+    #[getter]
+    fn offset(&self) -> f64 {
+        self.inner.offset
+    }
+    #[getter]
+    fn joint(&self) -> &'static str {
+        self.inner.joint.as_str()
+    }
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass
+    }
+    #[getter]
+    fn com(&self) -> (f64, f64, f64) {
+        (self.inner.com[0], self.inner.com[1], self.inner.com[2])
+    }
+    #[getter]
+    fn inertia<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let rows: Vec<Vec<f64>> = self.inner.inertia.iter().map(|r| r.to_vec()).collect();
+        numpy::PyArray2::from_vec2(py, &rows).expect("3×3")
+    }
+    #[getter]
+    fn motor_inertia(&self) -> f64 {
+        self.inner.motor_inertia
+    }
+    #[getter]
+    fn gear_ratio(&self) -> f64 {
+        self.inner.gear_ratio
+    }
+    #[getter]
+    fn qlim(&self) -> Option<(f64, f64)> {
+        self.inner.qlim.map(|[a, b]| (a, b))
+    }
+    #[getter]
+    fn name(&self) -> Option<String> {
+        self.inner.name.clone()
+    }
+    #[getter(B)]
+    fn viscous(&self) -> f64 {
+        self.inner.viscous_friction
+    }
+    #[getter(Tc)]
+    fn coulomb(&self) -> (f64, f64) {
+        (
+            self.inner.coulomb_friction[0],
+            self.inner.coulomb_friction[1],
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        let l = &self.inner;
+        format!(
+            "DHLink(a={}, alpha={}, d={}, theta={}, offset={}, joint={:?}, mass={})",
+            l.a,
+            l.alpha,
+            l.d,
+            l.theta,
+            l.offset,
+            l.joint.as_str(),
+            l.mass
+        )
+    }
+}

@@ -1,0 +1,689 @@
+//! The `Robot` class.
+
+use super::arrays::{
+    common_rows, input, pose_arg, run_batched, vector_arg, write_matrix, write_pose,
+};
+use super::dh::PyDHLink;
+use super::to_py_err;
+use crate::algorithms::{
+    aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
+};
+use crate::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
+use numpy::{PyArrayDyn, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use std::sync::{Arc, Mutex};
+
+/// A robot manipulator model: immutable, cheap to share between threads.
+///
+/// Build one with `Robot.from_dh`, `Robot.from_urdf` or `robodyn.models`. Every method that
+/// takes q, qd, qdd or tau also takes a batch: arrays of shape (N, n) give results of shape
+/// (N, ...), computed without the GIL on all cores.
+#[pyclass(frozen, name = "Robot", module = "robodyn")]
+pub struct PyRobot {
+    pub(crate) inner: Arc<Robot>,
+    ws: Mutex<Workspace>,
+}
+
+impl PyRobot {
+    pub(crate) fn wrap(robot: Robot) -> Self {
+        let ws = Mutex::new(Workspace::new(&robot));
+        PyRobot {
+            inner: Arc::new(robot),
+            ws,
+        }
+    }
+
+    fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
+        link.map(|name| self.inner.link_index("link", name))
+            .transpose()
+            .map_err(to_py_err)
+    }
+
+    fn scalar_or_array<'py>(
+        py: Python<'py>,
+        out: Bound<'py, PyArrayDyn<f64>>,
+        batched: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if batched {
+            Ok(out.into_any())
+        } else {
+            let v: f64 =
+                unsafe { out.as_slice() }.map_err(|e| PyValueError::new_err(e.to_string()))?[0];
+            Ok(v.into_pyobject(py)?.into_any())
+        }
+    }
+}
+
+fn add_friction(robot: &Robot, qd: &[f64], sign: f64, out: &mut [f64]) {
+    let mut f = [0.0; 64];
+    if robot.n() <= 64 {
+        robot.friction_torques_into(qd, &mut f[..robot.n()]);
+        for i in 0..robot.n() {
+            out[i] += sign * f[i];
+        }
+    } else {
+        let mut v = vec![0.0; robot.n()];
+        robot.friction_torques_into(qd, &mut v);
+        for i in 0..robot.n() {
+            out[i] += sign * v[i];
+        }
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    /// A serial robot from a DH table: a list of `DHLink`. `convention` is "standard"
+    /// (Aᵢ = Rz(θ)Tz(d)Tx(a)Rx(α)) or "modified" (Craig: Rx(α)Tx(a)Rz(θ)Tz(d)); `gravity` in
+    /// the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
+    #[staticmethod]
+    #[pyo3(signature = (links, convention = "standard", gravity = None, base = None, tool = None, name = "robot"))]
+    fn from_dh(
+        links: Vec<PyRef<'_, PyDHLink>>,
+        convention: &str,
+        gravity: Option<&Bound<'_, PyAny>>,
+        base: Option<&Bound<'_, PyAny>>,
+        tool: Option<&Bound<'_, PyAny>>,
+        name: &str,
+    ) -> PyResult<Self> {
+        let conv = DhConvention::parse(convention).map_err(to_py_err)?;
+        let rows: Vec<crate::DHLink> = links.iter().map(|l| l.inner.clone()).collect();
+        let mut robot = Robot::from_dh(name, &rows, conv).map_err(to_py_err)?;
+        if let Some(g) = gravity.filter(|g| !g.is_none()) {
+            let g = vector_arg("gravity", g, 3)?;
+            robot = robot.with_gravity([g[0], g[1], g[2]]).map_err(to_py_err)?;
+        }
+        if let Some(b) = pose_arg("base", base)? {
+            robot = robot.with_base(b);
+        }
+        if let Some(t) = pose_arg("tool", tool)? {
+            robot = robot.with_tool(t, None).map_err(to_py_err)?;
+        }
+        Ok(PyRobot::wrap(robot))
+    }
+
+    /// A robot from a URDF file (fixed base). `tip` names the tool link (default: the single
+    /// leaf of a serial chain).
+    #[staticmethod]
+    #[pyo3(signature = (path, tip = None))]
+    fn from_urdf(path: std::path::PathBuf, tip: Option<&str>) -> PyResult<Self> {
+        let p = path.to_string_lossy().to_string();
+        Robot::from_urdf(&p, tip)
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+
+    /// A robot from URDF text; see `from_urdf`.
+    #[staticmethod]
+    #[pyo3(signature = (xml, tip = None))]
+    fn from_urdf_string(xml: &str, tip: Option<&str>) -> PyResult<Self> {
+        Robot::from_urdf_string(xml, tip)
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+
+    /// Number of joints (degrees of freedom).
+    #[getter]
+    fn n(&self) -> usize {
+        self.inner.n()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+
+    /// Joint names, in the order of q.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.inner.joint_names()
+    }
+
+    /// Link frame names, in the order of `link_poses`.
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.inner.link_names()
+    }
+
+    /// Gravity acceleration in the base frame, m/s².
+    #[getter]
+    fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        numpy::PyArray1::from_slice(py, self.inner.gravity().as_slice())
+    }
+
+    /// Sum of the link masses, kg.
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.inner.total_mass()
+    }
+
+    /// Joint position limits, shape (n, 2) ([lower, upper]; ±inf where none).
+    #[getter]
+    fn qlim<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let v: Vec<Vec<f64>> = self
+            .inner
+            .joints()
+            .iter()
+            .map(|j| vec![j.limits.lower, j.limits.upper])
+            .collect();
+        numpy::PyArray2::from_vec2(py, &v).expect("rows of two")
+    }
+
+    /// Joint effort (torque or force) limits, shape (n,) (inf where none).
+    #[getter]
+    fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        let v: Vec<f64> = self
+            .inner
+            .joints()
+            .iter()
+            .map(|j| j.limits.effort)
+            .collect();
+        numpy::PyArray1::from_vec(py, v)
+    }
+
+    /// Reflected motor inertia G²·Jm per joint (the seed's I_act), shape (n,).
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        let v: Vec<f64> = self.inner.joints().iter().map(|j| j.armature()).collect();
+        numpy::PyArray1::from_vec(py, v)
+    }
+
+    /// Whether every joint's parent is the joint before it.
+    #[getter]
+    fn is_serial(&self) -> bool {
+        self.inner.is_serial()
+    }
+
+    /// The same robot with another gravity vector.
+    fn with_gravity(&self, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let g = vector_arg("gravity", gravity, 3)?;
+        self.inner
+            .as_ref()
+            .clone()
+            .with_gravity([g[0], g[1], g[2]])
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+
+    /// The same robot with another tool frame (4×4, in the frame of `link`, by default the
+    /// current tool link).
+    #[pyo3(signature = (tool, link = None))]
+    fn with_tool(&self, tool: &Bound<'_, PyAny>, link: Option<&str>) -> PyResult<Self> {
+        let t = pose_arg("tool", Some(tool))?
+            .ok_or_else(|| PyValueError::new_err("tool: expected a 4×4 transform, got None"))?;
+        self.inner
+            .as_ref()
+            .clone()
+            .with_tool(t, link)
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+
+    /// The same robot with its base moved by the 4×4 transform `base`.
+    fn with_base(&self, base: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let b = pose_arg("base", Some(base))?
+            .ok_or_else(|| PyValueError::new_err("base: expected a 4×4 transform, got None"))?;
+        Ok(PyRobot::wrap(self.inner.as_ref().clone().with_base(b)))
+    }
+
+    /// The same robot with joint friction removed.
+    fn without_friction(&self) -> Self {
+        PyRobot::wrap(self.inner.as_ref().clone().without_friction())
+    }
+
+    /// The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
+    #[pyo3(signature = (q, link = None))]
+    fn forward_kinematics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let l = self.link_arg(link)?;
+        r.target_link(l).map_err(to_py_err)?;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[4, 4], |ws, k, out| {
+            let p = forward_kinematics::frame_pose(r, ws, qv.row(k), l)?;
+            write_pose(&p, out);
+            Ok(())
+        })
+    }
+
+    /// T⁰ₗ of every link frame, shape (links, 4, 4), in the order of `link_names`.
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        let nl = r.links().len();
+        run_batched(py, r, &self.ws, qi.rows, &[nl, 4, 4], |ws, k, out| {
+            let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
+            for (i, p) in poses.iter().enumerate() {
+                write_pose(p, &mut out[16 * i..16 * (i + 1)]);
+            }
+            Ok(())
+        })
+    }
+
+    /// The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
+    /// `frame="base"` or `"tool"` (the axes of the tool or link frame).
+    #[pyo3(signature = (q, frame = "base", link = None))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
+        let l = self.link_arg(link)?;
+        r.target_link(l).map_err(to_py_err)?;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[6, r.n()], |ws, k, out| {
+            let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
+            write_matrix(j, out);
+            Ok(())
+        })
+    }
+
+    /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame.
+    fn com_jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let qi = input("q", q, n)?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[n, 6, n], |ws, k, out| {
+            for (i, j) in jacobian::com_jacobians(r, ws, qv.row(k))?
+                .iter()
+                .enumerate()
+            {
+                write_matrix(j, &mut out[6 * n * i..6 * n * (i + 1)]);
+            }
+            Ok(())
+        })
+    }
+
+    /// τ = H(q)q̈ + C(q,q̇)q̇ + G(q) by recursive Newton–Euler. `f_tip` = [f; m] is a wrench the
+    /// tool exerts on its environment (base frame, moment about the tool point), adding JᵀF.
+    /// `friction=True` adds the torque that overcomes joint friction.
+    #[pyo3(signature = (q, qd, qdd, f_tip = None, friction = false))]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        f_tip: Option<&Bound<'py, PyAny>>,
+        friction: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let (qi, qdi, qddi) = (
+            input("q", q, n)?,
+            input("qd", qd, n)?,
+            input("qdd", qdd, n)?,
+        );
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("qdd", &qddi)])?;
+        let fi = match f_tip.filter(|f| !f.is_none()) {
+            Some(f) => {
+                let fi = input("f_tip", f, 6)?;
+                if fi.rows.is_some() && fi.rows != rows {
+                    return Err(PyValueError::new_err(format!(
+                        "f_tip: expected shape (6,) or ({}, 6), got a batch of {}",
+                        rows.unwrap_or(1),
+                        fi.rows.unwrap()
+                    )));
+                }
+                Some(fi)
+            }
+            None => None,
+        };
+        let f_batched = fi.as_ref().map(|f| f.rows.is_some()).unwrap_or(false);
+        let fv = fi.as_ref().map(|f| f.rows_view());
+        let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
+        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+            let w = match fv {
+                Some(f) => {
+                    let row = f.row(if f_batched { k } else { 0 });
+                    crate::error::check_finite("f_tip", row)?;
+                    Some([row[0], row[1], row[2], row[3], row[4], row[5]])
+                }
+                None => None,
+            };
+            let tau = rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), w.as_ref())?;
+            out.copy_from_slice(tau.as_slice());
+            if friction {
+                add_friction(r, qdv.row(k), -1.0, out);
+            }
+            Ok(())
+        })
+    }
+
+    /// The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let qi = input("q", q, n)?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[n, n], |ws, k, out| {
+            write_matrix(crba::crba(r, ws, qv.row(k))?, out);
+            Ok(())
+        })
+    }
+
+    /// The Coriolis/centrifugal matrix C(q, q̇) of Christoffel symbols (Ḣ − 2C is skew-symmetric).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
+        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        run_batched(py, r, &self.ws, rows, &[n, n], |ws, k, out| {
+            write_matrix(
+                &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
+                out,
+            );
+            Ok(())
+        })
+    }
+
+    /// G(q): the joint torques that hold the robot still against gravity.
+    fn gravity_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
+            out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
+            Ok(())
+        })
+    }
+
+    /// C(q, q̇)q̇ + G(q), by Newton–Euler with q̈ = 0.
+    fn bias_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
+        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+            out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
+            Ok(())
+        })
+    }
+
+    /// q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
+    /// `"cholesky"` (CRBA + RNEA + Cholesky). `friction=True` applies joint friction.
+    /// Raises ValueError when H(q) is singular.
+    #[pyo3(signature = (q, qd, tau, method = "aba", friction = false))]
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        method: &str,
+        friction: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let m = ForwardDynamicsMethod::parse(method).map_err(to_py_err)?;
+        let (qi, qdi, ti) = (
+            input("q", q, n)?,
+            input("qd", qd, n)?,
+            input("tau", tau, n)?,
+        );
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("tau", &ti)])?;
+        let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
+        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+            let tau_k = tv.row(k);
+            if friction {
+                out.copy_from_slice(tau_k);
+                add_friction(r, qdv.row(k), 1.0, out);
+                let t: Vec<f64> = out.to_vec();
+                out.copy_from_slice(
+                    forward_dynamics::forward_dynamics(r, ws, qv.row(k), qdv.row(k), &t, m)?
+                        .as_slice(),
+                );
+            } else {
+                let qdd = match m {
+                    ForwardDynamicsMethod::Aba => aba::aba(r, ws, qv.row(k), qdv.row(k), tau_k)?,
+                    ForwardDynamicsMethod::Cholesky => forward_dynamics::forward_dynamics_cholesky(
+                        r,
+                        ws,
+                        qv.row(k),
+                        qdv.row(k),
+                        tau_k,
+                    )?,
+                };
+                out.copy_from_slice(qdd.as_slice());
+            }
+            Ok(())
+        })
+    }
+
+    /// The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint.
+    fn friction_torques<'py>(
+        &self,
+        py: Python<'py>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let qi = input("qd", qd, r.n())?;
+        let qv = qi.rows_view();
+        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
+            crate::error::check_finite("qd", qv.row(k))?;
+            out.fill(0.0);
+            add_friction(r, qv.row(k), 1.0, out);
+            Ok(())
+        })
+    }
+
+    /// τ = JᵀF: the joint torques with which the tool (or the named link) exerts the wrench
+    /// F = [f; m] (base frame, moment about the frame origin) on its environment.
+    #[pyo3(signature = (q, wrench, link = None))]
+    fn static_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        wrench: &Bound<'py, PyAny>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r = &*self.inner;
+        let l = self.link_arg(link)?;
+        r.target_link(l).map_err(to_py_err)?;
+        let qi = input("q", q, r.n())?;
+        let wi = input("wrench", wrench, 6)?;
+        let w_batched = wi.rows.is_some();
+        if w_batched && wi.rows != qi.rows {
+            return Err(PyValueError::new_err(
+                "wrench: expected shape (6,) or (N, 6) with N the batch of q",
+            ));
+        }
+        let (qv, wv) = (qi.rows_view(), wi.rows_view());
+        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
+            let w = wv.row(if w_batched { k } else { 0 });
+            crate::error::check_finite("wrench", w)?;
+            let t = statics::static_torques(
+                r,
+                ws,
+                qv.row(k),
+                &[w[0], w[1], w[2], w[3], w[4], w[5]],
+                l,
+            )?;
+            out.copy_from_slice(t.as_slice());
+            Ok(())
+        })
+    }
+
+    /// Kinetic energy K = ½ q̇ᵀ H(q) q̇ (rotor energy included), J.
+    fn kinetic_energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let r = &*self.inner;
+        let (qi, qdi) = (input("q", q, r.n())?, input("qd", qd, r.n())?);
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
+        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        let out = run_batched(py, r, &self.ws, rows, &[], |ws, k, out| {
+            out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, rows.is_some())
+    }
+
+    /// Potential energy P = −Σ mᵢ gᵀ p_cᵢ (zero at the base origin), J.
+    fn potential_energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let r = &*self.inner;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        let out = run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
+            out[0] = energy::potential_energy(r, ws, qv.row(k))?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, qi.rows.is_some())
+    }
+
+    /// The largest payload mass (kg) at the tool point that joint torque limits can hold
+    /// still at q (default limits: the model's effort limits).
+    #[pyo3(signature = (q, torque_limits = None))]
+    fn max_payload<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        torque_limits: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let r = &*self.inner;
+        let limits = match torque_limits.filter(|t| !t.is_none()) {
+            Some(t) => vector_arg("torque_limits", t, r.n())?,
+            None => r.joints().iter().map(|j| j.limits.effort).collect(),
+        };
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        let out = run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
+            out[0] = statics::max_payload(r, ws, qv.row(k), &limits)?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, qi.rows.is_some())
+    }
+
+    /// (H, h, G) by a textbook Lagrangian formulation ("trace" or "jacobian"); use
+    /// `robodyn.lagrangian.equations_of_motion`.
+    fn _lagrangian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        method: &str,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let m = crate::lagrangian::Method::parse(method).map_err(to_py_err)?;
+        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
+        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        // One flat row [H (row-major), h, G] per state; the Python side splits it.
+        let all = run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
+            let (h, hv, g) = crate::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
+            write_matrix(&h, &mut out[..n * n]);
+            out[n * n..n * n + n].copy_from_slice(hv.as_slice());
+            out[n * n + n..].copy_from_slice(g.as_slice());
+            Ok(())
+        })?;
+        PyTuple::new(py, [all.into_any()])
+    }
+
+    fn __repr__(&self) -> String {
+        self.inner.to_string()
+    }
+
+    fn __getnewargs__(&self) -> PyResult<()> {
+        Err(PyValueError::new_err(
+            "Robot: pickling is not supported; rebuild the robot from its DH table or URDF",
+        ))
+    }
+}
+
+pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    #[pyfunction]
+    #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0, motor_inertia = (0.0, 0.0)))]
+    fn _two_link(
+        m1: f64,
+        m2: f64,
+        l1: f64,
+        l2: f64,
+        motor_inertia: (f64, f64),
+    ) -> PyResult<PyRobot> {
+        models::two_link(m1, m2, l1, l2, [motor_inertia.0, motor_inertia.1])
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+    #[pyfunction]
+    fn _puma560() -> PyRobot {
+        PyRobot::wrap(models::puma560())
+    }
+    #[pyfunction]
+    fn _stanford() -> PyRobot {
+        PyRobot::wrap(models::stanford())
+    }
+    #[pyfunction]
+    fn _panda() -> PyRobot {
+        PyRobot::wrap(models::panda())
+    }
+    #[pyfunction]
+    #[pyo3(signature = (cart_mass = 1.0, mass = 1.0, length = 1.0))]
+    fn _cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> PyResult<PyRobot> {
+        models::cart_pendulum(cart_mass, mass, length)
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+    #[pyfunction]
+    #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0))]
+    fn _double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> PyResult<PyRobot> {
+        models::double_pendulum(m1, m2, l1, l2)
+            .map(PyRobot::wrap)
+            .map_err(to_py_err)
+    }
+    m.add_function(wrap_pyfunction!(_two_link, m)?)?;
+    m.add_function(wrap_pyfunction!(_puma560, m)?)?;
+    m.add_function(wrap_pyfunction!(_stanford, m)?)?;
+    m.add_function(wrap_pyfunction!(_panda, m)?)?;
+    m.add_function(wrap_pyfunction!(_cart_pendulum, m)?)?;
+    m.add_function(wrap_pyfunction!(_double_pendulum, m)?)?;
+    Ok(())
+}
