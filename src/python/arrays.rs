@@ -83,13 +83,14 @@ pub(crate) fn input<'py>(
         }
     };
     // Borrow contiguous data without copying; copy anything else.
+    let c_order = array.is_c_contiguous();
     let data: Cow<'py, [f64]> = match array.as_slice() {
-        Ok(s) => {
+        Ok(s) if c_order => {
             // SAFETY: the slice lives as long as `array`, which `Input` keeps alive.
             let s: &'py [f64] = unsafe { std::mem::transmute::<&[f64], &'py [f64]>(s) };
             Cow::Borrowed(s)
         }
-        Err(_) => Cow::Owned(array.as_array().iter().copied().collect()),
+        _ => Cow::Owned(array.as_array().iter().copied().collect()),
     };
     Ok(Input {
         _array: array,

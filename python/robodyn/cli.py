@@ -1,0 +1,137 @@
+"""The ``robodyn`` command line: ``robodyn info MODEL`` and ``robodyn demo``."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+from . import lagrangian, models
+from ._robodyn import Robot
+
+
+def _load(model: str, tip: str | None = None) -> Robot:
+    if model in models.NAMES:
+        return models.by_name(model)
+    if os.path.exists(model):
+        return Robot.from_urdf(model, tip=tip)
+    raise ValueError(f"model: expected a built-in name ({', '.join(sorted(models.NAMES))}) or a URDF file, got {model!r}")
+
+
+def _matrix(m, indent: str = "    ") -> str:
+    m = np.atleast_2d(m)
+    return "\n".join(indent + " ".join(f"{x:10.4f}" for x in row) for row in m)
+
+
+def cmd_info(args) -> int:
+    robot = _load(args.model, args.tip)
+    print(robot)
+    names = robot.link_names
+    print(f"  links ({len(names)}): {', '.join(names)}")
+    print(f"  total mass: {robot.total_mass:.4f} kg")
+    return 0
+
+
+def _section(title: str) -> None:
+    print()
+    print(title)
+    print("-" * len(title))
+
+
+def demo_kinematics() -> None:
+    arm = models.two_link()
+    _section("Two-link arm (l1 = l2 = 1 m): tool pose and Jacobian")
+    for q in [(0.0, 0.0), (math.pi / 4, math.pi / 4), (math.pi / 2, -math.pi / 2)]:
+        T = arm.forward_kinematics(q)
+        J = arm.jacobian(q)
+        print(f"  q = ({q[0]:.4f}, {q[1]:.4f}) rad: tool at x = {T[0, 3]:.4f} m, y = {T[1, 3]:.4f} m")
+        print("  J (rows vx vy vz wx wy wz):")
+        print(_matrix(J))
+    puma = models.puma560()
+    _section("Puma 560 (Corke): tool pose and Jacobian")
+    for label, q in [("qz", models.PUMA560_QZ), ("qr", models.PUMA560_QR), ("qn", models.PUMA560_QN)]:
+        T = puma.forward_kinematics(q)
+        print(f"  {label} = {np.round(q, 4)}: tool at {np.round(T[:3, 3], 4)} m")
+        print("  T =")
+        print(_matrix(T))
+    J = puma.jacobian(models.PUMA560_QN)
+    print(f"  J(qn) =")
+    print(_matrix(J))
+    print(f"  manipulability sqrt(det(J Jᵀ)) at qn: {math.sqrt(max(np.linalg.det(J @ J.T), 0.0)):.4f}")
+
+
+def demo_dynamics() -> None:
+    arm = models.two_link(m1=1.0, m2=1.0, l1=1.0, l2=1.0, motor_inertia=(0.01, 0.01))
+    q, qd, qdd = np.array([0.3, 0.6]), np.array([1.0, -0.5]), np.array([0.2, 0.4])
+    _section("Two-link arm: equation of motion H(q)q̈ + C(q,q̇)q̇ + G(q) = τ")
+    print(f"  q = {q}, q̇ = {qd}, q̈ = {qdd}, I_act = 0.01 kg·m²")
+    H = arm.mass_matrix(q)
+    C = arm.coriolis_matrix(q, qd)
+    G = arm.gravity_torques(q)
+    tau = arm.inverse_dynamics(q, qd, qdd)
+    print("  H(q) =")
+    print(_matrix(H))
+    print(f"  C(q,q̇)q̇ = {np.round(C @ qd, 6)}")
+    print(f"  G(q)     = {np.round(G, 6)}")
+    print(f"  τ {'(Newton–Euler)':<32} = {np.round(tau, 9)}")
+    for method, label in [("trace", "Lagrange, Uicker–Paul trace"), ("jacobian", "Lagrange, Asada–Slotine")]:
+        Hl, h, Gl = lagrangian.equations_of_motion(arm, q, qd, method=method)
+        t = Hl @ qdd + h + Gl
+        tag = f"({label})"
+        print(f"  τ {tag:<32} = {np.round(t, 9)}   max |Δ| = {np.abs(t - tau).max():.1e}")
+    qdd_back = arm.forward_dynamics(q, qd, tau)
+    print(f"  forward dynamics (ABA) of τ gives q̈ = {np.round(qdd_back, 12)}")
+
+
+def demo_control() -> None:
+    from . import control, trajectory
+
+    if not hasattr(control, "ComputedTorque"):
+        return
+    puma = models.puma560().without_friction()
+    q0 = np.array(models.PUMA560_QZ)
+    q1 = np.array(models.PUMA560_QN)
+    traj = trajectory.quintic(q0, q1, duration=2.0)
+    ctm = control.ComputedTorque(puma, traj, kp=100.0, kd=20.0)
+    _section("Puma 560: computed-torque control along a quintic from qz to qn in 2 s")
+    res = puma.simulate(q0, np.zeros(6), 2.0, dt=1e-3, torque=ctm, method="rk4")
+    qd_ref, _, _ = traj.sample(res.t)
+    err = np.abs(res.q - qd_ref).max()
+    print(f"  {len(res.t)} steps of RK4, dt = 1 ms; max tracking error {err:.2e} rad; final q = {np.round(res.q[-1], 4)}")
+    from .sizing import motor_sizing
+
+    table = motor_sizing(puma, res.t, res.q, res.qd, res.qdd)
+    print(table.to_text())
+
+
+def cmd_demo(args) -> int:
+    np.set_printoptions(suppress=True)
+    print("robodyn demo: kinematics and dynamics of built-in robots")
+    demo_kinematics()
+    demo_dynamics()
+    demo_control()
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="robodyn", description="Kinematics and dynamics of robot manipulators.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("info", help="print a robot's joints, DH table and masses")
+    p.add_argument("model", help="a built-in name (" + ", ".join(sorted(models.NAMES)) + ") or a URDF file")
+    p.add_argument("--tip", default=None, help="URDF link that carries the tool")
+    p.set_defaults(func=cmd_info)
+    p = sub.add_parser("demo", help="kinematics and dynamics of built-in robots, printed")
+    p.set_defaults(func=cmd_demo)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as e:
+        print(f"robodyn: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
