@@ -35,13 +35,16 @@
 //! ```
 
 pub mod algorithms;
+pub mod control;
 mod dh;
 mod display;
 mod error;
 pub mod lagrangian;
 mod model;
 pub mod models;
+pub mod simulate;
 pub mod spatial;
+pub mod trajectory;
 mod urdf;
 mod workspace;
 

@@ -1,0 +1,150 @@
+//! Model-based controllers. A controller holds its own robot model, which may differ from
+//! the simulated plant (to study model error).
+
+use crate::algorithms::rnea::{gravity_torques, rnea};
+use crate::error::{check_finite, check_vector, Error, Result};
+use crate::model::Robot;
+use crate::trajectory::Trajectory;
+use crate::workspace::Workspace;
+use std::sync::Arc;
+
+/// A joint-torque law τ(t, q, q̇).
+pub trait Controller: Send + Sync {
+    /// Number of joints it drives.
+    fn n(&self) -> usize;
+    /// Writes τ(t, q, q̇) into `tau`, using `ws` (a workspace of the controller's model).
+    fn torque(
+        &self,
+        ws: &mut Workspace,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<()>;
+    /// The controller's model (for its workspace).
+    fn model(&self) -> &Robot;
+}
+
+fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
+    check_finite(argument, k)?;
+    match k.len() {
+        1 => Ok(vec![k[0]; n]),
+        m if m == n => Ok(k.to_vec()),
+        m => Err(Error::shape(
+            argument,
+            format!("1 or {n} gains"),
+            format!("{m} values"),
+        )),
+    }
+}
+
+/// The computed-torque method (the seed's CTM; Siciliano et al. 2009, §8.5.2):
+/// τ = H(q)(q̈_d + K_d ė + K_p e) + C(q, q̇)q̇ + G(q), e = q_d − q, evaluated as one RNEA pass
+/// with the commanded acceleration q̈_d + K_d ė + K_p e.
+#[derive(Debug, Clone)]
+pub struct ComputedTorque {
+    pub model: Arc<Robot>,
+    pub trajectory: Trajectory,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+}
+
+impl ComputedTorque {
+    /// `kp`, `kd`: one gain for all joints or one per joint.
+    pub fn new(model: Arc<Robot>, trajectory: Trajectory, kp: &[f64], kd: &[f64]) -> Result<Self> {
+        let n = model.n();
+        if trajectory.n() != n {
+            return Err(Error::shape(
+                "trajectory",
+                format!("a trajectory of {n} joints"),
+                format!("{} joints", trajectory.n()),
+            ));
+        }
+        Ok(ComputedTorque {
+            kp: gains("kp", kp, n)?,
+            kd: gains("kd", kd, n)?,
+            model,
+            trajectory,
+        })
+    }
+}
+
+impl Controller for ComputedTorque {
+    fn n(&self) -> usize {
+        self.model.n()
+    }
+    fn model(&self) -> &Robot {
+        &self.model
+    }
+    fn torque(
+        &self,
+        ws: &mut Workspace,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        let mut buf = std::mem::take(&mut ws.tmp_n);
+        {
+            let [qr, qdr, a] = &mut buf;
+            self.trajectory
+                .sample_into(t, qr.as_mut_slice(), qdr.as_mut_slice(), a.as_mut_slice());
+            for j in 0..n {
+                a[j] += self.kd[j] * (qdr[j] - qd[j]) + self.kp[j] * (qr[j] - q[j]);
+            }
+        }
+        let r = rnea(&self.model, ws, q, qd, buf[2].as_slice(), None)
+            .map(|t| tau.copy_from_slice(t.as_slice()));
+        ws.tmp_n = buf;
+        r
+    }
+}
+
+/// PD control with gravity compensation: τ = K_p(q_ref − q) − K_d q̇ + G(q).
+#[derive(Debug, Clone)]
+pub struct PdGravity {
+    pub model: Arc<Robot>,
+    pub q_ref: Vec<f64>,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+}
+
+impl PdGravity {
+    pub fn new(model: Arc<Robot>, q_ref: &[f64], kp: &[f64], kd: &[f64]) -> Result<Self> {
+        let n = model.n();
+        check_vector("q_ref", q_ref, n)?;
+        Ok(PdGravity {
+            kp: gains("kp", kp, n)?,
+            kd: gains("kd", kd, n)?,
+            q_ref: q_ref.to_vec(),
+            model,
+        })
+    }
+}
+
+impl Controller for PdGravity {
+    fn n(&self) -> usize {
+        self.model.n()
+    }
+    fn model(&self) -> &Robot {
+        &self.model
+    }
+    fn torque(
+        &self,
+        ws: &mut Workspace,
+        _t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<()> {
+        check_vector("qd", qd, self.n())?;
+        let g = gravity_torques(&self.model, ws, q)?;
+        for j in 0..self.n() {
+            tau[j] = self.kp[j] * (self.q_ref[j] - q[j]) - self.kd[j] * qd[j] + g[j];
+        }
+        Ok(())
+    }
+}
