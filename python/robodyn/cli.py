@@ -89,9 +89,7 @@ def demo_dynamics() -> None:
 def demo_control() -> None:
     from . import control, trajectory
 
-    if not hasattr(control, "ComputedTorque"):
-        return
-    puma = models.puma560().without_friction()
+    puma = models.puma560()
     q0 = np.array(models.PUMA560_QZ)
     q1 = np.array(models.PUMA560_QN)
     traj = trajectory.quintic(q0, q1, duration=2.0)
@@ -103,8 +101,13 @@ def demo_control() -> None:
     print(f"  {len(res.t)} steps of RK4, dt = 1 ms; max tracking error {err:.2e} rad; final q = {np.round(res.q[-1], 4)}")
     from .sizing import motor_sizing
 
-    table = motor_sizing(puma, res.t, res.q, res.qd, res.qdd)
+    # Example motor limits (N·m at the joint) to size against.
+    limits = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
+    table = motor_sizing(puma, res.t, res.q, res.qd, res.qdd, torque_limits=limits, friction=True)
+    print("  Motor sizing (torques with joint friction, against example limits):")
     print(table.to_text())
+    payload = puma.max_payload(models.PUMA560_QN, torque_limits=limits)
+    print(f"  Largest payload the limits hold still at qn: {payload:.2f} kg")
 
 
 def cmd_demo(args) -> int:

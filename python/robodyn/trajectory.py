@@ -1,1 +1,35 @@
+"""Joint-space trajectories.
 
+Each function returns a :class:`Trajectory` whose ``sample(t)`` gives ``(q, qd, qdd)`` for
+a time (arrays of shape (n,)) or an array of times (shape (len(t), n)). Trajectories hold
+their end points outside [0, duration].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _robodyn
+from ._robodyn import Trajectory
+
+__all__ = ["Trajectory", "quintic", "trapezoidal", "via_points"]
+
+
+def quintic(q0, q1, duration: float) -> Trajectory:
+    """q(t) = q0 + (q1 − q0)·s(t/T), s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: rest to rest, zero
+    velocity and acceleration at both ends."""
+    return _robodyn._quintic(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), float(duration))
+
+
+def trapezoidal(q0, q1, duration: float, blend: float | None = None) -> Trajectory:
+    """A trapezoidal velocity profile: constant acceleration for ``blend`` seconds, constant
+    velocity, constant deceleration for ``blend`` seconds (default duration/3)."""
+    if blend is None:
+        blend = duration / 3.0
+    return _robodyn._trapezoidal(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), float(duration), float(blend))
+
+
+def via_points(points, times) -> Trajectory:
+    """Quintic segments through ``points`` (m, n) at ``times`` (m,), at rest at both ends,
+    with interior velocities from the neighbouring slopes (zero where the slope changes sign)."""
+    return _robodyn._via_points(np.asarray(points, dtype=float).tolist(), np.asarray(times, dtype=float).tolist())

@@ -628,6 +628,33 @@ impl PyRobot {
         PyTuple::new(py, [all.into_any()])
     }
 
+    /// Integrates the forward dynamics from (q0, qd0) for `t_final` seconds and returns the
+    /// motion sampled every `dt`. `torque`: None (zero), an array (n,) held constant or
+    /// (m, n) held over each interval, a callable τ(t, q, qd), or a built-in controller
+    /// (`control.ComputedTorque`, `control.PDGravity`, whose loop runs without the GIL).
+    /// `method`: "euler" (semi-implicit), "rk4" or "dopri5" (adaptive, `rtol`, `atol`).
+    /// `friction=True` applies joint friction; `progress` is called with the fraction done.
+    #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        &self,
+        py: Python<'_>,
+        q0: &Bound<'_, PyAny>,
+        qd0: &Bound<'_, PyAny>,
+        t_final: f64,
+        dt: f64,
+        torque: Option<&Bound<'_, PyAny>>,
+        method: &str,
+        rtol: f64,
+        atol: f64,
+        friction: bool,
+        progress: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<super::simulation::PySimulationResult> {
+        super::simulation::simulate_py(
+            py, self, q0, qd0, t_final, dt, torque, method, rtol, atol, friction, progress,
+        )
+    }
+
     fn __repr__(&self) -> String {
         self.inner.to_string()
     }

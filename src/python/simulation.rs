@@ -1,7 +1,413 @@
-//! Simulation and control bindings.
+//! Trajectories, controllers and simulation.
 
+use super::arrays::{input, vector_arg};
+use super::robot::PyRobot;
+use super::to_py_err;
+use crate::control::{ComputedTorque, Controller, PdGravity};
+use crate::simulate::{simulate, Integrator, Simulation, SimulationOptions, TorqueSource};
+use crate::trajectory::Trajectory;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
-pub(crate) fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+/// A joint-space trajectory; `sample(t)` gives (q, qd, qdd) for a time or an array of times.
+#[pyclass(frozen, name = "Trajectory", module = "robodyn.trajectory")]
+pub struct PyTrajectory {
+    pub(crate) inner: Trajectory,
+}
+
+#[pymethods]
+impl PyTrajectory {
+    /// Number of joints.
+    #[getter]
+    fn n(&self) -> usize {
+        self.inner.n()
+    }
+
+    /// The time at which the trajectory ends (it holds its end point after).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    /// (q, qd, qdd) at `t`: arrays (n,) for a scalar t, (len(t), n) for an array.
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.inner.n();
+        if let Ok(x) = t.extract::<f64>() {
+            if !x.is_finite() {
+                return Err(PyValueError::new_err(format!(
+                    "t: expected a finite time, got {x}"
+                )));
+            }
+            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            self.inner.sample_into(x, &mut q, &mut qd, &mut qdd);
+            return PyTuple::new(
+                py,
+                [
+                    PyArray1::from_vec(py, q),
+                    PyArray1::from_vec(py, qd),
+                    PyArray1::from_vec(py, qdd),
+                ],
+            );
+        }
+        let times: Vec<f64> = row_vector("t", t)?;
+        crate::error::check_finite("t", &times).map_err(to_py_err)?;
+        let m = times.len();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; m * n], vec![0.0; m * n], vec![0.0; m * n]);
+        for (k, &tk) in times.iter().enumerate() {
+            let r = k * n..(k + 1) * n;
+            let (a, b, c) = (&mut q[r.clone()], &mut qd[r.clone()], &mut qdd[r]);
+            self.inner.sample_into(tk, a, b, c);
+        }
+        let shape = [m, n];
+        let to = |v: Vec<f64>| PyArray1::from_vec(py, v).reshape(shape);
+        PyTuple::new(py, [to(q)?, to(qd)?, to(qdd)?])
+    }
+
+    fn __repr__(&self) -> String {
+        let kind = match &self.inner {
+            Trajectory::Quintic { .. } => "quintic",
+            Trajectory::Trapezoidal { .. } => "trapezoidal",
+            Trajectory::ViaPoints { .. } => "via points",
+        };
+        format!(
+            "Trajectory({kind}, n={}, duration={})",
+            self.inner.n(),
+            self.inner.duration()
+        )
+    }
+}
+
+fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = obj
+        .extract()
+        .or_else(|_| obj.call_method0("tolist").and_then(|l| l.extract()))
+        .map_err(|_| PyValueError::new_err(format!("{name}: expected a 1-D sequence of floats")))?;
+    crate::error::check_finite(name, &v).map_err(to_py_err)?;
+    Ok(v)
+}
+
+#[pyfunction]
+fn _quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, duration: f64) -> PyResult<PyTrajectory> {
+    let (a, b) = (row_vector("q0", q0)?, row_vector("q1", q1)?);
+    Trajectory::quintic(&a, &b, duration)
+        .map(|inner| PyTrajectory { inner })
+        .map_err(to_py_err)
+}
+
+#[pyfunction]
+fn _trapezoidal(
+    q0: &Bound<'_, PyAny>,
+    q1: &Bound<'_, PyAny>,
+    duration: f64,
+    blend: f64,
+) -> PyResult<PyTrajectory> {
+    let (a, b) = (row_vector("q0", q0)?, row_vector("q1", q1)?);
+    Trajectory::trapezoidal(&a, &b, duration, blend)
+        .map(|inner| PyTrajectory { inner })
+        .map_err(to_py_err)
+}
+
+#[pyfunction]
+fn _via_points(points: Vec<Vec<f64>>, times: Vec<f64>) -> PyResult<PyTrajectory> {
+    Trajectory::via_points(&points, &times)
+        .map(|inner| PyTrajectory { inner })
+        .map_err(to_py_err)
+}
+
+fn gains_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok(vec![x]);
+    }
+    row_vector(name, obj)
+}
+
+/// Computed-torque control: τ = H(q)(q̈_d + K_d ė + K_p e) + C(q,q̇)q̇ + G(q), e = q_d − q,
+/// with `robot` as the controller's model (which may differ from the simulated plant).
+#[pyclass(frozen, name = "ComputedTorque", module = "robodyn.control")]
+pub struct PyComputedTorque {
+    pub(crate) inner: ComputedTorque,
+}
+
+#[pymethods]
+impl PyComputedTorque {
+    #[new]
+    fn new(
+        robot: PyRef<'_, PyRobot>,
+        trajectory: PyRef<'_, PyTrajectory>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let inner = ComputedTorque::new(
+            robot.inner.clone(),
+            trajectory.inner.clone(),
+            &gains_arg("kp", kp)?,
+            &gains_arg("kd", kd)?,
+        )
+        .map_err(to_py_err)?;
+        Ok(PyComputedTorque { inner })
+    }
+
+    /// τ(t, q, q̇).
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        controller_torque(py, &self.inner, t, q, qd)
+    }
+}
+
+/// PD control with gravity compensation: τ = K_p(q_ref − q) − K_d q̇ + G(q).
+#[pyclass(frozen, name = "PDGravity", module = "robodyn.control")]
+pub struct PyPdGravity {
+    pub(crate) inner: PdGravity,
+}
+
+#[pymethods]
+impl PyPdGravity {
+    #[new]
+    fn new(
+        robot: PyRef<'_, PyRobot>,
+        q_ref: &Bound<'_, PyAny>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let n = robot.inner.n();
+        let q = vector_arg("q_ref", q_ref, n)?;
+        let inner = PdGravity::new(
+            robot.inner.clone(),
+            &q,
+            &gains_arg("kp", kp)?,
+            &gains_arg("kd", kd)?,
+        )
+        .map_err(to_py_err)?;
+        Ok(PyPdGravity { inner })
+    }
+
+    /// τ(t, q, q̇).
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        controller_torque(py, &self.inner, t, q, qd)
+    }
+}
+
+fn controller_torque<'py>(
+    py: Python<'py>,
+    c: &dyn Controller,
+    t: f64,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let n = c.n();
+    let (q, qd) = (vector_arg("q", q, n)?, vector_arg("qd", qd, n)?);
+    let mut ws = crate::Workspace::new(c.model());
+    let mut tau = vec![0.0; n];
+    c.torque(&mut ws, t, &q, &qd, &mut tau).map_err(to_py_err)?;
+    Ok(PyArray1::from_vec(py, tau))
+}
+
+/// The sampled motion of `Robot.simulate`: arrays t (m,), q, qd, qdd, tau (m, n).
+#[pyclass(frozen, name = "SimulationResult", module = "robodyn")]
+pub struct PySimulationResult {
+    sim: Simulation,
+}
+
+fn rows_to_array<'py>(py: Python<'py>, rows: &[Vec<f64>], n: usize) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    PyArray1::from_vec(py, flat)
+        .reshape([rows.len(), n])
+        .expect("rows of n")
+}
+
+#[pymethods]
+impl PySimulationResult {
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.t)
+    }
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_to_array(py, &self.sim.q, self.width())
+    }
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_to_array(py, &self.sim.qd, self.width())
+    }
+    #[getter]
+    fn qdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_to_array(py, &self.sim.qdd, self.width())
+    }
+    #[getter]
+    fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_to_array(py, &self.sim.tau, self.width())
+    }
+    /// Integrator steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.sim.steps
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "SimulationResult({} samples, t = 0 … {}, {} steps)",
+            self.sim.t.len(),
+            self.sim.t.last().copied().unwrap_or(0.0),
+            self.sim.steps
+        )
+    }
+}
+
+impl PySimulationResult {
+    fn width(&self) -> usize {
+        self.sim.q.first().map(|r| r.len()).unwrap_or(0)
+    }
+}
+
+/// A torque source without Python objects, to move into a GIL-free section.
+struct SendSource<'a>(TorqueSource<'a>);
+// SAFETY: only built from the Zero, Constant, Schedule and Controller variants (plain data
+// and `Send + Sync` controllers); the Python-calling Function variant never goes here.
+unsafe impl Send for SendSource<'_> {}
+
+/// `Robot.simulate`, called from the Robot class.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_py(
+    py: Python<'_>,
+    robot: &PyRobot,
+    q0: &Bound<'_, PyAny>,
+    qd0: &Bound<'_, PyAny>,
+    t_final: f64,
+    dt: f64,
+    torque: Option<&Bound<'_, PyAny>>,
+    method: &str,
+    rtol: f64,
+    atol: f64,
+    friction: bool,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PySimulationResult> {
+    let r = &*robot.inner;
+    let n = r.n();
+    let q0 = vector_arg("q0", q0, n)?;
+    let qd0 = vector_arg("qd0", qd0, n)?;
+    let options = SimulationOptions {
+        dt,
+        integrator: Integrator::parse(method, rtol, atol).map_err(to_py_err)?,
+        friction,
+    };
+    // progress: None/False (off), True (a progress bar) or a callable taking the fraction done.
+    let bar;
+    let progress = match progress.filter(|p| !p.is_none()) {
+        Some(p) => match p.extract::<bool>() {
+            Ok(false) => None,
+            Ok(true) => {
+                bar = py
+                    .import("robodyn._progress")?
+                    .getattr("ProgressBar")?
+                    .call0()?;
+                Some(&bar)
+            }
+            Err(_) if p.is_callable() => Some(p),
+            Err(_) => {
+                return Err(PyValueError::new_err(
+                    "progress: expected a bool or a callable taking the fraction done",
+                ))
+            }
+        },
+        None => None,
+    };
+    let report = |fraction: f64| {
+        if let Some(p) = progress {
+            Python::attach(|_| {
+                let _ = p.call1((fraction,));
+            });
+        }
+    };
+    let mut last = -1.0;
+    let mut throttled = |f: f64| {
+        if f - last >= 0.01 || f >= 1.0 {
+            last = f;
+            report(f);
+        }
+    };
+    let progress_ref: Option<&mut dyn FnMut(f64)> = if progress.is_some() {
+        Some(&mut throttled)
+    } else {
+        None
+    };
+    let torque = torque.filter(|t| !t.is_none());
+    let mut python_callable = false;
+    let source: TorqueSource<'_> = match torque {
+        None => TorqueSource::Zero,
+        Some(t) => {
+            if let Ok(c) = t.cast::<PyComputedTorque>() {
+                TorqueSource::Controller(&c.get().inner)
+            } else if let Ok(c) = t.cast::<PyPdGravity>() {
+                TorqueSource::Controller(&c.get().inner)
+            } else if t.is_callable() {
+                python_callable = true;
+                let f =
+                    move |time: f64, q: &[f64], qd: &[f64], out: &mut [f64]| -> crate::Result<()> {
+                        let py = t.py();
+                        let res = t
+                            .call1((
+                                time,
+                                PyArray1::from_slice(py, q),
+                                PyArray1::from_slice(py, qd),
+                            ))
+                            .and_then(|v| vector_arg("torque", &v, out.len()));
+                        match res {
+                            Ok(v) => {
+                                out.copy_from_slice(&v);
+                                Ok(())
+                            }
+                            Err(e) => Err(crate::Error::invalid(
+                                "torque",
+                                "a callable returning n finite torques",
+                                e.to_string(),
+                            )),
+                        }
+                    };
+                TorqueSource::Function(Box::new(f))
+            } else {
+                let ti = input("torque", t, n)?;
+                match ti.rows {
+                    None => TorqueSource::Constant(ti.all().to_vec()),
+                    Some(m) => TorqueSource::Schedule(
+                        (0..m).map(|k| ti.rows_view().row(k).to_vec()).collect(),
+                    ),
+                }
+            }
+        }
+    };
+    // Python callbacks (a torque function or progress) need the GIL; otherwise run without it.
+    let sim = if python_callable || progress_ref.is_some() {
+        simulate(r, &q0, &qd0, t_final, source, options, progress_ref)
+    } else {
+        let source = SendSource(source);
+        py.detach(move || {
+            let source = source;
+            simulate(r, &q0, &qd0, t_final, source.0, options, None)
+        })
+    }
+    .map_err(to_py_err)?;
+    Ok(PySimulationResult { sim })
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTrajectory>()?;
+    m.add_class::<PyComputedTorque>()?;
+    m.add_class::<PyPdGravity>()?;
+    m.add_class::<PySimulationResult>()?;
+    m.add_function(wrap_pyfunction!(_quintic, m)?)?;
+    m.add_function(wrap_pyfunction!(_trapezoidal, m)?)?;
+    m.add_function(wrap_pyfunction!(_via_points, m)?)?;
     Ok(())
 }

@@ -1,0 +1,110 @@
+"""Simulation, trajectories, controllers and motor sizing from Python."""
+
+import numpy as np
+import pytest
+
+import robodyn
+from robodyn import control, models, trajectory
+from robodyn.sizing import motor_sizing
+
+
+def energy(robot, q, qd):
+    return robot.kinetic_energy(q, qd) + robot.potential_energy(q)
+
+
+def test_free_motion_conserves_energy_with_each_integrator():
+    robot = models.double_pendulum()
+    q0, qd0 = np.array([1.0, -0.5]), np.array([0.0, 2.0])
+    e0 = energy(robot, q0, qd0)
+    for method, dt, tol in [("rk4", 1e-3, 1e-8), ("dopri5", 1e-2, 1e-7), ("euler", 1e-4, 1e-2)]:
+        res = robot.simulate(q0, qd0, 1.0, dt=dt, method=method, rtol=1e-10, atol=1e-10)
+        assert res.q.shape == (len(res.t), 2) and res.tau.shape == res.q.shape
+        e = energy(robot, res.q, res.qd)
+        assert np.abs(e - e0).max() < tol * max(abs(e0), 1.0), method
+
+
+def test_computed_torque_tracks_and_pd_gravity_holds():
+    puma = models.puma560()
+    q0, q1 = np.array(models.PUMA560_QZ), np.array(models.PUMA560_QN)
+    traj = trajectory.quintic(q0, q1, 1.5)
+    ctm = control.ComputedTorque(puma, traj, kp=100.0, kd=20.0)
+    res = puma.simulate(q0, np.zeros(6), 1.5, dt=1e-3, torque=ctm)
+    qref, _, _ = traj.sample(res.t)
+    assert np.abs(res.q - qref).max() < 1e-6
+    pd = control.PDGravity(puma, q1, kp=[50.0] * 6, kd=10.0)
+    still = puma.simulate(q1, np.zeros(6), 0.5, torque=pd)
+    assert np.abs(still.q - q1).max() < 1e-12
+    np.testing.assert_allclose(pd.torque(0.0, q1, np.zeros(6)), puma.gravity_torques(q1), atol=1e-12)
+
+
+def test_python_callable_and_array_torques():
+    arm = models.two_link()
+    hold = arm.gravity_torques([0.3, 0.2])
+    res = arm.simulate([0.3, 0.2], [0, 0], 0.2, torque=hold)
+    assert np.abs(res.q - [0.3, 0.2]).max() < 1e-12
+    calls = []
+
+    def tau(t, q, qd):
+        calls.append(t)
+        return arm.gravity_torques(q) - 2.0 * qd
+
+    res2 = arm.simulate([0.3, 0.2], [1.0, 0.0], 0.1, dt=1e-2, torque=tau)
+    assert len(calls) >= 4 * 10 and res2.q.shape == (11, 2)
+    with pytest.raises(ValueError, match="torque"):
+        arm.simulate([0, 0], [0, 0], 0.1, torque=lambda t, q, qd: [1.0])
+    with pytest.raises(ValueError, match="method"):
+        arm.simulate([0, 0], [0, 0], 0.1, method="leapfrog")
+    with pytest.raises(ValueError, match="dt"):
+        arm.simulate([0, 0], [0, 0], 0.1, dt=-1)
+
+
+def test_progress_is_reported():
+    seen = []
+    models.two_link().simulate([0, 0], [0, 0], 0.5, dt=1e-3, progress=seen.append)
+    assert seen[-1] == 1.0 and len(seen) <= 102 and seen == sorted(seen)
+    models.two_link().simulate([0, 0], [0, 0], 0.01, progress=True)
+
+
+def test_viscous_friction_slows_the_arm():
+    puma = models.puma560()
+    q0, qd0 = np.array(models.PUMA560_QN), np.full(6, 1.0)
+    free = puma.simulate(q0, qd0, 0.5, torque=puma.gravity_torques(q0) * 0)
+    rubbed = puma.simulate(q0, qd0, 0.5, friction=True)
+    assert energy(puma, rubbed.q[-1], rubbed.qd[-1]) < energy(puma, free.q[-1], free.qd[-1]) - 1.0
+    np.testing.assert_allclose(puma.friction_torques(np.zeros(6)), 0.0)
+    f = puma.friction_torques(np.full(6, 0.5))
+    assert np.all(f < 0)
+    tau = puma.inverse_dynamics(q0, np.full(6, 0.5), np.zeros(6), friction=True)
+    np.testing.assert_allclose(tau - puma.inverse_dynamics(q0, np.full(6, 0.5), np.zeros(6)), -f, atol=1e-12)
+
+
+def test_trajectories_sample_scalars_and_arrays():
+    for traj in [
+        trajectory.quintic([0, 0], [1, 2], 2.0),
+        trajectory.trapezoidal([0, 0], [1, 2], 2.0),
+        trajectory.via_points([[0, 0], [0.5, 1.5], [1, 2]], [0, 1, 2]),
+    ]:
+        q, qd, qdd = traj.sample(0.7)
+        Q, QD, QDD = traj.sample(np.array([0.0, 0.7, 2.0, 5.0]))
+        np.testing.assert_allclose(Q[1], q)
+        np.testing.assert_allclose(Q[0], [0, 0], atol=1e-15)
+        np.testing.assert_allclose(Q[2], [1, 2], atol=1e-14)
+        np.testing.assert_allclose(Q[3], [1, 2], atol=1e-14)
+        np.testing.assert_allclose(QD[3], 0, atol=1e-14)
+    with pytest.raises(ValueError, match="duration"):
+        trajectory.quintic([0], [1], 0.0)
+
+
+def test_motor_sizing_table():
+    puma = models.puma560()
+    traj = trajectory.quintic(models.PUMA560_QZ, models.PUMA560_QN, 2.0)
+    t = np.linspace(0, 2, 401)
+    q, qd, qdd = traj.sample(t)
+    table = motor_sizing(puma, t, q, qd, qdd, torque_limits=[97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
+    tau = puma.inverse_dynamics(q, qd, qdd)
+    np.testing.assert_allclose(table.peak_torque, np.abs(tau).max(axis=0))
+    assert np.all(table.rms_torque <= table.peak_torque + 1e-12)
+    assert table.within_limits.all()
+    tight = motor_sizing(puma, t, q, qd, qdd, torque_limits=10.0)
+    assert not tight.within_limits[1]
+    assert "q2" in tight.to_text() and "NO" in tight.to_text()
