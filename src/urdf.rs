@@ -216,25 +216,49 @@ fn build(urdf: &urdf_rs::Robot, tip: Option<&str>) -> Result<Robot> {
         )));
     }
     let mut robot = b.build()?;
+    // Links in the robot are in depth-first order, not file order: find leaves by name.
     let leaves: Vec<usize> = (0..urdf.links.len())
         .filter(|&l| children[l].is_empty())
-        .collect();
+        .map(|l| robot.link_index("tip", &urdf.links[l].name))
+        .collect::<Result<_>>()?;
     match tip {
-        Some(name) => {
-            robot.tool_link = robot.link_index("tip", name)?;
-        }
-        None if leaves.len() == 1 => {
-            robot.tool_link = robot.link_index("tip", &urdf.links[leaves[0]].name)?;
-        }
-        None => {
-            let names: Vec<&str> = leaves
-                .iter()
-                .map(|&l| urdf.links[l].name.as_str())
-                .collect();
-            robot.tool_link = 0;
-            robot.tool_missing = Some(format!("{names:?}"));
-        }
+        Some(name) => robot.tool_link = robot.link_index("tip", name)?,
+        None => match default_tool(&robot, &leaves) {
+            Some(l) => robot.tool_link = l,
+            None => {
+                let names: Vec<&str> = leaves
+                    .iter()
+                    .map(|&l| robot.links[l].name.as_str())
+                    .collect();
+                robot.tool_link = 0;
+                robot.tool_missing = Some(format!("{names:?}"));
+            }
+        },
     }
     robot.tool = Pose::IDENTITY;
     Ok(robot)
+}
+
+/// The default tool of a serial chain: its single leaf, or, when several fixed frames hang
+/// off the last body, the link that the last joint moves. `None` for a tree.
+fn default_tool(robot: &Robot, leaves: &[usize]) -> Option<usize> {
+    if leaves.len() == 1 {
+        return Some(leaves[0]);
+    }
+    if !robot.is_serial() || robot.n() == 0 {
+        return None;
+    }
+    let last = Some(robot.n() - 1);
+    let on_last: Vec<usize> = leaves
+        .iter()
+        .copied()
+        .filter(|&l| robot.links[l].joint == last)
+        .collect();
+    match on_last.as_slice() {
+        [one] => Some(*one),
+        _ => robot
+            .links
+            .iter()
+            .position(|l| l.joint == last && l.placement == Pose::IDENTITY),
+    }
 }

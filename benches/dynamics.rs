@@ -1,0 +1,159 @@
+//! Criterion benchmarks of the core algorithms, one call, one thread.
+//!
+//! IDs are `<algorithm>/<robot>`: algorithms rnea, crba, aba, forward_kinematics (every
+//! link pose), jacobian (the tool Jacobian), gravity; robots ur5, panda and talos_left_arm
+//! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
+//! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
+//! Inputs are seeded random states, prepared outside the timed closures.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use robodyn::algorithms::{
+    aba::aba, crba::crba, forward_kinematics::link_poses, jacobian::jacobian, rnea,
+};
+use robodyn::{models, Inertia, JacobianFrame, JointKind, Pose, Robot, RobotBuilder, Workspace};
+use std::hint::black_box;
+
+const URDFS: [(&str, &str); 3] = [
+    ("ur5", "ur_description/urdf/ur5_robot.urdf"),
+    ("panda", "panda_description/urdf/panda.urdf"),
+    ("talos_left_arm", "talos_data/robots/talos_left_arm.urdf"),
+];
+
+fn chain(n: usize) -> Robot {
+    let mut r = StdRng::seed_from_u64(n as u64);
+    let mut b = RobotBuilder::new(&format!("chain_{n}"));
+    let mut parent = None;
+    for i in 0..n {
+        let axis = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][i % 3];
+        let placement = Pose::rot_x(r.random_range(-1.0..1.0)) * Pose::translation(0.0, 0.1, 0.2);
+        let inertia = Inertia::from_com(
+            1.0,
+            nalgebra::Vector3::new(0.0, 0.05, 0.1),
+            nalgebra::Matrix3::identity() * 0.01,
+        );
+        parent = Some(
+            b.add_joint(
+                &format!("j{i}"),
+                parent,
+                JointKind::Revolute,
+                axis,
+                placement,
+                inertia,
+            )
+            .unwrap(),
+        );
+    }
+    b.add_link(
+        "tool",
+        parent,
+        Pose::translation(0.0, 0.0, 0.1),
+        Inertia::ZERO,
+    );
+    b.build().unwrap()
+}
+
+fn robots() -> Vec<(String, Robot)> {
+    let mut out = Vec::new();
+    match std::env::var("ROBODYN_URDF_DIR") {
+        Ok(dir) => {
+            for (name, path) in URDFS {
+                let full = format!("{dir}/{path}");
+                match Robot::from_urdf(&full, None).or_else(|_| {
+                    // Branched URDFs (the Panda's fingers) name their tool explicitly.
+                    let robot = Robot::from_urdf(&full, Some("panda_link8"))?;
+                    Ok::<_, robodyn::Error>(robot)
+                }) {
+                    Ok(r) => out.push((name.to_string(), r)),
+                    Err(e) => eprintln!("skipping {name}: {e}"),
+                }
+            }
+        }
+        Err(_) => eprintln!(
+            "ROBODYN_URDF_DIR is not set: benchmarking the built-in models and chains only"
+        ),
+    }
+    out.push(("puma560".into(), models::puma560()));
+    out.push(("panda_dh".into(), models::panda()));
+    for n in [6, 12, 24, 48] {
+        out.push((format!("chain_{n}"), chain(n)));
+    }
+    out
+}
+
+struct States {
+    q: Vec<Vec<f64>>,
+    qd: Vec<Vec<f64>>,
+    qdd: Vec<Vec<f64>>,
+}
+
+fn states(n: usize) -> States {
+    let mut r = StdRng::seed_from_u64(42);
+    let mut draw = |s: f64| {
+        (0..64)
+            .map(|_| (0..n).map(|_| r.random_range(-s..s)).collect())
+            .collect::<Vec<Vec<f64>>>()
+    };
+    States {
+        q: draw(3.0),
+        qd: draw(2.0),
+        qdd: draw(2.0),
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    for (name, robot) in robots() {
+        let s = states(robot.n());
+        let mut ws = Workspace::new(&robot);
+        let mut k = 0usize;
+        let mut next = || {
+            k = (k + 1) % 64;
+            k
+        };
+        c.bench_function(&format!("rnea/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(
+                    rnea::rnea(&robot, &mut ws, &s.q[i], &s.qd[i], &s.qdd[i], None).unwrap()[0],
+                )
+            })
+        });
+        c.bench_function(&format!("crba/{name}"), |b| {
+            b.iter(|| black_box(crba(&robot, &mut ws, &s.q[next()]).unwrap()[(0, 0)]))
+        });
+        c.bench_function(&format!("aba/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(aba(&robot, &mut ws, &s.q[i], &s.qd[i], &s.qdd[i]).unwrap()[0])
+            })
+        });
+        c.bench_function(&format!("forward_kinematics/{name}"), |b| {
+            b.iter(|| {
+                black_box(
+                    link_poses(&robot, &mut ws, &s.q[next()]).unwrap()[0]
+                        .trans
+                        .x,
+                )
+            })
+        });
+        c.bench_function(&format!("jacobian/{name}"), |b| {
+            b.iter(|| {
+                black_box(
+                    jacobian(&robot, &mut ws, &s.q[next()], None, JacobianFrame::Base).unwrap()
+                        [(0, 0)],
+                )
+            })
+        });
+        c.bench_function(&format!("gravity/{name}"), |b| {
+            b.iter(|| black_box(rnea::gravity_torques(&robot, &mut ws, &s.q[next()]).unwrap()[0]))
+        });
+    }
+}
+
+criterion_group! {
+    name = dynamics;
+    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(1)).sample_size(30);
+    targets = benches
+}
+criterion_main!(dynamics);
