@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the core algorithms, one call, one thread.
 //!
 //! IDs are `<algorithm>/<robot>`: algorithms rnea, crba, aba, forward_kinematics (every
-//! link pose), jacobian (the tool Jacobian), gravity; robots ur5, panda and talos_left_arm
+//! joint frame's pose, as Pinocchio's forwardKinematics), link_poses (every link frame,
+//! fixed ones included), jacobian (the tool Jacobian), gravity; robots ur5, panda and talos_left_arm
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
 //! Inputs are seeded random states, prepared outside the timed closures.

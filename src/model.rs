@@ -11,7 +11,7 @@
 //! the base): a DH link frame, a URDF link, the tool.
 
 use crate::error::{check_finite, Error, Result};
-use crate::spatial::{axis_angle, Inertia, Mat3, Motion, Pose, Vec3};
+use crate::spatial::{axis_angle, Force, Inertia, Mat3, Motion, Pose, Vec3};
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,6 +128,9 @@ pub struct Joint {
     /// Inertia of the body moved by this joint (fixed-joint children merged), in the joint frame.
     pub inertia: Inertia,
     pub limits: JointLimits,
+    /// The body's centre of mass and inertia about it (derived from `inertia` when built).
+    pub(crate) com: Vec3,
+    pub(crate) inertia_at_com: Mat3,
     /// Rotor inertia Jm on the motor side, kg·m².
     pub motor_inertia: f64,
     /// Gear ratio G (motor speed / joint speed).
@@ -145,6 +148,68 @@ impl Joint {
         }
     }
 
+    /// The body's inertia in the frame `pose` (the joint frame's pose in that frame), from
+    /// its centre of mass c and tensor I_c: h = m c', I_o = R I_c Rᵀ + m(|c'|²·1 − c'c'ᵀ),
+    /// c' = R c + p.
+    #[inline]
+    pub(crate) fn inertia_in(&self, pose: &Pose) -> Inertia {
+        let m = self.inertia.mass;
+        let c = pose.act_point(&self.com);
+        let r = &pose.rot;
+        let ri = r * self.inertia_at_com;
+        let dot = |a: usize, b: usize| {
+            ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)]
+        };
+        let cc = c.dot(&c);
+        let (xx, yy, zz) = (
+            dot(0, 0) + m * (cc - c.x * c.x),
+            dot(1, 1) + m * (cc - c.y * c.y),
+            dot(2, 2) + m * (cc - c.z * c.z),
+        );
+        let (xy, xz, yz) = (
+            dot(0, 1) - m * c.x * c.y,
+            dot(0, 2) - m * c.x * c.z,
+            dot(1, 2) - m * c.y * c.z,
+        );
+        Inertia {
+            mass: m,
+            h: m * c,
+            io: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
+    }
+
+    /// Sᵀf: the component of a force along the joint's motion subspace.
+    #[inline]
+    pub(crate) fn s_dot(&self, f: &Force) -> f64 {
+        match (self.kind, self.axis_kind) {
+            (JointKind::Revolute, Axis::Z) => f.ang.z,
+            (JointKind::Revolute, Axis::X) => f.ang.x,
+            (JointKind::Revolute, Axis::Y) => f.ang.y,
+            (JointKind::Revolute, Axis::General(a)) => a.dot(&f.ang),
+            (JointKind::Prismatic, Axis::Z) => f.lin.z,
+            (JointKind::Prismatic, Axis::X) => f.lin.x,
+            (JointKind::Prismatic, Axis::Y) => f.lin.y,
+            (JointKind::Prismatic, Axis::General(a)) => a.dot(&f.lin),
+        }
+    }
+
+    /// v × (S·x), the velocity-product term of a joint moving at rate x.
+    #[inline]
+    pub(crate) fn cross_s(&self, v: &Motion, x: f64) -> Motion {
+        let cross_axis = |u: &Vec3| -> Vec3 {
+            match self.axis_kind {
+                Axis::Z => Vec3::new(u.y * x, -u.x * x, 0.0),
+                Axis::X => Vec3::new(0.0, u.z * x, -u.y * x),
+                Axis::Y => Vec3::new(-u.z * x, 0.0, u.x * x),
+                Axis::General(a) => u.cross(&(a * x)),
+            }
+        };
+        match self.kind {
+            JointKind::Revolute => Motion::new(cross_axis(&v.ang), cross_axis(&v.lin)),
+            JointKind::Prismatic => Motion::new(Vec3::zeros(), cross_axis(&v.ang)),
+        }
+    }
+
     /// Reflected motor inertia G²·Jm (the seed's I_act), added to Hᵢᵢ.
     #[inline]
     pub fn armature(&self) -> f64 {
@@ -157,7 +222,7 @@ impl Joint {
         let p = &self.placement;
         match self.kind {
             JointKind::Revolute => {
-                let (s, c) = q.sin_cos();
+                let (s, c) = crate::spatial::sin_cos(q);
                 let r = &p.rot;
                 let rot = match self.axis_kind {
                     Axis::Z => {
@@ -520,6 +585,8 @@ impl RobotBuilder {
             placement,
             inertia,
             limits: JointLimits::default(),
+            com: Vec3::zeros(),
+            inertia_at_com: Mat3::zeros(),
             motor_inertia: 0.0,
             gear_ratio: 1.0,
             friction: Friction::default(),
@@ -616,6 +683,10 @@ impl RobotBuilder {
                 let add = l.placement.act_inertia(&l.inertia);
                 self.joints[b].inertia += add;
             }
+        }
+        for j in &mut self.joints {
+            j.com = j.inertia.com();
+            j.inertia_at_com = j.inertia.inertia_com();
         }
         let (tool_link, tool) = self.tool.unwrap_or((self.links.len() - 1, Pose::IDENTITY));
         Ok(Robot {

@@ -166,18 +166,37 @@ impl Pose {
         }
     }
 
-    /// A rigid-body inertia given in the child frame, expressed in the parent frame.
+    /// A rigid-body inertia given in the child frame, expressed in the parent frame:
+    /// h' = R h + m p, I'_o = R I_o Rᵀ − m[p]ₓ² − ([Rh]ₓ[p]ₓ + [p]ₓ[Rh]ₓ), with
+    /// [a]ₓ[b]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
     #[inline]
     pub fn act_inertia(&self, i: &Inertia) -> Inertia {
-        let rh = self.rot * i.h;
-        let io = self.rot * i.io * self.rot.transpose();
-        let t = skew(&self.trans);
-        let rhx = skew(&rh);
-        let cross = rhx * t;
+        let r = &self.rot;
+        let p = &self.trans;
+        let m = i.mass;
+        let a = r * i.h;
+        let ri = r * i.io;
+        // R I Rᵀ, upper triangle (it is symmetric).
+        let row = |k: usize| nalgebra::Vector3::new(r[(k, 0)], r[(k, 1)], r[(k, 2)]);
+        let (r0, r1, r2) = (row(0), row(1), row(2));
+        let mi = |k: usize| nalgebra::Vector3::new(ri[(k, 0)], ri[(k, 1)], ri[(k, 2)]);
+        let (m0, m1, m2) = (mi(0), mi(1), mi(2));
+        let (xx, xy, xz) = (m0.dot(&r0), m0.dot(&r1), m0.dot(&r2));
+        let (yy, yz, zz) = (m1.dot(&r1), m1.dot(&r2), m2.dot(&r2));
+        // −m[p]² − ([a][p] + [p][a]) = −m(p pᵀ − |p|²1) − (p aᵀ + a pᵀ − 2(a·p)1)
+        let diag = m * p.dot(p) + 2.0 * a.dot(p);
+        let w = m * p + 2.0 * a; // so that m p pᵀ + p aᵀ + a pᵀ = sym(p wᵀ) with w = m p + 2a (symmetrised)
+        let s = |u: usize, v: usize| 0.5 * (p[u] * w[v] + p[v] * w[u]);
+        let xx = xx - s(0, 0) + diag;
+        let yy = yy - s(1, 1) + diag;
+        let zz = zz - s(2, 2) + diag;
+        let xy = xy - s(0, 1);
+        let xz = xz - s(0, 2);
+        let yz = yz - s(1, 2);
         Inertia {
-            mass: i.mass,
-            h: rh + i.mass * self.trans,
-            io: io - cross - cross.transpose() - i.mass * t * t,
+            mass: m,
+            h: a + m * p,
+            io: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 }
@@ -186,15 +205,31 @@ impl Mul for Pose {
     type Output = Pose;
     #[inline]
     fn mul(self, rhs: Pose) -> Pose {
-        Pose::new(self.rot * rhs.rot, self.rot * rhs.trans + self.trans)
+        &self * &rhs
     }
 }
 
 impl Mul<&Pose> for &Pose {
     type Output = Pose;
+    /// (R₁, p₁)(R₂, p₂) = (R₁R₂, R₁p₂ + p₁), written column by column so that each column
+    /// is three independent multiply-adds of R₁'s columns.
     #[inline]
     fn mul(self, rhs: &Pose) -> Pose {
-        Pose::new(self.rot * rhs.rot, self.rot * rhs.trans + self.trans)
+        let a = &self.rot;
+        let (a0, a1, a2) = (
+            a.column(0).into_owned(),
+            a.column(1).into_owned(),
+            a.column(2).into_owned(),
+        );
+        let col = |v: &Vec3| a0 * v.x + a1 * v.y + a2 * v.z;
+        let b = &rhs.rot;
+        let c0 = col(&b.column(0).into_owned());
+        let c1 = col(&b.column(1).into_owned());
+        let c2 = col(&b.column(2).into_owned());
+        Pose::new(
+            Mat3::from_columns(&[c0, c1, c2]),
+            col(&rhs.trans) + self.trans,
+        )
     }
 }
 
@@ -470,5 +505,95 @@ impl AddAssign for ArticulatedInertia {
         self.a += o.a;
         self.b += o.b;
         self.c += o.c;
+    }
+}
+
+/// sin x and cos x together, to within a couple of ulps of the correctly rounded values:
+/// Cody–Waite reduction by π/2 (k = round(2x/π), r = x − kπ/2 in two parts) and the
+/// minimax kernels on [−π/4, π/4] whose coefficients fdlibm publishes. Inlined in the
+/// kinematics kernels, it is several times cheaper than a libm call; arguments beyond
+/// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= 1e5) {
+        return x.sin_cos();
+    }
+    const TWO_OVER_PI: f64 = 6.366_197_723_675_813_824_33e-1;
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+    const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+    // Round to nearest by the 1.5·2⁵² trick (no libm call; |x·2/π| < 2⁵¹ here).
+    const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    let k = (x * TWO_OVER_PI + SHIFTER) - SHIFTER;
+    // r = x − k·π/2 with π/2 split so that k·PIO2_1 and k·PIO2_2 are exact.
+    let r0 = x - k * PIO2_1;
+    let w = k * PIO2_2;
+    let r = (r0 - w) - (k * PIO2_2T - ((r0 - (r0 - w)) - w));
+    let r = if k == 0.0 { x } else { r };
+    let _ = PIO2_1T;
+    let z = r * r;
+    let s = r + r
+        * z
+        * (-1.666_666_666_666_663_243_48e-1
+            + z * (8.333_333_333_322_489_461_24e-3
+                + z * (-1.984_126_982_985_794_931_34e-4
+                    + z * (2.755_731_370_707_006_767_89e-6
+                        + z * (-2.505_076_025_340_686_341_95e-8
+                            + z * 1.589_690_995_211_550_102_21e-10)))));
+    let hz = 0.5 * z;
+    let p = z
+        * z
+        * (4.166_666_666_666_660_190_37e-2
+            + z * (-1.388_888_888_887_410_957_49e-3
+                + z * (2.480_158_728_947_672_941_78e-5
+                    + z * (-2.755_731_435_139_066_330_35e-7
+                        + z * (2.087_572_321_298_174_827_90e-9
+                            + z * -1.135_964_755_778_819_482_65e-11)))));
+    let one_minus = 1.0 - hz;
+    let c = one_minus + (((1.0 - one_minus) - hz) + p);
+    match (k as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos;
+
+    #[test]
+    fn sin_cos_matches_the_standard_library_to_a_few_ulps() {
+        let mut x = -1e5;
+        let mut worst: f64 = 0.0;
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for i in 0..2_000_000 {
+            // Mix a sweep with pseudo-random points, dense near zero and near multiples of π/2.
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            let t = match i % 3 {
+                0 => (u - 0.5) * 20.0,
+                1 => (u - 0.5) * 2e5,
+                _ => ((u * 64.0).round() - 32.0) * std::f64::consts::FRAC_PI_2 + (u - 0.5) * 1e-6,
+            };
+            x += 0.1;
+            for v in [t, x, 0.0, -0.0, 1e-300, f64::MIN_POSITIVE] {
+                let (s, c) = sin_cos(v);
+                let (s0, c0) = v.sin_cos();
+                worst = worst.max((s - s0).abs()).max((c - c0).abs());
+            }
+        }
+        assert!(
+            worst <= 4.0 * f64::EPSILON,
+            "worst absolute error {worst:e}"
+        );
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = sin_cos(1e300);
+        assert_eq!((s, c), 1e300f64.sin_cos());
     }
 }

@@ -52,9 +52,9 @@ def demo_kinematics() -> None:
         print(_matrix(J))
     puma = models.puma560()
     _section("Puma 560 (Corke): tool pose and Jacobian")
-    for label, q in [("qz", models.PUMA560_QZ), ("qr", models.PUMA560_QR), ("qn", models.PUMA560_QN)]:
-        T = puma.forward_kinematics(q)
-        print(f"  {label} = {np.round(q, 4)}: tool at {np.round(T[:3, 3], 4)} m")
+    for label, q6 in [("qz", models.PUMA560_QZ), ("qr", models.PUMA560_QR), ("qn", models.PUMA560_QN)]:
+        T = puma.forward_kinematics(q6)
+        print(f"  {label} = {np.round(q6, 4)}: tool at {np.round(T[:3, 3], 4)} m")
         print("  T =")
         print(_matrix(T))
     J = puma.jacobian(models.PUMA560_QN)

@@ -24,7 +24,7 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
             Some(p) => ws.li_m_i[i].inv_act_motion(&ws.v[p]) + vj,
             None => vj,
         };
-        ws.c[i] = v.cross_motion(&vj);
+        ws.c[i] = joint.cross_s(&v, qd[i]);
         ws.ia[i] = ArticulatedInertia::from(&joint.inertia);
         let iv = joint.inertia.mul_motion(&v);
         ws.pa[i] = v.cross_force(&iv);
@@ -34,7 +34,7 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
         let joint = &robot.joints[i];
         let s = joint.subspace();
         let u = ws.ia[i].mul_motion(&s);
-        let d = s.dot(&u) + joint.armature();
+        let d = joint.s_dot(&u) + joint.armature();
         let scale = ws.ia[i]
             .a
             .amax()
@@ -49,7 +49,7 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
             });
         }
         let d_inv = 1.0 / d;
-        let uu = tau[i] - s.dot(&ws.pa[i]);
+        let uu = tau[i] - joint.s_dot(&ws.pa[i]);
         ws.u[i] = u;
         ws.d_inv[i] = d_inv;
         ws.uu[i] = uu;

@@ -1,38 +1,44 @@
 //! The joint-space inertia matrix H(q) by the composite-rigid-body algorithm
 //! (Featherstone 2008, §6.2; Walker–Orin 1982).
 //!
-//! Backward pass: I^c_λ += λXᵢ* I^cᵢ ⁱXλ; Hᵢᵢ = Sᵢᵀ I^cᵢ Sᵢ + G²ᵢJmᵢ; with F = I^cᵢ Sᵢ carried up
-//! the tree, Hᵢⱼ = Hⱼᵢ = Sⱼᵀ F for every ancestor j of i. H is returned full and symmetric.
+//! Backward pass: I^c_λ += I^cᵢ (all in the base frame); then Hᵢᵢ = Sᵢᵀ I^cᵢ Sᵢ + G²ᵢJmᵢ and,
+//! with F = I^cᵢ Sᵢ, Hᵢⱼ = Hⱼᵢ = Sⱼᵀ F for every ancestor j of i (Sⱼ the base-frame joint
+//! axes). H is returned full and symmetric.
 
 use super::check_workspace;
-use super::rnea::local_poses_unchecked;
+use super::forward_kinematics::joint_poses_unchecked;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
-/// CRBA with the local poses already in `ws`.
+/// CRBA in the base frame, with the joint poses ⁰Mᵢ already in `ws`: the composite
+/// inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot product with
+/// the base-frame joint axes Sⱼ, so no force is carried up the tree.
 pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
     let n = robot.n();
-    for i in 0..n {
-        ws.ic[i] = robot.joints[i].inertia;
+    for (i, joint) in robot.joints.iter().enumerate() {
+        ws.ic[i] = joint.inertia_in(&ws.o_m_i[i]);
+        ws.c[i] = ws.o_m_i[i].act_motion(&joint.subspace());
     }
-    let h = &mut ws.mass_matrix;
     for i in (0..n).rev() {
-        let joint = &robot.joints[i];
-        let mut f = ws.ic[i].mul_motion(&joint.subspace());
-        h[(i, i)] = joint.subspace().dot(&f) + joint.armature();
-        let mut j = i;
-        while let Some(p) = robot.joints[j].parent {
-            f = ws.li_m_i[j].act_force(&f);
-            let hij = robot.joints[p].subspace().dot(&f);
-            h[(i, p)] = hij;
-            h[(p, i)] = hij;
-            j = p;
-        }
-        if let Some(p) = joint.parent {
-            let add = ws.li_m_i[i].act_inertia(&ws.ic[i]);
+        if let Some(p) = robot.joints[i].parent {
+            let add = ws.ic[i];
             ws.ic[p] += add;
+        }
+    }
+    // H is column-major n×n: entry (r, c) at r + n·c.
+    let h = ws.mass_matrix.as_mut_slice();
+    for i in 0..n {
+        let joint = &robot.joints[i];
+        let f = ws.ic[i].mul_motion(&ws.c[i]);
+        h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
+        let mut j = joint.parent;
+        while let Some(p) = j {
+            let hij = ws.c[p].dot(&f);
+            h[i + n * p] = hij;
+            h[p + n * i] = hij;
+            j = robot.joints[p].parent;
         }
     }
 }
@@ -42,7 +48,7 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
-    local_poses_unchecked(robot, ws, q);
+    joint_poses_unchecked(robot, ws, q);
     if !robot.is_serial() {
         ws.mass_matrix.fill(0.0);
     }

@@ -32,6 +32,14 @@ pub(crate) fn link_pose_from_joints(robot: &Robot, ws: &Workspace, l: usize) -> 
     }
 }
 
+/// ⁰Mᵢ of every joint frame (Pinocchio's `forwardKinematics`). Fills `ws.o_m_i`.
+pub fn joint_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Pose]> {
+    check_workspace(robot, ws)?;
+    check_vector("q", q, robot.n())?;
+    joint_poses_unchecked(robot, ws, q);
+    Ok(&ws.o_m_i)
+}
+
 /// ⁰Mₗ of every link frame, in the order of [`Robot::link_names`]. Fills `ws.o_m_l`.
 pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Pose]> {
     check_workspace(robot, ws)?;

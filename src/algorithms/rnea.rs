@@ -52,7 +52,7 @@ pub(crate) fn rnea_passes(
         let (v, a) = match joint.parent {
             Some(p) => {
                 let v = li.inv_act_motion(&ws.v[p]) + vj;
-                let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + v.cross_motion(&vj);
+                let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + joint.cross_s(&v, qd[i]);
                 (v, a)
             }
             None => (vj, li.inv_act_motion(&a0) + s * qdd[i]),
@@ -68,7 +68,7 @@ pub(crate) fn rnea_passes(
     }
     for i in (0..robot.n()).rev() {
         let joint = &robot.joints[i];
-        ws.tau[i] = joint.subspace().dot(&ws.f[i]) + joint.armature() * qdd[i];
+        ws.tau[i] = joint.s_dot(&ws.f[i]) + joint.armature() * qdd[i];
         if let Some(p) = joint.parent {
             let fp = ws.li_m_i[i].act_force(&ws.f[i]);
             ws.f[p] += fp;

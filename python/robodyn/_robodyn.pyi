@@ -1,0 +1,455 @@
+"""Type stubs for ``robodyn._robodyn``, the compiled (pyo3) core of robodyn.
+
+Conventions: SI units and radians; base frame z up, default gravity (0, 0, −9.81) m/s²;
+H(q) q̈ + C(q, q̇) q̇ + G(q) = τ (+ Jᵀ F for a tool wrench F); geometric Jacobians are
+(6, n) with rows [v; ω]; wrenches are [f; m], exerted by the tool on its environment.
+
+Every method that takes q, qd, qdd or tau also takes a batch: inputs of shape (N, n) give
+results of shape (N, ...). Inputs are float64 array-likes of any memory layout; outputs
+are new float64 numpy arrays. A wrong shape, a non-finite number, an unknown link name or
+an invalid parameter raises ValueError naming the argument.
+"""
+
+import os
+from collections.abc import Callable, Sequence
+from typing import Literal, NoReturn, final, overload
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import TypeAlias
+
+__all__ = [
+    "__version__",
+    "Robot",
+    "DHLink",
+    "_two_link",
+    "_puma560",
+    "_stanford",
+    "_panda",
+    "_cart_pendulum",
+    "_double_pendulum",
+    "Trajectory",
+    "ComputedTorque",
+    "PDGravity",
+    "SimulationResult",
+    "_quintic",
+    "_trapezoidal",
+    "_via_points",
+]
+
+# pyo3 renders tuple defaults as `...` in __text_signature__, so the stub writes `= ...` for
+# them (stubtest cannot compare them) and the docstrings state the actual values.
+
+_FloatArray: TypeAlias = npt.NDArray[np.float64]
+_JointKind: TypeAlias = Literal["revolute", "continuous", "R", "prismatic", "P"]
+_Convention: TypeAlias = Literal["standard", "std", "sdh", "modified", "mdh", "craig"]
+_JacobianFrame: TypeAlias = Literal["base", "world", "tool", "local", "link"]
+_ForwardDynamicsMethod: TypeAlias = Literal["aba", "cholesky", "crba"]
+_LagrangianMethod: TypeAlias = Literal["trace", "uicker", "paul", "jacobian", "asada"]
+_Integrator: TypeAlias = Literal["euler", "semi_implicit_euler", "rk4", "dopri5", "dormand_prince"]
+_TorqueFunction: TypeAlias = Callable[[float, _FloatArray, _FloatArray], npt.ArrayLike]
+
+__version__: str
+"""The package version (the crate's ``CARGO_PKG_VERSION``)."""
+
+@final
+class DHLink:
+    """One row of a DH table with its link's inertial and drive parameters (SI units).
+
+    A revolute joint's variable replaces θ (θ = q + offset), a prismatic joint's replaces d.
+    `com` is the centre of mass in the link frame; `inertia` the tensor about the centre of
+    mass in link axes: a 3×3 matrix, the diagonal (3,), or (Ixx, Iyy, Izz, Ixy, Iyz, Ixz).
+    `motor_inertia` Jm and `gear_ratio` G add G²·Jm to Hᵢᵢ; `B` (viscous) and `Tc` =
+    (Tc⁺, Tc⁻) (Coulomb) are motor-side friction as in the Robotics Toolbox.
+
+    `joint` is "revolute" (also "continuous", "R") or "prismatic" (also "P"). `com`, `qlim`
+    and `Tc` must be tuples. Invalid parameters raise ValueError.
+    """
+
+    def __new__(
+        cls,
+        a: float = 0.0,
+        alpha: float = 0.0,
+        d: float = 0.0,
+        theta: float = 0.0,
+        offset: float = 0.0,
+        joint: _JointKind = "revolute",
+        mass: float = 0.0,
+        com: tuple[float, float, float] = ...,
+        inertia: npt.ArrayLike | None = None,
+        motor_inertia: float = 0.0,
+        gear_ratio: float = 1.0,
+        qlim: tuple[float, float] | None = None,
+        name: str | None = None,
+        B: float = 0.0,
+        Tc: tuple[float, float] = ...,
+    ) -> DHLink:
+        """A DH row (see the class docstring). Defaults: `com` = (0.0, 0.0, 0.0), `Tc` = (0.0, 0.0);
+        `inertia` None means a zero tensor, `qlim` None means no limits.
+        """
+    @property
+    def a(self) -> float:
+        """Link length a (m): the distance along x between the z axes."""
+    @property
+    def alpha(self) -> float:
+        """Link twist α (rad): the angle about x between the z axes."""
+    @property
+    def d(self) -> float:
+        """Link offset d (m) along z (the fixed part for a prismatic joint: d = q + offset)."""
+    @property
+    def theta(self) -> float:
+        """Joint angle θ (rad) about z (fixed for a prismatic joint; θ = q + offset if revolute)."""
+    @property
+    def offset(self) -> float:
+        """Joint variable offset: θ = q + offset (revolute) or d = q + offset (prismatic)."""
+    @property
+    def joint(self) -> Literal["revolute", "prismatic"]:
+        """The joint kind, "revolute" or "prismatic"."""
+    @property
+    def mass(self) -> float:
+        """Link mass m, kg."""
+    @property
+    def com(self) -> tuple[float, float, float]:
+        """Centre of mass (x, y, z) in the link frame, m."""
+    @property
+    def inertia(self) -> _FloatArray:
+        """Inertia tensor about the centre of mass in link-frame axes, shape (3, 3), kg·m²."""
+    @property
+    def motor_inertia(self) -> float:
+        """Motor (rotor) inertia Jm, kg·m²; G²·Jm adds to Hᵢᵢ."""
+    @property
+    def gear_ratio(self) -> float:
+        """Gear ratio G (motor to joint)."""
+    @property
+    def qlim(self) -> tuple[float, float] | None:
+        """Joint position limits (lower, upper), or None."""
+    @property
+    def name(self) -> str | None:
+        """The link's name, or None."""
+    @property
+    def B(self) -> float:
+        """Viscous friction coefficient B (motor side, as in the Robotics Toolbox)."""
+    @property
+    def Tc(self) -> tuple[float, float]:
+        """Coulomb friction (Tc⁺, Tc⁻) (motor side, as in the Robotics Toolbox)."""
+
+@final
+class Robot:
+    """A robot manipulator model: immutable, cheap to share between threads.
+
+    Build one with `Robot.from_dh`, `Robot.from_urdf` or `robodyn.models`. Every method that
+    takes q, qd, qdd or tau also takes a batch: arrays of shape (N, n) give results of shape
+    (N, ...), computed without the GIL on all cores.
+    """
+
+    @staticmethod
+    def from_dh(
+        links: Sequence[DHLink],
+        convention: _Convention = "standard",
+        gravity: npt.ArrayLike | None = None,
+        base: npt.ArrayLike | None = None,
+        tool: npt.ArrayLike | None = None,
+        name: str = "robot",
+    ) -> Robot:
+        """A serial robot from a DH table: a list of `DHLink`. `convention` is "standard"
+        (Aᵢ = Rz(θ)Tz(d)Tx(a)Rx(α)) or "modified" (Craig: Rx(α)Tx(a)Rz(θ)Tz(d)); `gravity` in
+        the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
+        """
+    @staticmethod
+    def from_urdf(path: str | os.PathLike[str], tip: str | None = None) -> Robot:
+        """A robot from a URDF file (fixed base). `tip` names the tool link (default: the single
+        leaf of a serial chain).
+        """
+    @staticmethod
+    def from_urdf_string(xml: str, tip: str | None = None) -> Robot:
+        """A robot from URDF text; see `from_urdf`."""
+    @property
+    def n(self) -> int:
+        """Number of joints (degrees of freedom)."""
+    @property
+    def name(self) -> str:
+        """The robot's name (the DH `name` argument, or the URDF robot name)."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, in the order of q."""
+    @property
+    def link_names(self) -> list[str]:
+        """Link frame names, in the order of `link_poses`."""
+    @property
+    def gravity(self) -> _FloatArray:
+        """Gravity acceleration in the base frame, m/s², shape (3,)."""
+    @property
+    def total_mass(self) -> float:
+        """Sum of the link masses, kg."""
+    @property
+    def qlim(self) -> _FloatArray:
+        """Joint position limits, shape (n, 2) ([lower, upper]; ±inf where none)."""
+    @property
+    def effort_limits(self) -> _FloatArray:
+        """Joint effort (torque or force) limits, shape (n,) (inf where none)."""
+    @property
+    def armature(self) -> _FloatArray:
+        """Reflected motor inertia G²·Jm per joint (the seed's I_act), shape (n,)."""
+    @property
+    def is_serial(self) -> bool:
+        """Whether every joint's parent is the joint before it."""
+    def with_gravity(self, gravity: npt.ArrayLike) -> Robot:
+        """The same robot with another gravity vector (3,)."""
+    def with_tool(self, tool: npt.ArrayLike, link: str | None = None) -> Robot:
+        """The same robot with another tool frame (4×4, in the frame of `link`, by default the
+        current tool link).
+        """
+    def with_base(self, base: npt.ArrayLike) -> Robot:
+        """The same robot with its base moved by the 4×4 transform `base`."""
+    def without_friction(self) -> Robot:
+        """The same robot with joint friction removed."""
+    def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None) -> _FloatArray:
+        """The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
+
+        Shape (4, 4), or (N, 4, 4) for a batch q of shape (N, n).
+        """
+    def link_poses(self, q: npt.ArrayLike) -> _FloatArray:
+        """T⁰ₗ of every link frame, shape (links, 4, 4), in the order of `link_names`
+        ((N, links, 4, 4) for a batch).
+        """
+    def jacobian(
+        self, q: npt.ArrayLike, frame: _JacobianFrame = "base", link: str | None = None
+    ) -> _FloatArray:
+        """The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
+        `frame="base"` or `"tool"` (the axes of the tool or link frame).
+
+        Shape (6, n), or (N, 6, n) for a batch.
+        """
+    def com_jacobians(self, q: npt.ArrayLike) -> _FloatArray:
+        """The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame
+        ((N, n, 6, n) for a batch).
+        """
+    def inverse_dynamics(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        qdd: npt.ArrayLike,
+        f_tip: npt.ArrayLike | None = None,
+        friction: bool = False,
+    ) -> _FloatArray:
+        """τ = H(q)q̈ + C(q,q̇)q̇ + G(q) by recursive Newton–Euler. `f_tip` = [f; m] is a wrench the
+        tool exerts on its environment (base frame, moment about the tool point), adding JᵀF.
+        `friction=True` adds the torque that overcomes joint friction.
+
+        Shape (n,), or (N, n) for a batch; `f_tip` is (6,) or (N, 6).
+        """
+    def mass_matrix(self, q: npt.ArrayLike) -> _FloatArray:
+        """The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm
+        ((N, n, n) for a batch).
+        """
+    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+        """The Coriolis/centrifugal matrix C(q, q̇) of Christoffel symbols (Ḣ − 2C is skew-symmetric),
+        shape (n, n) ((N, n, n) for a batch).
+        """
+    def gravity_torques(self, q: npt.ArrayLike) -> _FloatArray:
+        """G(q): the joint torques that hold the robot still against gravity, shape (n,) ((N, n))."""
+    def bias_torques(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+        """C(q, q̇)q̇ + G(q), by Newton–Euler with q̈ = 0, shape (n,) ((N, n) for a batch)."""
+    def forward_dynamics(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        method: _ForwardDynamicsMethod = "aba",
+        friction: bool = False,
+    ) -> _FloatArray:
+        """q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
+        `"cholesky"` (CRBA + RNEA + Cholesky). `friction=True` applies joint friction.
+        Raises ValueError when H(q) is singular.
+
+        Shape (n,), or (N, n) for a batch.
+        """
+    def friction_torques(self, qd: npt.ArrayLike) -> _FloatArray:
+        """The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint,
+        shape (n,) ((N, n) for a batch).
+        """
+    def static_torques(
+        self, q: npt.ArrayLike, wrench: npt.ArrayLike, link: str | None = None
+    ) -> _FloatArray:
+        """τ = JᵀF: the joint torques with which the tool (or the named link) exerts the wrench
+        F = [f; m] (base frame, moment about the frame origin) on its environment.
+
+        `wrench` is (6,) or (N, 6) with N the batch of q; result (n,) or (N, n).
+        """
+    @overload
+    def kinetic_energy(self, q: Sequence[float], qd: Sequence[float]) -> float:
+        """Kinetic energy K = ½ q̇ᵀ H(q) q̇ (rotor energy included), J.
+
+        A float for a single state (n,), an array (N,) for a batch (N, n).
+        """
+    @overload
+    def kinetic_energy(self, q: Sequence[Sequence[float]], qd: Sequence[Sequence[float]]) -> _FloatArray: ...
+    @overload
+    def kinetic_energy(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> float | _FloatArray: ...
+    @overload
+    def potential_energy(self, q: Sequence[float]) -> float:
+        """Potential energy P = −Σ mᵢ gᵀ p_cᵢ (zero at the base origin), J.
+
+        A float for a single state (n,), an array (N,) for a batch (N, n).
+        """
+    @overload
+    def potential_energy(self, q: Sequence[Sequence[float]]) -> _FloatArray: ...
+    @overload
+    def potential_energy(self, q: npt.ArrayLike) -> float | _FloatArray: ...
+    @overload
+    def max_payload(self, q: Sequence[float], torque_limits: npt.ArrayLike | None = None) -> float:
+        """The largest payload mass (kg) at the tool point that joint torque limits can hold
+        still at q (default limits: the model's effort limits).
+
+        `torque_limits` is (n,). A float for a single state (n,), an array (N,) for a batch.
+        """
+    @overload
+    def max_payload(
+        self, q: Sequence[Sequence[float]], torque_limits: npt.ArrayLike | None = None
+    ) -> _FloatArray: ...
+    @overload
+    def max_payload(
+        self, q: npt.ArrayLike, torque_limits: npt.ArrayLike | None = None
+    ) -> float | _FloatArray: ...
+    def _lagrangian(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, method: _LagrangianMethod
+    ) -> tuple[_FloatArray]:
+        """(H, h, G) by a textbook Lagrangian formulation ("trace" or "jacobian"); use
+        `robodyn.lagrangian.equations_of_motion`.
+
+        Returns a 1-tuple holding one flat row [H (row-major), h, G] of length n² + 2n per
+        state: shape (n² + 2n,), or (N, n² + 2n) for a batch.
+        """
+    def simulate(
+        self,
+        q0: npt.ArrayLike,
+        qd0: npt.ArrayLike,
+        t_final: float,
+        dt: float = 1e-3,
+        torque: npt.ArrayLike | _TorqueFunction | ComputedTorque | PDGravity | None = None,
+        method: _Integrator = "rk4",
+        rtol: float = 1e-8,
+        atol: float = 1e-10,
+        friction: bool = False,
+        progress: bool | Callable[[float], object] | None = None,
+    ) -> SimulationResult:
+        """Integrates the forward dynamics from (q0, qd0) for `t_final` seconds and returns the
+        motion sampled every `dt`. `torque`: None (zero), an array (n,) held constant or
+        (m, n) held over each interval, a callable τ(t, q, qd), or a built-in controller
+        (`control.ComputedTorque`, `control.PDGravity`, whose loop runs without the GIL).
+        `method`: "euler" (semi-implicit), "rk4" or "dopri5" (adaptive, `rtol`, `atol`).
+        `friction=True` applies joint friction; `progress` is called with the fraction done
+        (True shows a progress bar).
+        """
+    def __getnewargs__(self) -> NoReturn:
+        """Always raises ValueError: pickling is not supported; rebuild the robot from its DH
+        table or URDF.
+        """
+
+@final
+class Trajectory:
+    """A joint-space trajectory; `sample(t)` gives (q, qd, qdd) for a time or an array of times."""
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+    @property
+    def duration(self) -> float:
+        """The time at which the trajectory ends (it holds its end point after)."""
+    def sample(self, t: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """(q, qd, qdd) at `t`: arrays (n,) for a scalar t, (len(t), n) for an array."""
+
+@final
+class ComputedTorque:
+    """Computed-torque control: τ = H(q)(q̈_d + K_d ė + K_p e) + C(q,q̇)q̇ + G(q), e = q_d − q,
+    with `robot` as the controller's model (which may differ from the simulated plant).
+
+    Gains `kp`, `kd` are a scalar or one per joint.
+    """
+
+    def __new__(
+        cls, robot: Robot, trajectory: Trajectory, kp: npt.ArrayLike, kd: npt.ArrayLike
+    ) -> ComputedTorque:
+        """A computed-torque controller tracking `trajectory` with gains `kp`, `kd` (scalar or (n,))."""
+    def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+        """τ(t, q, q̇), shape (n,)."""
+
+@final
+class PDGravity:
+    """PD control with gravity compensation: τ = K_p(q_ref − q) − K_d q̇ + G(q).
+
+    Gains `kp`, `kd` are a scalar or one per joint.
+    """
+
+    def __new__(
+        cls, robot: Robot, q_ref: npt.ArrayLike, kp: npt.ArrayLike, kd: npt.ArrayLike
+    ) -> PDGravity:
+        """A PD + gravity controller regulating to `q_ref` (n,) with gains `kp`, `kd` (scalar or (n,))."""
+    def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+        """τ(t, q, q̇), shape (n,)."""
+
+@final
+class SimulationResult:
+    """The sampled motion of `Robot.simulate`: arrays t (m,), q, qd, qdd, tau (m, n)."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """Sample times, s, shape (m,)."""
+    @property
+    def q(self) -> _FloatArray:
+        """Joint positions at the sample times, shape (m, n)."""
+    @property
+    def qd(self) -> _FloatArray:
+        """Joint velocities at the sample times, shape (m, n)."""
+    @property
+    def qdd(self) -> _FloatArray:
+        """Joint accelerations at the sample times, shape (m, n)."""
+    @property
+    def tau(self) -> _FloatArray:
+        """Applied joint torques at the sample times, shape (m, n)."""
+    @property
+    def steps(self) -> int:
+        """Integrator steps taken."""
+
+def _two_link(
+    m1: float = 1.0,
+    m2: float = 1.0,
+    l1: float = 1.0,
+    l2: float = 1.0,
+    motor_inertia: tuple[float, float] = ...,
+) -> Robot:
+    """The seed's planar 2-DOF arm in a vertical plane (uniform thin rods, gravity (0, −9.81, 0));
+    `motor_inertia` is I_act per joint (default (0.0, 0.0)). Use `robodyn.models.two_link`.
+    """
+
+def _puma560() -> Robot:
+    """Corke's Unimation Puma 560 (standard DH). Use `robodyn.models.puma560`."""
+
+def _stanford() -> Robot:
+    """The Stanford arm (standard DH, joint 3 prismatic). Use `robodyn.models.stanford`."""
+
+def _panda() -> Robot:
+    """The Franka Emika Panda (modified DH, Gaz et al. 2019). Use `robodyn.models.panda`."""
+
+def _cart_pendulum(cart_mass: float = 1.0, mass: float = 1.0, length: float = 1.0) -> Robot:
+    """The seed's Ex. 4.2 cart-pendulum (prismatic cart, revolute pendulum with a point mass).
+    Use `robodyn.models.cart_pendulum`.
+    """
+
+def _double_pendulum(m1: float = 1.0, m2: float = 1.0, l1: float = 1.0, l2: float = 1.0) -> Robot:
+    """The seed's Ex. 4.3 double pendulum (point masses at the link ends).
+    Use `robodyn.models.double_pendulum`.
+    """
+
+def _quintic(q0: npt.ArrayLike, q1: npt.ArrayLike, duration: float) -> Trajectory:
+    """Rest-to-rest quintic from q0 to q1 (1-D, length n) in `duration` s.
+    Use `robodyn.trajectory.quintic`.
+    """
+
+def _trapezoidal(q0: npt.ArrayLike, q1: npt.ArrayLike, duration: float, blend: float) -> Trajectory:
+    """Trapezoidal velocity profile from q0 to q1 with `blend` s of constant acceleration at each
+    end. Use `robodyn.trajectory.trapezoidal`.
+    """
+
+def _via_points(points: Sequence[Sequence[float]], times: Sequence[float]) -> Trajectory:
+    """Quintic segments through `points` (m, n) at `times` (m,). Use `robodyn.trajectory.via_points`."""
