@@ -62,8 +62,9 @@ class DHLink:
     `motor_inertia` Jm and `gear_ratio` G add G²·Jm to Hᵢᵢ; `B` (viscous) and `Tc` =
     (Tc⁺, Tc⁻) (Coulomb) are motor-side friction as in the Robotics Toolbox.
 
-    `joint` is "revolute" (also "continuous", "R") or "prismatic" (also "P"). `com`, `qlim`
-    and `Tc` must be tuples. Invalid parameters raise ValueError.
+    `joint` is "revolute" (also "continuous", "R") or "prismatic" (also "P"). `com` (3 numbers),
+    `qlim` and `Tc` (2 numbers each) take any sequence or array. Invalid parameters raise
+    ValueError.
     """
 
     def __new__(
@@ -75,16 +76,16 @@ class DHLink:
         offset: float = 0.0,
         joint: _JointKind = "revolute",
         mass: float = 0.0,
-        com: tuple[float, float, float] = ...,
+        com: npt.ArrayLike | None = None,
         inertia: npt.ArrayLike | None = None,
         motor_inertia: float = 0.0,
         gear_ratio: float = 1.0,
-        qlim: tuple[float, float] | None = None,
+        qlim: npt.ArrayLike | None = None,
         name: str | None = None,
         B: float = 0.0,
-        Tc: tuple[float, float] = ...,
+        Tc: npt.ArrayLike | None = None,
     ) -> DHLink:
-        """A DH row (see the class docstring). Defaults: `com` = (0.0, 0.0, 0.0), `Tc` = (0.0, 0.0);
+        """A DH row (see the class docstring). Defaults: `com` None means (0, 0, 0), `Tc` None means (0, 0);
         `inertia` None means a zero tensor, `qlim` None means no limits.
         """
     @property

@@ -53,10 +53,33 @@ fn inertia_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[[f64; 3]; 3]> {
     })
 }
 
+/// An optional sequence of exactly `len` floats (any sequence or array).
+fn floats(name: &str, obj: Option<&Bound<'_, PyAny>>, len: usize) -> PyResult<Option<Vec<f64>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let v: Vec<f64> = obj
+        .extract()
+        .or_else(|_| obj.call_method0("tolist").and_then(|l| l.extract()))
+        .map_err(|_| {
+            PyValueError::new_err(format!(
+                "{name}: expected {len} numbers, got {}",
+                obj.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?;
+    if v.len() != len {
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected {len} numbers, got {}",
+            v.len()
+        )));
+    }
+    Ok(Some(v))
+}
+
 #[pymethods]
 impl PyDHLink {
     #[new]
-    #[pyo3(signature = (a = 0.0, alpha = 0.0, d = 0.0, theta = 0.0, offset = 0.0, joint = "revolute", mass = 0.0, com = (0.0, 0.0, 0.0), inertia = None, motor_inertia = 0.0, gear_ratio = 1.0, qlim = None, name = None, B = 0.0, Tc = (0.0, 0.0)))]
+    #[pyo3(signature = (a = 0.0, alpha = 0.0, d = 0.0, theta = 0.0, offset = 0.0, joint = "revolute", mass = 0.0, com = None, inertia = None, motor_inertia = 0.0, gear_ratio = 1.0, qlim = None, name = None, B = 0.0, Tc = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         a: f64,
@@ -66,16 +89,19 @@ impl PyDHLink {
         offset: f64,
         joint: &str,
         mass: f64,
-        com: (f64, f64, f64),
+        com: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,
         motor_inertia: f64,
         gear_ratio: f64,
-        qlim: Option<(f64, f64)>,
+        qlim: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
         B: f64,
-        Tc: (f64, f64),
+        Tc: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let kind = JointKind::parse("joint", joint).map_err(to_py_err)?;
+        let com = floats("com", com, 3)?.unwrap_or_else(|| vec![0.0; 3]);
+        let tc = floats("Tc", Tc, 2)?.unwrap_or_else(|| vec![0.0; 2]);
+        let qlim = floats("qlim", qlim, 2)?;
         let inner = DHLink {
             a,
             alpha,
@@ -84,13 +110,13 @@ impl PyDHLink {
             offset,
             joint: kind,
             mass,
-            com: [com.0, com.1, com.2],
+            com: [com[0], com[1], com[2]],
             inertia: inertia_arg(inertia)?,
             motor_inertia,
             gear_ratio,
             viscous_friction: B,
-            coulomb_friction: [Tc.0, Tc.1],
-            qlim: qlim.map(|(lo, hi)| [lo, hi]),
+            coulomb_friction: [tc[0], tc[1]],
+            qlim: qlim.map(|v| [v[0], v[1]]),
             name,
         };
         inner
@@ -99,63 +125,78 @@ impl PyDHLink {
         Ok(PyDHLink { inner })
     }
 
+    /// Link length a (m).
     #[getter]
     fn a(&self) -> f64 {
         self.inner.a
     }
+    /// Link twist α (rad).
     #[getter]
     fn alpha(&self) -> f64 {
         self.inner.alpha
     }
+    /// Link offset d (m); the joint variable's entry for a prismatic joint.
     #[getter]
     fn d(&self) -> f64 {
         self.inner.d
     }
+    /// Joint angle θ (rad); the joint variable's entry for a revolute joint.
     #[getter]
     fn theta(&self) -> f64 {
         self.inner.theta
     }
+    /// Offset added to the joint variable.
     #[getter]
     fn offset(&self) -> f64 {
         self.inner.offset
     }
+    /// "revolute" or "prismatic".
     #[getter]
     fn joint(&self) -> &'static str {
         self.inner.joint.as_str()
     }
+    /// Link mass (kg).
     #[getter]
     fn mass(&self) -> f64 {
         self.inner.mass
     }
+    /// Centre of mass in the link frame (m).
     #[getter]
     fn com(&self) -> (f64, f64, f64) {
         (self.inner.com[0], self.inner.com[1], self.inner.com[2])
     }
+    /// Inertia tensor about the centre of mass, link axes (kg·m²), 3×3.
     #[getter]
     fn inertia<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
         let rows: Vec<Vec<f64>> = self.inner.inertia.iter().map(|r| r.to_vec()).collect();
         numpy::PyArray2::from_vec2(py, &rows).expect("3×3")
     }
+    /// Rotor inertia Jm, motor side (kg·m²).
     #[getter]
     fn motor_inertia(&self) -> f64 {
         self.inner.motor_inertia
     }
+    /// Gear ratio G; G²·Jm adds to Hᵢᵢ.
     #[getter]
     fn gear_ratio(&self) -> f64 {
         self.inner.gear_ratio
     }
+    /// Joint limits (lower, upper), or None.
     #[getter]
     fn qlim(&self) -> Option<(f64, f64)> {
         self.inner.qlim.map(|[a, b]| (a, b))
     }
+    /// The link's name, or None.
     #[getter]
     fn name(&self) -> Option<String> {
         self.inner.name.clone()
     }
+    /// Viscous friction B, motor side.
     #[getter(B)]
     fn viscous(&self) -> f64 {
         self.inner.viscous_friction
     }
+    /// Coulomb friction (Tc⁺, Tc⁻), motor side.
     #[getter(Tc)]
     fn coulomb(&self) -> (f64, f64) {
         (

@@ -129,6 +129,7 @@ impl PyRobot {
         self.inner.n()
     }
 
+    /// The robot's name.
     #[getter]
     fn name(&self) -> String {
         self.inner.name().to_string()
@@ -591,7 +592,13 @@ impl PyRobot {
         let r = &*self.inner;
         let limits = match torque_limits.filter(|t| !t.is_none()) {
             Some(t) => vector_arg("torque_limits", t, r.n())?,
-            None => r.joints().iter().map(|j| j.limits.effort).collect(),
+            None => {
+                let l: Vec<f64> = r.joints().iter().map(|j| j.limits.effort).collect();
+                if l.iter().any(|x| !x.is_finite()) {
+                    return Err(PyValueError::new_err("torque_limits: expected limits for every joint; this model has no effort limits, so pass torque_limits"));
+                }
+                l
+            }
         };
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
@@ -667,6 +674,7 @@ impl PyRobot {
 }
 
 pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    /// The seed's planar 2-DOF arm; see robodyn.models.two_link.
     #[pyfunction]
     #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0, motor_inertia = (0.0, 0.0)))]
     fn _two_link(
@@ -680,18 +688,22 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(PyRobot::wrap)
             .map_err(to_py_err)
     }
+    /// Corke's Puma 560; see robodyn.models.puma560.
     #[pyfunction]
     fn _puma560() -> PyRobot {
         PyRobot::wrap(models::puma560())
     }
+    /// The Stanford arm; see robodyn.models.stanford.
     #[pyfunction]
     fn _stanford() -> PyRobot {
         PyRobot::wrap(models::stanford())
     }
+    /// The Franka Emika Panda; see robodyn.models.panda.
     #[pyfunction]
     fn _panda() -> PyRobot {
         PyRobot::wrap(models::panda())
     }
+    /// The seed's Ex. 4.2; see robodyn.models.cart_pendulum.
     #[pyfunction]
     #[pyo3(signature = (cart_mass = 1.0, mass = 1.0, length = 1.0))]
     fn _cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> PyResult<PyRobot> {
@@ -699,6 +711,7 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(PyRobot::wrap)
             .map_err(to_py_err)
     }
+    /// The seed's Ex. 4.3; see robodyn.models.double_pendulum.
     #[pyfunction]
     #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0))]
     fn _double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> PyResult<PyRobot> {

@@ -88,6 +88,7 @@ fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
+/// A quintic rest-to-rest trajectory; see robodyn.trajectory.quintic.
 #[pyfunction]
 fn _quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, duration: f64) -> PyResult<PyTrajectory> {
     let (a, b) = (row_vector("q0", q0)?, row_vector("q1", q1)?);
@@ -96,6 +97,7 @@ fn _quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, duration: f64) -> PyRe
         .map_err(to_py_err)
 }
 
+/// A trapezoidal velocity profile; see robodyn.trajectory.trapezoidal.
 #[pyfunction]
 fn _trapezoidal(
     q0: &Bound<'_, PyAny>,
@@ -109,6 +111,7 @@ fn _trapezoidal(
         .map_err(to_py_err)
 }
 
+/// Quintic segments through via points; see robodyn.trajectory.via_points.
 #[pyfunction]
 fn _via_points(points: Vec<Vec<f64>>, times: Vec<f64>) -> PyResult<PyTrajectory> {
     Trajectory::via_points(&points, &times)
@@ -230,22 +233,27 @@ fn rows_to_array<'py>(py: Python<'py>, rows: &[Vec<f64>], n: usize) -> Bound<'py
 
 #[pymethods]
 impl PySimulationResult {
+    /// Sample times, shape (m,).
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.sim.t)
     }
+    /// Joint positions, shape (m, n).
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         rows_to_array(py, &self.sim.q, self.width())
     }
+    /// Joint velocities, shape (m, n).
     #[getter]
     fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         rows_to_array(py, &self.sim.qd, self.width())
     }
+    /// Joint accelerations, shape (m, n).
     #[getter]
     fn qdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         rows_to_array(py, &self.sim.qdd, self.width())
     }
+    /// Applied joint torques, shape (m, n).
     #[getter]
     fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         rows_to_array(py, &self.sim.tau, self.width())

@@ -172,3 +172,17 @@ def test_command_line_runs():
     assert "standard DH" in out and "total mass" in out
     bad = subprocess.run([sys.executable, "-m", "robodyn", "info", "nope"], capture_output=True, text=True)
     assert bad.returncode == 2 and "nope" in bad.stderr
+
+
+def test_dhlink_takes_any_sequences_and_checks_their_length():
+    link = DHLink(a=0.1, com=[0.0, 0.1, 0.2], qlim=np.array([-1.0, 1.0]), Tc=(0.1, -0.1), mass=1.0)
+    assert link.com == (0.0, 0.1, 0.2) and link.qlim == (-1.0, 1.0) and link.Tc == (0.1, -0.1)
+    with pytest.raises(ValueError, match="com: expected 3 numbers, got 2"):
+        DHLink(com=[1.0, 2.0])
+    with pytest.raises(ValueError, match="qlim"):
+        DHLink(qlim=[2.0, 1.0])
+
+
+def test_max_payload_needs_limits():
+    with pytest.raises(ValueError, match="torque_limits.*no effort limits"):
+        models.two_link().max_payload([0.0, 0.0])

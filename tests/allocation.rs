@@ -1,0 +1,74 @@
+//! The in-place kernels allocate nothing once the workspace exists.
+
+use robodyn::algorithms::{aba::aba, crba::crba, forward_kinematics, jacobian, rnea};
+use robodyn::{models, JacobianFrame, Workspace};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    f();
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn kernels_do_not_allocate() {
+    let urdf = format!("{}/tests/urdf/branched.urdf", env!("CARGO_MANIFEST_DIR"));
+    let tree = robodyn::Robot::from_urdf(&urdf, Some("left_hand")).unwrap();
+    for robot in [
+        models::puma560(),
+        models::panda(),
+        models::cart_pendulum(1.0, 1.0, 1.0).unwrap(),
+        tree,
+    ] {
+        let n = robot.n();
+        let mut ws = Workspace::new(&robot);
+        let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 - 0.2).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.05 * i as f64).collect();
+        let qdd = vec![0.5; n];
+        let wrench = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3];
+        // Warm-up call, then count.
+        rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
+        let count = allocations_in(|| {
+            rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
+            rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, Some(&wrench)).unwrap();
+            rnea::gravity_torques(&robot, &mut ws, &q).unwrap();
+            rnea::bias_torques(&robot, &mut ws, &q, &qd).unwrap();
+            crba(&robot, &mut ws, &q).unwrap();
+            aba(&robot, &mut ws, &q, &qd, &qdd).unwrap();
+            forward_kinematics::joint_poses(&robot, &mut ws, &q).unwrap();
+            forward_kinematics::link_poses(&robot, &mut ws, &q).unwrap();
+            forward_kinematics::frame_pose(&robot, &mut ws, &q, None).unwrap();
+            jacobian::jacobian(&robot, &mut ws, &q, None, JacobianFrame::Base).unwrap();
+            jacobian::jacobian(&robot, &mut ws, &q, Some(0), JacobianFrame::Tool).unwrap();
+        });
+        assert_eq!(
+            count,
+            0,
+            "{}: {count} heap allocations in the kernels",
+            robot.name()
+        );
+        // The counter does see allocations.
+        assert!(allocations_in(|| drop(robot.mass_matrix(&q).unwrap())) > 0);
+    }
+}
