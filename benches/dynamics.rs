@@ -16,10 +16,11 @@ use robodyn::algorithms::{
 use robodyn::{models, Inertia, JacobianFrame, JointKind, Pose, Robot, RobotBuilder, Workspace};
 use std::hint::black_box;
 
-const URDFS: [(&str, &str); 3] = [
-    ("ur5", "ur_description/urdf/ur5_robot.urdf"),
-    ("panda", "panda_description/urdf/panda.urdf"),
-    ("talos_left_arm", "talos_data/robots/talos_left_arm.urdf"),
+/// example-robot-data URDFs: name, path, and the tool link for trees.
+const URDFS: [(&str, &str, Option<&str>); 3] = [
+    ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
+    ("panda", "panda_description/urdf/panda.urdf", Some("panda_hand_tcp")),
+    ("talos_left_arm", "talos_data/robots/talos_left_arm.urdf", None),
 ];
 
 fn chain(n: usize) -> Robot {
@@ -59,13 +60,8 @@ fn robots() -> Vec<(String, Robot)> {
     let mut out = Vec::new();
     match std::env::var("ROBODYN_URDF_DIR") {
         Ok(dir) => {
-            for (name, path) in URDFS {
-                let full = format!("{dir}/{path}");
-                match Robot::from_urdf(&full, None).or_else(|_| {
-                    // Branched URDFs (the Panda's fingers) name their tool explicitly.
-                    let robot = Robot::from_urdf(&full, Some("panda_link8"))?;
-                    Ok::<_, robodyn::Error>(robot)
-                }) {
+            for (name, path, tip) in URDFS {
+                match Robot::from_urdf(&format!("{dir}/{path}"), tip) {
                     Ok(r) => out.push((name.to_string(), r)),
                     Err(e) => eprintln!("skipping {name}: {e}"),
                 }
