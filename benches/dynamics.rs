@@ -19,8 +19,16 @@ use std::hint::black_box;
 /// example-robot-data URDFs: name, path, and the tool link for trees.
 const URDFS: [(&str, &str, Option<&str>); 3] = [
     ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
-    ("panda", "panda_description/urdf/panda.urdf", Some("panda_hand_tcp")),
-    ("talos_left_arm", "talos_data/robots/talos_left_arm.urdf", None),
+    (
+        "panda",
+        "panda_description/urdf/panda.urdf",
+        Some("panda_hand_tcp"),
+    ),
+    (
+        "talos_left_arm",
+        "talos_data/robots/talos_left_arm.urdf",
+        None,
+    ),
 ];
 
 fn chain(n: usize) -> Robot {

@@ -9,7 +9,7 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest pin example-robot-data "roboticstoolbox-python==1.5.0"
+  "maturin>=1.9.4,<2" numpy pytest mypy pin example-robot-data "roboticstoolbox-python==1.5.0"
 # A stale extension module in the source tree would shadow the fresh build.
 rm -f python/robodyn/_robodyn*.so
 .venv/bin/maturin develop --release --quiet

@@ -145,7 +145,9 @@ where
         Some(n) => {
             let mut shape = vec![n];
             shape.extend_from_slice(out_shape);
-            let out = PyArrayDyn::<f64>::zeros(py, shape, false);
+            // Every entry is written by `f` before the array is returned; on an error the
+            // array is dropped unseen, so it need not be zeroed first.
+            let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
             let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
             let result = py.detach(|| run_rows(robot, n, per, slice, &f));
             result.map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
