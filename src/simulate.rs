@@ -318,6 +318,15 @@ const E: [f64; 7] = [
 ];
 
 impl Stepper {
+    /// Stage s: kq[s] = v, kv[s] = q̈(t, q, v) at the stage state held in self.q, self.v.
+    fn stage(&mut self, d: &mut Dynamics, s: usize, t: f64) -> Result<()> {
+        self.kq[s].copy_from_slice(&self.v);
+        let mut a = std::mem::take(&mut self.kv[s]);
+        let r = d.accel(t, &self.q, &self.v, &mut a);
+        self.kv[s] = a;
+        r
+    }
+
     fn new(n: usize) -> Self {
         Stepper {
             kq: vec![vec![0.0; n]; 7],
@@ -346,11 +355,7 @@ impl Stepper {
                 self.q[j] = q[j] + c * h * self.kq[s - 1][j];
                 self.v[j] = qd[j] + c * h * self.kv[s - 1][j];
             }
-            self.kq[s].copy_from_slice(&self.v);
-            let mut a = std::mem::take(&mut self.kv[s]);
-            let r = d.accel(t + c * h, &self.q, &self.v, &mut a);
-            self.kv[s] = a;
-            r?;
+            self.stage(d, s, t + c * h)?;
         }
         for j in 0..n {
             q[j] += h / 6.0
@@ -380,11 +385,9 @@ impl Stepper {
         while t < t1 {
             let step = h.min(t1 - t);
             let last = step >= t1 - t;
-            self.kq[0].copy_from_slice(qd);
-            let mut a = std::mem::take(&mut self.kv[0]);
-            let r = d.accel(t, q, qd, &mut a);
-            self.kv[0] = a;
-            r?;
+            self.q.copy_from_slice(q);
+            self.v.copy_from_slice(qd);
+            self.stage(d, 0, t)?;
             for s in 1..7 {
                 for j in 0..n {
                     let (mut dq, mut dv) = (0.0, 0.0);
@@ -395,11 +398,7 @@ impl Stepper {
                     self.q[j] = q[j] + step * dq;
                     self.v[j] = qd[j] + step * dv;
                 }
-                self.kq[s].copy_from_slice(&self.v);
-                let mut a = std::mem::take(&mut self.kv[s]);
-                let r = d.accel(t + C[s] * step, &self.q, &self.v, &mut a);
-                self.kv[s] = a;
-                r?;
+                self.stage(d, s, t + C[s] * step)?;
             }
             // Error estimate, RMS over (q, q̇).
             let mut err = 0.0;

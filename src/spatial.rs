@@ -514,24 +514,22 @@ impl AddAssign for ArticulatedInertia {
 /// kinematics kernels, it is several times cheaper than a libm call; arguments beyond
 /// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
 #[inline]
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= 1e5) {
         return x.sin_cos();
     }
-    const TWO_OVER_PI: f64 = 6.366_197_723_675_813_824_33e-1;
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
     // Round to nearest by the 1.5·2⁵² trick (no libm call; |x·2/π| < 2⁵¹ here).
     const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let k = (x * TWO_OVER_PI + SHIFTER) - SHIFTER;
+    let k = (x * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
     // r = x − k·π/2 with π/2 split so that k·PIO2_1 and k·PIO2_2 are exact.
     let r0 = x - k * PIO2_1;
     let w = k * PIO2_2;
     let r = (r0 - w) - (k * PIO2_2T - ((r0 - (r0 - w)) - w));
     let r = if k == 0.0 { x } else { r };
-    let _ = PIO2_1T;
     let z = r * r;
     let s = r + r
         * z

@@ -79,6 +79,29 @@ pub fn forward_dynamics<'w>(
     }
 }
 
+/// q̈ with the joints' friction τ_f(q̇) acting as well: FD(q, q̇, τ + τ_f(q̇)). Fills `ws.qdd`.
+pub fn forward_dynamics_with_friction<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    method: ForwardDynamicsMethod,
+) -> Result<&'w DVector<f64>> {
+    check_workspace(robot, ws)?;
+    check_vector("qd", qd, robot.n())?;
+    check_vector("tau", tau, robot.n())?;
+    let mut total = std::mem::take(&mut ws.tmp_n[2]);
+    robot.friction_torques_into(qd, total.as_mut_slice());
+    for (t, x) in total.iter_mut().zip(tau) {
+        *t += x;
+    }
+    let r = forward_dynamics(robot, ws, q, qd, total.as_slice(), method).map(|_| ());
+    ws.tmp_n[2] = total;
+    r?;
+    Ok(&ws.qdd)
+}
+
 impl Robot {
     /// q̈ = H⁻¹(τ − C q̇ − G), by ABA (default) or Cholesky.
     pub fn forward_dynamics(

@@ -6,7 +6,7 @@ use super::arrays::{
 use super::dh::PyDHLink;
 use super::to_py_err;
 use crate::algorithms::{
-    aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
+    coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
 };
 use crate::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use numpy::{PyArrayDyn, PyArrayMethods};
@@ -56,19 +56,10 @@ impl PyRobot {
     }
 }
 
+/// out += sign·τ_f(q̇), the joint friction torques.
 fn add_friction(robot: &Robot, qd: &[f64], sign: f64, out: &mut [f64]) {
-    let mut f = [0.0; 64];
-    if robot.n() <= 64 {
-        robot.friction_torques_into(qd, &mut f[..robot.n()]);
-        for i in 0..robot.n() {
-            out[i] += sign * f[i];
-        }
-    } else {
-        let mut v = vec![0.0; robot.n()];
-        robot.friction_torques_into(qd, &mut v);
-        for i in 0..robot.n() {
-            out[i] += sign * v[i];
-        }
+    for (i, j) in robot.joints().iter().enumerate() {
+        out[i] += sign * j.friction.torque(qd[i]);
     }
 }
 
@@ -466,28 +457,13 @@ impl PyRobot {
         let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("tau", &ti)])?;
         let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
         run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-            let tau_k = tv.row(k);
-            if friction {
-                out.copy_from_slice(tau_k);
-                add_friction(r, qdv.row(k), 1.0, out);
-                let t: Vec<f64> = out.to_vec();
-                out.copy_from_slice(
-                    forward_dynamics::forward_dynamics(r, ws, qv.row(k), qdv.row(k), &t, m)?
-                        .as_slice(),
-                );
+            let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
+            let qdd = if friction {
+                forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
             } else {
-                let qdd = match m {
-                    ForwardDynamicsMethod::Aba => aba::aba(r, ws, qv.row(k), qdv.row(k), tau_k)?,
-                    ForwardDynamicsMethod::Cholesky => forward_dynamics::forward_dynamics_cholesky(
-                        r,
-                        ws,
-                        qv.row(k),
-                        qdv.row(k),
-                        tau_k,
-                    )?,
-                };
-                out.copy_from_slice(qdd.as_slice());
-            }
+                forward_dynamics::forward_dynamics(r, ws, qk, qdk, tau_k, m)?
+            };
+            out.copy_from_slice(qdd.as_slice());
             Ok(())
         })
     }

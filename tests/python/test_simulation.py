@@ -108,3 +108,13 @@ def test_motor_sizing_table():
     tight = motor_sizing(puma, t, q, qd, qdd, torque_limits=10.0)
     assert not tight.within_limits[1]
     assert "q2" in tight.to_text() and "NO" in tight.to_text()
+
+
+def test_forward_dynamics_with_friction_adds_the_friction_torque():
+    puma = models.puma560()
+    q, qd, tau = np.array(models.PUMA560_QN), np.full(6, 0.7), np.arange(6.0)
+    for method in ["aba", "cholesky"]:
+        with_f = puma.forward_dynamics(q, qd, tau, method=method, friction=True)
+        by_hand = puma.forward_dynamics(q, qd, tau + puma.friction_torques(qd), method=method)
+        np.testing.assert_allclose(with_f, by_hand, atol=1e-12)
+        assert np.abs(with_f - puma.forward_dynamics(q, qd, tau, method=method)).max() > 1e-3
