@@ -217,7 +217,7 @@ impl Joint {
     }
 
     /// The joint frame at q in the parent frame: placement · exp(S·q).
-    #[inline]
+    #[inline(always)]
     pub fn local_pose(&self, q: f64) -> Pose {
         let p = &self.placement;
         match self.kind {

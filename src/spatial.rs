@@ -485,18 +485,61 @@ impl ArticulatedInertia {
     #[inline]
     pub fn transformed_by(&self, pose: &Pose) -> ArticulatedInertia {
         let r = &pose.rot;
-        let a = r * self.a * r.transpose();
+        let t = &pose.trans;
+        let a = sym_sandwich(r, &self.a);
         let b = r * self.b * r.transpose();
-        let c = r * self.c * r.transpose();
-        let t = skew(&pose.trans);
-        let tc = t * c;
-        let bt = b * t;
+        let c = sym_sandwich(r, &self.c);
+        // [t]ₓM column by column (t × mⱼ), and M[t]ₓ row by row (mᵢ × t).
+        let tc = Mat3::from_columns(&[
+            t.cross(&c.column(0).into_owned()),
+            t.cross(&c.column(1).into_owned()),
+            t.cross(&c.column(2).into_owned()),
+        ]);
+        let right = |m: &Mat3| {
+            let row = |i: usize| Vec3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]).cross(t);
+            let (r0, r1, r2) = (row(0), row(1), row(2));
+            Mat3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
+        };
+        let bt = right(&b);
+        let tct = right(&tc);
         ArticulatedInertia {
-            a: a - bt - bt.transpose() - tc * t,
+            a: a - bt - bt.transpose() - tct,
             b: b + tc,
             c,
         }
     }
+
+    /// I·S for the motion subspace of `joint`: a column (or row) of the blocks for an
+    /// axis-aligned joint.
+    #[inline]
+    pub(crate) fn mul_subspace(&self, joint: &crate::model::Joint) -> Force {
+        use crate::model::{Axis, JointKind};
+        let k = match joint.axis_kind {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+            Axis::General(_) => return self.mul_motion(&joint.subspace()),
+        };
+        match joint.kind {
+            JointKind::Revolute => Force::new(
+                self.a.column(k).into_owned(),
+                Vec3::new(self.b[(k, 0)], self.b[(k, 1)], self.b[(k, 2)]),
+            ),
+            JointKind::Prismatic => {
+                Force::new(self.b.column(k).into_owned(), self.c.column(k).into_owned())
+            }
+        }
+    }
+}
+
+/// R·S·Rᵀ for a symmetric S, forming only one triangle.
+#[inline]
+fn sym_sandwich(r: &Mat3, s: &Mat3) -> Mat3 {
+    let m = r * s;
+    let e =
+        |i: usize, j: usize| m[(i, 0)] * r[(j, 0)] + m[(i, 1)] * r[(j, 1)] + m[(i, 2)] * r[(j, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 impl AddAssign for ArticulatedInertia {
@@ -513,7 +556,7 @@ impl AddAssign for ArticulatedInertia {
 /// minimax kernels on [−π/4, π/4] whose coefficients fdlibm publishes. Inlined in the
 /// kinematics kernels, it is several times cheaper than a libm call; arguments beyond
 /// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
-#[inline]
+#[inline(always)]
 #[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= 1e5) {

@@ -32,8 +32,7 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
     }
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
-        let s = joint.subspace();
-        let u = ws.ia[i].mul_motion(&s);
+        let u = ws.ia[i].mul_subspace(joint);
         let d = joint.s_dot(&u) + joint.armature();
         let scale = ws.ia[i]
             .a

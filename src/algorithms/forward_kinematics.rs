@@ -12,13 +12,17 @@ use crate::workspace::Workspace;
 /// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
 #[inline]
 pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    let n = robot.n();
+    let (li_m_i, o_m_i) = (&mut ws.li_m_i[..n], &mut ws.o_m_i[..n]);
+    let q = &q[..n];
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = joint.local_pose(q[i]);
-        ws.o_m_i[i] = match joint.parent {
-            Some(p) => &ws.o_m_i[p] * &li,
+        o_m_i[i] = match joint.parent {
+            // Parents precede their children, so p < i.
+            Some(p) => &o_m_i[p] * &li,
             None => li,
         };
-        ws.li_m_i[i] = li;
+        li_m_i[i] = li;
     }
 }
 
