@@ -96,15 +96,17 @@ def demo_control() -> None:
     ctm = control.ComputedTorque(puma, traj, kp=100.0, kd=20.0)
     _section("Puma 560: computed-torque control along a quintic from qz to qn in 2 s")
     res = puma.simulate(q0, np.zeros(6), 2.0, dt=1e-3, torque=ctm, method="rk4")
-    qd_ref, _, _ = traj.sample(res.t)
-    err = np.abs(res.q - qd_ref).max()
+    q_ref, qd_ref, qdd_ref = traj.sample(res.t)
+    err = np.abs(res.q - q_ref).max()
     print(f"  {len(res.t)} steps of RK4, dt = 1 ms; max tracking error {err:.2e} rad; final q = {np.round(res.q[-1], 4)}")
     from .sizing import motor_sizing
 
     # Example motor limits (N·m at the joint) to size against.
     limits = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
-    table = motor_sizing(puma, res.t, res.q, res.qd, res.qdd, torque_limits=limits, friction=True)
-    print("  Motor sizing (torques with joint friction, against example limits):")
+    # Size the motors for the planned motion (the reference, where a joint at rest has
+    # exactly zero velocity, so Coulomb friction does not chatter around q̇ = 0).
+    table = motor_sizing(puma, res.t, q_ref, qd_ref, qdd_ref, torque_limits=limits, friction=True)
+    print("  Motor sizing of the planned motion (torques with joint friction, against example limits):")
     print(table.to_text())
     payload = puma.max_payload(models.PUMA560_QN, torque_limits=limits)
     print(f"  Largest payload the limits hold still at qn: {payload:.2f} kg")
