@@ -135,6 +135,16 @@ impl Dynamics<'_, '_> {
 
 /// Integrates from (q0, q̇0) at t = 0 to `t_final`, reporting on the grid of `options.dt`.
 /// `progress` is called with the fraction done after each output interval.
+///
+/// ```
+/// use robodyn::{models, simulate::{simulate, Integrator, SimulationOptions, TorqueSource}};
+/// let pendulum = models::double_pendulum(1.0, 1.0, 1.0, 1.0).unwrap();
+/// let options = SimulationOptions { dt: 1e-2, integrator: Integrator::Rk4, friction: false };
+/// let sim = simulate(&pendulum, &[0.5, 0.0], &[0.0, 0.0], 1.0, TorqueSource::Zero, options, None).unwrap();
+/// assert_eq!(sim.t.len(), 101);
+/// let e = |k: usize| pendulum.kinetic_energy(&sim.q[k], &sim.qd[k]).unwrap() + pendulum.potential_energy(&sim.q[k]).unwrap();
+/// assert!((e(100) - e(0)).abs() < 1e-6);
+/// ```
 pub fn simulate(
     robot: &Robot,
     q0: &[f64],

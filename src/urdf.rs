@@ -44,6 +44,20 @@ impl Robot {
     /// A robot from URDF text. `tip` names the link that carries the tool; by default the
     /// single leaf of a serial chain (a tree has no default tool: name one to use the
     /// tool-based calls).
+    ///
+    /// ```
+    /// let xml = r#"<robot name="pendulum">
+    ///   <link name="base"/>
+    ///   <link name="bob"><inertial><origin xyz="0 0 -1"/><mass value="2"/>
+    ///     <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+    ///   <joint name="hinge" type="continuous"><parent link="base"/><child link="bob"/>
+    ///     <axis xyz="0 1 0"/></joint>
+    /// </robot>"#;
+    /// let robot = robodyn::Robot::from_urdf_string(xml, None).unwrap();
+    /// assert_eq!(robot.joint_names(), ["hinge"]);
+    /// // H = m l² for a point mass on a 1 m rod.
+    /// assert!((robot.mass_matrix(&[0.3]).unwrap()[(0, 0)] - 2.0).abs() < 1e-12);
+    /// ```
     pub fn from_urdf_string(xml: &str, tip: Option<&str>) -> Result<Robot> {
         let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(xml))
             .map_err(|_| Error::Urdf("the URDF parser failed on this document".to_string()))?

@@ -78,6 +78,16 @@ pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f
 }
 
 /// q̈ = H(q)⁻¹(τ − C(q,q̇)q̇ − G(q)) by ABA. Fills `ws.qdd`.
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::{aba::aba, rnea::rnea}};
+/// let panda = models::panda();
+/// let mut ws = Workspace::new(&panda);
+/// let (q, qd, qdd) = ([0.1; 7], [0.2; 7], [0.3; 7]);
+/// let tau = rnea(&panda, &mut ws, &q, &qd, &qdd, None).unwrap().clone();
+/// let back = aba(&panda, &mut ws, &q, &qd, tau.as_slice()).unwrap();
+/// assert!(back.iter().all(|a| (a - 0.3).abs() < 1e-9));
+/// ```
 pub fn aba<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

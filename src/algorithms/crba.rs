@@ -45,6 +45,14 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
 
 /// H(q), full and symmetric, reflected motor inertia on the diagonal. Fills `ws.mass_matrix`.
 /// Entries for joints on different branches are zero.
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::crba::crba};
+/// let puma = models::puma560();
+/// let mut ws = Workspace::new(&puma);
+/// let h = crba(&puma, &mut ws, &models::PUMA560_QN).unwrap();
+/// assert!((h - h.transpose()).amax() == 0.0 && h.clone().cholesky().is_some());
+/// ```
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;

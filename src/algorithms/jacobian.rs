@@ -68,6 +68,15 @@ pub(crate) fn point_jacobian_into(
 
 /// The 6×n geometric Jacobian of the tool (`link = None`) or of link `link`'s origin.
 /// Fills `ws.jacobian`.
+///
+/// ```
+/// use robodyn::{models, JacobianFrame, Workspace, algorithms::jacobian::jacobian};
+/// let arm = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
+/// let mut ws = Workspace::new(&arm);
+/// let j = jacobian(&arm, &mut ws, &[0.0, 0.0], None, JacobianFrame::Base).unwrap();
+/// // Stretched along x: the tip moves along y at 2 m/rad and 1 m/rad.
+/// assert_eq!((j[(1, 0)], j[(1, 1)]), (2.0, 1.0));
+/// ```
 pub fn jacobian<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,

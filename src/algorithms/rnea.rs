@@ -93,6 +93,15 @@ fn apply_tool_wrench(robot: &Robot, ws: &mut Workspace, w: &[f64; 6]) {
 
 /// τ = RNEA(q, q̇, q̈) with an optional tool wrench `f_tip` = [f; m] in the base frame
 /// (the wrench the tool exerts on its environment). Fills `ws.tau`.
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::rnea::rnea};
+/// let arm = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
+/// let mut ws = Workspace::new(&arm);
+/// // Holding the arm straight out against gravity (0, −9.81, 0): τ₁ = (½m₁ + m₂)gl + ½m₂gl.
+/// let tau = rnea(&arm, &mut ws, &[0.0, 0.0], &[0.0; 2], &[0.0; 2], None).unwrap();
+/// assert!((tau[0] - 2.0 * 9.81).abs() < 1e-12 && (tau[1] - 0.5 * 9.81).abs() < 1e-12);
+/// ```
 pub fn rnea<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
