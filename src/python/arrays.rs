@@ -2,7 +2,10 @@
 
 use super::to_py_err;
 use crate::{Robot, Workspace};
-use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, PyArrayDescrMethods, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -62,6 +65,14 @@ pub(crate) fn input<'py>(
     obj: &Bound<'py, PyAny>,
     width: usize,
 ) -> PyResult<Input<'py>> {
+    // Complex arrays would lose their imaginary part in the conversion to float64.
+    if let Ok(untyped) = obj.cast::<numpy::PyUntypedArray>() {
+        if untyped.dtype().kind() == b'c' {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected real numbers, got a complex array"
+            )));
+        }
+    }
     let array: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         PyValueError::new_err(format!(
             "{name}: expected an array of floats of shape ({width},) or (N, {width}), got {}",

@@ -142,6 +142,7 @@ def test_bad_input_raises_value_error_naming_the_argument():
         (lambda: Robot.from_urdf("/no/such.urdf"), ["/no/such.urdf"]),
         (lambda: Robot.from_urdf_string("<robot"), ["urdf"]),
         (lambda: robot.with_gravity([0, 0]), ["gravity", "(3,)"]),
+        (lambda: robot.gravity_torques(np.ones(6) * (1 + 2j)), ["q", "complex"]),
         (lambda: robot.inverse_dynamics(np.zeros((3, 6)), np.zeros((3, 6)), np.full((3, 6), np.nan)), ["row 0", "qdd"]),
     ]
     for call, words in cases:
