@@ -313,6 +313,8 @@ pub struct Robot {
     pub(crate) tool_missing: Option<String>,
     /// For each joint, one past the last joint of its subtree (joints are in depth-first order).
     pub(crate) subtree_end: Vec<usize>,
+    /// Whether every joint's parent is the joint before it (derived when built).
+    pub(crate) serial: bool,
 }
 
 /// Default gravity, (0, 0, −9.81) m/s² in the base frame.
@@ -449,19 +451,6 @@ impl Robot {
             j.friction = Friction::default();
         }
         self
-    }
-
-    /// Joints from the root to `joint`, inclusive, in increasing order, as a bitmask-free
-    /// list: the support of a body.
-    pub fn support(&self, joint: usize) -> Vec<usize> {
-        let mut s = Vec::new();
-        let mut j = Some(joint);
-        while let Some(i) = j {
-            s.push(i);
-            j = self.joints[i].parent;
-        }
-        s.reverse();
-        s
     }
 
     /// Whether joint `ancestor` lies on the path from the root to `joint` (inclusive).
@@ -688,6 +677,11 @@ impl RobotBuilder {
             j.com = j.inertia.com();
             j.inertia_at_com = j.inertia.inertia_com();
         }
+        let serial = self
+            .joints
+            .iter()
+            .enumerate()
+            .all(|(i, j)| j.parent == i.checked_sub(1));
         let (tool_link, tool) = self.tool.unwrap_or((self.links.len() - 1, Pose::IDENTITY));
         Ok(Robot {
             name: self.name,
@@ -698,6 +692,7 @@ impl RobotBuilder {
             gravity: self.gravity,
             dh,
             tool_missing: None,
+            serial,
             subtree_end,
         })
     }

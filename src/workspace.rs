@@ -38,6 +38,8 @@ pub struct Workspace {
     /// 6×n geometric Jacobian (rows [v; ω]).
     pub jacobian: DMatrix<f64>,
     pub(crate) tmp_n: [DVector<f64>; 3],
+    /// Cholesky factor of H (forward dynamics by Cholesky).
+    pub(crate) factor: DMatrix<f64>,
 }
 
 impl Workspace {
@@ -64,6 +66,7 @@ impl Workspace {
             mass_matrix: DMatrix::zeros(n, n),
             jacobian: DMatrix::zeros(6, n),
             tmp_n: [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)],
+            factor: DMatrix::zeros(n, n),
         }
     }
 

@@ -1,6 +1,9 @@
 //! The in-place kernels allocate nothing once the workspace exists.
 
-use robodyn::algorithms::{aba::aba, crba::crba, forward_kinematics, jacobian, rnea};
+use robodyn::algorithms::{
+    aba::aba, crba::crba, forward_dynamics::forward_dynamics_cholesky, forward_kinematics,
+    jacobian, rnea,
+};
 use robodyn::{models, JacobianFrame, Workspace};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -56,6 +59,7 @@ fn kernels_do_not_allocate() {
             rnea::bias_torques(&robot, &mut ws, &q, &qd).unwrap();
             crba(&robot, &mut ws, &q).unwrap();
             aba(&robot, &mut ws, &q, &qd, &qdd).unwrap();
+            forward_dynamics_cholesky(&robot, &mut ws, &q, &qd, &qdd).unwrap();
             forward_kinematics::joint_poses(&robot, &mut ws, &q).unwrap();
             forward_kinematics::link_poses(&robot, &mut ws, &q).unwrap();
             forward_kinematics::frame_pose(&robot, &mut ws, &q, None).unwrap();

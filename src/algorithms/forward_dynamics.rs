@@ -48,19 +48,30 @@ pub fn forward_dynamics_cholesky<'w>(
     rhs.copy_from_slice(tau);
     rhs -= &ws.tau;
     crba(robot, ws, q)?;
-    let h = ws.mass_matrix.clone();
-    let chol = nalgebra::linalg::Cholesky::new(h).ok_or_else(|| Error::SingularMassMatrix {
-        detail: "its Cholesky factorisation failed".to_string(),
-    });
-    let result = chol.map(|c| c.solve(&rhs));
+    // Factor a copy of H in the workspace's own buffer and solve in place: no allocation.
+    let n = robot.n();
+    let mut factor = std::mem::take(&mut ws.factor);
+    if factor.shape() != (n, n) {
+        // Only after a failed factorisation, which consumed the buffer.
+        factor = nalgebra::DMatrix::zeros(n, n);
+    }
+    factor.copy_from(&ws.mass_matrix);
+    let Some(chol) = nalgebra::linalg::Cholesky::new(factor) else {
+        ws.tmp_n[1] = rhs;
+        return Err(Error::SingularMassMatrix {
+            detail: "its Cholesky factorisation failed".to_string(),
+        });
+    };
+    chol.solve_mut(&mut rhs);
+    ws.factor = chol.unpack();
+    let finite = rhs.iter().all(|v| v.is_finite());
+    ws.qdd.copy_from(&rhs);
     ws.tmp_n[1] = rhs;
-    let x = result?;
-    if x.iter().any(|v| !v.is_finite()) {
+    if !finite {
         return Err(Error::SingularMassMatrix {
             detail: "the solve gave non-finite accelerations".to_string(),
         });
     }
-    ws.qdd.copy_from(&x);
     Ok(&ws.qdd)
 }
 

@@ -97,11 +97,11 @@ pub fn mass_matrix_derivatives(robot: &Robot, q: &[f64]) -> crate::Result<Vec<DM
 
 fn derivatives(robot: &Robot, kin: &Kinematics) -> Vec<DMatrix<f64>> {
     let n = robot.n();
+    let body: Vec<_> = (0..n).map(|i| com_jacobian(robot, kin, i, None)).collect();
     (0..n)
         .map(|k| {
             let mut dh = DMatrix::zeros(n, n);
-            for i in 0..n {
-                let (jp, jo) = com_jacobian(robot, kin, i, None);
+            for (i, (jp, jo)) in body.iter().enumerate() {
                 let (djp, djo) = com_jacobian(robot, kin, i, Some(k));
                 let m = robot.joints[i].inertia.mass;
                 let ii = &kin.inertia[i];
@@ -111,8 +111,8 @@ fn derivatives(robot: &Robot, kin: &Kinematics) -> Vec<DMatrix<f64>> {
                 } else {
                     Mat3::zeros()
                 };
-                let a = m * djp.transpose() * &jp + djo.transpose() * ii * &jo;
-                dh += &a + a.transpose() + jo.transpose() * di * &jo;
+                let a = m * djp.transpose() * jp + djo.transpose() * ii * jo;
+                dh += &a + a.transpose() + jo.transpose() * di * jo;
             }
             dh
         })

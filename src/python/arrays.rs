@@ -82,14 +82,14 @@ pub(crate) fn input<'py>(
                 .unwrap_or_else(|_| "an object".into())
         ))
     })?;
-    let shape = array.shape().to_vec();
-    let rows = match shape.as_slice() {
+    let shape = array.shape();
+    let rows = match shape {
         [w] if *w == width => None,
         [n, w] if *w == width => Some(*n),
         _ => {
             return Err(PyValueError::new_err(format!(
                 "{name}: expected shape ({width},) or (N, {width}), got {}",
-                shape_str(&shape)
+                shape_str(shape)
             )))
         }
     };
