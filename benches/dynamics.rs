@@ -11,7 +11,11 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use robodyn::algorithms::{
-    aba::aba, crba::crba, forward_kinematics::link_poses, jacobian::jacobian, rnea,
+    aba::aba,
+    crba::crba,
+    forward_kinematics::{joint_poses, link_poses},
+    jacobian::jacobian,
+    rnea,
 };
 use robodyn::{models, Inertia, JacobianFrame, JointKind, Pose, Robot, RobotBuilder, Workspace};
 use std::hint::black_box;
@@ -134,6 +138,15 @@ fn benches(c: &mut Criterion) {
             })
         });
         c.bench_function(&format!("forward_kinematics/{name}"), |b| {
+            b.iter(|| {
+                black_box(
+                    joint_poses(&robot, &mut ws, &s.q[next()]).unwrap()[0]
+                        .trans
+                        .x,
+                )
+            })
+        });
+        c.bench_function(&format!("link_poses/{name}"), |b| {
             b.iter(|| {
                 black_box(
                     link_poses(&robot, &mut ws, &s.q[next()]).unwrap()[0]

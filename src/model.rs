@@ -11,7 +11,7 @@
 //! the base): a DH link frame, a URDF link, the tool.
 
 use crate::error::{check_finite, Error, Result};
-use crate::spatial::{axis_angle, Force, Inertia, Mat3, Motion, Pose, Vec3};
+use crate::spatial::{Force, Inertia, Mat3, Motion, Pose, Vec3};
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -219,10 +219,20 @@ impl Joint {
     /// The joint frame at q in the parent frame: placement · exp(S·q).
     #[inline(always)]
     pub fn local_pose(&self, q: f64) -> Pose {
+        let (s, c) = match self.kind {
+            JointKind::Revolute => crate::spatial::sin_cos(q),
+            JointKind::Prismatic => (0.0, 1.0),
+        };
+        self.local_pose_sin_cos(q, s, c)
+    }
+
+    /// [`Joint::local_pose`] with sin q and cos q already computed (they are unused for a
+    /// prismatic joint).
+    #[inline(always)]
+    pub(crate) fn local_pose_sin_cos(&self, q: f64, s: f64, c: f64) -> Pose {
         let p = &self.placement;
         match self.kind {
             JointKind::Revolute => {
-                let (s, c) = crate::spatial::sin_cos(q);
                 let r = &p.rot;
                 let rot = match self.axis_kind {
                     Axis::Z => {
@@ -249,7 +259,7 @@ impl Joint {
                             c0 * s + c2 * c,
                         ])
                     }
-                    Axis::General(a) => r * axis_angle(&a, q),
+                    Axis::General(a) => r * crate::spatial::axis_angle_sin_cos(&a, s, c),
                 };
                 Pose::new(rot, p.trans)
             }

@@ -236,6 +236,12 @@ impl Mul<&Pose> for &Pose {
 /// R = cos θ·1 + sin θ·[a]ₓ + (1 − cos θ)·a·aᵀ, for a unit vector a.
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
+    axis_angle_sin_cos(axis, s, c)
+}
+
+/// [`axis_angle`] from the sine and cosine of the angle.
+#[inline]
+pub fn axis_angle_sin_cos(axis: &Vec3, s: f64, c: f64) -> Mat3 {
     let k = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Mat3::new(
@@ -557,17 +563,29 @@ impl AddAssign for ArticulatedInertia {
 /// kinematics kernels, it is several times cheaper than a libm call; arguments beyond
 /// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
 #[inline(always)]
-#[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= 1e5) {
+    if !(x.abs() <= SIN_COS_REDUCED_MAX) {
         return x.sin_cos();
     }
+    sin_cos_reduced(x)
+}
+
+/// Largest |x| for which [`sin_cos_reduced`] keeps its accuracy.
+const SIN_COS_REDUCED_MAX: f64 = 1e5;
+
+/// The kernel of [`sin_cos`] for |x| ≤ 1e5, without branches: the quadrant is read from
+/// the bits of the rounded k and applied by swapping and sign flips, so that a loop over
+/// many angles vectorises.
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+fn sin_cos_reduced(x: f64) -> (f64, f64) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
-    // Round to nearest by the 1.5·2⁵² trick (no libm call; |x·2/π| < 2⁵¹ here).
+    // Round to nearest by the 1.5·2⁵² trick: the low mantissa bits of `shifted` hold k.
     const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let k = (x * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
+    let shifted = x * std::f64::consts::FRAC_2_PI + SHIFTER;
+    let k = shifted - SHIFTER;
     // r = x − k·π/2 with π/2 split so that k·PIO2_1 and k·PIO2_2 are exact.
     let r0 = x - k * PIO2_1;
     let w = k * PIO2_2;
@@ -593,11 +611,38 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
                             + z * -1.135_964_755_778_819_482_65e-11)))));
     let one_minus = 1.0 - hz;
     let c = one_minus + (((1.0 - one_minus) - hz) + p);
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    // Quadrant k mod 4: odd quadrants swap sin and cos; sin changes sign in quadrants 2
+    // and 3, cos in quadrants 1 and 2.
+    let bits = shifted.to_bits();
+    let (s1, c1) = if bits & 1 == 1 { (c, s) } else { (s, c) };
+    let sin_sign = (bits & 2) << 62;
+    let cos_sign = ((bits ^ (bits >> 1)) & 1) << 63;
+    (
+        f64::from_bits(s1.to_bits() ^ sin_sign),
+        f64::from_bits(c1.to_bits() ^ cos_sign),
+    )
+}
+
+/// sin and cos of every angle in `x`, written to `sin` and `cos` (all the same length):
+/// the branch-free kernel over the whole slice (it vectorises), then the standard library
+/// for any angle beyond its range (and for NaN).
+#[inline]
+pub fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    let n = x.len();
+    let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+    let mut out_of_range = false;
+    for i in 0..n {
+        let (s, c) = sin_cos_reduced(x[i]);
+        sin[i] = s;
+        cos[i] = c;
+        out_of_range |= !(x[i].abs() <= SIN_COS_REDUCED_MAX);
+    }
+    if out_of_range {
+        for i in 0..n {
+            if !(x[i].abs() <= SIN_COS_REDUCED_MAX) {
+                (sin[i], cos[i]) = x[i].sin_cos();
+            }
+        }
     }
 }
 
@@ -634,6 +679,15 @@ mod tests {
         );
         let (s, c) = sin_cos(f64::NAN);
         assert!(s.is_nan() && c.is_nan());
+        // The slice version agrees with the scalar one, also beyond the kernel's range.
+        let x: Vec<f64> = (0..37)
+            .map(|i| (i as f64 - 18.0) * 0.77 + if i == 5 { 3e7 } else { 0.0 })
+            .collect();
+        let (mut s, mut c) = (vec![0.0; 37], vec![0.0; 37]);
+        super::sin_cos_slice(&x, &mut s, &mut c);
+        for i in 0..37 {
+            assert_eq!((s[i], c[i]), sin_cos(x[i]), "x = {}", x[i]);
+        }
         let (s, c) = sin_cos(1e300);
         assert_eq!((s, c), 1e300f64.sin_cos());
     }

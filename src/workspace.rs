@@ -12,6 +12,9 @@ pub struct Workspace {
     pub(crate) n: usize,
     /// ⁱ⁻¹Mᵢ: joint frame i in its parent's joint frame.
     pub(crate) li_m_i: Vec<Pose>,
+    /// sin qᵢ and cos qᵢ, computed together for all joints before the forward pass.
+    pub(crate) sin_q: Vec<f64>,
+    pub(crate) cos_q: Vec<f64>,
     /// ⁰Mᵢ: joint frame i in the base frame.
     pub(crate) o_m_i: Vec<Pose>,
     /// Spatial velocity, acceleration and force of each body, in its joint frame.
@@ -49,6 +52,8 @@ impl Workspace {
         Workspace {
             n,
             li_m_i: vec![Pose::IDENTITY; n],
+            sin_q: vec![0.0; n],
+            cos_q: vec![1.0; n],
             o_m_i: vec![Pose::IDENTITY; n],
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],

@@ -10,19 +10,29 @@ use crate::spatial::{Mat4, Pose};
 use crate::workspace::Workspace;
 
 /// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
+///
+/// sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
+/// of the previous joint is carried in registers, so a serial chain never reloads the pose
+/// it has just stored.
 #[inline]
 pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
     let n = robot.n();
-    let (li_m_i, o_m_i) = (&mut ws.li_m_i[..n], &mut ws.o_m_i[..n]);
     let q = &q[..n];
+    crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
+    let (li_m_i, o_m_i) = (&mut ws.li_m_i[..n], &mut ws.o_m_i[..n]);
+    let (sin_q, cos_q) = (&ws.sin_q[..n], &ws.cos_q[..n]);
+    let mut previous = Pose::IDENTITY;
     for (i, joint) in robot.joints.iter().enumerate() {
-        let li = joint.local_pose(q[i]);
-        o_m_i[i] = match joint.parent {
+        let li = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
+        let oi = match joint.parent {
             // Parents precede their children, so p < i.
+            Some(p) if p + 1 == i => &previous * &li,
             Some(p) => &o_m_i[p] * &li,
             None => li,
         };
+        o_m_i[i] = oi;
         li_m_i[i] = li;
+        previous = oi;
     }
 }
 

@@ -18,8 +18,11 @@ use nalgebra::DVector;
 /// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
 #[inline]
 pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    let n = robot.n();
+    let q = &q[..n];
+    crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
     for (i, joint) in robot.joints.iter().enumerate() {
-        ws.li_m_i[i] = joint.local_pose(q[i]);
+        ws.li_m_i[i] = joint.local_pose_sin_cos(q[i], ws.sin_q[i], ws.cos_q[i]);
     }
 }
 
