@@ -325,6 +325,9 @@ pub struct Robot {
     pub(crate) subtree_end: Vec<usize>,
     /// Whether every joint's parent is the joint before it (derived when built).
     pub(crate) serial: bool,
+    /// For each joint i, the first joint s of the unbranched run ending at i: every joint
+    /// k in s+1..=i has parent k − 1, so joints s..i are all ancestors of i.
+    pub(crate) run_start: Vec<usize>,
 }
 
 /// Default gravity, (0, 0, −9.81) m/s² in the base frame.
@@ -692,6 +695,14 @@ impl RobotBuilder {
             .iter()
             .enumerate()
             .all(|(i, j)| j.parent == i.checked_sub(1));
+        let mut run_start: Vec<usize> = Vec::with_capacity(self.joints.len());
+        for (i, j) in self.joints.iter().enumerate() {
+            let start = match j.parent {
+                Some(p) if p + 1 == i => run_start[p],
+                _ => i,
+            };
+            run_start.push(start);
+        }
         let (tool_link, tool) = self.tool.unwrap_or((self.links.len() - 1, Pose::IDENTITY));
         Ok(Robot {
             name: self.name,
@@ -703,6 +714,7 @@ impl RobotBuilder {
             dh,
             tool_missing: None,
             serial,
+            run_start,
             subtree_end,
         })
     }

@@ -6,21 +6,31 @@
 //! axes). H is returned full and symmetric.
 
 use super::check_workspace;
-use super::forward_kinematics::joint_poses_unchecked;
+use super::forward_kinematics::joint_poses_then;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
-/// CRBA in the base frame, with the joint poses ⁰Mᵢ already in `ws`: the composite
+/// CRBA in the base frame (the forward pass fills the joint poses ⁰Mᵢ in `ws`): the composite
 /// inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot product with
 /// the base-frame joint axes Sⱼ, so no force is carried up the tree.
-pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
+pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
     let n = robot.n();
-    for (i, joint) in robot.joints.iter().enumerate() {
-        ws.ic[i] = joint.inertia_in(&ws.o_m_i[i]);
-        ws.c[i] = ws.o_m_i[i].act_motion(&joint.subspace());
-    }
+    let Workspace {
+        li_m_i,
+        o_m_i,
+        sin_q,
+        cos_q,
+        ic,
+        c,
+        ..
+    } = ws;
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        let joint = &robot.joints[i];
+        ic[i] = joint.inertia_in(oi);
+        c[i] = oi.act_motion(&joint.subspace());
+    });
     for i in (0..n).rev() {
         if let Some(p) = robot.joints[i].parent {
             let add = ws.ic[i];
@@ -33,12 +43,18 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
         let joint = &robot.joints[i];
         let f = ws.ic[i].mul_motion(&ws.c[i]);
         h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
-        let mut j = joint.parent;
-        while let Some(p) = j {
-            let hij = ws.c[p].dot(&f);
-            h[i + n * p] = hij;
-            h[p + n * i] = hij;
-            j = robot.joints[p].parent;
+        // The ancestors of i, as runs of consecutive joints (one run for a serial chain).
+        let (mut lo, mut hi) = (robot.run_start[i], i);
+        loop {
+            for p in lo..hi {
+                let hij = ws.c[p].dot(&f);
+                h[i + n * p] = hij;
+                h[p + n * i] = hij;
+            }
+            match robot.joints[lo].parent {
+                Some(p) => (lo, hi) = (robot.run_start[p], p + 1),
+                None => break,
+            }
         }
     }
 }
@@ -56,11 +72,10 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace) {
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
-    joint_poses_unchecked(robot, ws, q);
     if !robot.is_serial() {
         ws.mass_matrix.fill(0.0);
     }
-    crba_passes(robot, ws);
+    crba_passes(robot, ws, q);
     Ok(&ws.mass_matrix)
 }
 

@@ -10,17 +10,40 @@ use crate::spatial::{Mat4, Pose};
 use crate::workspace::Workspace;
 
 /// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
+#[inline]
+pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+    let Workspace {
+        li_m_i,
+        o_m_i,
+        sin_q,
+        cos_q,
+        ..
+    } = ws;
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+}
+
+/// The forward pass of [`joint_poses_unchecked`], calling `visit(i, ⁰Mᵢ)` as each joint
+/// pose is produced, so that algorithms needing per-joint base-frame quantities compute
+/// them while the pose is still in registers.
 ///
 /// sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
 /// of the previous joint is carried in registers, so a serial chain never reloads the pose
 /// it has just stored.
-#[inline]
-pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+#[inline(always)]
+pub(crate) fn joint_poses_then(
+    robot: &Robot,
+    q: &[f64],
+    li_m_i: &mut [Pose],
+    o_m_i: &mut [Pose],
+    sin_q: &mut [f64],
+    cos_q: &mut [f64],
+    mut visit: impl FnMut(usize, &Pose),
+) {
     let n = robot.n();
     let q = &q[..n];
-    crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
-    let (li_m_i, o_m_i) = (&mut ws.li_m_i[..n], &mut ws.o_m_i[..n]);
-    let (sin_q, cos_q) = (&ws.sin_q[..n], &ws.cos_q[..n]);
+    crate::spatial::sin_cos_slice(q, sin_q, cos_q);
+    let (li_m_i, o_m_i) = (&mut li_m_i[..n], &mut o_m_i[..n]);
+    let (sin_q, cos_q) = (&sin_q[..n], &cos_q[..n]);
     let mut previous = Pose::IDENTITY;
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
@@ -30,6 +53,7 @@ pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]
             Some(p) => &o_m_i[p] * &li,
             None => li,
         };
+        visit(i, &oi);
         o_m_i[i] = oi;
         li_m_i[i] = li;
         previous = oi;
