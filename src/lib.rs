@@ -35,11 +35,13 @@
 //! ```
 
 pub mod algorithms;
+pub mod batch;
 pub mod control;
 mod dh;
 mod display;
 mod error;
 pub mod lagrangian;
+mod lanes;
 mod model;
 pub mod models;
 pub mod simulate;

@@ -1,0 +1,305 @@
+//! Many states at once: inverse dynamics, the mass matrix and forward dynamics for the
+//! rows of row-major N×n arrays, four states per kernel call (SIMD across states, see
+//! [`crate::lanes`]) and every core (rayon). Memory is the output plus one small workspace
+//! per worker thread, whatever N.
+//!
+//! ```
+//! use robodyn::{batch, models};
+//! let puma = models::puma560();
+//! let n = puma.n();
+//! let states = 10;
+//! let q: Vec<f64> = (0..states * n).map(|k| (k as f64 * 0.37).sin()).collect();
+//! let (qd, qdd) = (vec![0.1; states * n], vec![0.2; states * n]);
+//! let mut tau = vec![0.0; states * n];
+//! batch::inverse_dynamics_batch(&puma, &q, &qd, &qdd, &mut tau).unwrap();
+//! // Row k is what the one-state call gives for state k.
+//! let one = puma.inverse_dynamics(&q[3 * n..4 * n], &qd[..n], &qdd[..n], None).unwrap();
+//! assert!((0..n).all(|i| (tau[3 * n + i] - one[i]).abs() < 1e-12));
+//! ```
+
+use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
+use crate::error::{check_vector, Error, Result};
+use crate::lanes::simd::LANES;
+use crate::lanes::{self, LaneWorkspace};
+use crate::model::Robot;
+use crate::workspace::Workspace;
+use rayon::prelude::*;
+
+/// A row's error, with the row it came from.
+pub type RowError = (usize, Error);
+
+/// Four rows of an input.
+#[inline]
+pub(crate) fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a [f64]; LANES] {
+    std::array::from_fn(|j| rows(k + j))
+}
+
+/// Splits `out` (LANES rows of `per` values) into its rows.
+#[inline]
+pub(crate) fn split_rows(out: &mut [f64], per: usize) -> [&mut [f64]; LANES] {
+    let mut it = out.chunks_mut(per);
+    std::array::from_fn(|_| it.next().expect("LANES rows"))
+}
+
+/// Checks one input's four rows; the error names the failing row `k + j`.
+fn check_rows(
+    argument: &str,
+    rows: &[&[f64]; LANES],
+    n: usize,
+    k: usize,
+) -> std::result::Result<(), RowError> {
+    for (j, row) in rows.iter().enumerate() {
+        check_vector(argument, row, n).map_err(|e| (k + j, e))?;
+    }
+    Ok(())
+}
+
+/// τ for rows k..k+4 into `out` (four rows of n).
+pub(crate) fn inverse_dynamics4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    k: usize,
+    q: [&[f64]; LANES],
+    qd: [&[f64]; LANES],
+    qdd: [&[f64]; LANES],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    check_rows("q", &q, n, k)?;
+    check_rows("qd", &qd, n, k)?;
+    check_rows("qdd", &qdd, n, k)?;
+    lanes::load(q, &mut lw.q);
+    lanes::load(qd, &mut lw.qd);
+    lanes::load(qdd, &mut lw.qdd);
+    lanes::rnea::rnea(robot, lw);
+    lanes::store(&lw.tau, split_rows(out, n));
+    Ok(())
+}
+
+/// H for rows k..k+4 into `out` (four n×n matrices; H is symmetric, so row- and
+/// column-major agree).
+pub(crate) fn mass_matrix4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    k: usize,
+    q: [&[f64]; LANES],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    check_rows("q", &q, n, k)?;
+    lanes::load(q, &mut lw.q);
+    lanes::crba::crba(robot, lw);
+    lanes::store(&lw.h, split_rows(out, n * n));
+    Ok(())
+}
+
+/// q̈ for rows k..k+4 into `out`; states whose mass matrix is singular are rerun one by
+/// one, which reports the error.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn forward_dynamics4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    ws: &mut Workspace,
+    k: usize,
+    q: [&[f64]; LANES],
+    qd: [&[f64]; LANES],
+    tau: [&[f64]; LANES],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    check_rows("q", &q, n, k)?;
+    check_rows("qd", &qd, n, k)?;
+    check_rows("tau", &tau, n, k)?;
+    lanes::load(q, &mut lw.q);
+    lanes::load(qd, &mut lw.qd);
+    lanes::load(tau, &mut lw.tau);
+    if lanes::aba::aba(robot, lw) {
+        lanes::store(&lw.qdd, split_rows(out, n));
+        return Ok(());
+    }
+    for (j, row) in split_rows(out, n).into_iter().enumerate() {
+        let qdd = aba(robot, ws, q[j], qd[j], tau[j]).map_err(|e| (k + j, e))?;
+        row.copy_from_slice(qdd.as_slice());
+    }
+    Ok(())
+}
+
+/// Runs `four(lanes, ws, k, out)` on each group of four rows starting at row k, and
+/// `one(ws, k, out)` on the rows left over, in parallel over groups. `out` holds `rows`
+/// rows of `per` values. Returns the first failing row's error.
+pub(crate) fn run_in_lanes<F1, F4>(
+    robot: &Robot,
+    rows: usize,
+    per: usize,
+    out: &mut [f64],
+    one: &F1,
+    four: &F4,
+) -> std::result::Result<(), RowError>
+where
+    F1: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()> + Sync,
+    F4: Fn(
+            &mut LaneWorkspace,
+            &mut Workspace,
+            usize,
+            &mut [f64],
+        ) -> std::result::Result<(), RowError>
+        + Sync,
+{
+    if rows == 0 {
+        return Ok(());
+    }
+    let per = per.max(1);
+    let group = LANES * per;
+    let work = |(lw, ws): &mut (LaneWorkspace, Workspace), (g, chunk): (usize, &mut [f64])| {
+        let k = g * LANES;
+        if chunk.len() == group {
+            four(lw, ws, k, chunk)
+        } else {
+            chunk
+                .chunks_mut(per)
+                .enumerate()
+                .try_for_each(|(j, row)| one(ws, k + j, row).map_err(|e| (k + j, e)))
+        }
+    };
+    let out = &mut out[..rows * per];
+    let threads = rayon::current_num_threads();
+    if rows < 16 * LANES || threads == 1 {
+        let mut state = (LaneWorkspace::new(robot), Workspace::new(robot));
+        return out
+            .chunks_mut(group)
+            .enumerate()
+            .try_for_each(|x| work(&mut state, x));
+    }
+    let min_len = (rows / LANES / (threads * 8)).max(4);
+    out.par_chunks_mut(group)
+        .enumerate()
+        .with_min_len(min_len)
+        .try_for_each_init(|| (LaneWorkspace::new(robot), Workspace::new(robot)), work)
+}
+
+/// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.
+fn batch_rows(argument: &str, values: &[f64], n: usize, rows: Option<usize>) -> Result<usize> {
+    let expected = |what: String| Error::shape(argument, what, format!("{} values", values.len()));
+    match rows {
+        Some(r) if values.len() != r * n => Err(expected(format!("{r} rows of {n} values"))),
+        Some(r) => Ok(r),
+        None if n > 0 && values.len() % n != 0 => {
+            Err(expected(format!("a multiple of {n} values")))
+        }
+        None => Ok(if n == 0 { 0 } else { values.len() / n }),
+    }
+}
+
+/// Row k of a row-major array of rows of n.
+#[inline]
+fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
+    &x[k * n..(k + 1) * n]
+}
+
+fn row_error((row, e): RowError) -> Error {
+    Error::invalid(
+        "batch",
+        format!("valid inputs in every row"),
+        format!("in row {row}: {e}"),
+    )
+}
+
+/// τ = RNEA(q, q̇, q̈) for every row of the row-major N×n arrays `q`, `qd`, `qdd`, into
+/// `tau` (N×n).
+pub fn inverse_dynamics_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<()> {
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    for (name, x) in [("qd", qd), ("qdd", qdd)] {
+        batch_rows(name, x, n, Some(rows))?;
+    }
+    batch_rows("tau", tau, n, Some(rows))?;
+    run_in_lanes(
+        robot,
+        rows,
+        n,
+        tau,
+        &|ws, k, out| {
+            let t = rnea(robot, ws, row(q, n, k), row(qd, n, k), row(qdd, n, k), None)?;
+            out.copy_from_slice(t.as_slice());
+            Ok(())
+        },
+        &|lw, _, k, out| {
+            inverse_dynamics4(
+                robot,
+                lw,
+                k,
+                four_rows(|k| row(q, n, k), k),
+                four_rows(|k| row(qd, n, k), k),
+                four_rows(|k| row(qdd, n, k), k),
+                out,
+            )
+        },
+    )
+    .map_err(row_error)
+}
+
+/// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
+pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    batch_rows("h", h, n * n, Some(rows))?;
+    run_in_lanes(
+        robot,
+        rows,
+        n * n,
+        h,
+        &|ws, k, out| {
+            out.copy_from_slice(crba(robot, ws, row(q, n, k))?.as_slice());
+            Ok(())
+        },
+        &|lw, _, k, out| mass_matrix4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
+    )
+    .map_err(row_error)
+}
+
+/// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
+pub fn forward_dynamics_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<()> {
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    for (name, x) in [("qd", qd), ("tau", tau)] {
+        batch_rows(name, x, n, Some(rows))?;
+    }
+    batch_rows("qdd", qdd, n, Some(rows))?;
+    run_in_lanes(
+        robot,
+        rows,
+        n,
+        qdd,
+        &|ws, k, out| {
+            out.copy_from_slice(
+                aba(robot, ws, row(q, n, k), row(qd, n, k), row(tau, n, k))?.as_slice(),
+            );
+            Ok(())
+        },
+        &|lw, ws, k, out| {
+            forward_dynamics4(
+                robot,
+                lw,
+                ws,
+                k,
+                four_rows(|k| row(q, n, k), k),
+                four_rows(|k| row(qd, n, k), k),
+                four_rows(|k| row(tau, n, k), k),
+                out,
+            )
+        },
+    )
+    .map_err(row_error)
+}

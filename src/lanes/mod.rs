@@ -1,0 +1,101 @@
+//! The RNEA, CRBA and ABA evaluated on four states at once (SIMD across states).
+//!
+//! Every scalar of the one-state kernels becomes an [`F64x4`](simd::F64x4) holding the
+//! same quantity for four states; the robot's structure and parameters are shared, so
+//! the recursions are the same code with no lane-dependent branches. Batched entry points
+//! ([`crate::batch`]) feed states to these kernels four at a time and the one-state
+//! kernels take the remainder; results agree with the one-state kernels to rounding.
+
+pub(crate) mod aba;
+pub(crate) mod crba;
+pub(crate) mod rnea;
+pub(crate) mod simd;
+pub(crate) mod spatial;
+
+use crate::model::Robot;
+use simd::{F64x4, LANES};
+use spatial::{Articulated4, Force4, Inertia4, Motion4, Pose4};
+
+/// Scratch space of the lane kernels for one robot (the lane counterpart of
+/// [`crate::Workspace`]).
+pub(crate) struct LaneWorkspace {
+    pub q: Vec<F64x4>,
+    pub qd: Vec<F64x4>,
+    pub qdd: Vec<F64x4>,
+    pub tau: Vec<F64x4>,
+    pub li_m_i: Vec<Pose4>,
+    pub o_m_i: Vec<Pose4>,
+    pub v: Vec<Motion4>,
+    pub a: Vec<Motion4>,
+    pub f: Vec<Force4>,
+    pub c: Vec<Motion4>,
+    pub ic: Vec<Inertia4>,
+    pub ia: Vec<Articulated4>,
+    pub pa: Vec<Force4>,
+    pub u: Vec<Force4>,
+    pub d_inv: Vec<F64x4>,
+    pub uu: Vec<F64x4>,
+    /// H for the four states, n×n column-major per lane.
+    pub h: Vec<F64x4>,
+}
+
+impl LaneWorkspace {
+    pub fn new(robot: &Robot) -> Self {
+        let n = robot.n();
+        let z = vec![F64x4::ZERO; n];
+        LaneWorkspace {
+            q: z.clone(),
+            qd: z.clone(),
+            qdd: z.clone(),
+            tau: z.clone(),
+            li_m_i: vec![Pose4::default(); n],
+            o_m_i: vec![Pose4::default(); n],
+            v: vec![Motion4::ZERO; n],
+            a: vec![Motion4::ZERO; n],
+            f: vec![Force4::default(); n],
+            c: vec![Motion4::ZERO; n],
+            ic: vec![Inertia4::ZERO; n],
+            ia: vec![Articulated4::default(); n],
+            pa: vec![Force4::default(); n],
+            u: vec![Force4::default(); n],
+            d_inv: z.clone(),
+            uu: z,
+            h: vec![F64x4::ZERO; n * n],
+        }
+    }
+}
+
+/// Loads joint values of four states (rows of n values) into lanes.
+#[inline]
+pub(crate) fn load(rows: [&[f64]; LANES], out: &mut [F64x4]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = F64x4::gather(&rows, i);
+    }
+}
+
+/// Writes lanes back as four rows.
+#[inline]
+pub(crate) fn store(values: &[F64x4], rows: [&mut [f64]; LANES]) {
+    for (k, row) in rows.into_iter().enumerate() {
+        for (i, x) in row.iter_mut().enumerate() {
+            *x = values[i].0[k];
+        }
+    }
+}
+
+/// sin and cos of each lane.
+#[inline(always)]
+pub(crate) fn sin_cos(q: F64x4) -> (F64x4, F64x4) {
+    let (mut s, mut c) = (F64x4::ZERO, F64x4::ZERO);
+    crate::spatial::sin_cos_slice(&q.0, &mut s.0, &mut c.0);
+    (s, c)
+}
+
+/// Fills the joint poses ⁱ⁻¹Mᵢ from `ws.q`.
+#[inline]
+pub(crate) fn local_poses(robot: &Robot, ws: &mut LaneWorkspace) {
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let (s, c) = sin_cos(ws.q[i]);
+        ws.li_m_i[i] = spatial::local_pose(joint, ws.q[i], s, c);
+    }
+}
