@@ -44,6 +44,11 @@ impl<'a> Rows<'a> {
     pub fn row(&self, k: usize) -> &'a [f64] {
         &self.data[k * self.width..(k + 1) * self.width]
     }
+
+    /// Rows k..k+4, for the four-state kernels.
+    pub fn four(&self, k: usize) -> [&'a [f64]; crate::lanes::simd::LANES] {
+        crate::batch::four_rows(|j| self.row(j), k)
+    }
 }
 
 fn shape_str(shape: &[usize]) -> String {
@@ -165,6 +170,42 @@ where
             Ok(out)
         }
     }
+}
+
+/// [`run_batched`] for kernels that also have a four-state form: batches go through
+/// `four(lanes, ws, k, out)` for each group of four rows from row k (and `one` for the
+/// rows left over), without the GIL and in parallel; a single state runs `one`.
+pub(crate) fn run_batched_lanes<'py, F1, F4>(
+    py: Python<'py>,
+    robot: &Robot,
+    cached: &std::sync::Mutex<Workspace>,
+    rows: Option<usize>,
+    out_shape: &[usize],
+    one: F1,
+    four: F4,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F1: Fn(&mut Workspace, usize, &mut [f64]) -> crate::Result<()> + Sync,
+    F4: Fn(
+            &mut crate::lanes::LaneWorkspace,
+            &mut Workspace,
+            usize,
+            &mut [f64],
+        ) -> Result<(), crate::batch::RowError>
+        + Sync,
+{
+    let Some(n) = rows else {
+        return run_batched(py, robot, cached, None, out_shape, one);
+    };
+    let per: usize = out_shape.iter().product();
+    let mut shape = vec![n];
+    shape.extend_from_slice(out_shape);
+    // As in run_batched: every entry is written before the array is returned.
+    let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    let result = py.detach(|| crate::batch::run_in_lanes(robot, n, per, slice, &one, &four));
+    result.map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
+    Ok(out)
 }
 
 /// The parallel loop over rows, without Python. Returns the first failing row's error.

@@ -1,13 +1,15 @@
 //! The `Robot` class.
 
 use super::arrays::{
-    common_rows, input, pose_arg, run_batched, vector_arg, write_matrix, write_pose,
+    common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg, write_matrix,
+    write_pose,
 };
 use super::dh::PyDHLink;
 use super::to_py_err;
 use crate::algorithms::{
-    coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
+    aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
 };
+use crate::batch::{forward_dynamics4, inverse_dynamics4, mass_matrix4};
 use crate::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -345,6 +347,33 @@ impl PyRobot {
         let f_batched = fi.as_ref().map(|f| f.rows.is_some()).unwrap_or(false);
         let fv = fi.as_ref().map(|f| f.rows_view());
         let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
+        if fv.is_none() {
+            return run_batched_lanes(
+                py,
+                r,
+                &self.ws,
+                rows,
+                &[n],
+                |ws, k, out| {
+                    out.copy_from_slice(
+                        rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), None)?.as_slice(),
+                    );
+                    if friction {
+                        add_friction(r, qdv.row(k), -1.0, out);
+                    }
+                    Ok(())
+                },
+                |lw, _, k, out| {
+                    inverse_dynamics4(r, lw, k, qv.four(k), qdv.four(k), qddv.four(k), out)?;
+                    if friction {
+                        for (j, row) in out.chunks_mut(n).enumerate() {
+                            add_friction(r, qdv.row(k + j), -1.0, row);
+                        }
+                    }
+                    Ok(())
+                },
+            );
+        }
         run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
             let w = match fv {
                 Some(f) => {
@@ -373,10 +402,18 @@ impl PyRobot {
         let n = r.n();
         let qi = input("q", q, n)?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[n, n], |ws, k, out| {
-            write_matrix(crba::crba(r, ws, qv.row(k))?, out);
-            Ok(())
-        })
+        run_batched_lanes(
+            py,
+            r,
+            &self.ws,
+            qi.rows,
+            &[n, n],
+            |ws, k, out| {
+                write_matrix(crba::crba(r, ws, qv.row(k))?, out);
+                Ok(())
+            },
+            |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
+        )
     }
 
     /// The Coriolis/centrifugal matrix C(q, q̇) of Christoffel symbols (Ḣ − 2C is skew-symmetric).
@@ -456,6 +493,24 @@ impl PyRobot {
         );
         let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("tau", &ti)])?;
         let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
+        if !friction && m == ForwardDynamicsMethod::Aba {
+            return run_batched_lanes(
+                py,
+                r,
+                &self.ws,
+                rows,
+                &[n],
+                |ws, k, out| {
+                    out.copy_from_slice(
+                        aba::aba(r, ws, qv.row(k), qdv.row(k), tv.row(k))?.as_slice(),
+                    );
+                    Ok(())
+                },
+                |lw, ws, k, out| {
+                    forward_dynamics4(r, lw, ws, k, qv.four(k), qdv.four(k), tv.four(k), out)
+                },
+            );
+        }
         run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
             let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
             let qdd = if friction {

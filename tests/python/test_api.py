@@ -53,6 +53,18 @@ def test_large_batch_runs_in_parallel_and_matches():
     np.testing.assert_allclose(qdd, QDD, atol=1e-8)
 
 
+def test_batched_friction_and_methods_equal_single_calls():
+    robot = models.puma560()
+    Q, QD, QDD = states(robot, 9, seed=5)
+    tau = robot.inverse_dynamics(Q, QD, QDD, friction=True)
+    chol = robot.forward_dynamics(Q, QD, tau, method="cholesky", friction=True)
+    for k in range(9):
+        np.testing.assert_allclose(tau[k], robot.inverse_dynamics(Q[k], QD[k], QDD[k], friction=True), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(chol[k], QDD[k], rtol=0, atol=1e-8)
+    # Friction changes the torques (the Puma's joints have viscous and Coulomb friction).
+    assert np.abs(tau - robot.inverse_dynamics(Q, QD, QDD)).min() > 1e-6
+
+
 def test_any_memory_layout_and_dtype():
     robot = models.puma560()
     Q, QD, QDD = states(robot, 4)
