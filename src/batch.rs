@@ -183,10 +183,10 @@ fn batch_rows(argument: &str, values: &[f64], n: usize, rows: Option<usize>) -> 
     match rows {
         Some(r) if values.len() != r * n => Err(expected(format!("{r} rows of {n} values"))),
         Some(r) => Ok(r),
-        None if n > 0 && values.len() % n != 0 => {
+        None if n > 0 && !values.len().is_multiple_of(n) => {
             Err(expected(format!("a multiple of {n} values")))
         }
-        None => Ok(if n == 0 { 0 } else { values.len() / n }),
+        None => Ok(values.len().checked_div(n).unwrap_or(0)),
     }
 }
 
@@ -199,7 +199,7 @@ fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
 fn row_error((row, e): RowError) -> Error {
     Error::invalid(
         "batch",
-        format!("valid inputs in every row"),
+        "valid inputs in every row",
         format!("in row {row}: {e}"),
     )
 }
