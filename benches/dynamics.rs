@@ -5,9 +5,10 @@
 //! fixed ones included), jacobian (the tool Jacobian), gravity; robots ur5, panda and talos_left_arm
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
-//! Inputs are seeded random states, prepared outside the timed closures.
+//! `<algorithm>_batch/<robot>` (rnea, crba, aba) time 60 states on one thread through
+//! `robodyn::batch`. Inputs are seeded random states, prepared outside the timed closures.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use robodyn::algorithms::{
@@ -17,7 +18,9 @@ use robodyn::algorithms::{
     jacobian::jacobian,
     rnea,
 };
-use robodyn::{models, Inertia, JacobianFrame, JointKind, Pose, Robot, RobotBuilder, Workspace};
+use robodyn::{
+    batch, models, Inertia, JacobianFrame, JointKind, Pose, Robot, RobotBuilder, Workspace,
+};
 use std::hint::black_box;
 
 /// example-robot-data URDFs: name, path, and the tool link for trees.
@@ -165,6 +168,39 @@ fn benches(c: &mut Criterion) {
         });
         c.bench_function(&format!("gravity/{name}"), |b| {
             b.iter(|| black_box(rnea::gravity_torques(&robot, &mut ws, &s.q[next()]).unwrap()[0]))
+        });
+        batch_benches(c, &name, &robot, &s);
+    }
+}
+
+/// Batches of `BATCH` states on one thread (robodyn::batch: four states per kernel call),
+/// IDs `<algorithm>_batch/<robot>`; criterion's throughput is states per second.
+fn batch_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
+    // Below the size at which robodyn::batch splits work across threads.
+    const BATCH: usize = 60;
+    let n = robot.n();
+    let flat =
+        |x: &Vec<Vec<f64>>| -> Vec<f64> { (0..BATCH).flat_map(|k| x[k % 64].clone()).collect() };
+    let (q, qd, qdd) = (flat(&s.q), flat(&s.qd), flat(&s.qdd));
+    let mut tau = vec![0.0; BATCH * n];
+    let mut h = vec![0.0; BATCH * n * n];
+    batch::inverse_dynamics_batch(robot, &q, &qd, &qdd, &mut tau).unwrap();
+    let mut out = vec![0.0; BATCH * n];
+    {
+        let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
+            let mut g = c.benchmark_group(format!("{algorithm}_batch"));
+            g.throughput(Throughput::Elements(BATCH as u64));
+            g.bench_function(name, |b| b.iter(&mut *f));
+            g.finish();
+        };
+        bench("rnea", &mut || {
+            batch::inverse_dynamics_batch(robot, &q, &qd, &qdd, &mut out).unwrap()
+        });
+        bench("crba", &mut || {
+            batch::mass_matrix_batch(robot, &q, &mut h).unwrap()
+        });
+        bench("aba", &mut || {
+            batch::forward_dynamics_batch(robot, &q, &qd, &tau, &mut out).unwrap()
         });
     }
 }

@@ -32,7 +32,7 @@ pub(crate) fn aba(robot: &Robot, ws: &mut LaneWorkspace) -> bool {
         let arm = joint.armature();
         let d = subspace_dot(joint, &u) + F64x4::splat(arm);
         let scale = ws.ia[i].scale();
-        for k in 0..4 {
+        for k in 0..super::simd::LANES {
             let (dk, sk) = (d.0[k], scale.0[k].max(arm));
             if !(dk > 1e-12 * sk) || !dk.is_finite() || sk == 0.0 {
                 return false;
