@@ -60,6 +60,7 @@ CPP_NAMES = {
     "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity"]
+RUST_BATCHED = ["rnea", "crba", "aba"]  # `<algorithm>_batch/<robot>`: time per state
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 
 GOAL_RUST = 0.7  # robodyn Rust time / Pinocchio C++ time, at most
@@ -201,8 +202,14 @@ def criterion_medians(criterion_dir: Path) -> dict:
     for bj in glob.glob(str(criterion_dir / "**" / "new" / "benchmark.json"), recursive=True):
         est = Path(bj).with_name("estimates.json")
         try:
-            full_id = json.loads(Path(bj).read_text())["full_id"]
-            found[full_id] = (float(json.loads(est.read_text())["median"]["point_estimate"]), est.stat().st_mtime)
+            meta = json.loads(Path(bj).read_text())
+            full_id = meta["full_id"]
+            median = float(json.loads(est.read_text())["median"]["point_estimate"])
+            # Batched benchmarks declare their states per iteration: report time per state.
+            elements = (meta.get("throughput") or {}).get("Elements")
+            if elements:
+                median /= float(elements)
+            found[full_id] = (median, est.stat().st_mtime)
         except (OSError, KeyError, ValueError, TypeError):
             continue
     return found
@@ -243,7 +250,7 @@ def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[st
     results, old = {}, []
     for robot in robots:
         row = {}
-        for alg in RUST_ALGORITHMS:
+        for alg in RUST_ALGORITHMS + [f"{a}_batch" for a in RUST_BATCHED]:
             if f"{alg}/{robot}" in medians:
                 ns, mtime = medians[f"{alg}/{robot}"]
                 row[alg] = ns
@@ -533,10 +540,36 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "Pinocchio's `joint_jacobians` is `computeJointJacobians`, forward kinematics plus the world-frame Jacobian of "
         "every joint. A tool Jacobian needs every joint axis of its chain, so on a serial arm the work is close, but "
         "Pinocchio would still need `getFrameJacobian` (a frame shift) to give the tool's.",
-        "- `forward_kinematics`: Pinocchio's `forwardKinematics` places every joint, and no operational frames; "
-        "robodyn's benchmark measures its own `forward_kinematics`.",
+        "- `forward_kinematics`: both place every joint frame (Pinocchio's `forwardKinematics`, robodyn's "
+        "`joint_poses`); link frames are a separate robodyn benchmark, `link_poses`.",
         "- `crba`: Pinocchio fills the upper triangle of H only; robodyn returns H full and symmetric.",
         "- States: Pinocchio's binary draws q in [-1, 1] and v, a uniform in [-1, 1]; robodyn's benchmark draws its own.",
+        "",
+        "## Rust, many states: time per state on one thread (μs)",
+        "",
+        "robodyn: `<algorithm>_batch/<robot>`, `robodyn::batch` on 60 states, four states per kernel call "
+        "(SIMD across states). Pinocchio C++: one call, as above (its wheel has no batched kernels). "
+        "Multiply by the cores for a machine's throughput.",
+        "",
+        "| robot | algorithm | robodyn batched, per state | robodyn one call | Pinocchio C++ one call | ratio to Pinocchio |",
+        "|---|---|---|---|---|---|",
+    ]
+    any_row = False
+    for robot in robots:
+        for alg in RUST_BATCHED:
+            b = rust.get(robot, {}).get(f"{alg}_batch")
+            if b is None:
+                continue
+            any_row = True
+            r = rust.get(robot, {}).get(alg)
+            c = cpp.get(robot, {}).get(CPP_NAMES[alg])
+            L.append(
+                f"| {robot} | {alg} | {fmt(b / 1e3)} | {fmt(r / 1e3 if r is not None else None)} | "
+                f"{fmt(c[0] / 1e3 if c is not None else None)} | {fmt(b / c[0] if c is not None else None, 2)} |"
+            )
+    if not any_row:
+        L.append("| — | no batched Rust numbers this run | | | | |")
+    L += [
         "",
         f"## Python, one call (μs): minimum over rounds of the median of repeats; goal ratio ≤ {GOAL_PY_CALL}",
         "",
