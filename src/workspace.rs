@@ -2,7 +2,7 @@
 //! `MechanismState` plus results.
 
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion, Pose};
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion, Pose, Vec3};
 use nalgebra::{DMatrix, DVector};
 
 /// Buffers for every algorithm, sized for one robot. Build it once with
@@ -30,6 +30,9 @@ pub struct Workspace {
     pub(crate) d_inv: Vec<f64>,
     pub(crate) uu: Vec<f64>,
     pub(crate) c: Vec<Motion>,
+    /// Mass and first moment of mass (Σ m·c, base frame) of each joint's subtree.
+    pub(crate) subtree_mass: Vec<f64>,
+    pub(crate) subtree_moment: Vec<Vec3>,
     /// ⁰Mₗ for every link frame.
     pub(crate) o_m_l: Vec<Pose>,
     /// Joint torques (RNEA output).
@@ -65,6 +68,8 @@ impl Workspace {
             d_inv: vec![0.0; n],
             uu: vec![0.0; n],
             c: vec![Motion::ZERO; n],
+            subtree_mass: vec![0.0; n],
+            subtree_moment: vec![Vec3::zeros(); n],
             o_m_l: vec![Pose::IDENTITY; l],
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),

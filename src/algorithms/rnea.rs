@@ -8,9 +8,9 @@
 //! The result is τ = H(q) q̈ + C(q, q̇) q̇ + G(q) (+ Jᵀ F for a tool wrench F).
 
 use super::check_workspace;
-use super::forward_kinematics::target_pose;
+use super::forward_kinematics::{joint_poses_then, target_pose};
 use crate::error::{check_finite, check_vector, Error, Result};
-use crate::model::Robot;
+use crate::model::{JointKind, Robot};
 use crate::spatial::{Force, Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DVector;
@@ -146,18 +146,49 @@ pub fn bias_torques<'w>(
     Ok(&ws.tau)
 }
 
-/// G(q): RNEA at q̇ = q̈ = 0.
+/// G(q), the torques that hold the robot still against gravity, from the joint poses alone
+/// (RNEA at q̇ = q̈ = 0 reduced to statics). With Mⱼ the mass of the subtree of joint j and
+/// cⱼ its centre of mass (base frame), gravity exerts the wrench (Mⱼcⱼ × g, Mⱼg) about the
+/// base origin; the joint balances it: a revolute joint with axis aⱼ through pⱼ carries
+/// Gⱼ = −aⱼ·(Mⱼ(cⱼ − pⱼ) × g), a prismatic one Gⱼ = −Mⱼ aⱼ·g.
 pub fn gravity_torques<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
     q: &[f64],
 ) -> Result<&'w DVector<f64>> {
-    let mut z = std::mem::take(&mut ws.tmp_n[0]);
-    z.fill(0.0);
-    let r = rnea(robot, ws, q, z.as_slice(), z.as_slice(), None).map(|_| ());
-    ws.tmp_n[0] = z;
-    r?;
-    Ok(&ws.tau)
+    check_workspace(robot, ws)?;
+    let n = robot.n();
+    check_vector("q", q, n)?;
+    let Workspace {
+        li_m_i,
+        o_m_i,
+        sin_q,
+        cos_q,
+        subtree_mass,
+        subtree_moment,
+        tau,
+        ..
+    } = ws;
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        let m = robot.joints[i].inertia.mass;
+        subtree_mass[i] = m;
+        subtree_moment[i] = oi.act_point(&robot.joints[i].com) * m;
+    });
+    let g = &robot.gravity;
+    for i in (0..n).rev() {
+        let joint = &robot.joints[i];
+        let (m, mc) = (subtree_mass[i], subtree_moment[i]);
+        let axis = o_m_i[i].rot * joint.axis;
+        tau[i] = match joint.kind {
+            JointKind::Revolute => -axis.dot(&(mc - o_m_i[i].trans * m).cross(g)),
+            JointKind::Prismatic => -m * axis.dot(g),
+        };
+        if let Some(p) = joint.parent {
+            subtree_mass[p] += m;
+            subtree_moment[p] += mc;
+        }
+    }
+    Ok(tau)
 }
 
 pub(crate) fn parse_wrench(argument: &str, w: Option<&[f64]>) -> Result<Option<[f64; 6]>> {
