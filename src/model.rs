@@ -178,6 +178,29 @@ impl Joint {
         }
     }
 
+    /// The joint axis in the frame of `pose` (the joint frame's pose in it): R·a, a column
+    /// of R for an axis-aligned joint.
+    #[inline(always)]
+    pub(crate) fn axis_in(&self, pose: &Pose) -> Vec3 {
+        match self.axis_kind {
+            Axis::X => pose.rot.column(0).into_owned(),
+            Axis::Y => pose.rot.column(1).into_owned(),
+            Axis::Z => pose.rot.column(2).into_owned(),
+            Axis::General(a) => pose.rot * a,
+        }
+    }
+
+    /// The motion subspace S in the frame of `pose`: (z, p × z) for a revolute joint with
+    /// axis z through p, (0, z) for a prismatic one.
+    #[inline(always)]
+    pub(crate) fn subspace_in(&self, pose: &Pose) -> Motion {
+        let z = self.axis_in(pose);
+        match self.kind {
+            JointKind::Revolute => Motion::new(z, pose.trans.cross(&z)),
+            JointKind::Prismatic => Motion::new(Vec3::zeros(), z),
+        }
+    }
+
     /// Sᵀf: the component of a force along the joint's motion subspace.
     #[inline]
     pub(crate) fn s_dot(&self, f: &Force) -> f64 {

@@ -29,7 +29,7 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
     joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
         let joint = &robot.joints[i];
         ic[i] = joint.inertia_in(oi);
-        c[i] = oi.act_motion(&joint.subspace());
+        c[i] = joint.subspace_in(oi);
     });
     for i in (0..n).rev() {
         if let Some(p) = robot.joints[i].parent {

@@ -51,7 +51,7 @@ pub(crate) fn point_jacobian_into(
     while let Some(i) = j {
         let joint = &robot.joints[i];
         let m = &ws.o_m_i[i];
-        let z = m.rot * joint.axis;
+        let z = joint.axis_in(m);
         let (mut lin, mut ang) = match joint.kind {
             JointKind::Revolute => (z.cross(&(p - m.trans)), z),
             JointKind::Prismatic => (z, Vec3::zeros()),

@@ -27,7 +27,7 @@ fn kinematics(robot: &Robot, q: &[f64]) -> Kinematics {
     let mut ws = Workspace::new(robot);
     crate::algorithms::forward_kinematics::joint_poses_unchecked(robot, &mut ws, q);
     let xi = (0..robot.n())
-        .map(|j| ws.o_m_i[j].act_motion(&robot.joints[j].subspace()))
+        .map(|j| robot.joints[j].subspace_in(&ws.o_m_i[j]))
         .collect();
     let com = (0..robot.n())
         .map(|i| ws.o_m_i[i].act_point(&robot.joints[i].inertia.com()))
