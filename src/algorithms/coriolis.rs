@@ -29,7 +29,7 @@ pub fn coriolis_matrix(
     let s = qd.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
     let mut x = std::mem::take(&mut ws.tmp_n[1]);
     let mut zero = std::mem::take(&mut ws.tmp_n[2]);
-    zero.fill(0.0);
+    zero.as_mut_slice().fill(0.0);
     let no_gravity = Vec3::zeros();
     let mut c = DMatrix::zeros(n, n);
     for j in 0..n {

@@ -73,7 +73,7 @@ pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w D
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     if !robot.is_serial() {
-        ws.mass_matrix.fill(0.0);
+        ws.mass_matrix.as_mut_slice().fill(0.0);
     }
     crba_passes(robot, ws, q);
     Ok(&ws.mass_matrix)

@@ -46,7 +46,7 @@ pub(crate) fn point_jacobian_into(
     rot_t: Option<&Mat3>,
     out: &mut DMatrix<f64>,
 ) {
-    out.fill(0.0);
+    out.as_mut_slice().fill(0.0);
     let mut j = body;
     while let Some(i) = j {
         let joint = &robot.joints[i];

@@ -139,7 +139,7 @@ pub fn bias_torques<'w>(
 ) -> Result<&'w DVector<f64>> {
     let zeros = std::mem::take(&mut ws.tmp_n[0]);
     let mut z = zeros;
-    z.fill(0.0);
+    z.as_mut_slice().fill(0.0);
     let r = rnea(robot, ws, q, qd, z.as_slice(), None).map(|_| ());
     ws.tmp_n[0] = z;
     r?;
