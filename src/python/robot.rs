@@ -409,7 +409,8 @@ impl PyRobot {
             qi.rows,
             &[n, n],
             |ws, k, out| {
-                write_matrix(crba::crba(r, ws, qv.row(k))?, out);
+                // H is symmetric: its column-major storage is its row-major layout.
+                out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
                 Ok(())
             },
             |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
