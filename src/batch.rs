@@ -1,7 +1,7 @@
 //! Many states at once: inverse dynamics, the mass matrix and forward dynamics for the
-//! rows of row-major N×n arrays, four states per kernel call (SIMD across states, see
-//! [`crate::lanes`]) and every core (rayon). Memory is the output plus one small workspace
-//! per worker thread, whatever N.
+//! rows of row-major N×n arrays, four states per kernel call (SIMD across states: every
+//! scalar of the recursions holds the same quantity for four states) and every core
+//! (rayon). Memory is the output plus one small workspace per worker thread, whatever N.
 //!
 //! ```
 //! use robodyn::{batch, models};
