@@ -1,7 +1,7 @@
 //! CRBA on four states: H(q) as in [`crate::algorithms::crba`] (base frame).
 
 use super::simd::F64x4;
-use super::spatial::{inertia_in, local_pose, subspace_times, Inertia4, Pose4};
+use super::spatial::{inertia_in, local_pose, subspace_in, Inertia4, Pose4};
 use super::{sin_cos, LaneWorkspace};
 use crate::model::Robot;
 
@@ -9,7 +9,6 @@ use crate::model::Robot;
 /// joints on different branches are zero).
 pub(crate) fn crba(robot: &Robot, ws: &mut LaneWorkspace) {
     let n = robot.n();
-    let one = F64x4::splat(1.0);
     let mut previous = Pose4::default();
     for (i, joint) in robot.joints.iter().enumerate() {
         let (s, c) = sin_cos(ws.q[i]);
@@ -20,7 +19,7 @@ pub(crate) fn crba(robot: &Robot, ws: &mut LaneWorkspace) {
             None => li,
         };
         ws.ic[i] = inertia_in(joint, &oi);
-        ws.c[i] = oi.act_motion(&subspace_times(joint, one));
+        ws.c[i] = subspace_in(joint, &oi);
         ws.o_m_i[i] = oi;
         previous = oi;
     }

@@ -285,16 +285,6 @@ impl Pose4 {
             + self.trans
     }
 
-    /// A motion in the child frame, expressed in the parent frame.
-    #[inline(always)]
-    pub fn act_motion(&self, m: &Motion4) -> Motion4 {
-        let ang = self.rot.mul_v(&m.ang);
-        Motion4 {
-            ang,
-            lin: self.rot.mul_v(&m.lin) + self.trans.cross(&ang),
-        }
-    }
-
     /// A motion in the parent frame, expressed in the child frame.
     #[inline(always)]
     pub fn inv_act_motion(&self, m: &Motion4) -> Motion4 {
@@ -585,6 +575,28 @@ pub fn cross_subspace(joint: &Joint, v: &Motion4, x: F64x4) -> Motion4 {
         JointKind::Prismatic => Motion4 {
             ang: V3::ZERO,
             lin: v.ang.cross(&s),
+        },
+    }
+}
+
+/// The motion subspace S in the frame of `pose`: (z, p × z) for a revolute joint with axis
+/// z through p, (0, z) for a prismatic one.
+#[inline(always)]
+pub fn subspace_in(joint: &Joint, pose: &Pose4) -> Motion4 {
+    let z = match joint.axis_kind {
+        Axis::X => pose.rot.c[0],
+        Axis::Y => pose.rot.c[1],
+        Axis::Z => pose.rot.c[2],
+        Axis::General(a) => pose.rot.mul_v(&V3::splat(&a)),
+    };
+    match joint.kind {
+        JointKind::Revolute => Motion4 {
+            ang: z,
+            lin: pose.trans.cross(&z),
+        },
+        JointKind::Prismatic => Motion4 {
+            ang: V3::ZERO,
+            lin: z,
         },
     }
 }
