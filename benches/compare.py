@@ -197,7 +197,7 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
 
 
 def criterion_medians(criterion_dir: Path) -> dict:
-    """{full_id: (median ns, mtime)} for every benchmark criterion has results for."""
+    """{full_id: (median ns, mtime, fastest sample ns)} for every benchmark criterion has results for."""
     found = {}
     for bj in glob.glob(str(criterion_dir / "**" / "new" / "benchmark.json"), recursive=True):
         est = Path(bj).with_name("estimates.json")
@@ -205,18 +205,22 @@ def criterion_medians(criterion_dir: Path) -> dict:
             meta = json.loads(Path(bj).read_text())
             full_id = meta["full_id"]
             median = float(json.loads(est.read_text())["median"]["point_estimate"])
+            # The fastest sample (time per iteration): on a shared machine noise only adds.
+            sample = json.loads(Path(bj).with_name("sample.json").read_text())
+            best = min(t / i for t, i in zip(sample["times"], sample["iters"]))
             # Batched benchmarks declare their states per iteration: report time per state.
             elements = (meta.get("throughput") or {}).get("Elements")
             if elements:
                 median /= float(elements)
-            found[full_id] = (median, est.stat().st_mtime)
+                best /= float(elements)
+            found[full_id] = (median, est.stat().st_mtime, best)
         except (OSError, KeyError, ValueError, TypeError):
             continue
     return found
 
 
 def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str]) -> dict:
-    """{robot: {algorithm: median ns}}"""
+    """{robot: {algorithm: fastest-sample ns, "algorithm:median": median ns}}"""
     if args.skip_rust:
         skipped.append("robodyn Rust: skipped (--skip-rust).")
         return {}
@@ -252,8 +256,9 @@ def rust_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[st
         row = {}
         for alg in RUST_ALGORITHMS + [f"{a}_batch" for a in RUST_BATCHED]:
             if f"{alg}/{robot}" in medians:
-                ns, mtime = medians[f"{alg}/{robot}"]
-                row[alg] = ns
+                ns, mtime, best = medians[f"{alg}/{robot}"]
+                row[alg] = best
+                row[f"{alg}:median"] = ns
                 if not ran or mtime < started:
                     old.append((f"{alg}/{robot}", mtime))
         if row:
@@ -507,8 +512,10 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "",
         "## Rust vs Pinocchio C++, one call, single thread (μs)",
         "",
-        f"robodyn: criterion median of `cargo bench --bench dynamics`. Pinocchio: median of 7 runs of "
-        f"{args.cpp_calls} calls over 1024 random states (`pinocchio-bench/timings.cpp`, g++ -O3 -march=native). "
+        f"robodyn: the fastest of criterion's samples in `cargo bench --bench dynamics`. Pinocchio: the fastest of "
+        f"7 runs of {args.cpp_calls} calls over 1024 random states (`pinocchio-bench/timings.cpp`, g++ -O3 -march=native). "
+        "The machine is shared and noise only adds time, so both sides are compared at their best "
+        "(medians of both are in latest.json). "
         f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
         "",
         "| robot | algorithm | robodyn Rust | Pinocchio C++ | ratio | goal met |",
@@ -524,12 +531,12 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             if alg == "gravity" and r is None:
                 continue
             any_row = True
-            ratio = r / c[0] if r is not None and c is not None else None
+            ratio = r / c[1] if r is not None and c is not None else None
             label = alg if alg != "jacobian" else "jacobian (robodyn: tool; Pinocchio: all joints)"
             met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST else "no")
             L.append(
                 f"| {robot} | {label} | {fmt(r / 1e3 if r is not None else None)} | "
-                f"{fmt(c[0] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
+                f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
             )
     if not any_row:
         L.append("| — | no Rust or C++ numbers this run | | | | |")
@@ -548,7 +555,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "## Rust, many states: time per state on one thread (μs)",
         "",
         "robodyn: `<algorithm>_batch/<robot>`, `robodyn::batch` on 60 states, four states per kernel call "
-        "(SIMD across states). Pinocchio C++: one call, as above (its wheel has no batched kernels). "
+        "(SIMD across states), fastest sample. Pinocchio C++: one call, as above (its wheel has no batched kernels). "
         "Multiply by the cores for a machine's throughput.",
         "",
         "| robot | algorithm | robodyn batched, per state | robodyn one call | Pinocchio C++ one call | ratio to Pinocchio |",
@@ -565,7 +572,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             c = cpp.get(robot, {}).get(CPP_NAMES[alg])
             L.append(
                 f"| {robot} | {alg} | {fmt(b / 1e3)} | {fmt(r / 1e3 if r is not None else None)} | "
-                f"{fmt(c[0] / 1e3 if c is not None else None)} | {fmt(b / c[0] if c is not None else None, 2)} |"
+                f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(b / c[1] if c is not None else None, 2)} |"
             )
     if not any_row:
         L.append("| — | no batched Rust numbers this run | | | | |")
