@@ -70,15 +70,30 @@ impl Error {
 }
 
 /// Checks that `values` has `n` entries, all finite.
+#[inline]
 pub(crate) fn check_vector(argument: &str, values: &[f64], n: usize) -> Result<()> {
+    if values.len() == n && values.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    Err(vector_error(argument, values, n))
+}
+
+#[cold]
+#[inline(never)]
+fn vector_error(argument: &str, values: &[f64], n: usize) -> Error {
     if values.len() != n {
-        return Err(Error::shape(
+        return Error::shape(
             argument,
             format!("{n} values (one per joint)"),
             format!("{} values", values.len()),
-        ));
+        );
     }
-    check_finite(argument, values)
+    let index = values.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    Error::NonFinite {
+        argument: argument.to_string(),
+        index,
+        value: values.get(index).copied().unwrap_or(f64::NAN),
+    }
 }
 
 /// Checks that every entry of `values` is finite.

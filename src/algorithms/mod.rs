@@ -17,18 +17,25 @@ use crate::error::{Error, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
 
+#[inline]
 pub(crate) fn check_workspace(robot: &Robot, ws: &Workspace) -> Result<()> {
     if ws.fits(robot) {
         Ok(())
     } else {
-        Err(Error::shape(
-            "workspace",
-            format!(
-                "a workspace for {} joints and {} links (Workspace::new(&robot))",
-                robot.n(),
-                robot.links.len()
-            ),
-            format!("one for {} joints and {} links", ws.n, ws.o_m_l.len()),
-        ))
+        Err(workspace_mismatch(robot, ws))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn workspace_mismatch(robot: &Robot, ws: &Workspace) -> Error {
+    Error::shape(
+        "workspace",
+        format!(
+            "a workspace for {} joints and {} links (Workspace::new(&robot))",
+            robot.n(),
+            robot.links.len()
+        ),
+        format!("one for {} joints and {} links", ws.n, ws.o_m_l.len()),
+    )
 }
