@@ -158,18 +158,27 @@ where
             with_workspace(robot, cached, |ws| f(ws, 0, slice)).map_err(to_py_err)?;
             Ok(out)
         }
-        Some(n) => {
-            let mut shape = vec![n];
-            shape.extend_from_slice(out_shape);
-            // Every entry is written by `f` before the array is returned; on an error the
-            // array is dropped unseen, so it need not be zeroed first.
-            let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
-            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
-            let result = py.detach(|| run_rows(robot, n, per, slice, &f));
-            result.map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
-            Ok(out)
-        }
+        Some(n) => batch_output(py, n, out_shape, |out| run_rows(robot, n, per, out, &f)),
     }
+}
+
+/// A new (n, *out_shape) array filled by `fill` without the GIL; a row's error becomes a
+/// ValueError naming the row.
+fn batch_output<'py>(
+    py: Python<'py>,
+    n: usize,
+    out_shape: &[usize],
+    fill: impl FnOnce(&mut [f64]) -> Result<(), crate::batch::RowError> + Send,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mut shape = vec![n];
+    shape.extend_from_slice(out_shape);
+    // Every entry is written by `fill` before the array is returned; on an error the array
+    // is dropped unseen, so it need not be zeroed first.
+    let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    py.detach(|| fill(slice))
+        .map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
+    Ok(out)
 }
 
 /// [`run_batched`] for kernels that also have a four-state form: batches go through
@@ -198,14 +207,9 @@ where
         return run_batched(py, robot, cached, None, out_shape, one);
     };
     let per: usize = out_shape.iter().product();
-    let mut shape = vec![n];
-    shape.extend_from_slice(out_shape);
-    // As in run_batched: every entry is written before the array is returned.
-    let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
-    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
-    let result = py.detach(|| crate::batch::run_in_lanes(robot, n, per, slice, &one, &four));
-    result.map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
-    Ok(out)
+    batch_output(py, n, out_shape, |out| {
+        crate::batch::run_in_lanes(robot, n, per, out, &one, &four)
+    })
 }
 
 /// The parallel loop over rows, without Python. Returns the first failing row's error.
