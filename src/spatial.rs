@@ -571,14 +571,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 /// Largest |x| for which [`sin_cos_reduced`] keeps its accuracy.
-const SIN_COS_REDUCED_MAX: f64 = 1e5;
+pub(crate) const SIN_COS_REDUCED_MAX: f64 = 1e5;
 
 /// The kernel of [`sin_cos`] for |x| ≤ 1e5, without branches: the quadrant is read from
 /// the bits of the rounded k and applied by swapping and sign flips, so that a loop over
 /// many angles vectorises.
 #[inline(always)]
 #[allow(clippy::excessive_precision)]
-fn sin_cos_reduced(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;

@@ -68,8 +68,11 @@ impl LaneWorkspace {
 /// Loads joint values of four states (rows of n values) into lanes.
 #[inline]
 pub(crate) fn load(rows: [&[f64]; LANES], out: &mut [F64x4]) {
+    let n = out.len();
+    let [r0, r1, r2, r3] = rows;
+    let (r0, r1, r2, r3) = (&r0[..n], &r1[..n], &r2[..n], &r3[..n]);
     for (i, o) in out.iter_mut().enumerate() {
-        *o = F64x4::gather(&rows, i);
+        *o = F64x4([r0[i], r1[i], r2[i], r3[i]]);
     }
 }
 
@@ -77,8 +80,8 @@ pub(crate) fn load(rows: [&[f64]; LANES], out: &mut [F64x4]) {
 #[inline]
 pub(crate) fn store(values: &[F64x4], rows: [&mut [f64]; LANES]) {
     for (k, row) in rows.into_iter().enumerate() {
-        for (i, x) in row.iter_mut().enumerate() {
-            *x = values[i].0[k];
+        for (x, v) in row.iter_mut().zip(values) {
+            *x = v.0[k];
         }
     }
 }
@@ -86,8 +89,18 @@ pub(crate) fn store(values: &[F64x4], rows: [&mut [f64]; LANES]) {
 /// sin and cos of each lane.
 #[inline(always)]
 pub(crate) fn sin_cos(q: F64x4) -> (F64x4, F64x4) {
+    use crate::spatial::{sin_cos_reduced, SIN_COS_REDUCED_MAX};
     let (mut s, mut c) = (F64x4::ZERO, F64x4::ZERO);
-    crate::spatial::sin_cos_slice(&q.0, &mut s.0, &mut c.0);
+    let mut out_of_range = false;
+    for k in 0..LANES {
+        (s.0[k], c.0[k]) = sin_cos_reduced(q.0[k]);
+        out_of_range |= !(q.0[k].abs() <= SIN_COS_REDUCED_MAX);
+    }
+    if out_of_range {
+        for k in 0..LANES {
+            (s.0[k], c.0[k]) = crate::spatial::sin_cos(q.0[k]);
+        }
+    }
     (s, c)
 }
 

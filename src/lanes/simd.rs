@@ -21,12 +21,6 @@ impl F64x4 {
     pub fn splat(x: f64) -> F64x4 {
         F64x4([x; LANES])
     }
-
-    /// Lane k of each of `LANES` rows: `F64x4([rows[0][i], rows[1][i], …])`.
-    #[inline(always)]
-    pub fn gather(rows: &[&[f64]; LANES], i: usize) -> F64x4 {
-        F64x4(std::array::from_fn(|k| rows[k][i]))
-    }
 }
 
 macro_rules! lane_op {
