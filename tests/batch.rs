@@ -4,7 +4,7 @@
 mod common;
 
 use common::{rng, test_robots, uniform};
-use robodyn::{batch, Error, Robot, Workspace};
+use robodyn::{batch, Error, JointKind, Robot, Workspace};
 
 /// Relative agreement of two results.
 fn assert_rows_close(batch: &[f64], one: &[f64], what: &str, row: usize) {
@@ -31,7 +31,16 @@ fn batches_equal_the_one_state_algorithms_row_by_row() {
         let mut ws = Workspace::new(&robot);
         // Enough rows for the parallel path, and a remainder that is not a multiple of four.
         for rows in [1, 3, 4, 7, 258] {
-            let q = uniform(&mut r, rows * n, -3.0, 3.0);
+            let mut q = uniform(&mut r, rows * n, -3.0, 3.0);
+            // An angle beyond the fast sin/cos range (on a revolute joint of the middle row)
+            // takes the library's sin/cos in every kernel.
+            if let Some(j) = robot
+                .joints()
+                .iter()
+                .position(|j| j.kind == JointKind::Revolute)
+            {
+                q[(rows / 2) * n + j] = 3.0e11;
+            }
             let qd = uniform(&mut r, rows * n, -2.0, 2.0);
             let qdd = uniform(&mut r, rows * n, -2.0, 2.0);
             let mut tau = vec![f64::NAN; rows * n];
