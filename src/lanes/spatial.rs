@@ -188,6 +188,25 @@ impl M3 {
         }
     }
 
+    /// self·oᵀ when the product is known to be symmetric (R·S·Rᵀ with S symmetric): the
+    /// upper triangle is computed and mirrored.
+    #[inline(always)]
+    pub fn mul_tr_symmetric(&self, o: &M3) -> M3 {
+        let e = |i: usize, j: usize| {
+            self.c[0].get(i) * o.c[0].get(j)
+                + self.c[1].get(i) * o.c[1].get(j)
+                + self.c[2].get(i) * o.c[2].get(j)
+        };
+        let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+        M3 {
+            c: [
+                V3::new(xx, xy, xz),
+                V3::new(xy, yy, yz),
+                V3::new(xz, yz, zz),
+            ],
+        }
+    }
+
     /// m·self for a constant m.
     #[inline(always)]
     pub fn const_mul_m(m: &Mat3, r: &M3) -> M3 {
@@ -468,9 +487,9 @@ impl Articulated4 {
     pub fn transformed_by(&self, pose: &Pose4) -> Articulated4 {
         let r = &pose.rot;
         let t = &pose.trans;
-        let a = r.mul_m(&self.a).mul_tr(r);
+        let a = r.mul_m(&self.a).mul_tr_symmetric(r);
         let b = r.mul_m(&self.b).mul_tr(r);
-        let c = r.mul_m(&self.c).mul_tr(r);
+        let c = r.mul_m(&self.c).mul_tr_symmetric(r);
         let tc = c.cross_left(t);
         let bt = b.cross_right(t);
         let tct = tc.cross_right(t);
