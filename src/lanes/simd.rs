@@ -23,20 +23,26 @@ impl F64x4 {
     }
 }
 
+/// `[f(0), f(1), …]` over the lanes, written out so that it always inlines.
+#[inline(always)]
+pub fn each_lane(f: impl Fn(usize) -> f64) -> [f64; LANES] {
+    [f(0), f(1), f(2), f(3)]
+}
+
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt, $atr:ident, $af:ident) => {
         impl $tr for F64x4 {
             type Output = F64x4;
             #[inline(always)]
             fn $f(self, o: F64x4) -> F64x4 {
-                F64x4(std::array::from_fn(|k| self.0[k] $op o.0[k]))
+                F64x4(each_lane(|k| self.0[k] $op o.0[k]))
             }
         }
         impl $tr<f64> for F64x4 {
             type Output = F64x4;
             #[inline(always)]
             fn $f(self, o: f64) -> F64x4 {
-                F64x4(std::array::from_fn(|k| self.0[k] $op o))
+                F64x4(each_lane(|k| self.0[k] $op o))
             }
         }
         impl $atr for F64x4 {
@@ -65,6 +71,6 @@ impl Neg for F64x4 {
     type Output = F64x4;
     #[inline(always)]
     fn neg(self) -> F64x4 {
-        F64x4(std::array::from_fn(|k| -self.0[k]))
+        F64x4(each_lane(|k| -self.0[k]))
     }
 }

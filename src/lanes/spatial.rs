@@ -2,10 +2,16 @@
 //! [`F64x4`], so that one call moves four states. Robot parameters (placements, axes,
 //! inertias) stay plain f64 and are broadcast where they meet a lane quantity.
 
-use super::simd::F64x4;
+use super::simd::{each_lane, F64x4};
 use crate::model::{Axis, Joint, JointKind};
 use crate::spatial::{Inertia, Mat3, Vec3};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+/// `[f(0), f(1), f(2)]`, written out so that it always inlines.
+#[inline(always)]
+fn each_column<T>(f: impl Fn(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
 
 /// A 3-vector of lanes.
 #[derive(Debug, Clone, Copy, Default)]
@@ -79,7 +85,7 @@ impl V3 {
     /// Lane-wise max of |x|, |y|, |z|.
     #[inline(always)]
     pub fn abs_max(&self) -> F64x4 {
-        F64x4(std::array::from_fn(|k| {
+        F64x4(each_lane(|k| {
             self.x.0[k]
                 .abs()
                 .max(self.y.0[k].abs())
@@ -156,7 +162,7 @@ impl M3 {
     #[inline(always)]
     pub fn splat(m: &Mat3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| V3::splat(&m.column(j).into_owned())),
+            c: each_column(|j| V3::splat(&m.column(j).into_owned())),
         }
     }
 
@@ -174,7 +180,7 @@ impl M3 {
     #[inline(always)]
     pub fn mul_m(&self, o: &M3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| self.mul_v(&o.c[j])),
+            c: each_column(|j| self.mul_v(&o.c[j])),
         }
     }
 
@@ -182,7 +188,7 @@ impl M3 {
     #[inline(always)]
     pub fn mul_tr(&self, o: &M3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| {
+            c: each_column(|j| {
                 self.c[0] * o.c[0].get(j) + self.c[1] * o.c[1].get(j) + self.c[2] * o.c[2].get(j)
             }),
         }
@@ -211,7 +217,7 @@ impl M3 {
     #[inline(always)]
     pub fn const_mul_m(m: &Mat3, r: &M3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| const_mul(m, &r.c[j])),
+            c: each_column(|j| const_mul(m, &r.c[j])),
         }
     }
 
@@ -227,7 +233,7 @@ impl M3 {
     #[inline(always)]
     pub fn cross_left(&self, t: &V3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| t.cross(&self.c[j])),
+            c: each_column(|j| t.cross(&self.c[j])),
         }
     }
 
@@ -251,7 +257,7 @@ impl M3 {
             self.c[1].abs_max(),
             self.c[2].abs_max(),
         );
-        F64x4(std::array::from_fn(|k| a.0[k].max(b.0[k]).max(c.0[k])))
+        F64x4(each_lane(|k| a.0[k].max(b.0[k]).max(c.0[k])))
     }
 }
 
@@ -260,7 +266,7 @@ impl Add for M3 {
     #[inline(always)]
     fn add(self, o: M3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| self.c[j] + o.c[j]),
+            c: each_column(|j| self.c[j] + o.c[j]),
         }
     }
 }
@@ -269,7 +275,7 @@ impl Sub for M3 {
     #[inline(always)]
     fn sub(self, o: M3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| self.c[j] - o.c[j]),
+            c: each_column(|j| self.c[j] - o.c[j]),
         }
     }
 }
@@ -527,7 +533,7 @@ impl Articulated4 {
     #[inline(always)]
     pub fn scale(&self) -> F64x4 {
         let (a, c) = (self.a.abs_max(), self.c.abs_max());
-        F64x4(std::array::from_fn(|k| a.0[k].max(c.0[k])))
+        F64x4(each_lane(|k| a.0[k].max(c.0[k])))
     }
 }
 
@@ -655,7 +661,7 @@ pub fn local_pose(joint: &Joint, q: F64x4, s: F64x4, c: F64x4) -> Pose4 {
                     let k = F64x4::splat(1.0) - c;
                     let e = [Vec3::x(), Vec3::y(), Vec3::z()];
                     let r = M3 {
-                        c: std::array::from_fn(|j| {
+                        c: each_column(|j| {
                             V3::scaled(&e[j], c)
                                 + V3::scaled(&a.cross(&e[j]), s)
                                 + V3::scaled(&a, k * a[j])
@@ -710,7 +716,7 @@ impl M3 {
     #[inline(always)]
     pub fn const_mul_m_right(&self, m: &Mat3) -> M3 {
         M3 {
-            c: std::array::from_fn(|j| {
+            c: each_column(|j| {
                 self.c[0] * m[(0, j)] + self.c[1] * m[(1, j)] + self.c[2] * m[(2, j)]
             }),
         }
