@@ -401,11 +401,24 @@ impl Robot {
     }
 
     /// Whether every joint's parent is the joint before it.
+    #[inline]
     pub fn is_serial(&self) -> bool {
-        self.joints
-            .iter()
-            .enumerate()
-            .all(|(i, j)| j.parent == i.checked_sub(1))
+        self.serial
+    }
+
+    /// The ancestors of joint i (i excluded) as ranges of consecutive joint indices, nearest
+    /// first: one range for a serial chain, one per unbranched run for a tree.
+    #[inline]
+    pub(crate) fn ancestor_runs(
+        &self,
+        i: usize,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let mut next = Some((self.run_start[i], i));
+        std::iter::from_fn(move || {
+            let (lo, hi) = next?;
+            next = self.joints[lo].parent.map(|p| (self.run_start[p], p + 1));
+            Some(lo..hi)
+        })
     }
 
     /// The index of a link by name.
@@ -713,11 +726,6 @@ impl RobotBuilder {
             j.com = j.inertia.com();
             j.inertia_at_com = j.inertia.inertia_com();
         }
-        let serial = self
-            .joints
-            .iter()
-            .enumerate()
-            .all(|(i, j)| j.parent == i.checked_sub(1));
         let mut run_start: Vec<usize> = Vec::with_capacity(self.joints.len());
         for (i, j) in self.joints.iter().enumerate() {
             let start = match j.parent {
@@ -726,6 +734,8 @@ impl RobotBuilder {
             };
             run_start.push(start);
         }
+        // Serial: the run that ends at the last joint starts at the first.
+        let serial = run_start.last().is_none_or(|&s| s == 0);
         let (tool_link, tool) = self.tool.unwrap_or((self.links.len() - 1, Pose::IDENTITY));
         Ok(Robot {
             name: self.name,

@@ -43,17 +43,11 @@ pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
         let joint = &robot.joints[i];
         let f = ws.ic[i].mul_motion(&ws.c[i]);
         h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
-        // The ancestors of i, as runs of consecutive joints (one run for a serial chain).
-        let (mut lo, mut hi) = (robot.run_start[i], i);
-        loop {
-            for p in lo..hi {
+        for run in robot.ancestor_runs(i) {
+            for p in run {
                 let hij = ws.c[p].dot(&f);
                 h[i + n * p] = hij;
                 h[p + n * i] = hij;
-            }
-            match robot.joints[lo].parent {
-                Some(p) => (lo, hi) = (robot.run_start[p], p + 1),
-                None => break,
             }
         }
     }

@@ -36,16 +36,11 @@ pub(crate) fn crba(robot: &Robot, ws: &mut LaneWorkspace) {
         let joint = &robot.joints[i];
         let f = ws.ic[i].mul_motion(&ws.c[i]);
         ws.h[i + n * i] = ws.c[i].dot(&f) + F64x4::splat(joint.armature());
-        let (mut lo, mut hi) = (robot.run_start[i], i);
-        loop {
-            for p in lo..hi {
+        for run in robot.ancestor_runs(i) {
+            for p in run {
                 let hij = ws.c[p].dot(&f);
                 ws.h[i + n * p] = hij;
                 ws.h[p + n * i] = hij;
-            }
-            match robot.joints[lo].parent {
-                Some(p) => (lo, hi) = (robot.run_start[p], p + 1),
-                None => break,
             }
         }
     }
