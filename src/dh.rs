@@ -7,12 +7,40 @@
 //! A revolute joint's variable replaces θ (θ = q + offset), a prismatic joint's replaces d
 //! (d = q + offset). Inertial parameters are given in link frame i.
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, check_nonnegative, Error, Result};
 use crate::model::{
-    check_nonnegative, inertia_from_parameters, DhConvention, Friction, JointKind, JointLimits,
-    Robot, RobotBuilder,
+    inertia_from_parameters, Friction, JointKind, JointLimits, Robot, RobotBuilder,
 };
 use crate::spatial::{Inertia, Pose};
+
+/// DH convention of a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DhConvention {
+    /// Aᵢ = Rot_z(θᵢ)·Trans_z(dᵢ)·Trans_x(aᵢ)·Rot_x(αᵢ).
+    Standard,
+    /// Craig's: Aᵢ = Rot_x(αᵢ₋₁)·Trans_x(aᵢ₋₁)·Rot_z(θᵢ)·Trans_z(dᵢ).
+    Modified,
+}
+
+impl DhConvention {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "standard" | "std" | "sdh" => Ok(DhConvention::Standard),
+            "modified" | "mdh" | "craig" => Ok(DhConvention::Modified),
+            other => Err(Error::invalid(
+                "convention",
+                "\"standard\" or \"modified\"",
+                format!("{other:?}"),
+            )),
+        }
+    }
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            DhConvention::Standard => "standard",
+            DhConvention::Modified => "modified",
+        }
+    }
+}
 
 /// One row of a DH table with the link's inertial and drive parameters (SI units).
 #[derive(Debug, Clone, PartialEq)]

@@ -107,3 +107,10 @@ pub(crate) fn check_finite(argument: &str, values: &[f64]) -> Result<()> {
         None => Ok(()),
     }
 }
+
+pub(crate) fn check_nonnegative(argument: &str, x: f64) -> Result<()> {
+    if !(x.is_finite() && x >= 0.0) {
+        return Err(Error::invalid(argument, "a finite number ≥ 0", x));
+    }
+    Ok(())
+}

@@ -55,11 +55,11 @@ mod python;
 
 pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
-pub use dh::DHLink;
+pub use dh::{DHLink, DhConvention};
 pub use error::{Error, Result};
 pub use model::{
-    inertia_from_parameters, DhConvention, Friction, Joint, JointKind, JointLimits, Link, Robot,
-    RobotBuilder, STANDARD_GRAVITY,
+    inertia_from_parameters, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder,
+    STANDARD_GRAVITY,
 };
 pub use spatial::{Force, Inertia, Motion, Pose};
 pub use workspace::Workspace;

@@ -514,28 +514,6 @@ impl ArticulatedInertia {
             c,
         }
     }
-
-    /// I·S for the motion subspace of `joint`: a column (or row) of the blocks for an
-    /// axis-aligned joint.
-    #[inline]
-    pub(crate) fn mul_subspace(&self, joint: &crate::model::Joint) -> Force {
-        use crate::model::{Axis, JointKind};
-        let k = match joint.axis_kind {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
-            Axis::General(_) => return self.mul_motion(&joint.subspace()),
-        };
-        match joint.kind {
-            JointKind::Revolute => Force::new(
-                self.a.column(k).into_owned(),
-                Vec3::new(self.b[(k, 0)], self.b[(k, 1)], self.b[(k, 2)]),
-            ),
-            JointKind::Prismatic => {
-                Force::new(self.b.column(k).into_owned(), self.c.column(k).into_owned())
-            }
-        }
-    }
 }
 
 /// R·S·Rᵀ for a symmetric S, forming only one triangle.

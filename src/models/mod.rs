@@ -1,8 +1,10 @@
 //! Built-in robots: the seed's examples in closed form, and classic published arms.
 
 use crate::dh::DHLink;
+use crate::dh::DhConvention;
+use crate::error::check_nonnegative;
 use crate::error::Result;
-use crate::model::{check_nonnegative, DhConvention, JointKind, Robot, RobotBuilder};
+use crate::model::{JointKind, Robot, RobotBuilder};
 use crate::spatial::{Inertia, Mat3, Pose, Vec3};
 
 const SEED_GRAVITY: [f64; 3] = [0.0, -9.81, 0.0];

@@ -1,0 +1,204 @@
+//! The robot: the kinematic tree of joints, its named links, tool and gravity.
+
+use crate::dh::{DHLink, DhConvention};
+use crate::error::{check_finite, check_nonnegative, Error, Result};
+use crate::spatial::{Inertia, Pose, Vec3};
+
+use super::joint::{Friction, Joint};
+
+/// A named frame fixed to a body (or to the base): a link of the robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    /// The joint whose body carries this frame; `None` for the base.
+    pub joint: Option<usize>,
+    /// The frame in that joint frame.
+    pub placement: Pose,
+    /// The link's own inertia, in the link frame (already merged into its body).
+    pub inertia: Inertia,
+}
+/// The kinematic and dynamic model of a robot manipulator. See the module docs for frames.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    pub(crate) name: String,
+    pub(crate) joints: Vec<Joint>,
+    pub(crate) links: Vec<Link>,
+    pub(crate) tool_link: usize,
+    pub(crate) tool: Pose,
+    pub(crate) gravity: Vec3,
+    pub(crate) dh: Option<(DhConvention, Vec<DHLink>)>,
+    /// Set when the robot is a tree with no tool named: the list of its leaves.
+    pub(crate) tool_missing: Option<String>,
+    /// For each joint, one past the last joint of its subtree (joints are in depth-first order).
+    pub(crate) subtree_end: Vec<usize>,
+    /// Whether every joint's parent is the joint before it (derived when built).
+    pub(crate) serial: bool,
+    /// For each joint i, the first joint s of the unbranched run ending at i: every joint
+    /// k in s+1..=i has parent k − 1, so joints s..i are all ancestors of i.
+    pub(crate) run_start: Vec<usize>,
+}
+
+/// Default gravity, (0, 0, −9.81) m/s² in the base frame.
+pub const STANDARD_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+impl Robot {
+    /// Number of joints (degrees of freedom).
+    #[inline]
+    pub fn n(&self) -> usize {
+        self.joints.len()
+    }
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+    pub fn link_names(&self) -> Vec<String> {
+        self.links.iter().map(|l| l.name.clone()).collect()
+    }
+    /// Gravity acceleration in the base frame.
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+    /// The tool frame in the frame of its link.
+    pub fn tool(&self) -> (&str, Pose) {
+        (&self.links[self.tool_link].name, self.tool)
+    }
+    /// The DH table the robot was built from, if any.
+    pub fn dh_table(&self) -> Option<(DhConvention, &[DHLink])> {
+        self.dh.as_ref().map(|(c, l)| (*c, l.as_slice()))
+    }
+    /// Sum of all link masses.
+    pub fn total_mass(&self) -> f64 {
+        let base: f64 = self
+            .links
+            .iter()
+            .filter(|l| l.joint.is_none())
+            .map(|l| l.inertia.mass)
+            .sum();
+        base + self.joints.iter().map(|j| j.inertia.mass).sum::<f64>()
+    }
+
+    /// Whether every joint's parent is the joint before it.
+    #[inline]
+    pub fn is_serial(&self) -> bool {
+        self.serial
+    }
+
+    /// The ancestors of joint i (i excluded) as ranges of consecutive joint indices, nearest
+    /// first: one range for a serial chain, one per unbranched run for a tree.
+    #[inline]
+    pub(crate) fn ancestor_runs(
+        &self,
+        i: usize,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let mut next = Some((self.run_start[i], i));
+        std::iter::from_fn(move || {
+            let (lo, hi) = next?;
+            next = self.joints[lo].parent.map(|p| (self.run_start[p], p + 1));
+            Some(lo..hi)
+        })
+    }
+
+    /// The index of a link by name.
+    pub fn link_index(&self, argument: &str, name: &str) -> Result<usize> {
+        self.links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| Error::UnknownLink {
+                argument: argument.to_string(),
+                name: name.to_string(),
+                known: format!("{:?}", self.link_names()),
+            })
+    }
+
+    /// The link index of the tool (`link = None`) or of `link`; an error for a tree with no
+    /// tool named.
+    pub(crate) fn target_link(&self, link: Option<usize>) -> Result<usize> {
+        match (link, &self.tool_missing) {
+            (Some(l), _) => Ok(l),
+            (None, None) => Ok(self.tool_link),
+            (None, Some(leaves)) => Err(Error::invalid(
+                "link",
+                format!("a link name: this robot is a tree with leaves {leaves} and no tool (pass tip= when loading it)"),
+                "no link",
+            )),
+        }
+    }
+
+    /// The same robot with another gravity vector.
+    pub fn with_gravity(mut self, gravity: [f64; 3]) -> Result<Self> {
+        check_finite("gravity", &gravity)?;
+        self.gravity = Vec3::from(gravity);
+        Ok(self)
+    }
+
+    /// The same robot with another tool frame, given in the frame of link `link` (the
+    /// current tool link when `None`).
+    pub fn with_tool(mut self, tool: Pose, link: Option<&str>) -> Result<Self> {
+        if let Some(name) = link {
+            self.tool_link = self.link_index("link", name)?;
+            self.tool_missing = None;
+        }
+        self.target_link(None)?;
+        self.tool = tool;
+        Ok(self)
+    }
+
+    /// The same robot with the base frame moved: the root joints' placements and the
+    /// base-fixed links are premultiplied by `base`.
+    pub fn with_base(mut self, base: Pose) -> Self {
+        for j in self.joints.iter_mut().filter(|j| j.parent.is_none()) {
+            j.placement = base * j.placement;
+        }
+        for l in self.links.iter_mut().filter(|l| l.joint.is_none()) {
+            l.placement = base * l.placement;
+        }
+        self
+    }
+
+    /// The same robot with the drive parameters (Jm, G) of joint `joint` replaced.
+    pub fn with_motor(mut self, joint: usize, motor_inertia: f64, gear_ratio: f64) -> Result<Self> {
+        if joint >= self.n() {
+            return Err(Error::invalid(
+                "joint",
+                format!("a joint index below {}", self.n()),
+                joint,
+            ));
+        }
+        check_nonnegative("motor_inertia", motor_inertia)?;
+        check_finite("gear_ratio", &[gear_ratio])?;
+        self.joints[joint].motor_inertia = motor_inertia;
+        self.joints[joint].gear_ratio = gear_ratio;
+        Ok(self)
+    }
+
+    /// The same robot with the friction of every joint set to zero.
+    pub fn without_friction(mut self) -> Self {
+        for j in &mut self.joints {
+            j.friction = Friction::default();
+        }
+        self
+    }
+
+    /// Whether joint `ancestor` lies on the path from the root to `joint` (inclusive).
+    #[inline]
+    pub fn is_ancestor(&self, ancestor: usize, joint: usize) -> bool {
+        ancestor <= joint && joint < self.subtree_end[ancestor]
+    }
+}
+
+impl Robot {
+    /// The friction torque τ_f(q̇) on every joint (opposing motion): −(B·q̇ + Tc·sign q̇).
+    pub fn friction_torques_into(&self, qd: &[f64], out: &mut [f64]) {
+        for (i, j) in self.joints.iter().enumerate() {
+            out[i] = j.friction.torque(qd[i]);
+        }
+    }
+}
