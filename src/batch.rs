@@ -16,11 +16,22 @@
 //! let one = puma.inverse_dynamics(&q[3 * n..4 * n], &qd[..n], &qdd[..n], None).unwrap();
 //! assert!((0..n).all(|i| (tau[3 * n + i] - one[i]).abs() < 1e-12));
 //! ```
+//!
+//! ## Row drivers
+//!
+//! For batch loops of one's own (other input layouts, extra terms per row), the pieces
+//! the functions above are made of are public: [`run_rows`] runs a one-state function on
+//! every row in parallel, [`run_in_lanes`] runs a four-state function on each group of
+//! [`LANES`] rows (and a one-state function on the rows left over), and
+//! [`inverse_dynamics4`], [`mass_matrix4`], [`forward_dynamics4`] are the four-state
+//! kernels, fed by [`four_rows`] and using a [`LaneWorkspace`]. Errors carry the failing
+//! row ([`RowError`]).
 
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
 use crate::error::{check_vector, Error, Result};
-use crate::lanes::simd::LANES;
-use crate::lanes::{self, LaneWorkspace};
+use crate::lanes;
+pub use crate::lanes::simd::LANES;
+pub use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::workspace::Workspace;
 use rayon::prelude::*;
@@ -28,9 +39,10 @@ use rayon::prelude::*;
 /// A row's error, with the row it came from.
 pub type RowError = (usize, Error);
 
-/// Four rows of an input.
+/// Rows `k..k + LANES` of an input, `rows(i)` giving row i: the argument form of the
+/// four-state kernels.
 #[inline]
-pub(crate) fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a [f64]; LANES] {
+pub fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a [f64]; LANES] {
     std::array::from_fn(|j| rows(k + j))
 }
 
@@ -54,8 +66,9 @@ fn check_rows(
     Ok(())
 }
 
-/// τ for rows k..k+4 into `out` (four rows of n).
-pub(crate) fn inverse_dynamics4(
+/// τ = RNEA(q, q̇, q̈) (Featherstone 2008, §5.3) for rows k..k+4 into `out` (four rows of
+/// n); the rows are checked (length n, finite) and an error names the failing row.
+pub fn inverse_dynamics4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
@@ -76,9 +89,9 @@ pub(crate) fn inverse_dynamics4(
     Ok(())
 }
 
-/// H for rows k..k+4 into `out` (four n×n matrices; H is symmetric, so row- and
-/// column-major agree).
-pub(crate) fn mass_matrix4(
+/// H(q) by CRBA (Featherstone 2008, §6.2) for rows k..k+4 into `out` (four n×n
+/// matrices; H is symmetric, so row- and column-major agree).
+pub fn mass_matrix4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
@@ -93,10 +106,10 @@ pub(crate) fn mass_matrix4(
     Ok(())
 }
 
-/// q̈ for rows k..k+4 into `out`; states whose mass matrix is singular are rerun one by
-/// one, which reports the error.
+/// q̈ = FD(q, q̇, τ) by ABA (Featherstone 2008, §7.3) for rows k..k+4 into `out`; states
+/// whose mass matrix is singular are rerun one by one in `ws`, which reports the error.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn forward_dynamics4(
+pub fn forward_dynamics4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     ws: &mut Workspace,
@@ -127,7 +140,7 @@ pub(crate) fn forward_dynamics4(
 /// Runs `four(lanes, ws, k, out)` on each group of four rows starting at row k, and
 /// `one(ws, k, out)` on the rows left over, in parallel over groups. `out` holds `rows`
 /// rows of `per` values. Returns the first failing row's error.
-pub(crate) fn run_in_lanes<F1, F4>(
+pub fn run_in_lanes<F1, F4>(
     robot: &Robot,
     rows: usize,
     per: usize,
@@ -175,6 +188,40 @@ where
         .enumerate()
         .with_min_len(min_len)
         .try_for_each_init(|| (LaneWorkspace::new(robot), Workspace::new(robot)), work)
+}
+
+/// Runs `f(ws, k, out_row)` for every row k of `out` (`rows` rows of `per` values), in
+/// parallel over rows with one [`Workspace`] per worker thread. Returns the first failing
+/// row's error.
+pub fn run_rows<F>(
+    robot: &Robot,
+    rows: usize,
+    per: usize,
+    out: &mut [f64],
+    f: &F,
+) -> std::result::Result<(), RowError>
+where
+    F: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()> + Sync,
+{
+    if rows == 0 {
+        return Ok(());
+    }
+    let per = per.max(1);
+    let work =
+        |ws: &mut Workspace, (k, row): (usize, &mut [f64])| f(ws, k, row).map_err(|e| (k, e));
+    let out = &mut out[..rows * per];
+    if rows < 64 || rayon::current_num_threads() == 1 {
+        let mut ws = Workspace::new(robot);
+        return out
+            .chunks_mut(per)
+            .enumerate()
+            .try_for_each(|x| work(&mut ws, x));
+    }
+    let min_len = (rows / (rayon::current_num_threads() * 8)).max(16);
+    out.par_chunks_mut(per)
+        .enumerate()
+        .with_min_len(min_len)
+        .try_for_each_init(|| Workspace::new(robot), work)
 }
 
 /// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.

@@ -155,7 +155,10 @@ impl DHLink {
         }
     }
 
-    pub(crate) fn validate(&self, i: usize) -> Result<Inertia> {
+    /// Checks the parameters of the link at index `i` of a DH table (finite numbers, a
+    /// physical inertia, non-negative motor inertia; errors name `links[i]`) and returns
+    /// its spatial inertia.
+    pub fn validate(&self, i: usize) -> Result<Inertia> {
         let arg = format!("links[{i}]");
         check_finite(
             &format!("{arg} (a, alpha, d, theta, offset)"),

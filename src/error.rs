@@ -52,7 +52,8 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
-    pub(crate) fn shape(argument: &str, expected: impl ToString, got: impl ToString) -> Self {
+    /// An [`Error::Shape`] for `argument`: what was `expected` and what came (`got`).
+    pub fn shape(argument: &str, expected: impl ToString, got: impl ToString) -> Self {
         Error::Shape {
             argument: argument.to_string(),
             expected: expected.to_string(),
@@ -60,7 +61,9 @@ impl Error {
         }
     }
 
-    pub(crate) fn invalid(argument: &str, expected: impl ToString, got: impl ToString) -> Self {
+    /// An [`Error::InvalidParameter`] for `argument`: what was `expected` and what came
+    /// (`got`).
+    pub fn invalid(argument: &str, expected: impl ToString, got: impl ToString) -> Self {
         Error::InvalidParameter {
             argument: argument.to_string(),
             expected: expected.to_string(),
@@ -96,8 +99,14 @@ fn vector_error(argument: &str, values: &[f64], n: usize) -> Error {
     }
 }
 
-/// Checks that every entry of `values` is finite.
-pub(crate) fn check_finite(argument: &str, values: &[f64]) -> Result<()> {
+/// Checks that every entry of `values` is finite; the error ([`Error::NonFinite`]) names
+/// `argument`, the first offending index and its value.
+///
+/// ```
+/// assert!(robodyn::check_finite("q", &[0.0, 1.0]).is_ok());
+/// assert!(robodyn::check_finite("q", &[0.0, f64::NAN]).is_err());
+/// ```
+pub fn check_finite(argument: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(Error::NonFinite {
             argument: argument.to_string(),

@@ -50,13 +50,10 @@ pub mod trajectory;
 mod urdf;
 mod workspace;
 
-#[cfg(feature = "python")]
-mod python;
-
 pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
-pub use error::{Error, Result};
+pub use error::{check_finite, Error, Result};
 pub use model::{
     inertia_from_parameters, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder,
     STANDARD_GRAVITY,

@@ -16,30 +16,31 @@ use crate::model::Robot;
 use simd::{F64x4, LANES};
 use spatial::{Articulated4, Force4, Inertia4, Motion4, Pose4};
 
-/// Scratch space of the lane kernels for one robot (the lane counterpart of
-/// [`crate::Workspace`]).
-pub(crate) struct LaneWorkspace {
-    pub q: Vec<F64x4>,
-    pub qd: Vec<F64x4>,
-    pub qdd: Vec<F64x4>,
-    pub tau: Vec<F64x4>,
-    pub li_m_i: Vec<Pose4>,
-    pub o_m_i: Vec<Pose4>,
-    pub v: Vec<Motion4>,
-    pub a: Vec<Motion4>,
-    pub f: Vec<Force4>,
-    pub c: Vec<Motion4>,
-    pub ic: Vec<Inertia4>,
-    pub ia: Vec<Articulated4>,
-    pub pa: Vec<Force4>,
-    pub u: Vec<Force4>,
-    pub d_inv: Vec<F64x4>,
-    pub uu: Vec<F64x4>,
+/// Scratch space of the four-state kernels for one robot (the lane counterpart of
+/// [`crate::Workspace`]); build one per thread with [`LaneWorkspace::new`] and reuse it.
+pub struct LaneWorkspace {
+    pub(crate) q: Vec<F64x4>,
+    pub(crate) qd: Vec<F64x4>,
+    pub(crate) qdd: Vec<F64x4>,
+    pub(crate) tau: Vec<F64x4>,
+    pub(crate) li_m_i: Vec<Pose4>,
+    pub(crate) o_m_i: Vec<Pose4>,
+    pub(crate) v: Vec<Motion4>,
+    pub(crate) a: Vec<Motion4>,
+    pub(crate) f: Vec<Force4>,
+    pub(crate) c: Vec<Motion4>,
+    pub(crate) ic: Vec<Inertia4>,
+    pub(crate) ia: Vec<Articulated4>,
+    pub(crate) pa: Vec<Force4>,
+    pub(crate) u: Vec<Force4>,
+    pub(crate) d_inv: Vec<F64x4>,
+    pub(crate) uu: Vec<F64x4>,
     /// H for the four states, n×n column-major per lane.
-    pub h: Vec<F64x4>,
+    pub(crate) h: Vec<F64x4>,
 }
 
 impl LaneWorkspace {
+    /// Scratch space sized for `robot`.
     pub fn new(robot: &Robot) -> Self {
         let n = robot.n();
         let z = vec![F64x4::ZERO; n];

@@ -120,7 +120,7 @@ impl Robot {
 
     /// The link index of the tool (`link = None`) or of `link`; an error for a tree with no
     /// tool named.
-    pub(crate) fn target_link(&self, link: Option<usize>) -> Result<usize> {
+    pub fn target_link(&self, link: Option<usize>) -> Result<usize> {
         match (link, &self.tool_missing) {
             (Some(l), _) => Ok(l),
             (None, None) => Ok(self.tool_link),

@@ -10,7 +10,8 @@ mod simulation;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-pub(crate) fn to_py_err(e: crate::Error) -> PyErr {
+/// A core error as a Python ValueError (its message names argument, expected, received).
+pub(crate) fn to_py_err(e: robodyn::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 

@@ -3,13 +3,13 @@
 use super::arrays::{input, vector_arg};
 use super::robot::PyRobot;
 use super::to_py_err;
-use crate::control::{ComputedTorque, Controller, PdGravity};
-use crate::simulate::{simulate, Integrator, Simulation, SimulationOptions, TorqueSource};
-use crate::trajectory::Trajectory;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+use robodyn::control::{ComputedTorque, Controller, PdGravity};
+use robodyn::simulate::{simulate, Integrator, Simulation, SimulationOptions, TorqueSource};
+use robodyn::trajectory::Trajectory;
 
 /// A joint-space trajectory; `sample(t)` gives (q, qd, qdd) for a time or an array of times.
 #[pyclass(frozen, name = "Trajectory", module = "robodyn.trajectory")]
@@ -52,7 +52,7 @@ impl PyTrajectory {
             );
         }
         let times: Vec<f64> = row_vector("t", t)?;
-        crate::error::check_finite("t", &times).map_err(to_py_err)?;
+        robodyn::check_finite("t", &times).map_err(to_py_err)?;
         let m = times.len();
         let (mut q, mut qd, mut qdd) = (vec![0.0; m * n], vec![0.0; m * n], vec![0.0; m * n]);
         for (k, &tk) in times.iter().enumerate() {
@@ -84,7 +84,7 @@ fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         .extract()
         .or_else(|_| obj.call_method0("tolist").and_then(|l| l.extract()))
         .map_err(|_| PyValueError::new_err(format!("{name}: expected a 1-D sequence of floats")))?;
-    crate::error::check_finite(name, &v).map_err(to_py_err)?;
+    robodyn::check_finite(name, &v).map_err(to_py_err)?;
     Ok(v)
 }
 
@@ -212,7 +212,7 @@ fn controller_torque<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let n = c.n();
     let (q, qd) = (vector_arg("q", q, n)?, vector_arg("qd", qd, n)?);
-    let mut ws = crate::Workspace::new(c.model());
+    let mut ws = robodyn::Workspace::new(c.model());
     let mut tau = vec![0.0; n];
     c.torque(&mut ws, t, &q, &qd, &mut tau).map_err(to_py_err)?;
     Ok(PyArray1::from_vec(py, tau))
@@ -361,28 +361,31 @@ pub(crate) fn simulate_py(
                 TorqueSource::Controller(&c.get().inner)
             } else if t.is_callable() {
                 python_callable = true;
-                let f =
-                    move |time: f64, q: &[f64], qd: &[f64], out: &mut [f64]| -> crate::Result<()> {
-                        let py = t.py();
-                        let res = t
-                            .call1((
-                                time,
-                                PyArray1::from_slice(py, q),
-                                PyArray1::from_slice(py, qd),
-                            ))
-                            .and_then(|v| vector_arg("torque", &v, out.len()));
-                        match res {
-                            Ok(v) => {
-                                out.copy_from_slice(&v);
-                                Ok(())
-                            }
-                            Err(e) => Err(crate::Error::invalid(
-                                "torque",
-                                "a callable returning n finite torques",
-                                e.to_string(),
-                            )),
+                let f = move |time: f64,
+                              q: &[f64],
+                              qd: &[f64],
+                              out: &mut [f64]|
+                      -> robodyn::Result<()> {
+                    let py = t.py();
+                    let res = t
+                        .call1((
+                            time,
+                            PyArray1::from_slice(py, q),
+                            PyArray1::from_slice(py, qd),
+                        ))
+                        .and_then(|v| vector_arg("torque", &v, out.len()));
+                    match res {
+                        Ok(v) => {
+                            out.copy_from_slice(&v);
+                            Ok(())
                         }
-                    };
+                        Err(e) => Err(robodyn::Error::invalid(
+                            "torque",
+                            "a callable returning n finite torques",
+                            e.to_string(),
+                        )),
+                    }
+                };
                 TorqueSource::Function(Box::new(f))
             } else {
                 let ti = input("torque", t, n)?;

@@ -6,15 +6,15 @@ use super::arrays::{
 };
 use super::dh::PyDHLink;
 use super::to_py_err;
-use crate::algorithms::{
-    aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
-};
-use crate::batch::{forward_dynamics4, inverse_dynamics4, mass_matrix4};
-use crate::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+use robodyn::algorithms::{
+    aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
+};
+use robodyn::batch::{forward_dynamics4, inverse_dynamics4, mass_matrix4};
+use robodyn::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
 
 /// A robot manipulator model: immutable, cheap to share between threads.
@@ -81,7 +81,7 @@ impl PyRobot {
         name: &str,
     ) -> PyResult<Self> {
         let conv = DhConvention::parse(convention).map_err(to_py_err)?;
-        let rows: Vec<crate::DHLink> = links.iter().map(|l| l.inner.clone()).collect();
+        let rows: Vec<robodyn::DHLink> = links.iter().map(|l| l.inner.clone()).collect();
         let mut robot = Robot::from_dh(name, &rows, conv).map_err(to_py_err)?;
         if let Some(g) = gravity.filter(|g| !g.is_none()) {
             let g = vector_arg("gravity", g, 3)?;
@@ -378,7 +378,7 @@ impl PyRobot {
             let w = match fv {
                 Some(f) => {
                     let row = f.row(if f_batched { k } else { 0 });
-                    crate::error::check_finite("f_tip", row)?;
+                    robodyn::check_finite("f_tip", row)?;
                     Some([row[0], row[1], row[2], row[3], row[4], row[5]])
                 }
                 None => None,
@@ -534,7 +534,7 @@ impl PyRobot {
         let qi = input("qd", qd, r.n())?;
         let qv = qi.rows_view();
         run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
-            crate::error::check_finite("qd", qv.row(k))?;
+            robodyn::check_finite("qd", qv.row(k))?;
             out.fill(0.0);
             add_friction(r, qv.row(k), 1.0, out);
             Ok(())
@@ -565,7 +565,7 @@ impl PyRobot {
         let (qv, wv) = (qi.rows_view(), wi.rows_view());
         run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
             let w = wv.row(if w_batched { k } else { 0 });
-            crate::error::check_finite("wrench", w)?;
+            robodyn::check_finite("wrench", w)?;
             let t = statics::static_torques(
                 r,
                 ws,
@@ -652,13 +652,13 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let r = &*self.inner;
         let n = r.n();
-        let m = crate::lagrangian::Method::parse(method).map_err(to_py_err)?;
+        let m = robodyn::lagrangian::Method::parse(method).map_err(to_py_err)?;
         let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
         let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
         let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
         // One flat row [H (row-major), h, G] per state; the Python side splits it.
         let all = run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
-            let (h, hv, g) = crate::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
+            let (h, hv, g) = robodyn::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
             write_matrix(&h, &mut out[..n * n]);
             out[n * n..n * n + n].copy_from_slice(hv.as_slice());
             out[n * n + n..].copy_from_slice(g.as_slice());

@@ -1,14 +1,13 @@
 //! numpy ⇄ slices, with shape checks that name the argument, and the batch driver.
 
 use super::to_py_err;
-use crate::{Robot, Workspace};
 use numpy::{
     AllowTypeChange, PyArrayDescrMethods, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rayon::prelude::*;
+use robodyn::{Robot, Workspace};
 use std::borrow::Cow;
 
 /// A float64 view of an array-like argument: its rows of length `width` (one row when 1-D).
@@ -46,8 +45,8 @@ impl<'a> Rows<'a> {
     }
 
     /// Rows k..k+4, for the four-state kernels.
-    pub fn four(&self, k: usize) -> [&'a [f64]; crate::lanes::simd::LANES] {
-        crate::batch::four_rows(|j| self.row(j), k)
+    pub fn four(&self, k: usize) -> [&'a [f64]; robodyn::batch::LANES] {
+        robodyn::batch::four_rows(|j| self.row(j), k)
     }
 }
 
@@ -148,7 +147,7 @@ pub(crate) fn run_batched<'py, F>(
     f: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
-    F: Fn(&mut Workspace, usize, &mut [f64]) -> crate::Result<()> + Sync,
+    F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
 {
     let per: usize = out_shape.iter().product();
     match rows {
@@ -158,7 +157,9 @@ where
             with_workspace(robot, cached, |ws| f(ws, 0, slice)).map_err(to_py_err)?;
             Ok(out)
         }
-        Some(n) => batch_output(py, n, out_shape, |out| run_rows(robot, n, per, out, &f)),
+        Some(n) => batch_output(py, n, out_shape, |out| {
+            robodyn::batch::run_rows(robot, n, per, out, &f)
+        }),
     }
 }
 
@@ -168,7 +169,7 @@ fn batch_output<'py>(
     py: Python<'py>,
     n: usize,
     out_shape: &[usize],
-    fill: impl FnOnce(&mut [f64]) -> Result<(), crate::batch::RowError> + Send,
+    fill: impl FnOnce(&mut [f64]) -> Result<(), robodyn::batch::RowError> + Send,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mut shape = vec![n];
     shape.extend_from_slice(out_shape);
@@ -194,13 +195,13 @@ pub(crate) fn run_batched_lanes<'py, F1, F4>(
     four: F4,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
-    F1: Fn(&mut Workspace, usize, &mut [f64]) -> crate::Result<()> + Sync,
+    F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
     F4: Fn(
-            &mut crate::lanes::LaneWorkspace,
+            &mut robodyn::batch::LaneWorkspace,
             &mut Workspace,
             usize,
             &mut [f64],
-        ) -> Result<(), crate::batch::RowError>
+        ) -> Result<(), robodyn::batch::RowError>
         + Sync,
 {
     let Some(n) = rows else {
@@ -208,39 +209,8 @@ where
     };
     let per: usize = out_shape.iter().product();
     batch_output(py, n, out_shape, |out| {
-        crate::batch::run_in_lanes(robot, n, per, out, &one, &four)
+        robodyn::batch::run_in_lanes(robot, n, per, out, &one, &four)
     })
-}
-
-/// The parallel loop over rows, without Python. Returns the first failing row's error.
-pub(crate) fn run_rows<F>(
-    robot: &Robot,
-    n: usize,
-    per: usize,
-    out: &mut [f64],
-    f: &F,
-) -> Result<(), (usize, crate::Error)>
-where
-    F: Fn(&mut Workspace, usize, &mut [f64]) -> crate::Result<()> + Sync,
-{
-    if n == 0 {
-        return Ok(());
-    }
-    let per = per.max(1);
-    let work =
-        |ws: &mut Workspace, (k, row): (usize, &mut [f64])| f(ws, k, row).map_err(|e| (k, e));
-    if n < 64 || rayon::current_num_threads() == 1 {
-        let mut ws = Workspace::new(robot);
-        return out
-            .chunks_mut(per)
-            .enumerate()
-            .try_for_each(|x| work(&mut ws, x));
-    }
-    let min_len = (n / (rayon::current_num_threads() * 8)).max(16);
-    out.par_chunks_mut(per)
-        .enumerate()
-        .with_min_len(min_len)
-        .try_for_each_init(|| Workspace::new(robot), work)
 }
 
 /// Uses the robot's cached workspace when it is free, else a fresh one.
@@ -259,7 +229,7 @@ pub(crate) fn with_workspace<T>(
 pub(crate) fn pose_arg(
     name: &str,
     obj: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Option<crate::Pose>> {
+) -> PyResult<Option<robodyn::Pose>> {
     let Some(obj) = obj else { return Ok(None) };
     if obj.is_none() {
         return Ok(None);
@@ -275,7 +245,7 @@ pub(crate) fn pose_arg(
     }
     let a = array.as_array();
     let m = nalgebra::Matrix4::from_fn(|r, c| a[[r, c]]);
-    crate::Pose::from_homogeneous(name, &m)
+    robodyn::Pose::from_homogeneous(name, &m)
         .map(Some)
         .map_err(to_py_err)
 }
@@ -288,7 +258,7 @@ pub(crate) fn vector_arg(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResu
             "{name}: expected shape ({n},), got a batch"
         )));
     }
-    crate::error::check_finite(name, i.all()).map_err(to_py_err)?;
+    robodyn::check_finite(name, i.all()).map_err(to_py_err)?;
     Ok(i.all().to_vec())
 }
 
@@ -304,7 +274,7 @@ pub(crate) fn write_matrix(m: &nalgebra::DMatrix<f64>, out: &mut [f64]) {
 }
 
 #[inline]
-pub(crate) fn write_pose(p: &crate::Pose, out: &mut [f64]) {
+pub(crate) fn write_pose(p: &robodyn::Pose, out: &mut [f64]) {
     let m = p.to_homogeneous();
     for i in 0..4 {
         for j in 0..4 {

@@ -1,10 +1,10 @@
 //! The `DHLink` class.
 
 use super::to_py_err;
-use crate::{DHLink, JointKind};
 use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use robodyn::{DHLink, JointKind};
 
 /// One row of a DH table with its link's inertial and drive parameters (SI units).
 ///
