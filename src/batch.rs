@@ -1,7 +1,8 @@
 //! Many states at once: inverse dynamics, the mass matrix and forward dynamics for the
 //! rows of row-major N×n arrays, four states per kernel call (SIMD across states: every
-//! scalar of the recursions holds the same quantity for four states) and every core
-//! (rayon). Memory is the output plus one small workspace per worker thread, whatever N.
+//! scalar of the recursions holds the same quantity for four states) and the worker
+//! threads of [`crate::threads`]. Memory is the output plus one small workspace per worker
+//! thread, whatever N.
 //!
 //! ```
 //! use robodyn::{batch, models};
@@ -34,7 +35,6 @@ pub use crate::lanes::simd::LANES;
 pub use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::workspace::Workspace;
-use rayon::prelude::*;
 
 /// A row's error, with the row it came from.
 pub type RowError = (usize, Error);
@@ -175,19 +175,14 @@ where
         }
     };
     let out = &mut out[..rows * per];
-    let threads = rayon::current_num_threads();
-    if rows < 16 * LANES || threads == 1 {
-        let mut state = (LaneWorkspace::new(robot), Workspace::new(robot));
-        return out
-            .chunks_mut(group)
-            .enumerate()
-            .try_for_each(|x| work(&mut state, x));
-    }
-    let min_len = (rows / LANES / (threads * 8)).max(4);
-    out.par_chunks_mut(group)
-        .enumerate()
-        .with_min_len(min_len)
-        .try_for_each_init(|| (LaneWorkspace::new(robot), Workspace::new(robot)), work)
+    crate::threads::try_for_each_chunk(
+        out,
+        group,
+        rows < 16 * LANES,
+        4,
+        || (LaneWorkspace::new(robot), Workspace::new(robot)),
+        work,
+    )
 }
 
 /// Runs `f(ws, k, out_row)` for every row k of `out` (`rows` rows of `per` values), in
@@ -210,18 +205,7 @@ where
     let work =
         |ws: &mut Workspace, (k, row): (usize, &mut [f64])| f(ws, k, row).map_err(|e| (k, e));
     let out = &mut out[..rows * per];
-    if rows < 64 || rayon::current_num_threads() == 1 {
-        let mut ws = Workspace::new(robot);
-        return out
-            .chunks_mut(per)
-            .enumerate()
-            .try_for_each(|x| work(&mut ws, x));
-    }
-    let min_len = (rows / (rayon::current_num_threads() * 8)).max(16);
-    out.par_chunks_mut(per)
-        .enumerate()
-        .with_min_len(min_len)
-        .try_for_each_init(|| Workspace::new(robot), work)
+    crate::threads::try_for_each_chunk(out, per, rows < 64, 16, || Workspace::new(robot), work)
 }
 
 /// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.
@@ -260,6 +244,7 @@ pub fn inverse_dynamics_batch(
     qdd: &[f64],
     tau: &mut [f64],
 ) -> Result<()> {
+    crate::threads::check()?;
     let n = robot.n();
     let rows = batch_rows("q", q, n, None)?;
     for (name, x) in [("qd", qd), ("qdd", qdd)] {
@@ -293,6 +278,7 @@ pub fn inverse_dynamics_batch(
 
 /// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
 pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
+    crate::threads::check()?;
     let n = robot.n();
     let rows = batch_rows("q", q, n, None)?;
     batch_rows("h", h, n * n, Some(rows))?;
@@ -318,6 +304,7 @@ pub fn forward_dynamics_batch(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<()> {
+    crate::threads::check()?;
     let n = robot.n();
     let rows = batch_rows("q", q, n, None)?;
     for (name, x) in [("qd", qd), ("tau", tau)] {

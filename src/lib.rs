@@ -46,6 +46,7 @@ mod model;
 pub mod models;
 pub mod simulate;
 pub mod spatial;
+pub mod threads;
 pub mod trajectory;
 mod urdf;
 mod workspace;

@@ -35,6 +35,8 @@ __all__ = [
     "_quintic",
     "_trapezoidal",
     "_via_points",
+    "set_num_threads",
+    "get_num_threads",
 ]
 
 # pyo3 renders tuple defaults as `...` in __text_signature__, so the stub writes `= ...` for
@@ -411,6 +413,16 @@ class SimulationResult:
     @property
     def steps(self) -> int:
         """Integrator steps taken."""
+
+def set_num_threads(n: int) -> None:
+    """Sets the number of threads of batched calls in this process (1: on the calling thread).
+    Overrides the environment variable ROBODYN_NUM_THREADS.
+    """
+
+def get_num_threads() -> int:
+    """The number of threads the next batched call will use: set_num_threads, else the
+    environment variable ROBODYN_NUM_THREADS (read at first use), else the number of cores.
+    """
 
 def _two_link(
     m1: float = 1.0,

@@ -177,6 +177,7 @@ fn batch_output<'py>(
     // is dropped unseen, so it need not be zeroed first.
     let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    robodyn::threads::num_threads().map_err(to_py_err)?;
     py.detach(|| fill(slice))
         .map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
     Ok(out)

@@ -15,11 +15,32 @@ pub(crate) fn to_py_err(e: robodyn::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// Sets the number of threads of batched calls in this process (1: on the calling thread).
+/// Overrides the environment variable ROBODYN_NUM_THREADS.
+#[pyfunction]
+fn set_num_threads(n: i64) -> PyResult<()> {
+    if n < 1 {
+        return Err(PyValueError::new_err(format!(
+            "n: expected a positive number of threads, got {n}"
+        )));
+    }
+    robodyn::threads::set_num_threads(n as usize).map_err(to_py_err)
+}
+
+/// The number of threads the next batched call will use: set_num_threads, else the
+/// environment variable ROBODYN_NUM_THREADS (read at first use), else the number of cores.
+#[pyfunction]
+fn get_num_threads() -> PyResult<usize> {
+    robodyn::threads::num_threads().map_err(to_py_err)
+}
+
 #[pymodule]
 fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<dh::PyDHLink>()?;
+    m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     robot::register_models(m)?;
     simulation::register(m)?;
     Ok(())
