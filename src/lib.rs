@@ -33,6 +33,16 @@
 //! let g = robot.gravity_torques(&q).unwrap();
 //! assert!((tau - g).norm() < 1e-12);
 //! ```
+//!
+//! ## Cargo features
+//!
+//! - `urdf` (default): [`Robot::from_urdf`] and [`Robot::from_urdf_string`], parsed by
+//!   the `urdf-rs` crate.
+//!
+//! The models, algorithms, batches, simulation and control need no feature:
+//! `default-features = false` builds them all.
+
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod algorithms;
 pub mod batch;
@@ -48,6 +58,7 @@ pub mod simulate;
 pub mod spatial;
 pub mod threads;
 pub mod trajectory;
+#[cfg(feature = "urdf")]
 mod urdf;
 mod workspace;
 

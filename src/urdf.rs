@@ -40,6 +40,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia> {
     Ok(frame.act_inertia(&local))
 }
 
+#[cfg_attr(docsrs, doc(cfg(feature = "urdf")))]
 impl Robot {
     /// A robot from URDF text. `tip` names the link that carries the tool; by default the
     /// single leaf of a serial chain (a tree has no default tool: name one to use the

@@ -36,14 +36,18 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 
 #[test]
 fn kernels_do_not_allocate() {
-    let urdf = format!("{}/tests/urdf/branched.urdf", env!("CARGO_MANIFEST_DIR"));
-    let tree = robodyn::Robot::from_urdf(&urdf, Some("left_hand")).unwrap();
-    for robot in [
+    #[allow(unused_mut)]
+    let mut robots = vec![
         models::puma560(),
         models::panda(),
         models::cart_pendulum(1.0, 1.0, 1.0).unwrap(),
-        tree,
-    ] {
+    ];
+    #[cfg(feature = "urdf")]
+    {
+        let urdf = format!("{}/tests/urdf/branched.urdf", env!("CARGO_MANIFEST_DIR"));
+        robots.push(robodyn::Robot::from_urdf(&urdf, Some("left_hand")).unwrap());
+    }
+    for robot in robots {
         let n = robot.n();
         let mut ws = Workspace::new(&robot);
         let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 - 0.2).collect();

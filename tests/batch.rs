@@ -18,7 +18,9 @@ fn assert_rows_close(batch: &[f64], one: &[f64], what: &str, row: usize) {
 }
 
 fn robots() -> Vec<Robot> {
+    #[allow(unused_mut)]
     let mut v = test_robots();
+    #[cfg(feature = "urdf")]
     v.push(Robot::from_urdf("tests/urdf/branched.urdf", None).unwrap());
     v
 }
