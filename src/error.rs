@@ -48,7 +48,7 @@ pub enum Error {
     Io { path: String, message: String },
 }
 
-/// `Result` with the crate's [`Error`].
+/// `Result` with the crate's [`enum@Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {

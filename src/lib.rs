@@ -36,7 +36,7 @@
 //!
 //! ## Cargo features
 //!
-//! - `urdf` (default): [`Robot::from_urdf`] and [`Robot::from_urdf_string`], parsed by
+//! - `urdf` (default): `Robot::from_urdf` and `Robot::from_urdf_string`, parsed by
 //!   the `urdf-rs` crate.
 //!
 //! The models, algorithms, batches, simulation and control need no feature:

@@ -13,7 +13,7 @@ pub type Vec3 = Vector3<f64>;
 pub type Mat3 = Matrix3<f64>;
 pub type Mat4 = Matrix4<f64>;
 
-/// The cross-product matrix [a]ₓ, with [a]ₓ·b = a × b.
+/// The cross-product matrix \[a\]ₓ, with \[a\]ₓ·b = a × b.
 #[inline]
 pub fn skew(a: &Vec3) -> Mat3 {
     Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
@@ -167,8 +167,8 @@ impl Pose {
     }
 
     /// A rigid-body inertia given in the child frame, expressed in the parent frame:
-    /// h' = R h + m p, I'_o = R I_o Rᵀ − m[p]ₓ² − ([Rh]ₓ[p]ₓ + [p]ₓ[Rh]ₓ), with
-    /// [a]ₓ[b]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
+    /// h' = R h + m p, I'_o = R I_o Rᵀ − m\[p\]ₓ² − (\[Rh\]ₓ\[p\]ₓ + \[p\]ₓ\[Rh\]ₓ), with
+    /// \[a\]ₓ\[b\]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
     #[inline]
     pub fn act_inertia(&self, i: &Inertia) -> Inertia {
         let r = &self.rot;
@@ -233,7 +233,7 @@ impl Mul<&Pose> for &Pose {
     }
 }
 
-/// R = cos θ·1 + sin θ·[a]ₓ + (1 − cos θ)·a·aᵀ, for a unit vector a.
+/// R = cos θ·1 + sin θ·\[a\]ₓ + (1 − cos θ)·a·aᵀ, for a unit vector a.
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     axis_angle_sin_cos(axis, s, c)
@@ -357,7 +357,7 @@ impl Motion {
 }
 
 /// A rigid-body spatial inertia about the frame origin: mass m, first moment h = m·c
-/// (c the centre of mass) and rotational inertia I_o = I_c − m·[c]ₓ² about the origin.
+/// (c the centre of mass) and rotational inertia I_o = I_c − m·\[c\]ₓ² about the origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertia {
     pub mass: f64,

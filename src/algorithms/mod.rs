@@ -1,5 +1,5 @@
 //! The algorithms, one per file. Each is a free function that takes the model, a
-//! [`Workspace`](crate::Workspace) and the state, fills fields of the workspace and
+//! [`Workspace`] and the state, fills fields of the workspace and
 //! returns a reference to its result; the allocating `Robot` methods of the same name wrap
 //! them.
 
