@@ -1,4 +1,4 @@
-"""The ``robodyn`` command line: ``robodyn info MODEL`` and ``robodyn demo``."""
+"""The ``robodyn`` command line: ``robodyn info MODEL``, ``robodyn demo`` and ``robodyn --version``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from . import lagrangian, models
-from ._robodyn import Robot
+from ._robodyn import Robot, __version__
 
 
 def _load(model: str, tip: str | None = None) -> Robot:
@@ -123,6 +123,7 @@ def cmd_demo(args) -> int:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="robodyn", description="Kinematics and dynamics of robot manipulators.")
+    parser.add_argument("--version", action="version", version=f"robodyn {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("info", help="print a robot's joints, DH table and masses")
     p.add_argument("model", help="a built-in name (" + ", ".join(sorted(models.NAMES)) + ") or a URDF file")
