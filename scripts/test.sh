@@ -1,18 +1,60 @@
 #!/usr/bin/env bash
-# Runs every test: the Rust suite (unit, integration, doc tests) and the Python suite,
-# including the cross-checks against Pinocchio and the Robotics Toolbox for Python.
-# Sets up everything it needs in .venv on first use.
+# Runs every test: the Rust suite (unit, integration, doc tests; with and without the
+# default features), the packaging checks (rustdoc, cargo publish --dry-run, the abi3
+# wheel and the sdist) and the Python suite, including the cross-checks against Pinocchio
+# and the Robotics Toolbox for Python. Sets up everything it needs in .venv on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
+step() { printf '\n== %s\n' "$*"; }
+
+step "Python environment (.venv)"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest mypy pin example-robot-data "roboticstoolbox-python==1.5.0"
-# A stale extension module in the source tree would shadow the fresh build.
-rm -f python/robodyn/_robodyn*.so
-.venv/bin/maturin develop --release --quiet
+
+step "Rust suite (default features)"
 cargo test --quiet
 cargo build --quiet --benches
+
+step "Rust suite (default-features = false)"
+cargo test --quiet --no-default-features
+
+step "Core crate: an rlib without pyo3; without default features no urdf-rs"
+.venv/bin/python scripts/check_crate.py
+
+step "rustdoc (warnings denied)"
+RUSTDOCFLAGS="-D warnings" cargo doc --quiet --no-deps
+
+step "cargo publish --dry-run (packages the core crate and builds the package)"
+# CI runs on a clean clone, where the check is strict. A developer's run tests work in
+# progress, not yet committed: there the package is built from the working tree.
+dirty=()
+if [ -z "${CI:-}" ]; then dirty=(--allow-dirty); fi
+cargo publish --quiet --dry-run "${dirty[@]}"
+
+step "abi3 wheel (built once: installed into .venv for the suite and into a clean venv)"
+# A stale extension module in the source tree would shadow the installed one.
+rm -f python/robodyn/_robodyn*.so
+rm -rf target/wheels/ci
+.venv/bin/maturin build --release --quiet --out target/wheels/ci
+wheel=$(ls target/wheels/ci/robodyn-*.whl)
+case "$(basename "$wheel")" in
+  *-cp39-abi3-*.whl) echo "wheel: $(basename "$wheel")" ;;
+  *) echo "expected a cp39-abi3 wheel, got $(basename "$wheel")" >&2; exit 1 ;;
+esac
+.venv/bin/python -m pip install -q --disable-pip-version-check --force-reinstall --no-deps "$wheel"
+rm -rf target/clean-venv
+python3 -m venv target/clean-venv
+target/clean-venv/bin/python -m pip install -q --disable-pip-version-check "$wheel"
+(cd target && clean-venv/bin/python ../scripts/smoke_test.py && clean-venv/bin/robodyn --version)
+
+step "sdist (contents)"
+rm -rf target/sdist
+.venv/bin/maturin sdist --out target/sdist >/dev/null
+.venv/bin/python scripts/check_sdist.py target/sdist/robodyn-*.tar.gz
+
+step "Python suite"
 .venv/bin/python -m pytest tests/python -q
