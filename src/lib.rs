@@ -36,6 +36,8 @@
 //!
 //! ## Cargo features
 //!
+//! - `parallel` (default): batches run on a pool of worker threads (rayon; see
+//!   [`threads`]); without it they run on the calling thread.
 //! - `urdf` (default): `Robot::from_urdf` and `Robot::from_urdf_string`, parsed by
 //!   the `urdf-rs` crate.
 //!
