@@ -22,7 +22,7 @@ cargo build --quiet --benches
 step "Rust suite (default-features = false)"
 cargo test --quiet --no-default-features
 
-step "Core crate: an rlib without pyo3; without default features no urdf-rs"
+step "Core crate: an rlib without pyo3; without default features neither rayon nor urdf-rs"
 .venv/bin/python scripts/check_crate.py
 
 step "rustdoc (warnings denied)"
