@@ -5,7 +5,7 @@
 
 Sections, each skipped with a note when what it needs is missing:
 
-1. Pinocchio C++: builds (once) ../shared/pinocchio-bench's timings binary into
+1. Pinocchio C++: builds (once) benches/pinocchio's timings binary into
    target/pinocchio-timings with that directory's build.sh (needs `pin` in this Python,
    g++ and libeigen3-dev), exports each robot with its export_model.py and runs it.
 2. robodyn Rust: `cargo bench --bench dynamics -- --noplot` with ROBODYN_URDF_DIR set to
@@ -513,7 +513,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "## Rust vs Pinocchio C++, one call, single thread (μs)",
         "",
         f"robodyn: the fastest of criterion's samples in `cargo bench --bench dynamics`. Pinocchio: the fastest of "
-        f"7 runs of {args.cpp_calls} calls over 1024 random states (`pinocchio-bench/timings.cpp`, g++ -O3 -march=native). "
+        f"7 runs of {args.cpp_calls} calls over 1024 random states (`benches/pinocchio/timings.cpp`, g++ -O3 -march=native). "
         "The machine is shared and noise only adds time, so both sides are compared at their best "
         "(medians of both are in latest.json). "
         f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
@@ -656,8 +656,8 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robots", nargs="+", default=["ur5", "panda", "talos_left_arm"], choices=sorted(URDFS))
-    ap.add_argument("--pinocchio-bench", default=str(REPO / ".." / "shared" / "pinocchio-bench"),
-                    help="directory with build.sh, export_model.py and timings.cpp (default ../shared/pinocchio-bench)")
+    ap.add_argument("--pinocchio-bench", default=str(REPO / "benches" / "pinocchio"),
+                    help="directory with build.sh, export_model.py and timings.cpp (default benches/pinocchio)")
     ap.add_argument("--cpp-calls", type=int, default=100000, help="calls per timing run of the C++ binary")
     ap.add_argument("--batch", type=int, default=10000, help="states in the Python batch section")
     ap.add_argument("--criterion-args", default="", help="extra arguments for criterion, e.g. '--measurement-time 3'")
