@@ -16,7 +16,7 @@ fn main() -> robodyn::Result<()> {
     let options = SimulationOptions {
         dt: 1e-3,
         integrator: Integrator::Rk4,
-        friction: false,
+        ..Default::default()
     };
     let sim = puma.simulate(
         &models::PUMA560_QZ,

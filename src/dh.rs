@@ -15,6 +15,7 @@ use crate::spatial::{Inertia, Pose};
 
 /// DH convention of a table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum DhConvention {
     /// Aᵢ = Rot_z(θᵢ)·Trans_z(dᵢ)·Trans_x(aᵢ)·Rot_x(αᵢ).
     Standard,

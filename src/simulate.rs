@@ -13,6 +13,7 @@ use crate::workspace::Workspace;
 
 /// The integration scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Integrator {
     SemiImplicitEuler,
     Rk4,
@@ -46,6 +47,7 @@ impl Integrator {
 }
 
 /// Where the joint torques come from.
+#[non_exhaustive]
 pub enum TorqueSource<'a> {
     /// τ = 0.
     Zero,
@@ -59,13 +61,26 @@ pub enum TorqueSource<'a> {
     Function(Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()> + 'a>),
 }
 
-/// Options of [`simulate`].
-#[derive(Debug, Clone, Copy)]
+/// Options of [`simulate`]. Build them from the defaults, so that options added later
+/// keep their default: `SimulationOptions { dt: 1e-2, ..Default::default() }`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationOptions {
+    /// The output interval (and the step of the fixed-step integrators), s.
     pub dt: f64,
     pub integrator: Integrator,
     /// Apply the joints' viscous and Coulomb friction.
     pub friction: bool,
+}
+
+impl Default for SimulationOptions {
+    /// dt = 1 ms, RK4, no friction.
+    fn default() -> Self {
+        SimulationOptions {
+            dt: 1e-3,
+            integrator: Integrator::Rk4,
+            friction: false,
+        }
+    }
 }
 
 /// The sampled motion: row k of each array is the state at `t[k]`.
@@ -139,7 +154,7 @@ impl Dynamics<'_, '_> {
 /// ```
 /// use robodyn::{models, simulate::{simulate, Integrator, SimulationOptions, TorqueSource}};
 /// let pendulum = models::double_pendulum(1.0, 1.0, 1.0, 1.0).unwrap();
-/// let options = SimulationOptions { dt: 1e-2, integrator: Integrator::Rk4, friction: false };
+/// let options = SimulationOptions { dt: 1e-2, integrator: Integrator::Rk4, ..Default::default() };
 /// let sim = simulate(&pendulum, &[0.5, 0.0], &[0.0, 0.0], 1.0, TorqueSource::Zero, options, None).unwrap();
 /// assert_eq!(sim.t.len(), 101);
 /// let e = |k: usize| pendulum.kinetic_energy(&sim.q[k], &sim.qd[k]).unwrap() + pendulum.potential_energy(&sim.q[k]).unwrap();

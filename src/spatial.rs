@@ -541,7 +541,7 @@ impl AddAssign for ArticulatedInertia {
 /// kinematics kernels, it is several times cheaper than a libm call; arguments beyond
 /// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
 #[inline(always)]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= SIN_COS_REDUCED_MAX) {
         return x.sin_cos();
     }
@@ -605,7 +605,7 @@ pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
 /// the branch-free kernel over the whole slice (it vectorises), then the standard library
 /// for any angle beyond its range (and for NaN).
 #[inline]
-pub fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let n = x.len();
     let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
     let mut out_of_range = false;

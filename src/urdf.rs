@@ -14,6 +14,7 @@ use crate::model::{
 };
 use crate::spatial::{Inertia, Pose};
 use std::collections::HashMap;
+use std::path::Path;
 
 fn urdf_pose(element: &str, p: &urdf_rs::Pose) -> Result<Pose> {
     if p.rpy.0.iter().chain(p.xyz.0.iter()).any(|x| !x.is_finite()) {
@@ -67,9 +68,10 @@ impl Robot {
     }
 
     /// A robot from a URDF file; see [`Robot::from_urdf_string`].
-    pub fn from_urdf(path: &str, tip: Option<&str>) -> Result<Robot> {
+    pub fn from_urdf(path: impl AsRef<Path>, tip: Option<&str>) -> Result<Robot> {
+        let path = path.as_ref();
         let xml = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.to_string(),
+            path: path.display().to_string(),
             message: format!("cannot read the URDF file: {e}"),
         })?;
         Robot::from_urdf_string(&xml, tip)

@@ -70,6 +70,7 @@ impl PyTrajectory {
             Trajectory::Quintic { .. } => "quintic",
             Trajectory::Trapezoidal { .. } => "trapezoidal",
             Trajectory::ViaPoints { .. } => "via points",
+            _ => "trajectory",
         };
         format!(
             "Trajectory({kind}, n={}, duration={})",

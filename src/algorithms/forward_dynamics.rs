@@ -11,6 +11,7 @@ use nalgebra::DVector;
 
 /// How to solve for q̈.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub enum ForwardDynamicsMethod {
     /// The articulated-body algorithm, O(n).
     #[default]

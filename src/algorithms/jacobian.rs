@@ -14,6 +14,7 @@ use nalgebra::DMatrix;
 
 /// Frame in which a Jacobian's rows are expressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum JacobianFrame {
     /// v and ω in the base frame.
     Base,

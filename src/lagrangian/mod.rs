@@ -20,6 +20,7 @@ pub use jacobian::{christoffel_symbols, mass_matrix_derivatives};
 
 /// Which textbook formulation to evaluate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Method {
     /// Uicker–Paul: Dᵢⱼ = Σₚ Tr(Uₚⱼ Jₚ Uₚᵢᵀ) + I_act δᵢⱼ, Dᵢⱼₖ = Σₚ Tr(Uₚⱼₖ Jₚ Uₚᵢᵀ),
     /// Dᵢ = −Σₚ mₚ gᵀ Uₚᵢ r̄ₚ.

@@ -11,6 +11,7 @@ use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum JointKind {
     /// Rotation about the joint axis; q in radians.
     Revolute,
