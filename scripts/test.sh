@@ -17,6 +17,8 @@ fi
 
 step "Rust suite (default features)"
 cargo test --quiet
+# The serde representation of the model (off by default; the bindings enable it).
+cargo test --quiet --features serde --test serde
 cargo build --quiet --benches
 
 step "Rust suite (default-features = false)"

@@ -42,6 +42,7 @@ fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
 /// τ = H(q)(q̈_d + K_d ė + K_p e) + C(q, q̇)q̇ + G(q), e = q_d − q, evaluated as one RNEA pass
 /// with the commanded acceleration q̈_d + K_d ė + K_p e.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ComputedTorque {
     pub model: Arc<Robot>,
     pub trajectory: Trajectory,
@@ -105,6 +106,7 @@ impl Controller for ComputedTorque {
 
 /// PD control with gravity compensation: τ = K_p(q_ref − q) − K_d q̇ + G(q).
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PdGravity {
     pub model: Arc<Robot>,
     pub q_ref: Vec<f64>,

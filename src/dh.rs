@@ -16,6 +16,7 @@ use crate::spatial::{Inertia, Pose};
 /// DH convention of a table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DhConvention {
     /// Aᵢ = Rot_z(θᵢ)·Trans_z(dᵢ)·Trans_x(aᵢ)·Rot_x(αᵢ).
     Standard,
@@ -45,6 +46,7 @@ impl DhConvention {
 
 /// One row of a DH table with the link's inertial and drive parameters (SI units).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DHLink {
     pub a: f64,
     pub alpha: f64,

@@ -68,6 +68,8 @@ pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
 pub use error::{check_finite, Error, Result};
+#[cfg(feature = "serde")]
+pub use model::SERDE_FORMAT;
 pub use model::{
     inertia_from_parameters, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder,
     STANDARD_GRAVITY,

@@ -85,6 +85,7 @@ impl Default for SimulationOptions {
 
 /// The sampled motion: row k of each array is the state at `t[k]`.
 #[derive(Debug, Clone, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Simulation {
     pub t: Vec<f64>,
     pub q: Vec<Vec<f64>>,

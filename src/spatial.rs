@@ -21,6 +21,7 @@ pub fn skew(a: &Vec3) -> Mat3 {
 
 /// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pose {
     pub rot: Mat3,
     pub trans: Vec3,
@@ -359,6 +360,7 @@ impl Motion {
 /// A rigid-body spatial inertia about the frame origin: mass m, first moment h = m·c
 /// (c the centre of mass) and rotational inertia I_o = I_c − m·\[c\]ₓ² about the origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Inertia {
     pub mass: f64,
     pub h: Vec3,

@@ -6,6 +6,7 @@ use crate::error::{check_finite, Error, Result};
 /// A joint-space reference q_d(t) with its first two derivatives.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Trajectory {
     /// q(t) = q₀ + (q₁ − q₀)·s(t/T) with s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: zero velocity and
     /// acceleration at both ends.

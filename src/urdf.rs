@@ -239,20 +239,22 @@ fn build(urdf: &urdf_rs::Robot, tip: Option<&str>) -> Result<Robot> {
         .map(|l| robot.link_index("tip", &urdf.links[l].name))
         .collect::<Result<_>>()?;
     match tip {
-        Some(name) => robot.tool_link = robot.link_index("tip", name)?,
+        Some(name) => {
+            let link = robot.link_index("tip", name)?;
+            robot.set_tool_link(link, None)?;
+        }
         None => match default_tool(&robot, &leaves) {
-            Some(l) => robot.tool_link = l,
+            Some(l) => robot.set_tool_link(l, None)?,
             None => {
                 let names: Vec<&str> = leaves
                     .iter()
                     .map(|&l| robot.links[l].name.as_str())
                     .collect();
-                robot.tool_link = 0;
-                robot.tool_missing = Some(format!("{names:?}"));
+                let missing = format!("{names:?}");
+                robot.set_tool_link(0, Some(missing))?;
             }
         },
     }
-    robot.tool = Pose::IDENTITY;
     Ok(robot)
 }
 

@@ -12,7 +12,7 @@ an invalid parameter raises ValueError naming the argument.
 
 import os
 from collections.abc import Callable, Sequence
-from typing import Literal, NoReturn, final, overload
+from typing import Any, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -37,6 +37,7 @@ __all__ = [
     "_via_points",
     "set_num_threads",
     "get_num_threads",
+    "_restore",
 ]
 
 # pyo3 renders tuple defaults as `...` in __text_signature__, so the stub writes `= ...` for
@@ -344,10 +345,16 @@ class Robot:
         `friction=True` applies joint friction; `progress` is called with the fraction done
         (True shows a progress bar).
         """
-    def __getnewargs__(self) -> NoReturn:
-        """Always raises ValueError: pickling is not supported; rebuild the robot from its DH
-        table or URDF.
+    def __reduce__(self) -> tuple[Callable[[str, int, bytes], Robot], tuple[str, int, bytes]]:
+        """Pickling and copying: the robot as what it was built from (its builder input or DH
+        table and the `with_*` derivations since), rebuilt on load, so that the copy computes
+        bitwise the same results.
         """
+    def __eq__(self, value: object, /) -> bool:
+        """Robots are equal when their models are (joints, links, inertias, drives, tool,
+        gravity), however they were made."""
+    def __hash__(self) -> int:
+        """A hash consistent with ==."""
 
 @final
 class Trajectory:
@@ -422,6 +429,11 @@ def set_num_threads(n: int) -> None:
 def get_num_threads() -> int:
     """The number of threads the next batched call will use: set_num_threads, else the
     environment variable ROBODYN_NUM_THREADS (read at first use), else the number of cores.
+    """
+
+def _restore(kind: str, format: int, data: bytes) -> Any:
+    """Rebuilds a pickled robodyn object (`kind` its class name, `format` the version of the
+    pickled form, `data` its serialised value); a newer format raises ValueError naming it.
     """
 
 def _two_link(

@@ -205,6 +205,11 @@ impl PyDHLink {
         )
     }
 
+    /// Pickling and copying.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        super::pickle::reduce(py, "DHLink", &self.inner)
+    }
+
     fn __repr__(&self) -> String {
         let l = &self.inner;
         format!(

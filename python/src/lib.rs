@@ -4,6 +4,7 @@
 
 mod arrays;
 mod dh;
+mod pickle;
 mod robot;
 mod simulation;
 
@@ -40,6 +41,7 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<dh::PyDHLink>()?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(pickle::_restore, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     robot::register_models(m)?;
     simulation::register(m)?;

@@ -698,10 +698,24 @@ impl PyRobot {
         self.inner.to_string()
     }
 
-    fn __getnewargs__(&self) -> PyResult<()> {
-        Err(PyValueError::new_err(
-            "Robot: pickling is not supported; rebuild the robot from its DH table or URDF",
-        ))
+    /// Pickling and copying: the robot as what it was built from, rebuilt on load.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        super::pickle::reduce(py, "Robot", self.inner.as_ref())
+    }
+
+    /// Robots are equal when their models are: the same joints, links, inertias, drives,
+    /// tool and gravity, however they were made.
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        Arc::ptr_eq(&self.inner, &other.inner) || *self.inner == *other.inner
+    }
+
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.inner.name().hash(&mut h);
+        self.inner.joint_names().hash(&mut h);
+        self.inner.link_names().hash(&mut h);
+        h.finish()
     }
 }
 

@@ -65,6 +65,11 @@ impl PyTrajectory {
         PyTuple::new(py, [to(q)?, to(qd)?, to(qdd)?])
     }
 
+    /// Pickling and copying.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        super::pickle::reduce(py, "Trajectory", &self.inner)
+    }
+
     fn __repr__(&self) -> String {
         let kind = match &self.inner {
             Trajectory::Quintic { .. } => "quintic",
@@ -153,6 +158,11 @@ impl PyComputedTorque {
         Ok(PyComputedTorque { inner })
     }
 
+    /// Pickling and copying (with the controller's robot and trajectory).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        super::pickle::reduce(py, "ComputedTorque", &self.inner)
+    }
+
     /// τ(t, q, q̇).
     fn torque<'py>(
         &self,
@@ -190,6 +200,11 @@ impl PyPdGravity {
         )
         .map_err(to_py_err)?;
         Ok(PyPdGravity { inner })
+    }
+
+    /// Pickling and copying (with the controller's robot and trajectory).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        super::pickle::reduce(py, "PDGravity", &self.inner)
     }
 
     /// τ(t, q, q̇).
@@ -264,6 +279,11 @@ impl PySimulationResult {
     fn steps(&self) -> usize {
         self.sim.steps
     }
+    /// Pickling and copying.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        super::pickle::reduce(py, "SimulationResult", &self.sim)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "SimulationResult({} samples, t = 0 … {}, {} steps)",
@@ -275,6 +295,10 @@ impl PySimulationResult {
 }
 
 impl PySimulationResult {
+    pub(crate) fn from_simulation(sim: Simulation) -> Self {
+        PySimulationResult { sim }
+    }
+
     fn width(&self) -> usize {
         self.sim.q.first().map(|r| r.len()).unwrap_or(0)
     }

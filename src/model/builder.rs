@@ -5,6 +5,7 @@ use crate::error::{check_finite, check_nonnegative, Error, Result};
 use crate::spatial::{Inertia, Mat3, Pose, Vec3};
 
 use super::joint::{Axis, Friction, Joint, JointKind, JointLimits};
+use super::origin::Origin;
 use super::robot::{Link, Robot, STANDARD_GRAVITY};
 
 /// Validates mass, centre of mass and the inertia tensor about it, and returns the
@@ -54,6 +55,7 @@ pub fn inertia_from_parameters(
 /// assert_eq!(robot.n(), 1);
 /// ```
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotBuilder {
     name: String,
     joints: Vec<Joint>,
@@ -162,6 +164,7 @@ impl RobotBuilder {
         mut self,
         dh: Option<(DhConvention, Vec<DHLink>)>,
     ) -> Result<Robot> {
+        let origin = Origin::builder(self.clone(), dh.clone());
         if self.links.is_empty() {
             let last = self.joints.len().checked_sub(1);
             self.add_link("tool", last, Pose::IDENTITY, Inertia::ZERO);
@@ -240,6 +243,7 @@ impl RobotBuilder {
             serial,
             run_start,
             subtree_end,
+            origin,
         })
     }
 }

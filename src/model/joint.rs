@@ -12,6 +12,7 @@ use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum JointKind {
     /// Rotation about the joint axis; q in radians.
     Revolute,
@@ -44,6 +45,7 @@ impl JointKind {
 /// A joint axis, with the coordinate axes singled out so that the kernels can use the
 /// cheap closed forms of their rotations.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub(crate) enum Axis {
     X,
     Y,
@@ -68,6 +70,7 @@ impl Axis {
 
 /// Position, velocity and effort limits of a joint (infinite where not given).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct JointLimits {
     pub lower: f64,
     pub upper: f64,
@@ -89,6 +92,7 @@ impl Default for JointLimits {
 /// Joint friction on the joint side: τ_f = −(B·q̇ + Tc(sign q̇)), with Tc = `coulomb_positive`
 /// for q̇ > 0 and `coulomb_negative` (usually negative) for q̇ < 0.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Friction {
     pub viscous: f64,
     pub coulomb_positive: f64,
@@ -112,6 +116,7 @@ impl Friction {
 
 /// One joint of the tree and the body it carries.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Joint {
     pub name: String,
     pub kind: JointKind,

@@ -12,9 +12,12 @@
 
 mod builder;
 mod joint;
+mod origin;
 mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
 pub(crate) use joint::Axis;
 pub use joint::{Friction, Joint, JointKind, JointLimits};
+#[cfg(feature = "serde")]
+pub use origin::FORMAT as SERDE_FORMAT;
 pub use robot::{Link, Robot, STANDARD_GRAVITY};

@@ -5,9 +5,11 @@ use crate::error::{check_finite, check_nonnegative, Error, Result};
 use crate::spatial::{Inertia, Pose, Vec3};
 
 use super::joint::{Friction, Joint};
+use super::origin::{Origin, Step};
 
 /// A named frame fixed to a body (or to the base): a link of the robot.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Link {
     pub name: String,
     /// The joint whose body carries this frame; `None` for the base.
@@ -36,6 +38,9 @@ pub struct Robot {
     /// For each joint i, the first joint s of the unbranched run ending at i: every joint
     /// k in s+1..=i has parent k − 1, so joints s..i are all ancestors of i.
     pub(crate) run_start: Vec<usize>,
+    /// What the robot was built from: with the `serde` feature, what it serialises as.
+    /// Not part of the model (robots compare equal whatever their origin).
+    pub(crate) origin: Origin,
 }
 
 /// Default gravity, (0, 0, −9.81) m/s² in the base frame.
@@ -136,6 +141,7 @@ impl Robot {
     pub fn with_gravity(mut self, gravity: [f64; 3]) -> Result<Self> {
         check_finite("gravity", &gravity)?;
         self.gravity = Vec3::from(gravity);
+        self.origin.push(Step::Gravity(gravity));
         Ok(self)
     }
 
@@ -148,6 +154,10 @@ impl Robot {
         }
         self.target_link(None)?;
         self.tool = tool;
+        self.origin.push(Step::Tool {
+            pose: tool,
+            link: link.map(str::to_string),
+        });
         Ok(self)
     }
 
@@ -160,6 +170,7 @@ impl Robot {
         for l in self.links.iter_mut().filter(|l| l.joint.is_none()) {
             l.placement = base * l.placement;
         }
+        self.origin.push(Step::Base(base));
         self
     }
 
@@ -176,6 +187,11 @@ impl Robot {
         check_finite("gear_ratio", &[gear_ratio])?;
         self.joints[joint].motor_inertia = motor_inertia;
         self.joints[joint].gear_ratio = gear_ratio;
+        self.origin.push(Step::Motor {
+            joint,
+            motor_inertia,
+            gear_ratio,
+        });
         Ok(self)
     }
 
@@ -184,7 +200,28 @@ impl Robot {
         for j in &mut self.joints {
             j.friction = Friction::default();
         }
+        self.origin.push(Step::WithoutFriction);
         self
+    }
+
+    /// Puts the tool at link `link` with the identity pose; `missing` lists the leaves of a
+    /// tree that has no tool (the tool-based calls then fail naming them).
+    pub(crate) fn set_tool_link(&mut self, link: usize, missing: Option<String>) -> Result<()> {
+        if link >= self.links.len() {
+            return Err(Error::invalid(
+                "tool link",
+                format!("a link index below {}", self.links.len()),
+                link,
+            ));
+        }
+        self.tool_link = link;
+        self.tool = Pose::IDENTITY;
+        self.origin.push(Step::ToolLink {
+            link,
+            missing: missing.clone(),
+        });
+        self.tool_missing = missing;
+        Ok(())
     }
 
     /// Whether joint `ancestor` lies on the path from the root to `joint` (inclusive).

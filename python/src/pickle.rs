@@ -1,0 +1,111 @@
+//! Pickling and copying: `__reduce__` of every class gives `(_restore, (kind, format,
+//! data))`, `data` being the core value in its serde form (postcard). A robot's form is
+//! the recipe it was built from, so that unpickling rebuilds it. `format` is the version
+//! of this arrangement; a pickle of a newer one is refused by number.
+
+use super::dh::PyDHLink;
+use super::robot::PyRobot;
+use super::simulation::{PyComputedTorque, PyPdGravity, PySimulationResult, PyTrajectory};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyTuple};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+/// The version of the pickled form that this module writes, and the newest it reads.
+pub(crate) const PICKLE_FORMAT: u32 = 1;
+
+/// `(robodyn._robodyn._restore, (kind, PICKLE_FORMAT, data))` for `value`.
+pub(crate) fn reduce<'py, T: Serialize>(
+    py: Python<'py>,
+    kind: &'static str,
+    value: &T,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let data = postcard::to_allocvec(value)
+        .map_err(|e| PyValueError::new_err(format!("{kind}: cannot serialise: {e}")))?;
+    let restore = py.import("robodyn._robodyn")?.getattr("_restore")?;
+    let args = (kind, PICKLE_FORMAT, PyBytes::new(py, &data)).into_pyobject(py)?;
+    PyTuple::new(py, [restore, args.into_any()])
+}
+
+fn load<T: DeserializeOwned>(kind: &str, data: &[u8]) -> PyResult<T> {
+    postcard::from_bytes(data).map_err(|e| {
+        PyValueError::new_err(format!(
+            "{kind}: the pickled data is not a valid {kind}: {e}"
+        ))
+    })
+}
+
+/// A robot: its serialised form starts with the number of its format, checked first
+/// (postcard does not carry the message of the core's own check).
+fn load_robot(data: &[u8]) -> PyResult<robodyn::Robot> {
+    if let Ok((format, _)) = postcard::take_from_bytes::<u32>(data) {
+        if format == 0 || format > robodyn::SERDE_FORMAT {
+            return Err(PyValueError::new_err(format!(
+                "robot: serialised in format {format}, but robodyn {} reads formats 1 to {}; \
+                 unpickle it with a newer robodyn",
+                env!("CARGO_PKG_VERSION"),
+                robodyn::SERDE_FORMAT
+            )));
+        }
+    }
+    load("Robot", data)
+}
+
+/// Rebuilds a pickled robodyn object: `kind` is its class name, `format` the version of
+/// the pickled form, `data` its serialised value.
+#[pyfunction]
+pub(crate) fn _restore(
+    py: Python<'_>,
+    kind: &str,
+    format: u32,
+    data: &[u8],
+) -> PyResult<Py<PyAny>> {
+    if format == 0 || format > PICKLE_FORMAT {
+        return Err(PyValueError::new_err(format!(
+            "{kind}: pickled in format {format}, but robodyn {} reads pickle formats 1 to \
+             {PICKLE_FORMAT}; unpickle it with a newer robodyn",
+            env!("CARGO_PKG_VERSION")
+        )));
+    }
+    Ok(match kind {
+        "Robot" => PyRobot::wrap(load_robot(data)?)
+            .into_pyobject(py)?
+            .into_any()
+            .unbind(),
+        "DHLink" => PyDHLink {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
+        "Trajectory" => PyTrajectory {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
+        "ComputedTorque" => PyComputedTorque {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
+        "PDGravity" => PyPdGravity {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
+        "SimulationResult" => PySimulationResult::from_simulation(load(kind, data)?)
+            .into_pyobject(py)?
+            .into_any()
+            .unbind(),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "kind: expected one of Robot, DHLink, Trajectory, ComputedTorque, PDGravity, \
+                 SimulationResult, got {other:?}"
+            )))
+        }
+    })
+}
