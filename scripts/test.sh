@@ -13,7 +13,8 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest mypy pin example-robot-data "roboticstoolbox-python==1.5.0"
+  "maturin>=1.9.4,<2" numpy pytest mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
+  "dask[array,distributed]" joblib
 
 step "Rust suite (default features)"
 cargo test --quiet
@@ -60,3 +61,16 @@ rm -rf target/sdist
 
 step "Python suite"
 .venv/bin/python -m pytest tests/python -q
+
+step "Python suite against the oldest numpy that pyproject.toml allows (a second venv)"
+# The Pinocchio and Toolbox cross-checks need a newer numpy themselves: without pin and
+# roboticstoolbox installed there, they skip (as do the Dask tests).
+oldest=$(python3 -c 'import re, tomllib
+deps = tomllib.load(open("pyproject.toml", "rb"))["project"]["dependencies"]
+print(next(re.fullmatch(r"numpy>=([0-9.]+)", d).group(1) for d in deps if d.startswith("numpy")))')
+rm -rf target/oldest-numpy-venv
+python3 -m venv target/oldest-numpy-venv
+target/oldest-numpy-venv/bin/python -m pip install -q --disable-pip-version-check \
+  "numpy==$oldest" pytest "$wheel"
+target/oldest-numpy-venv/bin/python -c 'import numpy; print("numpy", numpy.__version__)'
+target/oldest-numpy-venv/bin/python -m pytest tests/python -q -p no:cacheprovider

@@ -9,6 +9,9 @@ import numpy as np
 
 __all__ = ["motor_sizing", "SizingTable"]
 
+# The trapezoidal rule: np.trapezoid from numpy 2.0, np.trapz before.
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz
+
 
 @dataclass
 class SizingTable:
@@ -76,7 +79,7 @@ def motor_sizing(robot, t, q, qd, qdd, torque_limits=None, speed_limits=None, fr
     limits = robot.effort_limits if torque_limits is None else np.broadcast_to(np.asarray(torque_limits, dtype=float), (n,))
     speeds = np.full(n, np.inf) if speed_limits is None else np.broadcast_to(np.asarray(speed_limits, dtype=float), (n,))
     if len(t) > 1:
-        rms = np.sqrt(np.trapezoid(tau**2, t, axis=0) / (t[-1] - t[0]))
+        rms = np.sqrt(_trapezoid(tau**2, t, axis=0) / (t[-1] - t[0]))
     else:
         rms = np.abs(tau[0])
     return SizingTable(
