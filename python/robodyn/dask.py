@@ -19,12 +19,14 @@ live (each Dask worker runs one in-process batch per chunk)::
 The robot travels to the workers by pickle. Rows are independent, so a chunk's result is
 the in-process batch's result for those rows; with row chunks that are multiples of four
 it is bitwise the same. An invalid row raises ``ValueError`` at compute time, naming the row
-within its chunk. Needs the ``dask`` extra (``pip install robodyn[dask]``); a Dask worker
+(of the whole array). Needs the ``dask`` extra (``pip install robodyn[dask]``); a Dask worker
 that runs several tasks at once (``threads_per_worker > 1``) is best paired with
 ``robodyn.set_num_threads(1)`` in the workers, to keep one thread per core.
 """
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 
@@ -78,9 +80,17 @@ def _check_robot(robot) -> None:
         raise TypeError(f"robot: expected a robodyn.Robot, got {type(robot).__name__}")
 
 
-def _chunk(robot, *blocks, method: str, options: dict):
-    """One chunk: the in-process batch."""
-    return getattr(robot, method)(*blocks, **options)
+def _chunk(robot, *blocks, method: str, options: dict, block_info=None):
+    """One chunk: the in-process batch. An invalid row's error names its row in the whole
+    array, not in the chunk."""
+    try:
+        return getattr(robot, method)(*blocks, **options)
+    except ValueError as e:
+        start = block_info[None]["array-location"][0][0] if block_info else 0
+        match = re.match(r"row (\d+): ", str(e))
+        if not match or not start:
+            raise
+        raise ValueError(f"row {start + int(match.group(1))}: {str(e)[match.end():]}") from None
 
 
 def _batched(method: str, robot, names, arrays, tail: tuple[int, ...], **kwargs) -> da.Array:

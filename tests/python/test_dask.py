@@ -114,10 +114,10 @@ def test_bad_inputs_raise_naming_the_argument(client):
         rdask.mass_matrix("puma", q)
     with pytest.raises(ValueError, match="link"):
         rdask.forward_kinematics(robot, q, link="no_such_link")
-    bad = q.copy()
-    bad[7, 2] = np.nan
-    with pytest.raises(ValueError, match="row 7"):
-        rdask.inverse_dynamics(robot, da.from_array(bad, chunks=(10, 6)), q, q).compute()
+    bad = np.zeros((30, 6))
+    bad[17, 2] = np.nan
+    with pytest.raises(ValueError, match=r"^row 17: q"):
+        rdask.inverse_dynamics(robot, da.from_array(bad, chunks=(10, 6)), bad * 0, bad * 0).compute()
 
 
 def _ids(robot, q):
