@@ -74,3 +74,15 @@ target/oldest-numpy-venv/bin/python -m pip install -q --disable-pip-version-chec
   "numpy==$oldest" pytest "$wheel"
 target/oldest-numpy-venv/bin/python -c 'import numpy; print("numpy", numpy.__version__)'
 target/oldest-numpy-venv/bin/python -m pytest tests/python -q -p no:cacheprovider
+# Portability: the extension built here (on any CPU) imports and computes correctly on
+# older x86-64 CPUs, emulated: Haswell takes the AVX2 + FMA kernels, Nehalem the baseline.
+if [ "$(uname -m)" = x86_64 ]; then
+  if ! command -v qemu-x86_64 >/dev/null; then
+    apt-get update -qq && apt-get install -y -qq qemu-user >/dev/null
+  fi
+  portable="$(mktemp -d)"
+  .venv/bin/python scripts/check_portable.py save "$portable/expected.npz"
+  qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" avx2+fma
+  qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" baseline
+  rm -rf "$portable"
+fi

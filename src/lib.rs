@@ -50,6 +50,7 @@ pub mod algorithms;
 pub mod batch;
 pub mod control;
 mod dh;
+mod dispatch;
 mod display;
 mod error;
 pub mod lagrangian;
@@ -67,6 +68,7 @@ mod workspace;
 pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
+pub use dispatch::{cpu_path, CpuPath};
 pub use error::{check_finite, Error, Result};
 #[cfg(feature = "serde")]
 pub use model::SERDE_FORMAT;

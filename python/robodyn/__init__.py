@@ -11,7 +11,20 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 (6,)
 """
 
-from ._robodyn import DHLink, Robot, SimulationResult, __version__, get_num_threads, set_num_threads
+from ._robodyn import DHLink, Robot, SimulationResult, __version__, cpu_features, get_num_threads, set_num_threads
 from . import control, lagrangian, models, sizing, trajectory
 
-__all__ = ["Robot", "DHLink", "SimulationResult", "models", "lagrangian", "trajectory", "control", "sizing", "set_num_threads", "get_num_threads", "__version__"]
+__all__ = [
+    "Robot",
+    "DHLink",
+    "SimulationResult",
+    "models",
+    "lagrangian",
+    "trajectory",
+    "control",
+    "sizing",
+    "set_num_threads",
+    "get_num_threads",
+    "cpu_features",
+    "__version__",
+]

@@ -20,6 +20,7 @@ from typing_extensions import TypeAlias
 
 __all__ = [
     "__version__",
+    "cpu_features",
     "Robot",
     "DHLink",
     "_two_link",
@@ -54,6 +55,11 @@ _TorqueFunction: TypeAlias = Callable[[float, _FloatArray, _FloatArray], npt.Arr
 
 __version__: str
 """The package version (the crate's ``CARGO_PKG_VERSION``)."""
+
+def cpu_features() -> Literal["avx512", "avx2+fma", "baseline"]:
+    """The instruction set the kernels run with on this CPU: ``"avx512"``, ``"avx2+fma"``
+    or ``"baseline"``, the widest the CPU supports (chosen at the first call; the
+    environment variable ``ROBODYN_CPU`` can cap it)."""
 
 @final
 class DHLink:

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from . import lagrangian, models
-from ._robodyn import Robot, __version__
+from ._robodyn import Robot, __version__, cpu_features
 
 
 def _load(model: str, tip: str | None = None) -> Robot:
@@ -32,6 +32,7 @@ def cmd_info(args) -> int:
     names = robot.link_names
     print(f"  links ({len(names)}): {', '.join(names)}")
     print(f"  total mass: {robot.total_mass:.4f} kg")
+    print(f"  kernels: {cpu_features()} instructions (chosen for this CPU at run time)")
     return 0
 
 

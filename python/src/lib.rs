@@ -35,9 +35,18 @@ fn get_num_threads() -> PyResult<usize> {
     robodyn::threads::num_threads().map_err(to_py_err)
 }
 
+/// The instruction set the kernels run with on this CPU, chosen at the first call from
+/// what the CPU supports: "avx512", "avx2+fma" or "baseline" (the environment variable
+/// ROBODYN_CPU can cap it).
+#[pyfunction]
+fn cpu_features() -> &'static str {
+    robodyn::cpu_path().as_str()
+}
+
 #[pymodule]
 fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(cpu_features, m)?)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<dh::PyDHLink>()?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;

@@ -7,47 +7,50 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
+use crate::dispatch::dispatched;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
-/// CRBA in the base frame (the forward pass fills the joint poses ⁰Mᵢ in `ws`): the composite
-/// inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot product with
-/// the base-frame joint axes Sⱼ, so no force is carried up the tree.
-pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-    let n = robot.n();
-    let Workspace {
-        li_m_i,
-        o_m_i,
-        sin_q,
-        cos_q,
-        ic,
-        c,
-        ..
-    } = ws;
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &robot.joints[i];
-        ic[i] = joint.inertia_in(oi);
-        c[i] = joint.subspace_in(oi);
-    });
-    for i in (0..n).rev() {
-        if let Some(p) = robot.joints[i].parent {
-            let add = ws.ic[i];
-            ws.ic[p] += add;
+dispatched! {
+    /// CRBA in the base frame (the forward pass fills the joint poses ⁰Mᵢ in `ws`): the composite
+    /// inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot product with
+    /// the base-frame joint axes Sⱼ, so no force is carried up the tree.
+    pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let n = robot.n();
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            ic,
+            c,
+            ..
+        } = ws;
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let joint = &robot.joints[i];
+            ic[i] = joint.inertia_in(oi);
+            c[i] = joint.subspace_in(oi);
+        });
+        for i in (0..n).rev() {
+            if let Some(p) = robot.joints[i].parent {
+                let add = ws.ic[i];
+                ws.ic[p] += add;
+            }
         }
-    }
-    // H is column-major n×n: entry (r, c) at r + n·c.
-    let h = ws.mass_matrix.as_mut_slice();
-    for i in 0..n {
-        let joint = &robot.joints[i];
-        let f = ws.ic[i].mul_motion(&ws.c[i]);
-        h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
-        for run in robot.ancestor_runs(i) {
-            for p in run {
-                let hij = ws.c[p].dot(&f);
-                h[i + n * p] = hij;
-                h[p + n * i] = hij;
+        // H is column-major n×n: entry (r, c) at r + n·c.
+        let h = ws.mass_matrix.as_mut_slice();
+        for i in 0..n {
+            let joint = &robot.joints[i];
+            let f = ws.ic[i].mul_motion(&ws.c[i]);
+            h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
+            for run in robot.ancestor_runs(i) {
+                for p in run {
+                    let hij = ws.c[p].dot(&f);
+                    h[i + n * p] = hij;
+                    h[p + n * i] = hij;
+                }
             }
         }
     }

@@ -4,22 +4,24 @@
 //! i; for a DH chain this is the seed's T⁰ᵢ = A₁A₂⋯Aᵢ.
 
 use super::check_workspace;
+use crate::dispatch::dispatched;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::spatial::{Mat4, Pose};
 use crate::workspace::Workspace;
 
-/// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
-#[inline]
-pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-    let Workspace {
-        li_m_i,
-        o_m_i,
-        sin_q,
-        cos_q,
-        ..
-    } = ws;
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+dispatched! {
+    /// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
+    pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            ..
+        } = ws;
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    }
 }
 
 /// The forward pass of [`joint_poses_unchecked`], calling `visit(i, ⁰Mᵢ)` as each joint

@@ -6,6 +6,7 @@
 
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_unchecked, target_pose};
+use crate::dispatch::dispatched;
 use crate::error::{check_vector, Error, Result};
 use crate::model::{JointKind, Robot};
 use crate::spatial::{Mat3, Vec3};
@@ -36,34 +37,36 @@ impl JacobianFrame {
     }
 }
 
-/// Writes into `out` (6×n) the Jacobian of the point `p` (base frame) carried by the body
-/// of joint `body`, with rows rotated by `rot_t` (the identity for base-frame rows), from
-/// the joint poses in `ws`.
-pub(crate) fn point_jacobian_into(
-    robot: &Robot,
-    ws: &Workspace,
-    body: Option<usize>,
-    p: &Vec3,
-    rot_t: Option<&Mat3>,
-    out: &mut DMatrix<f64>,
-) {
-    out.as_mut_slice().fill(0.0);
-    let mut j = body;
-    while let Some(i) = j {
-        let joint = &robot.joints[i];
-        let m = &ws.o_m_i[i];
-        let z = joint.axis_in(m);
-        let (mut lin, mut ang) = match joint.kind {
-            JointKind::Revolute => (z.cross(&(p - m.trans)), z),
-            JointKind::Prismatic => (z, Vec3::zeros()),
-        };
-        if let Some(r) = rot_t {
-            lin = r * lin;
-            ang = r * ang;
+dispatched! {
+    /// Writes into `out` (6×n) the Jacobian of the point `p` (base frame) carried by the body
+    /// of joint `body`, with rows rotated by `rot_t` (the identity for base-frame rows), from
+    /// the joint poses in `ws`.
+    pub(crate) fn point_jacobian_into(
+        robot: &Robot,
+        ws: &Workspace,
+        body: Option<usize>,
+        p: &Vec3,
+        rot_t: Option<&Mat3>,
+        out: &mut DMatrix<f64>,
+    ) {
+        out.as_mut_slice().fill(0.0);
+        let mut j = body;
+        while let Some(i) = j {
+            let joint = &robot.joints[i];
+            let m = &ws.o_m_i[i];
+            let z = joint.axis_in(m);
+            let (mut lin, mut ang) = match joint.kind {
+                JointKind::Revolute => (z.cross(&(p - m.trans)), z),
+                JointKind::Prismatic => (z, Vec3::zeros()),
+            };
+            if let Some(r) = rot_t {
+                lin = r * lin;
+                ang = r * ang;
+            }
+            out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            out.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
+            j = joint.parent;
         }
-        out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
-        out.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
-        j = joint.parent;
     }
 }
 

@@ -9,72 +9,77 @@
 
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_then, target_pose};
+use crate::dispatch::dispatched;
 use crate::error::{check_finite, check_vector, Error, Result};
 use crate::model::{JointKind, Robot};
 use crate::spatial::{Force, Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DVector;
 
-/// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
-#[inline]
-pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-    let n = robot.n();
-    let q = &q[..n];
-    crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
-    for (i, joint) in robot.joints.iter().enumerate() {
-        ws.li_m_i[i] = joint.local_pose_sin_cos(q[i], ws.sin_q[i], ws.cos_q[i]);
+dispatched! {
+    /// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
+    pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let n = robot.n();
+        let q = &q[..n];
+        crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
+        for (i, joint) in robot.joints.iter().enumerate() {
+            ws.li_m_i[i] = joint.local_pose_sin_cos(q[i], ws.sin_q[i], ws.cos_q[i]);
+        }
     }
 }
 
-/// Fills ⁰Mᵢ from the ⁱ⁻¹Mᵢ already in `ws`.
-#[inline]
-pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
-    for (i, joint) in robot.joints.iter().enumerate() {
-        ws.o_m_i[i] = match joint.parent {
-            Some(p) => &ws.o_m_i[p] * &ws.li_m_i[i],
-            None => ws.li_m_i[i],
-        };
+dispatched! {
+    /// Fills ⁰Mᵢ from the ⁱ⁻¹Mᵢ already in `ws`.
+    pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
+        for (i, joint) in robot.joints.iter().enumerate() {
+            ws.o_m_i[i] = match joint.parent {
+                Some(p) => &ws.o_m_i[p] * &ws.li_m_i[i],
+                None => ws.li_m_i[i],
+            };
+        }
     }
 }
 
-/// The RNEA recursions with the local poses already in `ws`; `gravity` replaces the
-/// robot's (zero for the velocity-product terms alone). `f_tip` needs ⁰Mᵢ in `ws`.
-pub(crate) fn rnea_passes(
-    robot: &Robot,
-    ws: &mut Workspace,
-    qd: &[f64],
-    qdd: &[f64],
-    gravity: &Vec3,
-    f_tip: Option<&[f64; 6]>,
-) {
-    let a0 = Motion::new(Vec3::zeros(), -gravity);
-    for (i, joint) in robot.joints.iter().enumerate() {
-        let li = &ws.li_m_i[i];
-        let s = joint.subspace();
-        let vj = s * qd[i];
-        let (v, a) = match joint.parent {
-            Some(p) => {
-                let v = li.inv_act_motion(&ws.v[p]) + vj;
-                let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + joint.cross_s(&v, qd[i]);
-                (v, a)
+dispatched! {
+    /// The RNEA recursions with the local poses already in `ws`; `gravity` replaces the
+    /// robot's (zero for the velocity-product terms alone). `f_tip` needs ⁰Mᵢ in `ws`.
+    pub(crate) fn rnea_passes(
+        robot: &Robot,
+        ws: &mut Workspace,
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vec3,
+        f_tip: Option<&[f64; 6]>,
+    ) {
+        let a0 = Motion::new(Vec3::zeros(), -gravity);
+        for (i, joint) in robot.joints.iter().enumerate() {
+            let li = &ws.li_m_i[i];
+            let s = joint.subspace();
+            let vj = s * qd[i];
+            let (v, a) = match joint.parent {
+                Some(p) => {
+                    let v = li.inv_act_motion(&ws.v[p]) + vj;
+                    let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + joint.cross_s(&v, qd[i]);
+                    (v, a)
+                }
+                None => (vj, li.inv_act_motion(&a0) + s * qdd[i]),
+            };
+            let inertia = &joint.inertia;
+            let iv = inertia.mul_motion(&v);
+            ws.f[i] = inertia.mul_motion(&a) + v.cross_force(&iv);
+            ws.v[i] = v;
+            ws.a[i] = a;
+        }
+        if let Some(w) = f_tip {
+            apply_tool_wrench(robot, ws, w);
+        }
+        for i in (0..robot.n()).rev() {
+            let joint = &robot.joints[i];
+            ws.tau[i] = joint.s_dot(&ws.f[i]) + joint.armature() * qdd[i];
+            if let Some(p) = joint.parent {
+                let fp = ws.li_m_i[i].act_force(&ws.f[i]);
+                ws.f[p] += fp;
             }
-            None => (vj, li.inv_act_motion(&a0) + s * qdd[i]),
-        };
-        let inertia = &joint.inertia;
-        let iv = inertia.mul_motion(&v);
-        ws.f[i] = inertia.mul_motion(&a) + v.cross_force(&iv);
-        ws.v[i] = v;
-        ws.a[i] = a;
-    }
-    if let Some(w) = f_tip {
-        apply_tool_wrench(robot, ws, w);
-    }
-    for i in (0..robot.n()).rev() {
-        let joint = &robot.joints[i];
-        ws.tau[i] = joint.s_dot(&ws.f[i]) + joint.armature() * qdd[i];
-        if let Some(p) = joint.parent {
-            let fp = ws.li_m_i[i].act_force(&ws.f[i]);
-            ws.f[p] += fp;
         }
     }
 }
@@ -157,8 +162,15 @@ pub fn gravity_torques<'w>(
     q: &[f64],
 ) -> Result<&'w DVector<f64>> {
     check_workspace(robot, ws)?;
+    check_vector("q", q, robot.n())?;
+    gravity_kernel(robot, ws, q);
+    Ok(&ws.tau)
+}
+
+dispatched! {
+    /// The passes of [`gravity_torques`], without checks; fills `ws.tau`.
+    fn gravity_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
     let n = robot.n();
-    check_vector("q", q, n)?;
     let Workspace {
         li_m_i,
         o_m_i,
@@ -188,7 +200,7 @@ pub fn gravity_torques<'w>(
             subtree_moment[p] += mc;
         }
     }
-    Ok(tau)
+    }
 }
 
 pub(crate) fn parse_wrench(argument: &str, w: Option<&[f64]>) -> Result<Option<[f64; 6]>> {

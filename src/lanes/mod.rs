@@ -106,7 +106,7 @@ pub(crate) fn sin_cos(q: F64x4) -> (F64x4, F64x4) {
 }
 
 /// Fills the joint poses ⁱ⁻¹Mᵢ from `ws.q`.
-#[inline]
+#[inline(always)]
 pub(crate) fn local_poses(robot: &Robot, ws: &mut LaneWorkspace) {
     for (i, joint) in robot.joints.iter().enumerate() {
         let (s, c) = sin_cos(ws.q[i]);

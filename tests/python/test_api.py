@@ -1,6 +1,8 @@
 """The Python surface: shapes, batches, errors, models, the command line."""
 
 import math
+import os
+import platform
 import subprocess
 import sys
 
@@ -183,6 +185,7 @@ def test_command_line_runs():
     assert "Puma 560" in out and "Asada" in out
     out = subprocess.run([sys.executable, "-m", "robodyn", "info", "puma560"], capture_output=True, text=True, check=True).stdout
     assert "standard DH" in out and "total mass" in out
+    assert f"kernels: {robodyn.cpu_features()} instructions" in out
     bad = subprocess.run([sys.executable, "-m", "robodyn", "info", "nope"], capture_output=True, text=True)
     assert bad.returncode == 2 and "nope" in bad.stderr
 
@@ -199,3 +202,62 @@ def test_dhlink_takes_any_sequences_and_checks_their_length():
 def test_max_payload_needs_limits():
     with pytest.raises(ValueError, match="torque_limits.*no effort limits"):
         models.two_link().max_payload([0.0, 0.0])
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def test_cpu_features_reports_the_widest_path_this_cpu_supports():
+    flags = _cpu_flags()
+    if platform.machine() not in ("x86_64", "AMD64") or not flags:
+        pytest.skip("reads x86-64 Linux CPU flags")
+    if {"avx512f", "avx512vl", "avx512dq", "avx512bw", "avx2", "fma"} <= flags:
+        expected = "avx512"
+    elif {"avx2", "fma"} <= flags:
+        expected = "avx2+fma"
+    else:
+        expected = "baseline"
+    env_cap = os.environ.get("ROBODYN_CPU")
+    if env_cap:
+        pytest.skip("ROBODYN_CPU caps the choice")
+    assert robodyn.cpu_features() == expected
+
+
+@pytest.mark.parametrize("cap", ["baseline", "avx2"])
+def test_every_kernel_path_gives_the_results_of_the_default_one(cap, tmp_path):
+    # Each instruction set runs its own compiled copy of the kernels; ROBODYN_CPU selects
+    # a narrower copy in a fresh process.
+    script = (
+        "import numpy as np, robodyn, sys\n"
+        "r = robodyn.models.panda()\n"
+        "rng = np.random.default_rng(3)\n"
+        "q, qd, qdd = (rng.uniform(-2, 2, (9, 7)) for _ in range(3))\n"
+        "tau = r.inverse_dynamics(q, qd, qdd)\n"
+        "out = [tau, r.mass_matrix(q), r.forward_dynamics(q, qd, tau), r.jacobian(q),\n"
+        "       r.forward_kinematics(q), r.gravity_torques(q), r.inverse_dynamics(q[0], qd[0], qdd[0])]\n"
+        "np.savez(sys.argv[1], path=robodyn.cpu_features(), *out)\n"
+    )
+    runs = {}
+    for name, cpu in [("default", None), ("capped", cap)]:
+        env = {k: v for k, v in os.environ.items() if k != "ROBODYN_CPU"}
+        if cpu is not None:
+            env["ROBODYN_CPU"] = cpu
+        out = tmp_path / f"{name}.npz"
+        subprocess.run([sys.executable, "-c", script, str(out)], env=env, check=True)
+        runs[name] = np.load(out)
+    default, capped = runs["default"], runs["capped"]
+    if cap == "baseline":
+        assert str(capped["path"]) == "baseline"
+    else:
+        assert str(capped["path"]) in ("avx2+fma", "baseline")
+    for k in default.files:
+        if k != "path":
+            np.testing.assert_allclose(capped[k], default[k], rtol=1e-13, atol=1e-13)

@@ -1,0 +1,157 @@
+//! Run-time choice of the instruction set the hot kernels run with.
+//!
+//! The crate is compiled for the baseline of its target (x86-64: SSE2), so that one build
+//! runs on every CPU of that architecture. On x86-64 the hot kernels are compiled twice
+//! more, for AVX2 + FMA and for AVX-512, and each call takes the widest of these that the
+//! running CPU supports (detected once, at the first call). Users who build for one
+//! machine only can still compile everything for it with `RUSTFLAGS="-C target-cpu=native"`;
+//! the dispatch then costs one predictable branch per call.
+//!
+//! The environment variable `ROBODYN_CPU` (`baseline`, `avx2` or `avx512`), read at the
+//! first call, caps the choice below what the CPU offers, to compare the paths.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// An instruction set the kernels can run with, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[non_exhaustive]
+pub enum CpuPath {
+    /// The target's baseline (SSE2 on x86-64, NEON on aarch64).
+    Baseline,
+    /// x86-64 with AVX2 and FMA (Haswell and later, Zen).
+    Avx2Fma,
+    /// x86-64 with AVX-512 F, VL, DQ and BW (Skylake-SP and later, Zen 4).
+    Avx512,
+}
+
+impl CpuPath {
+    /// "baseline", "avx2+fma" or "avx512".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CpuPath::Baseline => "baseline",
+            CpuPath::Avx2Fma => "avx2+fma",
+            CpuPath::Avx512 => "avx512",
+        }
+    }
+
+    fn from_u8(x: u8) -> CpuPath {
+        match x {
+            2 => CpuPath::Avx512,
+            1 => CpuPath::Avx2Fma,
+            _ => CpuPath::Baseline,
+        }
+    }
+}
+
+impl std::fmt::Display for CpuPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+const UNKNOWN: u8 = u8::MAX;
+static PATH: AtomicU8 = AtomicU8::new(UNKNOWN);
+
+/// The widest path this CPU supports.
+fn detect() -> CpuPath {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            return CpuPath::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return CpuPath::Avx2Fma;
+        }
+    }
+    CpuPath::Baseline
+}
+
+/// The path the kernels take on this CPU: the widest it supports, capped by `ROBODYN_CPU`.
+///
+/// ```
+/// let path = robodyn::cpu_path();
+/// assert!(["baseline", "avx2+fma", "avx512"].contains(&path.as_str()));
+/// ```
+#[inline]
+pub fn cpu_path() -> CpuPath {
+    let x = PATH.load(Ordering::Relaxed);
+    if x != UNKNOWN {
+        return CpuPath::from_u8(x);
+    }
+    choose()
+}
+
+#[cold]
+fn choose() -> CpuPath {
+    let mut path = detect();
+    if let Ok(cap) = std::env::var("ROBODYN_CPU") {
+        let cap = match cap.trim() {
+            "baseline" => Some(CpuPath::Baseline),
+            "avx2" | "avx2+fma" => Some(CpuPath::Avx2Fma),
+            "avx512" => Some(CpuPath::Avx512),
+            _ => None,
+        };
+        if let Some(cap) = cap {
+            path = path.min(cap);
+        }
+    }
+    PATH.store(path as u8, Ordering::Relaxed);
+    path
+}
+
+/// Defines a function whose body is compiled for each [`CpuPath`] and run with the one
+/// [`cpu_path`] chose. Everything the body calls with `#[inline]` or `#[inline(always)]`
+/// is compiled into each copy. Generic parameters are not supported: the body may call
+/// generic code, instantiated for each copy.
+macro_rules! dispatched {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$meta])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[allow(clippy::too_many_arguments)]
+                #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+                fn avx512($($arg: $ty),*) $(-> $ret)? $body
+                #[allow(clippy::too_many_arguments)]
+                #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+                fn avx2($($arg: $ty),*) $(-> $ret)? $body
+                match $crate::dispatch::cpu_path() {
+                    // SAFETY: cpu_path() reports only paths whose features this CPU has.
+                    $crate::dispatch::CpuPath::Avx512 => return unsafe { avx512($($arg),*) },
+                    $crate::dispatch::CpuPath::Avx2Fma => return unsafe { avx2($($arg),*) },
+                    $crate::dispatch::CpuPath::Baseline => {}
+                }
+            }
+            $body
+        }
+    };
+}
+pub(crate) use dispatched;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chosen_path_is_supported_by_this_cpu() {
+        let path = cpu_path();
+        assert!(path <= detect());
+        #[cfg(target_arch = "x86_64")]
+        if path >= CpuPath::Avx2Fma {
+            assert!(std::arch::is_x86_feature_detected!("avx2"));
+            assert!(std::arch::is_x86_feature_detected!("fma"));
+        }
+        #[cfg(target_arch = "x86_64")]
+        if path == CpuPath::Avx512 {
+            assert!(std::arch::is_x86_feature_detected!("avx512f"));
+        }
+        assert_eq!(cpu_path(), path, "the choice is made once");
+    }
+}
