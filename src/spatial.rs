@@ -490,7 +490,7 @@ impl ArticulatedInertia {
 
     /// The inertia given in the child frame of `pose`, expressed in the parent frame
     /// (Xᵀ·I·X with X the parent-to-child motion transform).
-    #[inline]
+    #[inline(always)]
     pub fn transformed_by(&self, pose: &Pose) -> ArticulatedInertia {
         let r = &pose.rot;
         let t = &pose.trans;
@@ -606,7 +606,7 @@ pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
 /// sin and cos of every angle in `x`, written to `sin` and `cos` (all the same length):
 /// the branch-free kernel over the whole slice (it vectorises), then the standard library
 /// for any angle beyond its range (and for NaN).
-#[inline]
+#[inline(always)]
 pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let n = x.len();
     let (sin, cos) = (&mut sin[..n], &mut cos[..n]);

@@ -153,7 +153,7 @@ impl Joint {
     /// The body's inertia in the frame `pose` (the joint frame's pose in that frame), from
     /// its centre of mass c and tensor I_c: h = m c', I_o = R I_c Rᵀ + m(|c'|²·1 − c'c'ᵀ),
     /// c' = R c + p.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn inertia_in(&self, pose: &Pose) -> Inertia {
         let m = self.inertia.mass;
         let c = pose.act_point(&self.com);
@@ -219,7 +219,7 @@ impl Joint {
     }
 
     /// v × (S·x), the velocity-product term of a joint moving at rate x.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn cross_s(&self, v: &Motion, x: f64) -> Motion {
         let cross_axis = |u: &Vec3| -> Vec3 {
             match self.axis_kind {
@@ -296,7 +296,7 @@ impl Joint {
 impl ArticulatedInertia {
     /// I·S for the motion subspace of `joint`: a column (or row) of the blocks for an
     /// axis-aligned joint.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn mul_subspace(&self, joint: &Joint) -> Force {
         let k = match joint.axis_kind {
             Axis::X => 0,
