@@ -1,7 +1,8 @@
 //! Robots from Denavit–Hartenberg tables, standard or modified (Craig).
 //!
-//! Standard: Aᵢ = Rot_z(θᵢ)·Trans_z(dᵢ)·Trans_x(aᵢ)·Rot_x(αᵢ) (the seed's convention; link
-//! frame i at the distal end of link i, joint i acting about zᵢ₋₁).
+//! Standard: Aᵢ = Rot_z(θᵢ)·Trans_z(dᵢ)·Trans_x(aᵢ)·Rot_x(αᵢ) (Paul 1981, and the course
+//! chapter "Robotics, Chapter 4: Dynamic Analysis and Forces"; link frame i at the distal
+//! end of link i, joint i acting about zᵢ₋₁).
 //! Modified: Aᵢ = Rot_x(αᵢ₋₁)·Trans_x(aᵢ₋₁)·Rot_z(θᵢ)·Trans_z(dᵢ) (link frame i on joint i);
 //! row i then holds αᵢ₋₁ and aᵢ₋₁ in its `alpha` and `a`.
 //! A revolute joint's variable replaces θ (θ = q + offset), a prismatic joint's replaces d

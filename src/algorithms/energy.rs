@@ -1,4 +1,4 @@
-//! Kinetic and potential energy (the seed's K and P).
+//! Kinetic and potential energy (K and P of "Robotics, Chapter 4: Dynamic Analysis and Forces").
 //!
 //! K = Σᵢ ½ vᵢᵀ Iᵢ vᵢ + Σᵢ ½ G²ᵢJmᵢ q̇ᵢ² (= ½ q̇ᵀH(q)q̇), P = −Σᵢ mᵢ gᵀ p_cᵢ with p_cᵢ the
 //! centre of mass of body i in the base frame (zero at the base origin).

@@ -1,7 +1,7 @@
 //! Forward kinematics: the pose of every joint frame and link frame.
 //!
 //! ⁰Mᵢ = ⁰M_λ(i) · ᵖMᵢ(qᵢ), with ᵖMᵢ(qᵢ) = placementᵢ · exp(Sᵢ qᵢ) and λ(i) the parent of
-//! i; for a DH chain this is the seed's T⁰ᵢ = A₁A₂⋯Aᵢ.
+//! i; for a DH chain this is T⁰ᵢ = A₁A₂⋯Aᵢ (Paul 1981; "Robotics, Chapter 4: Dynamic Analysis and Forces").
 
 use super::check_workspace;
 use crate::dispatch::dispatched;

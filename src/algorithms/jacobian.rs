@@ -1,4 +1,5 @@
-//! The geometric Jacobian (the seed's Jacobian formulation; Siciliano et al. 2009, §3.1).
+//! The geometric Jacobian (the Jacobian formulation of the course chapter "Robotics,
+//! Chapter 4: Dynamic Analysis and Forces"; Siciliano et al. 2009, §3.1).
 //!
 //! Column i of J = [J_P; J_O] for a point p on the tool or a link, in the base frame:
 //! revolute [zᵢ × (p − oᵢ); zᵢ], prismatic [zᵢ; 0], for the joints i on the path from the
@@ -106,7 +107,7 @@ pub fn jacobian<'w>(
 }
 
 /// The Jacobians J_P⁽ⁱ⁾, J_O⁽ⁱ⁾ (stacked 6×n) of the centre of mass of every body, in the
-/// base frame: the quantities of the seed's Lagrangian (Asada–Slotine) formulation.
+/// base frame: the quantities of the Lagrangian formulation of Asada & Slotine 1986.
 pub fn com_jacobians(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec<DMatrix<f64>>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;

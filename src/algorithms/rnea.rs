@@ -1,5 +1,6 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm (Featherstone 2008, §5.3; the
-//! seed's Newton–Euler formulation, Luh–Walker–Paul 1980).
+//! Newton–Euler formulation of "Robotics, Chapter 4: Dynamic Analysis and Forces";
+//! Luh–Walker–Paul 1980).
 //!
 //! Forward pass, in each joint frame (λ(i) the parent, ⁱXλ the motion transform):
 //!   vᵢ = ⁱXλ v_λ + Sᵢ q̇ᵢ,  aᵢ = ⁱXλ a_λ + Sᵢ q̈ᵢ + vᵢ × Sᵢ q̇ᵢ,  a₀ = −g (gravity as a base

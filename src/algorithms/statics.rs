@@ -1,5 +1,5 @@
-//! Static forces: τ = JᵀF (the seed's §4.5, by the principle of virtual work), and the
-//! payload a configuration can hold.
+//! Static forces: τ = JᵀF (by the principle of virtual work, as in "Robotics, Chapter 4:
+//! Dynamic Analysis and Forces", §4.5), and the payload a configuration can hold.
 
 use super::jacobian::{jacobian, JacobianFrame};
 use super::rnea::{gravity_torques, parse_wrench};

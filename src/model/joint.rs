@@ -235,7 +235,7 @@ impl Joint {
         }
     }
 
-    /// Reflected motor inertia G²·Jm (the seed's I_act), added to Hᵢᵢ.
+    /// Reflected motor inertia G²·Jm (I_act in "Robotics, Chapter 4: Dynamic Analysis and Forces"), added to Hᵢᵢ.
     #[inline]
     pub fn armature(&self) -> f64 {
         self.gear_ratio * self.gear_ratio * self.motor_inertia
