@@ -74,8 +74,10 @@ target/oldest-numpy-venv/bin/python -m pip install -q --disable-pip-version-chec
   "numpy==$oldest" pytest "$wheel"
 target/oldest-numpy-venv/bin/python -c 'import numpy; print("numpy", numpy.__version__)'
 target/oldest-numpy-venv/bin/python -m pytest tests/python -q -p no:cacheprovider
-# Portability: the extension built here (on any CPU) imports and computes correctly on
-# older x86-64 CPUs, emulated: Haswell takes the AVX2 + FMA kernels, Nehalem the baseline.
+
+step "Portability: the wheel imports and computes on older x86-64 CPUs (qemu-x86_64)"
+# The wheel built here (on any CPU) runs under emulated CPUs: Haswell takes the AVX2 + FMA
+# kernels, Nehalem the baseline; a batched call agrees with this machine's result.
 if [ "$(uname -m)" = x86_64 ]; then
   if ! command -v qemu-x86_64 >/dev/null; then
     apt-get update -qq && apt-get install -y -qq qemu-user >/dev/null
