@@ -40,6 +40,10 @@
 //!   [`threads`]); without it they run on the calling thread.
 //! - `urdf` (default): `Robot::from_urdf` and `Robot::from_urdf_string`, parsed by
 //!   the `urdf-rs` crate.
+//! - `serde` (off): `Serialize` and `Deserialize` for the model, DH links, trajectories,
+//!   controllers and simulation results. A [`Robot`] serialises as what it was built from
+//!   (builder input or DH table, then its `with_*` changes), tagged with `SERDE_FORMAT`,
+//!   and is rebuilt on load, so that nothing derived can be stale.
 //!
 //! The models, algorithms, batches, simulation and control need no feature:
 //! `default-features = false` builds them all.
