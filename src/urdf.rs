@@ -26,6 +26,36 @@ fn urdf_pose(element: &str, p: &urdf_rs::Pose) -> Result<Pose> {
     Ok(Pose::from_rpy_xyz(p.rpy.0, p.xyz.0))
 }
 
+/// `<limit>` and `<dynamics>` of a movable joint: limits are numbers (not NaN; velocity and
+/// effort ≤ 0 mean "no limit"), damping and friction finite and ≥ 0.
+fn check_joint_values(j: &urdf_rs::Joint) -> Result<()> {
+    let lim = &j.limit;
+    for (attribute, v) in [
+        ("lower", lim.lower),
+        ("upper", lim.upper),
+        ("velocity", lim.velocity),
+        ("effort", lim.effort),
+    ] {
+        if v.is_nan() {
+            return Err(Error::Urdf(format!(
+                "joint {:?}: <limit {attribute}> must be a number, got {v}",
+                j.name
+            )));
+        }
+    }
+    if let Some(d) = &j.dynamics {
+        for (attribute, v) in [("damping", d.damping), ("friction", d.friction)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::Urdf(format!(
+                    "joint {:?}: <dynamics {attribute}> must be a finite number ≥ 0, got {v}",
+                    j.name
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia> {
     let inertial = &link.inertial;
     let i = &inertial.inertia;
@@ -175,6 +205,7 @@ fn build(urdf: &urdf_rs::Robot, tip: Option<&str>) -> Result<Robot> {
                 }
                 let index = b.add_joint(&j.name, parent_body, kind, axis, origin, Inertia::ZERO)?;
                 let joint = b.joint_mut(index);
+                check_joint_values(j)?;
                 if j.joint_type != urdf_rs::JointType::Continuous {
                     let lim = &j.limit;
                     if lim.lower > lim.upper {

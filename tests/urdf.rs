@@ -215,3 +215,34 @@ fn mutated_urdf_never_panics() {
         }
     }
 }
+
+fn one_joint(limit: &str, dynamics: &str) -> String {
+    format!(
+        r#"<robot name="r"><link name="a"/>
+        <link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>{limit}{dynamics}</joint></robot>"#
+    )
+}
+
+#[test]
+fn nan_limits_and_bad_dynamics_values_are_refused() {
+    let ok = r#"<limit lower="-1" upper="1" effort="10" velocity="2"/>"#;
+    assert!(Robot::from_urdf_string(&one_joint(ok, ""), None).is_ok());
+    for (limit, dynamics, words) in [
+        (r#"<limit lower="nan" upper="1" effort="10" velocity="2"/>"#, "", vec!["\"j\"", "lower", "NaN"]),
+        (r#"<limit lower="-1" upper="NaN" effort="10" velocity="2"/>"#, "", vec!["upper"]),
+        (r#"<limit lower="-1" upper="1" effort="nan" velocity="2"/>"#, "", vec!["effort"]),
+        (r#"<limit lower="-1" upper="1" effort="1" velocity="nan"/>"#, "", vec!["velocity"]),
+        (ok, r#"<dynamics damping="nan" friction="0"/>"#, vec!["damping", "≥ 0"]),
+        (ok, r#"<dynamics damping="-0.5" friction="0"/>"#, vec!["damping", "-0.5"]),
+        (ok, r#"<dynamics damping="0" friction="-1"/>"#, vec!["friction", "-1"]),
+        (ok, r#"<dynamics damping="0" friction="inf"/>"#, vec!["friction", "inf"]),
+    ] {
+        let e = Robot::from_urdf_string(&one_joint(limit, dynamics), None)
+            .unwrap_err()
+            .to_string();
+        for w in words {
+            assert!(e.contains(w), "{limit} {dynamics}: {e:?} lacks {w:?}");
+        }
+    }
+}
