@@ -29,10 +29,10 @@ fn main() -> robodyn::Result<()> {
     let mut error: f64 = 0.0;
     let mut peak = [0.0f64; 6];
     for (k, t) in sim.t.iter().enumerate() {
-        traj.sample_into(*t, &mut qr, &mut qdr, &mut qddr);
+        traj.sample_into(*t, &mut qr, &mut qdr, &mut qddr)?;
         for j in 0..6 {
-            error = error.max((sim.q[k][j] - qr[j]).abs());
-            peak[j] = peak[j].max(sim.tau[k][j].abs());
+            error = error.max((sim.q_at(k)[j] - qr[j]).abs());
+            peak[j] = peak[j].max(sim.tau_at(k)[j].abs());
         }
     }
     println!(

@@ -2,7 +2,8 @@
 //! the simulated plant (to study model error).
 
 use crate::algorithms::rnea::{gravity_torques, rnea};
-use crate::error::{check_finite, check_vector, Error, Result};
+use crate::algorithms::check_workspace;
+use crate::error::{check_finite, check_output, check_vector, Error, Result};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
 use crate::workspace::Workspace;
@@ -25,6 +26,17 @@ pub trait Controller: Send + Sync {
     fn model(&self) -> &Robot;
 }
 
+fn check_len(argument: &str, out: &[f64], n: usize) -> Result<()> {
+    if out.len() != n {
+        return Err(Error::shape(
+            argument,
+            format!("room for {n} values (one per joint)"),
+            format!("{} values", out.len()),
+        ));
+    }
+    Ok(())
+}
+
 fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
     check_finite(argument, k)?;
     match k.len() {
@@ -44,10 +56,10 @@ fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ComputedTorque {
-    pub model: Arc<Robot>,
-    pub trajectory: Trajectory,
-    pub kp: Vec<f64>,
-    pub kd: Vec<f64>,
+    model: Arc<Robot>,
+    trajectory: Trajectory,
+    kp: Vec<f64>,
+    kd: Vec<f64>,
 }
 
 impl ComputedTorque {
@@ -68,6 +80,23 @@ impl ComputedTorque {
             trajectory,
         })
     }
+
+    /// The controller's model.
+    pub fn model_arc(&self) -> &Arc<Robot> {
+        &self.model
+    }
+    /// The reference trajectory.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+    /// Position gains K_p, one per joint.
+    pub fn kp(&self) -> &[f64] {
+        &self.kp
+    }
+    /// Velocity gains K_d, one per joint.
+    pub fn kd(&self) -> &[f64] {
+        &self.kd
+    }
 }
 
 impl Controller for ComputedTorque {
@@ -86,19 +115,26 @@ impl Controller for ComputedTorque {
         tau: &mut [f64],
     ) -> Result<()> {
         let n = self.n();
+        check_workspace(&self.model, ws)?;
         check_vector("q", q, n)?;
         check_vector("qd", qd, n)?;
+        check_len("tau", tau, n)?;
+        if !t.is_finite() {
+            return Err(Error::invalid("t", "a finite time", t));
+        }
         let mut buf = std::mem::take(&mut ws.tmp_n);
-        {
+        let r = (|| {
             let [qr, qdr, a] = &mut buf;
             self.trajectory
-                .sample_into(t, qr.as_mut_slice(), qdr.as_mut_slice(), a.as_mut_slice());
+                .sample_into(t, qr.as_mut_slice(), qdr.as_mut_slice(), a.as_mut_slice())?;
             for j in 0..n {
                 a[j] += self.kd[j] * (qdr[j] - qd[j]) + self.kp[j] * (qr[j] - q[j]);
             }
-        }
-        let r = rnea(&self.model, ws, q, qd, buf[2].as_slice(), None)
-            .map(|t| tau.copy_from_slice(t.as_slice()));
+            let out = rnea(&self.model, ws, q, qd, a.as_slice(), None)?;
+            check_output("torque", out.as_slice(), &[("q", q), ("qd", qd), ("qdd", a.as_slice())])?;
+            tau.copy_from_slice(out.as_slice());
+            Ok(())
+        })();
         ws.tmp_n = buf;
         r
     }
@@ -108,10 +144,10 @@ impl Controller for ComputedTorque {
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PdGravity {
-    pub model: Arc<Robot>,
-    pub q_ref: Vec<f64>,
-    pub kp: Vec<f64>,
-    pub kd: Vec<f64>,
+    model: Arc<Robot>,
+    q_ref: Vec<f64>,
+    kp: Vec<f64>,
+    kd: Vec<f64>,
 }
 
 impl PdGravity {
@@ -124,6 +160,23 @@ impl PdGravity {
             q_ref: q_ref.to_vec(),
             model,
         })
+    }
+
+    /// The controller's model.
+    pub fn model_arc(&self) -> &Arc<Robot> {
+        &self.model
+    }
+    /// The set point q_ref.
+    pub fn q_ref(&self) -> &[f64] {
+        &self.q_ref
+    }
+    /// Position gains K_p, one per joint.
+    pub fn kp(&self) -> &[f64] {
+        &self.kp
+    }
+    /// Velocity gains K_d, one per joint.
+    pub fn kd(&self) -> &[f64] {
+        &self.kd
     }
 }
 
@@ -143,10 +196,11 @@ impl Controller for PdGravity {
         tau: &mut [f64],
     ) -> Result<()> {
         check_vector("qd", qd, self.n())?;
+        check_len("tau", tau, self.n())?;
         let g = gravity_torques(&self.model, ws, q)?;
         for j in 0..self.n() {
             tau[j] = self.kp[j] * (self.q_ref[j] - q[j]) - self.kd[j] * qd[j] + g[j];
         }
-        Ok(())
+        check_output("torque", tau, &[("q", q), ("qd", qd)])
     }
 }

@@ -46,6 +46,27 @@ pub enum Error {
     /// A file that cannot be read.
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    /// A result that is not finite although every input was: an overflow, traced to the
+    /// input of largest magnitude.
+    #[error("{output}: the result overflowed to non-finite values; {cause}")]
+    Overflow { output: String, cause: String },
+    /// A simulated state that stopped being finite.
+    #[error("the simulation diverged at t = {time} s: {quantity} is no longer finite")]
+    Diverged { time: f64, quantity: String },
+    /// The adaptive integrator could not meet its tolerances with a step above its floor.
+    #[error("the adaptive step collapsed at t = {time} s: {detail}")]
+    StepCollapse { time: f64, detail: String },
+    /// A caller-supplied function (torque law, progress hook) failed or asked to stop.
+    #[error("{argument}: {message}")]
+    Callback { argument: String, message: String },
+    /// A result larger than the memory the machine has available.
+    #[error("{argument}: the result needs {needed} bytes, more than the {available} bytes available; {hint}")]
+    OutOfMemory {
+        argument: String,
+        needed: u64,
+        available: u64,
+        hint: String,
+    },
 }
 
 /// `Result` with the crate's [`enum@Error`].
@@ -96,6 +117,42 @@ fn vector_error(argument: &str, values: &[f64], n: usize) -> Error {
         argument: argument.to_string(),
         index,
         value: values.get(index).copied().unwrap_or(f64::NAN),
+    }
+}
+
+/// Checks a result for finiteness on its way out: `Ok` when every entry of `values` is
+/// finite, else [`Error::Overflow`] naming `output` and, among `inputs`, the one of largest
+/// magnitude (the likely cause, since the inputs were checked finite on the way in).
+#[inline]
+pub(crate) fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> Result<()> {
+    if values.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    Err(overflow_error(output, inputs))
+}
+
+#[cold]
+#[inline(never)]
+pub(crate) fn overflow_error(output: &str, inputs: &[(&str, &[f64])]) -> Error {
+    let largest = inputs
+        .iter()
+        .filter_map(|(name, v)| {
+            v.iter()
+                .enumerate()
+                .map(|(i, x)| (i, x.abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(i, m)| (*name, i, m))
+        })
+        .max_by(|a, b| a.2.total_cmp(&b.2));
+    let cause = match largest {
+        Some((name, i, m)) => format!(
+            "the input of largest magnitude is {name} ({m:e} at index {i}): scale it down"
+        ),
+        None => "the model's parameters are too large".to_string(),
+    };
+    Error::Overflow {
+        output: output.to_string(),
+        cause,
     }
 }
 

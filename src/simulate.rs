@@ -53,47 +53,171 @@ pub enum TorqueSource<'a> {
     Zero,
     /// A constant τ.
     Constant(Vec<f64>),
-    /// τₖ held over the k-th output interval [k·dt, (k+1)·dt).
+    /// τₖ held over the k-th output interval [k·dt, (k+1)·dt): one row per interval (the
+    /// last row is also reported at the final sample); a table with fewer rows than
+    /// intervals is an error.
     Schedule(Vec<Vec<f64>>),
     /// A controller, evaluated at every integrator stage.
     Controller(&'a dyn Controller),
-    /// Any function τ(t, q, q̇), evaluated at every integrator stage.
+    /// Any function τ(t, q, q̇), evaluated at every integrator stage. Its errors stop the
+    /// simulation and are returned unchanged.
     Function(Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()> + 'a>),
 }
 
+/// The default velocity scale v_s of the regularised Coulomb friction, rad/s (m/s for a
+/// prismatic joint); see [`SimulationOptions::friction_velocity`].
+pub const DEFAULT_FRICTION_VELOCITY: f64 = 1e-2;
+
+/// The smallest step Dormand–Prince may take, as a fraction of the output step `dt`.
+pub const MIN_STEP_FRACTION: f64 = 1e-6;
+
+/// The most steps Dormand–Prince may take within one output interval.
+pub const MAX_STEPS_PER_INTERVAL: usize = 100_000;
+
+/// The most output intervals one simulation may have.
+const MAX_INTERVALS: f64 = 1e12;
+
 /// Options of [`simulate`]. Build them from the defaults, so that options added later
-/// keep their default: `SimulationOptions { dt: 1e-2, ..Default::default() }`.
+/// keep their default: `SimulationOptions { dt: 1e-2, ..Default::default() }`, or
+/// [`SimulationOptions::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationOptions {
-    /// The output interval (and the step of the fixed-step integrators), s.
+    /// The output step: samples are reported at t = 0, dt, 2dt, …
     pub dt: f64,
     pub integrator: Integrator,
     /// Apply the joints' viscous and Coulomb friction.
     pub friction: bool,
+    /// Velocity scale v_s of the Coulomb term (≥ 0). The integrators use the regularised
+    /// friction τ_f = −(B·q̇ + Tc·tanh(q̇/v_s)) (Tc = Tc⁺ for q̇ > 0, |Tc⁻| for q̇ < 0), which
+    /// tends to the discontinuous −(B·q̇ + Tc·sign q̇) as v_s → 0 and differs from it by
+    /// less than 1 % of Tc for |q̇| > 2.7·v_s. Near q̇ = 0 it acts as a stiff viscous term of
+    /// gain Tc/v_s, so the time constant of a sticking joint is about Hᵢᵢ·v_s/Tc: a
+    /// fixed-step integrator needs dt below about 2·Hᵢᵢ·v_s/Tc, and v_s = 0 (the exact
+    /// discontinuity) makes the adaptive scheme collapse its step.
+    pub friction_velocity: f64,
+    /// Keep every k-th sample (k ≥ 1; the final sample is always kept).
+    pub store_every: usize,
+    /// Refuse a simulation whose samples need more bytes than this; `None`: the memory the
+    /// machine has available (`MemAvailable` of /proc/meminfo, where there is one).
+    pub max_memory: Option<u64>,
 }
 
-impl Default for SimulationOptions {
-    /// dt = 1 ms, RK4, no friction.
-    fn default() -> Self {
+impl SimulationOptions {
+    /// Output step `dt` and `integrator`, no friction, every sample kept.
+    pub fn new(dt: f64, integrator: Integrator) -> Self {
         SimulationOptions {
-            dt: 1e-3,
-            integrator: Integrator::Rk4,
+            dt,
+            integrator,
             friction: false,
+            friction_velocity: DEFAULT_FRICTION_VELOCITY,
+            store_every: 1,
+            max_memory: None,
         }
     }
 }
 
-/// The sampled motion: row k of each array is the state at `t[k]`.
-#[derive(Debug, Clone, Default)]
+impl Default for SimulationOptions {
+    /// dt = 1 ms, RK4, no friction, every sample kept.
+    fn default() -> Self {
+        SimulationOptions::new(1e-3, Integrator::Rk4)
+    }
+}
+
+/// The sampled motion: sample k is the state at `t[k]`; `q`, `qd`, `qdd` and `tau` hold
+/// one row of n values per sample, row after row.
+#[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Simulation {
+    /// Number of joints (the width of a row).
+    pub n: usize,
     pub t: Vec<f64>,
-    pub q: Vec<Vec<f64>>,
-    pub qd: Vec<Vec<f64>>,
-    pub qdd: Vec<Vec<f64>>,
-    pub tau: Vec<Vec<f64>>,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub tau: Vec<f64>,
     /// Integrator steps taken (accepted and rejected, for Dormand–Prince).
     pub steps: usize,
+}
+
+impl Simulation {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    fn row<'a>(&self, data: &'a [f64], k: usize) -> &'a [f64] {
+        &data[k * self.n..(k + 1) * self.n]
+    }
+    /// q at sample k.
+    pub fn q_at(&self, k: usize) -> &[f64] {
+        self.row(&self.q, k)
+    }
+    /// q̇ at sample k.
+    pub fn qd_at(&self, k: usize) -> &[f64] {
+        self.row(&self.qd, k)
+    }
+    /// q̈ at sample k.
+    pub fn qdd_at(&self, k: usize) -> &[f64] {
+        self.row(&self.qdd, k)
+    }
+    /// τ at sample k.
+    pub fn tau_at(&self, k: usize) -> &[f64] {
+        self.row(&self.tau, k)
+    }
+    /// The rows of q, one per sample.
+    pub fn q_rows(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.q.chunks_exact(self.n.max(1))
+    }
+    /// The rows of q̇, one per sample.
+    pub fn qd_rows(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.qd.chunks_exact(self.n.max(1))
+    }
+    /// The rows of τ, one per sample.
+    pub fn tau_rows(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.tau.chunks_exact(self.n.max(1))
+    }
+    /// The bytes that `samples` samples of an n-joint simulation occupy: (1 + 4n)·8 each.
+    pub fn bytes_needed(n: usize, samples: u64) -> u64 {
+        samples.saturating_mul((1 + 4 * n as u64) * 8)
+    }
+    /// The number of samples a simulation over `t_final` with `options` reports.
+    pub fn samples(t_final: f64, options: &SimulationOptions) -> Result<u64> {
+        let intervals = output_intervals(t_final, options.dt)?;
+        Ok(stored_samples(intervals, options.store_every.max(1) as u64))
+    }
+}
+
+fn output_intervals(t_final: f64, dt: f64) -> Result<u64> {
+    if !(t_final.is_finite() && t_final >= 0.0) {
+        return Err(Error::invalid("t_final", "a finite time ≥ 0", t_final));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", "a finite step > 0", dt));
+    }
+    let intervals = (t_final / dt - 1e-9).ceil().max(0.0);
+    if intervals > MAX_INTERVALS {
+        return Err(Error::invalid(
+            "dt",
+            format!("a step giving at most 1e12 output intervals over t_final = {t_final} s"),
+            format!("{dt:e} ({intervals:.1e} intervals)"),
+        ));
+    }
+    Ok(intervals as u64)
+}
+
+fn stored_samples(intervals: u64, every: u64) -> u64 {
+    intervals / every + 1 + u64::from(intervals % every != 0)
+}
+
+/// The memory the machine has available for new allocations, from /proc/meminfo
+/// (`None` where it cannot be read).
+pub fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib.saturating_mul(1024))
 }
 
 struct Dynamics<'r, 's> {
@@ -102,10 +226,41 @@ struct Dynamics<'r, 's> {
     ctrl_ws: Option<Workspace>,
     source: TorqueSource<'s>,
     friction: bool,
+    friction_velocity: f64,
     interval: usize,
     tau: Vec<f64>,
     total: Vec<f64>,
-    f: Vec<f64>,
+}
+
+/// Joint friction with the Coulomb term regularised over the velocity scale `vs`
+/// (see [`SimulationOptions::friction_velocity`]); the exact sign law when `vs` = 0.
+#[inline]
+fn friction_torque(f: &crate::model::Friction, qd: f64, vs: f64) -> f64 {
+    if vs == 0.0 {
+        return f.torque(qd);
+    }
+    let s = (qd / vs).tanh();
+    let coulomb = if qd >= 0.0 {
+        f.coulomb_positive * s
+    } else {
+        -f.coulomb_negative * s
+    };
+    -(f.viscous * qd + coulomb)
+}
+
+#[cold]
+fn diverged(t: f64, q: &[f64], qd: &[f64]) -> Error {
+    let quantity = if q.iter().any(|x| !x.is_finite()) {
+        "q"
+    } else if qd.iter().any(|x| !x.is_finite()) {
+        "q̇"
+    } else {
+        "q̈"
+    };
+    Error::Diverged {
+        time: t,
+        quantity: quantity.to_string(),
+    }
 }
 
 impl Dynamics<'_, '_> {
@@ -118,13 +273,19 @@ impl Dynamics<'_, '_> {
                 let k = self.interval.min(s.len() - 1);
                 self.tau.copy_from_slice(&s[k]);
             }
-            TorqueSource::Controller(c) => c.torque(
-                self.ctrl_ws.as_mut().expect("controller workspace"),
-                t,
-                q,
-                qd,
-                &mut self.tau,
-            )?,
+            TorqueSource::Controller(c) => {
+                let ws = match self.ctrl_ws.as_mut() {
+                    Some(ws) => ws,
+                    None => self.ctrl_ws.insert(Workspace::new(c.model())),
+                };
+                c.torque(ws, t, q, qd, &mut self.tau)?;
+                if self.tau.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::Diverged {
+                        time: t,
+                        quantity: "the controller's torque".to_string(),
+                    });
+                }
+            }
             TorqueSource::Function(f) => {
                 f(t, q, qd, &mut self.tau)?;
                 check_finite("torque", &self.tau)?;
@@ -133,32 +294,51 @@ impl Dynamics<'_, '_> {
         Ok(())
     }
 
-    /// q̈ = FD(q, q̇, τ(t, q, q̇) + τ_f(q̇)) into `qdd`.
+    /// q̈ = FD(q, q̇, τ(t, q, q̇) + τ_f(q̇)) into `qdd`; a state that is no longer finite
+    /// is reported as the divergence it is.
     fn accel(&mut self, t: f64, q: &[f64], qd: &[f64], qdd: &mut [f64]) -> Result<()> {
+        if q.iter().chain(qd).any(|x| !x.is_finite()) {
+            return Err(diverged(t, q, qd));
+        }
         self.torque(t, q, qd)?;
         self.total.copy_from_slice(&self.tau);
         if self.friction {
-            self.robot.friction_torques_into(qd, &mut self.f);
-            for (a, b) in self.total.iter_mut().zip(&self.f) {
-                *a += b;
+            for ((total, joint), &v) in self.total.iter_mut().zip(self.robot.joints()).zip(qd) {
+                *total += friction_torque(&joint.friction, v, self.friction_velocity);
             }
         }
         let a = aba(self.robot, &mut self.ws, q, qd, &self.total)?;
+        if a.iter().any(|x| !x.is_finite()) {
+            return Err(diverged(t, q, qd));
+        }
         qdd.copy_from_slice(a.as_slice());
         Ok(())
     }
 }
 
-/// Integrates from (q0, q̇0) at t = 0 to `t_final`, reporting on the grid of `options.dt`.
-/// `progress` is called with the fraction done after each output interval.
+/// A hook called with the simulated time after every output interval (and every 64
+/// adaptive steps within one): progress reports, and cancellation — an `Err` it returns
+/// stops the simulation and is returned unchanged.
+pub type Monitor<'a> = &'a mut dyn FnMut(f64) -> Result<()>;
+
+/// Integrates from (q0, q̇0) at t = 0 to `t_final`, reporting on the grid of `options.dt`
+/// (every `options.store_every`-th sample, and the last). `monitor`, when given, is called
+/// with the simulated time as the integration goes (see [`Monitor`]).
+///
+/// Errors name the argument at fault; a state that stops being finite is
+/// [`Error::Diverged`] with its time, an adaptive step below `dt`·[`MIN_STEP_FRACTION`] or
+/// more than [`MAX_STEPS_PER_INTERVAL`] steps in one output interval is
+/// [`Error::StepCollapse`], and samples that would need more memory than
+/// `options.max_memory` (by default, the machine's available memory) are
+/// [`Error::OutOfMemory`], before anything is integrated.
 ///
 /// ```
 /// use robodyn::{models, simulate::{simulate, Integrator, SimulationOptions, TorqueSource}};
 /// let pendulum = models::double_pendulum(1.0, 1.0, 1.0, 1.0).unwrap();
 /// let options = SimulationOptions { dt: 1e-2, integrator: Integrator::Rk4, ..Default::default() };
 /// let sim = simulate(&pendulum, &[0.5, 0.0], &[0.0, 0.0], 1.0, TorqueSource::Zero, options, None).unwrap();
-/// assert_eq!(sim.t.len(), 101);
-/// let e = |k: usize| pendulum.kinetic_energy(&sim.q[k], &sim.qd[k]).unwrap() + pendulum.potential_energy(&sim.q[k]).unwrap();
+/// assert_eq!(sim.len(), 101);
+/// let e = |k: usize| pendulum.kinetic_energy(sim.q_at(k), sim.qd_at(k)).unwrap() + pendulum.potential_energy(sim.q_at(k)).unwrap();
 /// assert!((e(100) - e(0)).abs() < 1e-6);
 /// ```
 pub fn simulate(
@@ -168,31 +348,50 @@ pub fn simulate(
     t_final: f64,
     source: TorqueSource<'_>,
     options: SimulationOptions,
-    mut progress: Option<&mut dyn FnMut(f64)>,
+    mut monitor: Option<Monitor<'_>>,
 ) -> Result<Simulation> {
     let n = robot.n();
     check_vector("q0", q0, n)?;
     check_vector("qd0", qd0, n)?;
-    if !(t_final.is_finite() && t_final >= 0.0) {
-        return Err(Error::invalid("t_final", "a finite time ≥ 0", t_final));
-    }
     let dt = options.dt;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(Error::invalid("dt", "a finite step > 0", dt));
+    let intervals = output_intervals(t_final, dt)?;
+    if options.store_every == 0 {
+        return Err(Error::invalid("store_every", "an integer ≥ 1", 0));
     }
-    let steps = (t_final / dt - 1e-9).ceil().max(0.0) as usize;
-    if steps > 100_000_000 {
-        return Err(Error::invalid(
-            "dt",
-            "at most 1e8 output steps",
-            format!("{steps} steps for t_final = {t_final}, dt = {dt}"),
-        ));
+    let vs = options.friction_velocity;
+    if !(vs.is_finite() && vs >= 0.0) {
+        return Err(Error::invalid("friction_velocity", "a finite velocity ≥ 0", vs));
+    }
+    let every = options.store_every as u64;
+    let samples = stored_samples(intervals, every);
+    let needed = Simulation::bytes_needed(n, samples);
+    if let Some(available) = options.max_memory.or_else(available_memory) {
+        if needed > available {
+            let k = needed.div_ceil(available.max(1)).saturating_mul(every);
+            return Err(Error::OutOfMemory {
+                argument: "simulate".to_string(),
+                needed,
+                available,
+                hint: format!(
+                    "{samples} samples of {} bytes; keep every k-th sample (store_every ≥ {k}), or shorten t_final or enlarge dt",
+                    Simulation::bytes_needed(n, 1)
+                ),
+            });
+        }
     }
     match &source {
         TorqueSource::Constant(c) => check_vector("torque", c, n)?,
         TorqueSource::Schedule(s) => {
-            if s.is_empty() {
-                return Err(Error::shape("torque", "at least one row", "none"));
+            let rows = s.len() as u64;
+            if rows < intervals.max(1) {
+                return Err(Error::shape(
+                    "torque",
+                    format!(
+                        "a table of at least {} rows (one per output interval of dt = {dt} s over t_final = {t_final} s)",
+                        intervals.max(1)
+                    ),
+                    format!("{rows} rows"),
+                ));
             }
             for row in s {
                 check_vector("torque", row, n)?;
@@ -217,27 +416,45 @@ pub fn simulate(
         ctrl_ws,
         source,
         friction: options.friction,
+        friction_velocity: vs,
         interval: 0,
         tau: vec![0.0; n],
         total: vec![0.0; n],
-        f: vec![0.0; n],
     };
-    let mut out = Simulation::default();
+    let capacity = usize::try_from(samples).unwrap_or(usize::MAX);
+    let rows = capacity.saturating_mul(n);
+    let mut out = Simulation {
+        n,
+        t: Vec::with_capacity(capacity),
+        q: Vec::with_capacity(rows),
+        qd: Vec::with_capacity(rows),
+        qdd: Vec::with_capacity(rows),
+        tau: Vec::with_capacity(rows),
+        steps: 0,
+    };
     let mut q = q0.to_vec();
     let mut qd = qd0.to_vec();
     let mut qdd = vec![0.0; n];
     let mut h_adaptive = dt.min(1e-3);
     let mut stepper = Stepper::new(n);
-    for k in 0..=steps {
+    let adaptive = matches!(options.integrator, Integrator::DormandPrince { .. });
+    for k in 0..=intervals {
         let t = (k as f64 * dt).min(t_final);
-        dynamics.interval = k;
-        dynamics.accel(t, &q, &qd, &mut qdd)?;
-        out.t.push(t);
-        out.q.push(q.clone());
-        out.qd.push(qd.clone());
-        out.qdd.push(qdd.clone());
-        out.tau.push(dynamics.tau.clone());
-        if k == steps {
+        dynamics.interval = usize::try_from(k).unwrap_or(usize::MAX);
+        let store = k % every == 0 || k == intervals;
+        // The fixed-step schemes need q̈ at every output point; the adaptive one only where
+        // a sample is stored.
+        if store || !adaptive {
+            dynamics.accel(t, &q, &qd, &mut qdd)?;
+        }
+        if store {
+            out.t.push(t);
+            out.q.extend_from_slice(&q);
+            out.qd.extend_from_slice(&qd);
+            out.qdd.extend_from_slice(&qdd);
+            out.tau.extend_from_slice(&dynamics.tau);
+        }
+        if k == intervals {
             break;
         }
         let t_next = ((k + 1) as f64 * dt).min(t_final);
@@ -255,30 +472,60 @@ pub fn simulate(
                 out.steps += 1;
             }
             Integrator::DormandPrince { rtol, atol } => {
+                let limits = StepLimits {
+                    h_min: dt * MIN_STEP_FRACTION,
+                    rtol,
+                    atol,
+                    friction: options.friction.then_some(vs),
+                };
                 out.steps += stepper.dopri5(
                     &mut dynamics,
                     t,
                     t_next,
                     &mut h_adaptive,
-                    rtol,
-                    atol,
+                    &limits,
                     &mut q,
                     &mut qd,
+                    &mut monitor,
                 )?;
             }
         }
         if q.iter().chain(qd.iter()).any(|x| !x.is_finite()) {
-            return Err(Error::invalid(
-                "simulate",
-                "a bounded motion",
-                format!("a state that diverged at t = {t_next}"),
-            ));
+            return Err(diverged(t_next, &q, &qd));
         }
-        if let Some(p) = progress.as_mut() {
-            p((k + 1) as f64 / steps as f64);
+        if let Some(m) = monitor.as_mut() {
+            m(t_next)?;
         }
     }
     Ok(out)
+}
+
+/// The bounds of the adaptive scheme, and what the error message needs.
+struct StepLimits {
+    h_min: f64,
+    rtol: f64,
+    atol: f64,
+    /// The friction velocity scale when friction is on.
+    friction: Option<f64>,
+}
+
+impl StepLimits {
+    #[cold]
+    fn collapse(&self, t: f64, why: String) -> Error {
+        let hint = match self.friction {
+            Some(vs) => format!(
+                "the dynamics are stiff or discontinuous here (friction is on: a larger friction_velocity than {vs} smooths the Coulomb term); loosen rtol/atol or use a fixed-step method"
+            ),
+            None => "the dynamics are stiff or discontinuous here; loosen rtol/atol or use a fixed-step method".to_string(),
+        };
+        Error::StepCollapse {
+            time: t,
+            detail: format!(
+                "{why} to meet rtol = {:e}, atol = {:e}; {hint}",
+                self.rtol, self.atol
+            ),
+        }
+    }
 }
 
 /// Stage buffers for the Runge–Kutta schemes. The state is x = (q, q̇), ẋ = (q̇, q̈).
@@ -400,14 +647,17 @@ impl Stepper {
         t0: f64,
         t1: f64,
         h: &mut f64,
-        rtol: f64,
-        atol: f64,
+        limits: &StepLimits,
         q: &mut [f64],
         qd: &mut [f64],
+        monitor: &mut Option<Monitor<'_>>,
     ) -> Result<usize> {
+        let (rtol, atol) = (limits.rtol, limits.atol);
         let n = q.len();
         let mut t = t0;
         let mut taken = 0usize;
+        // A step shortened to end an interval exactly does not carry its size over.
+        *h = h.max(limits.h_min);
         while t < t1 {
             let step = h.min(t1 - t);
             let last = step >= t1 - t;
@@ -444,6 +694,7 @@ impl Stepper {
             }
             let err = (err / (2 * n).max(1) as f64).sqrt();
             taken += 1;
+            let rejected = !(err <= 1.0);
             if !err.is_finite() {
                 *h = step * 0.2;
             } else if err <= 1.0 {
@@ -461,19 +712,27 @@ impl Stepper {
             } else {
                 *h = step * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
             }
-            if *h < 1e-14 * t1.abs().max(1.0) {
-                return Err(Error::invalid(
-                    "simulate",
-                    "a step size the tolerances allow",
-                    format!("a step below {:.1e} s at t = {t}", *h),
+            if rejected && *h < limits.h_min {
+                return Err(limits.collapse(
+                    t,
+                    format!(
+                        "dopri5 needs a step below its floor of {:.1e} s (dt·{MIN_STEP_FRACTION:e})",
+                        limits.h_min
+                    ),
                 ));
             }
-            if taken > 10_000_000 {
-                return Err(Error::invalid(
-                    "simulate",
-                    "at most 1e7 steps per output interval",
-                    "more (tolerances too tight?)",
+            if taken >= MAX_STEPS_PER_INTERVAL && t < t1 {
+                return Err(limits.collapse(
+                    t,
+                    format!(
+                        "dopri5 took {taken} steps within the output interval [{t0}, {t1}] s (at most {MAX_STEPS_PER_INTERVAL})"
+                    ),
                 ));
+            }
+            if taken % 64 == 0 {
+                if let Some(m) = monitor.as_mut() {
+                    m(t)?;
+                }
             }
         }
         Ok(taken)

@@ -3,13 +3,16 @@
 
 use crate::error::{check_finite, Error, Result};
 
-/// A joint-space reference q_d(t) with its first two derivatives.
+/// A joint-space reference q_d(t) with its first two derivatives. Built by
+/// [`Trajectory::quintic`], [`Trajectory::trapezoidal`] and [`Trajectory::via_points`],
+/// which validate their arguments (the variants cannot be built directly).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Trajectory {
     /// q(t) = q₀ + (q₁ − q₀)·s(t/T) with s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: zero velocity and
     /// acceleration at both ends.
+    #[non_exhaustive]
     Quintic {
         q0: Vec<f64>,
         q1: Vec<f64>,
@@ -17,6 +20,7 @@ pub enum Trajectory {
     },
     /// Constant acceleration for `blend`, constant velocity, constant deceleration for
     /// `blend` (a linear segment with parabolic blends); 0 < blend ≤ duration/2.
+    #[non_exhaustive]
     Trapezoidal {
         q0: Vec<f64>,
         q1: Vec<f64>,
@@ -25,6 +29,7 @@ pub enum Trajectory {
     },
     /// Quintic segments through `points` at `times`, with velocities at interior points
     /// from the average of the neighbouring slopes (zero at the ends) and zero accelerations.
+    #[non_exhaustive]
     ViaPoints {
         points: Vec<Vec<f64>>,
         times: Vec<f64>,
@@ -167,8 +172,27 @@ impl Trajectory {
         }
     }
 
-    /// Writes q_d(t), q̇_d(t), q̈_d(t).
-    pub fn sample_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    /// Writes q_d(t), q̇_d(t), q̈_d(t) into slices of n values each.
+    pub fn sample_into(
+        &self,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n();
+        for (name, len) in [("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len())] {
+            if len != n {
+                return Err(Error::shape(
+                    name,
+                    format!("{n} values (one per joint)"),
+                    format!("{len} values"),
+                ));
+            }
+        }
+        if t.is_nan() {
+            return Err(Error::invalid("t", "a time (not NaN)", t));
+        }
         match self {
             Trajectory::Quintic { q0, q1, duration } => {
                 let tau = (t / duration).clamp(0.0, 1.0);
@@ -249,5 +273,6 @@ impl Trajectory {
                 }
             }
         }
+        Ok(())
     }
 }

@@ -342,14 +342,18 @@ class Robot:
         atol: float = 1e-10,
         friction: bool = False,
         progress: bool | Callable[[float], object] | None = None,
+        friction_velocity: float = 0.01,
+        store_every: int = 1,
     ) -> SimulationResult:
         """Integrates the forward dynamics from (q0, qd0) for `t_final` seconds and returns the
-        motion sampled every `dt`. `torque`: None (zero), an array (n,) held constant or
-        (m, n) held over each interval, a callable τ(t, q, qd), or a built-in controller
+        motion sampled every `dt` (every `store_every`-th sample kept, and the last).
+        `torque`: None (zero), an array (n,) held constant or (m, n) held over each interval
+        (at least one row per interval), a callable τ(t, q, qd), or a built-in controller
         (`control.ComputedTorque`, `control.PDGravity`, whose loop runs without the GIL).
         `method`: "euler" (semi-implicit), "rk4" or "dopri5" (adaptive, `rtol`, `atol`).
-        `friction=True` applies joint friction; `progress` is called with the fraction done
-        (True shows a progress bar).
+        `friction=True` applies joint friction, its Coulomb term regularised as
+        Tc·tanh(q̇/friction_velocity). `progress`: True shows a bar of simulated time, a
+        callable is called with the fraction done.
         """
     def __reduce__(self) -> tuple[Callable[[str, int, bytes], Robot], tuple[str, int, bytes]]:
         """Pickling and copying: the robot as what it was built from (its builder input or DH

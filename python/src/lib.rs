@@ -11,9 +11,15 @@ mod simulation;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// A core error as a Python ValueError (its message names argument, expected, received).
+/// A core error as a Python exception: MemoryError for a result too large for the
+/// machine, else ValueError (its message names argument, expected, received).
 pub(crate) fn to_py_err(e: robodyn::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    match e {
+        robodyn::Error::OutOfMemory { .. } => {
+            pyo3::exceptions::PyMemoryError::new_err(e.to_string())
+        }
+        e => PyValueError::new_err(e.to_string()),
+    }
 }
 
 /// Sets the number of threads of batched calls in this process (1: on the calling thread).

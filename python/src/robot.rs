@@ -668,12 +668,15 @@ impl PyRobot {
     }
 
     /// Integrates the forward dynamics from (q0, qd0) for `t_final` seconds and returns the
-    /// motion sampled every `dt`. `torque`: None (zero), an array (n,) held constant or
-    /// (m, n) held over each interval, a callable τ(t, q, qd), or a built-in controller
+    /// motion sampled every `dt` (every `store_every`-th sample kept, and the last).
+    /// `torque`: None (zero), an array (n,) held constant or (m, n) held over each interval
+    /// (at least one row per interval), a callable τ(t, q, qd), or a built-in controller
     /// (`control.ComputedTorque`, `control.PDGravity`, whose loop runs without the GIL).
     /// `method`: "euler" (semi-implicit), "rk4" or "dopri5" (adaptive, `rtol`, `atol`).
-    /// `friction=True` applies joint friction; `progress` is called with the fraction done.
-    #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None))]
+    /// `friction=True` applies joint friction, its Coulomb term regularised as
+    /// Tc·tanh(q̇/friction_velocity). `progress`: True shows a bar of simulated time, a
+    /// callable is called with the fraction done.
+    #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None, friction_velocity = 0.01, store_every = 1))]
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -688,10 +691,21 @@ impl PyRobot {
         atol: f64,
         friction: bool,
         progress: Option<&Bound<'_, PyAny>>,
+        friction_velocity: f64,
+        store_every: usize,
     ) -> PyResult<super::simulation::PySimulationResult> {
-        super::simulation::simulate_py(
-            py, self, q0, qd0, t_final, dt, torque, method, rtol, atol, friction, progress,
-        )
+        let args = super::simulation::SimulateArgs {
+            dt,
+            torque,
+            method,
+            rtol,
+            atol,
+            friction,
+            friction_velocity,
+            store_every,
+            progress,
+        };
+        super::simulation::simulate_py(py, self, q0, qd0, t_final, args)
     }
 
     fn __repr__(&self) -> String {

@@ -41,7 +41,9 @@ impl PyTrajectory {
                 )));
             }
             let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            self.inner.sample_into(x, &mut q, &mut qd, &mut qdd);
+            self.inner
+                .sample_into(x, &mut q, &mut qd, &mut qdd)
+                .map_err(to_py_err)?;
             return PyTuple::new(
                 py,
                 [
@@ -58,7 +60,7 @@ impl PyTrajectory {
         for (k, &tk) in times.iter().enumerate() {
             let r = k * n..(k + 1) * n;
             let (a, b, c) = (&mut q[r.clone()], &mut qd[r.clone()], &mut qdd[r]);
-            self.inner.sample_into(tk, a, b, c);
+            self.inner.sample_into(tk, a, b, c).map_err(to_py_err)?;
         }
         let shape = [m, n];
         let to = |v: Vec<f64>| PyArray1::from_vec(py, v).reshape(shape);
@@ -240,11 +242,21 @@ pub struct PySimulationResult {
     sim: Simulation,
 }
 
-fn rows_to_array<'py>(py: Python<'py>, rows: &[Vec<f64>], n: usize) -> Bound<'py, PyArray2<f64>> {
-    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-    PyArray1::from_vec(py, flat)
-        .reshape([rows.len(), n])
-        .expect("rows of n")
+/// Rows of n values as an (m, n) array; data that does not hold m rows of n (a corrupted
+/// result, e.g. from a doctored pickle) is a ValueError.
+fn rows_to_array<'py>(
+    py: Python<'py>,
+    data: &[f64],
+    n: usize,
+    m: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if data.len() != m * n {
+        return Err(PyValueError::new_err(format!(
+            "SimulationResult: expected {m} rows of {n} values, got {} values",
+            data.len()
+        )));
+    }
+    PyArray1::from_slice(py, data).reshape([m, n])
 }
 
 #[pymethods]
@@ -256,23 +268,23 @@ impl PySimulationResult {
     }
     /// Joint positions, shape (m, n).
     #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_to_array(py, &self.sim.q, self.width())
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows_to_array(py, &self.sim.q, self.sim.n, self.sim.t.len())
     }
     /// Joint velocities, shape (m, n).
     #[getter]
-    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_to_array(py, &self.sim.qd, self.width())
+    fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows_to_array(py, &self.sim.qd, self.sim.n, self.sim.t.len())
     }
     /// Joint accelerations, shape (m, n).
     #[getter]
-    fn qdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_to_array(py, &self.sim.qdd, self.width())
+    fn qdd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows_to_array(py, &self.sim.qdd, self.sim.n, self.sim.t.len())
     }
     /// Applied joint torques, shape (m, n).
     #[getter]
-    fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_to_array(py, &self.sim.tau, self.width())
+    fn tau<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows_to_array(py, &self.sim.tau, self.sim.n, self.sim.t.len())
     }
     /// Integrator steps taken.
     #[getter]
@@ -298,10 +310,6 @@ impl PySimulationResult {
     pub(crate) fn from_simulation(sim: Simulation) -> Self {
         PySimulationResult { sim }
     }
-
-    fn width(&self) -> usize {
-        self.sim.q.first().map(|r| r.len()).unwrap_or(0)
-    }
 }
 
 /// A torque source without Python objects, to move into a GIL-free section.
@@ -310,72 +318,115 @@ struct SendSource<'a>(TorqueSource<'a>);
 // and `Send + Sync` controllers); the Python-calling Function variant never goes here.
 unsafe impl Send for SendSource<'_> {}
 
+/// The keyword arguments of `Robot.simulate` beyond the state and the horizon.
+pub(crate) struct SimulateArgs<'a, 'py> {
+    pub dt: f64,
+    pub torque: Option<&'a Bound<'py, PyAny>>,
+    pub method: &'a str,
+    pub rtol: f64,
+    pub atol: f64,
+    pub friction: bool,
+    pub friction_velocity: f64,
+    pub store_every: usize,
+    pub progress: Option<&'a Bound<'py, PyAny>>,
+}
+
+/// The first Python exception raised by a callable during a simulation, kept so that it
+/// reaches the caller unchanged (KeyboardInterrupt stays KeyboardInterrupt).
+#[derive(Default)]
+struct Raised(std::sync::Mutex<Option<PyErr>>);
+
+impl Raised {
+    fn keep(&self, argument: &str, e: PyErr) -> robodyn::Error {
+        let message = e.to_string();
+        let mut slot = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        slot.get_or_insert(e);
+        robodyn::Error::Callback {
+            argument: argument.to_string(),
+            message,
+        }
+    }
+    fn take(&self) -> Option<PyErr> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).take()
+    }
+}
+
+/// How often the loop looks at Python (signals, progress) while it runs.
+const POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
 /// `Robot.simulate`, called from the Robot class.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_py(
     py: Python<'_>,
     robot: &PyRobot,
     q0: &Bound<'_, PyAny>,
     qd0: &Bound<'_, PyAny>,
     t_final: f64,
-    dt: f64,
-    torque: Option<&Bound<'_, PyAny>>,
-    method: &str,
-    rtol: f64,
-    atol: f64,
-    friction: bool,
-    progress: Option<&Bound<'_, PyAny>>,
+    args: SimulateArgs<'_, '_>,
 ) -> PyResult<PySimulationResult> {
     let r = &*robot.inner;
     let n = r.n();
     let q0 = vector_arg("q0", q0, n)?;
     let qd0 = vector_arg("qd0", qd0, n)?;
     let options = SimulationOptions {
-        dt,
-        integrator: Integrator::parse(method, rtol, atol).map_err(to_py_err)?,
-        friction,
+        friction: args.friction,
+        friction_velocity: args.friction_velocity,
+        store_every: args.store_every,
+        ..SimulationOptions::new(
+            args.dt,
+            Integrator::parse(args.method, args.rtol, args.atol).map_err(to_py_err)?,
+        )
     };
-    // progress: None/False (off), True (a progress bar) or a callable taking the fraction done.
-    let bar;
-    let progress = match progress.filter(|p| !p.is_none()) {
-        Some(p) => match p.extract::<bool>() {
-            Ok(false) => None,
-            Ok(true) => {
-                bar = py
-                    .import("robodyn._progress")?
-                    .getattr("ProgressBar")?
-                    .call0()?;
-                Some(&bar)
-            }
-            Err(_) if p.is_callable() => Some(p),
-            Err(_) => {
-                return Err(PyValueError::new_err(
-                    "progress: expected a bool or a callable taking the fraction done",
-                ))
-            }
-        },
-        None => None,
-    };
-    let report = |fraction: f64| {
-        if let Some(p) = progress {
-            Python::attach(|_| {
-                let _ = p.call1((fraction,));
-            });
+    // progress: None/False (off), True (a bar of simulated time) or a callable taking the
+    // fraction of t_final done.
+    let (progress, as_fraction): (Option<Py<PyAny>>, bool) =
+        match args.progress.filter(|p| !p.is_none()) {
+            Some(p) => match p.extract::<bool>() {
+                Ok(false) => (None, false),
+                Ok(true) => {
+                    let bar = py
+                        .import("robodyn._progress")?
+                        .getattr("ProgressBar")?
+                        .call1((t_final,))?;
+                    (Some(bar.unbind()), false)
+                }
+                Err(_) if p.is_callable() => (Some(p.clone().unbind()), true),
+                Err(_) => {
+                    return Err(PyValueError::new_err(format!(
+                        "progress: expected a bool or a callable taking the fraction done, got {}",
+                        p.get_type().name()?
+                    )))
+                }
+            },
+            None => (None, false),
+        };
+    let raised = Raised::default();
+    let report = |py: Python<'_>, t: f64| -> PyResult<()> {
+        if let Some(p) = &progress {
+            let value = if as_fraction {
+                if t_final > 0.0 {
+                    t / t_final
+                } else {
+                    1.0
+                }
+            } else {
+                t
+            };
+            p.call1(py, (value,))?;
         }
+        Ok(())
     };
-    let mut last = -1.0;
-    let mut throttled = |f: f64| {
-        if f - last >= 0.01 || f >= 1.0 {
-            last = f;
-            report(f);
+    // Signals and progress, at most every POLL of wall time.
+    let mut next_poll = std::time::Instant::now() + POLL;
+    let mut monitor = |t: f64| -> robodyn::Result<()> {
+        let now = std::time::Instant::now();
+        if now < next_poll {
+            return Ok(());
         }
+        next_poll = now + POLL;
+        Python::attach(|py| py.check_signals().and_then(|_| report(py, t)))
+            .map_err(|e| raised.keep("progress", e))
     };
-    let progress_ref: Option<&mut dyn FnMut(f64)> = if progress.is_some() {
-        Some(&mut throttled)
-    } else {
-        None
-    };
-    let torque = torque.filter(|t| !t.is_none());
+    let torque = args.torque.filter(|t| !t.is_none());
     let mut python_callable = false;
     let source: TorqueSource<'_> = match torque {
         None => TorqueSource::Zero,
@@ -386,31 +437,21 @@ pub(crate) fn simulate_py(
                 TorqueSource::Controller(&c.get().inner)
             } else if t.is_callable() {
                 python_callable = true;
-                let f = move |time: f64,
-                              q: &[f64],
-                              qd: &[f64],
-                              out: &mut [f64]|
-                      -> robodyn::Result<()> {
-                    let py = t.py();
-                    let res = t
-                        .call1((
-                            time,
-                            PyArray1::from_slice(py, q),
-                            PyArray1::from_slice(py, qd),
-                        ))
-                        .and_then(|v| vector_arg("torque", &v, out.len()));
-                    match res {
-                        Ok(v) => {
-                            out.copy_from_slice(&v);
-                            Ok(())
-                        }
-                        Err(e) => Err(robodyn::Error::invalid(
-                            "torque",
-                            "a callable returning n finite torques",
-                            e.to_string(),
-                        )),
-                    }
-                };
+                let raised = &raised;
+                let f =
+                    move |time: f64, q: &[f64], qd: &[f64], out: &mut [f64]| -> robodyn::Result<()> {
+                        let py = t.py();
+                        let v = t
+                            .call1((
+                                time,
+                                PyArray1::from_slice(py, q),
+                                PyArray1::from_slice(py, qd),
+                            ))
+                            .and_then(|v| vector_arg("torque", &v, out.len()))
+                            .map_err(|e| raised.keep("torque", e))?;
+                        out.copy_from_slice(&v);
+                        Ok(())
+                    };
                 TorqueSource::Function(Box::new(f))
             } else {
                 let ti = input("torque", t, n)?;
@@ -423,19 +464,31 @@ pub(crate) fn simulate_py(
             }
         }
     };
-    // Python callbacks (a torque function or progress) need the GIL; otherwise run without it.
-    let sim = if python_callable || progress_ref.is_some() {
-        simulate(r, &q0, &qd0, t_final, source, options, progress_ref)
+    // A Python torque function needs the GIL throughout; anything else runs without it,
+    // taking the GIL only to look at signals and show progress.
+    let sim = if python_callable {
+        simulate(r, &q0, &qd0, t_final, source, options, Some(&mut monitor))
     } else {
         let source = SendSource(source);
+        let monitor = SendMonitor(&mut monitor);
         py.detach(move || {
-            let source = source;
-            simulate(r, &q0, &qd0, t_final, source.0, options, None)
+            let (source, monitor) = (source, monitor);
+            simulate(r, &q0, &qd0, t_final, source.0, options, Some(monitor.0))
         })
+    };
+    if let Some(e) = raised.take() {
+        return Err(e);
     }
-    .map_err(to_py_err)?;
+    let sim = sim.map_err(to_py_err)?;
+    report(py, t_final)?;
     Ok(PySimulationResult { sim })
 }
+
+/// The monitor closure, to move into a GIL-free section.
+struct SendMonitor<'a>(&'a mut dyn FnMut(f64) -> robodyn::Result<()>);
+// SAFETY: the closure holds `Py` handles (Send), an Instant and a reference to a Mutex; it
+// touches Python only inside `Python::attach`.
+unsafe impl Send for SendMonitor<'_> {}
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTrajectory>()?;

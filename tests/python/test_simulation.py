@@ -118,3 +118,133 @@ def test_forward_dynamics_with_friction_adds_the_friction_torque():
         by_hand = puma.forward_dynamics(q, qd, tau + puma.friction_torques(qd), method=method)
         np.testing.assert_allclose(with_f, by_hand, atol=1e-12)
         assert np.abs(with_f - puma.forward_dynamics(q, qd, tau, method=method)).max() > 1e-3
+
+
+def test_exceptions_from_a_torque_callable_propagate_unchanged():
+    arm = models.two_link()
+
+    class Stop(Exception):
+        pass
+
+    for exc in (KeyboardInterrupt, SystemExit, Stop):
+        def tau(t, q, qd, exc=exc):
+            if t > 0.05:
+                raise exc("from the torque law")
+            return np.zeros(2)
+
+        with pytest.raises(exc, match="from the torque law"):
+            arm.simulate([0, 0], [0, 0], 1.0, dt=1e-2, torque=tau)
+
+
+def test_errors_of_the_progress_callable_propagate():
+    def progress(fraction):
+        raise RuntimeError(f"progress broke at {fraction}")
+
+    with pytest.raises(RuntimeError, match="progress broke"):
+        models.two_link().simulate([0, 0], [0, 0], 0.1, dt=1e-3, progress=progress)
+
+
+def test_progress_bar_shows_simulated_time_with_a_builtin_controller_off_the_gil(monkeypatch):
+    import threading
+    import time
+
+    import robodyn._progress
+
+    seen = []
+
+    class Recorder:
+        def __init__(self, t_final):
+            self.t_final = t_final
+
+        def __call__(self, t):
+            seen.append(t)
+
+    monkeypatch.setattr(robodyn._progress, "ProgressBar", Recorder)
+    puma = models.puma560()
+    q1 = np.array(models.PUMA560_QN)
+    pd = control.PDGravity(puma, q1, kp=50.0, kd=10.0)
+    box = {}
+    # Long enough to take a good fraction of a second of wall time.
+    run = threading.Thread(
+        target=lambda: box.setdefault(
+            "res", puma.simulate(q1, np.zeros(6), 400.0, dt=1e-3, torque=pd, progress=True, store_every=1000)
+        )
+    )
+    ticks = 0
+    run.start()
+    while run.is_alive():
+        time.sleep(0.002)
+        ticks += 1
+    run.join()
+    res = box["res"]
+    assert res.t[-1] == 400.0 and len(res.t) == 401
+    # Simulated times (not fractions), increasing, ending at t_final.
+    assert seen[-1] == 400.0 and seen == sorted(seen) and len(seen) >= 2
+    assert any(1.0 < t < 400.0 for t in seen)
+    # The main thread kept running while the loop ran: the GIL was free between reports
+    # (held, the main thread would wake at most once per report).
+    assert ticks > 3 * len(seen), (ticks, len(seen))
+
+
+@pytest.mark.parametrize("kind", ["controller", "callable"])
+def test_ctrl_c_stops_a_long_run(kind):
+    import os
+    import signal
+    import threading
+
+    puma = models.puma560()
+    q1 = np.array(models.PUMA560_QN)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            if kind == "controller":
+                pd = control.PDGravity(puma, q1, kp=50.0, kd=10.0)
+                puma.simulate(q1, np.zeros(6), 1e4, dt=1e-3, torque=pd, store_every=10_000)
+            else:
+                puma.simulate(q1, np.zeros(6), 1e4, dt=1e-3, torque=lambda t, q, qd: np.zeros(6),
+                              store_every=10_000)
+    finally:
+        timer.cancel()
+
+
+def test_a_torque_table_shorter_than_the_intervals_raises():
+    arm = models.two_link()
+    with pytest.raises(ValueError, match=r"torque: expected a table of at least 10 rows .* got 5 rows"):
+        arm.simulate([0, 0], [0, 0], 1.0, dt=0.1, torque=np.zeros((5, 2)))
+    assert arm.simulate([0, 0], [0, 0], 1.0, dt=0.1, torque=np.zeros((10, 2))).q.shape == (11, 2)
+
+
+def test_memory_is_stated_and_store_every_thins_the_samples():
+    puma = models.puma560()
+    with pytest.raises(MemoryError, match=r"needs \d+ bytes.*store_every"):
+        puma.simulate(np.zeros(6), np.zeros(6), 1e4, dt=1e-7)
+    full = puma.simulate(np.zeros(6), np.zeros(6), 0.1, dt=1e-3)
+    thin = puma.simulate(np.zeros(6), np.zeros(6), 0.1, dt=1e-3, store_every=10)
+    assert thin.q.shape == (11, 6)
+    np.testing.assert_array_equal(thin.q, full.q[::10])
+    np.testing.assert_array_equal(thin.t, full.t[::10])
+    with pytest.raises(ValueError, match="store_every"):
+        puma.simulate(np.zeros(6), np.zeros(6), 0.1, store_every=0)
+
+
+def test_a_diverging_simulation_says_when():
+    puma = models.puma560()
+    pd = control.PDGravity(puma, np.zeros(6), kp=1e9, kd=0.0)
+    with pytest.raises(ValueError, match=r"^the simulation diverged at t = [0-9.e-]+ s: .* is no longer finite"):
+        puma.simulate(np.full(6, 0.1), np.zeros(6), 10.0, dt=1e-2, method="euler", torque=pd)
+
+
+def test_a_tiny_dt_gives_a_short_message():
+    with pytest.raises(ValueError, match="^dt:") as info:
+        models.puma560().simulate(np.zeros(6), np.zeros(6), 1.0, dt=1e-300)
+    assert len(str(info.value)) < 160 and "18446744073709551615" not in str(info.value)
+
+
+def test_friction_with_the_adaptive_integrator_does_not_stall():
+    puma = models.puma560()
+    res = puma.simulate(models.PUMA560_QZ, np.zeros(6), 1.0, dt=1e-3, method="dopri5", friction=True)
+    assert res.steps < 100_000 and np.isfinite(res.q).all()
+    with pytest.raises(ValueError, match="friction_velocity"):
+        puma.simulate(models.PUMA560_QZ, np.zeros(6), 1.0, dt=1e-3, method="dopri5", friction=True,
+                      friction_velocity=0.0)
