@@ -67,7 +67,7 @@ fn chain(n: usize) -> Robot {
         parent,
         Pose::translation(0.0, 0.0, 0.1),
         Inertia::ZERO,
-    );
+    ).unwrap();
     b.build().unwrap()
 }
 

@@ -249,19 +249,20 @@ impl Robot {
                 post_prev * pre,
                 Inertia::ZERO,
             )?;
-            let joint = b.joint_mut(j);
-            joint.motor_inertia = row.motor_inertia;
-            joint.gear_ratio = row.gear_ratio;
-            joint.friction = row.joint_friction();
+            b.set_motor(j, row.motor_inertia, row.gear_ratio)?;
+            b.set_friction(j, row.joint_friction())?;
             if let Some([lo, hi]) = row.qlim {
-                joint.limits = JointLimits {
-                    lower: lo,
-                    upper: hi,
-                    ..JointLimits::default()
-                };
+                b.set_limits(
+                    j,
+                    JointLimits {
+                        lower: lo,
+                        upper: hi,
+                        ..JointLimits::default()
+                    },
+                )?;
             }
             let link_name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
-            b.add_link(&link_name, Some(j), post, inertia);
+            b.add_link(&link_name, Some(j), post, inertia)?;
             post_prev = post;
             prev = Some(j);
         }

@@ -203,47 +203,46 @@ fn build(urdf: &urdf_rs::Robot, tip: Option<&str>) -> Result<Robot> {
                         j.name
                     )));
                 }
-                let index = b.add_joint(&j.name, parent_body, kind, axis, origin, Inertia::ZERO)?;
-                let joint = b.joint_mut(index);
                 check_joint_values(j)?;
-                if j.joint_type != urdf_rs::JointType::Continuous {
-                    let lim = &j.limit;
+                let index = b.add_joint(&j.name, parent_body, kind, axis, origin, Inertia::ZERO)?;
+                let lim = &j.limit;
+                // A velocity or effort limit ≤ 0 means none.
+                let positive = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
+                let (lower, upper) = if j.joint_type == urdf_rs::JointType::Continuous {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
                     if lim.lower > lim.upper {
                         return Err(Error::Urdf(format!(
                             "joint {:?}: limit lower {} > upper {}",
                             j.name, lim.lower, lim.upper
                         )));
                     }
-                    joint.limits = JointLimits {
-                        lower: lim.lower,
-                        upper: lim.upper,
-                        velocity: lim.velocity,
-                        effort: lim.effort,
-                    };
-                } else {
-                    joint.limits = JointLimits {
-                        velocity: j.limit.velocity,
-                        effort: j.limit.effort,
-                        ..JointLimits::default()
-                    };
-                }
-                for v in [&mut joint.limits.velocity, &mut joint.limits.effort] {
-                    if *v <= 0.0 {
-                        *v = f64::INFINITY;
-                    }
-                }
+                    (lim.lower, lim.upper)
+                };
+                b.set_limits(
+                    index,
+                    JointLimits {
+                        lower,
+                        upper,
+                        velocity: positive(lim.velocity),
+                        effort: positive(lim.effort),
+                    },
+                )?;
                 if let Some(d) = &j.dynamics {
-                    joint.friction = Friction {
-                        viscous: d.damping,
-                        coulomb_positive: d.friction,
-                        coulomb_negative: -d.friction,
-                    };
+                    b.set_friction(
+                        index,
+                        Friction {
+                            viscous: d.damping,
+                            coulomb_positive: d.friction,
+                            coulomb_negative: -d.friction,
+                        },
+                    )?;
                 }
                 (Some(index), Pose::IDENTITY)
             }
             None => (parent_body, origin),
         };
-        b.add_link(&link.name, body, placement, link_inertia(link)?);
+        b.add_link(&link.name, body, placement, link_inertia(link)?)?;
         for &ji in children[l].iter().rev() {
             let j = &urdf.joints[ji];
             let c = link_index[j.child.link.as_str()];

@@ -46,6 +46,7 @@ fn robots_round_trip_bitwise() {
             .with_gravity([0.0, 0.1, -9.7])
             .unwrap()
             .with_base(Pose::rot_x(0.3) * Pose::translation(0.1, 0.2, 0.3))
+            .unwrap()
             .with_tool(Pose::translation(0.0, 0.0, 0.1), None)
             .unwrap()
             .with_motor(2, 1e-3, 40.0)

@@ -88,7 +88,7 @@ impl PyRobot {
             robot = robot.with_gravity([g[0], g[1], g[2]]).map_err(to_py_err)?;
         }
         if let Some(b) = pose_arg("base", base)? {
-            robot = robot.with_base(b);
+            robot = robot.with_base(b).map_err(to_py_err)?;
         }
         if let Some(t) = pose_arg("tool", tool)? {
             robot = robot.with_tool(t, None).map_err(to_py_err)?;
@@ -218,7 +218,9 @@ impl PyRobot {
     fn with_base(&self, base: &Bound<'_, PyAny>) -> PyResult<Self> {
         let b = pose_arg("base", Some(base))?
             .ok_or_else(|| PyValueError::new_err("base: expected a 4×4 transform, got None"))?;
-        Ok(PyRobot::wrap(self.inner.as_ref().clone().with_base(b)))
+        Ok(PyRobot::wrap(
+            self.inner.as_ref().clone().with_base(b).map_err(to_py_err)?,
+        ))
     }
 
     /// The same robot with joint friction removed.

@@ -104,7 +104,8 @@ pub fn forward_dynamics_with_friction<'w>(
     check_vector("qd", qd, robot.n())?;
     check_vector("tau", tau, robot.n())?;
     let mut total = std::mem::take(&mut ws.tmp_n[2]);
-    robot.friction_torques_into(qd, total.as_mut_slice());
+    // Checked above: qd and the buffer have n entries.
+    let _ = robot.friction_torques_into(qd, total.as_mut_slice());
     for (t, x) in total.iter_mut().zip(tau) {
         *t += x;
     }

@@ -10,7 +10,7 @@
 //! inertia is expressed in joint frame i. *Links* are named frames fixed to a body (or to
 //! the base): a DH link frame, a URDF link, the tool.
 
-mod builder;
+pub(crate) mod builder;
 mod joint;
 mod origin;
 mod robot;

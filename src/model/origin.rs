@@ -94,7 +94,7 @@ impl Origin {
             robot = match step {
                 Step::Gravity(g) => robot.with_gravity(*g)?,
                 Step::Tool { pose, link } => robot.with_tool(*pose, link.as_deref())?,
-                Step::Base(pose) => robot.with_base(*pose),
+                Step::Base(pose) => robot.with_base(*pose)?,
                 Step::Motor {
                     joint,
                     motor_inertia,

@@ -127,7 +127,12 @@ impl Robot {
     /// tool named.
     pub fn target_link(&self, link: Option<usize>) -> Result<usize> {
         match (link, &self.tool_missing) {
-            (Some(l), _) => Ok(l),
+            (Some(l), _) if l < self.links.len() => Ok(l),
+            (Some(l), _) => Err(Error::invalid(
+                "link",
+                format!("a link index below {}", self.links.len()),
+                l,
+            )),
             (None, None) => Ok(self.tool_link),
             (None, Some(leaves)) => Err(Error::invalid(
                 "link",
@@ -153,6 +158,7 @@ impl Robot {
             self.tool_missing = None;
         }
         self.target_link(None)?;
+        crate::model::builder::check_pose("tool", &tool)?;
         self.tool = tool;
         self.origin.push(Step::Tool {
             pose: tool,
@@ -162,8 +168,10 @@ impl Robot {
     }
 
     /// The same robot with the base frame moved: the root joints' placements and the
-    /// base-fixed links are premultiplied by `base`.
-    pub fn with_base(mut self, base: Pose) -> Self {
+    /// base-fixed links are premultiplied by `base` (a rigid transform: finite, with a
+    /// proper rotation).
+    pub fn with_base(mut self, base: Pose) -> Result<Self> {
+        crate::model::builder::check_pose("base", &base)?;
         for j in self.joints.iter_mut().filter(|j| j.parent.is_none()) {
             j.placement = base * j.placement;
         }
@@ -171,7 +179,7 @@ impl Robot {
             l.placement = base * l.placement;
         }
         self.origin.push(Step::Base(base));
-        self
+        Ok(self)
     }
 
     /// The same robot with the drive parameters (Jm, G) of joint `joint` replaced.
@@ -232,10 +240,20 @@ impl Robot {
 }
 
 impl Robot {
-    /// The friction torque τ_f(q̇) on every joint (opposing motion): −(B·q̇ + Tc·sign q̇).
-    pub fn friction_torques_into(&self, qd: &[f64], out: &mut [f64]) {
+    /// The friction torque τ_f(q̇) on every joint (opposing motion): −(B·q̇ + Tc·sign q̇),
+    /// into `out` (n values).
+    pub fn friction_torques_into(&self, qd: &[f64], out: &mut [f64]) -> Result<()> {
+        crate::error::check_vector("qd", qd, self.n())?;
+        if out.len() != self.n() {
+            return Err(Error::shape(
+                "out",
+                format!("room for {} values (one per joint)", self.n()),
+                format!("{} values", out.len()),
+            ));
+        }
         for (i, j) in self.joints.iter().enumerate() {
             out[i] = j.friction.torque(qd[i]);
         }
+        Ok(())
     }
 }

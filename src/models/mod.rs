@@ -58,7 +58,7 @@ pub fn cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> Result<Robot> {
         Some(cart),
         Pose::IDENTITY,
         Inertia::from_com(cart_mass, Vec3::zeros(), Mat3::zeros()),
-    );
+    )?;
     let pole = b.add_joint(
         "pendulum",
         Some(cart),
@@ -67,14 +67,14 @@ pub fn cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> Result<Robot> {
         Pose::IDENTITY,
         Inertia::ZERO,
     )?;
-    b.add_link("pendulum", Some(pole), Pose::IDENTITY, Inertia::ZERO);
+    b.add_link("pendulum", Some(pole), Pose::IDENTITY, Inertia::ZERO)?;
     b.add_link(
         "bob",
         Some(pole),
         Pose::translation(0.0, -length, 0.0),
         Inertia::from_com(mass, Vec3::zeros(), Mat3::zeros()),
-    );
-    b.set_gravity(SEED_GRAVITY);
+    )?;
+    b.set_gravity(SEED_GRAVITY)?;
     b.build()
 }
 
@@ -100,7 +100,7 @@ pub fn double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> Result<Robot> {
         Some(j1),
         Pose::translation(0.0, -l1, 0.0),
         point(m1),
-    );
+    )?;
     let j2 = b.add_joint(
         "q2",
         Some(j1),
@@ -114,8 +114,8 @@ pub fn double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> Result<Robot> {
         Some(j2),
         Pose::translation(0.0, -l2, 0.0),
         point(m2),
-    );
-    b.set_gravity(SEED_GRAVITY);
+    )?;
+    b.set_gravity(SEED_GRAVITY)?;
     b.build()
 }
 

@@ -93,18 +93,17 @@ pub fn random_tree(seed: u64, n: usize, branching: bool) -> Robot {
         if r.random_bool(0.5) {
             let jm = r.random_range(0.0..0.01);
             let g = r.random_range(-50.0..50.0);
-            b.joint_mut(j).motor_inertia = jm;
-            b.joint_mut(j).gear_ratio = g;
+            b.set_motor(j, jm, g).unwrap();
         }
         b.add_link(
             &format!("l{i}"),
             Some(j),
             random_pose(&mut r),
             Inertia::ZERO,
-        );
+        ).unwrap();
         path.push(j);
     }
-    b.set_gravity([0.3, -1.0, -9.81]);
+    b.set_gravity([0.3, -1.0, -9.81]).unwrap();
     b.build().unwrap()
 }
 
