@@ -158,7 +158,8 @@ where
         ) -> std::result::Result<(), RowError>
         + Sync,
 {
-    if rows == 0 {
+    // Nothing to compute (also for a robot without joints, whose rows are empty).
+    if rows == 0 || per == 0 {
         return Ok(());
     }
     let per = per.max(1);
@@ -198,7 +199,7 @@ pub fn run_rows<F>(
 where
     F: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()> + Sync,
 {
-    if rows == 0 {
+    if rows == 0 || per == 0 {
         return Ok(());
     }
     let per = per.max(1);
@@ -225,6 +226,28 @@ fn batch_rows(argument: &str, values: &[f64], n: usize, rows: Option<usize>) -> 
 #[inline]
 fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
     &x[k * n..(k + 1) * n]
+}
+
+/// The outputs' finiteness, checked once on the way out: an overflow names the row and
+/// the input of largest magnitude in it.
+fn check_outputs(
+    output: &str,
+    out: &[f64],
+    per: usize,
+    inputs: &[(&str, &[f64])],
+    n: usize,
+) -> Result<()> {
+    match out.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => {
+            let k = i / per.max(1);
+            let rows: Vec<(&str, &[f64])> = inputs
+                .iter()
+                .map(|(name, x)| (*name, &x[k * n..(k + 1) * n]))
+                .collect();
+            Err(row_error((k, crate::error::overflow_error(output, &rows))))
+        }
+    }
 }
 
 fn row_error((row, e): RowError) -> Error {
@@ -273,7 +296,8 @@ pub fn inverse_dynamics_batch(
             )
         },
     )
-    .map_err(row_error)
+    .map_err(row_error)?;
+    check_outputs("inverse_dynamics_batch", tau, n, &[("q", q), ("qd", qd), ("qdd", qdd)], n)
 }
 
 /// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
@@ -293,7 +317,8 @@ pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> 
         },
         &|lw, _, k, out| mass_matrix4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
     )
-    .map_err(row_error)
+    .map_err(row_error)?;
+    check_outputs("mass_matrix_batch", h, n * n, &[("q", q)], n)
 }
 
 /// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
@@ -335,5 +360,6 @@ pub fn forward_dynamics_batch(
             )
         },
     )
-    .map_err(row_error)
+    .map_err(row_error)?;
+    check_outputs("forward_dynamics_batch", qdd, n, &[("q", q), ("qd", qd), ("tau", tau)], n)
 }

@@ -123,27 +123,34 @@ fn vector_error(argument: &str, values: &[f64], n: usize) -> Error {
 /// Checks a result for finiteness on its way out: `Ok` when every entry of `values` is
 /// finite, else [`Error::Overflow`] naming `output` and, among `inputs`, the one of largest
 /// magnitude (the likely cause, since the inputs were checked finite on the way in).
+///
+/// ```
+/// let q = [0.0, 1e300];
+/// let e = robodyn::check_output("tau", &[f64::INFINITY], &[("q", &q)]).unwrap_err();
+/// assert!(e.to_string().contains("q (1e300 at index 1)"));
+/// ```
 #[inline]
-pub(crate) fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> Result<()> {
+pub fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> Result<()> {
     if values.iter().all(|x| x.is_finite()) {
         return Ok(());
     }
     Err(overflow_error(output, inputs))
 }
 
+/// The [`Error::Overflow`] of [`check_output`], naming `output` and the input of largest
+/// magnitude.
 #[cold]
 #[inline(never)]
-pub(crate) fn overflow_error(output: &str, inputs: &[(&str, &[f64])]) -> Error {
-    let largest = inputs
-        .iter()
-        .filter_map(|(name, v)| {
-            v.iter()
-                .enumerate()
-                .map(|(i, x)| (i, x.abs()))
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(i, m)| (*name, i, m))
-        })
-        .max_by(|a, b| a.2.total_cmp(&b.2));
+pub fn overflow_error(output: &str, inputs: &[(&str, &[f64])]) -> Error {
+    // The first entry of largest magnitude (the first input on a tie).
+    let mut largest: Option<(&str, usize, f64)> = None;
+    for (name, v) in inputs {
+        for (i, x) in v.iter().enumerate() {
+            if largest.is_none_or(|(_, _, m)| x.abs() > m) {
+                largest = Some((name, i, x.abs()));
+            }
+        }
+    }
     let cause = match largest {
         Some((name, i, m)) => format!(
             "the input of largest magnitude is {name} ({m:e} at index {i}): scale it down"

@@ -73,7 +73,7 @@ pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
 pub use dispatch::{cpu_path, CpuPath};
-pub use error::{check_finite, Error, Result};
+pub use error::{check_finite, check_output, overflow_error, Error, Result};
 #[cfg(feature = "serde")]
 pub use model::SERDE_FORMAT;
 pub use model::{

@@ -50,6 +50,31 @@ fn check_pair(q0: &[f64], q1: &[f64], duration: f64) -> Result<()> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(Error::invalid("duration", "a finite number > 0", duration));
     }
+    for (a, b) in q0.iter().zip(q1) {
+        check_span(b - a, duration, 0.0, 0.0)?;
+    }
+    Ok(())
+}
+
+/// Checks that a move of `distance` over `h` (with end velocities v0, v1) has finite
+/// velocities and accelerations: |q̈| ≤ 10(|Δq|/h² + (|v0| + |v1|)/h) for the quintic
+/// and trapezoidal profiles.
+fn check_span(distance: f64, h: f64, v0: f64, v1: f64) -> Result<()> {
+    if !distance.is_finite() {
+        return Err(Error::invalid(
+            "q1",
+            "end points whose difference is a finite number",
+            distance,
+        ));
+    }
+    let bound = 10.0 * (distance.abs() / (h * h) + (v0.abs() + v1.abs()) / h);
+    if !bound.is_finite() {
+        return Err(Error::invalid(
+            "duration",
+            "a time long enough for finite velocities and accelerations",
+            format!("{h:e} s for a move of {distance:e}"),
+        ));
+    }
     Ok(())
 }
 
@@ -92,6 +117,17 @@ impl Trajectory {
                 blend,
             ));
         }
+        for (a, b) in q0.iter().zip(q1) {
+            // v = Δq/(T − t_b), a = v/t_b.
+            let v = (b - a) / (duration - blend);
+            if !(v / blend).is_finite() {
+                return Err(Error::invalid(
+                    "blend",
+                    "a blend long enough for a finite acceleration",
+                    blend,
+                ));
+            }
+        }
         Ok(Trajectory::Trapezoidal {
             q0: q0.to_vec(),
             q1: q1.to_vec(),
@@ -128,7 +164,7 @@ impl Trajectory {
             ));
         }
         let m = points.len();
-        let velocities = (0..m)
+        let velocities: Vec<Vec<f64>> = (0..m)
             .map(|k| {
                 if k == 0 || k == m - 1 {
                     vec![0.0; n]
@@ -147,6 +183,20 @@ impl Trajectory {
                 }
             })
             .collect();
+        for k in 0..m - 1 {
+            let h = times[k + 1] - times[k];
+            for j in 0..n {
+                let d = points[k + 1][j] - points[k][j];
+                check_span(d, h, velocities[k][j], velocities[k + 1][j]).map_err(|e| match e {
+                    Error::InvalidParameter { expected, got, .. } => Error::InvalidParameter {
+                        argument: format!("points/times (segment {k})"),
+                        expected,
+                        got,
+                    },
+                    e => e,
+                })?;
+            }
+        }
         Ok(Trajectory::ViaPoints {
             points: points.to_vec(),
             times: times.to_vec(),

@@ -206,6 +206,7 @@ fn long_chains_build() {
     assert!(tau.iter().all(|x| x.is_finite()));
 }
 
+#[cfg(feature = "urdf")]
 #[test]
 fn a_5000_joint_urdf_chain_loads() {
     let n = 5000;
@@ -241,4 +242,52 @@ fn joints_out_of_depth_first_order_are_refused() {
     b.add_joint("j4", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
     let robot = b.build().unwrap();
     assert!(!robot.is_serial() && robot.is_ancestor(0, 3) && !robot.is_ancestor(1, 3));
+}
+
+/// Finite inputs that overflow (q̇ = 1e200, τ = 1e308) used to give NaN; now the result is
+/// refused with an error that names the input.
+#[test]
+fn overflowing_inputs_are_errors_naming_the_input() {
+    let robot = models::puma560();
+    let q = [0.1; 6];
+    let fast = [1e200; 6];
+    let z = [0.0; 6];
+    let named = |e: robodyn::Error, input: &str| {
+        let msg = e.to_string();
+        assert!(matches!(e, robodyn::Error::Overflow { .. }), "{msg}");
+        assert!(msg.contains(&format!("is {input} (")), "{msg} should name {input}");
+    };
+    named(robot.inverse_dynamics(&q, &fast, &z, None).unwrap_err(), "qd");
+    named(robot.bias_torques(&q, &fast).unwrap_err(), "qd");
+    named(robot.kinetic_energy(&q, &fast).unwrap_err(), "qd");
+    named(robot.coriolis_matrix(&q, &[1e300; 6]).unwrap_err(), "qd");
+    named(
+        robot
+            .forward_dynamics(&q, &z, &[1e308, -1e308, 1e308, -1e308, 1e308, -1e308], robodyn::ForwardDynamicsMethod::Aba)
+            .unwrap_err(),
+        "tau",
+    );
+    named(robot.inverse_dynamics(&q, &z, &[1e308; 6], None).unwrap_err(), "qdd");
+    // Batches name the row.
+    let mut qs = vec![0.1; 12];
+    let mut qds = vec![0.0; 12];
+    qds[6..].fill(1e200);
+    let mut tau = vec![0.0; 12];
+    let e = robodyn::batch::inverse_dynamics_batch(&robot, &qs, &qds, &vec![0.0; 12], &mut tau)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 1") && e.contains("qd (1e200"), "{e}");
+    qs[0] = 0.2;
+    assert!(robodyn::batch::inverse_dynamics_batch(&robot, &qs, &vec![0.0; 12], &vec![0.0; 12], &mut tau).is_ok());
+    // A huge but representable result is still returned.
+    assert!(robot.inverse_dynamics(&q, &[1e100; 6], &z, None).unwrap().iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn trajectories_refuse_moves_that_overflow() {
+    assert!(Trajectory::quintic(&[-1e308], &[1e308], 1.0).is_err());
+    let e = Trajectory::quintic(&[0.0], &[1.0], 1e-200).unwrap_err().to_string();
+    assert!(e.starts_with("duration:"), "{e}");
+    assert!(Trajectory::trapezoidal(&[0.0], &[1e300], 1.0, 1e-300).is_err());
+    assert!(Trajectory::via_points(&[vec![0.0], vec![1.0], vec![2.0]], &[0.0, 1e-300, 1.0]).is_err());
 }

@@ -8,6 +8,7 @@
 
 use super::check_workspace;
 use super::rnea::{local_poses_unchecked, rnea_passes};
+use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::spatial::Vec3;
@@ -53,6 +54,8 @@ impl Robot {
     /// C(q, q̇) of Christoffel symbols: C(q,q̇)q̇ is the Coriolis and centrifugal torque.
     pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
         let mut ws = Workspace::new(self);
-        coriolis_matrix(self, &mut ws, q, qd)
+        let c = coriolis_matrix(self, &mut ws, q, qd)?;
+        check_output("coriolis_matrix", c.as_slice(), &[("q", q), ("qd", qd)])?;
+        Ok(c)
     }
 }

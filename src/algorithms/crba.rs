@@ -8,6 +8,7 @@
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
 use crate::dispatch::dispatched;
+use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
@@ -80,6 +81,8 @@ impl Robot {
     /// The joint-space inertia matrix H(q) by CRBA.
     pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {
         let mut ws = Workspace::new(self);
-        Ok(crba(self, &mut ws, q)?.clone())
+        let h = crba(self, &mut ws, q)?.clone();
+        check_output("mass_matrix", h.as_slice(), &[("q", q)])?;
+        Ok(h)
     }
 }

@@ -5,6 +5,7 @@
 
 use super::check_workspace;
 use super::rnea::{local_poses_unchecked, world_poses_from_local};
+use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
@@ -49,11 +50,15 @@ pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<
 impl Robot {
     /// K = ½ q̇ᵀ H(q) q̇.
     pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> Result<f64> {
-        kinetic_energy(self, &mut Workspace::new(self), q, qd)
+        let k = kinetic_energy(self, &mut Workspace::new(self), q, qd)?;
+        check_output("kinetic_energy", &[k], &[("q", q), ("qd", qd)])?;
+        Ok(k)
     }
 
     /// P = −Σ mᵢ gᵀ p_cᵢ.
     pub fn potential_energy(&self, q: &[f64]) -> Result<f64> {
-        potential_energy(self, &mut Workspace::new(self), q)
+        let p = potential_energy(self, &mut Workspace::new(self), q)?;
+        check_output("potential_energy", &[p], &[("q", q)])?;
+        Ok(p)
     }
 }

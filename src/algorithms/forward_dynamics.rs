@@ -4,6 +4,7 @@ use super::aba::aba;
 use super::check_workspace;
 use super::crba::crba;
 use super::rnea::bias_torques;
+use crate::error::check_output;
 use crate::error::{check_vector, Error, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
@@ -125,6 +126,9 @@ impl Robot {
         method: ForwardDynamicsMethod,
     ) -> Result<DVector<f64>> {
         let mut ws = Workspace::new(self);
-        Ok(forward_dynamics(self, &mut ws, q, qd, tau, method)?.clone())
+        let qdd = forward_dynamics(self, &mut ws, q, qd, tau, method)?.clone();
+        let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+        check_output("forward_dynamics", qdd.as_slice(), &inputs)?;
+        Ok(qdd)
     }
 }

@@ -5,6 +5,7 @@
 
 use super::check_workspace;
 use crate::dispatch::dispatched;
+use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::spatial::{Mat4, Pose};
@@ -119,15 +120,21 @@ impl Robot {
     pub fn forward_kinematics(&self, q: &[f64], link: Option<&str>) -> Result<Mat4> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
-        Ok(frame_pose(self, &mut ws, q, l)?.to_homogeneous())
+        let t = frame_pose(self, &mut ws, q, l)?.to_homogeneous();
+        check_output("forward_kinematics", t.as_slice(), &[("q", q)])?;
+        Ok(t)
     }
 
     /// T⁰ₗ of every link frame, in the order of [`Robot::link_names`].
     pub fn link_poses(&self, q: &[f64]) -> Result<Vec<Mat4>> {
         let mut ws = Workspace::new(self);
-        Ok(link_poses(self, &mut ws, q)?
+        let poses: Vec<Mat4> = link_poses(self, &mut ws, q)?
             .iter()
             .map(Pose::to_homogeneous)
-            .collect())
+            .collect();
+        for t in &poses {
+            check_output("link_poses", t.as_slice(), &[("q", q)])?;
+        }
+        Ok(poses)
     }
 }

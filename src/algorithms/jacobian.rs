@@ -8,6 +8,7 @@
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_unchecked, target_pose};
 use crate::dispatch::dispatched;
+use crate::error::check_output;
 use crate::error::{check_vector, Error, Result};
 use crate::model::{JointKind, Robot};
 use crate::spatial::{Mat3, Vec3};
@@ -132,12 +133,18 @@ impl Robot {
     ) -> Result<DMatrix<f64>> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
-        Ok(jacobian(self, &mut ws, q, l, frame)?.clone())
+        let j = jacobian(self, &mut ws, q, l, frame)?.clone();
+        check_output("jacobian", j.as_slice(), &[("q", q)])?;
+        Ok(j)
     }
 
     /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, in the base frame.
     pub fn com_jacobians(&self, q: &[f64]) -> Result<Vec<DMatrix<f64>>> {
         let mut ws = Workspace::new(self);
-        com_jacobians(self, &mut ws, q)
+        let all = com_jacobians(self, &mut ws, q)?;
+        for j in &all {
+            check_output("com_jacobians", j.as_slice(), &[("q", q)])?;
+        }
+        Ok(all)
     }
 }

@@ -11,6 +11,7 @@
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_then, target_pose};
 use crate::dispatch::dispatched;
+use crate::error::check_output;
 use crate::error::{check_finite, check_vector, Error, Result};
 use crate::model::{JointKind, Robot};
 use crate::spatial::{Force, Motion, Vec3};
@@ -231,18 +232,26 @@ impl Robot {
     ) -> Result<DVector<f64>> {
         let w = parse_wrench("f_tip", f_tip)?;
         let mut ws = Workspace::new(self);
-        Ok(rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone())
+        let tau = rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone();
+        let f = f_tip.unwrap_or(&[]);
+        let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];
+        check_output("inverse_dynamics", tau.as_slice(), &inputs)?;
+        Ok(tau)
     }
 
     /// G(q), the joint torques that hold the robot still against gravity.
     pub fn gravity_torques(&self, q: &[f64]) -> Result<DVector<f64>> {
         let mut ws = Workspace::new(self);
-        Ok(gravity_torques(self, &mut ws, q)?.clone())
+        let g = gravity_torques(self, &mut ws, q)?.clone();
+        check_output("gravity_torques", g.as_slice(), &[("q", q)])?;
+        Ok(g)
     }
 
     /// C(q,q̇)q̇ + G(q).
     pub fn bias_torques(&self, q: &[f64], qd: &[f64]) -> Result<DVector<f64>> {
         let mut ws = Workspace::new(self);
-        Ok(bias_torques(self, &mut ws, q, qd)?.clone())
+        let b = bias_torques(self, &mut ws, q, qd)?.clone();
+        check_output("bias_torques", b.as_slice(), &[("q", q), ("qd", qd)])?;
+        Ok(b)
     }
 }

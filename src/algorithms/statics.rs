@@ -3,6 +3,7 @@
 
 use super::jacobian::{jacobian, JacobianFrame};
 use super::rnea::{gravity_torques, parse_wrench};
+use crate::error::check_output;
 use crate::error::{Error, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
@@ -75,7 +76,9 @@ impl Robot {
     ) -> Result<DVector<f64>> {
         let w = parse_wrench("wrench", Some(wrench))?.expect("wrench given");
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
-        static_torques(self, &mut Workspace::new(self), q, &w, l)
+        let tau = static_torques(self, &mut Workspace::new(self), q, &w, l)?;
+        check_output("static_torques", tau.as_slice(), &[("q", q), ("wrench", wrench)])?;
+        Ok(tau)
     }
 
     /// The largest payload mass (kg) at the tool that `torque_limits` can hold at `q`.

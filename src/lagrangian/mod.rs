@@ -53,8 +53,13 @@ pub fn equations_of_motion(
 ) -> Result<(DMatrix<f64>, DVector<f64>, DVector<f64>)> {
     check_vector("q", q, robot.n())?;
     check_vector("qd", qd, robot.n())?;
-    Ok(match method {
+    let (h, c, g) = match method {
         Method::Trace => trace::equations_of_motion(robot, q, qd),
         Method::Jacobian => jacobian::equations_of_motion(robot, q, qd),
-    })
+    };
+    let inputs = [("q", q), ("qd", qd)];
+    crate::error::check_output("H", h.as_slice(), &inputs)?;
+    crate::error::check_output("h", c.as_slice(), &inputs)?;
+    crate::error::check_output("G", g.as_slice(), &inputs)?;
+    Ok((h, c, g))
 }

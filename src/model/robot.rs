@@ -254,6 +254,6 @@ impl Robot {
         for (i, j) in self.joints.iter().enumerate() {
             out[i] = j.friction.torque(qd[i]);
         }
-        Ok(())
+        crate::error::check_output("friction_torques", out, &[("qd", qd)])
     }
 }
