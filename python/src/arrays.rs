@@ -3,10 +3,11 @@
 use super::to_py_err;
 use numpy::{
     AllowTypeChange, PyArrayDescrMethods, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use robodyn::{Robot, Workspace};
 use std::borrow::Cow;
 
@@ -63,20 +64,89 @@ fn shape_str(shape: &[usize]) -> String {
     }
 }
 
+static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static MASKED: PyOnceLock<(Py<PyAny>, Py<PyAny>)> = PyOnceLock::new();
+
+fn dtype_name(a: &Bound<'_, PyUntypedArray>) -> String {
+    a.dtype()
+        .str()
+        .map(|s| s.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// `obj` as a numpy array of real numbers (integers or floats), without converting
+/// anything else: bool, string, bytes, datetime, timedelta, structured and object arrays
+/// (and sequences that become them) raise TypeError, complex ones ValueError; a masked
+/// array passes (as its data) only when no entry is masked. Plain arrays pass through.
+pub(crate) fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let py = obj.py();
+    let array: Bound<'py, PyAny> = match obj.cast::<PyUntypedArray>() {
+        Ok(a) if a.is_exact_instance_of::<PyUntypedArray>() => obj.clone(),
+        Ok(_) => {
+            let (masked_type, getmaskarray) = MASKED.get_or_try_init(py, || -> PyResult<_> {
+                let ma = py.import("numpy.ma")?;
+                Ok((
+                    ma.getattr("MaskedArray")?.unbind(),
+                    ma.getattr("getmaskarray")?.unbind(),
+                ))
+            })?;
+            if obj.is_instance(masked_type.bind(py))? {
+                let mask = getmaskarray.bind(py).call1((obj,))?;
+                let masked: usize = mask.call_method0("sum")?.extract()?;
+                if masked > 0 {
+                    return Err(PyValueError::new_err(format!(
+                        "{name}: expected an array without masked entries, got a masked array with {masked} masked"
+                    )));
+                }
+                obj.getattr("data")?
+            } else {
+                obj.clone()
+            }
+        }
+        Err(_) => {
+            let asarray = ASARRAY.get_or_try_init(py, || -> PyResult<_> {
+                Ok(py.import("numpy")?.getattr("asarray")?.unbind())
+            })?;
+            asarray.bind(py).call1((obj,)).map_err(|e| {
+                PyValueError::new_err(format!(
+                    "{name}: expected an array of real numbers, got {} ({e})",
+                    obj.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_else(|_| "an object".into())
+                ))
+            })?
+        }
+    };
+    let untyped = array.cast::<PyUntypedArray>()?;
+    let what = match untyped.dtype().kind() {
+        b'f' | b'i' | b'u' => return Ok(array),
+        b'c' => {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected real numbers, got a complex array"
+            )))
+        }
+        b'b' => "booleans",
+        b'U' | b'S' => "strings",
+        b'M' => "datetimes",
+        b'm' => "timedeltas",
+        b'V' => "structured records",
+        b'O' => "Python objects",
+        _ => "values of another kind",
+    };
+    Err(PyTypeError::new_err(format!(
+        "{name}: expected real numbers (an integer or floating-point array), got {what} (dtype {})",
+        dtype_name(untyped)
+    )))
+}
+
 /// Reads `obj` as float64 with shape (width,) or (N, width).
 pub(crate) fn input<'py>(
     name: &str,
     obj: &Bound<'py, PyAny>,
     width: usize,
 ) -> PyResult<Input<'py>> {
-    // Complex arrays would lose their imaginary part in the conversion to float64.
-    if let Ok(untyped) = obj.cast::<numpy::PyUntypedArray>() {
-        if untyped.dtype().kind() == b'c' {
-            return Err(PyValueError::new_err(format!(
-                "{name}: expected real numbers, got a complex array"
-            )));
-        }
-    }
+    let obj = &real_array(name, obj)?;
     let array: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         PyValueError::new_err(format!(
             "{name}: expected an array of floats of shape ({width},) or (N, {width}), got {}",
@@ -113,6 +183,45 @@ pub(crate) fn input<'py>(
         rows,
         width,
     })
+}
+
+/// Checks a fresh output for finiteness on its way out (one pass over it): a NaN or an
+/// infinity, which finite inputs can only produce by overflow, becomes a ValueError naming
+/// the output, the row of a batch and the input of largest magnitude in that row.
+pub(crate) fn checked<'py>(
+    output: &str,
+    inputs: &[(&str, &Input)],
+    result: PyResult<Bound<'py, PyArrayDyn<f64>>>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let out = result?;
+    let bad = {
+        let ro = out.readonly();
+        let data = ro.as_slice()?;
+        data.iter().position(|x| !x.is_finite()).map(|i| (i, data.len()))
+    };
+    let Some((i, len)) = bad else {
+        return Ok(out);
+    };
+    let rows = inputs.iter().find_map(|(_, x)| x.rows);
+    let (k, prefix) = match rows {
+        Some(m) if m > 0 => {
+            let k = i / (len / m).max(1);
+            (k, format!("row {k}: "))
+        }
+        _ => (0, String::new()),
+    };
+    let row_inputs: Vec<(&str, &[f64])> = inputs
+        .iter()
+        .map(|(name, x)| {
+            let v = match x.rows {
+                Some(_) => x.rows_view().row(k),
+                None => x.all(),
+            };
+            (*name, v)
+        })
+        .collect();
+    let e = robodyn::overflow_error(output, &row_inputs);
+    Err(PyValueError::new_err(format!("{prefix}{e}")))
 }
 
 /// The batch size shared by all inputs (None when every input is a single state).
@@ -157,30 +266,56 @@ where
             with_workspace(robot, cached, |ws| f(ws, 0, slice)).map_err(to_py_err)?;
             Ok(out)
         }
-        Some(n) => batch_output(py, n, out_shape, |out| {
-            robodyn::batch::run_rows(robot, n, per, out, &f)
+        Some(n) => batch_output(py, n, out_shape, |start, m, out| {
+            robodyn::batch::run_rows(robot, m, per, out, &|ws, k, o| f(ws, start + k, o))
         }),
     }
 }
 
-/// A new (n, *out_shape) array filled by `fill` without the GIL; a row's error becomes a
-/// ValueError naming the row.
+/// Rows per stretch of a batch: between stretches the loop looks at Python's signals, so
+/// that Ctrl-C stops a large batch within a few milliseconds (a multiple of the four-state
+/// kernels' width).
+const STRETCH: usize = 1 << 16;
+
+/// A new (n, *out_shape) array filled by `fill(start, rows, out)` stretch by stretch
+/// without the GIL (rows start.. of `out`); a row's error becomes a ValueError naming the
+/// row, a signal's handler (KeyboardInterrupt) stops the batch between stretches.
 fn batch_output<'py>(
     py: Python<'py>,
     n: usize,
     out_shape: &[usize],
-    fill: impl FnOnce(&mut [f64]) -> Result<(), robodyn::batch::RowError> + Send,
+    fill: impl Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mut shape = vec![n];
     shape.extend_from_slice(out_shape);
+    let per: usize = out_shape.iter().product();
     // Every entry is written by `fill` before the array is returned; on an error the array
     // is dropped unseen, so it need not be zeroed first.
     let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
     robodyn::threads::num_threads().map_err(to_py_err)?;
-    py.detach(|| fill(slice))
-        .map_err(|(k, e)| PyValueError::new_err(format!("row {k}: {e}")))?;
-    Ok(out)
+    enum Stop {
+        Row(robodyn::batch::RowError),
+        Signal(PyErr),
+    }
+    let result = py.detach(|| {
+        let mut start = 0;
+        while start < n {
+            let m = STRETCH.min(n - start);
+            let part = &mut slice[start * per..(start + m) * per];
+            fill(start, m, part).map_err(|(k, e)| Stop::Row((start + k, e)))?;
+            start += m;
+            if start < n {
+                Python::attach(|py| py.check_signals()).map_err(Stop::Signal)?;
+            }
+        }
+        Ok(())
+    });
+    match result {
+        Ok(()) => Ok(out),
+        Err(Stop::Row((k, e))) => Err(PyValueError::new_err(format!("row {k}: {e}"))),
+        Err(Stop::Signal(e)) => Err(e),
+    }
 }
 
 /// [`run_batched`] for kernels that also have a four-state form: batches go through
@@ -209,8 +344,15 @@ where
         return run_batched(py, robot, cached, None, out_shape, one);
     };
     let per: usize = out_shape.iter().product();
-    batch_output(py, n, out_shape, |out| {
-        robodyn::batch::run_in_lanes(robot, n, per, out, &one, &four)
+    batch_output(py, n, out_shape, |start, m, out| {
+        robodyn::batch::run_in_lanes(
+            robot,
+            m,
+            per,
+            out,
+            &|ws, k, o| one(ws, start + k, o),
+            &|lw, ws, k, o| four(lw, ws, start + k, o).map_err(|(r, e)| (r - start, e)),
+        )
     })
 }
 
@@ -235,6 +377,7 @@ pub(crate) fn pose_arg(
     if obj.is_none() {
         return Ok(None);
     }
+    let obj = &real_array(name, obj)?;
     let array: PyArrayLikeDyn<f64, AllowTypeChange> = obj.extract().map_err(|_| {
         PyValueError::new_err(format!("{name}: expected a 4×4 homogeneous transform"))
     })?;

@@ -23,6 +23,7 @@ fn inertia_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[[f64; 3]; 3]> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok([[0.0; 3]; 3]);
     };
+    let obj = &super::arrays::real_array("inertia", obj)?;
     let a: PyArrayLikeDyn<f64, AllowTypeChange> = obj
         .extract()
         .map_err(|_| PyValueError::new_err("inertia: expected a 3×3 matrix, 3 diagonal values or 6 values (Ixx, Iyy, Izz, Ixy, Iyz, Ixz)"))?;
@@ -58,9 +59,10 @@ fn floats(name: &str, obj: Option<&Bound<'_, PyAny>>, len: usize) -> PyResult<Op
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
     };
-    let v: Vec<f64> = obj
-        .extract()
-        .or_else(|_| obj.call_method0("tolist").and_then(|l| l.extract()))
+    let v: Vec<f64> = super::arrays::real_array(name, obj)?
+        .call_method1("astype", ("float64",))
+        .and_then(|a| a.call_method0("tolist"))
+        .and_then(|l| l.extract())
         .map_err(|_| {
             PyValueError::new_err(format!(
                 "{name}: expected {len} numbers, got {}",

@@ -1,7 +1,7 @@
 //! The `Robot` class.
 
 use super::arrays::{
-    common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg, write_matrix,
+    checked, common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg, write_matrix,
     write_pose,
 };
 use super::dh::PyDHLink;
@@ -241,11 +241,15 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[4, 4], |ws, k, out| {
+        checked(
+            "forward_kinematics",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[4, 4], |ws, k, out| {
             let p = forward_kinematics::frame_pose(r, ws, qv.row(k), l)?;
             write_pose(&p, out);
             Ok(())
-        })
+        }),
+        )
     }
 
     /// T⁰ₗ of every link frame, shape (links, 4, 4), in the order of `link_names`.
@@ -258,13 +262,17 @@ impl PyRobot {
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
         let nl = r.links().len();
-        run_batched(py, r, &self.ws, qi.rows, &[nl, 4, 4], |ws, k, out| {
+        checked(
+            "link_poses",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[nl, 4, 4], |ws, k, out| {
             let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
             for (i, p) in poses.iter().enumerate() {
                 write_pose(p, &mut out[16 * i..16 * (i + 1)]);
             }
             Ok(())
-        })
+        }),
+        )
     }
 
     /// The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
@@ -283,11 +291,15 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[6, r.n()], |ws, k, out| {
+        checked(
+            "jacobian",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[6, r.n()], |ws, k, out| {
             let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
             write_matrix(j, out);
             Ok(())
-        })
+        }),
+        )
     }
 
     /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame.
@@ -300,7 +312,10 @@ impl PyRobot {
         let n = r.n();
         let qi = input("q", q, n)?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[n, 6, n], |ws, k, out| {
+        checked(
+            "com_jacobians",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[n, 6, n], |ws, k, out| {
             for (i, j) in jacobian::com_jacobians(r, ws, qv.row(k))?
                 .iter()
                 .enumerate()
@@ -308,7 +323,8 @@ impl PyRobot {
                 write_matrix(j, &mut out[6 * n * i..6 * n * (i + 1)]);
             }
             Ok(())
-        })
+        }),
+        )
     }
 
     /// τ = H(q)q̈ + C(q,q̇)q̇ + G(q) by recursive Newton–Euler. `f_tip` = [f; m] is a wrench the
@@ -350,7 +366,10 @@ impl PyRobot {
         let fv = fi.as_ref().map(|f| f.rows_view());
         let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
         if fv.is_none() {
-            return run_batched_lanes(
+            return checked(
+            "inverse_dynamics",
+            &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
+            run_batched_lanes(
                 py,
                 r,
                 &self.ws,
@@ -374,9 +393,13 @@ impl PyRobot {
                     }
                     Ok(())
                 },
-            );
+            ),
+        );
         }
-        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+        checked(
+            "inverse_dynamics",
+            &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
+            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
             let w = match fv {
                 Some(f) => {
                     let row = f.row(if f_batched { k } else { 0 });
@@ -391,7 +414,8 @@ impl PyRobot {
                 add_friction(r, qdv.row(k), -1.0, out);
             }
             Ok(())
-        })
+        }),
+        )
     }
 
     /// The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm.
@@ -404,7 +428,10 @@ impl PyRobot {
         let n = r.n();
         let qi = input("q", q, n)?;
         let qv = qi.rows_view();
-        run_batched_lanes(
+        checked(
+            "mass_matrix",
+            &[("q", &qi)],
+            run_batched_lanes(
             py,
             r,
             &self.ws,
@@ -416,6 +443,7 @@ impl PyRobot {
                 Ok(())
             },
             |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
+        ),
         )
     }
 
@@ -431,13 +459,17 @@ impl PyRobot {
         let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
         let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
         let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        run_batched(py, r, &self.ws, rows, &[n, n], |ws, k, out| {
+        checked(
+            "coriolis_matrix",
+            &[("q", &qi), ("qd", &qdi)],
+            run_batched(py, r, &self.ws, rows, &[n, n], |ws, k, out| {
             write_matrix(
                 &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
                 out,
             );
             Ok(())
-        })
+        }),
+        )
     }
 
     /// G(q): the joint torques that hold the robot still against gravity.
@@ -449,10 +481,14 @@ impl PyRobot {
         let r = &*self.inner;
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
+        checked(
+            "gravity_torques",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
             out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
             Ok(())
-        })
+        }),
+        )
     }
 
     /// C(q, q̇)q̇ + G(q), by Newton–Euler with q̈ = 0.
@@ -467,10 +503,14 @@ impl PyRobot {
         let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
         let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
         let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+        checked(
+            "bias_torques",
+            &[("q", &qi), ("qd", &qdi)],
+            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
             out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
             Ok(())
-        })
+        }),
+        )
     }
 
     /// q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
@@ -497,7 +537,10 @@ impl PyRobot {
         let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("tau", &ti)])?;
         let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
         if !friction && m == ForwardDynamicsMethod::Aba {
-            return run_batched_lanes(
+            return checked(
+            "forward_dynamics",
+            &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
+            run_batched_lanes(
                 py,
                 r,
                 &self.ws,
@@ -512,9 +555,13 @@ impl PyRobot {
                 |lw, ws, k, out| {
                     forward_dynamics4(r, lw, ws, k, qv.four(k), qdv.four(k), tv.four(k), out)
                 },
-            );
+            ),
+        );
         }
-        run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
+        checked(
+            "forward_dynamics",
+            &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
+            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
             let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
             let qdd = if friction {
                 forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
@@ -523,7 +570,8 @@ impl PyRobot {
             };
             out.copy_from_slice(qdd.as_slice());
             Ok(())
-        })
+        }),
+        )
     }
 
     /// The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint.
@@ -535,12 +583,16 @@ impl PyRobot {
         let r = &*self.inner;
         let qi = input("qd", qd, r.n())?;
         let qv = qi.rows_view();
-        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
+        checked(
+            "friction_torques",
+            &[("qd", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
             robodyn::check_finite("qd", qv.row(k))?;
             out.fill(0.0);
             add_friction(r, qv.row(k), 1.0, out);
             Ok(())
-        })
+        }),
+        )
     }
 
     /// τ = JᵀF: the joint torques with which the tool (or the named link) exerts the wrench
@@ -565,7 +617,10 @@ impl PyRobot {
             ));
         }
         let (qv, wv) = (qi.rows_view(), wi.rows_view());
-        run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
+        checked(
+            "static_torques",
+            &[("q", &qi), ("wrench", &wi)],
+            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
             let w = wv.row(if w_batched { k } else { 0 });
             robodyn::check_finite("wrench", w)?;
             let t = statics::static_torques(
@@ -577,7 +632,8 @@ impl PyRobot {
             )?;
             out.copy_from_slice(t.as_slice());
             Ok(())
-        })
+        }),
+        )
     }
 
     /// Kinetic energy K = ½ q̇ᵀ H(q) q̇ (rotor energy included), J.
@@ -591,10 +647,14 @@ impl PyRobot {
         let (qi, qdi) = (input("q", q, r.n())?, input("qd", qd, r.n())?);
         let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
         let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        let out = run_batched(py, r, &self.ws, rows, &[], |ws, k, out| {
+        let out = checked(
+            "kinetic_energy",
+            &[("q", &qi), ("qd", &qdi)],
+            run_batched(py, r, &self.ws, rows, &[], |ws, k, out| {
             out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
             Ok(())
-        })?;
+        }),
+        )?;
         Self::scalar_or_array(py, out, rows.is_some())
     }
 
@@ -607,10 +667,14 @@ impl PyRobot {
         let r = &*self.inner;
         let qi = input("q", q, r.n())?;
         let qv = qi.rows_view();
-        let out = run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
+        let out = checked(
+            "potential_energy",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
             out[0] = energy::potential_energy(r, ws, qv.row(k))?;
             Ok(())
-        })?;
+        }),
+        )?;
         Self::scalar_or_array(py, out, qi.rows.is_some())
     }
 
@@ -659,13 +723,17 @@ impl PyRobot {
         let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
         let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
         // One flat row [H (row-major), h, G] per state; the Python side splits it.
-        let all = run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
+        let all = checked(
+            "lagrangian",
+            &[("q", &qi), ("qd", &qdi)],
+            run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
             let (h, hv, g) = robodyn::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
             write_matrix(&h, &mut out[..n * n]);
             out[n * n..n * n + n].copy_from_slice(hv.as_slice());
             out[n * n + n..].copy_from_slice(g.as_slice());
             Ok(())
-        })?;
+        }),
+        )?;
         PyTuple::new(py, [all.into_any()])
     }
 

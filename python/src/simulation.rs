@@ -1,6 +1,6 @@
 //! Trajectories, controllers and simulation.
 
-use super::arrays::{input, vector_arg};
+use super::arrays::{input, real_array, vector_arg};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -34,7 +34,7 @@ impl PyTrajectory {
     /// (q, qd, qdd) at `t`: arrays (n,) for a scalar t, (len(t), n) for an array.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.inner.n();
-        if let Ok(x) = t.extract::<f64>() {
+        if let Some(x) = real_scalar("t", t)? {
             if !x.is_finite() {
                 return Err(PyValueError::new_err(format!(
                     "t: expected a finite time, got {x}"
@@ -88,9 +88,10 @@ impl PyTrajectory {
 }
 
 fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let v: Vec<f64> = obj
-        .extract()
-        .or_else(|_| obj.call_method0("tolist").and_then(|l| l.extract()))
+    let v: Vec<f64> = real_array(name, obj)?
+        .call_method1("astype", ("float64",))
+        .and_then(|a| a.call_method0("tolist"))
+        .and_then(|l| l.extract())
         .map_err(|_| PyValueError::new_err(format!("{name}: expected a 1-D sequence of floats")))?;
     robodyn::check_finite(name, &v).map_err(to_py_err)?;
     Ok(v)
@@ -127,8 +128,18 @@ fn _via_points(points: Vec<Vec<f64>>, times: Vec<f64>) -> PyResult<PyTrajectory>
         .map_err(to_py_err)
 }
 
+/// A float that is not a bool (True would otherwise read as 1.0).
+fn real_scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{name}: expected a real number, got a bool"
+        )));
+    }
+    Ok(obj.extract::<f64>().ok())
+}
+
 fn gains_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    if let Ok(x) = obj.extract::<f64>() {
+    if let Some(x) = real_scalar(name, obj)? {
         return Ok(vec![x]);
     }
     row_vector(name, obj)

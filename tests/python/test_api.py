@@ -140,7 +140,6 @@ def test_bad_input_raises_value_error_naming_the_argument():
         (lambda: robot.inverse_dynamics(z, z[:4], z), ["qd", "(6,)", "(4,)"]),
         (lambda: robot.inverse_dynamics(z, z, [0, 0, 0, 0, 0, np.inf]), ["qdd", "finite", "index 5"]),
         (lambda: robot.mass_matrix(np.zeros((3, 6, 1))), ["q", "(3, 6, 1)"]),
-        (lambda: robot.mass_matrix("abc"), ["q"]),
         (lambda: robot.jacobian(z, frame="world2"), ["frame", "tool"]),
         (lambda: robot.jacobian(z, link="hand"), ["link", "hand", "link1"]),
         (lambda: robot.inverse_dynamics(np.zeros((3, 6)), np.zeros((2, 6)), np.zeros((3, 6))), ["qd", "batch of 3", "batch of 2"]),

@@ -186,7 +186,7 @@ def test_progress_bar_shows_simulated_time_with_a_builtin_controller_off_the_gil
     assert ticks > 3 * len(seen), (ticks, len(seen))
 
 
-@pytest.mark.parametrize("kind", ["controller", "callable"])
+@pytest.mark.parametrize("kind", ["controller", "callable", "batch"])
 def test_ctrl_c_stops_a_long_run(kind):
     import os
     import signal
@@ -201,9 +201,14 @@ def test_ctrl_c_stops_a_long_run(kind):
             if kind == "controller":
                 pd = control.PDGravity(puma, q1, kp=50.0, kd=10.0)
                 puma.simulate(q1, np.zeros(6), 1e4, dt=1e-3, torque=pd, store_every=10_000)
-            else:
+            elif kind == "callable":
                 puma.simulate(q1, np.zeros(6), 1e4, dt=1e-3, torque=lambda t, q, qd: np.zeros(6),
                               store_every=10_000)
+            else:
+                # A batch of some seconds: it stops between stretches of rows.
+                Q = np.random.default_rng(0).uniform(-1, 1, (6_000_000, 6))
+                while True:
+                    puma.forward_dynamics(Q, Q, Q)
     finally:
         timer.cancel()
 
@@ -248,3 +253,21 @@ def test_friction_with_the_adaptive_integrator_does_not_stall():
     with pytest.raises(ValueError, match="friction_velocity"):
         puma.simulate(models.PUMA560_QZ, np.zeros(6), 1.0, dt=1e-3, method="dopri5", friction=True,
                       friction_velocity=0.0)
+
+
+def test_large_batches_run_in_stretches_with_the_same_results():
+    puma = models.puma560()
+    rng = np.random.default_rng(1)
+    Q, QD, X = (rng.uniform(-1, 1, (150_001, 6)) for _ in range(3))
+    for call in (puma.inverse_dynamics, puma.forward_dynamics):
+        full = call(Q, QD, X)
+        for k in (0, 65_535, 65_536, 65_537, 131_072, 150_000):
+            np.testing.assert_array_equal(full[k], call(Q[k], QD[k], X[k]))
+    H = puma.mass_matrix(Q)
+    np.testing.assert_array_equal(H[131_073], puma.mass_matrix(Q[131_073]))
+    J = puma.jacobian(Q)
+    np.testing.assert_array_equal(J[140_000], puma.jacobian(Q[140_000]))
+    bad = X.copy()
+    bad[70_001, 3] = np.nan
+    with pytest.raises(ValueError, match="^row 70001: "):
+        puma.forward_dynamics(Q, QD, bad)
