@@ -13,7 +13,7 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
+  "maturin>=1.9.4,<2" numpy pytest hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
   "dask[array,distributed]" joblib
 
 step "Rust suite (default features)"
