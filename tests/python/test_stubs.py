@@ -56,7 +56,7 @@ def test_public_members_have_docstrings():
             if not name.startswith("_") and not (getattr(member, "__doc__", None) or "").strip():
                 missing.add(f"{cname}.{name}")
     new = sorted(missing - KNOWN_UNDOCUMENTED)
-    assert not new, f"class members without a docstring (add a /// doc comment in src/python): {new}"
+    assert not new, f"class members without a docstring (add a /// doc comment in python/src): {new}"
 
 
 def test_stub_has_a_docstring_everywhere():
