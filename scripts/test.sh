@@ -28,8 +28,8 @@ cargo test --quiet --no-default-features
 step "Core crate: an rlib without pyo3; without default features neither rayon nor urdf-rs"
 .venv/bin/python scripts/check_crate.py
 
-step "rustdoc (warnings denied)"
-RUSTDOCFLAGS="-D warnings" cargo doc --quiet --no-deps
+step "rustdoc (warnings denied; all features, as docs.rs builds it)"
+RUSTDOCFLAGS="-D warnings" cargo doc --quiet --no-deps --all-features
 
 step "cargo publish --dry-run (packages the core crate and builds the package)"
 # CI runs on a clean clone, where the check is strict. A developer's run tests work in
