@@ -67,7 +67,8 @@ fn chain(n: usize) -> Robot {
         parent,
         Pose::translation(0.0, 0.0, 0.1),
         Inertia::ZERO,
-    ).unwrap();
+    )
+    .unwrap();
     b.build().unwrap()
 }
 

@@ -297,7 +297,13 @@ pub fn inverse_dynamics_batch(
         },
     )
     .map_err(row_error)?;
-    check_outputs("inverse_dynamics_batch", tau, n, &[("q", q), ("qd", qd), ("qdd", qdd)], n)
+    check_outputs(
+        "inverse_dynamics_batch",
+        tau,
+        n,
+        &[("q", q), ("qd", qd), ("qdd", qdd)],
+        n,
+    )
 }
 
 /// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
@@ -361,5 +367,11 @@ pub fn forward_dynamics_batch(
         },
     )
     .map_err(row_error)?;
-    check_outputs("forward_dynamics_batch", qdd, n, &[("q", q), ("qd", qd), ("tau", tau)], n)
+    check_outputs(
+        "forward_dynamics_batch",
+        qdd,
+        n,
+        &[("q", q), ("qd", qd), ("tau", tau)],
+        n,
+    )
 }

@@ -1,8 +1,8 @@
 //! Model-based controllers. A controller holds its own robot model, which may differ from
 //! the simulated plant (to study model error).
 
-use crate::algorithms::rnea::{gravity_torques, rnea};
 use crate::algorithms::check_workspace;
+use crate::algorithms::rnea::{gravity_torques, rnea};
 use crate::error::{check_finite, check_output, check_vector, Error, Result};
 use crate::model::Robot;
 use crate::trajectory::Trajectory;
@@ -125,13 +125,21 @@ impl Controller for ComputedTorque {
         let mut buf = std::mem::take(&mut ws.tmp_n);
         let r = (|| {
             let [qr, qdr, a] = &mut buf;
-            self.trajectory
-                .sample_into(t, qr.as_mut_slice(), qdr.as_mut_slice(), a.as_mut_slice())?;
+            self.trajectory.sample_into(
+                t,
+                qr.as_mut_slice(),
+                qdr.as_mut_slice(),
+                a.as_mut_slice(),
+            )?;
             for j in 0..n {
                 a[j] += self.kd[j] * (qdr[j] - qd[j]) + self.kp[j] * (qr[j] - q[j]);
             }
             let out = rnea(&self.model, ws, q, qd, a.as_slice(), None)?;
-            check_output("torque", out.as_slice(), &[("q", q), ("qd", qd), ("qdd", a.as_slice())])?;
+            check_output(
+                "torque",
+                out.as_slice(),
+                &[("q", q), ("qd", qd), ("qdd", a.as_slice())],
+            )?;
             tau.copy_from_slice(out.as_slice());
             Ok(())
         })();

@@ -152,9 +152,9 @@ pub fn overflow_error(output: &str, inputs: &[(&str, &[f64])]) -> Error {
         }
     }
     let cause = match largest {
-        Some((name, i, m)) => format!(
-            "the input of largest magnitude is {name} ({m:e} at index {i}): scale it down"
-        ),
+        Some((name, i, m)) => {
+            format!("the input of largest magnitude is {name} ({m:e} at index {i}): scale it down")
+        }
         None => "the model's parameters are too large".to_string(),
     };
     Error::Overflow {

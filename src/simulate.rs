@@ -360,7 +360,11 @@ pub fn simulate(
     }
     let vs = options.friction_velocity;
     if !(vs.is_finite() && vs >= 0.0) {
-        return Err(Error::invalid("friction_velocity", "a finite velocity ≥ 0", vs));
+        return Err(Error::invalid(
+            "friction_velocity",
+            "a finite velocity ≥ 0",
+            vs,
+        ));
     }
     let every = options.store_every as u64;
     let samples = stored_samples(intervals, every);

@@ -142,7 +142,8 @@ fn singular_states_in_a_batch_are_reported_by_row() {
         Some(j0),
         Pose::translation(0.1, 0.0, 0.0),
         Inertia::ZERO,
-    ).unwrap();
+    )
+    .unwrap();
     let robot = b.build().unwrap();
     let rows = 80;
     let z = vec![0.3; rows];

@@ -14,8 +14,8 @@ use robodyn::control::{ComputedTorque, Controller, PdGravity};
 use robodyn::simulate::{Integrator, SimulationOptions, TorqueSource};
 use robodyn::trajectory::Trajectory;
 use robodyn::{
-    ForwardDynamicsMethod, Friction, Inertia, JacobianFrame, JointKind, JointLimits, Pose,
-    Robot, RobotBuilder, Workspace,
+    ForwardDynamicsMethod, Friction, Inertia, JacobianFrame, JointKind, JointLimits, Pose, Robot,
+    RobotBuilder, Workspace,
 };
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
@@ -78,35 +78,87 @@ fn all_methods(robot: &Robot, q: &[f64], qd: &[f64], qdd: &[f64], link: usize) {
     let m = |x: &nalgebra::DMatrix<f64>| finite(x.as_slice());
     let v = |x: &nalgebra::DVector<f64>| finite(x.as_slice());
     let s = |x: &f64| x.is_finite();
-    let wrench = [qdd.first().copied().unwrap_or(1.0), 0.0, -9.81, 0.0, 0.0, 0.0];
-    never_panics!("inverse_dynamics", robot.inverse_dynamics(q, qd, qdd, None), v);
-    never_panics!("inverse_dynamics f_tip", robot.inverse_dynamics(q, qd, qdd, Some(&wrench)), v);
+    let wrench = [
+        qdd.first().copied().unwrap_or(1.0),
+        0.0,
+        -9.81,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    never_panics!(
+        "inverse_dynamics",
+        robot.inverse_dynamics(q, qd, qdd, None),
+        v
+    );
+    never_panics!(
+        "inverse_dynamics f_tip",
+        robot.inverse_dynamics(q, qd, qdd, Some(&wrench)),
+        v
+    );
     never_panics!("mass_matrix", robot.mass_matrix(q), m);
     never_panics!("coriolis_matrix", robot.coriolis_matrix(q, qd), m);
     never_panics!("gravity_torques", robot.gravity_torques(q), v);
     never_panics!("bias_torques", robot.bias_torques(q, qd), v);
     for method in [ForwardDynamicsMethod::Aba, ForwardDynamicsMethod::Cholesky] {
-        never_panics!("forward_dynamics", robot.forward_dynamics(q, qd, qdd, method), v);
+        never_panics!(
+            "forward_dynamics",
+            robot.forward_dynamics(q, qd, qdd, method),
+            v
+        );
     }
     never_panics!("kinetic_energy", robot.kinetic_energy(q, qd), s);
     never_panics!("potential_energy", robot.potential_energy(q), s);
-    never_panics!("forward_kinematics", robot.forward_kinematics(q, None), |t| finite(t.as_slice()));
-    never_panics!("link_poses", robot.link_poses(q), |ts| ts.iter().all(|t| finite(t.as_slice())));
+    never_panics!(
+        "forward_kinematics",
+        robot.forward_kinematics(q, None),
+        |t| finite(t.as_slice())
+    );
+    never_panics!("link_poses", robot.link_poses(q), |ts| ts
+        .iter()
+        .all(|t| finite(t.as_slice())));
     for frame in [JacobianFrame::Base, JacobianFrame::Tool] {
         never_panics!("jacobian", robot.jacobian(q, frame, None), m);
     }
-    never_panics!("com_jacobians", robot.com_jacobians(q), |js| js.iter().all(|j| finite(j.as_slice())));
+    never_panics!("com_jacobians", robot.com_jacobians(q), |js| js
+        .iter()
+        .all(|j| finite(j.as_slice())));
     never_panics!("static_torques", robot.static_torques(q, &wrench, None), v);
-    never_panics!("max_payload", robot.max_payload(q, &vec![1e3; robot.n()]), |x| !x.is_nan());
+    never_panics!(
+        "max_payload",
+        robot.max_payload(q, &vec![1e3; robot.n()]),
+        |x| !x.is_nan()
+    );
     let mut ws = Workspace::new(robot);
-    never_panics!("jacobian(link)", robodyn::algorithms::jacobian::jacobian(robot, &mut ws, q, Some(link), JacobianFrame::Base).cloned(), m);
-    never_panics!("frame_pose(link)", robodyn::algorithms::forward_kinematics::frame_pose(robot, &mut ws, q, Some(link)), |p| finite(p.rot.as_slice()) && finite(p.trans.as_slice()));
+    never_panics!(
+        "jacobian(link)",
+        robodyn::algorithms::jacobian::jacobian(robot, &mut ws, q, Some(link), JacobianFrame::Base)
+            .cloned(),
+        m
+    );
+    never_panics!(
+        "frame_pose(link)",
+        robodyn::algorithms::forward_kinematics::frame_pose(robot, &mut ws, q, Some(link)),
+        |p| finite(p.rot.as_slice()) && finite(p.trans.as_slice())
+    );
     let mut f = vec![0.0; robot.n()];
-    never_panics!("friction_torques_into", robot.friction_torques_into(qd, &mut f), |_| finite(&f));
+    never_panics!(
+        "friction_torques_into",
+        robot.friction_torques_into(qd, &mut f),
+        |_| finite(&f)
+    );
     for method in ["lagrangian_trace", "lagrangian_jacobian"] {
-        let m2 = if method.ends_with("trace") { "trace" } else { "jacobian" };
+        let m2 = if method.ends_with("trace") {
+            "trace"
+        } else {
+            "jacobian"
+        };
         let method = robodyn::lagrangian::Method::parse(m2).unwrap();
-        never_panics!("equations_of_motion", robodyn::lagrangian::equations_of_motion(robot, q, qd, method), |(h, c, g)| finite(h.as_slice()) && finite(c.as_slice()) && finite(g.as_slice()));
+        never_panics!(
+            "equations_of_motion",
+            robodyn::lagrangian::equations_of_motion(robot, q, qd, method),
+            |(h, c, g)| finite(h.as_slice()) && finite(c.as_slice()) && finite(g.as_slice())
+        );
     }
 }
 
@@ -178,12 +230,39 @@ proptest! {
 /// One step of a builder program, with indices that may not exist and values that may be bad.
 #[derive(Debug, Clone)]
 enum Op {
-    Joint { parent: Option<usize>, prismatic: bool, axis: [f64; 3], xyz: [f64; 3], mass: f64, spin: f64 },
-    Link { joint: Option<usize>, xyz: [f64; 3], mass: f64 },
-    Tool { link: usize, xyz: [f64; 3] },
-    Limits { joint: usize, lower: f64, upper: f64, effort: f64 },
-    Friction { joint: usize, viscous: f64, coulomb: f64 },
-    Motor { joint: usize, jm: f64, g: f64 },
+    Joint {
+        parent: Option<usize>,
+        prismatic: bool,
+        axis: [f64; 3],
+        xyz: [f64; 3],
+        mass: f64,
+        spin: f64,
+    },
+    Link {
+        joint: Option<usize>,
+        xyz: [f64; 3],
+        mass: f64,
+    },
+    Tool {
+        link: usize,
+        xyz: [f64; 3],
+    },
+    Limits {
+        joint: usize,
+        lower: f64,
+        upper: f64,
+        effort: f64,
+    },
+    Friction {
+        joint: usize,
+        viscous: f64,
+        coulomb: f64,
+    },
+    Motor {
+        joint: usize,
+        jm: f64,
+        g: f64,
+    },
     Gravity([f64; 3]),
 }
 
@@ -211,20 +290,66 @@ fn run_program(ops: &[Op]) -> robodyn::Result<Robot> {
     for (k, o) in ops.iter().enumerate() {
         // Errors are fine (and expected for bad values); the builder must stay usable.
         let _ = match o {
-            Op::Joint { parent, prismatic, axis, xyz, mass, spin } => {
-                let kind = if *prismatic { JointKind::Prismatic } else { JointKind::Revolute };
+            Op::Joint {
+                parent,
+                prismatic,
+                axis,
+                xyz,
+                mass,
+                spin,
+            } => {
+                let kind = if *prismatic {
+                    JointKind::Prismatic
+                } else {
+                    JointKind::Revolute
+                };
                 let rot = nalgebra::Rotation3::from_euler_angles(*spin, 0.3, -0.2).into_inner();
                 let pose = Pose::new(rot, Vector3::from(*xyz));
-                let inertia = Inertia { mass: *mass, h: Vector3::from(*xyz) * mass.abs().min(1.0), io: Matrix3::identity() * mass.abs() };
-                b.add_joint(&format!("j{k}"), *parent, kind, *axis, pose, inertia).map(|_| joints += 1)
+                let inertia = Inertia {
+                    mass: *mass,
+                    h: Vector3::from(*xyz) * mass.abs().min(1.0),
+                    io: Matrix3::identity() * mass.abs(),
+                };
+                b.add_joint(&format!("j{k}"), *parent, kind, *axis, pose, inertia)
+                    .map(|_| joints += 1)
             }
             Op::Link { joint, xyz, mass } => {
                 let inertia = Inertia::from_com(*mass, Vector3::from(*xyz), Matrix3::identity());
-                b.add_link(&format!("l{k}"), *joint, Pose::translation(xyz[0], xyz[1], xyz[2]), inertia).map(|_| ())
+                b.add_link(
+                    &format!("l{k}"),
+                    *joint,
+                    Pose::translation(xyz[0], xyz[1], xyz[2]),
+                    inertia,
+                )
+                .map(|_| ())
             }
             Op::Tool { link, xyz } => b.set_tool(*link, Pose::translation(xyz[0], xyz[1], xyz[2])),
-            Op::Limits { joint, lower, upper, effort } => b.set_limits(*joint, JointLimits { lower: *lower, upper: *upper, effort: *effort, ..JointLimits::default() }),
-            Op::Friction { joint, viscous, coulomb } => b.set_friction(*joint, Friction { viscous: *viscous, coulomb_positive: *coulomb, coulomb_negative: -coulomb }),
+            Op::Limits {
+                joint,
+                lower,
+                upper,
+                effort,
+            } => b.set_limits(
+                *joint,
+                JointLimits {
+                    lower: *lower,
+                    upper: *upper,
+                    effort: *effort,
+                    ..JointLimits::default()
+                },
+            ),
+            Op::Friction {
+                joint,
+                viscous,
+                coulomb,
+            } => b.set_friction(
+                *joint,
+                Friction {
+                    viscous: *viscous,
+                    coulomb_positive: *coulomb,
+                    coulomb_negative: -coulomb,
+                },
+            ),
             Op::Motor { joint, jm, g } => b.set_motor(*joint, *jm, *g),
             Op::Gravity(g) => b.set_gravity(*g),
         };

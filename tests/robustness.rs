@@ -2,12 +2,13 @@
 
 mod common;
 use nalgebra::{Matrix3, Vector3};
-use robodyn::algorithms::{forward_kinematics::frame_pose, jacobian::jacobian, statics::static_torques};
+use robodyn::algorithms::{
+    forward_kinematics::frame_pose, jacobian::jacobian, statics::static_torques,
+};
 use robodyn::control::{ComputedTorque, Controller, PdGravity};
 use robodyn::trajectory::Trajectory;
 use robodyn::{
-    models, Friction, Inertia, JacobianFrame, JointKind, JointLimits, Pose, RobotBuilder,
-    Workspace,
+    models, Friction, Inertia, JacobianFrame, JointKind, JointLimits, Pose, RobotBuilder, Workspace,
 };
 use std::sync::Arc;
 
@@ -18,7 +19,14 @@ fn rod() -> Inertia {
 fn one_joint() -> (RobotBuilder, usize) {
     let mut b = RobotBuilder::new("arm");
     let j = b
-        .add_joint("j", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod())
+        .add_joint(
+            "j",
+            None,
+            JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            Pose::IDENTITY,
+            rod(),
+        )
         .unwrap();
     (b, j)
 }
@@ -38,8 +46,13 @@ fn the_builder_refuses_indices_it_does_not_have() {
         .add_link("tip", Some(99), Pose::IDENTITY, Inertia::ZERO)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("\"tip\"") && e.contains("99") && e.contains("below 1"), "{e}");
-    let tip = b.add_link("tip", Some(j), Pose::IDENTITY, Inertia::ZERO).unwrap();
+    assert!(
+        e.contains("\"tip\"") && e.contains("99") && e.contains("below 1"),
+        "{e}"
+    );
+    let tip = b
+        .add_link("tip", Some(j), Pose::IDENTITY, Inertia::ZERO)
+        .unwrap();
     let e = b.set_tool(99, Pose::IDENTITY).unwrap_err().to_string();
     assert!(e.contains("tool link") && e.contains("99"), "{e}");
     b.set_tool(tip, Pose::IDENTITY).unwrap();
@@ -56,17 +69,43 @@ fn the_builder_refuses_indices_it_does_not_have() {
 #[test]
 fn the_builder_validates_masses_inertias_placements_and_axes() {
     let bad_inertias = [
-        Inertia { mass: f64::NAN, ..Inertia::ZERO },
-        Inertia { mass: -1.0, ..Inertia::ZERO },
-        Inertia { io: Matrix3::identity() * f64::NAN, ..rod() },
-        Inertia { h: Vector3::new(f64::INFINITY, 0.0, 0.0), ..rod() },
-        Inertia { io: Matrix3::new(1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), ..rod() },
-        Inertia { mass: 0.0, h: Vector3::new(1.0, 0.0, 0.0), io: Matrix3::zeros() },
+        Inertia {
+            mass: f64::NAN,
+            ..Inertia::ZERO
+        },
+        Inertia {
+            mass: -1.0,
+            ..Inertia::ZERO
+        },
+        Inertia {
+            io: Matrix3::identity() * f64::NAN,
+            ..rod()
+        },
+        Inertia {
+            h: Vector3::new(f64::INFINITY, 0.0, 0.0),
+            ..rod()
+        },
+        Inertia {
+            io: Matrix3::new(1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+            ..rod()
+        },
+        Inertia {
+            mass: 0.0,
+            h: Vector3::new(1.0, 0.0, 0.0),
+            io: Matrix3::zeros(),
+        },
     ];
     for inertia in bad_inertias {
         let mut b = RobotBuilder::new("arm");
         let e = b
-            .add_joint("j", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, inertia)
+            .add_joint(
+                "j",
+                None,
+                JointKind::Revolute,
+                [0.0, 0.0, 1.0],
+                Pose::IDENTITY,
+                inertia,
+            )
             .unwrap_err()
             .to_string();
         assert!(e.contains("joint \"j\" inertia"), "{e}");
@@ -77,10 +116,21 @@ fn the_builder_validates_masses_inertias_placements_and_axes() {
         assert!(e.contains("link \"l\" inertia"), "{e}");
     }
     // A tensor that is not positive semi-definite still loads (published models have them).
-    let indefinite = Inertia::from_com(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.1)));
+    let indefinite = Inertia::from_com(
+        1.0,
+        Vector3::zeros(),
+        Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.1)),
+    );
     let mut b = RobotBuilder::new("arm");
-    b.add_joint("j", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, indefinite)
-        .unwrap();
+    b.add_joint(
+        "j",
+        None,
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        indefinite,
+    )
+    .unwrap();
     for pose in [nan_pose(), skewed_pose()] {
         let mut b = RobotBuilder::new("arm");
         let e = b
@@ -89,7 +139,10 @@ fn the_builder_validates_masses_inertias_placements_and_axes() {
             .to_string();
         assert!(e.contains("joint \"j\" placement"), "{e}");
         let (mut b, j) = one_joint();
-        let e = b.add_link("l", Some(j), pose, Inertia::ZERO).unwrap_err().to_string();
+        let e = b
+            .add_link("l", Some(j), pose, Inertia::ZERO)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("link \"l\" placement"), "{e}");
         assert!(b.set_tool(0, pose).is_err());
     }
@@ -102,14 +155,53 @@ fn the_builder_validates_masses_inertias_placements_and_axes() {
     let (mut b, _) = one_joint();
     assert!(b.set_gravity([0.0, f64::NAN, 0.0]).is_err());
     let e = b
-        .set_limits(0, JointLimits { lower: f64::NAN, ..JointLimits::default() })
+        .set_limits(
+            0,
+            JointLimits {
+                lower: f64::NAN,
+                ..JointLimits::default()
+            },
+        )
         .unwrap_err()
         .to_string();
     assert!(e.contains("lower"), "{e}");
-    assert!(b.set_limits(0, JointLimits { lower: 1.0, upper: 0.0, ..JointLimits::default() }).is_err());
-    assert!(b.set_limits(0, JointLimits { effort: f64::NAN, ..JointLimits::default() }).is_err());
-    assert!(b.set_friction(0, Friction { viscous: -1.0, ..Friction::default() }).is_err());
-    assert!(b.set_friction(0, Friction { coulomb_positive: f64::NAN, ..Friction::default() }).is_err());
+    assert!(b
+        .set_limits(
+            0,
+            JointLimits {
+                lower: 1.0,
+                upper: 0.0,
+                ..JointLimits::default()
+            }
+        )
+        .is_err());
+    assert!(b
+        .set_limits(
+            0,
+            JointLimits {
+                effort: f64::NAN,
+                ..JointLimits::default()
+            }
+        )
+        .is_err());
+    assert!(b
+        .set_friction(
+            0,
+            Friction {
+                viscous: -1.0,
+                ..Friction::default()
+            }
+        )
+        .is_err());
+    assert!(b
+        .set_friction(
+            0,
+            Friction {
+                coulomb_positive: f64::NAN,
+                ..Friction::default()
+            }
+        )
+        .is_err());
     assert!(b.set_motor(0, -1.0, 1.0).is_err());
     assert!(b.set_motor(0, 1.0, f64::INFINITY).is_err());
 }
@@ -137,9 +229,15 @@ fn tool_and_base_must_be_rigid_transforms() {
         assert!(robot.clone().with_tool(pose, None).is_err());
         assert!(robot.clone().with_base(pose).is_err());
     }
-    let moved = robot.clone().with_base(Pose::translation(1.0, 0.0, 0.0)).unwrap();
+    let moved = robot
+        .clone()
+        .with_base(Pose::translation(1.0, 0.0, 0.0))
+        .unwrap();
     let q = [0.1; 6];
-    let (a, b) = (robot.forward_kinematics(&q, None).unwrap(), moved.forward_kinematics(&q, None).unwrap());
+    let (a, b) = (
+        robot.forward_kinematics(&q, None).unwrap(),
+        moved.forward_kinematics(&q, None).unwrap(),
+    );
     assert!((b[(0, 3)] - a[(0, 3)] - 1.0).abs() < 1e-12);
 }
 
@@ -148,7 +246,9 @@ fn link_indices_out_of_range_are_errors() {
     let robot = models::puma560();
     let mut ws = Workspace::new(&robot);
     let q = [0.1; 6];
-    let e = jacobian(&robot, &mut ws, &q, Some(99), JacobianFrame::Base).unwrap_err().to_string();
+    let e = jacobian(&robot, &mut ws, &q, Some(99), JacobianFrame::Base)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("link:") && e.contains("99"), "{e}");
     assert!(frame_pose(&robot, &mut ws, &q, Some(99)).is_err());
     assert!(static_torques(&robot, &mut ws, &q, &[0.0; 6], Some(99)).is_err());
@@ -159,7 +259,10 @@ fn wrong_length_slices_are_errors() {
     let robot = Arc::new(models::puma560());
     let traj = Trajectory::quintic(&[0.0; 6], &[1.0; 6], 1.0).unwrap();
     let (mut a, mut b, mut c) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 3]);
-    let e = traj.sample_into(0.5, &mut a, &mut b, &mut c).unwrap_err().to_string();
+    let e = traj
+        .sample_into(0.5, &mut a, &mut b, &mut c)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("qdd:") && e.contains("6 values"), "{e}");
     let mut d = vec![0.0; 6];
     assert!(traj.sample_into(f64::NAN, &mut a, &mut b, &mut d).is_err());
@@ -168,16 +271,29 @@ fn wrong_length_slices_are_errors() {
     let mut ws = Workspace::new(&robot);
     let mut short = vec![0.0; 2];
     for c in [&ctm as &dyn Controller, &pd] {
-        let e = c.torque(&mut ws, 0.1, &[0.0; 6], &[0.0; 6], &mut short).unwrap_err().to_string();
+        let e = c
+            .torque(&mut ws, 0.1, &[0.0; 6], &[0.0; 6], &mut short)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("tau:"), "{e}");
-        assert!(c.torque(&mut ws, 0.1, &[0.0; 3], &[0.0; 6], &mut [0.0; 6]).is_err());
-        assert!(c.torque(&mut ws, 0.1, &[0.0; 6], &[0.0; 2], &mut [0.0; 6]).is_err());
+        assert!(c
+            .torque(&mut ws, 0.1, &[0.0; 3], &[0.0; 6], &mut [0.0; 6])
+            .is_err());
+        assert!(c
+            .torque(&mut ws, 0.1, &[0.0; 6], &[0.0; 2], &mut [0.0; 6])
+            .is_err());
     }
     // A workspace of another robot.
     let mut other = Workspace::new(&models::two_link(1.0, 1.0, 1.0, 1.0, [0.0; 2]).unwrap());
-    assert!(ctm.torque(&mut other, 0.1, &[0.0; 6], &[0.0; 6], &mut [0.0; 6]).is_err());
-    assert!(robot.friction_torques_into(&[0.0; 2], &mut [0.0; 6]).is_err());
-    assert!(robot.friction_torques_into(&[0.0; 6], &mut [0.0; 2]).is_err());
+    assert!(ctm
+        .torque(&mut other, 0.1, &[0.0; 6], &[0.0; 6], &mut [0.0; 6])
+        .is_err());
+    assert!(robot
+        .friction_torques_into(&[0.0; 2], &mut [0.0; 6])
+        .is_err());
+    assert!(robot
+        .friction_torques_into(&[0.0; 6], &mut [0.0; 2])
+        .is_err());
 }
 
 fn chain(n: usize) -> robodyn::Robot {
@@ -186,9 +302,17 @@ fn chain(n: usize) -> robodyn::Robot {
     for i in 0..n {
         let axis = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]][i % 2];
         let j = b
-            .add_joint(&format!("j{i}"), parent, JointKind::Revolute, axis, Pose::translation(0.0, 0.0, 0.1), rod())
+            .add_joint(
+                &format!("j{i}"),
+                parent,
+                JointKind::Revolute,
+                axis,
+                Pose::translation(0.0, 0.0, 0.1),
+                rod(),
+            )
             .unwrap();
-        b.add_link(&format!("l{i}"), Some(j), Pose::IDENTITY, Inertia::ZERO).unwrap();
+        b.add_link(&format!("l{i}"), Some(j), Pose::IDENTITY, Inertia::ZERO)
+            .unwrap();
         parent = Some(j);
     }
     b.build().unwrap()
@@ -228,18 +352,94 @@ fn a_5000_joint_urdf_chain_loads() {
 fn joints_out_of_depth_first_order_are_refused() {
     // j0 → j1, a second root j2, then j3 under j1: j1's subtree is not contiguous.
     let mut b = RobotBuilder::new("tree");
-    let j0 = b.add_joint("j0", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    let j1 = b.add_joint("j1", Some(j0), JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    b.add_joint("j2", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    b.add_joint("j3", Some(j1), JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
+    let j0 = b
+        .add_joint(
+            "j0",
+            None,
+            JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            Pose::IDENTITY,
+            rod(),
+        )
+        .unwrap();
+    let j1 = b
+        .add_joint(
+            "j1",
+            Some(j0),
+            JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            Pose::IDENTITY,
+            rod(),
+        )
+        .unwrap();
+    b.add_joint(
+        "j2",
+        None,
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        rod(),
+    )
+    .unwrap();
+    b.add_joint(
+        "j3",
+        Some(j1),
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        rod(),
+    )
+    .unwrap();
     let e = b.build().unwrap_err().to_string();
     assert!(e.contains("depth-first") && e.contains("joint 3"), "{e}");
     let mut b = RobotBuilder::new("tree");
-    let j0 = b.add_joint("j0", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    let j1 = b.add_joint("j1", Some(j0), JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    b.add_joint("j2", Some(j1), JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    b.add_joint("j3", Some(j0), JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
-    b.add_joint("j4", None, JointKind::Revolute, [0.0, 0.0, 1.0], Pose::IDENTITY, rod()).unwrap();
+    let j0 = b
+        .add_joint(
+            "j0",
+            None,
+            JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            Pose::IDENTITY,
+            rod(),
+        )
+        .unwrap();
+    let j1 = b
+        .add_joint(
+            "j1",
+            Some(j0),
+            JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            Pose::IDENTITY,
+            rod(),
+        )
+        .unwrap();
+    b.add_joint(
+        "j2",
+        Some(j1),
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        rod(),
+    )
+    .unwrap();
+    b.add_joint(
+        "j3",
+        Some(j0),
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        rod(),
+    )
+    .unwrap();
+    b.add_joint(
+        "j4",
+        None,
+        JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        Pose::IDENTITY,
+        rod(),
+    )
+    .unwrap();
     let robot = b.build().unwrap();
     assert!(!robot.is_serial() && robot.is_ancestor(0, 3) && !robot.is_ancestor(1, 3));
 }
@@ -255,19 +455,35 @@ fn overflowing_inputs_are_errors_naming_the_input() {
     let named = |e: robodyn::Error, input: &str| {
         let msg = e.to_string();
         assert!(matches!(e, robodyn::Error::Overflow { .. }), "{msg}");
-        assert!(msg.contains(&format!("is {input} (")), "{msg} should name {input}");
+        assert!(
+            msg.contains(&format!("is {input} (")),
+            "{msg} should name {input}"
+        );
     };
-    named(robot.inverse_dynamics(&q, &fast, &z, None).unwrap_err(), "qd");
+    named(
+        robot.inverse_dynamics(&q, &fast, &z, None).unwrap_err(),
+        "qd",
+    );
     named(robot.bias_torques(&q, &fast).unwrap_err(), "qd");
     named(robot.kinetic_energy(&q, &fast).unwrap_err(), "qd");
     named(robot.coriolis_matrix(&q, &[1e300; 6]).unwrap_err(), "qd");
     named(
         robot
-            .forward_dynamics(&q, &z, &[1e308, -1e308, 1e308, -1e308, 1e308, -1e308], robodyn::ForwardDynamicsMethod::Aba)
+            .forward_dynamics(
+                &q,
+                &z,
+                &[1e308, -1e308, 1e308, -1e308, 1e308, -1e308],
+                robodyn::ForwardDynamicsMethod::Aba,
+            )
             .unwrap_err(),
         "tau",
     );
-    named(robot.inverse_dynamics(&q, &z, &[1e308; 6], None).unwrap_err(), "qdd");
+    named(
+        robot
+            .inverse_dynamics(&q, &z, &[1e308; 6], None)
+            .unwrap_err(),
+        "qdd",
+    );
     // Batches name the row.
     let mut qs = vec![0.1; 12];
     let mut qds = vec![0.0; 12];
@@ -278,16 +494,31 @@ fn overflowing_inputs_are_errors_naming_the_input() {
         .to_string();
     assert!(e.contains("row 1") && e.contains("qd (1e200"), "{e}");
     qs[0] = 0.2;
-    assert!(robodyn::batch::inverse_dynamics_batch(&robot, &qs, &vec![0.0; 12], &vec![0.0; 12], &mut tau).is_ok());
+    assert!(robodyn::batch::inverse_dynamics_batch(
+        &robot,
+        &qs,
+        &vec![0.0; 12],
+        &vec![0.0; 12],
+        &mut tau
+    )
+    .is_ok());
     // A huge but representable result is still returned.
-    assert!(robot.inverse_dynamics(&q, &[1e100; 6], &z, None).unwrap().iter().all(|x| x.is_finite()));
+    assert!(robot
+        .inverse_dynamics(&q, &[1e100; 6], &z, None)
+        .unwrap()
+        .iter()
+        .all(|x| x.is_finite()));
 }
 
 #[test]
 fn trajectories_refuse_moves_that_overflow() {
     assert!(Trajectory::quintic(&[-1e308], &[1e308], 1.0).is_err());
-    let e = Trajectory::quintic(&[0.0], &[1.0], 1e-200).unwrap_err().to_string();
+    let e = Trajectory::quintic(&[0.0], &[1.0], 1e-200)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("duration:"), "{e}");
     assert!(Trajectory::trapezoidal(&[0.0], &[1e300], 1.0, 1e-300).is_err());
-    assert!(Trajectory::via_points(&[vec![0.0], vec![1.0], vec![2.0]], &[0.0, 1e-300, 1.0]).is_err());
+    assert!(
+        Trajectory::via_points(&[vec![0.0], vec![1.0], vec![2.0]], &[0.0, 1e-300, 1.0]).is_err()
+    );
 }

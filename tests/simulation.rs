@@ -187,8 +187,8 @@ fn viscous_friction_dissipates_exactly_its_power() {
         dissipated += if k % 2 == 1 { 4.0 * p } else { 2.0 * p };
     }
     dissipated *= h / 3.0;
-    let lost =
-        energy(&robot, &q0, &qd0) - energy(&robot, sim.q_at(sim.len() - 1), sim.qd_at(sim.len() - 1));
+    let lost = energy(&robot, &q0, &qd0)
+        - energy(&robot, sim.q_at(sim.len() - 1), sim.qd_at(sim.len() - 1));
     assert!(dissipated > 1.0, "friction must matter: {dissipated}");
     assert!(
         (lost - dissipated).abs() < 1e-6 * dissipated,
@@ -391,7 +391,10 @@ fn exact_coulomb_friction_stops_the_adaptive_integrator_with_a_clear_error() {
         "{err}"
     );
     let msg = err.to_string();
-    assert!(msg.contains("friction_velocity") && msg.contains("rtol"), "{msg}");
+    assert!(
+        msg.contains("friction_velocity") && msg.contains("rtol"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -450,7 +453,10 @@ fn a_torque_table_shorter_than_the_intervals_is_an_error() {
         .unwrap_err();
     let msg = err.to_string();
     assert!(msg.starts_with("torque:"), "{msg}");
-    assert!(msg.contains("at least 10 rows") && msg.contains("got 5 rows"), "{msg}");
+    assert!(
+        msg.contains("at least 10 rows") && msg.contains("got 5 rows"),
+        "{msg}"
+    );
     // Ten rows cover the ten intervals.
     let table = vec![vec![0.0, 0.0]; 10];
     let sim = robot

@@ -229,14 +229,46 @@ fn nan_limits_and_bad_dynamics_values_are_refused() {
     let ok = r#"<limit lower="-1" upper="1" effort="10" velocity="2"/>"#;
     assert!(Robot::from_urdf_string(&one_joint(ok, ""), None).is_ok());
     for (limit, dynamics, words) in [
-        (r#"<limit lower="nan" upper="1" effort="10" velocity="2"/>"#, "", vec!["\"j\"", "lower", "NaN"]),
-        (r#"<limit lower="-1" upper="NaN" effort="10" velocity="2"/>"#, "", vec!["upper"]),
-        (r#"<limit lower="-1" upper="1" effort="nan" velocity="2"/>"#, "", vec!["effort"]),
-        (r#"<limit lower="-1" upper="1" effort="1" velocity="nan"/>"#, "", vec!["velocity"]),
-        (ok, r#"<dynamics damping="nan" friction="0"/>"#, vec!["damping", "≥ 0"]),
-        (ok, r#"<dynamics damping="-0.5" friction="0"/>"#, vec!["damping", "-0.5"]),
-        (ok, r#"<dynamics damping="0" friction="-1"/>"#, vec!["friction", "-1"]),
-        (ok, r#"<dynamics damping="0" friction="inf"/>"#, vec!["friction", "inf"]),
+        (
+            r#"<limit lower="nan" upper="1" effort="10" velocity="2"/>"#,
+            "",
+            vec!["\"j\"", "lower", "NaN"],
+        ),
+        (
+            r#"<limit lower="-1" upper="NaN" effort="10" velocity="2"/>"#,
+            "",
+            vec!["upper"],
+        ),
+        (
+            r#"<limit lower="-1" upper="1" effort="nan" velocity="2"/>"#,
+            "",
+            vec!["effort"],
+        ),
+        (
+            r#"<limit lower="-1" upper="1" effort="1" velocity="nan"/>"#,
+            "",
+            vec!["velocity"],
+        ),
+        (
+            ok,
+            r#"<dynamics damping="nan" friction="0"/>"#,
+            vec!["damping", "≥ 0"],
+        ),
+        (
+            ok,
+            r#"<dynamics damping="-0.5" friction="0"/>"#,
+            vec!["damping", "-0.5"],
+        ),
+        (
+            ok,
+            r#"<dynamics damping="0" friction="-1"/>"#,
+            vec!["friction", "-1"],
+        ),
+        (
+            ok,
+            r#"<dynamics damping="0" friction="inf"/>"#,
+            vec!["friction", "inf"],
+        ),
     ] {
         let e = Robot::from_urdf_string(&one_joint(limit, dynamics), None)
             .unwrap_err()

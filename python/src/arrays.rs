@@ -197,7 +197,9 @@ pub(crate) fn checked<'py>(
     let bad = {
         let ro = out.readonly();
         let data = ro.as_slice()?;
-        data.iter().position(|x| !x.is_finite()).map(|i| (i, data.len()))
+        data.iter()
+            .position(|x| !x.is_finite())
+            .map(|i| (i, data.len()))
     };
     let Some((i, len)) = bad else {
         return Ok(out);

@@ -1,8 +1,8 @@
 //! The `Robot` class.
 
 use super::arrays::{
-    checked, common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg, write_matrix,
-    write_pose,
+    checked, common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg,
+    write_matrix, write_pose,
 };
 use super::dh::PyDHLink;
 use super::to_py_err;
@@ -219,7 +219,11 @@ impl PyRobot {
         let b = pose_arg("base", Some(base))?
             .ok_or_else(|| PyValueError::new_err("base: expected a 4×4 transform, got None"))?;
         Ok(PyRobot::wrap(
-            self.inner.as_ref().clone().with_base(b).map_err(to_py_err)?,
+            self.inner
+                .as_ref()
+                .clone()
+                .with_base(b)
+                .map_err(to_py_err)?,
         ))
     }
 
@@ -245,10 +249,10 @@ impl PyRobot {
             "forward_kinematics",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[4, 4], |ws, k, out| {
-            let p = forward_kinematics::frame_pose(r, ws, qv.row(k), l)?;
-            write_pose(&p, out);
-            Ok(())
-        }),
+                let p = forward_kinematics::frame_pose(r, ws, qv.row(k), l)?;
+                write_pose(&p, out);
+                Ok(())
+            }),
         )
     }
 
@@ -266,12 +270,12 @@ impl PyRobot {
             "link_poses",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[nl, 4, 4], |ws, k, out| {
-            let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
-            for (i, p) in poses.iter().enumerate() {
-                write_pose(p, &mut out[16 * i..16 * (i + 1)]);
-            }
-            Ok(())
-        }),
+                let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
+                for (i, p) in poses.iter().enumerate() {
+                    write_pose(p, &mut out[16 * i..16 * (i + 1)]);
+                }
+                Ok(())
+            }),
         )
     }
 
@@ -295,10 +299,10 @@ impl PyRobot {
             "jacobian",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[6, r.n()], |ws, k, out| {
-            let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
-            write_matrix(j, out);
-            Ok(())
-        }),
+                let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
+                write_matrix(j, out);
+                Ok(())
+            }),
         )
     }
 
@@ -316,14 +320,14 @@ impl PyRobot {
             "com_jacobians",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[n, 6, n], |ws, k, out| {
-            for (i, j) in jacobian::com_jacobians(r, ws, qv.row(k))?
-                .iter()
-                .enumerate()
-            {
-                write_matrix(j, &mut out[6 * n * i..6 * n * (i + 1)]);
-            }
-            Ok(())
-        }),
+                for (i, j) in jacobian::com_jacobians(r, ws, qv.row(k))?
+                    .iter()
+                    .enumerate()
+                {
+                    write_matrix(j, &mut out[6 * n * i..6 * n * (i + 1)]);
+                }
+                Ok(())
+            }),
         )
     }
 
@@ -367,54 +371,54 @@ impl PyRobot {
         let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
         if fv.is_none() {
             return checked(
-            "inverse_dynamics",
-            &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
-            run_batched_lanes(
-                py,
-                r,
-                &self.ws,
-                rows,
-                &[n],
-                |ws, k, out| {
-                    out.copy_from_slice(
-                        rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), None)?.as_slice(),
-                    );
-                    if friction {
-                        add_friction(r, qdv.row(k), -1.0, out);
-                    }
-                    Ok(())
-                },
-                |lw, _, k, out| {
-                    inverse_dynamics4(r, lw, k, qv.four(k), qdv.four(k), qddv.four(k), out)?;
-                    if friction {
-                        for (j, row) in out.chunks_mut(n).enumerate() {
-                            add_friction(r, qdv.row(k + j), -1.0, row);
+                "inverse_dynamics",
+                &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
+                run_batched_lanes(
+                    py,
+                    r,
+                    &self.ws,
+                    rows,
+                    &[n],
+                    |ws, k, out| {
+                        out.copy_from_slice(
+                            rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), None)?.as_slice(),
+                        );
+                        if friction {
+                            add_friction(r, qdv.row(k), -1.0, out);
                         }
-                    }
-                    Ok(())
-                },
-            ),
-        );
+                        Ok(())
+                    },
+                    |lw, _, k, out| {
+                        inverse_dynamics4(r, lw, k, qv.four(k), qdv.four(k), qddv.four(k), out)?;
+                        if friction {
+                            for (j, row) in out.chunks_mut(n).enumerate() {
+                                add_friction(r, qdv.row(k + j), -1.0, row);
+                            }
+                        }
+                        Ok(())
+                    },
+                ),
+            );
         }
         checked(
             "inverse_dynamics",
             &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
             run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-            let w = match fv {
-                Some(f) => {
-                    let row = f.row(if f_batched { k } else { 0 });
-                    robodyn::check_finite("f_tip", row)?;
-                    Some([row[0], row[1], row[2], row[3], row[4], row[5]])
+                let w = match fv {
+                    Some(f) => {
+                        let row = f.row(if f_batched { k } else { 0 });
+                        robodyn::check_finite("f_tip", row)?;
+                        Some([row[0], row[1], row[2], row[3], row[4], row[5]])
+                    }
+                    None => None,
+                };
+                let tau = rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), w.as_ref())?;
+                out.copy_from_slice(tau.as_slice());
+                if friction {
+                    add_friction(r, qdv.row(k), -1.0, out);
                 }
-                None => None,
-            };
-            let tau = rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), w.as_ref())?;
-            out.copy_from_slice(tau.as_slice());
-            if friction {
-                add_friction(r, qdv.row(k), -1.0, out);
-            }
-            Ok(())
-        }),
+                Ok(())
+            }),
         )
     }
 
@@ -432,18 +436,18 @@ impl PyRobot {
             "mass_matrix",
             &[("q", &qi)],
             run_batched_lanes(
-            py,
-            r,
-            &self.ws,
-            qi.rows,
-            &[n, n],
-            |ws, k, out| {
-                // H is symmetric: its column-major storage is its row-major layout.
-                out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
-                Ok(())
-            },
-            |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
-        ),
+                py,
+                r,
+                &self.ws,
+                qi.rows,
+                &[n, n],
+                |ws, k, out| {
+                    // H is symmetric: its column-major storage is its row-major layout.
+                    out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
+                    Ok(())
+                },
+                |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
+            ),
         )
     }
 
@@ -463,12 +467,12 @@ impl PyRobot {
             "coriolis_matrix",
             &[("q", &qi), ("qd", &qdi)],
             run_batched(py, r, &self.ws, rows, &[n, n], |ws, k, out| {
-            write_matrix(
-                &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
-                out,
-            );
-            Ok(())
-        }),
+                write_matrix(
+                    &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
+                    out,
+                );
+                Ok(())
+            }),
         )
     }
 
@@ -485,9 +489,9 @@ impl PyRobot {
             "gravity_torques",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
-            out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
-            Ok(())
-        }),
+                out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
+                Ok(())
+            }),
         )
     }
 
@@ -507,9 +511,9 @@ impl PyRobot {
             "bias_torques",
             &[("q", &qi), ("qd", &qdi)],
             run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-            out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
-            Ok(())
-        }),
+                out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
+                Ok(())
+            }),
         )
     }
 
@@ -538,39 +542,39 @@ impl PyRobot {
         let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
         if !friction && m == ForwardDynamicsMethod::Aba {
             return checked(
-            "forward_dynamics",
-            &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
-            run_batched_lanes(
-                py,
-                r,
-                &self.ws,
-                rows,
-                &[n],
-                |ws, k, out| {
-                    out.copy_from_slice(
-                        aba::aba(r, ws, qv.row(k), qdv.row(k), tv.row(k))?.as_slice(),
-                    );
-                    Ok(())
-                },
-                |lw, ws, k, out| {
-                    forward_dynamics4(r, lw, ws, k, qv.four(k), qdv.four(k), tv.four(k), out)
-                },
-            ),
-        );
+                "forward_dynamics",
+                &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
+                run_batched_lanes(
+                    py,
+                    r,
+                    &self.ws,
+                    rows,
+                    &[n],
+                    |ws, k, out| {
+                        out.copy_from_slice(
+                            aba::aba(r, ws, qv.row(k), qdv.row(k), tv.row(k))?.as_slice(),
+                        );
+                        Ok(())
+                    },
+                    |lw, ws, k, out| {
+                        forward_dynamics4(r, lw, ws, k, qv.four(k), qdv.four(k), tv.four(k), out)
+                    },
+                ),
+            );
         }
         checked(
             "forward_dynamics",
             &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
             run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-            let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
-            let qdd = if friction {
-                forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
-            } else {
-                forward_dynamics::forward_dynamics(r, ws, qk, qdk, tau_k, m)?
-            };
-            out.copy_from_slice(qdd.as_slice());
-            Ok(())
-        }),
+                let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
+                let qdd = if friction {
+                    forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
+                } else {
+                    forward_dynamics::forward_dynamics(r, ws, qk, qdk, tau_k, m)?
+                };
+                out.copy_from_slice(qdd.as_slice());
+                Ok(())
+            }),
         )
     }
 
@@ -587,11 +591,11 @@ impl PyRobot {
             "friction_torques",
             &[("qd", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
-            robodyn::check_finite("qd", qv.row(k))?;
-            out.fill(0.0);
-            add_friction(r, qv.row(k), 1.0, out);
-            Ok(())
-        }),
+                robodyn::check_finite("qd", qv.row(k))?;
+                out.fill(0.0);
+                add_friction(r, qv.row(k), 1.0, out);
+                Ok(())
+            }),
         )
     }
 
@@ -621,18 +625,18 @@ impl PyRobot {
             "static_torques",
             &[("q", &qi), ("wrench", &wi)],
             run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
-            let w = wv.row(if w_batched { k } else { 0 });
-            robodyn::check_finite("wrench", w)?;
-            let t = statics::static_torques(
-                r,
-                ws,
-                qv.row(k),
-                &[w[0], w[1], w[2], w[3], w[4], w[5]],
-                l,
-            )?;
-            out.copy_from_slice(t.as_slice());
-            Ok(())
-        }),
+                let w = wv.row(if w_batched { k } else { 0 });
+                robodyn::check_finite("wrench", w)?;
+                let t = statics::static_torques(
+                    r,
+                    ws,
+                    qv.row(k),
+                    &[w[0], w[1], w[2], w[3], w[4], w[5]],
+                    l,
+                )?;
+                out.copy_from_slice(t.as_slice());
+                Ok(())
+            }),
         )
     }
 
@@ -651,9 +655,9 @@ impl PyRobot {
             "kinetic_energy",
             &[("q", &qi), ("qd", &qdi)],
             run_batched(py, r, &self.ws, rows, &[], |ws, k, out| {
-            out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
-            Ok(())
-        }),
+                out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
+                Ok(())
+            }),
         )?;
         Self::scalar_or_array(py, out, rows.is_some())
     }
@@ -671,9 +675,9 @@ impl PyRobot {
             "potential_energy",
             &[("q", &qi)],
             run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
-            out[0] = energy::potential_energy(r, ws, qv.row(k))?;
-            Ok(())
-        }),
+                out[0] = energy::potential_energy(r, ws, qv.row(k))?;
+                Ok(())
+            }),
         )?;
         Self::scalar_or_array(py, out, qi.rows.is_some())
     }
@@ -727,12 +731,13 @@ impl PyRobot {
             "lagrangian",
             &[("q", &qi), ("qd", &qdi)],
             run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
-            let (h, hv, g) = robodyn::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
-            write_matrix(&h, &mut out[..n * n]);
-            out[n * n..n * n + n].copy_from_slice(hv.as_slice());
-            out[n * n + n..].copy_from_slice(g.as_slice());
-            Ok(())
-        }),
+                let (h, hv, g) =
+                    robodyn::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
+                write_matrix(&h, &mut out[..n * n]);
+                out[n * n..n * n + n].copy_from_slice(hv.as_slice());
+                out[n * n + n..].copy_from_slice(g.as_slice());
+                Ok(())
+            }),
         )?;
         PyTuple::new(py, [all.into_any()])
     }

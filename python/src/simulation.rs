@@ -449,20 +449,23 @@ pub(crate) fn simulate_py(
             } else if t.is_callable() {
                 python_callable = true;
                 let raised = &raised;
-                let f =
-                    move |time: f64, q: &[f64], qd: &[f64], out: &mut [f64]| -> robodyn::Result<()> {
-                        let py = t.py();
-                        let v = t
-                            .call1((
-                                time,
-                                PyArray1::from_slice(py, q),
-                                PyArray1::from_slice(py, qd),
-                            ))
-                            .and_then(|v| vector_arg("torque", &v, out.len()))
-                            .map_err(|e| raised.keep("torque", e))?;
-                        out.copy_from_slice(&v);
-                        Ok(())
-                    };
+                let f = move |time: f64,
+                              q: &[f64],
+                              qd: &[f64],
+                              out: &mut [f64]|
+                      -> robodyn::Result<()> {
+                    let py = t.py();
+                    let v = t
+                        .call1((
+                            time,
+                            PyArray1::from_slice(py, q),
+                            PyArray1::from_slice(py, qd),
+                        ))
+                        .and_then(|v| vector_arg("torque", &v, out.len()))
+                        .map_err(|e| raised.keep("torque", e))?;
+                    out.copy_from_slice(&v);
+                    Ok(())
+                };
                 TorqueSource::Function(Box::new(f))
             } else {
                 let ti = input("torque", t, n)?;

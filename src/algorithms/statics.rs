@@ -77,7 +77,11 @@ impl Robot {
         let w = parse_wrench("wrench", Some(wrench))?.expect("wrench given");
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let tau = static_torques(self, &mut Workspace::new(self), q, &w, l)?;
-        check_output("static_torques", tau.as_slice(), &[("q", q), ("wrench", wrench)])?;
+        check_output(
+            "static_torques",
+            tau.as_slice(),
+            &[("q", q), ("wrench", wrench)],
+        )?;
         Ok(tau)
     }
 

@@ -180,7 +180,11 @@ impl M3 {
     #[inline(always)]
     pub fn mul_m(&self, o: &M3) -> M3 {
         M3 {
-            c: [self.mul_v(&o.c[0]), self.mul_v(&o.c[1]), self.mul_v(&o.c[2])],
+            c: [
+                self.mul_v(&o.c[0]),
+                self.mul_v(&o.c[1]),
+                self.mul_v(&o.c[2]),
+            ],
         }
     }
 

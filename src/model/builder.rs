@@ -246,8 +246,16 @@ impl RobotBuilder {
         } = friction;
         for (what, v, ok) in [
             ("viscous", viscous, viscous >= 0.0),
-            ("coulomb_positive", coulomb_positive, coulomb_positive >= 0.0),
-            ("coulomb_negative", coulomb_negative, coulomb_negative <= 0.0),
+            (
+                "coulomb_positive",
+                coulomb_positive,
+                coulomb_positive >= 0.0,
+            ),
+            (
+                "coulomb_negative",
+                coulomb_negative,
+                coulomb_negative <= 0.0,
+            ),
         ] {
             if !(v.is_finite() && ok) {
                 let expected = if what == "coulomb_negative" {

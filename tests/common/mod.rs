@@ -100,7 +100,8 @@ pub fn random_tree(seed: u64, n: usize, branching: bool) -> Robot {
             Some(j),
             random_pose(&mut r),
             Inertia::ZERO,
-        ).unwrap();
+        )
+        .unwrap();
         path.push(j);
     }
     b.set_gravity([0.3, -1.0, -9.81]).unwrap();
