@@ -1,4 +1,4 @@
-//! The seed's two-link arm: tool pose, Jacobian and the equation of motion, computed by
+//! The course chapter's two-link arm: tool pose, Jacobian and the equation of motion, computed by
 //! Newton–Euler, by CRBA + Christoffel C + G, and by both Lagrangian formulations.
 //!
 //!     cargo run --release --example two_link

@@ -50,7 +50,7 @@ fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
     }
 }
 
-/// The computed-torque method (the seed's CTM; Siciliano et al. 2009, §8.5.2):
+/// The computed-torque method (the course chapter's CTM; Siciliano et al. 2009, §8.5.2):
 /// τ = H(q)(q̈_d + K_d ė + K_p e) + C(q, q̇)q̇ + G(q), e = q_d − q, evaluated as one RNEA pass
 /// with the commanded acceleration q̈_d + K_d ė + K_p e.
 #[derive(Debug, Clone)]

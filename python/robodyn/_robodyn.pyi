@@ -199,7 +199,7 @@ class Robot:
         """Joint effort (torque or force) limits, shape (n,) (inf where none)."""
     @property
     def armature(self) -> _FloatArray:
-        """Reflected motor inertia G²·Jm per joint (the seed's I_act), shape (n,)."""
+        """Reflected motor inertia G²·Jm per joint (the course chapter's I_act), shape (n,)."""
     @property
     def is_serial(self) -> bool:
         """Whether every joint's parent is the joint before it."""
@@ -453,7 +453,7 @@ def _two_link(
     l2: float = 1.0,
     motor_inertia: tuple[float, float] = ...,
 ) -> Robot:
-    """The seed's planar 2-DOF arm in a vertical plane (uniform thin rods, gravity (0, −9.81, 0));
+    """The course chapter's planar 2-DOF arm in a vertical plane (uniform thin rods, gravity (0, −9.81, 0));
     `motor_inertia` is I_act per joint (default (0.0, 0.0)). Use `robodyn.models.two_link`.
     """
 
@@ -467,12 +467,12 @@ def _panda() -> Robot:
     """The Franka Emika Panda (modified DH, Gaz et al. 2019). Use `robodyn.models.panda`."""
 
 def _cart_pendulum(cart_mass: float = 1.0, mass: float = 1.0, length: float = 1.0) -> Robot:
-    """The seed's Ex. 4.2 cart-pendulum (prismatic cart, revolute pendulum with a point mass).
+    """The course chapter's Ex. 4.2 cart-pendulum (prismatic cart, revolute pendulum with a point mass).
     Use `robodyn.models.cart_pendulum`.
     """
 
 def _double_pendulum(m1: float = 1.0, m2: float = 1.0, l1: float = 1.0, l2: float = 1.0) -> Robot:
-    """The seed's Ex. 4.3 double pendulum (point masses at the link ends).
+    """The course chapter's Ex. 4.3 double pendulum (point masses at the link ends).
     Use `robodyn.models.double_pendulum`.
     """
 

@@ -1,10 +1,10 @@
 """Built-in robots.
 
-- :func:`two_link`: the seed's planar 2-DOF arm (uniform thin rods, vertical plane).
+- :func:`two_link`: the course chapter's planar 2-DOF arm (uniform thin rods, vertical plane).
 - :func:`puma560`: Corke's Puma 560 (standard DH; Corke & Armstrong-Hélouvry, ICRA 1994).
 - :func:`stanford`: the Stanford arm (standard DH, joint 3 prismatic; Paul 1981).
 - :func:`panda`: the Franka Emika Panda (modified DH; inertial parameters of Gaz et al., RA-L 2019).
-- :func:`cart_pendulum`, :func:`double_pendulum`: the seed's Ex. 4.2 and 4.3.
+- :func:`cart_pendulum`, :func:`double_pendulum`: the course chapter's Ex. 4.2 and 4.3.
 """
 
 from __future__ import annotations
@@ -40,11 +40,11 @@ PANDA_QR = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, math.pi / 4)
 
 
 def two_link(m1: float = 1.0, m2: float = 1.0, l1: float = 1.0, l2: float = 1.0, motor_inertia=(0.0, 0.0)) -> Robot:
-    """The seed's planar 2-DOF arm in a vertical plane.
+    """The course chapter's planar 2-DOF arm in a vertical plane.
 
     Two revolute joints about the base z axis, θ₁ from the base x axis, θ₂ relative to link 1;
     uniform thin rods (centre of mass at mid-length, I = m·l²/12 about it, perpendicular to
-    the rod); gravity (0, −9.81, 0). ``motor_inertia`` is the seed's I_act per joint.
+    the rod); gravity (0, −9.81, 0). ``motor_inertia`` is the course chapter's I_act per joint.
     """
     return _robodyn._two_link(m1, m2, l1, l2, tuple(motor_inertia))
 
@@ -67,13 +67,13 @@ def panda() -> Robot:
 
 
 def cart_pendulum(cart_mass: float = 1.0, mass: float = 1.0, length: float = 1.0) -> Robot:
-    """The seed's Ex. 4.2: joint 1 prismatic along base x (cart), joint 2 revolute about z
+    """The course chapter's Ex. 4.2: joint 1 prismatic along base x (cart), joint 2 revolute about z
     (θ = 0 hanging down along −y), a point mass at distance ``length``; gravity (0, −9.81, 0)."""
     return _robodyn._cart_pendulum(cart_mass, mass, length)
 
 
 def double_pendulum(m1: float = 1.0, m2: float = 1.0, l1: float = 1.0, l2: float = 1.0) -> Robot:
-    """The seed's Ex. 4.3: two revolute joints about z, θ₁ from the downward vertical, θ₂
+    """The course chapter's Ex. 4.3: two revolute joints about z, θ₁ from the downward vertical, θ₂
     relative; point masses at the link ends; gravity (0, −9.81, 0)."""
     return _robodyn._double_pendulum(m1, m2, l1, l2)
 

@@ -176,7 +176,7 @@ impl PyRobot {
         numpy::PyArray1::from_vec(py, v)
     }
 
-    /// Reflected motor inertia G²·Jm per joint (the seed's I_act), shape (n,).
+    /// Reflected motor inertia G²·Jm per joint (the course chapter's I_act), shape (n,).
     #[getter]
     fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
         let v: Vec<f64> = self.inner.joints().iter().map(|j| j.armature()).collect();
@@ -809,7 +809,7 @@ impl PyRobot {
 }
 
 pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    /// The seed's planar 2-DOF arm; see robodyn.models.two_link.
+    /// The course chapter's planar 2-DOF arm; see robodyn.models.two_link.
     #[pyfunction]
     #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0, motor_inertia = (0.0, 0.0)))]
     fn _two_link(
@@ -838,7 +838,7 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fn _panda() -> PyRobot {
         PyRobot::wrap(models::panda())
     }
-    /// The seed's Ex. 4.2; see robodyn.models.cart_pendulum.
+    /// The course chapter's Ex. 4.2; see robodyn.models.cart_pendulum.
     #[pyfunction]
     #[pyo3(signature = (cart_mass = 1.0, mass = 1.0, length = 1.0))]
     fn _cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> PyResult<PyRobot> {
@@ -846,7 +846,7 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(PyRobot::wrap)
             .map_err(to_py_err)
     }
-    /// The seed's Ex. 4.3; see robodyn.models.double_pendulum.
+    /// The course chapter's Ex. 4.3; see robodyn.models.double_pendulum.
     #[pyfunction]
     #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0))]
     fn _double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> PyResult<PyRobot> {

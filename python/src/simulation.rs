@@ -171,7 +171,7 @@ impl PyComputedTorque {
         Ok(PyComputedTorque { inner })
     }
 
-    /// Pickling and copying (with the controller's robot and trajectory).
+    /// Pickling and copying (with the controller's robot and reference).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         super::pickle::reduce(py, "ComputedTorque", &self.inner)
     }
@@ -215,7 +215,7 @@ impl PyPdGravity {
         Ok(PyPdGravity { inner })
     }
 
-    /// Pickling and copying (with the controller's robot and trajectory).
+    /// Pickling and copying (with the controller's robot and reference).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         super::pickle::reduce(py, "PDGravity", &self.inner)
     }

@@ -1,4 +1,4 @@
-//! Asada & Slotine's Jacobian formulation (the seed's Lagrangian formulation with
+//! Asada & Slotine's Jacobian formulation (the course chapter's Lagrangian formulation with
 //! centre-of-mass Jacobians; Asada & Slotine 1986, ch. 6).
 //!
 //! H(q) = Σᵢ mᵢ J_P⁽ⁱ⁾ᵀJ_P⁽ⁱ⁾ + J_O⁽ⁱ⁾ᵀ Iᵢ J_O⁽ⁱ⁾ + diag(I_act), with Iᵢ = Rᵢ I_c,ᵢ Rᵢᵀ the

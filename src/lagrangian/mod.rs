@@ -2,7 +2,7 @@
 //! verifying the recursive algorithms: τ = H(q)q̈ + h(q, q̇) + G(q), h = C(q, q̇)q̇.
 //!
 //! - [`Method::Trace`]: Uicker–Paul, with 4×4 homogeneous transforms and pseudo-inertia
-//!   matrices (the seed's Dᵢⱼ, Dᵢⱼₖ, Dᵢ), O(n⁴).
+//!   matrices (the course chapter's Dᵢⱼ, Dᵢⱼₖ, Dᵢ), O(n⁴).
 //! - [`Method::Jacobian`]: Asada–Slotine, from the centre-of-mass Jacobians J_P⁽ⁱ⁾, J_O⁽ⁱ⁾
 //!   (H = Σ mᵢJ_P⁽ⁱ⁾ᵀJ_P⁽ⁱ⁾ + J_O⁽ⁱ⁾ᵀIᵢJ_O⁽ⁱ⁾, Christoffel hᵢⱼₖ), O(n⁴).
 //!

@@ -1,4 +1,4 @@
-//! Uicker–Paul's trace formulation (the seed's general Lagrangian formulation; Fu,
+//! Uicker–Paul's trace formulation (the course chapter's general Lagrangian formulation; Fu,
 //! Gonzalez & Lee 1987, §3.2).
 //!
 //! With T⁰ᵢ the pose of joint frame i, Qⱼ the generator of joint j (revolute

@@ -1,4 +1,4 @@
-//! Built-in robots: the seed's examples in closed form, and classic published arms.
+//! Built-in robots: the examples of "Robotics, Chapter 4: Dynamic Analysis and Forces" in closed form, and classic published arms.
 
 use crate::dh::DHLink;
 use crate::dh::DhConvention;
@@ -9,14 +9,14 @@ use crate::spatial::{Inertia, Mat3, Pose, Vec3};
 
 const SEED_GRAVITY: [f64; 3] = [0.0, -9.81, 0.0];
 
-/// The seed's planar 2-DOF arm in a vertical plane (its §4 example, after Asada & Slotine).
+/// The course chapter's planar 2-DOF arm in a vertical plane (its §4 example, after Asada & Slotine).
 ///
 /// Two revolute joints about the base z axis (standard DH, aᵢ = lᵢ, αᵢ = dᵢ = 0), θ₁ from
 /// the base x axis, θ₂ relative to link 1; uniform thin rods: centre of mass at mid-length,
 /// inertia mᵢlᵢ²/12 about it perpendicular to the rod; gravity (0, −9.81, 0), so the arm
-/// hangs in the x–y plane. `motor_inertia` is the seed's I_act per joint (gear ratio 1).
+/// hangs in the x–y plane. `motor_inertia` is the course chapter's I_act per joint (gear ratio 1).
 ///
-/// For l₁ = l₂ = l the seed gives (page 27, with S = sin, C = cos):
+/// For l₁ = l₂ = l the course chapter gives (page 27, with S = sin, C = cos):
 /// τ₁ = (⅓m₁ + ⁴⁄₃m₂ + m₂C₂)l²q̈₁ + (⅓m₂ + ½m₂C₂)l²q̈₂ − m₂l²S₂(q̇₁q̇₂ + ½q̇₂²)
 ///      + (½m₁ + m₂)glC₁ + ½m₂glC₁₂ + I_act,₁q̈₁,
 /// τ₂ = (⅓m₂ + ½m₂C₂)l²q̈₁ + ⅓m₂l²q̈₂ + ½m₂l²S₂q̇₁² + ½m₂glC₁₂ + I_act,₂q̈₂.
@@ -36,7 +36,7 @@ pub fn two_link(m1: f64, m2: f64, l1: f64, l2: f64, motor_inertia: [f64; 2]) -> 
     Robot::from_dh("two_link", &links, DhConvention::Standard)?.with_gravity(SEED_GRAVITY)
 }
 
-/// The seed's Ex. 4.2: a cart with a pendulum. Joint 1 is prismatic along the base x axis
+/// The course chapter's Ex. 4.2: a cart with a pendulum. Joint 1 is prismatic along the base x axis
 /// (the cart position x, cart mass M), joint 2 revolute about the base z axis (θ = 0 hanging
 /// straight down, along −y) carrying a point mass m at distance l; gravity (0, −9.81, 0).
 /// Equations: (M + m)ẍ + ml cos θ θ̈ − ml sin θ θ̇² = F, ml cos θ ẍ + ml²θ̈ + mgl sin θ = τ.
@@ -78,7 +78,7 @@ pub fn cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> Result<Robot> {
     b.build()
 }
 
-/// The seed's Ex. 4.3: a double pendulum. Two revolute joints about z, θ₁ from the downward
+/// The course chapter's Ex. 4.3: a double pendulum. Two revolute joints about z, θ₁ from the downward
 /// vertical (−y), θ₂ relative to link 1; point masses m₁, m₂ at the link ends; gravity
 /// (0, −9.81, 0).
 pub fn double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> Result<Robot> {
