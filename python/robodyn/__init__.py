@@ -13,6 +13,10 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 
 from ._robodyn import DHLink, Robot, SimulationResult, __version__, cpu_features, get_num_threads, set_num_threads
 from . import control, lagrangian, models, sizing, trajectory
+from . import plot
+
+# Robot.plot, Robot.animate and SimulationResult.plot (matplotlib is imported at the first call).
+plot._attach()
 
 __all__ = [
     "Robot",
@@ -23,6 +27,7 @@ __all__ = [
     "trajectory",
     "control",
     "sizing",
+    "plot",
     "set_num_threads",
     "get_num_threads",
     "cpu_features",

@@ -330,6 +330,33 @@ class Robot:
         Returns a 1-tuple holding one flat row [H (row-major), h, G] of length n² + 2n per
         state: shape (n² + 2n,), or (N, n² + 2n) for a batch.
         """
+    def plot(
+        self, q: npt.ArrayLike, ax: Any = None, *, frames: bool = True, joint_axes: bool = True, filename: Any = None
+    ) -> Any:
+        """Draws the robot posed at `q` (shape (n,)) as a 3-D stick figure (joint axes, link
+        frames) and returns the matplotlib 3-D axes; see `robodyn.plot.plot_robot`. Needs
+        matplotlib (`pip install 'robodyn[plot]'`)."""
+    def animate(
+        self,
+        result: SimulationResult | npt.ArrayLike,
+        filename: Any = None,
+        *,
+        fps: float | None = None,
+        every: int = 1,
+        frames: bool = False,
+        writer: Any = None,
+    ) -> Any:
+        """Plays a simulation result (or an (N, n) array of configurations) and returns the
+        matplotlib FuncAnimation; `filename` saves it (".gif" with Pillow, ".mp4" with ffmpeg).
+        See `robodyn.plot.animate_robot`."""
+    def _dh_table(self) -> tuple[Literal["standard", "modified"], list[DHLink]] | None:
+        """The DH table the robot was built from, as (convention, links), or None for a robot
+        built otherwise (URDF, builder)."""
+    def _skeleton(
+        self, q: npt.ArrayLike
+    ) -> tuple[_FloatArray, _FloatArray, list[int | None], list[Literal["revolute", "prismatic"]], list[int | None]]:
+        """The kinematic tree posed at `q` (one configuration): joint poses in the base frame,
+        joint axes in the joint frames, parents, kinds and the joint of every link."""
     def simulate(
         self,
         q0: npt.ArrayLike,
@@ -430,6 +457,10 @@ class SimulationResult:
     @property
     def steps(self) -> int:
         """Integrator steps taken."""
+    def plot(self, reference: Any = None, *, filename: Any = None, joint_names: Any = None) -> Any:
+        """Draws q, q̇ and τ over time (and the tracking error q_ref − q when `reference`, a
+        trajectory or an array of positions, is given) and returns the matplotlib figure; see
+        `robodyn.plot.plot_result`."""
 
 def set_num_threads(n: int) -> None:
     """Sets the number of threads of batched calls in this process (1: on the calling thread).

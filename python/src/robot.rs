@@ -25,7 +25,7 @@ use std::sync::{Arc, Mutex};
 #[pyclass(frozen, name = "Robot", module = "robodyn")]
 pub struct PyRobot {
     pub(crate) inner: Arc<Robot>,
-    ws: Mutex<Workspace>,
+    pub(crate) ws: Mutex<Workspace>,
 }
 
 impl PyRobot {
