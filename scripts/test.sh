@@ -14,7 +14,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
-  "dask[array,distributed]" joblib sympy matplotlib pillow
+  "dask[array,distributed]" joblib sympy matplotlib pillow sphinx
 
 step "Rust suite (default features)"
 cargo test --quiet
@@ -61,6 +61,10 @@ rm -rf target/sdist
 
 step "Python suite"
 .venv/bin/python -m pytest tests/python -q
+
+step "Documentation (Sphinx, warnings are errors; the Python suite runs the guide's code)"
+rm -rf target/docs
+.venv/bin/python -m sphinx -W --keep-going -q -b html docs target/docs
 
 step "Python suite against the oldest numpy that pyproject.toml allows (a second venv)"
 # The Pinocchio and Toolbox cross-checks need a newer numpy themselves: without pin and
