@@ -6,6 +6,7 @@ import argparse
 import math
 import os
 import sys
+import tempfile
 
 import numpy as np
 
@@ -111,6 +112,34 @@ def demo_control() -> None:
     print(table.to_text())
     payload = puma.max_payload(models.PUMA560_QN, torque_limits=limits)
     print(f"  Largest payload the limits hold still at qn: {payload:.2f} kg")
+    return puma, traj, res
+
+
+def demo_picture(puma, traj, res, path) -> None:
+    """The Puma 560 at the end of the run and its joint angles and tracking error over time,
+    saved to ``path`` (matplotlib's Agg backend: no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plot import plot_robot
+
+    fig = plt.figure(figsize=(11, 4.5))
+    plot_robot(puma, res.q[-1], fig.add_subplot(1, 2, 1, projection="3d"))
+    q_ref = traj.sample(res.t)[0]
+    top, bottom = fig.add_subplot(2, 2, 2), fig.add_subplot(2, 2, 4)
+    for i, name in enumerate(puma.joint_names):
+        top.plot(res.t, res.q[:, i], label=name)
+        bottom.plot(res.t, q_ref[:, i] - res.q[:, i], label=name)
+    top.set_ylabel("q (rad)")
+    top.legend(fontsize=7, ncol=3)
+    bottom.set_ylabel("q_ref − q (rad)")
+    bottom.set_xlabel("t (s)")
+    fig.suptitle("Puma 560 under computed-torque control, qz to qn")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 def cmd_demo(args) -> int:
@@ -118,7 +147,17 @@ def cmd_demo(args) -> int:
     print("robodyn demo: kinematics and dynamics of built-in robots")
     demo_kinematics()
     demo_dynamics()
-    demo_control()
+    puma, traj, res = demo_control()
+    if args.picture != "none":
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("\n(no picture: matplotlib is not installed; pip install 'robodyn[plot]')")
+            return 0
+        path = os.path.abspath(args.picture or os.path.join(tempfile.gettempdir(), "robodyn-demo.png"))
+        demo_picture(puma, traj, res, path)
+        _section("Picture")
+        print(f"  The Puma 560 and its tracking error, saved to {path}")
     return 0
 
 
@@ -131,6 +170,12 @@ def main(argv=None) -> int:
     p.add_argument("--tip", default=None, help="URDF link that carries the tool")
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("demo", help="kinematics and dynamics of built-in robots, printed")
+    p.add_argument(
+        "--picture",
+        default=None,
+        metavar="PATH",
+        help="where to save the picture (with matplotlib; default robodyn-demo.png in the temporary directory; 'none' for none)",
+    )
     p.set_defaults(func=cmd_demo)
     args = parser.parse_args(argv)
     try:

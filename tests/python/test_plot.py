@@ -137,3 +137,17 @@ def test_animate_saves_a_gif_with_one_frame_per_sample(tmp_path):
     with pytest.raises(ValueError, match="every: expected a positive integer"):
         robot.animate(res, every=0)
     plt.close("all")
+
+
+def test_demo_saves_a_picture_and_names_it(tmp_path):
+    import subprocess
+    import sys
+
+    path = tmp_path / "demo.png"
+    out = subprocess.run(
+        [sys.executable, "-m", "robodyn", "demo", "--picture", str(path)], capture_output=True, text=True, check=True
+    ).stdout
+    assert f"saved to {path}" in out
+    assert_picture(matplotlib.image.imread(path), min_shape=(400, 900))
+    out = subprocess.run([sys.executable, "-m", "robodyn", "demo", "--picture", "none"], capture_output=True, text=True, check=True).stdout
+    assert "saved to" not in out
