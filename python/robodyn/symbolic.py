@@ -574,4 +574,26 @@ def equations_of_motion(
             base_m = sympy.Matrix(base).applyfunc(exact)
             if base_m.shape != (4, 4):
                 raise ValueError(f"base: expected a 4×4 pose, got shape {base_m.shape}")
-    return EquationsOfMotion(links, convention, grav, base_m, method, simplify)
+    eom = EquationsOfMotion(links, convention, grav, base_m, method, simplify)
+    if isinstance(robot_or_links, Robot):
+        _check_against(eom, robot_or_links)
+    return eom
+
+
+def _check_against(eom: EquationsOfMotion, robot: Any) -> None:
+    """H and G at one configuration against the robot's own algorithms: a robot whose
+    inertial or drive parameters were changed after it was built from its DH table would
+    otherwise give equations of the table, not of the robot."""
+    import numpy as np
+
+    q = np.linspace(0.3, 0.9, robot.n)
+    state = dict(zip(eom.q, q))
+    H = np.array(eom.H.subs(state).evalf(), dtype=float)
+    G = np.array(eom.G.subs(state).evalf(), dtype=float).ravel()
+    H_ref, G_ref = robot.mass_matrix(q), robot.gravity_torques(q)
+    scale_h, scale_g = max(np.abs(H_ref).max(), 1e-300), max(np.abs(G_ref).max(), 1.0)
+    if not (np.allclose(H, H_ref, rtol=1e-9, atol=1e-9 * scale_h) and np.allclose(G, G_ref, rtol=1e-9, atol=1e-9 * scale_g)):
+        raise ValueError(
+            "robot_or_links: expected a robot whose model is its DH table, got one whose inertial or drive "
+            "parameters differ from the table it was built from; pass its links as robodyn.symbolic.DHLink instead"
+        )

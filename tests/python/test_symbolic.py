@@ -231,3 +231,18 @@ def test_bad_input_is_refused_with_clear_errors():
     num = eom.lambdify({m1: 1, m2: 1, l: 1, g: 9.81, I1: 0, I2: 0})
     with pytest.raises(ValueError, match=r"q: expected shape \(2,\), got \(3,\)"):
         num.H([0, 0, 0])
+
+
+def test_module_docstring_example_runs():
+    import doctest
+
+    result = doctest.testmod(symbolic, verbose=False)
+    assert result.attempted >= 4 and result.failed == 0
+
+
+def test_a_robot_whose_model_differs_from_its_table_is_refused():
+    robot = models.two_link(m1=1.0, m2=1.0)
+    heavier = equations_of_motion([DHLink(a=1, mass=2, com=(-0.5, 0, 0)), DHLink(a=1, mass=1, com=(-0.5, 0, 0))], gravity=(0, -9.81, 0))
+    with pytest.raises(ValueError, match="inertial or drive parameters differ from the table"):
+        symbolic._check_against(heavier, robot)
+    symbolic._check_against(equations_of_motion(robot), robot)  # its own table passes
