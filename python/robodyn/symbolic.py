@@ -456,38 +456,58 @@ class EquationsOfMotion:
 
 @dataclass(frozen=True)
 class NumericEquations:
-    """H(q), C(q, q̇), G(q) and τ(q, q̇, q̈) as numpy functions of one state (arrays of n)."""
+    """H(q), C(q, q̇), G(q) and τ(q, q̇, q̈) as numpy functions: one state (arrays of shape
+    (n,)) gives (n, n) or (n,); a batch (N, n) gives (N, n, n) or (N, n), row by row."""
 
     n: int
     _H: Callable
     _C: Callable
     _G: Callable
 
-    def _arg(self, name: str, x: Any):
+    def _args(self, **arrays: Any):
+        """The arguments as (N, n) float arrays with one N, and whether they were a batch."""
         import numpy as np
 
-        a = np.asarray(x, dtype=float)
-        if a.shape != (self.n,):
-            raise ValueError(f"{name}: expected shape ({self.n},), got {a.shape}")
-        return a
+        out, rows, batched = [], None, None
+        for name, x in arrays.items():
+            a = np.asarray(x, dtype=float)
+            if a.ndim not in (1, 2) or a.shape[-1] != self.n:
+                raise ValueError(f"{name}: expected shape ({self.n},) or (N, {self.n}), got {a.shape}")
+            if not np.isfinite(a).all():
+                raise ValueError(f"{name}: expected finite numbers, got {a[~np.isfinite(a)][0]}")
+            if batched is None:
+                batched = a.ndim == 2
+            elif batched != (a.ndim == 2):
+                raise ValueError(f"{name}: expected shape {'(N, n)' if batched else '(n,)'} like the first argument, got {a.shape}")
+            a = np.atleast_2d(a)
+            if rows is not None and len(a) != rows:
+                raise ValueError(f"{name}: expected {rows} rows like the first argument, got {len(a)}")
+            rows = len(a)
+            out.append(a)
+        return out, batched
+
+    def _run(self, f: Callable, shape: tuple, **arrays: Any):
+        import numpy as np
+
+        args, batched = self._args(**arrays)
+        result = np.array([np.array(f(*row), dtype=float).reshape(shape) for row in zip(*args)]).reshape((-1, *shape))
+        return result if batched else result[0]
 
     def H(self, q: Any):
-        import numpy as np
-
-        return np.array(self._H(self._arg("q", q)), dtype=float).reshape(self.n, self.n)
+        return self._run(self._H, (self.n, self.n), q=q)
 
     def C(self, q: Any, qd: Any):
-        import numpy as np
-
-        return np.array(self._C(self._arg("q", q), self._arg("qd", qd)), dtype=float).reshape(self.n, self.n)
+        return self._run(self._C, (self.n, self.n), q=q, qd=qd)
 
     def G(self, q: Any):
-        import numpy as np
-
-        return np.array(self._G(self._arg("q", q)), dtype=float).reshape(self.n)
+        return self._run(self._G, (self.n,), q=q)
 
     def tau(self, q: Any, qd: Any, qdd: Any):
-        return self.H(q) @ self._arg("qdd", qdd) + self.C(q, qd) @ self._arg("qd", qd) + self.G(q)
+        import numpy as np
+
+        (q2, qd2, qdd2), batched = self._args(q=q, qd=qd, qdd=qdd)
+        tau = np.einsum("kij,kj->ki", self.H(q2), qdd2) + np.einsum("kij,kj->ki", self.C(q2, qd2), qd2) + self.G(q2)
+        return tau if batched else tau[0]
 
 
 def _robot_base(robot: Any, first: DHLink, convention: str) -> sympy.Matrix:

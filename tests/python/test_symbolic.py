@@ -229,7 +229,7 @@ def test_bad_input_is_refused_with_clear_errors():
     with pytest.raises(ValueError, match=r"subs: expected values for every symbol besides q and qd, got none for \['I_act1', 'I_act2', 'g', 'l'"):
         eom.lambdify({m1: 1, m2: 1})
     num = eom.lambdify({m1: 1, m2: 1, l: 1, g: 9.81, I1: 0, I2: 0})
-    with pytest.raises(ValueError, match=r"q: expected shape \(2,\), got \(3,\)"):
+    with pytest.raises(ValueError, match=r"q: expected shape \(2,\) or \(N, 2\), got \(3,\)"):
         num.H([0, 0, 0])
 
 
@@ -246,3 +246,20 @@ def test_a_robot_whose_model_differs_from_its_table_is_refused():
     with pytest.raises(ValueError, match="inertial or drive parameters differ from the table"):
         symbolic._check_against(heavier, robot)
     symbolic._check_against(equations_of_motion(robot), robot)  # its own table passes
+
+
+def test_lambdified_functions_take_batches():
+    robot = models.two_link(m1=1.0, m2=2.0)
+    num = equations_of_motion(robot).lambdify()
+    rng = np.random.default_rng(5)
+    Q, QD, QDD = rng.uniform(-1, 1, (3, 4, 2))
+    assert num.H(Q).shape == (4, 2, 2) and num.C(Q, QD).shape == (4, 2, 2) and num.G(Q).shape == (4, 2)
+    np.testing.assert_allclose(num.tau(Q, QD, QDD), robot.inverse_dynamics(Q, QD, QDD), rtol=1e-12, atol=1e-12)
+    for k in range(4):
+        np.testing.assert_array_equal(num.H(Q)[k], num.H(Q[k]))
+    with pytest.raises(ValueError, match=r"qd: expected 4 rows like the first argument, got 3"):
+        num.C(Q, QD[:3])
+    with pytest.raises(ValueError, match=r"qd: expected shape \(N, n\) like the first argument, got \(2,\)"):
+        num.C(Q, QD[0])
+    with pytest.raises(ValueError, match="q: expected finite numbers, got nan"):
+        num.G([np.nan, 0.0])
