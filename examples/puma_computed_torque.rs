@@ -28,7 +28,7 @@ fn main() -> robodyn::Result<()> {
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
     let mut error: f64 = 0.0;
     let mut peak = [0.0f64; 6];
-    for (k, t) in sim.t.iter().enumerate() {
+    for (k, t) in sim.t().iter().enumerate() {
         traj.sample_into(*t, &mut qr, &mut qdr, &mut qddr)?;
         for j in 0..6 {
             error = error.max((sim.q_at(k)[j] - qr[j]).abs());
@@ -37,8 +37,8 @@ fn main() -> robodyn::Result<()> {
     }
     println!(
         "{} samples, {} RK4 steps; max tracking error {error:.2e} rad",
-        sim.t.len(),
-        sim.steps
+        sim.len(),
+        sim.steps()
     );
     println!("peak joint torques (N·m): {peak:.3?}");
     Ok(())

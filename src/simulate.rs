@@ -124,19 +124,59 @@ impl Default for SimulationOptions {
 }
 
 /// The sampled motion: sample k is the state at `t[k]`; `q`, `qd`, `qdd` and `tau` hold
-/// one row of n values per sample, row after row.
+/// one row of n values per sample, row after row. Built only by [`simulate`] (and by
+/// deserialisation, which checks that every table has one row of n values per sample), so
+/// its tables always agree in length.
 #[derive(Debug, Clone, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "SimulationTables"))]
 pub struct Simulation {
-    /// Number of joints (the width of a row).
-    pub n: usize,
-    pub t: Vec<f64>,
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
-    pub qdd: Vec<f64>,
-    pub tau: Vec<f64>,
-    /// Integrator steps taken (accepted and rejected, for Dormand–Prince).
-    pub steps: usize,
+    n: usize,
+    t: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    tau: Vec<f64>,
+    steps: usize,
+}
+
+/// The serialised form of a [`Simulation`], checked on the way in.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+struct SimulationTables {
+    n: usize,
+    t: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    tau: Vec<f64>,
+    steps: usize,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SimulationTables> for Simulation {
+    type Error = Error;
+    fn try_from(s: SimulationTables) -> Result<Self> {
+        let rows = s.t.len().checked_mul(s.n);
+        for (name, table) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd), ("tau", &s.tau)] {
+            if rows != Some(table.len()) {
+                return Err(Error::invalid(
+                    name,
+                    format!("{} × {} values (one row per sample)", s.t.len(), s.n),
+                    format!("{} values", table.len()),
+                ));
+            }
+        }
+        Ok(Simulation {
+            n: s.n,
+            t: s.t,
+            q: s.q,
+            qd: s.qd,
+            qdd: s.qdd,
+            tau: s.tau,
+            steps: s.steps,
+        })
+    }
 }
 
 impl Simulation {
@@ -147,22 +187,58 @@ impl Simulation {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+    /// Number of joints (the width of a row).
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// The sample times, s.
+    pub fn t(&self) -> &[f64] {
+        &self.t
+    }
+    /// q of every sample, row after row (`len() × n` values).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+    /// q̇ of every sample, row after row.
+    pub fn qd(&self) -> &[f64] {
+        &self.qd
+    }
+    /// q̈ of every sample, row after row.
+    pub fn qdd(&self) -> &[f64] {
+        &self.qdd
+    }
+    /// τ of every sample, row after row.
+    pub fn tau(&self) -> &[f64] {
+        &self.tau
+    }
+    /// Integrator steps taken (accepted and rejected, for Dormand–Prince).
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
     fn row<'a>(&self, data: &'a [f64], k: usize) -> &'a [f64] {
+        assert!(
+            k < self.len(),
+            "sample {k} of a simulation of {} samples",
+            self.len()
+        );
         &data[k * self.n..(k + 1) * self.n]
     }
     /// q at sample k.
+    ///
+    /// # Panics
+    /// If `k >= len()`, as slice indexing does.
     pub fn q_at(&self, k: usize) -> &[f64] {
         self.row(&self.q, k)
     }
-    /// q̇ at sample k.
+    /// q̇ at sample k (panics if `k >= len()`).
     pub fn qd_at(&self, k: usize) -> &[f64] {
         self.row(&self.qd, k)
     }
-    /// q̈ at sample k.
+    /// q̈ at sample k (panics if `k >= len()`).
     pub fn qdd_at(&self, k: usize) -> &[f64] {
         self.row(&self.qdd, k)
     }
-    /// τ at sample k.
+    /// τ at sample k (panics if `k >= len()`).
     pub fn tau_at(&self, k: usize) -> &[f64] {
         self.row(&self.tau, k)
     }

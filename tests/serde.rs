@@ -86,3 +86,38 @@ fn trajectories_round_trip() {
     let back: Trajectory = postcard::from_bytes(&postcard::to_allocvec(&t).unwrap()).unwrap();
     assert_eq!(t, back);
 }
+
+#[test]
+fn a_simulation_with_tables_of_other_lengths_is_refused_on_load() {
+    use robodyn::simulate::{simulate, Simulation, SimulationOptions, TorqueSource};
+    let robot = models::two_link(1.0, 1.0, 0.5, 0.5, [0.0, 0.0]).unwrap();
+    let options = SimulationOptions::new(1e-3, robodyn::simulate::Integrator::Rk4);
+    let sim = simulate(
+        &robot,
+        &[0.1, 0.2],
+        &[0.0, 0.0],
+        0.01,
+        TorqueSource::Zero,
+        options,
+        None,
+    )
+    .unwrap();
+    let json = serde_json::to_value(&sim).unwrap();
+    let back: Simulation = serde_json::from_value(json.clone()).unwrap();
+    assert_eq!(back, sim);
+    assert_eq!(back.q_at(back.len() - 1), sim.q_at(sim.len() - 1));
+    for table in ["q", "qd", "qdd", "tau"] {
+        let mut bad = json.clone();
+        bad[table].as_array_mut().unwrap().pop();
+        let err = serde_json::from_value::<Simulation>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(table) && err.contains("one row per sample"),
+            "{err}"
+        );
+    }
+    let mut wide = json.clone();
+    wide["n"] = serde_json::json!(usize::MAX);
+    assert!(serde_json::from_value::<Simulation>(wide).is_err());
+}

@@ -47,7 +47,7 @@ fn free_motion_of_the_puma_conserves_energy() {
             drift < 1e-6 * peak_k,
             "{integrator:?}: energy drift {drift:.3e} vs peak K {peak_k:.3}"
         );
-        assert!((sim.t.last().unwrap() - 2.0).abs() < 1e-12);
+        assert!((sim.t().last().unwrap() - 2.0).abs() < 1e-12);
     }
 }
 
@@ -69,7 +69,7 @@ fn computed_torque_with_a_perfect_model_tracks_a_quintic() {
         .unwrap();
     let (mut qr, mut qdr, mut qddr) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
     let mut worst: f64 = 0.0;
-    for (t, q) in sim.t.iter().zip(sim.q_rows()) {
+    for (t, q) in sim.t().iter().zip(sim.q_rows()) {
         traj.sample_into(*t, &mut qr, &mut qdr, &mut qddr).unwrap();
         worst = q
             .iter()
@@ -80,7 +80,7 @@ fn computed_torque_with_a_perfect_model_tracks_a_quintic() {
     assert!(worst < 1e-6, "tracking error {worst:.3e}");
     // The torques are the inverse dynamics of the reference (the feedback is silent).
     let last = sim.len() / 2;
-    traj.sample_into(sim.t[last], &mut qr, &mut qdr, &mut qddr)
+    traj.sample_into(sim.t()[last], &mut qr, &mut qdr, &mut qddr)
         .unwrap();
     let tau_ref = robot.inverse_dynamics(&qr, &qdr, &qddr, None).unwrap();
     assert!((tau_ref - nalgebra::DVector::from_column_slice(sim.tau_at(last))).amax() < 1e-3);
@@ -321,8 +321,8 @@ fn coulomb_friction_does_not_stall_the_adaptive_integrator() {
         .simulate(&q0, &qd0, 1.0, TorqueSource::Zero, options)
         .unwrap();
     assert_eq!(sim.len(), 1001);
-    assert!(sim.steps < 100_000, "{} steps for 1 s", sim.steps);
-    assert!(sim.q.iter().chain(&sim.qd).all(|x| x.is_finite()));
+    assert!(sim.steps() < 100_000, "{} steps for 1 s", sim.steps());
+    assert!(sim.q().iter().chain(sim.qd()).all(|x| x.is_finite()));
     // The same motion as RK4 at the same output step, to the tolerance of the RK4 run.
     let rk4 = robot
         .simulate(

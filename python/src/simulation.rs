@@ -275,32 +275,32 @@ impl PySimulationResult {
     /// Sample times, shape (m,).
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.t)
+        PyArray1::from_slice(py, self.sim.t())
     }
     /// Joint positions, shape (m, n).
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows_to_array(py, &self.sim.q, self.sim.n, self.sim.t.len())
+        rows_to_array(py, self.sim.q(), self.sim.n(), self.sim.len())
     }
     /// Joint velocities, shape (m, n).
     #[getter]
     fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows_to_array(py, &self.sim.qd, self.sim.n, self.sim.t.len())
+        rows_to_array(py, self.sim.qd(), self.sim.n(), self.sim.len())
     }
     /// Joint accelerations, shape (m, n).
     #[getter]
     fn qdd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows_to_array(py, &self.sim.qdd, self.sim.n, self.sim.t.len())
+        rows_to_array(py, self.sim.qdd(), self.sim.n(), self.sim.len())
     }
     /// Applied joint torques, shape (m, n).
     #[getter]
     fn tau<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        rows_to_array(py, &self.sim.tau, self.sim.n, self.sim.t.len())
+        rows_to_array(py, self.sim.tau(), self.sim.n(), self.sim.len())
     }
     /// Integrator steps taken.
     #[getter]
     fn steps(&self) -> usize {
-        self.sim.steps
+        self.sim.steps()
     }
     /// Pickling and copying.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
@@ -310,9 +310,9 @@ impl PySimulationResult {
     fn __repr__(&self) -> String {
         format!(
             "SimulationResult({} samples, t = 0 … {}, {} steps)",
-            self.sim.t.len(),
-            self.sim.t.last().copied().unwrap_or(0.0),
-            self.sim.steps
+            self.sim.len(),
+            self.sim.t().last().copied().unwrap_or(0.0),
+            self.sim.steps()
         )
     }
 }
