@@ -498,9 +498,9 @@ fn store_every_keeps_every_kth_sample_of_the_full_run() {
         assert_eq!(full.len(), 106);
         // Samples 0, 10, …, 100 and the final one, 105.
         assert_eq!(sparse.len(), 12);
-        for (k, &t) in sparse.t.iter().enumerate() {
+        for (k, &t) in sparse.t().iter().enumerate() {
             let f = if k == 11 { 105 } else { 10 * k };
-            assert_eq!(t, full.t[f]);
+            assert_eq!(t, full.t()[f]);
             assert_eq!(sparse.q_at(k), full.q_at(f));
             assert_eq!(sparse.qd_at(k), full.qd_at(f));
             assert_eq!(sparse.tau_at(k), full.tau_at(f));
