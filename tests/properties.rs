@@ -216,7 +216,7 @@ proptest! {
                 let mut tau = vec![0.0; n];
                 never_panics!("ComputedTorque::torque", ctm.torque(&mut ws, t, &q0, &qd0, &mut tau), |_| finite(&tau));
                 let options = SimulationOptions { friction, friction_velocity: vs, store_every: every, max_memory: Some(1 << 24), ..SimulationOptions::new(dt, Integrator::parse(method, 1e-6, 1e-8).unwrap()) };
-                never_panics!("simulate", robot.simulate(&q0, &qd0, t.abs().min(0.2), TorqueSource::Controller(&ctm), options), |s| finite(&s.q) && finite(&s.qd) && finite(&s.tau) && finite(&s.qdd));
+                never_panics!("simulate", robot.simulate(&q0, &qd0, t.abs().min(0.2), TorqueSource::Controller(&ctm), options), |s| finite(s.q()) && finite(s.qd()) && finite(s.tau()) && finite(s.qdd()));
             }
         }
         if let Ok(pd) = PdGravity::new(model, &q0, &[kp], &[1.0]) {
