@@ -58,8 +58,9 @@ CPP_NAMES = {
     "forward_kinematics": "forward_kinematics",
     "jacobian": "joint_jacobians",  # computeJointJacobians: every joint's Jacobian, not one tool's
     "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
+    "jacobian_dot": "jacobians_time_variation",  # computeJointJacobiansTimeVariation: every joint's J and J̇
 }
-RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity"]
+RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
 RUST_BATCHED = ["rnea", "crba", "aba"]  # `<algorithm>_batch/<robot>`: time per state
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 
@@ -528,7 +529,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             c = cpp.get(robot, {}).get(CPP_NAMES[alg])
             if r is None and c is None:
                 continue
-            if alg == "gravity" and r is None:
+            if alg in ("gravity", "jacobian_dot") and r is None:
                 continue
             any_row = True
             ratio = r / c[1] if r is not None and c is not None else None
@@ -547,6 +548,9 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "Pinocchio's `joint_jacobians` is `computeJointJacobians`, forward kinematics plus the world-frame Jacobian of "
         "every joint. A tool Jacobian needs every joint axis of its chain, so on a serial arm the work is close, but "
         "Pinocchio would still need `getFrameJacobian` (a frame shift) to give the tool's.",
+        "- `jacobian_dot`: robodyn's benchmark computes J̇ (6×n) of the tool (forward kinematics and the velocity "
+        "pass included); Pinocchio's `jacobians_time_variation` is `computeJointJacobiansTimeVariation`, the "
+        "world-frame J and J̇ of every joint, from which `getFrameJacobianTimeVariation` reads a frame's.",
         "- `forward_kinematics`: both place every joint frame (Pinocchio's `forwardKinematics`, robodyn's "
         "`joint_poses`); link frames are a separate robodyn benchmark, `link_poses`.",
         "- `crba`: Pinocchio fills the upper triangle of H only; robodyn returns H full and symmetric.",

@@ -2,7 +2,7 @@
 //!
 //! IDs are `<algorithm>/<robot>`: algorithms rnea, crba, aba, forward_kinematics (every
 //! joint frame's pose, as Pinocchio's forwardKinematics), link_poses (every link frame,
-//! fixed ones included), jacobian (the tool Jacobian), gravity; robots ur5, panda and talos_left_arm
+//! fixed ones included), jacobian (the tool Jacobian), jacobian_dot (its time derivative), gravity; robots ur5, panda and talos_left_arm
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
 //! `<algorithm>_batch/<robot>` (rnea, crba, aba) time 60 states on one thread through
@@ -16,6 +16,7 @@ use robodyn::algorithms::{
     crba::crba,
     forward_kinematics::{joint_poses, link_poses},
     jacobian::jacobian,
+    jacobian_dot::jacobian_dot,
     rnea,
 };
 use robodyn::{
@@ -164,6 +165,22 @@ fn benches(c: &mut Criterion) {
                 black_box(
                     jacobian(&robot, &mut ws, &s.q[next()], None, JacobianFrame::Base).unwrap()
                         [(0, 0)],
+                )
+            })
+        });
+        c.bench_function(&format!("jacobian_dot/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(
+                    jacobian_dot(
+                        &robot,
+                        &mut ws,
+                        &s.q[i],
+                        &s.qd[i],
+                        None,
+                        JacobianFrame::Base,
+                    )
+                    .unwrap()[(0, 0)],
                 )
             })
         });

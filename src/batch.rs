@@ -210,7 +210,12 @@ where
 }
 
 /// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.
-fn batch_rows(argument: &str, values: &[f64], n: usize, rows: Option<usize>) -> Result<usize> {
+pub(crate) fn batch_rows(
+    argument: &str,
+    values: &[f64],
+    n: usize,
+    rows: Option<usize>,
+) -> Result<usize> {
     let expected = |what: String| Error::shape(argument, what, format!("{} values", values.len()));
     match rows {
         Some(r) if values.len() != r * n => Err(expected(format!("{r} rows of {n} values"))),
@@ -224,13 +229,13 @@ fn batch_rows(argument: &str, values: &[f64], n: usize, rows: Option<usize>) -> 
 
 /// Row k of a row-major array of rows of n.
 #[inline]
-fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
+pub(crate) fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
     &x[k * n..(k + 1) * n]
 }
 
 /// The outputs' finiteness, checked once on the way out: an overflow names the row and
 /// the input of largest magnitude in it.
-fn check_outputs(
+pub(crate) fn check_outputs(
     output: &str,
     out: &[f64],
     per: usize,
@@ -250,7 +255,7 @@ fn check_outputs(
     }
 }
 
-fn row_error((row, e): RowError) -> Error {
+pub(crate) fn row_error((row, e): RowError) -> Error {
     Error::invalid(
         "batch",
         "valid inputs in every row",

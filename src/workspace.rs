@@ -44,6 +44,12 @@ pub struct Workspace {
     /// 6×n geometric Jacobian (rows [v; ω]).
     pub jacobian: DMatrix<f64>,
     pub(crate) tmp_n: [DVector<f64>; 3],
+    /// Angular velocity and joint-origin velocity (ω, ȯ) of each body, and their rates
+    /// (α, ö), in the base frame (J̇ and the tool acceleration).
+    pub(crate) o_vel: Vec<Motion>,
+    pub(crate) o_acc: Vec<Motion>,
+    /// 6×n time derivative of the geometric Jacobian.
+    pub jacobian_dot: DMatrix<f64>,
     /// Cholesky factor of H (forward dynamics by Cholesky).
     pub(crate) factor: DMatrix<f64>,
 }
@@ -76,6 +82,9 @@ impl Workspace {
             mass_matrix: DMatrix::zeros(n, n),
             jacobian: DMatrix::zeros(6, n),
             tmp_n: [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)],
+            o_vel: vec![Motion::ZERO; n],
+            o_acc: vec![Motion::ZERO; n],
+            jacobian_dot: DMatrix::zeros(6, n),
             factor: DMatrix::zeros(n, n),
         }
     }

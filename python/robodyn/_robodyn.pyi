@@ -234,6 +234,26 @@ class Robot:
         """The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame
         ((N, n, 6, n) for a batch).
         """
+    def jacobian_dot(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        frame: _JacobianFrame = "base",
+        link: str | None = None,
+    ) -> _FloatArray:
+        """J̇(q, q̇), the time derivative of the geometric Jacobian (6×n, rows [v; ω]) of the
+        tool (or the named link's origin); `frame="base"` or `"tool"` as in `jacobian`.
+
+        Shape (6, n), or (N, 6, n) for a batch.
+        """
+    def tool_acceleration(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike, link: str | None = None
+    ) -> _FloatArray:
+        """The acceleration [a; α] (6,) of the tool point (or the named link's origin) in the
+        base frame, J q̈ + J̇ q̇, by one recursive pass.
+
+        Shape (6,), or (N, 6) for a batch.
+        """
     def inverse_dynamics(
         self,
         q: npt.ArrayLike,

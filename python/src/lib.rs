@@ -7,6 +7,7 @@ mod dh;
 mod pickle;
 mod robot;
 mod simulation;
+mod task_space;
 mod teaching;
 
 use pyo3::exceptions::PyValueError;

@@ -37,7 +37,7 @@ impl PyRobot {
         }
     }
 
-    fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
+    pub(crate) fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
         link.map(|name| self.inner.link_index("link", name))
             .transpose()
             .map_err(to_py_err)

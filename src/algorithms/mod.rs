@@ -10,8 +10,10 @@ pub mod energy;
 pub mod forward_dynamics;
 pub mod forward_kinematics;
 pub mod jacobian;
+pub mod jacobian_dot;
 pub mod rnea;
 pub mod statics;
+pub mod tool_acceleration;
 
 use crate::error::{Error, Result};
 use crate::model::Robot;
