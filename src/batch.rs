@@ -29,11 +29,12 @@
 //! row ([`RowError`]).
 
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
+use crate::algorithms::{aba::aba_lanes, crba::crba_lanes, rnea::rnea_lanes};
 use crate::error::{check_vector, Error, Result};
 use crate::lanes;
-pub use crate::lanes::simd::LANES;
 pub use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
+pub use crate::scalar::LANES;
 use crate::workspace::Workspace;
 
 /// A row's error, with the row it came from.
@@ -84,7 +85,7 @@ pub fn inverse_dynamics4(
     lanes::load(q, &mut lw.q);
     lanes::load(qd, &mut lw.qd);
     lanes::load(qdd, &mut lw.qdd);
-    lanes::rnea::rnea(robot, lw);
+    rnea_lanes(robot, lw);
     lanes::store(&lw.tau, split_rows(out, n));
     Ok(())
 }
@@ -101,7 +102,7 @@ pub fn mass_matrix4(
     let n = robot.n();
     check_rows("q", &q, n, k)?;
     lanes::load(q, &mut lw.q);
-    lanes::crba::crba(robot, lw);
+    crba_lanes(robot, lw);
     lanes::store(&lw.h, split_rows(out, n * n));
     Ok(())
 }
@@ -126,7 +127,7 @@ pub fn forward_dynamics4(
     lanes::load(q, &mut lw.q);
     lanes::load(qd, &mut lw.qd);
     lanes::load(tau, &mut lw.tau);
-    if lanes::aba::aba(robot, lw) {
+    if aba_lanes(robot, lw) {
         lanes::store(&lw.qdd, split_rows(out, n));
         return Ok(());
     }

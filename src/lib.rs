@@ -61,6 +61,7 @@ pub mod lagrangian;
 mod lanes;
 mod model;
 pub mod models;
+pub mod scalar;
 pub mod simulate;
 pub mod spatial;
 pub mod threads;

@@ -1,11 +1,17 @@
-//! Fixed-size spatial algebra (Featherstone 2008, ch. 2).
+//! Fixed-size spatial algebra (Featherstone 2008, ch. 2), generic over the scalar.
 //!
 //! Spatial vectors are stored as pairs of 3-vectors: a [`Motion`] is (ω, v) with v the
 //! velocity of the point at the frame origin, a [`Force`] is (n, f) with n the moment about
 //! the frame origin. A [`Pose`] `ᵖMᶜ` (rotation R, translation p) maps child coordinates to
 //! parent coordinates, x_p = R·x_c + p; its spatial actions move motions and forces between
 //! the two frames without forming 6×6 matrices.
+//!
+//! Every type is generic over a [`Real`] scalar ([`MotionT<T>`], [`PoseT<T>`], …): `f64` for
+//! one state, [`F64x4`](crate::scalar::F64x4) for four states at once. The names without
+//! the `T` ([`Motion`], [`Pose`], …) are the `f64` types; [`lift`] and the `lift` methods
+//! broadcast `f64` values (the robot's parameters) to another scalar.
 
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
@@ -13,36 +19,58 @@ pub type Vec3 = Vector3<f64>;
 pub type Mat3 = Matrix3<f64>;
 pub type Mat4 = Matrix4<f64>;
 
+/// A rigid transform with scalar `T`; [`Pose`] for `f64`.
+pub type Pose = PoseT<f64>;
+/// A spatial motion vector with scalar `T`; [`Motion`] for `f64`.
+pub type Motion = MotionT<f64>;
+/// A spatial force vector with scalar `T`; [`Force`] for `f64`.
+pub type Force = ForceT<f64>;
+/// A rigid-body inertia with scalar `T`; [`Inertia`] for `f64`.
+pub type Inertia = InertiaT<f64>;
+/// An articulated-body inertia with scalar `T`; [`ArticulatedInertia`] for `f64`.
+pub type ArticulatedInertia = ArticulatedInertiaT<f64>;
+
+/// An `f64` vector broadcast to the scalar `T` (the identity for `f64`).
+#[inline(always)]
+pub fn lift<T: Real>(v: &Vec3) -> Vector3<T> {
+    Vector3::new(T::splat(v.x), T::splat(v.y), T::splat(v.z))
+}
+
+/// An `f64` matrix broadcast to the scalar `T` (the identity for `f64`).
+#[inline(always)]
+pub fn lift_mat<T: Real>(m: &Mat3) -> Matrix3<T> {
+    m.map(T::splat)
+}
+
 /// The cross-product matrix \[a\]ₓ, with \[a\]ₓ·b = a × b.
 #[inline]
-pub fn skew(a: &Vec3) -> Mat3 {
-    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
+    let z = T::ZERO;
+    Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
 }
 
 /// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Pose {
-    pub rot: Mat3,
-    pub trans: Vec3,
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: Real + serde::Serialize",
+        deserialize = "T: Real + serde::Deserialize<'de>"
+    ))
+)]
+pub struct PoseT<T> {
+    pub rot: Matrix3<T>,
+    pub trans: Vector3<T>,
 }
 
-impl Default for Pose {
+impl<T: Real> Default for PoseT<T> {
     fn default() -> Self {
-        Pose::IDENTITY
+        PoseT::IDENTITY
     }
 }
 
 impl Pose {
-    pub const IDENTITY: Pose = Pose {
-        rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        trans: Vec3::new(0.0, 0.0, 0.0),
-    };
-
-    pub fn new(rot: Mat3, trans: Vec3) -> Self {
-        Pose { rot, trans }
-    }
-
     pub fn translation(x: f64, y: f64, z: f64) -> Self {
         Pose::new(Mat3::identity(), Vec3::new(x, y, z))
     }
@@ -116,24 +144,52 @@ impl Pose {
         }
         Ok(Pose::new(rot, m.fixed_view::<3, 1>(0, 3).into()))
     }
+}
+
+impl<T: Real> PoseT<T> {
+    pub const IDENTITY: PoseT<T> = PoseT {
+        rot: Matrix3::new(
+            T::ONE,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ONE,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ONE,
+        ),
+        trans: Vector3::new(T::ZERO, T::ZERO, T::ZERO),
+    };
+
+    #[inline(always)]
+    pub fn new(rot: Matrix3<T>, trans: Vector3<T>) -> Self {
+        PoseT { rot, trans }
+    }
+
+    /// An `f64` pose broadcast to the scalar `T`.
+    #[inline(always)]
+    pub fn lift(p: &Pose) -> Self {
+        PoseT::new(lift_mat(&p.rot), lift(&p.trans))
+    }
 
     #[inline]
-    pub fn inverse(&self) -> Pose {
+    pub fn inverse(&self) -> PoseT<T> {
         let rt = self.rot.transpose();
-        Pose::new(rt, -(rt * self.trans))
+        PoseT::new(rt, -(rt * self.trans))
     }
 
     /// x_p = R·x_c + p.
     #[inline]
-    pub fn act_point(&self, x: &Vec3) -> Vec3 {
+    pub fn act_point(&self, x: &Vector3<T>) -> Vector3<T> {
         self.rot * x + self.trans
     }
 
     /// A motion given in the child frame, expressed in the parent frame.
     #[inline]
-    pub fn act_motion(&self, m: &Motion) -> Motion {
+    pub fn act_motion(&self, m: &MotionT<T>) -> MotionT<T> {
         let ang = self.rot * m.ang;
-        Motion {
+        MotionT {
             ang,
             lin: self.rot * m.lin + self.trans.cross(&ang),
         }
@@ -141,8 +197,8 @@ impl Pose {
 
     /// A motion given in the parent frame, expressed in the child frame.
     #[inline]
-    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
-        Motion {
+    pub fn inv_act_motion(&self, m: &MotionT<T>) -> MotionT<T> {
+        MotionT {
             ang: self.rot.tr_mul(&m.ang),
             lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
         }
@@ -150,9 +206,9 @@ impl Pose {
 
     /// A force given in the child frame, expressed in the parent frame.
     #[inline]
-    pub fn act_force(&self, f: &Force) -> Force {
+    pub fn act_force(&self, f: &ForceT<T>) -> ForceT<T> {
         let lin = self.rot * f.lin;
-        Force {
+        ForceT {
             ang: self.rot * f.ang + self.trans.cross(&lin),
             lin,
         }
@@ -160,8 +216,8 @@ impl Pose {
 
     /// A force given in the parent frame, expressed in the child frame.
     #[inline]
-    pub fn inv_act_force(&self, f: &Force) -> Force {
-        Force {
+    pub fn inv_act_force(&self, f: &ForceT<T>) -> ForceT<T> {
+        ForceT {
             ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))),
             lin: self.rot.tr_mul(&f.lin),
         }
@@ -171,64 +227,64 @@ impl Pose {
     /// h' = R h + m p, I'_o = R I_o Rᵀ − m\[p\]ₓ² − (\[Rh\]ₓ\[p\]ₓ + \[p\]ₓ\[Rh\]ₓ), with
     /// \[a\]ₓ\[b\]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
     #[inline]
-    pub fn act_inertia(&self, i: &Inertia) -> Inertia {
+    pub fn act_inertia(&self, i: &InertiaT<T>) -> InertiaT<T> {
         let r = &self.rot;
         let p = &self.trans;
         let m = i.mass;
         let a = r * i.h;
         let ri = r * i.io;
         // R I Rᵀ, upper triangle (it is symmetric).
-        let row = |k: usize| nalgebra::Vector3::new(r[(k, 0)], r[(k, 1)], r[(k, 2)]);
+        let row = |k: usize| Vector3::new(r[(k, 0)], r[(k, 1)], r[(k, 2)]);
         let (r0, r1, r2) = (row(0), row(1), row(2));
-        let mi = |k: usize| nalgebra::Vector3::new(ri[(k, 0)], ri[(k, 1)], ri[(k, 2)]);
+        let mi = |k: usize| Vector3::new(ri[(k, 0)], ri[(k, 1)], ri[(k, 2)]);
         let (m0, m1, m2) = (mi(0), mi(1), mi(2));
         let (xx, xy, xz) = (m0.dot(&r0), m0.dot(&r1), m0.dot(&r2));
         let (yy, yz, zz) = (m1.dot(&r1), m1.dot(&r2), m2.dot(&r2));
         // −m[p]² − ([a][p] + [p][a]) = −m(p pᵀ − |p|²1) − (p aᵀ + a pᵀ − 2(a·p)1)
-        let diag = m * p.dot(p) + 2.0 * a.dot(p);
-        let w = m * p + 2.0 * a; // so that m p pᵀ + p aᵀ + a pᵀ = sym(p wᵀ) with w = m p + 2a (symmetrised)
-        let s = |u: usize, v: usize| 0.5 * (p[u] * w[v] + p[v] * w[u]);
+        let diag = m * p.dot(p) + a.dot(p) * 2.0;
+        let w = p * m + a * T::splat(2.0); // so that m p pᵀ + p aᵀ + a pᵀ = sym(p wᵀ) with w = m p + 2a (symmetrised)
+        let s = |u: usize, v: usize| (p[u] * w[v] + p[v] * w[u]) * 0.5;
         let xx = xx - s(0, 0) + diag;
         let yy = yy - s(1, 1) + diag;
         let zz = zz - s(2, 2) + diag;
         let xy = xy - s(0, 1);
         let xz = xz - s(0, 2);
         let yz = yz - s(1, 2);
-        Inertia {
+        InertiaT {
             mass: m,
-            h: a + m * p,
-            io: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+            h: a + p * m,
+            io: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 }
 
-impl Mul for Pose {
-    type Output = Pose;
+impl<T: Real> Mul for PoseT<T> {
+    type Output = PoseT<T>;
     #[inline]
-    fn mul(self, rhs: Pose) -> Pose {
+    fn mul(self, rhs: PoseT<T>) -> PoseT<T> {
         &self * &rhs
     }
 }
 
-impl Mul<&Pose> for &Pose {
-    type Output = Pose;
+impl<T: Real> Mul<&PoseT<T>> for &PoseT<T> {
+    type Output = PoseT<T>;
     /// (R₁, p₁)(R₂, p₂) = (R₁R₂, R₁p₂ + p₁), written column by column so that each column
     /// is three independent multiply-adds of R₁'s columns.
     #[inline]
-    fn mul(self, rhs: &Pose) -> Pose {
+    fn mul(self, rhs: &PoseT<T>) -> PoseT<T> {
         let a = &self.rot;
         let (a0, a1, a2) = (
             a.column(0).into_owned(),
             a.column(1).into_owned(),
             a.column(2).into_owned(),
         );
-        let col = |v: &Vec3| a0 * v.x + a1 * v.y + a2 * v.z;
+        let col = |v: &Vector3<T>| a0 * v.x + a1 * v.y + a2 * v.z;
         let b = &rhs.rot;
         let c0 = col(&b.column(0).into_owned());
         let c1 = col(&b.column(1).into_owned());
         let c2 = col(&b.column(2).into_owned());
-        Pose::new(
-            Mat3::from_columns(&[c0, c1, c2]),
+        PoseT::new(
+            Matrix3::from_columns(&[c0, c1, c2]),
             col(&rhs.trans) + self.trans,
         )
     }
@@ -242,10 +298,10 @@ pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
 
 /// [`axis_angle`] from the sine and cosine of the angle.
 #[inline]
-pub fn axis_angle_sin_cos(axis: &Vec3, s: f64, c: f64) -> Mat3 {
-    let k = 1.0 - c;
+pub fn axis_angle_sin_cos<T: Real>(axis: &Vec3, s: T, c: T) -> Matrix3<T> {
+    let k = T::ONE - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
-    Mat3::new(
+    Matrix3::new(
         c + k * x * x,
         k * x * y - s * z,
         k * x * z + s * y,
@@ -259,83 +315,88 @@ pub fn axis_angle_sin_cos(axis: &Vec3, s: f64, c: f64) -> Mat3 {
 }
 
 /// A spatial motion vector (twist): angular part `ang`, linear part `lin` at the origin.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Motion {
-    pub ang: Vec3,
-    pub lin: Vec3,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionT<T> {
+    pub ang: Vector3<T>,
+    pub lin: Vector3<T>,
 }
 
 /// A spatial force vector (wrench): moment `ang` about the origin, force `lin`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Force {
-    pub ang: Vec3,
-    pub lin: Vec3,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceT<T> {
+    pub ang: Vector3<T>,
+    pub lin: Vector3<T>,
 }
 
 macro_rules! spatial_vector_ops {
     ($t:ident) => {
-        impl $t {
-            pub const ZERO: $t = $t {
-                ang: Vec3::new(0.0, 0.0, 0.0),
-                lin: Vec3::new(0.0, 0.0, 0.0),
+        impl<T: Real> $t<T> {
+            pub const ZERO: $t<T> = $t {
+                ang: Vector3::new(T::ZERO, T::ZERO, T::ZERO),
+                lin: Vector3::new(T::ZERO, T::ZERO, T::ZERO),
             };
-            #[inline]
-            pub fn new(ang: Vec3, lin: Vec3) -> Self {
+            #[inline(always)]
+            pub fn new(ang: Vector3<T>, lin: Vector3<T>) -> Self {
                 $t { ang, lin }
             }
         }
-        impl Add for $t {
-            type Output = $t;
+        impl<T: Real> Default for $t<T> {
+            fn default() -> Self {
+                $t::ZERO
+            }
+        }
+        impl<T: Real> Add for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn add(self, o: $t) -> $t {
+            fn add(self, o: $t<T>) -> $t<T> {
                 $t::new(self.ang + o.ang, self.lin + o.lin)
             }
         }
-        impl Sub for $t {
-            type Output = $t;
+        impl<T: Real> Sub for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn sub(self, o: $t) -> $t {
+            fn sub(self, o: $t<T>) -> $t<T> {
                 $t::new(self.ang - o.ang, self.lin - o.lin)
             }
         }
-        impl AddAssign for $t {
+        impl<T: Real> AddAssign for $t<T> {
             #[inline]
-            fn add_assign(&mut self, o: $t) {
+            fn add_assign(&mut self, o: $t<T>) {
                 self.ang += o.ang;
                 self.lin += o.lin;
             }
         }
-        impl SubAssign for $t {
+        impl<T: Real> SubAssign for $t<T> {
             #[inline]
-            fn sub_assign(&mut self, o: $t) {
+            fn sub_assign(&mut self, o: $t<T>) {
                 self.ang -= o.ang;
                 self.lin -= o.lin;
             }
         }
-        impl Neg for $t {
-            type Output = $t;
+        impl<T: Real> Neg for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn neg(self) -> $t {
+            fn neg(self) -> $t<T> {
                 $t::new(-self.ang, -self.lin)
             }
         }
-        impl Mul<f64> for $t {
-            type Output = $t;
+        impl<T: Real> Mul<T> for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn mul(self, s: f64) -> $t {
+            fn mul(self, s: T) -> $t<T> {
                 $t::new(self.ang * s, self.lin * s)
             }
         }
     };
 }
-spatial_vector_ops!(Motion);
-spatial_vector_ops!(Force);
+spatial_vector_ops!(MotionT);
+spatial_vector_ops!(ForceT);
 
-impl Motion {
+impl<T: Real> MotionT<T> {
     /// The motion cross product m × m' (Featherstone's crm).
     #[inline]
-    pub fn cross_motion(&self, m: &Motion) -> Motion {
-        Motion {
+    pub fn cross_motion(&self, m: &MotionT<T>) -> MotionT<T> {
+        MotionT {
             ang: self.ang.cross(&m.ang),
             lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
         }
@@ -343,8 +404,8 @@ impl Motion {
 
     /// The force cross product m ×* f (Featherstone's crf).
     #[inline]
-    pub fn cross_force(&self, f: &Force) -> Force {
-        Force {
+    pub fn cross_force(&self, f: &ForceT<T>) -> ForceT<T> {
+        ForceT {
             ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
             lin: self.ang.cross(&f.lin),
         }
@@ -352,7 +413,7 @@ impl Motion {
 
     /// The power pairing m·f.
     #[inline]
-    pub fn dot(&self, f: &Force) -> f64 {
+    pub fn dot(&self, f: &ForceT<T>) -> T {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
     }
 }
@@ -361,25 +422,26 @@ impl Motion {
 /// (c the centre of mass) and rotational inertia I_o = I_c − m·\[c\]ₓ² about the origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Inertia {
-    pub mass: f64,
-    pub h: Vec3,
-    pub io: Mat3,
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: Real + serde::Serialize",
+        deserialize = "T: Real + serde::Deserialize<'de>"
+    ))
+)]
+pub struct InertiaT<T> {
+    pub mass: T,
+    pub h: Vector3<T>,
+    pub io: Matrix3<T>,
 }
 
-impl Default for Inertia {
+impl<T: Real> Default for InertiaT<T> {
     fn default() -> Self {
-        Inertia::ZERO
+        InertiaT::ZERO
     }
 }
 
 impl Inertia {
-    pub const ZERO: Inertia = Inertia {
-        mass: 0.0,
-        h: Vec3::new(0.0, 0.0, 0.0),
-        io: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    };
-
     /// From mass, centre of mass and the inertia tensor about the centre of mass.
     pub fn from_com(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
         let c = skew(&com);
@@ -404,27 +466,55 @@ impl Inertia {
         let c = skew(&self.com());
         self.io + self.mass * c * c
     }
+}
+
+impl<T: Real> InertiaT<T> {
+    pub const ZERO: InertiaT<T> = InertiaT {
+        mass: T::ZERO,
+        h: Vector3::new(T::ZERO, T::ZERO, T::ZERO),
+        io: Matrix3::new(
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+            T::ZERO,
+        ),
+    };
+
+    /// An `f64` inertia broadcast to the scalar `T`.
+    #[inline(always)]
+    pub fn lift(i: &Inertia) -> Self {
+        InertiaT {
+            mass: T::splat(i.mass),
+            h: lift(&i.h),
+            io: lift_mat(&i.io),
+        }
+    }
 
     /// The momentum I·v: (I_o·ω + h × v, m·v − h × ω).
     #[inline]
-    pub fn mul_motion(&self, v: &Motion) -> Force {
-        Force {
+    pub fn mul_motion(&self, v: &MotionT<T>) -> ForceT<T> {
+        ForceT {
             ang: self.io * v.ang + self.h.cross(&v.lin),
-            lin: self.mass * v.lin - self.h.cross(&v.ang),
+            lin: v.lin * self.mass - self.h.cross(&v.ang),
         }
     }
 
     /// Kinetic energy ½·vᵀ·I·v.
     #[inline]
-    pub fn kinetic_energy(&self, v: &Motion) -> f64 {
-        0.5 * v.dot(&self.mul_motion(v))
+    pub fn kinetic_energy(&self, v: &MotionT<T>) -> T {
+        v.dot(&self.mul_motion(v)) * 0.5
     }
 }
 
-impl Add for Inertia {
-    type Output = Inertia;
-    fn add(self, o: Inertia) -> Inertia {
-        Inertia {
+impl<T: Real> Add for InertiaT<T> {
+    type Output = InertiaT<T>;
+    fn add(self, o: InertiaT<T>) -> InertiaT<T> {
+        InertiaT {
             mass: self.mass + o.mass,
             h: self.h + o.h,
             io: self.io + o.io,
@@ -432,8 +522,9 @@ impl Add for Inertia {
     }
 }
 
-impl AddAssign for Inertia {
-    fn add_assign(&mut self, o: Inertia) {
+impl<T: Real> AddAssign for InertiaT<T> {
+    #[inline]
+    fn add_assign(&mut self, o: InertiaT<T>) {
         self.mass += o.mass;
         self.h += o.h;
         self.io += o.io;
@@ -443,36 +534,34 @@ impl AddAssign for Inertia {
 /// A general symmetric 6×6 spatial inertia (an articulated-body inertia), in blocks
 /// [[A, B], [Bᵀ, C]] acting on (ω, v): n = A·ω + B·v, f = Bᵀ·ω + C·v.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ArticulatedInertia {
-    pub a: Mat3,
-    pub b: Mat3,
-    pub c: Mat3,
+pub struct ArticulatedInertiaT<T> {
+    pub a: Matrix3<T>,
+    pub b: Matrix3<T>,
+    pub c: Matrix3<T>,
 }
 
-impl Default for ArticulatedInertia {
+impl<T: Real> Default for ArticulatedInertiaT<T> {
     fn default() -> Self {
-        ArticulatedInertia {
-            a: Mat3::zeros(),
-            b: Mat3::zeros(),
-            c: Mat3::zeros(),
-        }
+        let z = Matrix3::zeros();
+        ArticulatedInertiaT { a: z, b: z, c: z }
     }
 }
 
-impl From<&Inertia> for ArticulatedInertia {
-    fn from(i: &Inertia) -> Self {
-        ArticulatedInertia {
+impl<T: Real> From<&InertiaT<T>> for ArticulatedInertiaT<T> {
+    #[inline(always)]
+    fn from(i: &InertiaT<T>) -> Self {
+        ArticulatedInertiaT {
             a: i.io,
             b: skew(&i.h),
-            c: Mat3::from_diagonal_element(i.mass),
+            c: Matrix3::from_diagonal_element(i.mass),
         }
     }
 }
 
-impl ArticulatedInertia {
+impl<T: Real> ArticulatedInertiaT<T> {
     #[inline]
-    pub fn mul_motion(&self, v: &Motion) -> Force {
-        Force {
+    pub fn mul_motion(&self, v: &MotionT<T>) -> ForceT<T> {
+        ForceT {
             ang: self.a * v.ang + self.b * v.lin,
             lin: self.b.tr_mul(&v.ang) + self.c * v.lin,
         }
@@ -480,7 +569,7 @@ impl ArticulatedInertia {
 
     /// self −= u·uᵀ / d, with u read as a 6-vector (ang, lin).
     #[inline]
-    pub fn sub_outer(&mut self, u: &Force, inv_d: f64) {
+    pub fn sub_outer(&mut self, u: &ForceT<T>, inv_d: T) {
         let su = u.ang * inv_d;
         let sl = u.lin * inv_d;
         self.a -= su * u.ang.transpose();
@@ -488,29 +577,39 @@ impl ArticulatedInertia {
         self.c -= sl * u.lin.transpose();
     }
 
+    /// The largest |entry| of the blocks A and C (the scale of a pivot test), lane by lane.
+    #[inline(always)]
+    pub fn scale(&self) -> T {
+        let mut m = T::ZERO;
+        for x in self.a.iter().chain(self.c.iter()) {
+            m = m.max(x.abs());
+        }
+        m
+    }
+
     /// The inertia given in the child frame of `pose`, expressed in the parent frame
     /// (Xᵀ·I·X with X the parent-to-child motion transform).
     #[inline(always)]
-    pub fn transformed_by(&self, pose: &Pose) -> ArticulatedInertia {
+    pub fn transformed_by(&self, pose: &PoseT<T>) -> ArticulatedInertiaT<T> {
         let r = &pose.rot;
         let t = &pose.trans;
         let a = sym_sandwich(r, &self.a);
         let b = r * self.b * r.transpose();
         let c = sym_sandwich(r, &self.c);
         // [t]ₓM column by column (t × mⱼ), and M[t]ₓ row by row (mᵢ × t).
-        let tc = Mat3::from_columns(&[
+        let tc = Matrix3::from_columns(&[
             t.cross(&c.column(0).into_owned()),
             t.cross(&c.column(1).into_owned()),
             t.cross(&c.column(2).into_owned()),
         ]);
-        let right = |m: &Mat3| {
-            let row = |i: usize| Vec3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]).cross(t);
+        let right = |m: &Matrix3<T>| {
+            let row = |i: usize| Vector3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]).cross(t);
             let (r0, r1, r2) = (row(0), row(1), row(2));
-            Mat3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
+            Matrix3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
         };
         let bt = right(&b);
         let tct = right(&tc);
-        ArticulatedInertia {
+        ArticulatedInertiaT {
             a: a - bt - bt.transpose() - tct,
             b: b + tc,
             c,
@@ -520,17 +619,17 @@ impl ArticulatedInertia {
 
 /// R·S·Rᵀ for a symmetric S, forming only one triangle.
 #[inline]
-fn sym_sandwich(r: &Mat3, s: &Mat3) -> Mat3 {
+fn sym_sandwich<T: Real>(r: &Matrix3<T>, s: &Matrix3<T>) -> Matrix3<T> {
     let m = r * s;
     let e =
         |i: usize, j: usize| m[(i, 0)] * r[(j, 0)] + m[(i, 1)] * r[(j, 1)] + m[(i, 2)] * r[(j, 2)];
     let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
-impl AddAssign for ArticulatedInertia {
+impl<T: Real> AddAssign for ArticulatedInertiaT<T> {
     #[inline]
-    fn add_assign(&mut self, o: ArticulatedInertia) {
+    fn add_assign(&mut self, o: ArticulatedInertiaT<T>) {
         self.a += o.a;
         self.b += o.b;
         self.c += o.c;

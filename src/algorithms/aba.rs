@@ -6,77 +6,131 @@
 //! Pass 3 (out): a'ᵢ = ⁱXλ a_λ + cᵢ (a₀ = −g), q̈ᵢ = (uᵢ − Uᵢᵀa'ᵢ)/Dᵢ, aᵢ = a'ᵢ + Sᵢq̈ᵢ.
 
 use super::check_workspace;
-use super::rnea::local_poses_unchecked;
+use super::rnea::{local_poses_of, local_poses_unchecked};
 use crate::dispatch::dispatched;
 use crate::error::{check_vector, Error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Motion, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{lift, ArticulatedInertiaT, ForceT, InertiaT, MotionT, PoseT};
 use crate::workspace::Workspace;
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
+
+/// The three ABA passes for any scalar, with the local poses ⁱ⁻¹Mᵢ given. Returns the first
+/// joint whose pivot Dᵢ fails the test Dᵢ > 10⁻¹²·scale in some lane (a joint that moves no
+/// mass and has no motor inertia), with its Dᵢ; `qdd` is then unspecified.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn aba_of<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    tau: &[T],
+    v: &mut [MotionT<T>],
+    a: &mut [MotionT<T>],
+    c: &mut [MotionT<T>],
+    ia: &mut [ArticulatedInertiaT<T>],
+    pa: &mut [ForceT<T>],
+    u: &mut [ForceT<T>],
+    d_inv: &mut [T],
+    uu: &mut [T],
+    qdd: &mut [T],
+) -> std::result::Result<(), (usize, T)> {
+    let n = robot.n();
+    let (li_m_i, qd, tau) = (&li_m_i[..n], &qd[..n], &tau[..n]);
+    let (v, a, c, ia, pa, u) = (
+        &mut v[..n],
+        &mut a[..n],
+        &mut c[..n],
+        &mut ia[..n],
+        &mut pa[..n],
+        &mut u[..n],
+    );
+    let (d_inv, uu, qdd) = (&mut d_inv[..n], &mut uu[..n], &mut qdd[..n]);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let vj = joint.subspace_times(qd[i]);
+        let vi = match joint.parent {
+            Some(p) => li_m_i[i].inv_act_motion(&v[p]) + vj,
+            None => vj,
+        };
+        c[i] = joint.cross_s(&vi, qd[i]);
+        let inertia = InertiaT::lift(&joint.inertia);
+        ia[i] = ArticulatedInertiaT::from(&inertia);
+        let iv = inertia.mul_motion(&vi);
+        pa[i] = vi.cross_force(&iv);
+        v[i] = vi;
+    }
+    for i in (0..n).rev() {
+        let joint = &robot.joints[i];
+        let ui = ia[i].mul_subspace(joint);
+        let arm = joint.armature();
+        let d = joint.s_dot(&ui) + T::splat(arm);
+        let scale = ia[i].scale();
+        for k in 0..T::LANES {
+            let (dk, sk) = (d.lane(k), scale.lane(k).max(arm));
+            if !(dk > 1e-12 * sk) || !dk.is_finite() || sk == 0.0 {
+                return Err((i, d));
+            }
+        }
+        let di = T::ONE / d;
+        let uui = tau[i] - joint.s_dot(&pa[i]);
+        u[i] = ui;
+        d_inv[i] = di;
+        uu[i] = uui;
+        if let Some(p) = joint.parent {
+            let mut iai = ia[i];
+            iai.sub_outer(&ui, di);
+            let pai = pa[i] + iai.mul_motion(&c[i]) + ui * (uui * di);
+            let li = &li_m_i[i];
+            let ia_p = iai.transformed_by(li);
+            let pa_p = li.act_force(&pai);
+            ia[p] += ia_p;
+            pa[p] += pa_p;
+        }
+    }
+    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let ap = match joint.parent {
+            Some(p) => a[p],
+            None => a0,
+        };
+        let ai = li_m_i[i].inv_act_motion(&ap) + c[i];
+        let qddi = (uu[i] - ai.dot(&u[i])) * d_inv[i];
+        qdd[i] = qddi;
+        a[i] = ai + joint.subspace_times(qddi);
+    }
+    Ok(())
+}
 
 dispatched! {
-    /// ABA with the local poses already in `ws`. Returns an error if a pivot Dᵢ is not
-    /// positive (a joint that moves no mass and has no motor inertia).
+    /// ABA with the local poses already in `ws`; fills `ws.qdd`. Returns an error if a pivot
+    /// Dᵢ is not positive (a joint that moves no mass and has no motor inertia).
     pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f64]) -> Result<()> {
-        let n = robot.n();
-        for (i, joint) in robot.joints.iter().enumerate() {
-            let s = joint.subspace();
-            let vj = s * qd[i];
-            let v = match joint.parent {
-                Some(p) => ws.li_m_i[i].inv_act_motion(&ws.v[p]) + vj,
-                None => vj,
-            };
-            ws.c[i] = joint.cross_s(&v, qd[i]);
-            ws.ia[i] = ArticulatedInertia::from(&joint.inertia);
-            let iv = joint.inertia.mul_motion(&v);
-            ws.pa[i] = v.cross_force(&iv);
-            ws.v[i] = v;
-        }
-        for i in (0..n).rev() {
-            let joint = &robot.joints[i];
-            let u = ws.ia[i].mul_subspace(joint);
-            let d = joint.s_dot(&u) + joint.armature();
-            let scale = ws.ia[i]
-                .a
-                .amax()
-                .max(ws.ia[i].c.amax())
-                .max(joint.armature());
-            if !(d > 1e-12 * scale) || !d.is_finite() || scale == 0.0 {
-                return Err(Error::SingularMassMatrix {
-                    detail: format!(
-                        "joint {:?} has articulated inertia {d:.3e} about its axis",
-                        joint.name
-                    ),
-                });
-            }
-            let d_inv = 1.0 / d;
-            let uu = tau[i] - joint.s_dot(&ws.pa[i]);
-            ws.u[i] = u;
-            ws.d_inv[i] = d_inv;
-            ws.uu[i] = uu;
-            if let Some(p) = joint.parent {
-                let mut ia = ws.ia[i];
-                ia.sub_outer(&u, d_inv);
-                let pa = ws.pa[i] + ia.mul_motion(&ws.c[i]) + u * (uu * d_inv);
-                let li = &ws.li_m_i[i];
-                let ia_p = ia.transformed_by(li);
-                let pa_p = li.act_force(&pa);
-                ws.ia[p] += ia_p;
-                ws.pa[p] += pa_p;
-            }
-        }
-        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
-        for (i, joint) in robot.joints.iter().enumerate() {
-            let ap = match joint.parent {
-                Some(p) => ws.a[p],
-                None => a0,
-            };
-            let a = ws.li_m_i[i].inv_act_motion(&ap) + ws.c[i];
-            let qdd = (ws.uu[i] - a.dot(&ws.u[i])) * ws.d_inv[i];
-            ws.qdd[i] = qdd;
-            ws.a[i] = a + joint.subspace() * qdd;
-        }
-        Ok(())
+        let Workspace { li_m_i, v, a, c, ia, pa, u, d_inv, uu, qdd, .. } = ws;
+        aba_of(robot, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd.as_mut_slice())
+            .map_err(|(i, d)| singular(robot, i, d))
+    }
+}
+
+dispatched! {
+    /// ABA on four states at once: reads `lw.q`, `lw.qd`, `lw.tau`, fills `lw.qdd`. Returns
+    /// false, leaving `lw.qdd` unspecified, if a pivot fails in any lane (the caller then
+    /// runs those states one by one to report the error).
+    pub(crate) fn aba_lanes(robot: &Robot, lw: &mut LaneWorkspace) -> bool {
+        let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, li_m_i, v, a, c, ia, pa, u, d_inv, uu, .. } = lw;
+        local_poses_of(robot, q, sin_q, cos_q, li_m_i);
+        aba_of(robot, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd).is_ok()
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn singular(robot: &Robot, i: usize, d: f64) -> Error {
+    Error::SingularMassMatrix {
+        detail: format!(
+            "joint {:?} has articulated inertia {d:.3e} about its axis",
+            robot.joints[i].name
+        ),
     }
 }
 

@@ -10,16 +10,64 @@ use super::forward_kinematics::joint_poses_then;
 use crate::dispatch::dispatched;
 use crate::error::check_output;
 use crate::error::{check_vector, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
+use crate::scalar::Real;
+use crate::spatial::{InertiaT, MotionT, PoseT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
+/// CRBA in the base frame for any scalar: the forward pass fills the joint poses ⁰Mᵢ, the
+/// composite inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot
+/// product with the base-frame joint axes Sⱼ, so no force is carried up the tree. `h` is
+/// n×n column-major; entries for joints on different branches are set to zero.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn crba_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    ic: &mut [InertiaT<T>],
+    c: &mut [MotionT<T>],
+    h: &mut [T],
+) {
+    let n = robot.n();
+    let (ic, c, h) = (&mut ic[..n], &mut c[..n], &mut h[..n * n]);
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        let joint = &robot.joints[i];
+        ic[i] = joint.inertia_in(oi);
+        c[i] = joint.subspace_in(oi);
+    });
+    for i in (0..n).rev() {
+        if let Some(p) = robot.joints[i].parent {
+            let add = ic[i];
+            ic[p] += add;
+        }
+    }
+    if !robot.is_serial() {
+        h.fill(T::ZERO);
+    }
+    // H is column-major n×n: entry (r, c) at r + n·c.
+    for i in 0..n {
+        let joint = &robot.joints[i];
+        let f = ic[i].mul_motion(&c[i]);
+        h[i + n * i] = c[i].dot(&f) + T::splat(joint.armature());
+        for run in robot.ancestor_runs(i) {
+            for p in run {
+                let hij = c[p].dot(&f);
+                h[i + n * p] = hij;
+                h[p + n * i] = hij;
+            }
+        }
+    }
+}
+
 dispatched! {
-    /// CRBA in the base frame (the forward pass fills the joint poses ⁰Mᵢ in `ws`): the composite
-    /// inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot product with
-    /// the base-frame joint axes Sⱼ, so no force is carried up the tree.
+    /// [`crba_of`] on one state: fills `ws.mass_matrix`.
     pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-        let n = robot.n();
         let Workspace {
             li_m_i,
             o_m_i,
@@ -27,33 +75,28 @@ dispatched! {
             cos_q,
             ic,
             c,
+            mass_matrix,
             ..
         } = ws;
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-            let joint = &robot.joints[i];
-            ic[i] = joint.inertia_in(oi);
-            c[i] = joint.subspace_in(oi);
-        });
-        for i in (0..n).rev() {
-            if let Some(p) = robot.joints[i].parent {
-                let add = ws.ic[i];
-                ws.ic[p] += add;
-            }
-        }
-        // H is column-major n×n: entry (r, c) at r + n·c.
-        let h = ws.mass_matrix.as_mut_slice();
-        for i in 0..n {
-            let joint = &robot.joints[i];
-            let f = ws.ic[i].mul_motion(&ws.c[i]);
-            h[i + n * i] = ws.c[i].dot(&f) + joint.armature();
-            for run in robot.ancestor_runs(i) {
-                for p in run {
-                    let hij = ws.c[p].dot(&f);
-                    h[i + n * p] = hij;
-                    h[p + n * i] = hij;
-                }
-            }
-        }
+        crba_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, ic, c, mass_matrix.as_mut_slice());
+    }
+}
+
+dispatched! {
+    /// [`crba_of`] on four states at once: reads `lw.q`, fills `lw.h`.
+    pub(crate) fn crba_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
+        let LaneWorkspace {
+            q,
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            ic,
+            c,
+            h,
+            ..
+        } = lw;
+        crba_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, ic, c, h);
     }
 }
 
@@ -70,9 +113,6 @@ dispatched! {
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
-    if !robot.is_serial() {
-        ws.mass_matrix.as_mut_slice().fill(0.0);
-    }
     crba_passes(robot, ws, q);
     Ok(&ws.mass_matrix)
 }

@@ -8,7 +8,8 @@ use crate::dispatch::dispatched;
 use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
-use crate::spatial::{Mat4, Pose};
+use crate::scalar::Real;
+use crate::spatial::{Mat4, Pose, PoseT};
 use crate::workspace::Workspace;
 
 dispatched! {
@@ -29,25 +30,25 @@ dispatched! {
 /// pose is produced, so that algorithms needing per-joint base-frame quantities compute
 /// them while the pose is still in registers.
 ///
-/// sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
+/// Generic over the scalar (one state or a lane of several). sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
 /// of the previous joint is carried in registers, so a serial chain never reloads the pose
 /// it has just stored.
 #[inline(always)]
-pub(crate) fn joint_poses_then(
+pub(crate) fn joint_poses_then<T: Real>(
     robot: &Robot,
-    q: &[f64],
-    li_m_i: &mut [Pose],
-    o_m_i: &mut [Pose],
-    sin_q: &mut [f64],
-    cos_q: &mut [f64],
-    mut visit: impl FnMut(usize, &Pose),
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    mut visit: impl FnMut(usize, &PoseT<T>),
 ) {
     let n = robot.n();
     let q = &q[..n];
-    crate::spatial::sin_cos_slice(q, sin_q, cos_q);
+    T::sin_cos_slice(q, sin_q, cos_q);
     let (li_m_i, o_m_i) = (&mut li_m_i[..n], &mut o_m_i[..n]);
     let (sin_q, cos_q) = (&sin_q[..n], &cos_q[..n]);
-    let mut previous = Pose::IDENTITY;
+    let mut previous = PoseT::IDENTITY;
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
         let oi = match joint.parent {

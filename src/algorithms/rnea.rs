@@ -13,20 +13,35 @@ use super::forward_kinematics::{joint_poses_then, target_pose};
 use crate::dispatch::dispatched;
 use crate::error::check_output;
 use crate::error::{check_finite, check_vector, Error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::{JointKind, Robot};
-use crate::spatial::{Force, Motion, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{lift, Force, ForceT, InertiaT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
+
+/// Fills ⁱ⁻¹Mᵢ from q for any scalar (sin and cos of every q first, a loop that vectorises).
+#[inline(always)]
+pub(crate) fn local_poses_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    li_m_i: &mut [PoseT<T>],
+) {
+    let n = robot.n();
+    let q = &q[..n];
+    T::sin_cos_slice(q, sin_q, cos_q);
+    let (sin_q, cos_q, li_m_i) = (&sin_q[..n], &cos_q[..n], &mut li_m_i[..n]);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        li_m_i[i] = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
+    }
+}
 
 dispatched! {
     /// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
     pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-        let n = robot.n();
-        let q = &q[..n];
-        crate::spatial::sin_cos_slice(q, &mut ws.sin_q, &mut ws.cos_q);
-        for (i, joint) in robot.joints.iter().enumerate() {
-            ws.li_m_i[i] = joint.local_pose_sin_cos(q[i], ws.sin_q[i], ws.cos_q[i]);
-        }
+        local_poses_of(robot, q, &mut ws.sin_q, &mut ws.cos_q, &mut ws.li_m_i);
     }
 }
 
@@ -42,6 +57,66 @@ dispatched! {
     }
 }
 
+/// The forward pass of the RNEA for any scalar: vᵢ, aᵢ and fᵢ = Iᵢaᵢ + vᵢ ×* Iᵢvᵢ of every
+/// body in its joint frame, from the local poses ⁱ⁻¹Mᵢ; the base accelerates at −`gravity`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_forward<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    qdd: &[T],
+    gravity: &Vec3,
+    v: &mut [MotionT<T>],
+    a: &mut [MotionT<T>],
+    f: &mut [ForceT<T>],
+) {
+    let n = robot.n();
+    let (li_m_i, qd, qdd) = (&li_m_i[..n], &qd[..n], &qdd[..n]);
+    let (v, a, f) = (&mut v[..n], &mut a[..n], &mut f[..n]);
+    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(gravity));
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let li = &li_m_i[i];
+        let vj = joint.subspace_times(qd[i]);
+        let aj = joint.subspace_times(qdd[i]);
+        let (vi, ai) = match joint.parent {
+            Some(p) => {
+                let vi = li.inv_act_motion(&v[p]) + vj;
+                let ai = li.inv_act_motion(&a[p]) + aj + joint.cross_s(&vi, qd[i]);
+                (vi, ai)
+            }
+            None => (vj, li.inv_act_motion(&a0) + aj),
+        };
+        let inertia = InertiaT::lift(&joint.inertia);
+        let iv = inertia.mul_motion(&vi);
+        f[i] = inertia.mul_motion(&ai) + vi.cross_force(&iv);
+        v[i] = vi;
+        a[i] = ai;
+    }
+}
+
+/// The backward pass of the RNEA for any scalar: τᵢ = Sᵢᵀfᵢ + G²ᵢJmᵢ q̈ᵢ and
+/// f_λ += λXᵢ* fᵢ.
+#[inline(always)]
+pub(crate) fn rnea_backward<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    qdd: &[T],
+    f: &mut [ForceT<T>],
+    tau: &mut [T],
+) {
+    let n = robot.n();
+    let (li_m_i, qdd, f, tau) = (&li_m_i[..n], &qdd[..n], &mut f[..n], &mut tau[..n]);
+    for i in (0..n).rev() {
+        let joint = &robot.joints[i];
+        tau[i] = joint.s_dot(&f[i]) + qdd[i] * joint.armature();
+        if let Some(p) = joint.parent {
+            let fp = li_m_i[i].act_force(&f[i]);
+            f[p] += fp;
+        }
+    }
+}
+
 dispatched! {
     /// The RNEA recursions with the local poses already in `ws`; `gravity` replaces the
     /// robot's (zero for the velocity-product terms alone). `f_tip` needs ⁰Mᵢ in `ws`.
@@ -53,36 +128,20 @@ dispatched! {
         gravity: &Vec3,
         f_tip: Option<&[f64; 6]>,
     ) {
-        let a0 = Motion::new(Vec3::zeros(), -gravity);
-        for (i, joint) in robot.joints.iter().enumerate() {
-            let li = &ws.li_m_i[i];
-            let s = joint.subspace();
-            let vj = s * qd[i];
-            let (v, a) = match joint.parent {
-                Some(p) => {
-                    let v = li.inv_act_motion(&ws.v[p]) + vj;
-                    let a = li.inv_act_motion(&ws.a[p]) + s * qdd[i] + joint.cross_s(&v, qd[i]);
-                    (v, a)
-                }
-                None => (vj, li.inv_act_motion(&a0) + s * qdd[i]),
-            };
-            let inertia = &joint.inertia;
-            let iv = inertia.mul_motion(&v);
-            ws.f[i] = inertia.mul_motion(&a) + v.cross_force(&iv);
-            ws.v[i] = v;
-            ws.a[i] = a;
-        }
+        rnea_forward(robot, &ws.li_m_i, qd, qdd, gravity, &mut ws.v, &mut ws.a, &mut ws.f);
         if let Some(w) = f_tip {
             apply_tool_wrench(robot, ws, w);
         }
-        for i in (0..robot.n()).rev() {
-            let joint = &robot.joints[i];
-            ws.tau[i] = joint.s_dot(&ws.f[i]) + joint.armature() * qdd[i];
-            if let Some(p) = joint.parent {
-                let fp = ws.li_m_i[i].act_force(&ws.f[i]);
-                ws.f[p] += fp;
-            }
-        }
+        rnea_backward(robot, &ws.li_m_i, qdd, &mut ws.f, ws.tau.as_mut_slice());
+    }
+}
+
+dispatched! {
+    /// The RNEA on four states at once: reads `lw.q`, `lw.qd`, `lw.qdd`, fills `lw.tau`.
+    pub(crate) fn rnea_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
+        local_poses_of(robot, &lw.q, &mut lw.sin_q, &mut lw.cos_q, &mut lw.li_m_i);
+        rnea_forward(robot, &lw.li_m_i, &lw.qd, &lw.qdd, &robot.gravity, &mut lw.v, &mut lw.a, &mut lw.f);
+        rnea_backward(robot, &lw.li_m_i, &lw.qdd, &mut lw.f, &mut lw.tau);
     }
 }
 

@@ -7,7 +7,12 @@
 //! (Featherstone 2008, §4.4).
 
 use crate::error::{Error, Result};
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{
+    lift, lift_mat, ArticulatedInertiaT, ForceT, Inertia, InertiaT, Mat3, Motion, MotionT, Pose,
+    PoseT, Vec3,
+};
+use nalgebra::{Matrix3, Vector3};
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -150,88 +155,111 @@ impl Joint {
         }
     }
 
+    /// The joint axis times x, with the zero components of an axis-aligned axis left out
+    /// of the arithmetic.
+    #[inline(always)]
+    fn axis_times<T: Real>(&self, x: T) -> Vector3<T> {
+        let z = T::ZERO;
+        match self.axis_kind {
+            Axis::X => Vector3::new(x, z, z),
+            Axis::Y => Vector3::new(z, x, z),
+            Axis::Z => Vector3::new(z, z, x),
+            Axis::General(a) => lift::<T>(&a) * x,
+        }
+    }
+
+    /// S·x: the spatial velocity of the joint moving at rate x.
+    #[inline(always)]
+    pub(crate) fn subspace_times<T: Real>(&self, x: T) -> MotionT<T> {
+        match self.kind {
+            JointKind::Revolute => MotionT::new(self.axis_times(x), Vector3::zeros()),
+            JointKind::Prismatic => MotionT::new(Vector3::zeros(), self.axis_times(x)),
+        }
+    }
+
     /// The body's inertia in the frame `pose` (the joint frame's pose in that frame), from
     /// its centre of mass c and tensor I_c: h = m c', I_o = R I_c Rᵀ + m(|c'|²·1 − c'c'ᵀ),
     /// c' = R c + p.
     #[inline(always)]
-    pub(crate) fn inertia_in(&self, pose: &Pose) -> Inertia {
+    pub(crate) fn inertia_in<T: Real>(&self, pose: &PoseT<T>) -> InertiaT<T> {
         let m = self.inertia.mass;
-        let c = pose.act_point(&self.com);
+        let c = pose.act_point(&lift(&self.com));
         let r = &pose.rot;
-        let ri = r * self.inertia_at_com;
+        let ri = r * lift_mat::<T>(&self.inertia_at_com);
         let dot = |a: usize, b: usize| {
             ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)]
         };
         let cc = c.dot(&c);
+        let mt = T::splat(m);
         let (xx, yy, zz) = (
-            dot(0, 0) + m * (cc - c.x * c.x),
-            dot(1, 1) + m * (cc - c.y * c.y),
-            dot(2, 2) + m * (cc - c.z * c.z),
+            dot(0, 0) + mt * (cc - c.x * c.x),
+            dot(1, 1) + mt * (cc - c.y * c.y),
+            dot(2, 2) + mt * (cc - c.z * c.z),
         );
         let (xy, xz, yz) = (
-            dot(0, 1) - m * c.x * c.y,
-            dot(0, 2) - m * c.x * c.z,
-            dot(1, 2) - m * c.y * c.z,
+            dot(0, 1) - mt * c.x * c.y,
+            dot(0, 2) - mt * c.x * c.z,
+            dot(1, 2) - mt * c.y * c.z,
         );
-        Inertia {
-            mass: m,
-            h: m * c,
-            io: Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        InertiaT {
+            mass: mt,
+            h: c * mt,
+            io: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 
     /// The joint axis in the frame of `pose` (the joint frame's pose in it): R·a, a column
     /// of R for an axis-aligned joint.
     #[inline(always)]
-    pub(crate) fn axis_in(&self, pose: &Pose) -> Vec3 {
+    pub(crate) fn axis_in<T: Real>(&self, pose: &PoseT<T>) -> Vector3<T> {
         match self.axis_kind {
             Axis::X => pose.rot.column(0).into_owned(),
             Axis::Y => pose.rot.column(1).into_owned(),
             Axis::Z => pose.rot.column(2).into_owned(),
-            Axis::General(a) => pose.rot * a,
+            Axis::General(a) => pose.rot * lift::<T>(&a),
         }
     }
 
     /// The motion subspace S in the frame of `pose`: (z, p × z) for a revolute joint with
     /// axis z through p, (0, z) for a prismatic one.
     #[inline(always)]
-    pub(crate) fn subspace_in(&self, pose: &Pose) -> Motion {
+    pub(crate) fn subspace_in<T: Real>(&self, pose: &PoseT<T>) -> MotionT<T> {
         let z = self.axis_in(pose);
         match self.kind {
-            JointKind::Revolute => Motion::new(z, pose.trans.cross(&z)),
-            JointKind::Prismatic => Motion::new(Vec3::zeros(), z),
+            JointKind::Revolute => MotionT::new(z, pose.trans.cross(&z)),
+            JointKind::Prismatic => MotionT::new(Vector3::zeros(), z),
         }
     }
 
     /// Sᵀf: the component of a force along the joint's motion subspace.
     #[inline]
-    pub(crate) fn s_dot(&self, f: &Force) -> f64 {
+    pub(crate) fn s_dot<T: Real>(&self, f: &ForceT<T>) -> T {
         match (self.kind, self.axis_kind) {
             (JointKind::Revolute, Axis::Z) => f.ang.z,
             (JointKind::Revolute, Axis::X) => f.ang.x,
             (JointKind::Revolute, Axis::Y) => f.ang.y,
-            (JointKind::Revolute, Axis::General(a)) => a.dot(&f.ang),
+            (JointKind::Revolute, Axis::General(a)) => lift::<T>(&a).dot(&f.ang),
             (JointKind::Prismatic, Axis::Z) => f.lin.z,
             (JointKind::Prismatic, Axis::X) => f.lin.x,
             (JointKind::Prismatic, Axis::Y) => f.lin.y,
-            (JointKind::Prismatic, Axis::General(a)) => a.dot(&f.lin),
+            (JointKind::Prismatic, Axis::General(a)) => lift::<T>(&a).dot(&f.lin),
         }
     }
 
     /// v × (S·x), the velocity-product term of a joint moving at rate x.
     #[inline(always)]
-    pub(crate) fn cross_s(&self, v: &Motion, x: f64) -> Motion {
-        let cross_axis = |u: &Vec3| -> Vec3 {
+    pub(crate) fn cross_s<T: Real>(&self, v: &MotionT<T>, x: T) -> MotionT<T> {
+        let cross_axis = |u: &Vector3<T>| -> Vector3<T> {
             match self.axis_kind {
-                Axis::Z => Vec3::new(u.y * x, -u.x * x, 0.0),
-                Axis::X => Vec3::new(0.0, u.z * x, -u.y * x),
-                Axis::Y => Vec3::new(-u.z * x, 0.0, u.x * x),
-                Axis::General(a) => u.cross(&(a * x)),
+                Axis::Z => Vector3::new(u.y * x, -u.x * x, T::ZERO),
+                Axis::X => Vector3::new(T::ZERO, u.z * x, -u.y * x),
+                Axis::Y => Vector3::new(-u.z * x, T::ZERO, u.x * x),
+                Axis::General(a) => u.cross(&(lift::<T>(&a) * x)),
             }
         };
         match self.kind {
-            JointKind::Revolute => Motion::new(cross_axis(&v.ang), cross_axis(&v.lin)),
-            JointKind::Prismatic => Motion::new(Vec3::zeros(), cross_axis(&v.ang)),
+            JointKind::Revolute => MotionT::new(cross_axis(&v.ang), cross_axis(&v.lin)),
+            JointKind::Prismatic => MotionT::new(Vector3::zeros(), cross_axis(&v.ang)),
         }
     }
 
@@ -252,65 +280,59 @@ impl Joint {
     }
 
     /// [`Joint::local_pose`] with sin q and cos q already computed (they are unused for a
-    /// prismatic joint).
+    /// prismatic joint), for any scalar.
     #[inline(always)]
-    pub(crate) fn local_pose_sin_cos(&self, q: f64, s: f64, c: f64) -> Pose {
+    pub(crate) fn local_pose_sin_cos<T: Real>(&self, q: T, s: T, c: T) -> PoseT<T> {
         let p = &self.placement;
+        let r = &p.rot;
+        let col = |j: usize| lift::<T>(&r.column(j).into_owned());
         match self.kind {
             JointKind::Revolute => {
-                let r = &p.rot;
                 let rot = match self.axis_kind {
                     Axis::Z => {
-                        let (c0, c1) = (r.column(0), r.column(1));
-                        Mat3::from_columns(&[
-                            c0 * c + c1 * s,
-                            c1 * c - c0 * s,
-                            r.column(2).into_owned(),
-                        ])
+                        let (c0, c1) = (col(0), col(1));
+                        Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, col(2)])
                     }
                     Axis::X => {
-                        let (c1, c2) = (r.column(1), r.column(2));
-                        Mat3::from_columns(&[
-                            r.column(0).into_owned(),
-                            c1 * c + c2 * s,
-                            c2 * c - c1 * s,
-                        ])
+                        let (c1, c2) = (col(1), col(2));
+                        Matrix3::from_columns(&[col(0), c1 * c + c2 * s, c2 * c - c1 * s])
                     }
                     Axis::Y => {
-                        let (c0, c2) = (r.column(0), r.column(2));
-                        Mat3::from_columns(&[
-                            c0 * c - c2 * s,
-                            r.column(1).into_owned(),
-                            c0 * s + c2 * c,
-                        ])
+                        let (c0, c2) = (col(0), col(2));
+                        Matrix3::from_columns(&[c0 * c - c2 * s, col(1), c0 * s + c2 * c])
                     }
-                    Axis::General(a) => r * crate::spatial::axis_angle_sin_cos(&a, s, c),
+                    Axis::General(a) => {
+                        lift_mat::<T>(r) * crate::spatial::axis_angle_sin_cos(&a, s, c)
+                    }
                 };
-                Pose::new(rot, p.trans)
+                PoseT::new(rot, lift(&p.trans))
             }
-            JointKind::Prismatic => Pose::new(p.rot, p.trans + p.rot * (self.axis * q)),
+            JointKind::Prismatic => PoseT::new(
+                lift_mat(r),
+                lift::<T>(&p.trans) + lift_mat::<T>(r) * (lift::<T>(&self.axis) * q),
+            ),
         }
     }
 }
 
-impl ArticulatedInertia {
+impl<T: Real> ArticulatedInertiaT<T> {
     /// I·S for the motion subspace of `joint`: a column (or row) of the blocks for an
     /// axis-aligned joint.
     #[inline(always)]
-    pub(crate) fn mul_subspace(&self, joint: &Joint) -> Force {
+    pub(crate) fn mul_subspace(&self, joint: &Joint) -> ForceT<T> {
         let k = match joint.axis_kind {
             Axis::X => 0,
             Axis::Y => 1,
             Axis::Z => 2,
-            Axis::General(_) => return self.mul_motion(&joint.subspace()),
+            Axis::General(_) => return self.mul_motion(&joint.subspace_times(T::ONE)),
         };
         match joint.kind {
-            JointKind::Revolute => Force::new(
+            JointKind::Revolute => ForceT::new(
                 self.a.column(k).into_owned(),
-                Vec3::new(self.b[(k, 0)], self.b[(k, 1)], self.b[(k, 2)]),
+                Vector3::new(self.b[(k, 0)], self.b[(k, 1)], self.b[(k, 2)]),
             ),
             JointKind::Prismatic => {
-                Force::new(self.b.column(k).into_owned(), self.c.column(k).into_owned())
+                ForceT::new(self.b.column(k).into_owned(), self.c.column(k).into_owned())
             }
         }
     }

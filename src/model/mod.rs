@@ -16,7 +16,6 @@ mod origin;
 mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
-pub(crate) use joint::Axis;
 pub use joint::{Friction, Joint, JointKind, JointLimits};
 #[cfg(feature = "serde")]
 pub use origin::FORMAT as SERDE_FORMAT;

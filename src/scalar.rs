@@ -1,0 +1,235 @@
+//! The scalar the kernels compute with: [`f64`] for one state, [`F64x4`] for four states at
+//! once (SIMD across states, every lane holding the same quantity for its own state).
+//!
+//! Each kernel of [`crate::algorithms`] and the spatial algebra of [`crate::spatial`] are
+//! written once, generic over [`Real`]; the robot's parameters stay `f64` and are broadcast
+//! (`T::splat`) where they meet the state's quantities, as RigidBodyDynamics.jl keeps the
+//! model's scalar apart from the state's and simba's `SimdRealField` serves one value or a
+//! SIMD lane with one body of code. A dual number can implement the trait to carry
+//! derivatives through the same kernels.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A real scalar (or a lane of several, one per state) that the kernels compute with.
+///
+/// Arithmetic is lane-wise; [`Real::splat`] broadcasts a model parameter.
+///
+/// ```
+/// use robodyn::scalar::{F64x4, Real};
+/// fn hypot2<T: Real>(x: T, y: T) -> T {
+///     x * x + y * y
+/// }
+/// assert_eq!(hypot2(3.0, 4.0), 25.0);
+/// let v = hypot2(F64x4([3.0, 0.0, 1.0, 2.0]), F64x4::splat(4.0));
+/// assert_eq!(v, F64x4([25.0, 16.0, 17.0, 20.0]));
+/// ```
+pub trait Real:
+    nalgebra::Scalar
+    + Copy
+    + Debug
+    + Send
+    + Sync
+    + num_traits::Zero
+    + num_traits::One
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + DivAssign
+    + Mul<f64, Output = Self>
+{
+    /// How many states one value holds.
+    const LANES: usize;
+    const ZERO: Self;
+    const ONE: Self;
+
+    /// The same value in every lane.
+    fn splat(x: f64) -> Self;
+
+    /// Lane k (k < [`Real::LANES`]).
+    fn lane(&self, k: usize) -> f64;
+
+    /// |x|, lane by lane.
+    fn abs(self) -> Self;
+
+    /// The larger of the two, lane by lane.
+    fn max(self, other: Self) -> Self;
+
+    /// sin and cos of every value of `x`, into `sin` and `cos` (all of one length).
+    fn sin_cos_slice(x: &[Self], sin: &mut [Self], cos: &mut [Self]);
+}
+
+impl Real for f64 {
+    const LANES: usize = 1;
+    const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
+
+    #[inline(always)]
+    fn splat(x: f64) -> f64 {
+        x
+    }
+
+    #[inline(always)]
+    fn lane(&self, _k: usize) -> f64 {
+        *self
+    }
+
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+
+    #[inline(always)]
+    fn max(self, other: f64) -> f64 {
+        f64::max(self, other)
+    }
+
+    #[inline(always)]
+    fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+        crate::spatial::sin_cos_slice(x, sin, cos);
+    }
+}
+
+/// Number of states an [`F64x4`] holds.
+pub const LANES: usize = 4;
+
+/// Four f64 lanes, one per state, with lane-wise arithmetic.
+///
+/// The operations are plain loops over a 32-byte aligned `[f64; 4]`, which the compiler
+/// turns into vector instructions (AVX on x86-64, NEON pairs on aarch64) in each
+/// dispatched copy of a kernel. Each lane computes what the one-state kernels compute, so
+/// the results agree with them to rounding.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+pub struct F64x4(pub [f64; LANES]);
+
+impl F64x4 {
+    pub const ZERO: F64x4 = F64x4([0.0; LANES]);
+
+    #[inline(always)]
+    pub fn splat(x: f64) -> F64x4 {
+        F64x4([x; LANES])
+    }
+
+    /// The lanes as one flat slice of f64 (lane k of value i at 4i + k).
+    #[inline(always)]
+    fn flat(x: &[F64x4]) -> &[f64] {
+        // SAFETY: F64x4 is repr(C) around [f64; 4], without padding.
+        unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<f64>(), x.len() * LANES) }
+    }
+
+    #[inline(always)]
+    fn flat_mut(x: &mut [F64x4]) -> &mut [f64] {
+        // SAFETY: as in `flat`; the borrow is unique.
+        unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<f64>(), x.len() * LANES) }
+    }
+}
+
+/// `[f(0), f(1), …]` over the lanes, written out so that it always inlines.
+#[inline(always)]
+fn each_lane(f: impl Fn(usize) -> f64) -> [f64; LANES] {
+    [f(0), f(1), f(2), f(3)]
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt, $atr:ident, $af:ident) => {
+        impl $tr for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $f(self, o: F64x4) -> F64x4 {
+                F64x4(each_lane(|k| self.0[k] $op o.0[k]))
+            }
+        }
+        impl $tr<f64> for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $f(self, o: f64) -> F64x4 {
+                F64x4(each_lane(|k| self.0[k] $op o))
+            }
+        }
+        impl $atr for F64x4 {
+            #[inline(always)]
+            fn $af(&mut self, o: F64x4) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+lane_op!(Add, add, +, AddAssign, add_assign);
+lane_op!(Sub, sub, -, SubAssign, sub_assign);
+lane_op!(Mul, mul, *, MulAssign, mul_assign);
+lane_op!(Div, div, /, DivAssign, div_assign);
+
+impl Mul<F64x4> for f64 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn mul(self, o: F64x4) -> F64x4 {
+        o * self
+    }
+}
+
+impl Neg for F64x4 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn neg(self) -> F64x4 {
+        F64x4(each_lane(|k| -self.0[k]))
+    }
+}
+
+impl num_traits::Zero for F64x4 {
+    #[inline(always)]
+    fn zero() -> F64x4 {
+        F64x4::ZERO
+    }
+    fn is_zero(&self) -> bool {
+        self.0.iter().all(|x| *x == 0.0)
+    }
+}
+
+impl num_traits::One for F64x4 {
+    #[inline(always)]
+    fn one() -> F64x4 {
+        F64x4::splat(1.0)
+    }
+}
+
+impl Real for F64x4 {
+    const LANES: usize = LANES;
+    const ZERO: F64x4 = F64x4([0.0; LANES]);
+    const ONE: F64x4 = F64x4([1.0; LANES]);
+
+    #[inline(always)]
+    fn splat(x: f64) -> F64x4 {
+        F64x4([x; LANES])
+    }
+
+    #[inline(always)]
+    fn lane(&self, k: usize) -> f64 {
+        self.0[k]
+    }
+
+    #[inline(always)]
+    fn abs(self) -> F64x4 {
+        F64x4(each_lane(|k| self.0[k].abs()))
+    }
+
+    #[inline(always)]
+    fn max(self, o: F64x4) -> F64x4 {
+        F64x4(each_lane(|k| self.0[k].max(o.0[k])))
+    }
+
+    #[inline(always)]
+    fn sin_cos_slice(x: &[F64x4], sin: &mut [F64x4], cos: &mut [F64x4]) {
+        let n = x.len();
+        crate::spatial::sin_cos_slice(
+            F64x4::flat(x),
+            F64x4::flat_mut(&mut sin[..n]),
+            F64x4::flat_mut(&mut cos[..n]),
+        );
+    }
+}
