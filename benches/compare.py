@@ -59,9 +59,12 @@ CPP_NAMES = {
     "jacobian": "joint_jacobians",  # computeJointJacobians: every joint's Jacobian, not one tool's
     "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
     "jacobian_dot": "jacobians_time_variation",  # computeJointJacobiansTimeVariation: every joint's J and J̇
+    "torque_regressor": "torque_regressor",  # computeJointTorqueRegressor
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
+RUST_ALGORITHMS += ["torque_regressor"]
 RUST_BATCHED = ["rnea", "crba", "aba"]  # `<algorithm>_batch/<robot>`: time per state
+RUST_BATCHED += ["torque_regressor"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 
 GOAL_RUST = 0.7  # robodyn Rust time / Pinocchio C++ time, at most

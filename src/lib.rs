@@ -81,5 +81,9 @@ pub use model::{
     inertia_from_parameters, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder,
     STANDARD_GRAVITY,
 };
+pub use model::{
+    inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,
+    BODY_PARAMETER_NAMES,
+};
 pub use spatial::{Force, Inertia, Motion, Pose};
 pub use workspace::Workspace;

@@ -33,6 +33,8 @@ pub struct Workspace {
     /// Mass and first moment of mass (Σ m·c, base frame) of each joint's subtree.
     pub(crate) subtree_mass: Vec<f64>,
     pub(crate) subtree_moment: Vec<Vec3>,
+    /// ⁰Sᵢ: each joint's motion subspace in the base frame (regressor).
+    pub(crate) s_world: Vec<Motion>,
     /// ⁰Mₗ for every link frame.
     pub(crate) o_m_l: Vec<Pose>,
     /// Joint torques (RNEA output).
@@ -76,6 +78,7 @@ impl Workspace {
             c: vec![Motion::ZERO; n],
             subtree_mass: vec![0.0; n],
             subtree_moment: vec![Vec3::zeros(); n],
+            s_world: vec![Motion::ZERO; n],
             o_m_l: vec![Pose::IDENTITY; l],
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),

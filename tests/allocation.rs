@@ -54,6 +54,11 @@ fn kernels_do_not_allocate() {
         let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.05 * i as f64).collect();
         let qdd = vec![0.5; n];
         let wrench = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3];
+        let layout = robodyn::ParameterLayout {
+            motor_inertia: true,
+            friction: true,
+        };
+        let mut y = vec![0.0; n * layout.count(n)];
         // Warm-up call, then count.
         rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
         let count = allocations_in(|| {
@@ -69,6 +74,10 @@ fn kernels_do_not_allocate() {
             forward_kinematics::frame_pose(&robot, &mut ws, &q, None).unwrap();
             jacobian::jacobian(&robot, &mut ws, &q, None, JacobianFrame::Base).unwrap();
             jacobian::jacobian(&robot, &mut ws, &q, Some(0), JacobianFrame::Tool).unwrap();
+            robodyn::algorithms::regressor::regressor_into(
+                &robot, &mut ws, &q, &qd, &qdd, layout, &mut y,
+            )
+            .unwrap();
         });
         assert_eq!(
             count,

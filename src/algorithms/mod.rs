@@ -11,6 +11,7 @@ pub mod forward_dynamics;
 pub mod forward_kinematics;
 pub mod jacobian;
 pub mod jacobian_dot;
+pub mod regressor;
 pub mod rnea;
 pub mod statics;
 pub mod tool_acceleration;

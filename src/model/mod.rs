@@ -13,10 +13,15 @@
 pub(crate) mod builder;
 mod joint;
 mod origin;
+mod parameters;
 mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
 pub use joint::{Friction, Joint, JointKind, JointLimits};
 #[cfg(feature = "serde")]
 pub use origin::FORMAT as SERDE_FORMAT;
+pub use parameters::{
+    inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,
+    BODY_PARAMETER_NAMES,
+};
 pub use robot::{Link, Robot, STANDARD_GRAVITY};

@@ -58,6 +58,11 @@ pub(crate) enum Step {
         gear_ratio: f64,
     },
     WithoutFriction,
+    /// [`Robot::with_inertial_parameters`].
+    InertialParameters {
+        values: Vec<f64>,
+        layout: super::parameters::ParameterLayout,
+    },
     /// The tool link by index (`missing`: the leaves of a tree that has no tool).
     ToolLink {
         link: usize,
@@ -101,6 +106,9 @@ impl Origin {
                     gear_ratio,
                 } => robot.with_motor(*joint, *motor_inertia, *gear_ratio)?,
                 Step::WithoutFriction => robot.without_friction(),
+                Step::InertialParameters { values, layout } => {
+                    robot.with_inertial_parameters(values, *layout)?
+                }
                 Step::ToolLink { link, missing } => {
                     robot.set_tool_link(*link, missing.clone())?;
                     robot
