@@ -37,6 +37,12 @@ use crate::model::Robot;
 pub use crate::scalar::LANES;
 use crate::workspace::Workspace;
 
+mod derivatives;
+pub use derivatives::{
+    forward_dynamics_derivatives_batch, inverse_dynamics_derivatives_batch, linearize_batch,
+    mass_matrix_inverse_batch,
+};
+
 /// A row's error, with the row it came from.
 pub type RowError = (usize, Error);
 

@@ -54,6 +54,8 @@ pub struct Workspace {
     pub jacobian_dot: DMatrix<f64>,
     /// Cholesky factor of H (forward dynamics by Cholesky).
     pub(crate) factor: DMatrix<f64>,
+    /// Scratch and results of the derivative algorithms (sized on first use).
+    pub derivatives: crate::algorithms::rnea_derivatives::Derivatives,
 }
 
 impl Workspace {
@@ -89,6 +91,7 @@ impl Workspace {
             o_acc: vec![Motion::ZERO; n],
             jacobian_dot: DMatrix::zeros(6, n),
             factor: DMatrix::zeros(n, n),
+            derivatives: Default::default(),
         }
     }
 

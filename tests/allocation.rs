@@ -4,6 +4,7 @@ use robodyn::algorithms::{
     aba::aba, crba::crba, forward_dynamics::forward_dynamics_cholesky, forward_kinematics,
     jacobian, rnea,
 };
+use robodyn::algorithms::{aba_derivatives, linearize, minverse, rnea_derivatives};
 use robodyn::{models, JacobianFrame, Workspace};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -61,6 +62,8 @@ fn kernels_do_not_allocate() {
         let mut y = vec![0.0; n * layout.count(n)];
         // Warm-up call, then count.
         rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
+        // The derivatives' scratch is sized on first use.
+        rnea_derivatives::rnea_derivatives(&robot, &mut ws, &q, &qd, &qdd, None, false).unwrap();
         let count = allocations_in(|| {
             rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
             rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, Some(&wrench)).unwrap();
@@ -78,6 +81,15 @@ fn kernels_do_not_allocate() {
                 &robot, &mut ws, &q, &qd, &qdd, layout, &mut y,
             )
             .unwrap();
+            let w = Some(&wrench);
+            rnea_derivatives::rnea_derivatives(&robot, &mut ws, &q, &qd, &qdd, w, true).unwrap();
+            minverse::mass_matrix_inverse(&robot, &mut ws, &q).unwrap();
+            aba_derivatives::aba_derivatives(&robot, &mut ws, &q, &qd, &qdd, false).unwrap();
+            linearize::linearize(&robot, &mut ws, &q, &qd, &qdd).unwrap();
+            let euler = linearize::StepMethod::SemiImplicitEuler;
+            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, euler).unwrap();
+            let rk4 = linearize::StepMethod::Rk4;
+            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, rk4).unwrap();
         });
         assert_eq!(
             count,

@@ -4,6 +4,7 @@
 //! them.
 
 pub mod aba;
+pub mod aba_derivatives;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;
@@ -12,7 +13,10 @@ pub mod forward_kinematics;
 pub mod jacobian;
 pub mod jacobian_dot;
 pub mod regressor;
+pub mod linearize;
+pub mod minverse;
 pub mod rnea;
+pub mod rnea_derivatives;
 pub mod statics;
 pub mod tool_acceleration;
 

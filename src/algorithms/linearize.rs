@@ -1,0 +1,306 @@
+//! Linearisation of the dynamics and the Jacobians of one integration step, for linear
+//! control (LQR) and for iLQR/DDP.
+//!
+//! With x = [q; q̇] and ẋ = f(x, τ) = [q̇; FD(q, q̇, τ)], the continuous-time Jacobians are
+//!
+//!   A = ∂f/∂x = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]],   B = ∂f/∂τ = [[0], [H⁻¹]]
+//!
+//! from the forward-dynamics derivatives ([`super::aba_derivatives`]). One step of length
+//! h of the simulator's integrators ([`crate::simulate`]), τ held constant over the step:
+//!
+//! - semi-implicit Euler, q̇' = q̇ + h q̈, q' = q + h q̇': with F_q = ∂q̈/∂q, F_v = ∂q̈/∂q̇,
+//!   ∂q̇'/∂q = hF_q, ∂q̇'/∂q̇ = 1 + hF_v, ∂q'/∂q = 1 + h²F_q, ∂q'/∂q̇ = h(1 + hF_v),
+//!   ∂q̇'/∂τ = hH⁻¹, ∂q'/∂τ = h²H⁻¹;
+//! - classic Runge–Kutta, x' = x + h/6 (k₁ + 2k₂ + 2k₃ + k₄), kₛ = f(xₛ, τ) at
+//!   xₛ = x + cₛh kₛ₋₁ (c = ½, ½, 1): by the chain rule ∂kₛ/∂x = Aₛ(1 + cₛh ∂kₛ₋₁/∂x) and
+//!   ∂kₛ/∂τ = cₛh Aₛ ∂kₛ₋₁/∂τ + Bₛ, with Aₛ, Bₛ the Jacobians at xₛ (four evaluations of
+//!   the forward-dynamics derivatives).
+//!
+//! Joint friction is left out (the simulator's is off by default).
+
+use super::aba_derivatives::aba_derivatives_unchecked;
+use super::check_workspace;
+use super::rnea_derivatives::Derivatives;
+use crate::error::{check_output, check_vector, Error, Result};
+use crate::model::Robot;
+use crate::workspace::Workspace;
+use nalgebra::DMatrix;
+
+/// The integration scheme of one step in [`step_derivatives`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum StepMethod {
+    /// Semi-implicit (symplectic) Euler, as [`crate::simulate::Integrator::SemiImplicitEuler`].
+    SemiImplicitEuler,
+    /// Classic fourth-order Runge–Kutta, as [`crate::simulate::Integrator::Rk4`].
+    #[default]
+    Rk4,
+}
+
+impl StepMethod {
+    /// Parses "euler" (or "semi_implicit_euler") and "rk4".
+    pub fn parse(method: &str) -> Result<Self> {
+        match method {
+            "euler" | "semi_implicit_euler" => Ok(StepMethod::SemiImplicitEuler),
+            "rk4" => Ok(StepMethod::Rk4),
+            other => Err(Error::invalid(
+                "method",
+                "\"euler\" or \"rk4\"",
+                format!("{other:?}"),
+            )),
+        }
+    }
+}
+
+fn check_inputs(robot: &Robot, ws: &Workspace, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<()> {
+    check_workspace(robot, ws)?;
+    let n = robot.n();
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_vector("tau", tau, n)
+}
+
+/// Writes A = [[0, 1], [F_q, F_v]] and B = [[0], [H⁻¹]] from the forward-dynamics
+/// derivatives already in `d`.
+fn write_continuous(d: &mut Derivatives, n: usize) {
+    let Derivatives {
+        dqdd_dq,
+        dqdd_dqd,
+        minv,
+        state_jacobian: a,
+        input_jacobian: b,
+        ..
+    } = d;
+    a.fill(0.0);
+    b.fill(0.0);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+    }
+    a.view_mut((n, 0), (n, n)).copy_from(dqdd_dq);
+    a.view_mut((n, n), (n, n)).copy_from(dqdd_dqd);
+    b.view_mut((n, 0), (n, n)).copy_from(minv);
+}
+
+/// (A, B) of ẋ = f(x, τ) at (q, q̇, τ), x = [q; q̇] (2n×2n and 2n×n), as in the [module
+/// documentation](self). Fills `ws.derivatives.state_jacobian` and `.input_jacobian`.
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::linearize::linearize};
+/// // A cart-pendulum at rest upright is an unstable equilibrium: A has a positive eigenvalue.
+/// let cp = models::cart_pendulum(1.0, 0.2, 0.5).unwrap();
+/// let mut ws = Workspace::new(&cp);
+/// let (a, b) = linearize(&cp, &mut ws, &[0.0, std::f64::consts::PI], &[0.0; 2], &[0.0; 2]).unwrap();
+/// let eig = a.clone().complex_eigenvalues();
+/// // λ = ±√((M + m)g/(Ml)) ≈ ±4.85 s⁻¹ for the pendulum's falling mode.
+/// assert!(eig.iter().any(|l| (l.re - 4.852).abs() < 1e-3));
+/// assert_eq!(b.shape(), (4, 2));
+/// ```
+pub fn linearize<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<(&'w DMatrix<f64>, &'w DMatrix<f64>)> {
+    check_inputs(robot, ws, q, qd, tau)?;
+    aba_derivatives_unchecked(robot, ws, q, qd, tau, false)?;
+    write_continuous(&mut ws.derivatives, robot.n());
+    let d = &ws.derivatives;
+    Ok((&d.state_jacobian, &d.input_jacobian))
+}
+
+/// out = A·m for A = [[0, 1], [F_q, F_v]] (2n×2n) and m with 2n rows: out = [m_v; F_q m_q + F_v m_v].
+fn apply_a(
+    fq: &DMatrix<f64>,
+    fv: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+    n: usize,
+) {
+    for c in 0..m.ncols() {
+        for r in 0..n {
+            out[(r, c)] = m[(n + r, c)];
+        }
+        for r in 0..n {
+            let mut x = 0.0;
+            for k in 0..n {
+                x += fq[(r, k)] * m[(k, c)] + fv[(r, k)] * m[(n + k, c)];
+            }
+            out[(n + r, c)] = x;
+        }
+    }
+}
+
+/// (∂x'/∂x, ∂x'/∂τ) of one step x' = step(x, τ, dt) of the simulator's semi-implicit
+/// Euler or RK4 (τ constant over the step), x = [q; q̇], as in the [module
+/// documentation](self). Fills `ws.derivatives.state_jacobian` (2n×2n) and
+/// `.input_jacobian` (2n×n).
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::linearize::{step_derivatives, StepMethod}};
+/// let arm = models::double_pendulum(1.0, 1.0, 1.0, 1.0).unwrap();
+/// let mut ws = Workspace::new(&arm);
+/// let (ad, bd) = step_derivatives(&arm, &mut ws, &[0.3, 0.2], &[0.0; 2], &[0.0; 2], 1e-3,
+///     StepMethod::Rk4).unwrap();
+/// // For a small step, A_d ≈ 1 + h A.
+/// assert!((ad[(0, 2)] - 1e-3).abs() < 1e-6 && bd.shape() == (4, 2));
+/// ```
+pub fn step_derivatives<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    dt: f64,
+    method: StepMethod,
+) -> Result<(&'w DMatrix<f64>, &'w DMatrix<f64>)> {
+    check_inputs(robot, ws, q, qd, tau)?;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", "a positive finite step", dt));
+    }
+    let n = robot.n();
+    let h = dt;
+    match method {
+        StepMethod::SemiImplicitEuler => {
+            aba_derivatives_unchecked(robot, ws, q, qd, tau, false)?;
+            let d = &mut ws.derivatives;
+            let Derivatives {
+                dqdd_dq: fq,
+                dqdd_dqd: fv,
+                minv,
+                state_jacobian: a,
+                input_jacobian: b,
+                ..
+            } = d;
+            for c in 0..n {
+                for r in 0..n {
+                    let id = if r == c { 1.0 } else { 0.0 };
+                    let vq = h * fq[(r, c)];
+                    let vv = id + h * fv[(r, c)];
+                    a[(n + r, c)] = vq;
+                    a[(n + r, n + c)] = vv;
+                    a[(r, c)] = id + h * vq;
+                    a[(r, n + c)] = h * vv;
+                    b[(n + r, c)] = h * minv[(r, c)];
+                    b[(r, c)] = h * h * minv[(r, c)];
+                }
+            }
+        }
+        StepMethod::Rk4 => {
+            ws.derivatives.ensure(n);
+            let mut x = std::mem::take(&mut ws.derivatives.stage);
+            // x[0..n], x[n..2n]: the stage state; x[2n..4n]: the previous stage's k.
+            let (mut sum_x, mut sum_u) = (
+                std::mem::take(&mut ws.derivatives.sum_x),
+                std::mem::take(&mut ws.derivatives.sum_u),
+            );
+            let r = (|| -> Result<()> {
+                for (s, (c, w)) in [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    for j in 0..n {
+                        let (kq, kv) = if s == 0 {
+                            (0.0, 0.0)
+                        } else {
+                            (x[2 * n + j], x[3 * n + j])
+                        };
+                        x[j] = q[j] + c * h * kq;
+                        x[n + j] = qd[j] + c * h * kv;
+                    }
+                    let (qs, vs) = x[..2 * n].split_at(n);
+                    aba_derivatives_unchecked(robot, ws, qs, vs, tau, false)?;
+                    for j in 0..n {
+                        x[2 * n + j] = x[n + j];
+                        x[3 * n + j] = ws.qdd[j];
+                    }
+                    let Derivatives {
+                        dqdd_dq: fq,
+                        dqdd_dqd: fv,
+                        minv,
+                        state_jacobian: m_x,
+                        input_jacobian: m_u,
+                        stage_x: k_x,
+                        stage_u: k_u,
+                        ..
+                    } = &mut ws.derivatives;
+                    if s == 0 {
+                        // k₁: ∂k/∂x = A₁, ∂k/∂τ = B₁.
+                        m_x.fill_with_identity();
+                        apply_a(fq, fv, m_x, k_x, n);
+                        k_u.fill(0.0);
+                        k_u.view_mut((n, 0), (n, n)).copy_from(minv);
+                        sum_x.copy_from(k_x);
+                        sum_u.copy_from(k_u);
+                        continue;
+                    }
+                    // M = 1 + c h ∂kₛ₋₁/∂x, then ∂kₛ/∂x = Aₛ M; likewise for τ with Bₛ added.
+                    m_x.copy_from(k_x);
+                    *m_x *= c * h;
+                    for j in 0..2 * n {
+                        m_x[(j, j)] += 1.0;
+                    }
+                    apply_a(fq, fv, m_x, k_x, n);
+                    m_u.copy_from(k_u);
+                    *m_u *= c * h;
+                    apply_a(fq, fv, m_u, k_u, n);
+                    let mut bottom = k_u.view_mut((n, 0), (n, n));
+                    bottom += &*minv;
+                    sum_x.zip_apply(k_x, |acc, k| *acc += w * k);
+                    sum_u.zip_apply(k_u, |acc, k| *acc += w * k);
+                }
+                Ok(())
+            })();
+            let d = &mut ws.derivatives;
+            if r.is_ok() {
+                d.state_jacobian.copy_from(&sum_x);
+                d.state_jacobian *= h / 6.0;
+                for j in 0..2 * n {
+                    d.state_jacobian[(j, j)] += 1.0;
+                }
+                d.input_jacobian.copy_from(&sum_u);
+                d.input_jacobian *= h / 6.0;
+            }
+            d.stage = x;
+            d.sum_x = sum_x;
+            d.sum_u = sum_u;
+            r?;
+        }
+    }
+    let d = &ws.derivatives;
+    Ok((&d.state_jacobian, &d.input_jacobian))
+}
+
+impl Robot {
+    /// (A, B) of ẋ = f(x, τ), x = [q; q̇]; see [`linearize`].
+    pub fn linearize(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let mut ws = Workspace::new(self);
+        let (a, b) = linearize(self, &mut ws, q, qd, tau)?;
+        let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+        check_output("linearize", a.as_slice(), &inputs)?;
+        check_output("linearize", b.as_slice(), &inputs)?;
+        Ok((a.clone(), b.clone()))
+    }
+
+    /// (∂x'/∂x, ∂x'/∂τ) of one integration step; see [`step_derivatives`].
+    pub fn step_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        dt: f64,
+        method: StepMethod,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let mut ws = Workspace::new(self);
+        let (a, b) = step_derivatives(self, &mut ws, q, qd, tau, dt, method)?;
+        let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+        check_output("step_derivatives", a.as_slice(), &inputs)?;
+        check_output("step_derivatives", b.as_slice(), &inputs)?;
+        Ok((a.clone(), b.clone()))
+    }
+}

@@ -1,0 +1,151 @@
+//! H(q)⁻¹ directly, by the articulated-body recursion (Featherstone 2008, §7.3, with
+//! q̇ = 0 and g = 0 for all n unit torques at once; Carpentier, "Analytical inverse of the
+//! joint space inertia matrix", 2018; Pinocchio's `computeMinverse`), without forming or
+//! factorising H.
+//!
+//! ABA at rest is linear in τ: q̈ = H⁻¹τ. Running it on the n unit torques eₖ together,
+//! every quantity becomes a row over k. In the base frame (so that nothing is transformed
+//! between frames), with I^Aᵢ the articulated inertia, Uᵢ = I^AᵢSᵢ, Dᵢ = SᵢᵀUᵢ + G²ᵢJmᵢ:
+//!
+//! backward pass (i = n … 1), for k in the subtree of i (the other entries are zero):
+//!   uᵢₖ = δᵢₖ − Sᵢᵀ pᵢₖ,  Rᵢₖ = uᵢₖ / Dᵢ,
+//!   I^A_λ += I^Aᵢ − UᵢUᵢᵀ/Dᵢ,  p_λₖ += pᵢₖ + Uᵢ Rᵢₖ;
+//! forward pass (i = 1 … n), for k ≥ i (H⁻¹ is symmetric, so the upper triangle suffices):
+//!   (H⁻¹)ᵢₖ = Rᵢₖ − (Uᵢ/Dᵢ)ᵀ a_λₖ,  aᵢₖ = a_λₖ + Sᵢ (H⁻¹)ᵢₖ   (a₀ = 0).
+//!
+//! Cost O(n²) (O(n·d) in the backward pass for depth d), against O(n³) for inverting H.
+
+use super::check_workspace;
+use super::forward_kinematics::joint_poses_then;
+use crate::dispatch::dispatched;
+use crate::error::{check_output, check_vector, Error, Result};
+use crate::model::Robot;
+use crate::spatial::{ArticulatedInertia, Force};
+use crate::workspace::Workspace;
+use nalgebra::DMatrix;
+
+dispatched! {
+    /// The two passes of the module documentation into `ws.derivatives.minv` (no input
+    /// checks); an error if a pivot Dᵢ is not positive.
+    pub(crate) fn minverse_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
+        let n = robot.n();
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            derivatives: d,
+            ..
+        } = ws;
+        d.ensure(n);
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let joint = &robot.joints[i];
+            d.s[i] = joint.subspace_in(oi);
+            d.ia[i] = ArticulatedInertia::from(&joint.inertia_in(oi));
+            d.end[i] = i + 1;
+        });
+        for i in (1..n).rev() {
+            if let Some(p) = robot.joints[i].parent {
+                d.end[p] = d.end[p].max(d.end[i]);
+            }
+        }
+        d.pf.fill(Force::ZERO);
+        let minv = d.minv.as_mut_slice();
+        // Column-major: entry (r, c) at r + n·c.
+        for i in (0..n).rev() {
+            let joint = &robot.joints[i];
+            let s = d.s[i];
+            let u = d.ia[i].mul_motion(&s);
+            let dd = s.dot(&u) + joint.armature();
+            let scale = d.ia[i].a.amax().max(d.ia[i].c.amax()).max(joint.armature());
+            if !(dd.is_finite() && dd > 1e-12 * scale && scale != 0.0) {
+                return Err(Error::SingularMassMatrix {
+                    detail: format!(
+                        "joint {:?} has articulated inertia {dd:.3e} about its axis",
+                        joint.name
+                    ),
+                });
+            }
+            let d_inv = 1.0 / dd;
+            d.u[i] = u;
+            d.d_inv[i] = d_inv;
+            let end = d.end[i];
+            minv[i + n * i] = d_inv;
+            for k in i + 1..end {
+                minv[i + n * k] = -s.dot(&d.pf[i * n + k]) * d_inv;
+            }
+            if let Some(p) = joint.parent {
+                let mut ia = d.ia[i];
+                ia.sub_outer(&u, d_inv);
+                d.ia[p] += ia;
+                for k in i..end {
+                    let add = d.pf[i * n + k] + u * minv[i + n * k];
+                    d.pf[p * n + k] += add;
+                }
+            }
+        }
+        for i in 0..n {
+            let joint = &robot.joints[i];
+            let s = d.s[i];
+            let ud = d.u[i] * d.d_inv[i];
+            let end = d.end[i];
+            match joint.parent {
+                Some(p) => {
+                    for k in i..n {
+                        let r = if k < end { minv[i + n * k] } else { 0.0 };
+                        let ap = d.acc[p * n + k];
+                        let x = r - ap.dot(&ud);
+                        minv[i + n * k] = x;
+                        d.acc[i * n + k] = ap + s * x;
+                    }
+                }
+                None => {
+                    for k in i..n {
+                        let x = if k < end { minv[i + n * k] } else { 0.0 };
+                        minv[i + n * k] = x;
+                        d.acc[i * n + k] = s * x;
+                    }
+                }
+            }
+            for k in i + 1..n {
+                minv[k + n * i] = minv[i + n * k];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// H(q)⁻¹ (n×n, symmetric, reflected motor inertia included as in H) by the recursion of
+/// the [module documentation](self). Fills `ws.derivatives.minv`. An error if H(q) is
+/// singular (a joint that moves no mass and has no motor inertia).
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::minverse::mass_matrix_inverse};
+/// let panda = models::panda();
+/// let mut ws = Workspace::new(&panda);
+/// let q = [0.1, -0.4, 0.2, -2.0, 0.3, 1.6, 0.5];
+/// let h = panda.mass_matrix(&q).unwrap();
+/// let hinv = mass_matrix_inverse(&panda, &mut ws, &q).unwrap();
+/// let eye = nalgebra::DMatrix::<f64>::identity(7, 7);
+/// assert!((hinv * h - eye).amax() < 1e-9);
+/// ```
+pub fn mass_matrix_inverse<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+) -> Result<&'w DMatrix<f64>> {
+    check_workspace(robot, ws)?;
+    check_vector("q", q, robot.n())?;
+    minverse_passes(robot, ws, q)?;
+    Ok(&ws.derivatives.minv)
+}
+
+impl Robot {
+    /// H(q)⁻¹ by the articulated-body recursion; see [`mass_matrix_inverse`].
+    pub fn mass_matrix_inverse(&self, q: &[f64]) -> Result<DMatrix<f64>> {
+        let mut ws = Workspace::new(self);
+        let m = mass_matrix_inverse(self, &mut ws, q)?;
+        check_output("mass_matrix_inverse", m.as_slice(), &[("q", q)])?;
+        Ok(m.clone())
+    }
+}

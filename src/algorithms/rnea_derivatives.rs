@@ -1,0 +1,378 @@
+//! Partial derivatives of inverse dynamics, ∂τ/∂q and ∂τ/∂q̇ (∂τ/∂q̈ = H(q)), by the
+//! analytical recursion of Carpentier & Mansard, "Analytical Derivatives of Rigid Body
+//! Dynamics Algorithms" (RSS 2018), in the base frame.
+//!
+//! Everything is expressed in the base frame: Sᵢ the joint's spatial axis, vᵢ and aᵢ the
+//! body's spatial velocity and acceleration (a₀ = −g), Iᵢ its spatial inertia, hᵢ = Iᵢvᵢ,
+//! fᵢ = Iᵢaᵢ + vᵢ ×* hᵢ. Moving qⱼ turns the whole subtree of j rigidly about Sⱼ, which
+//! changes every body-fixed quantity x of that subtree by Sⱼ × x; what is left over is
+//! carried by the parent p = λ(j) of j:
+//!
+//!   ∂vᵢ/∂qⱼ = Sⱼ × vᵢ + δvⱼ,               δvⱼ = v_p × Sⱼ,
+//!   ∂aᵢ/∂qⱼ = Sⱼ × aᵢ + δaⱼ − vᵢ × δvⱼ,     δaⱼ = a_p × Sⱼ + v_p × δvⱼ,
+//!   ∂vᵢ/∂q̇ⱼ = Sⱼ,  ∂aᵢ/∂q̇ⱼ = 2δvⱼ − vᵢ × Sⱼ        (i in the subtree of j).
+//!
+//! Substituted into fᵢ, the rotation terms sum to Sⱼ ×* fᵢ and the rest is linear in δvⱼ,
+//! δaⱼ through the composite inertia I^cᵢ = Σ Iₖ and the composite "inertia rate"
+//! Ẏ^cᵢ = Σ Ẏₖ over the subtree of i, Ẏₖx = vₖ ×* (Iₖx) − Iₖ(vₖ × x) + x ×* hₖ.
+//! With F the composite force and τᵢ = Sᵢᵀ Fᵢ, for j = i or an ancestor of i
+//!
+//!   ∂τᵢ/∂qⱼ = (I^cᵢSᵢ)ᵀ δaⱼ + (Ẏ^cᵢᵀSᵢ)ᵀ δvⱼ,   ∂τᵢ/∂q̇ⱼ = (I^cᵢSᵢ)ᵀ 2δvⱼ + (Ẏ^cᵢᵀSᵢ)ᵀ Sⱼ,
+//!
+//! and for j an ancestor of i (the column of a joint below)
+//!
+//!   ∂τⱼ/∂qᵢ = Sⱼᵀ(Sᵢ ×* Fᵢ + I^cᵢ δaᵢ + Ẏ^cᵢ δvᵢ),   ∂τⱼ/∂q̇ᵢ = Sⱼᵀ(I^cᵢ 2δvᵢ + Ẏ^cᵢ Sᵢ).
+//!
+//! Entries for joints on different branches are zero. One forward pass (poses, velocities,
+//! accelerations, δv, δa) and one backward pass (composites, then one 6-vector dot product
+//! per pair of related joints) give both matrices: O(n·d) for depth d, O(n²) for a chain.
+//!
+//! A tool wrench F = [f; m] (the wrench the tool exerts on its environment, base frame,
+//! about the tool point p) adds E = (m + p × f, f) to the forces of the tool body's
+//! ancestors; f and m stay fixed in the base frame while p moves, ∂p/∂qⱼ = ωⱼ × p + uⱼ for
+//! Sⱼ = (ωⱼ, uⱼ), so it contributes Sᵢᵀ(Dⱼ − Sⱼ ×* E) (j = i or an ancestor of i) or Sᵢᵀ Dⱼ
+//! (i an ancestor of j), Dⱼ = ((ωⱼ × p + uⱼ) × f, 0), for i, j on the tool's chain.
+//!
+//! The reflected motor inertia G²Jm q̈ depends on neither q nor q̇. Friction, when asked
+//! for, is the torque that overcomes it, −τ_f(q̇) = Bq̇ + Tc·sign q̇: it adds the viscous
+//! coefficients B to the diagonal of ∂τ/∂q̇. The Coulomb term is constant on either side of
+//! q̇ᵢ = 0 and jumps there; its derivative is taken as zero everywhere, at q̇ᵢ = 0 too.
+
+use super::check_workspace;
+use super::forward_kinematics::joint_poses_then;
+use super::rnea::parse_wrench;
+use crate::dispatch::dispatched;
+use crate::error::{check_finite, check_output, check_vector, Result};
+use crate::model::Robot;
+use crate::spatial::{skew, ArticulatedInertia, Force, Inertia, Mat3, Motion, Vec3};
+use crate::workspace::Workspace;
+use nalgebra::{DMatrix, Matrix6, Vector6};
+
+/// Scratch and results of the derivative algorithms ([`rnea_derivatives`],
+/// [`super::minverse::mass_matrix_inverse`], [`super::aba_derivatives::aba_derivatives`],
+/// [`super::linearize`]), kept in [`Workspace::derivatives`]. It is sized on first use
+/// (the only allocation); later calls on the same workspace allocate nothing.
+#[derive(Debug, Clone, Default)]
+pub struct Derivatives {
+    pub(crate) n: usize,
+    /// Base-frame joint axes Sᵢ, velocities, accelerations.
+    pub(crate) s: Vec<Motion>,
+    pub(crate) v: Vec<Motion>,
+    pub(crate) a: Vec<Motion>,
+    /// δvᵢ = v_λ × Sᵢ and δaᵢ = a_λ × Sᵢ + v_λ × δvᵢ.
+    pub(crate) dv: Vec<Motion>,
+    pub(crate) da: Vec<Motion>,
+    /// Composite inertia, inertia rate and force of each subtree (base frame).
+    pub(crate) ic: Vec<Inertia>,
+    pub(crate) dy: Vec<Matrix6<f64>>,
+    pub(crate) f: Vec<Force>,
+    /// Articulated inertias, U = I^A S and 1/D of the H⁻¹ recursion (base frame).
+    pub(crate) ia: Vec<ArticulatedInertia>,
+    pub(crate) u: Vec<Force>,
+    pub(crate) d_inv: Vec<f64>,
+    /// One past the last joint of each subtree (joints are in depth-first order).
+    pub(crate) end: Vec<usize>,
+    /// n×n forces and motions of the H⁻¹ recursion: row i, column k at i·n + k.
+    pub(crate) pf: Vec<Force>,
+    pub(crate) acc: Vec<Motion>,
+    /// ∂τ/∂q and ∂τ/∂q̇ (n×n), filled by [`rnea_derivatives`].
+    pub dtau_dq: DMatrix<f64>,
+    pub dtau_dqd: DMatrix<f64>,
+    /// H(q)⁻¹ (n×n, symmetric), filled by [`super::minverse::mass_matrix_inverse`].
+    pub minv: DMatrix<f64>,
+    /// ∂q̈/∂q and ∂q̈/∂q̇ (n×n), filled by [`super::aba_derivatives::aba_derivatives`].
+    pub dqdd_dq: DMatrix<f64>,
+    pub dqdd_dqd: DMatrix<f64>,
+    /// The Jacobians of a linearisation or a step, ∂x'/∂x (2n×2n) and ∂x'/∂τ (2n×n),
+    /// filled by [`super::linearize`].
+    pub state_jacobian: DMatrix<f64>,
+    pub input_jacobian: DMatrix<f64>,
+    /// Scratch of the step Jacobians: the stages' Jacobians and the state.
+    pub(crate) stage_x: DMatrix<f64>,
+    pub(crate) stage_u: DMatrix<f64>,
+    pub(crate) sum_x: DMatrix<f64>,
+    pub(crate) sum_u: DMatrix<f64>,
+    pub(crate) state: Vec<f64>,
+    pub(crate) stage: Vec<f64>,
+}
+
+impl Derivatives {
+    /// Sizes the buffers for `n` joints (a no-op once sized).
+    #[inline]
+    pub(crate) fn ensure(&mut self, n: usize) {
+        if self.n == n && self.s.len() == n && self.dtau_dq.nrows() == n {
+            return;
+        }
+        self.resize(n);
+    }
+
+    #[cold]
+    fn resize(&mut self, n: usize) {
+        let m = |r, c| DMatrix::zeros(r, c);
+        *self = Derivatives {
+            n,
+            s: vec![Motion::ZERO; n],
+            v: vec![Motion::ZERO; n],
+            a: vec![Motion::ZERO; n],
+            dv: vec![Motion::ZERO; n],
+            da: vec![Motion::ZERO; n],
+            ic: vec![Inertia::ZERO; n],
+            dy: vec![Matrix6::zeros(); n],
+            f: vec![Force::ZERO; n],
+            ia: vec![ArticulatedInertia::default(); n],
+            u: vec![Force::ZERO; n],
+            d_inv: vec![0.0; n],
+            end: vec![0; n],
+            pf: vec![Force::ZERO; n * n],
+            acc: vec![Motion::ZERO; n * n],
+            dtau_dq: m(n, n),
+            dtau_dqd: m(n, n),
+            minv: m(n, n),
+            dqdd_dq: m(n, n),
+            dqdd_dqd: m(n, n),
+            state_jacobian: m(2 * n, 2 * n),
+            input_jacobian: m(2 * n, n),
+            stage_x: m(2 * n, 2 * n),
+            stage_u: m(2 * n, n),
+            sum_x: m(2 * n, 2 * n),
+            sum_u: m(2 * n, n),
+            state: vec![0.0; n],
+            stage: vec![0.0; 4 * n],
+        };
+    }
+}
+
+#[inline(always)]
+fn v6(m: &Motion) -> Vector6<f64> {
+    Vector6::new(m.ang.x, m.ang.y, m.ang.z, m.lin.x, m.lin.y, m.lin.z)
+}
+
+#[inline(always)]
+fn force6(x: &Vector6<f64>) -> Force {
+    Force::new(Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]))
+}
+
+#[inline(always)]
+fn set_block(m: &mut Matrix6<f64>, r: usize, c: usize, b: &Mat3) {
+    m.fixed_view_mut::<3, 3>(r, c).copy_from(b);
+}
+
+/// Ẏ = X + Xᵀ + [· ×* h] with X = (v ×*)·I, the rate of change of a body's spatial
+/// inertia along its motion plus the gyroscopic term, as a 6×6 matrix on (ω, v).
+#[inline(always)]
+fn inertia_rate(i: &Inertia, v: &Motion, h: &Force) -> Matrix6<f64> {
+    // (v ×*) = [[ω×, u×], [0, ω×]], I = [[I_o, c×], [−c×, m]] with c× = [h_I]ₓ.
+    let w = skew(&v.ang);
+    let u = skew(&v.lin);
+    let c = skew(&i.h);
+    let m = i.mass;
+    let x11 = w * i.io - u * c;
+    let x12 = w * c + u * m;
+    let x21 = -(w * c);
+    let x22 = w * m;
+    let ha = skew(&h.ang);
+    let hl = skew(&h.lin);
+    let mut y = Matrix6::zeros();
+    set_block(&mut y, 0, 0, &(x11 + x11.transpose() - ha));
+    set_block(&mut y, 0, 3, &(x12 + x21.transpose() - hl));
+    set_block(&mut y, 3, 0, &(x21 + x12.transpose() - hl));
+    set_block(&mut y, 3, 3, &(x22 + x22.transpose()));
+    y
+}
+
+dispatched! {
+    /// The recursion of the module documentation into `ws.derivatives` (no input checks):
+    /// fills ⁰Mᵢ, ∂τ/∂q and ∂τ/∂q̇ and returns nothing.
+    pub(crate) fn rnea_derivatives_passes(
+        robot: &Robot,
+        ws: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        f_tip: Option<&[f64; 6]>,
+        friction: bool,
+    ) {
+        let n = robot.n();
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            derivatives: d,
+            ..
+        } = ws;
+        d.ensure(n);
+        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let joint = &robot.joints[i];
+            let s = joint.subspace_in(oi);
+            let (vp, ap) = match joint.parent {
+                Some(p) => (d.v[p], d.a[p]),
+                None => (Motion::ZERO, a0),
+            };
+            let v = vp + s * qd[i];
+            let a = ap + s * qdd[i] + v.cross_motion(&s) * qd[i];
+            let dv = vp.cross_motion(&s);
+            let da = ap.cross_motion(&s) + vp.cross_motion(&dv);
+            let inertia = joint.inertia_in(oi);
+            let h = inertia.mul_motion(&v);
+            d.f[i] = inertia.mul_motion(&a) + v.cross_force(&h);
+            d.dy[i] = inertia_rate(&inertia, &v, &h);
+            d.ic[i] = inertia;
+            d.s[i] = s;
+            d.v[i] = v;
+            d.a[i] = a;
+            d.dv[i] = dv;
+            d.da[i] = da;
+        });
+        if !robot.is_serial() {
+            d.dtau_dq.fill(0.0);
+            d.dtau_dqd.fill(0.0);
+        }
+        let dq = d.dtau_dq.as_mut_slice();
+        let dqd = d.dtau_dqd.as_mut_slice();
+        for i in (0..n).rev() {
+            let joint = &robot.joints[i];
+            let s = d.s[i];
+            let ic = d.ic[i];
+            let dy = d.dy[i];
+            // P = I^c S, Q = Ẏ^cᵀ S.
+            let p = ic.mul_motion(&s);
+            let s6 = v6(&s);
+            let qv = force6(&(dy.transpose() * s6));
+            // Row i, columns j = i and its ancestors.
+            let row = |j: usize, dq: &mut [f64], dqd: &mut [f64]| {
+                let (dvj, daj, sj) = (&d.dv[j], &d.da[j], &d.s[j]);
+                dq[i + n * j] = daj.dot(&p) + dvj.dot(&qv);
+                dqd[i + n * j] = 2.0 * dvj.dot(&p) + sj.dot(&qv);
+            };
+            row(i, dq, dqd);
+            let dvi = d.dv[i];
+            // Column i, rows of the ancestors: Sⱼᵀ W.
+            let wq = s.cross_force(&d.f[i])
+                + ic.mul_motion(&d.da[i])
+                + force6(&(dy * v6(&dvi)));
+            let wv = ic.mul_motion(&dvi) * 2.0 + force6(&(dy * s6));
+            for run in robot.ancestor_runs(i) {
+                for j in run {
+                    row(j, dq, dqd);
+                    dq[j + n * i] = d.s[j].dot(&wq);
+                    dqd[j + n * i] = d.s[j].dot(&wv);
+                }
+            }
+            if friction {
+                dqd[i + n * i] += joint.friction.viscous;
+            }
+            if let Some(pj) = joint.parent {
+                let (ici, fi) = (d.ic[i], d.f[i]);
+                d.ic[pj] += ici;
+                d.dy[pj] += dy;
+                d.f[pj] += fi;
+            }
+        }
+        if let Some(w) = f_tip {
+            tool_wrench_terms(robot, o_m_i, d, w);
+        }
+    }
+}
+
+/// Adds the tool wrench's terms (module documentation) to ∂τ/∂q.
+fn tool_wrench_terms(
+    robot: &Robot,
+    o_m_i: &[crate::spatial::Pose],
+    d: &mut Derivatives,
+    w: &[f64; 6],
+) {
+    let Some(body) = robot.links[robot.tool_link].joint else {
+        return;
+    };
+    let n = robot.n();
+    let tool = o_m_i[body] * robot.links[robot.tool_link].placement * robot.tool;
+    let p = tool.trans;
+    let f = Vec3::new(w[0], w[1], w[2]);
+    let m = Vec3::new(w[3], w[4], w[5]);
+    let e = Force::new(m + p.cross(&f), f);
+    let dq = d.dtau_dq.as_mut_slice();
+    let mut j = Some(body);
+    while let Some(jj) = j {
+        let sj = d.s[jj];
+        let dp = sj.ang.cross(&p) + sj.lin;
+        let dj = Force::new(dp.cross(&f), Vec3::zeros());
+        let gj = dj - sj.cross_force(&e);
+        let mut i = Some(body);
+        while let Some(ii) = i {
+            let t = if ii >= jj { gj } else { dj };
+            dq[ii + n * jj] += d.s[ii].dot(&t);
+            i = robot.joints[ii].parent;
+        }
+        j = robot.joints[jj].parent;
+    }
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ of τ = RNEA(q, q̇, q̈) (+ JᵀF for a tool wrench `f_tip` = [f; m], base
+/// frame, the wrench the tool exerts on its environment; + the torque that overcomes
+/// friction when `friction`), by the recursion of Carpentier & Mansard (RSS 2018) set out
+/// in the [module documentation](self). ∂τ/∂q̈ is H(q) ([`super::crba::crba`]). Fills
+/// `ws.derivatives.dtau_dq` and `ws.derivatives.dtau_dqd` (n×n; entry (i, j) is ∂τᵢ/∂xⱼ).
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::rnea_derivatives::rnea_derivatives};
+/// // A pendulum of mass m and length l at angle q from hanging: τ = ml²q̈ + mgl sin q,
+/// // so ∂τ/∂q = mgl cos q and ∂τ/∂q̇ = 0.
+/// let arm = models::double_pendulum(2.0, 1.0, 1.5, 1.0).unwrap();
+/// let mut ws = Workspace::new(&arm);
+/// let (dq, dqd) = rnea_derivatives(&arm, &mut ws, &[0.3, 0.0], &[0.0; 2], &[0.0; 2], None, false)
+///     .unwrap();
+/// let (q, qd) = ([0.3, 0.0], [0.0, 0.0]);
+/// let h = 1e-6;
+/// let tau = |q0: f64| arm.inverse_dynamics(&[q0, 0.0], &qd, &[0.0; 2], None).unwrap();
+/// let fd = (tau(q[0] + h) - tau(q[0] - h)) / (2.0 * h);
+/// assert!((dq[(0, 0)] - fd[0]).abs() < 1e-6 && (dq[(1, 0)] - fd[1]).abs() < 1e-6);
+/// assert!(dqd.amax() < 1e-12);
+/// ```
+#[allow(clippy::type_complexity)]
+pub fn rnea_derivatives<'w>(
+    robot: &Robot,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    f_tip: Option<&[f64; 6]>,
+    friction: bool,
+) -> Result<(&'w DMatrix<f64>, &'w DMatrix<f64>)> {
+    check_workspace(robot, ws)?;
+    let n = robot.n();
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_vector("qdd", qdd, n)?;
+    if let Some(w) = f_tip {
+        check_finite("f_tip", w)?;
+        robot.target_link(None)?;
+    }
+    rnea_derivatives_passes(robot, ws, q, qd, qdd, f_tip, friction);
+    let d = &ws.derivatives;
+    Ok((&d.dtau_dq, &d.dtau_dqd))
+}
+
+impl Robot {
+    /// (∂τ/∂q, ∂τ/∂q̇) of inverse dynamics at (q, q̇, q̈), each n×n with entry (i, j) =
+    /// ∂τᵢ/∂xⱼ; see [`rnea_derivatives`]. `f_tip` is the tool wrench of
+    /// [`Robot::inverse_dynamics`]; `friction` adds the torque that overcomes joint friction.
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        f_tip: Option<&[f64]>,
+        friction: bool,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let w = parse_wrench("f_tip", f_tip)?;
+        let mut ws = Workspace::new(self);
+        let (a, b) = rnea_derivatives(self, &mut ws, q, qd, qdd, w.as_ref(), friction)?;
+        let f = f_tip.unwrap_or(&[]);
+        let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];
+        check_output("inverse_dynamics_derivatives", a.as_slice(), &inputs)?;
+        check_output("inverse_dynamics_derivatives", b.as_slice(), &inputs)?;
+        Ok((a.clone(), b.clone()))
+    }
+}

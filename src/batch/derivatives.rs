@@ -1,0 +1,171 @@
+//! The derivative algorithms for many states: each row of the row-major N×n inputs gives
+//! one row of the output, computed in parallel over rows with one [`Workspace`] per worker
+//! thread (the one-state kernels, see [`crate::algorithms::rnea_derivatives`] and the
+//! modules next to it). Matrices are written row-major.
+
+use super::{batch_rows, check_outputs, row, row_error, run_rows};
+use crate::algorithms::aba_derivatives::aba_derivatives_unchecked;
+use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
+use crate::algorithms::minverse::mass_matrix_inverse;
+use crate::algorithms::rnea_derivatives::rnea_derivatives;
+use crate::error::{check_vector, Result};
+use crate::model::Robot;
+use nalgebra::DMatrix;
+
+/// Writes a column-major matrix row-major into `out`.
+#[inline]
+fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
+    let (r, c) = m.shape();
+    for i in 0..r {
+        for j in 0..c {
+            out[i * c + j] = m[(i, j)];
+        }
+    }
+}
+
+fn check_three(
+    robot: &Robot,
+    names: [&str; 3],
+    x: [&[f64]; 3],
+    out: &[f64],
+    per: usize,
+) -> Result<usize> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows(names[0], x[0], n, None)?;
+    batch_rows(names[1], x[1], n, Some(rows))?;
+    batch_rows(names[2], x[2], n, Some(rows))?;
+    batch_rows("out", out, per, Some(rows))?;
+    Ok(rows)
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for every row of the row-major
+/// N×n arrays `q`, `qd`, `qdd`; `friction` adds the torque that overcomes joint friction.
+/// `out` holds N rows of 2n² values: ∂τ/∂q then ∂τ/∂q̇, each n×n row-major.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::puma560();
+/// let n = arm.n();
+/// let q: Vec<f64> = (0..3 * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let (qd, qdd) = (vec![0.1; 3 * n], vec![0.2; 3 * n]);
+/// let mut out = vec![0.0; 3 * 2 * n * n];
+/// batch::inverse_dynamics_derivatives_batch(&arm, &q, &qd, &qdd, false, &mut out).unwrap();
+/// let (dq, _) = arm.inverse_dynamics_derivatives(&q[n..2 * n], &qd[..n], &qdd[..n], None, false).unwrap();
+/// assert!((out[2 * n * n + 1] - dq[(0, 1)]).abs() < 1e-12);
+/// ```
+pub fn inverse_dynamics_derivatives_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    friction: bool,
+    out: &mut [f64],
+) -> Result<()> {
+    let n = robot.n();
+    let per = 2 * n * n;
+    let rows = check_three(robot, ["q", "qd", "qdd"], [q, qd, qdd], out, per)?;
+    run_rows(robot, rows, per, out, &|ws, k, o| {
+        let (a, b) = rnea_derivatives(
+            robot,
+            ws,
+            row(q, n, k),
+            row(qd, n, k),
+            row(qdd, n, k),
+            None,
+            friction,
+        )?;
+        let (oa, ob) = o.split_at_mut(n * n);
+        write_row_major(a, oa);
+        write_row_major(b, ob);
+        Ok(())
+    })
+    .map_err(row_error)?;
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    check_outputs("inverse_dynamics_derivatives_batch", out, per, &inputs, n)
+}
+
+/// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])
+/// for every row of the row-major N×n arrays `q`, `qd`, `tau`. `out` holds N rows of 3n²
+/// values, the three n×n matrices in that order, row-major.
+pub fn forward_dynamics_derivatives_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    friction: bool,
+    out: &mut [f64],
+) -> Result<()> {
+    let n = robot.n();
+    let per = 3 * n * n;
+    let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
+    run_rows(robot, rows, per, out, &|ws, k, o| {
+        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
+        check_vector("q", qk, n)?;
+        check_vector("qd", qdk, n)?;
+        check_vector("tau", tk, n)?;
+        aba_derivatives_unchecked(robot, ws, qk, qdk, tk, friction)?;
+        let d = &ws.derivatives;
+        let (oa, rest) = o.split_at_mut(n * n);
+        let (ob, oc) = rest.split_at_mut(n * n);
+        write_row_major(&d.dqdd_dq, oa);
+        write_row_major(&d.dqdd_dqd, ob);
+        oc.copy_from_slice(d.minv.as_slice());
+        Ok(())
+    })
+    .map_err(row_error)?;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    check_outputs("forward_dynamics_derivatives_batch", out, per, &inputs, n)
+}
+
+/// H(q)⁻¹ ([`mass_matrix_inverse`]) for every row of the row-major N×n array `q`, into
+/// `out` (N×n×n).
+pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    batch_rows("out", out, n * n, Some(rows))?;
+    run_rows(robot, rows, n * n, out, &|ws, k, o| {
+        // Symmetric: column-major storage is the row-major layout.
+        o.copy_from_slice(mass_matrix_inverse(robot, ws, row(q, n, k))?.as_slice());
+        Ok(())
+    })
+    .map_err(row_error)?;
+    check_outputs("mass_matrix_inverse_batch", out, n * n, &[("q", q)], n)
+}
+
+/// (A, B) of ẋ = f(x, τ) ([`linearize`]) for every row of the row-major N×n arrays, or
+/// with `step = Some((dt, method))` the Jacobians of one integration step
+/// ([`step_derivatives`]). `out` holds N rows of 6n² values: A (2n×2n) then B (2n×n),
+/// row-major.
+pub fn linearize_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    step: Option<(f64, StepMethod)>,
+    out: &mut [f64],
+) -> Result<()> {
+    let n = robot.n();
+    let per = 6 * n * n;
+    let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
+    if let Some((dt, _)) = step {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(crate::Error::invalid("dt", "a positive finite step", dt));
+        }
+    }
+    run_rows(robot, rows, per, out, &|ws, k, o| {
+        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
+        let (a, b) = match step {
+            None => linearize(robot, ws, qk, qdk, tk)?,
+            Some((dt, m)) => step_derivatives(robot, ws, qk, qdk, tk, dt, m)?,
+        };
+        let (oa, ob) = o.split_at_mut(4 * n * n);
+        write_row_major(a, oa);
+        write_row_major(b, ob);
+        Ok(())
+    })
+    .map_err(row_error)?;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    check_outputs("linearize_batch", out, per, &inputs, n)
+}

@@ -1,0 +1,316 @@
+//! The derivatives of the dynamics against central finite differences of robodyn's own
+//! functions, H⁻¹ against H, the step Jacobians against the simulator's own step, and the
+//! batch forms row by row against the one-state ones.
+
+mod common;
+use common::*;
+use nalgebra::{DMatrix, DVector};
+use robodyn::algorithms::linearize::StepMethod;
+use robodyn::simulate::{simulate, Integrator, SimulationOptions, TorqueSource};
+use robodyn::{batch, models, ForwardDynamicsMethod, Robot, Workspace};
+
+const H: f64 = 1e-6;
+
+/// Central differences of `f` (a vector function of x) along every coordinate.
+fn central(x: &[f64], m: usize, f: impl Fn(&[f64]) -> DVector<f64>) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(m, x.len());
+    for j in 0..x.len() {
+        let e = unit(x.len(), j);
+        let d = (f(&shifted(x, &e, H)) - f(&shifted(x, &e, -H))) / (2.0 * H);
+        out.set_column(j, &d);
+    }
+    out
+}
+
+fn with_friction(robot: &Robot, qd: &[f64], tau: DVector<f64>) -> DVector<f64> {
+    let mut tf = vec![0.0; robot.n()];
+    robot.friction_torques_into(qd, &mut tf).unwrap();
+    tau - DVector::from_column_slice(&tf)
+}
+
+fn robots() -> Vec<Robot> {
+    let mut v = test_robots();
+    v.push(random_tree(11, 6, true));
+    v
+}
+
+#[test]
+fn inverse_dynamics_derivatives_equal_central_differences() {
+    for robot in robots() {
+        let n = robot.n();
+        let mut r = rng(21);
+        for trial in 0..4 {
+            let s = random_state(&mut r, n);
+            let friction = trial % 2 == 1;
+            let wrench = uniform(&mut r, 6, -5.0, 5.0);
+            let f_tip = (trial >= 2).then_some(wrench.as_slice());
+            let tau = |q: &[f64], qd: &[f64]| {
+                let t = robot.inverse_dynamics(q, qd, &s.qdd, f_tip).unwrap();
+                if friction {
+                    with_friction(&robot, qd, t)
+                } else {
+                    t
+                }
+            };
+            let (dq, dqd) = robot
+                .inverse_dynamics_derivatives(&s.q, &s.qd, &s.qdd, f_tip, friction)
+                .unwrap();
+            let fq = central(&s.q, n, |q| tau(q, &s.qd));
+            let fv = central(&s.qd, n, |qd| tau(&s.q, qd));
+            let what = format!("{} trial {trial}", robot.name());
+            assert_close(&dq, &fq, 1e-6, &format!("dtau/dq {what}"));
+            assert_close(&dqd, &fv, 1e-6, &format!("dtau/dqd {what}"));
+        }
+    }
+}
+
+#[test]
+fn viscous_friction_adds_its_coefficients_to_dtau_dqd() {
+    let puma = models::puma560();
+    let n = puma.n();
+    let (q, qd, qdd) = (vec![0.2; n], vec![0.5; n], vec![0.1; n]);
+    let (_, plain) = puma
+        .inverse_dynamics_derivatives(&q, &qd, &qdd, None, false)
+        .unwrap();
+    let (_, with) = puma
+        .inverse_dynamics_derivatives(&q, &qd, &qdd, None, true)
+        .unwrap();
+    let b = DMatrix::from_diagonal(&DVector::from_iterator(
+        n,
+        puma.joints().iter().map(|j| j.friction.viscous),
+    ));
+    assert!(b.amax() > 0.0);
+    assert_close(&(with - plain), &b, 1e-12, "friction");
+}
+
+#[test]
+fn mass_matrix_inverse_times_mass_matrix_is_the_identity() {
+    for robot in robots() {
+        let n = robot.n();
+        let mut r = rng(5);
+        for _ in 0..4 {
+            let q = uniform(&mut r, n, -3.0, 3.0);
+            let h = robot.mass_matrix(&q).unwrap();
+            let minv = robot.mass_matrix_inverse(&q).unwrap();
+            assert_eq!(minv, minv.transpose(), "{}: symmetric", robot.name());
+            let expected = h.clone().cholesky().unwrap().inverse();
+            assert_close(&minv, &expected, 1e-9, &format!("{} H⁻¹", robot.name()));
+            assert_close(
+                &(&minv * &h),
+                &DMatrix::identity(n, n),
+                1e-9,
+                &format!("{} H⁻¹H", robot.name()),
+            );
+        }
+    }
+}
+
+#[test]
+fn forward_dynamics_derivatives_equal_central_differences() {
+    for robot in robots() {
+        let n = robot.n();
+        let mut r = rng(33);
+        for trial in 0..3 {
+            let s = random_state(&mut r, n);
+            let friction = trial == 2;
+            let tau = uniform(&mut r, n, -3.0, 3.0);
+            let fd = |q: &[f64], qd: &[f64], t: &[f64]| {
+                let mut ws = Workspace::new(&robot);
+                robodyn::algorithms::forward_dynamics::forward_dynamics_with_friction(
+                    &robot,
+                    &mut ws,
+                    q,
+                    qd,
+                    t,
+                    ForwardDynamicsMethod::Aba,
+                )
+                .cloned()
+                .unwrap()
+            };
+            let fd = |q: &[f64], qd: &[f64], t: &[f64]| {
+                if friction {
+                    fd(q, qd, t)
+                } else {
+                    robot
+                        .forward_dynamics(q, qd, t, ForwardDynamicsMethod::Aba)
+                        .unwrap()
+                }
+            };
+            let (dq, dqd, dtau) = robot
+                .forward_dynamics_derivatives(&s.q, &s.qd, &tau, friction)
+                .unwrap();
+            let what = format!("{} trial {trial}", robot.name());
+            assert_close(&dq, &central(&s.q, n, |q| fd(q, &s.qd, &tau)), 1e-6, &what);
+            assert_close(
+                &dqd,
+                &central(&s.qd, n, |qd| fd(&s.q, qd, &tau)),
+                1e-6,
+                &what,
+            );
+            assert_close(
+                &dtau,
+                &central(&tau, n, |t| fd(&s.q, &s.qd, t)),
+                1e-6,
+                &what,
+            );
+        }
+    }
+}
+
+#[test]
+fn linearize_stacks_the_forward_dynamics_derivatives() {
+    for robot in robots() {
+        let n = robot.n();
+        let mut r = rng(8);
+        let s = random_state(&mut r, n);
+        let tau = uniform(&mut r, n, -1.0, 1.0);
+        let (a, b) = robot.linearize(&s.q, &s.qd, &tau).unwrap();
+        let (dq, dqd, minv) = robot
+            .forward_dynamics_derivatives(&s.q, &s.qd, &tau, false)
+            .unwrap();
+        let mut ea = DMatrix::zeros(2 * n, 2 * n);
+        ea.view_mut((0, n), (n, n)).fill_with_identity();
+        ea.view_mut((n, 0), (n, n)).copy_from(&dq);
+        ea.view_mut((n, n), (n, n)).copy_from(&dqd);
+        let mut eb = DMatrix::zeros(2 * n, n);
+        eb.view_mut((n, 0), (n, n)).copy_from(&minv);
+        assert_eq!(a, ea);
+        assert_eq!(b, eb);
+    }
+}
+
+/// One step of the simulator from (q, q̇) under constant τ, as x' = [q'; q̇'].
+fn sim_step(robot: &Robot, x: &[f64], tau: &[f64], dt: f64, method: Integrator) -> DVector<f64> {
+    let n = robot.n();
+    let options = SimulationOptions {
+        dt,
+        integrator: method,
+        ..Default::default()
+    };
+    let src = TorqueSource::Constant(tau.to_vec());
+    let sim = simulate(robot, &x[..n], &x[n..], dt, src, options, None).unwrap();
+    let last = sim.len() - 1;
+    let mut out = DVector::zeros(2 * n);
+    out.rows_mut(0, n).copy_from_slice(sim.q_at(last));
+    out.rows_mut(n, n).copy_from_slice(sim.qd_at(last));
+    out
+}
+
+#[test]
+fn step_derivatives_equal_central_differences_of_the_simulator_step() {
+    for robot in robots() {
+        let n = robot.n();
+        let mut r = rng(9);
+        let s = random_state(&mut r, n);
+        let tau = uniform(&mut r, n, -1.0, 1.0);
+        let x: Vec<f64> = s.q.iter().chain(&s.qd).copied().collect();
+        for (method, integrator) in [
+            (StepMethod::SemiImplicitEuler, Integrator::SemiImplicitEuler),
+            (StepMethod::Rk4, Integrator::Rk4),
+        ] {
+            let dt = 0.01;
+            let (ad, bd) = robot
+                .step_derivatives(&s.q, &s.qd, &tau, dt, method)
+                .unwrap();
+            let fx = central(&x, 2 * n, |x| sim_step(&robot, x, &tau, dt, integrator));
+            let fu = central(&tau, 2 * n, |t| sim_step(&robot, &x, t, dt, integrator));
+            let what = format!("{} {method:?}", robot.name());
+            assert_close(&ad, &fx, 1e-6, &format!("A_d {what}"));
+            assert_close(&bd, &fu, 1e-6, &format!("B_d {what}"));
+        }
+    }
+}
+
+#[test]
+fn batches_equal_one_state_calls_row_by_row() {
+    for robot in [models::panda(), random_tree(4, 8, true)] {
+        let n = robot.n();
+        let rows = 7;
+        let mut r = rng(2);
+        let q = uniform(&mut r, rows * n, -2.0, 2.0);
+        let qd = uniform(&mut r, rows * n, -2.0, 2.0);
+        let x = uniform(&mut r, rows * n, -2.0, 2.0);
+        let mut id = vec![0.0; rows * 2 * n * n];
+        batch::inverse_dynamics_derivatives_batch(&robot, &q, &qd, &x, true, &mut id).unwrap();
+        let mut fd = vec![0.0; rows * 3 * n * n];
+        batch::forward_dynamics_derivatives_batch(&robot, &q, &qd, &x, false, &mut fd).unwrap();
+        let mut mi = vec![0.0; rows * n * n];
+        batch::mass_matrix_inverse_batch(&robot, &q, &mut mi).unwrap();
+        let mut lin = vec![0.0; rows * 6 * n * n];
+        batch::linearize_batch(&robot, &q, &qd, &x, None, &mut lin).unwrap();
+        let mut st = vec![0.0; rows * 6 * n * n];
+        let step = Some((0.01, StepMethod::Rk4));
+        batch::linearize_batch(&robot, &q, &qd, &x, step, &mut st).unwrap();
+        let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
+        for k in 0..rows {
+            let (qk, qdk, xk) = (&q[k * n..][..n], &qd[k * n..][..n], &x[k * n..][..n]);
+            let (a, b) = robot
+                .inverse_dynamics_derivatives(qk, qdk, xk, None, true)
+                .unwrap();
+            assert_eq!(id[k * 2 * n * n..][..2 * n * n], [rm(&a), rm(&b)].concat());
+            let (a, b, c) = robot
+                .forward_dynamics_derivatives(qk, qdk, xk, false)
+                .unwrap();
+            assert_eq!(
+                fd[k * 3 * n * n..][..3 * n * n],
+                [rm(&a), rm(&b), rm(&c)].concat()
+            );
+            assert_eq!(
+                mi[k * n * n..][..n * n],
+                rm(&robot.mass_matrix_inverse(qk).unwrap())
+            );
+            let (a, b) = robot.linearize(qk, qdk, xk).unwrap();
+            assert_eq!(lin[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
+            let (a, b) = robot
+                .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4)
+                .unwrap();
+            assert_eq!(st[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors_naming_the_argument() {
+    let arm = models::panda();
+    let n = arm.n();
+    let z = vec![0.0; n];
+    let e = arm
+        .inverse_dynamics_derivatives(&z[..3], &z, &z, None, false)
+        .unwrap_err();
+    assert!(e.to_string().contains("q"), "{e}");
+    let mut bad = z.clone();
+    bad[2] = f64::NAN;
+    let e = arm
+        .forward_dynamics_derivatives(&z, &bad, &z, false)
+        .unwrap_err();
+    assert!(e.to_string().contains("qd"), "{e}");
+    let e = arm
+        .step_derivatives(&z, &z, &z, -1.0, StepMethod::Rk4)
+        .unwrap_err();
+    assert!(e.to_string().contains("dt"), "{e}");
+    let e = arm
+        .inverse_dynamics_derivatives(&z, &z, &z, Some(&[1.0; 5]), false)
+        .unwrap_err();
+    assert!(e.to_string().contains("f_tip"), "{e}");
+    // A joint that moves nothing: H is singular, H⁻¹ an error rather than infinities.
+    let mut b = robodyn::RobotBuilder::new("massless");
+    b.add_joint(
+        "j",
+        None,
+        robodyn::JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        robodyn::Pose::IDENTITY,
+        robodyn::Inertia::ZERO,
+    )
+    .unwrap();
+    if let Ok(r) = b.build() {
+        assert!(r.mass_matrix_inverse(&[0.0]).is_err());
+        assert!(r
+            .forward_dynamics_derivatives(&[0.0], &[0.0], &[0.0], false)
+            .is_err());
+    }
+    let e = StepMethod::parse("dopri5").unwrap_err();
+    assert!(e.to_string().contains("method"), "{e}");
+    let mut ws = Workspace::new(&models::puma560());
+    assert!(robodyn::algorithms::minverse::mass_matrix_inverse(&arm, &mut ws, &z).is_err());
+}
