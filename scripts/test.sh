@@ -14,7 +14,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
-  "dask[array,distributed]" joblib sympy matplotlib pillow sphinx
+  "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy
 
 step "Rust suite (default features)"
 cargo test --quiet

@@ -294,6 +294,54 @@ class Robot:
 
         Shape (n,), or (N, n) for a batch.
         """
+    def inverse_dynamics_derivatives(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        qdd: npt.ArrayLike,
+        f_tip: npt.ArrayLike | None = None,
+        friction: bool = False,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(∂τ/∂q, ∂τ/∂q̇) of inverse dynamics τ = RNEA(q, q̇, q̈) (+ JᵀF for `f_tip`, + the
+        torque that overcomes friction when `friction=True`), each (n, n) with entry (i, j) =
+        ∂τᵢ/∂xⱼ, or (N, n, n) for a batch; ∂τ/∂q̈ is `mass_matrix(q)`. Analytical
+        (Carpentier & Mansard 2018). Coulomb friction's derivative is taken as zero, also
+        at q̇ = 0; viscous friction adds B to the diagonal of ∂τ/∂q̇.
+        """
+    def mass_matrix_inverse(self, q: npt.ArrayLike) -> _FloatArray:
+        """H(q)⁻¹ (n×n, symmetric, or (N, n, n) for a batch), computed directly by the
+        articulated-body recursion (Carpentier 2018), not by inverting H. Raises ValueError
+        when H(q) is singular.
+        """
+    def forward_dynamics_derivatives(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        friction: bool = False,
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = H⁻¹) of forward dynamics q̈ = FD(q, q̇, τ), each (n, n)
+        ((N, n, n) for a batch): ∂q̈/∂x = −H⁻¹ ∂τ/∂x at q̈ = FD(q, q̇, τ). `friction=True`
+        applies joint friction as `forward_dynamics` does (Coulomb's derivative taken as zero).
+        """
+    def linearize(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A, B) of ẋ = f(x, τ) with x = [q; q̇]: A = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]] (2n×2n),
+        B = [[0], [H⁻¹]] (2n×n); (N, 2n, 2n) and (N, 2n, n) for a batch.
+        """
+    def step_derivatives(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        dt: float,
+        method: Literal["euler", "semi_implicit_euler", "rk4"] = "rk4",
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A_d, B_d) = (∂x'/∂x, ∂x'/∂τ) of one step x' of length `dt` of the simulator's
+        integrator `method` ("euler": semi-implicit Euler, or "rk4"), τ constant over the
+        step, x = [q; q̇]: (2n, 2n) and (2n, n), or (N, 2n, 2n) and (N, 2n, n) for a batch.
+        """
     def friction_torques(self, qd: npt.ArrayLike) -> _FloatArray:
         """The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint,
         shape (n,) ((N, n) for a batch).

@@ -3,6 +3,7 @@
 //! the GIL and run on all cores.
 
 mod arrays;
+mod derivatives;
 mod dh;
 mod pickle;
 mod robot;

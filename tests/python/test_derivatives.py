@@ -1,0 +1,189 @@
+"""Derivatives of the dynamics from Python: against Pinocchio's computeRNEADerivatives,
+computeABADerivatives and computeMinverse on example-robot-data's URDFs (joints mapped by
+name, continuous joints included), against central differences of robodyn's own
+functions, batches row by row against single states, and the LQR example."""
+
+from __future__ import annotations
+
+import os
+import runpy
+
+import numpy as np
+import pytest
+
+import robodyn
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def central(f, x, h=1e-6):
+    x = np.asarray(x, dtype=float)
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = h
+        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+def close(a, b, rtol):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    scale = max(1.0, float(np.max(np.abs(b))))
+    err = float(np.max(np.abs(a - b)))
+    assert err <= rtol * scale, f"max error {err:.3e} > {rtol:.1e} x {scale:.3e}"
+
+
+@pytest.fixture(params=["puma560", "panda", "stanford"])
+def robot(request):
+    return getattr(robodyn.models, request.param)()
+
+
+def test_inverse_dynamics_derivatives_equal_central_differences(robot):
+    rng = np.random.default_rng(1)
+    n = robot.n
+    q, qd, qdd = rng.uniform(-2, 2, (3, n))
+    f_tip = rng.standard_normal(6)
+    for friction in (False, True):
+        dq, dqd = robot.inverse_dynamics_derivatives(q, qd, qdd, f_tip=f_tip, friction=friction)
+        assert dq.shape == dqd.shape == (n, n)
+
+        def tau(q_, qd_):
+            return robot.inverse_dynamics(q_, qd_, qdd, f_tip=f_tip, friction=friction)
+
+        close(dq, central(lambda x: tau(x, qd), q), 1e-6)
+        close(dqd, central(lambda x: tau(q, x), qd), 1e-6)
+
+
+def test_forward_dynamics_derivatives_and_inverse_mass_matrix(robot):
+    rng = np.random.default_rng(2)
+    n = robot.n
+    q, qd, tau = rng.uniform(-2, 2, (3, n))
+    dq, dqd, dtau = robot.forward_dynamics_derivatives(q, qd, tau)
+    close(dq, central(lambda x: robot.forward_dynamics(x, qd, tau), q), 1e-6)
+    close(dqd, central(lambda x: robot.forward_dynamics(q, x, tau), qd), 1e-6)
+    close(dtau, central(lambda x: robot.forward_dynamics(q, qd, x), tau), 1e-6)
+    minv = robot.mass_matrix_inverse(q)
+    np.testing.assert_allclose(minv, dtau, rtol=0, atol=1e-12 * np.abs(minv).max())
+    np.testing.assert_allclose(minv @ robot.mass_matrix(q), np.eye(n), atol=1e-9)
+
+
+def test_linearize_and_step_derivatives(robot):
+    rng = np.random.default_rng(3)
+    n = robot.n
+    q, qd, tau = rng.uniform(-1, 1, (3, n))
+    A, B = robot.linearize(q, qd, tau)
+    assert A.shape == (2 * n, 2 * n) and B.shape == (2 * n, n)
+    dq, dqd, minv = robot.forward_dynamics_derivatives(q, qd, tau)
+    np.testing.assert_array_equal(A[:n, n:], np.eye(n))
+    np.testing.assert_array_equal(A[n:, :n], dq)
+    np.testing.assert_array_equal(A[n:, n:], dqd)
+    np.testing.assert_array_equal(B[n:], minv)
+    dt = 0.01
+    for method in ("euler", "rk4"):
+        Ad, Bd = robot.step_derivatives(q, qd, tau, dt, method=method)
+
+        def step(x, u):
+            r = robot.simulate(x[:n], x[n:], dt, dt=dt, torque=u, method=method)
+            return np.concatenate([r.q[-1], r.qd[-1]])
+
+        x = np.concatenate([q, qd])
+        close(Ad, central(lambda y: step(y, tau), x), 1e-6)
+        close(Bd, central(lambda u: step(x, u), tau), 1e-6)
+
+
+def test_batches_equal_single_states_row_by_row(robot):
+    rng = np.random.default_rng(4)
+    n, N = robot.n, 9
+    Q, QD, X = rng.uniform(-2, 2, (3, N, n))
+    F = rng.standard_normal((N, 6))
+    dq, dqd = robot.inverse_dynamics_derivatives(Q, QD, X, f_tip=F, friction=True)
+    fq, fqd, fminv = robot.forward_dynamics_derivatives(Q, QD, X)
+    minv = robot.mass_matrix_inverse(Q)
+    A, B = robot.linearize(Q, QD, X)
+    Ad, Bd = robot.step_derivatives(Q, QD, X, 0.01, method="euler")
+    assert dq.shape == fq.shape == minv.shape == (N, n, n)
+    assert A.shape == (N, 2 * n, 2 * n) and B.shape == (N, 2 * n, n)
+    for k in range(N):
+        a, b = robot.inverse_dynamics_derivatives(Q[k], QD[k], X[k], f_tip=F[k], friction=True)
+        np.testing.assert_array_equal(dq[k], a)
+        np.testing.assert_array_equal(dqd[k], b)
+        for got, want in zip((fq[k], fqd[k], fminv[k]), robot.forward_dynamics_derivatives(Q[k], QD[k], X[k])):
+            np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(minv[k], robot.mass_matrix_inverse(Q[k]))
+        for got, want in zip((A[k], B[k]), robot.linearize(Q[k], QD[k], X[k])):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip((Ad[k], Bd[k]), robot.step_derivatives(Q[k], QD[k], X[k], 0.01, method="euler")):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_bad_arguments_raise_errors_naming_them():
+    arm = robodyn.models.panda()
+    z = np.zeros(7)
+    with pytest.raises(ValueError, match="qdd"):
+        arm.inverse_dynamics_derivatives(z, z, np.zeros(6))
+    with pytest.raises(ValueError, match="f_tip"):
+        arm.inverse_dynamics_derivatives(z, z, z, f_tip=np.zeros(5))
+    with pytest.raises(ValueError, match="tau"):
+        arm.forward_dynamics_derivatives(z, z, np.full(7, np.nan))
+    with pytest.raises(ValueError, match="dt"):
+        arm.step_derivatives(z, z, z, 0.0)
+    with pytest.raises(ValueError, match="method"):
+        arm.step_derivatives(z, z, z, 0.01, method="dopri5")
+    with pytest.raises(ValueError, match="row 1"):
+        arm.mass_matrix_inverse(np.array([z, z + np.nan]))
+
+
+def test_lqr_example_balances_the_cart_pendulum_upright():
+    pytest.importorskip("scipy")
+    example = runpy.run_path(os.path.join(ROOT, "examples", "cart_pendulum_lqr.py"))
+    result, K = example["balance"]()
+    assert K.shape == (1, 4)
+    q = np.asarray(result.q)
+    assert abs(q[0, 1] - np.pi) > 0.25  # it starts well away from upright
+    assert np.all(np.abs(q[:, 1] - np.pi) < 0.5)  # never falls
+    assert abs(q[-1, 1] - np.pi) < 1e-3 and abs(q[-1, 0]) < 1e-2  # and ends upright and centred
+    # Without the controller the pendulum falls.
+    robot = robodyn.models.cart_pendulum(cart_mass=1.0, mass=0.3, length=0.6)
+    free = robot.simulate([0.0, np.pi - 0.3], [0.0, 0.0], 2.0, dt=1e-3)
+    assert np.max(np.abs(np.asarray(free.q)[:, 1] - np.pi)) > 1.0
+
+
+# --------------------------------------------------------------------------------------
+# against Pinocchio
+
+PIN_ROBOTS = ["ur5", "panda", "talos_left_arm", "kinova", "baxter"]
+
+
+@pytest.fixture(scope="module")
+def pinref():
+    pytest.importorskip("pinocchio")
+    tp = pytest.importorskip("test_pinocchio")
+    return tp
+
+
+@pytest.mark.parametrize("name", PIN_ROBOTS)
+def test_against_pinocchio(pinref, name):
+    pin = pinref.pin
+    robot, ref = pinref._load(name)
+    Q, QD, QDD, TAU = pinref.states(name, robot.n)
+    m, d = ref.model, ref.data
+    ix = np.ix_(ref.iv, ref.iv)
+
+    def sym(M):
+        M = np.asarray(M)
+        return np.triu(M) + np.triu(M, 1).T
+
+    for i in range(10):
+        q, v = ref.q(Q[i]), ref.v(QD[i])
+        pin.computeRNEADerivatives(m, d, q, v, ref.v(QDD[i]))
+        dq, dqd = robot.inverse_dynamics_derivatives(Q[i], QD[i], QDD[i])
+        pinref.assert_close(dq, np.asarray(d.dtau_dq)[ix], f"{name}: dtau_dq, state {i}")
+        pinref.assert_close(dqd, np.asarray(d.dtau_dv)[ix], f"{name}: dtau_dqd, state {i}")
+        pin.computeABADerivatives(m, d, q, v, ref.v(TAU[i]))
+        aq, av, minv = robot.forward_dynamics_derivatives(Q[i], QD[i], TAU[i])
+        pinref.assert_close(aq, np.asarray(d.ddq_dq)[ix], f"{name}: dqdd_dq, state {i}")
+        pinref.assert_close(av, np.asarray(d.ddq_dv)[ix], f"{name}: dqdd_dqd, state {i}")
+        pinref.assert_close(minv, sym(d.Minv)[ix], f"{name}: dqdd_dtau, state {i}")
+        expected = sym(pin.computeMinverse(m, d, q))[ix]
+        pinref.assert_close(robot.mass_matrix_inverse(Q[i]), expected, f"{name}: mass_matrix_inverse, state {i}")
