@@ -60,12 +60,18 @@ CPP_NAMES = {
     "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
     "jacobian_dot": "jacobians_time_variation",  # computeJointJacobiansTimeVariation: every joint's J and J̇
     "torque_regressor": "torque_regressor",  # computeJointTorqueRegressor
+    "rnea_derivatives": "rnea_derivatives",  # computeRNEADerivatives
+    "aba_derivatives": "aba_derivatives",  # computeABADerivatives
+    "minverse": "minverse",  # computeMinverse
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
 RUST_ALGORITHMS += ["torque_regressor"]
+RUST_ALGORITHMS += ["rnea_derivatives", "aba_derivatives", "minverse"]
 RUST_BATCHED = ["rnea", "crba", "aba"]  # `<algorithm>_batch/<robot>`: time per state
 RUST_BATCHED += ["torque_regressor"]
+RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
+PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
 
 GOAL_RUST = 0.7  # robodyn Rust time / Pinocchio C++ time, at most
 GOAL_PY_CALL = 0.8  # robodyn Python time / pin Python time, at most
@@ -382,6 +388,14 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                 "rnea": ("rb.inverse_dynamics(q, qd, qdd)", "pin.rnea(model, data, qp, vp, ap)"),
                 "crba": ("rb.mass_matrix(q)", "pin.crba(model, data, qp)"),
                 "aba": ("rb.forward_dynamics(q, qd, tau)", "pin.aba(model, data, qp, vp, tp)"),
+                "rnea_derivatives": (
+                    "rb.inverse_dynamics_derivatives(q, qd, qdd)",
+                    "pin.computeRNEADerivatives(model, data, qp, vp, ap)",
+                ),
+                "aba_derivatives": (
+                    "rb.forward_dynamics_derivatives(q, qd, tau)",
+                    "pin.computeABADerivatives(model, data, qp, vp, tp)",
+                ),
             }
             note(f"Python one-call timings: {robot}")
             call = {}
@@ -419,7 +433,26 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                     res[i] = pin.aba(model, data, Qp[i], Vp[i], Tp[i])
                 return res
 
+            def loop_rnea_derivatives():
+                res = np.empty((2, N, nv, nv))
+                for i in range(N):
+                    pin.computeRNEADerivatives(model, data, Qp[i], Vp[i], Ap[i])
+                    res[0, i] = data.dtau_dq
+                    res[1, i] = data.dtau_dv
+                return res
+
+            def loop_aba_derivatives():
+                res = np.empty((3, N, nv, nv))
+                for i in range(N):
+                    pin.computeABADerivatives(model, data, Qp[i], Vp[i], Tp[i])
+                    res[0, i] = data.ddq_dq
+                    res[1, i] = data.ddq_dv
+                    res[2, i] = data.Minv
+                return res
+
             cases = {
+                "rnea_derivatives": (lambda: rb.inverse_dynamics_derivatives(Q, QD, QDD), loop_rnea_derivatives),
+                "aba_derivatives": (lambda: rb.forward_dynamics_derivatives(Q, QD, TAU), loop_aba_derivatives),
                 "rnea": (lambda: rb.inverse_dynamics(Q, QD, QDD), loop_rnea),
                 "crba": (lambda: rb.mass_matrix(Q), loop_crba),
                 "aba": (lambda: rb.forward_dynamics(Q, QD, TAU), loop_aba),

@@ -190,6 +190,7 @@ fn benches(c: &mut Criterion) {
         });
         batch_benches(c, &name, &robot, &s);
         regressor_benches(c, &name, &robot, &s);
+        derivative_benches(c, &name, &robot, &s);
     }
 }
 
@@ -254,6 +255,67 @@ fn batch_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
             batch::forward_dynamics_batch(robot, &q, &qd, &tau, &mut out).unwrap()
         });
     }
+}
+
+/// The derivatives of the dynamics and H⁻¹: one state (`rnea_derivatives/<robot>`,
+/// `aba_derivatives/<robot>`, `minverse/<robot>`) and batches of 60 on one thread
+/// (`<algorithm>_batch/<robot>`, throughput in states per second).
+fn derivative_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
+    use robodyn::algorithms::{aba_derivatives, minverse, rnea_derivatives};
+    let mut ws = Workspace::new(robot);
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % 64;
+        k
+    };
+    c.bench_function(&format!("rnea_derivatives/{name}"), |b| {
+        b.iter(|| {
+            let i = next();
+            let (dq, _) = rnea_derivatives::rnea_derivatives(
+                robot, &mut ws, &s.q[i], &s.qd[i], &s.qdd[i], None, false,
+            )
+            .unwrap();
+            black_box(dq[(0, 0)])
+        })
+    });
+    c.bench_function(&format!("aba_derivatives/{name}"), |b| {
+        b.iter(|| {
+            let i = next();
+            let (dq, _, _) = aba_derivatives::aba_derivatives(
+                robot, &mut ws, &s.q[i], &s.qd[i], &s.qdd[i], false,
+            )
+            .unwrap();
+            black_box(dq[(0, 0)])
+        })
+    });
+    c.bench_function(&format!("minverse/{name}"), |b| {
+        b.iter(|| {
+            black_box(minverse::mass_matrix_inverse(robot, &mut ws, &s.q[next()]).unwrap()[(0, 0)])
+        })
+    });
+    const BATCH: usize = 60;
+    let n = robot.n();
+    let flat =
+        |x: &Vec<Vec<f64>>| -> Vec<f64> { (0..BATCH).flat_map(|k| x[k % 64].clone()).collect() };
+    let (q, qd, qdd) = (flat(&s.q), flat(&s.qd), flat(&s.qdd));
+    let mut two = vec![0.0; BATCH * 2 * n * n];
+    let mut three = vec![0.0; BATCH * 3 * n * n];
+    let mut one = vec![0.0; BATCH * n * n];
+    let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
+        let mut g = c.benchmark_group(format!("{algorithm}_batch"));
+        g.throughput(Throughput::Elements(BATCH as u64));
+        g.bench_function(name, |b| b.iter(&mut *f));
+        g.finish();
+    };
+    bench("rnea_derivatives", &mut || {
+        batch::inverse_dynamics_derivatives_batch(robot, &q, &qd, &qdd, false, &mut two).unwrap()
+    });
+    bench("aba_derivatives", &mut || {
+        batch::forward_dynamics_derivatives_batch(robot, &q, &qd, &qdd, false, &mut three).unwrap()
+    });
+    bench("minverse", &mut || {
+        batch::mass_matrix_inverse_batch(robot, &q, &mut one).unwrap()
+    });
 }
 
 criterion_group! {
