@@ -137,6 +137,12 @@ pub fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> 
     Err(overflow_error(output, inputs))
 }
 
+/// Whether every entry is finite (the fast path of the output checks).
+#[inline]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|x| x.is_finite())
+}
+
 /// The [`Error::Overflow`] of [`check_output`], naming `output` and the input of largest
 /// magnitude.
 #[cold]

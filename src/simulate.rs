@@ -354,13 +354,16 @@ impl Dynamics<'_, '_> {
                     Some(ws) => ws,
                     None => self.ctrl_ws.insert(Workspace::new(c.model())),
                 };
-                c.torque(ws, t, q, qd, &mut self.tau)?;
-                if self.tau.iter().any(|x| !x.is_finite()) {
+                let torque = c.torque(ws, t, q, qd, &mut self.tau);
+                if matches!(torque, Err(Error::Overflow { .. }))
+                    || self.tau.iter().any(|x| !x.is_finite())
+                {
                     return Err(Error::Diverged {
                         time: t,
                         quantity: "the controller's torque".to_string(),
                     });
                 }
+                torque?;
             }
             TorqueSource::Function(f) => {
                 f(t, q, qd, &mut self.tau)?;
@@ -383,10 +386,10 @@ impl Dynamics<'_, '_> {
                 *total += friction_torque(&joint.friction, v, self.friction_velocity);
             }
         }
-        let a = aba(self.robot, &mut self.ws, q, qd, &self.total)?;
-        if a.iter().any(|x| !x.is_finite()) {
-            return Err(diverged(t, q, qd));
-        }
+        let a = match aba(self.robot, &mut self.ws, q, qd, &self.total) {
+            Err(Error::Overflow { .. }) => return Err(diverged(t, q, qd)),
+            a => a?,
+        };
         qdd.copy_from_slice(a.as_slice());
         Ok(())
     }

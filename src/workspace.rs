@@ -6,7 +6,9 @@ use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion, Pose, Vec3};
 use nalgebra::{DMatrix, DVector};
 
 /// Buffers for every algorithm, sized for one robot. Build it once with
-/// [`Workspace::new`] and pass it to the in-place algorithms; they allocate nothing.
+/// [`Workspace::new`] and pass it to the in-place algorithms; they allocate nothing, except
+/// that the first CRBA and the first Cholesky forward dynamics give the two n×n matrices
+/// their size (so that building a workspace costs O(n) memory, not O(n²)).
 #[derive(Debug, Clone)]
 pub struct Workspace {
     pub(crate) n: usize,
@@ -41,7 +43,8 @@ pub struct Workspace {
     pub tau: DVector<f64>,
     /// Joint accelerations (ABA output).
     pub qdd: DVector<f64>,
-    /// Joint-space inertia matrix H(q) (CRBA output), full and symmetric.
+    /// Joint-space inertia matrix H(q) (CRBA output), full and symmetric; n×n from the
+    /// first CRBA on (empty before, so that a workspace of a large tree costs O(n)).
     pub mass_matrix: DMatrix<f64>,
     /// 6×n geometric Jacobian (rows [v; ω]).
     pub jacobian: DMatrix<f64>,
@@ -52,7 +55,7 @@ pub struct Workspace {
     pub(crate) o_acc: Vec<Motion>,
     /// 6×n time derivative of the geometric Jacobian.
     pub jacobian_dot: DMatrix<f64>,
-    /// Cholesky factor of H (forward dynamics by Cholesky).
+    /// Cholesky factor of H (forward dynamics by Cholesky); n×n from its first use.
     pub(crate) factor: DMatrix<f64>,
     /// Scratch and results of the derivative algorithms (sized on first use).
     pub derivatives: crate::algorithms::rnea_derivatives::Derivatives,
@@ -84,14 +87,21 @@ impl Workspace {
             o_m_l: vec![Pose::IDENTITY; l],
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
-            mass_matrix: DMatrix::zeros(n, n),
+            mass_matrix: DMatrix::zeros(0, 0),
             jacobian: DMatrix::zeros(6, n),
             tmp_n: [DVector::zeros(n), DVector::zeros(n), DVector::zeros(n)],
             o_vel: vec![Motion::ZERO; n],
             o_acc: vec![Motion::ZERO; n],
             jacobian_dot: DMatrix::zeros(6, n),
-            factor: DMatrix::zeros(n, n),
+            factor: DMatrix::zeros(0, 0),
             derivatives: Default::default(),
+        }
+    }
+
+    /// Gives `mass_matrix` its n×n shape at the first CRBA (later calls allocate nothing).
+    pub(crate) fn size_mass_matrix(&mut self) {
+        if self.mass_matrix.shape() != (self.n, self.n) {
+            self.mass_matrix = DMatrix::zeros(self.n, self.n);
         }
     }
 

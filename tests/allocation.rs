@@ -60,11 +60,9 @@ fn kernels_do_not_allocate() {
             friction: true,
         };
         let mut y = vec![0.0; n * layout.count(n)];
-        // Warm-up call, then count.
-        rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
-        // The derivatives' scratch is sized on first use.
-        rnea_derivatives::rnea_derivatives(&robot, &mut ws, &q, &qd, &qdd, None, false).unwrap();
-        let count = allocations_in(|| {
+        // A warm-up round (the first CRBA and Cholesky give the n×n buffers their size, the
+        // derivatives' scratch is sized on first use), then count.
+        let mut kernels = || {
             rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, None).unwrap();
             rnea::rnea(&robot, &mut ws, &q, &qd, &qdd, Some(&wrench)).unwrap();
             rnea::gravity_torques(&robot, &mut ws, &q).unwrap();
@@ -90,7 +88,9 @@ fn kernels_do_not_allocate() {
             linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, euler).unwrap();
             let rk4 = linearize::StepMethod::Rk4;
             linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, rk4).unwrap();
-        });
+        };
+        kernels();
+        let count = allocations_in(kernels);
         assert_eq!(
             count,
             0,

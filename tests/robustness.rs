@@ -522,3 +522,80 @@ fn trajectories_refuse_moves_that_overflow() {
         Trajectory::via_points(&[vec![0.0], vec![1.0], vec![2.0]], &[0.0, 1e-300, 1.0]).is_err()
     );
 }
+
+/// The in-place algorithms, which fill a workspace, refuse an overflowing result as the
+/// allocating methods do, so that no entry point returns a non-finite number.
+#[test]
+fn in_place_algorithms_refuse_overflowing_results() {
+    use robodyn::algorithms::{
+        aba::aba, coriolis::coriolis_matrix, crba::crba, energy::kinetic_energy,
+        forward_dynamics::forward_dynamics_cholesky, forward_kinematics, jacobian::jacobian,
+        rnea::rnea, statics::static_torques,
+    };
+    use robodyn::{JacobianFrame, Workspace};
+    let overflow = |e: robodyn::Error, input: &str| {
+        let msg = e.to_string();
+        assert!(matches!(e, robodyn::Error::Overflow { .. }), "{msg}");
+        assert!(
+            msg.contains(&format!("is {input} (")),
+            "{msg} should name {input}"
+        );
+    };
+    let robot = models::puma560();
+    let mut ws = Workspace::new(&robot);
+    let (q, z, fast) = ([0.1; 6], [0.0; 6], [1e200; 6]);
+    let huge = [1e308, -1e308, 1e308, -1e308, 1e308, -1e308];
+    overflow(
+        rnea(&robot, &mut ws, &q, &fast, &z, None).unwrap_err(),
+        "qd",
+    );
+    overflow(aba(&robot, &mut ws, &q, &z, &huge).unwrap_err(), "tau");
+    overflow(
+        forward_dynamics_cholesky(&robot, &mut ws, &q, &z, &huge).unwrap_err(),
+        "tau",
+    );
+    overflow(
+        coriolis_matrix(&robot, &mut ws, &q, &[1e300; 6]).unwrap_err(),
+        "qd",
+    );
+    overflow(
+        kinetic_energy(&robot, &mut ws, &q, &fast).unwrap_err(),
+        "qd",
+    );
+    // The workspace stays usable: the next finite call gives what a fresh one gives.
+    let tau = rnea(&robot, &mut ws, &q, &z, &z, None).unwrap().clone();
+    assert_eq!(tau, robot.inverse_dynamics(&q, &z, &z, None).unwrap());
+
+    // Two prismatic joints along one axis, each driven to the largest float: the poses
+    // overflow although every input is finite; so does J^T F for a wrench near the largest.
+    let rod = [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]];
+    let slide = || robodyn::DHLink::prismatic(0.0, 0.0, 0.0, 0.0).with_inertial(1.0, [0.0; 3], rod);
+    let slides = robodyn::Robot::from_dh(
+        "slides",
+        &[slide(), slide()],
+        robodyn::DhConvention::Standard,
+    )
+    .unwrap();
+    let mut ws = Workspace::new(&slides);
+    let far = [f64::MAX, f64::MAX];
+    overflow(
+        forward_kinematics::link_poses(&slides, &mut ws, &far).unwrap_err(),
+        "q",
+    );
+    overflow(
+        forward_kinematics::frame_pose(&slides, &mut ws, &far, None).unwrap_err(),
+        "q",
+    );
+    let stanford = models::stanford();
+    let mut ws = Workspace::new(&stanford);
+    let e = static_torques(&stanford, &mut ws, &[0.1; 6], &[f64::MAX; 6], None).unwrap_err();
+    overflow(e, "wrench");
+    let h = crba(&stanford, &mut ws, &[0.1; 6]).unwrap();
+    assert!(h.iter().all(|x| x.is_finite()));
+    assert!(
+        jacobian(&stanford, &mut ws, &[0.1; 6], None, JacobianFrame::Base)
+            .unwrap()
+            .iter()
+            .all(|x| x.is_finite())
+    );
+}

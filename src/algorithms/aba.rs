@@ -8,7 +8,7 @@
 use super::check_workspace;
 use super::rnea::{local_poses_of, local_poses_unchecked};
 use crate::dispatch::dispatched;
-use crate::error::{check_vector, Error, Result};
+use crate::error::{check_output, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
@@ -159,5 +159,7 @@ pub fn aba<'w>(
     check_vector("tau", tau, n)?;
     local_poses_unchecked(robot, ws, q);
     aba_passes(robot, ws, qd, tau)?;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    check_output("forward_dynamics", ws.qdd.as_slice(), &inputs)?;
     Ok(&ws.qdd)
 }

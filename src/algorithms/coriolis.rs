@@ -47,6 +47,7 @@ pub fn coriolis_matrix(
     }
     ws.tmp_n[1] = x;
     ws.tmp_n[2] = zero;
+    check_output("coriolis_matrix", c.as_slice(), &[("q", q), ("qd", qd)])?;
     Ok(c)
 }
 
@@ -54,8 +55,6 @@ impl Robot {
     /// C(q, q̇) of Christoffel symbols: C(q,q̇)q̇ is the Coriolis and centrifugal torque.
     pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
         let mut ws = Workspace::new(self);
-        let c = coriolis_matrix(self, &mut ws, q, qd)?;
-        check_output("coriolis_matrix", c.as_slice(), &[("q", q), ("qd", qd)])?;
-        Ok(c)
+        coriolis_matrix(self, &mut ws, q, qd)
     }
 }

@@ -113,7 +113,9 @@ dispatched! {
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
+    ws.size_mass_matrix();
     crba_passes(robot, ws, q);
+    check_output("mass_matrix", ws.mass_matrix.as_slice(), &[("q", q)])?;
     Ok(&ws.mass_matrix)
 }
 
@@ -121,8 +123,6 @@ impl Robot {
     /// The joint-space inertia matrix H(q) by CRBA.
     pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {
         let mut ws = Workspace::new(self);
-        let h = crba(self, &mut ws, q)?.clone();
-        check_output("mass_matrix", h.as_slice(), &[("q", q)])?;
-        Ok(h)
+        Ok(crba(self, &mut ws, q)?.clone())
     }
 }

@@ -26,6 +26,7 @@ pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
         ws.v[i] = v;
         k += joint.inertia.kinetic_energy(&v) + 0.5 * joint.armature() * qd[i] * qd[i];
     }
+    check_output("kinetic_energy", &[k], &[("q", q), ("qd", qd)])?;
     Ok(k)
 }
 
@@ -36,7 +37,7 @@ pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<
     local_poses_unchecked(robot, ws, q);
     world_poses_from_local(robot, ws);
     let g = robot.gravity;
-    Ok(robot
+    let p = robot
         .joints
         .iter()
         .enumerate()
@@ -44,7 +45,9 @@ pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<
             let i_w = ws.o_m_i[i].act_inertia(&joint.inertia);
             -g.dot(&i_w.h)
         })
-        .sum())
+        .sum();
+    check_output("potential_energy", &[p], &[("q", q)])?;
+    Ok(p)
 }
 
 impl Robot {

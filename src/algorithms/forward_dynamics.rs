@@ -4,7 +4,7 @@ use super::aba::aba;
 use super::check_workspace;
 use super::crba::crba;
 use super::rnea::bias_torques;
-use crate::error::check_output;
+use crate::error::{check_output, overflow_error};
 use crate::error::{check_vector, Error, Result};
 use crate::model::Robot;
 use crate::workspace::Workspace;
@@ -54,7 +54,7 @@ pub fn forward_dynamics_cholesky<'w>(
     let n = robot.n();
     let mut factor = std::mem::take(&mut ws.factor);
     if factor.shape() != (n, n) {
-        // Only after a failed factorisation, which consumed the buffer.
+        // At the first use, and after a failed factorisation (which consumes the buffer).
         factor = nalgebra::DMatrix::zeros(n, n);
     }
     factor.copy_from(&ws.mass_matrix);
@@ -70,9 +70,11 @@ pub fn forward_dynamics_cholesky<'w>(
     ws.qdd.copy_from(&rhs);
     ws.tmp_n[1] = rhs;
     if !finite {
-        return Err(Error::SingularMassMatrix {
-            detail: "the solve gave non-finite accelerations".to_string(),
-        });
+        // H factorised, so the inputs are too large for a finite q̈.
+        return Err(overflow_error(
+            "forward_dynamics",
+            &[("q", q), ("qd", qd), ("tau", tau)],
+        ));
     }
     Ok(&ws.qdd)
 }

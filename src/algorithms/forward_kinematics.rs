@@ -5,7 +5,7 @@
 
 use super::check_workspace;
 use crate::dispatch::dispatched;
-use crate::error::check_output;
+use crate::error::{all_finite, check_output, overflow_error};
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::scalar::Real;
@@ -79,6 +79,7 @@ pub fn joint_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Resul
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
+    check_poses("joint_poses", &ws.o_m_i, q)?;
     Ok(&ws.o_m_i)
 }
 
@@ -90,6 +91,7 @@ pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result
     for l in 0..robot.links.len() {
         ws.o_m_l[l] = link_pose_from_joints(robot, ws, l);
     }
+    check_poses("link_poses", &ws.o_m_l, q)?;
     Ok(&ws.o_m_l)
 }
 
@@ -104,7 +106,19 @@ pub fn frame_pose(
     check_vector("q", q, robot.n())?;
     robot.target_link(link)?;
     joint_poses_unchecked(robot, ws, q);
-    Ok(target_pose(robot, ws, link))
+    let pose = target_pose(robot, ws, link);
+    check_poses("forward_kinematics", std::slice::from_ref(&pose), q)?;
+    Ok(pose)
+}
+
+/// The poses' finiteness (a prismatic joint far out can overflow), naming the input.
+fn check_poses(output: &str, poses: &[Pose], q: &[f64]) -> Result<()> {
+    let finite = |p: &Pose| all_finite(p.rot.as_slice()) && all_finite(p.trans.as_slice());
+    if poses.iter().all(finite) {
+        Ok(())
+    } else {
+        Err(overflow_error(output, &[("q", q)]))
+    }
 }
 
 /// The pose of the tool or a link from the joint poses already in `ws`.

@@ -104,6 +104,7 @@ pub fn jacobian<'w>(
     let mut out = std::mem::replace(&mut ws.jacobian, DMatrix::zeros(0, 0));
     point_jacobian_into(robot, ws, body, &pose.trans, rot, &mut out);
     ws.jacobian = out;
+    check_output("jacobian", ws.jacobian.as_slice(), &[("q", q)])?;
     Ok(&ws.jacobian)
 }
 
@@ -118,6 +119,7 @@ pub fn com_jacobians(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec
         let p = ws.o_m_i[i].act_point(&joint.inertia.com());
         let mut out = DMatrix::zeros(6, robot.n());
         point_jacobian_into(robot, ws, Some(i), &p, None, &mut out);
+        check_output("com_jacobians", out.as_slice(), &[("q", q)])?;
         all.push(out);
     }
     Ok(all)

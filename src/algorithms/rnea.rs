@@ -11,7 +11,7 @@
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_then, target_pose};
 use crate::dispatch::dispatched;
-use crate::error::check_output;
+use crate::error::{all_finite, check_output, overflow_error};
 use crate::error::{check_finite, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::{JointKind, Robot};
@@ -193,6 +193,11 @@ pub fn rnea<'w>(
         world_poses_from_local(robot, ws);
     }
     rnea_passes(robot, ws, qd, qdd, &robot.gravity, f_tip);
+    if !all_finite(ws.tau.as_slice()) {
+        let f = f_tip.map_or(&[][..], |w| &w[..]);
+        let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];
+        return Err(overflow_error("inverse_dynamics", &inputs));
+    }
     Ok(&ws.tau)
 }
 
@@ -225,6 +230,7 @@ pub fn gravity_torques<'w>(
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     gravity_kernel(robot, ws, q);
+    check_output("gravity_torques", ws.tau.as_slice(), &[("q", q)])?;
     Ok(&ws.tau)
 }
 
@@ -291,11 +297,7 @@ impl Robot {
     ) -> Result<DVector<f64>> {
         let w = parse_wrench("f_tip", f_tip)?;
         let mut ws = Workspace::new(self);
-        let tau = rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone();
-        let f = f_tip.unwrap_or(&[]);
-        let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];
-        check_output("inverse_dynamics", tau.as_slice(), &inputs)?;
-        Ok(tau)
+        Ok(rnea(self, &mut ws, q, qd, qdd, w.as_ref())?.clone())
     }
 
     /// G(q), the joint torques that hold the robot still against gravity.

@@ -19,7 +19,13 @@ pub fn static_torques(
     link: Option<usize>,
 ) -> Result<DVector<f64>> {
     let j = jacobian(robot, ws, q, link, JacobianFrame::Base)?;
-    Ok(j.tr_mul(&DVector::from_row_slice(wrench)))
+    let tau = j.tr_mul(&DVector::from_row_slice(wrench));
+    check_output(
+        "static_torques",
+        tau.as_slice(),
+        &[("q", q), ("wrench", wrench)],
+    )?;
+    Ok(tau)
 }
 
 /// The largest point mass m ≥ 0 at the tool point that the robot can hold still at `q`
