@@ -55,6 +55,8 @@ pub struct Workspace {
     pub(crate) o_acc: Vec<Motion>,
     /// 6×n time derivative of the geometric Jacobian.
     pub jacobian_dot: DMatrix<f64>,
+    /// n×6 scratch: H⁻¹Jᵀ (operational-space dynamics).
+    pub(crate) jt_scratch: DMatrix<f64>,
     /// Cholesky factor of H (forward dynamics by Cholesky); n×n from its first use.
     pub(crate) factor: DMatrix<f64>,
     /// Scratch and results of the derivative algorithms (sized on first use).
@@ -93,6 +95,7 @@ impl Workspace {
             o_vel: vec![Motion::ZERO; n],
             o_acc: vec![Motion::ZERO; n],
             jacobian_dot: DMatrix::zeros(6, n),
+            jt_scratch: DMatrix::zeros(n, 6),
             factor: DMatrix::zeros(0, 0),
             derivatives: Default::default(),
         }

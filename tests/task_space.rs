@@ -168,3 +168,202 @@ fn bad_inputs_are_errors() {
         .to_string();
     assert!(e.contains("tool_acceleration"), "{e}");
 }
+
+// ----------------------------------------------------------------------------------------
+// operational-space dynamics and manipulability
+
+use nalgebra::{Matrix2, Vector2};
+use robodyn::algorithms::manipulability::{ManipulabilityKind, TaskAxes};
+
+const XY: [bool; 6] = [true, true, false, false, false, false];
+
+#[test]
+fn two_link_operational_space_dynamics_match_closed_form() {
+    // The course chapter's arm (equal lengths l, rods): H, h = C q̇ and G in closed form;
+    // for the square 2×2 position Jacobian Λ = J⁻ᵀ H J⁻¹, μ = J⁻ᵀ h − Λ J̇ q̇, p = J⁻ᵀ G.
+    let (m1, m2, l, g) = (1.3, 0.7, 0.8, 9.81);
+    let robot = models::two_link(m1, m2, l, l, [0.0, 0.0]).unwrap();
+    for (q1, q2, w1, w2) in [
+        (0.3, 1.1, 0.5, -0.8),
+        (-1.0, -2.0, 1.5, 0.2),
+        (2.0, 0.4, 0.0, 0.0),
+    ] {
+        let (s1, c1, s2, c2) = (f64::sin(q1), f64::cos(q1), f64::sin(q2), f64::cos(q2));
+        let (s12, c12) = (f64::sin(q1 + q2), f64::cos(q1 + q2));
+        let l2 = l * l;
+        let h = Matrix2::new(
+            (m1 / 3.0 + 4.0 * m2 / 3.0 + m2 * c2) * l2,
+            (m2 / 3.0 + m2 * c2 / 2.0) * l2,
+            (m2 / 3.0 + m2 * c2 / 2.0) * l2,
+            m2 * l2 / 3.0,
+        );
+        let cqd = Vector2::new(
+            -m2 * l2 * s2 * (w1 * w2 + 0.5 * w2 * w2),
+            0.5 * m2 * l2 * s2 * w1 * w1,
+        );
+        let grav = Vector2::new(
+            (0.5 * m1 + m2) * g * l * c1 + 0.5 * m2 * g * l * c12,
+            0.5 * m2 * g * l * c12,
+        );
+        let j = Matrix2::new(-l * s1 - l * s12, -l * s12, l * c1 + l * c12, l * c12);
+        let w12 = w1 + w2;
+        let jdqd = Vector2::new(
+            -l * c1 * w1 * w1 - l * c12 * w12 * w12,
+            -l * s1 * w1 * w1 - l * s12 * w12 * w12,
+        );
+        let jit = j.transpose().try_inverse().unwrap();
+        let lambda = jit * h * jit.transpose();
+        let mu = jit * cqd - lambda * jdqd;
+        let p = jit * grav;
+        let (lam, m, pp) = robot
+            .task_space_dynamics(&[q1, q2], &[w1, w2], None, Some(XY), 0.0)
+            .unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-10 * (1.0 + b.abs());
+        for r in 0..2 {
+            assert!(close(m[r], mu[r]), "μ[{r}] {} vs {}", m[r], mu[r]);
+            assert!(close(pp[r], p[r]), "p[{r}] {} vs {}", pp[r], p[r]);
+            for c in 0..2 {
+                assert!(close(lam[(r, c)], lambda[(r, c)]), "Λ {lam} vs {lambda}");
+            }
+        }
+        // The default damping changes nothing away from singularities.
+        let (lam_d, ..) = robot
+            .task_space_dynamics(
+                &[q1, q2],
+                &[w1, w2],
+                None,
+                Some(XY),
+                robodyn::algorithms::task_space_dynamics::DEFAULT_DAMPING,
+            )
+            .unwrap();
+        assert!((lam_d - &lam).amax() < 1e-10 * lam.amax());
+    }
+}
+
+#[test]
+fn operational_force_reproduces_the_forward_dynamics() {
+    // For any wrench F: q̈ = FD(q, q̇, JᵀF) and ẍ = J q̈ + J̇ q̇ satisfy F = Λ ẍ + μ + p,
+    // for a square (Puma 560, Stanford) and a redundant (Panda) arm.
+    for robot in [models::puma560(), models::stanford(), models::panda()] {
+        let mut r = rng(400);
+        let n = robot.n();
+        for _ in 0..5 {
+            let q = uniform(&mut r, n, -2.0, 2.0);
+            let qd = uniform(&mut r, n, -1.5, 1.5);
+            let f = DVector::from_vec(uniform(&mut r, 6, -20.0, 20.0));
+            let j = robot.jacobian(&q, JacobianFrame::Base, None).unwrap();
+            let tau = j.transpose() * &f;
+            let qdd = robot
+                .forward_dynamics(&q, &qd, tau.as_slice(), robodyn::ForwardDynamicsMethod::Aba)
+                .unwrap();
+            let xdd = robot
+                .tool_acceleration(&q, &qd, qdd.as_slice(), None)
+                .unwrap();
+            let (lam, mu, p) = robot.task_space_dynamics(&q, &qd, None, None, 0.0).unwrap();
+            let xdd = DVector::from_column_slice(xdd.as_slice());
+            let back = &lam * xdd + mu + p;
+            assert_close_v(
+                &back,
+                &f,
+                1e-7,
+                &format!("{}: F = Λẍ + μ + p", robot.name()),
+            );
+            // Λ⁻¹ = J H⁻¹ Jᵀ.
+            let h = robot.mass_matrix(&q).unwrap();
+            let inv = &j * h.try_inverse().unwrap() * j.transpose();
+            assert_close(&(lam * inv), &DMatrix::identity(6, 6), 1e-7, "Λ Λ⁻¹");
+        }
+    }
+}
+
+#[test]
+fn damped_inverse_is_finite_at_singularities() {
+    // Puma 560 with the wrist straight (q5 = 0) is singular: J H⁻¹ Jᵀ loses rank.
+    let robot = models::puma560();
+    let q = [0.2, -0.5, 0.4, 0.3, 0.0, 0.1];
+    let qd = [0.1; 6];
+    for damping in [0.0, 1e-8, 1e-3] {
+        let (lam, mu, p) = robot
+            .task_space_dynamics(&q, &qd, None, None, damping)
+            .unwrap();
+        assert!(lam
+            .iter()
+            .chain(mu.iter())
+            .chain(p.iter())
+            .all(|x| x.is_finite()));
+        assert!((&lam - lam.transpose()).amax() <= 1e-9 * lam.amax());
+    }
+    // The two-link arm has six task rows but two joints: Λ is the pseudo-inverse, finite.
+    let arm = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
+    let (lam, ..) = arm
+        .task_space_dynamics(&[0.3, 0.0], &[0.0; 2], None, None, 1e-8)
+        .unwrap();
+    assert!(lam.iter().all(|x| x.is_finite()));
+    // Bounded by 1/ε as it approaches the stretched-out singularity.
+    let (lam_near, ..) = arm
+        .task_space_dynamics(&[0.3, 1e-9], &[0.0; 2], None, Some(XY), 1e-3)
+        .unwrap();
+    assert!(lam_near.amax() < 1e4, "{lam_near}");
+    assert!(arm
+        .task_space_dynamics(&[0.3, 0.0], &[0.0; 2], None, None, -1.0)
+        .is_err());
+    assert!(arm
+        .task_space_dynamics(&[0.3, 0.0], &[0.0; 2], None, None, f64::NAN)
+        .is_err());
+}
+
+#[test]
+fn manipulability_matches_closed_forms() {
+    let (l1, l2) = (0.9, 0.6);
+    let arm = models::two_link(1.0, 1.0, l1, l2, [0.0, 0.0]).unwrap();
+    for q2 in [0.3, 1.2, -2.0, 0.0] {
+        let w = arm
+            .manipulability(
+                &[0.4, q2],
+                ManipulabilityKind::Yoshikawa,
+                TaskAxes::Rows([true, true, false, false, false, false]),
+                None,
+            )
+            .unwrap();
+        // (compared squared: at q₂ = 0 the square root turns rounding into ~1e-8)
+        assert!(
+            (w * w - (l1 * l2 * f64::sin(q2)).powi(2)).abs() < 1e-14,
+            "{w}"
+        );
+        let trans = arm
+            .manipulability(
+                &[0.4, q2],
+                ManipulabilityKind::Yoshikawa,
+                TaskAxes::Trans,
+                None,
+            )
+            .unwrap();
+        assert!(trans * trans < 1e-14, "the z row is zero: {trans}");
+        // Six rows, two joints: rank 2 < 6.
+        let all = arm
+            .manipulability(
+                &[0.4, q2],
+                ManipulabilityKind::Yoshikawa,
+                TaskAxes::All,
+                None,
+            )
+            .unwrap();
+        assert!(all * all < 1e-14);
+        let asada = arm
+            .manipulability(&[0.4, q2], ManipulabilityKind::Asada, TaskAxes::All, None)
+            .unwrap();
+        assert_eq!(asada, 0.0);
+    }
+    // A square arm: √det(JJᵀ) = |det J|; Asada's ratio lies in (0, 1].
+    let puma = models::puma560();
+    let q = [0.1, -0.6, 0.5, 0.4, 0.7, -0.2];
+    let j = puma.jacobian(&q, JacobianFrame::Base, None).unwrap();
+    let w = puma
+        .manipulability(&q, ManipulabilityKind::Yoshikawa, TaskAxes::All, None)
+        .unwrap();
+    assert!((w - j.determinant().abs()).abs() < 1e-12 * (1.0 + w));
+    let a = puma
+        .manipulability(&q, ManipulabilityKind::Asada, TaskAxes::Trans, None)
+        .unwrap();
+    assert!(a > 0.0 && a <= 1.0);
+}

@@ -254,6 +254,53 @@ class Robot:
 
         Shape (6,), or (N, 6) for a batch.
         """
+    def task_space_dynamics(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        link: str | None = None,
+        mask: npt.ArrayLike | None = None,
+        damping: float = 1e-08,
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The operational-space dynamics (Λ, μ, p) of the tool (or the named link's origin),
+        Khatib 1987: F = Λ ẍ + μ + p with Λ = (J H⁻¹ Jᵀ)⁻¹, μ = Λ (J H⁻¹ C q̇ − J̇ q̇),
+        p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six numbers,
+        nonzero for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by default).
+        Near a singularity Λ is a damped inverse: eigenvalues σ of J H⁻¹ Jᵀ below
+        ε = damping·σ_max are inverted as σ/ε² (exact above, zero for σ = 0), so Λ stays
+        finite. Shapes (m, m), (m,), (m,) for m task rows; (N, m, m), (N, m), (N, m) for a
+        batch.
+        """
+    @overload
+    def manipulability(
+        self,
+        q: Sequence[float],
+        kind: Literal["yoshikawa", "asada"] = "yoshikawa",
+        axes: Literal["all", "trans", "rot"] | Sequence[float] | None = None,
+        link: str | None = None,
+    ) -> float:
+        """The manipulability of the tool (or the named link's origin) at q: `kind="yoshikawa"`
+        √det(J Jᵀ) (Yoshikawa 1985), `kind="asada"` λ_min/λ_max of the operational-space
+        inertia Λ (Asada 1983; zero where J has rank below 6), over the base-frame Jacobian's
+        rows `axes="all"`, `"trans"`, `"rot"` or six numbers, nonzero for the rows
+        [vx, vy, vz, ωx, ωy, ωz] to use. A float, or shape (N,) for a batch.
+        """
+    @overload
+    def manipulability(
+        self,
+        q: Sequence[Sequence[float]],
+        kind: Literal["yoshikawa", "asada"] = "yoshikawa",
+        axes: Literal["all", "trans", "rot"] | Sequence[float] | None = None,
+        link: str | None = None,
+    ) -> _FloatArray: ...
+    @overload
+    def manipulability(
+        self,
+        q: npt.ArrayLike,
+        kind: Literal["yoshikawa", "asada"] = "yoshikawa",
+        axes: Literal["all", "trans", "rot"] | npt.ArrayLike | None = None,
+        link: str | None = None,
+    ) -> float | _FloatArray: ...
     def inverse_dynamics(
         self,
         q: npt.ArrayLike,

@@ -43,7 +43,7 @@ impl PyRobot {
             .map_err(to_py_err)
     }
 
-    fn scalar_or_array<'py>(
+    pub(crate) fn scalar_or_array<'py>(
         py: Python<'py>,
         out: Bound<'py, PyArrayDyn<f64>>,
         batched: bool,

@@ -1,12 +1,35 @@
-//! Robot's task-space methods: J̇, the tool acceleration.
+//! Robot's task-space methods: J̇, the tool acceleration, operational-space dynamics,
+//! manipulability.
 
-use super::arrays::{checked, common_rows, input, run_batched, write_matrix};
+use super::arrays::{checked, common_rows, input, run_batched, vector_arg, write_matrix};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use robodyn::algorithms::manipulability::{self, ManipulabilityKind, TaskAxes};
+use robodyn::algorithms::task_space_dynamics;
 use robodyn::algorithms::{jacobian_dot, tool_acceleration};
 use robodyn::JacobianFrame;
+
+/// Reads a task mask: None (all six rows) or six numbers, nonzero for the rows
+/// [vx, vy, vz, ωx, ωy, ωz] that take part.
+pub(crate) fn mask_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 6]> {
+    match obj {
+        None => Ok([true; 6]),
+        Some(o) if o.is_none() => Ok([true; 6]),
+        Some(o) => {
+            let v = vector_arg("mask", o, 6)?;
+            let mask: [bool; 6] = std::array::from_fn(|k| v[k] != 0.0);
+            if !mask.iter().any(|&b| b) {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "mask: expected at least one nonzero entry of six, got none",
+                ));
+            }
+            Ok(mask)
+        }
+    }
+}
 
 #[pymethods]
 impl PyRobot {
@@ -79,5 +102,114 @@ impl PyRobot {
                 Ok(())
             }),
         )
+    }
+
+    /// The operational-space dynamics (Λ, μ, p) of the tool (or the named link's origin),
+    /// Khatib 1987: F = Λ ẍ + μ + p with Λ = (J H⁻¹ Jᵀ)⁻¹, μ = Λ (J H⁻¹ C q̇ − J̇ q̇),
+    /// p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six numbers,
+    /// nonzero for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by default).
+    /// Near a singularity Λ is a damped inverse: eigenvalues σ of J H⁻¹ Jᵀ below
+    /// ε = damping·σ_max are inverted as σ/ε² (exact above, zero for σ = 0), so Λ stays
+    /// finite. Shapes (m, m), (m,), (m,) for m task rows; (N, m, m), (N, m), (N, m) for a
+    /// batch.
+    // damping: the core's task_space_dynamics::DEFAULT_DAMPING, written out for the stubs.
+    #[pyo3(signature = (q, qd, link = None, mask = None, damping = 1e-8))]
+    fn task_space_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        link: Option<&str>,
+        mask: Option<&Bound<'py, PyAny>>,
+        damping: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let r = &*self.inner;
+        let n = r.n();
+        let l = self.link_arg(link)?;
+        r.target_link(l).map_err(to_py_err)?;
+        let mask = mask_arg(mask)?;
+        if !(damping.is_finite() && damping >= 0.0) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "damping: expected a finite number ≥ 0, got {damping}"
+            )));
+        }
+        let rows_sel: Vec<usize> = (0..6).filter(|&k| mask[k]).collect();
+        let m = rows_sel.len();
+        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
+        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
+        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        let per = m * m + 2 * m;
+        let all = checked(
+            "task_space_dynamics",
+            &[("q", &qi), ("qd", &qdi)],
+            run_batched(py, r, &self.ws, rows, &[per], |ws, k, out| {
+                let d = task_space_dynamics::task_space_dynamics(
+                    r,
+                    ws,
+                    qv.row(k),
+                    qdv.row(k),
+                    l,
+                    &mask,
+                    damping,
+                )?;
+                for (i, &a) in rows_sel.iter().enumerate() {
+                    for (j, &b) in rows_sel.iter().enumerate() {
+                        out[i * m + j] = d.lambda[(a, b)];
+                    }
+                    out[m * m + i] = d.mu[a];
+                    out[m * m + m + i] = d.p[a];
+                }
+                Ok(())
+            }),
+        )?;
+        let np = py.import("numpy")?;
+        let parts = np.call_method1("split", (all, vec![m * m, m * m + m], -1))?;
+        let lead: Vec<usize> = rows.into_iter().collect();
+        let shape = |tail: &[usize]| -> Vec<usize> { lead.iter().chain(tail).copied().collect() };
+        let lam = parts
+            .get_item(0)?
+            .call_method1("reshape", (shape(&[m, m]),))?
+            .call_method0("copy")?;
+        let mu = parts.get_item(1)?.call_method0("copy")?;
+        let p = parts.get_item(2)?.call_method0("copy")?;
+        PyTuple::new(py, [lam, mu, p])
+    }
+
+    /// The manipulability of the tool (or the named link's origin) at q: `kind="yoshikawa"`
+    /// √det(J Jᵀ) (Yoshikawa 1985), `kind="asada"` λ_min/λ_max of the operational-space
+    /// inertia Λ (Asada 1983; zero where J has rank below 6), over the base-frame Jacobian's
+    /// rows `axes="all"`, `"trans"`, `"rot"` or six numbers, nonzero for the rows
+    /// [vx, vy, vz, ωx, ωy, ωz] to use. A float, or shape (N,) for a batch.
+    #[pyo3(signature = (q, kind = "yoshikawa", axes = None, link = None))]
+    fn manipulability<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        kind: &str,
+        axes: Option<&Bound<'py, PyAny>>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let r = &*self.inner;
+        let kind = ManipulabilityKind::parse(kind).map_err(to_py_err)?;
+        let axes = match axes {
+            None => TaskAxes::All,
+            Some(a) => match a.extract::<String>() {
+                Ok(s) => TaskAxes::parse(&s).map_err(to_py_err)?,
+                Err(_) => TaskAxes::Rows(mask_arg(Some(a))?),
+            },
+        };
+        let l = self.link_arg(link)?;
+        r.target_link(l).map_err(to_py_err)?;
+        let qi = input("q", q, r.n())?;
+        let qv = qi.rows_view();
+        let out = checked(
+            "manipulability",
+            &[("q", &qi)],
+            run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
+                out[0] = manipulability::manipulability(r, ws, qv.row(k), l, kind, axes)?;
+                Ok(())
+            }),
+        )?;
+        Self::scalar_or_array(py, out, qi.rows.is_some())
     }
 }

@@ -13,11 +13,13 @@ pub mod forward_kinematics;
 pub mod jacobian;
 pub mod jacobian_dot;
 pub mod linearize;
+pub mod manipulability;
 pub mod minverse;
 pub mod regressor;
 pub mod rnea;
 pub mod rnea_derivatives;
 pub mod statics;
+pub mod task_space_dynamics;
 pub mod tool_acceleration;
 
 use crate::error::{Error, Result};

@@ -105,3 +105,94 @@ def test_against_pinocchio(name):
             tp.assert_close(
                 robot.tool_acceleration(q, qd, qdd, link=link), expected, f"{name}: ẍ of {link}, state {i}"
             )
+
+
+# --------------------------------------------------------------------------------------
+# operational-space dynamics and manipulability
+
+
+def test_task_space_dynamics_reproduces_the_forward_dynamics_and_batches_match():
+    rng = np.random.default_rng(4)
+    robot = models.panda()
+    Q, QD = rng.uniform(-1.5, 1.5, (2, 8, robot.n))
+    L, MU, P = robot.task_space_dynamics(Q, QD)
+    assert L.shape == (8, 6, 6) and MU.shape == (8, 6) and P.shape == (8, 6)
+    for k in range(8):
+        lam, mu, p = robot.task_space_dynamics(Q[k], QD[k])
+        np.testing.assert_array_equal(L[k], lam)
+        np.testing.assert_array_equal(MU[k], mu)
+        np.testing.assert_array_equal(P[k], p)
+        f = rng.uniform(-10, 10, 6)
+        qdd = robot.forward_dynamics(Q[k], QD[k], robot.jacobian(Q[k]).T @ f)
+        xdd = robot.tool_acceleration(Q[k], QD[k], qdd)
+        np.testing.assert_allclose(lam @ xdd + mu + p, f, rtol=1e-8, atol=1e-8)
+
+
+def test_task_space_dynamics_mask_selects_rows():
+    arm = models.two_link(1.0, 1.0, 1.0, 1.0)
+    lam, mu, p = arm.task_space_dynamics([0.3, 1.0], [0.2, -0.1], mask=[1, 1, 0, 0, 0, 0], damping=0.0)
+    assert lam.shape == (2, 2) and mu.shape == (2,) and p.shape == (2,)
+    # Λ = J⁻ᵀ H J⁻¹ for the square 2×2 position Jacobian.
+    J = arm.jacobian([0.3, 1.0])[:2]
+    Ji = np.linalg.inv(J)
+    np.testing.assert_allclose(lam, Ji.T @ arm.mass_matrix([0.3, 1.0]) @ Ji, rtol=1e-12)
+    np.testing.assert_allclose(p, Ji.T @ arm.gravity_torques([0.3, 1.0]), rtol=1e-12)
+    with pytest.raises(ValueError, match="mask"):
+        arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], mask=[0] * 6)
+    with pytest.raises(ValueError, match="mask"):
+        arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], mask=[1, 1])
+    with pytest.raises(ValueError, match="damping"):
+        arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], damping=-1.0)
+    # At the stretched-out singularity Λ stays finite.
+    lam, mu, p = arm.task_space_dynamics([0.3, 0.0], [0.1, 0.1], mask=[1, 1, 0, 0, 0, 0])
+    assert np.all(np.isfinite(lam)) and np.all(np.isfinite(mu)) and np.all(np.isfinite(p))
+
+
+def test_manipulability_closed_form_batch_and_errors():
+    arm = models.two_link(1.0, 1.0, 0.9, 0.6)
+    Q = np.array([[0.1, 0.3], [0.2, 1.2], [-1.0, -2.0]])
+    w = arm.manipulability(Q, axes=[1, 1, 0, 0, 0, 0])
+    np.testing.assert_allclose(w, 0.9 * 0.6 * np.abs(np.sin(Q[:, 1])), rtol=1e-12)
+    assert isinstance(arm.manipulability(Q[0], axes=[1, 1, 0, 0, 0, 0]), float)
+    assert arm.manipulability(Q[0], kind="asada") == 0.0
+    with pytest.raises(ValueError, match="kind"):
+        arm.manipulability(Q[0], kind="klein")
+    with pytest.raises(ValueError, match="axes"):
+        arm.manipulability(Q[0], axes="both")
+
+
+def _toolbox():
+    pytest.importorskip("roboticstoolbox")
+    import test_toolbox as tt  # its DH models without friction, sampling and tolerances
+
+    return tt
+
+
+@pytest.mark.parametrize("name", ["puma560", "stanford", "panda"])
+def test_against_the_toolbox(name):
+    tt = _toolbox()
+    tb = tt.toolbox_robot(name)
+    ours = getattr(models, tt.ROBOTS[name][0])()
+    q, _, _ = tt.samples(tb, seed=11, n=10)
+    for k in range(len(q)):
+        # The Toolbox's measures given its jacob0 (which test_toolbox checks against ours);
+        # without J= its DH robots evaluate the Jacobian of their ETS form instead.
+        J = tb.jacob0(q[k])
+        for axes in ("all", "trans", "rot"):
+            tt.assert_close(
+                ours.manipulability(q[k], axes=axes),
+                tb.manipulability(q[k], J=J, method="yoshikawa", axes=axes),
+                what=f"{name} yoshikawa {axes} {k}",
+            )
+        if tb.n != 6:
+            continue  # the Toolbox's inertia_x and Asada measure use J⁺ᵀHJ⁺, not (JH⁻¹Jᵀ)⁻¹
+        Ji = np.linalg.inv(tb.jacob0(q[k]))
+        lam, _, _ = ours.task_space_dynamics(q[k], np.zeros(tb.n), damping=0.0)
+        tt.assert_close(lam, tb.inertia_x(q[k], Ji=Ji), rtol=1e-8, what=f"{name} inertia_x {k}")
+        for axes in ("all", "trans", "rot"):
+            tt.assert_close(
+                ours.manipulability(q[k], kind="asada", axes=axes),
+                tb.manipulability(q[k], J=J, method="asada", axes=axes),
+                rtol=1e-8,
+                what=f"{name} asada {axes} {k}",
+            )
