@@ -13,6 +13,7 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 
 from ._robodyn import DHLink, Robot, SimulationResult, __version__, cpu_features, get_num_threads, set_num_threads
 from . import control, lagrangian, models, sizing, trajectory
+from . import identification
 from . import plot
 
 # Robot.plot, Robot.animate and SimulationResult.plot (matplotlib is imported at the first call).
@@ -28,6 +29,7 @@ __all__ = [
     "control",
     "sizing",
     "plot",
+    "identification",
     "set_num_threads",
     "get_num_threads",
     "cpu_features",

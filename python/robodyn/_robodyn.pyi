@@ -213,6 +213,51 @@ class Robot:
         """The same robot with its base moved by the 4×4 transform `base`."""
     def without_friction(self) -> Robot:
         """The same robot with joint friction removed."""
+    def inertial_parameters(self, friction: bool = False, motor_inertia: bool = False) -> _FloatArray:
+        """The inertial parameters π, shape (10·n [+ n] [+ 2n],): for every body in joint order
+        [m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (inertia about the joint frame's
+        origin, in its axes), then with `motor_inertia=True` the reflected motor inertia G²·Jm
+        of every joint, then with `friction=True` the viscous coefficients B and the Coulomb
+        levels Fc of every joint; τ = regressor(q, qd, qdd, friction, motor_inertia) @ π.
+        """
+    def with_inertial_parameters(
+        self, pi: npt.ArrayLike, friction: bool = False, motor_inertia: bool = False
+    ) -> Robot:
+        """A new robot with the inertial parameters `pi`, laid out as `inertial_parameters`
+        gives them. A negative mass, a first moment without mass, a non-finite value or a
+        negative motor inertia or friction coefficient is a ValueError; a body whose inertia is
+        not physically consistent (not positive semi-definite about its centre of mass, or
+        breaking the triangle inequality) is accepted with a PhysicalConsistencyWarning.
+        """
+    def regressor(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        qdd: npt.ArrayLike,
+        friction: bool = False,
+        motor_inertia: bool = False,
+    ) -> _FloatArray:
+        """The joint-torque regressor Y(q, q̇, q̈): τ = Y @ π with π = inertial_parameters(friction,
+        motor_inertia) (τ of inverse_dynamics(q, qd, qdd, friction=friction), the Coulomb term
+        taken symmetric). Shape (n, p), or (N, n, p) for a batch; computed by a recursion over
+        the tree (one forward pass, then each body's regressor projected on its ancestors' axes).
+        """
+    def regressor_stack(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        qdd: npt.ArrayLike,
+        friction: bool = False,
+        motor_inertia: bool = False,
+    ) -> _FloatArray:
+        """The regressors of a batch stacked for least squares: shape (N·n, p), rows k·n .. k·n + n
+        being Y of state k (a single state gives (n, p)); τ stacked the same way is
+        `tau.reshape(-1)`.
+        """
+    def _joint_limits(self) -> _FloatArray:
+        """The joint limits as rows [lower, upper, velocity, effort], shape (4, n) (±inf where
+        none), for the pure-Python helpers.
+        """
     def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None) -> _FloatArray:
         """The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
 

@@ -5,6 +5,7 @@
 mod arrays;
 mod derivatives;
 mod dh;
+mod identification;
 mod pickle;
 mod robot;
 mod simulation;

@@ -1,0 +1,183 @@
+//! `Robot` methods for parameter identification: the inertial-parameter vector and the
+//! joint-torque regressor.
+
+use super::arrays::{checked, common_rows, input, run_batched};
+use super::robot::PyRobot;
+use super::to_py_err;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use pyo3::prelude::*;
+use robodyn::algorithms::regressor::regressor_into;
+use robodyn::{physical_consistency, ParameterLayout};
+
+fn layout(friction: bool, motor_inertia: bool) -> ParameterLayout {
+    ParameterLayout {
+        motor_inertia,
+        friction,
+    }
+}
+
+impl PyRobot {
+    /// Y for one state (n, p) or a batch (N, n, p).
+    fn regressor_array<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        layout: ParameterLayout,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Option<usize>)> {
+        let r = &*self.inner;
+        let n = r.n();
+        let p = layout.count(n);
+        let (qi, qdi, qddi) = (
+            input("q", q, n)?,
+            input("qd", qd, n)?,
+            input("qdd", qdd, n)?,
+        );
+        let inputs = [("q", &qi), ("qd", &qdi), ("qdd", &qddi)];
+        let rows = common_rows(&inputs)?;
+        let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
+        let out = checked(
+            "regressor",
+            &inputs,
+            run_batched(py, r, &self.ws, rows, &[n, p], |ws, k, out| {
+                regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
+            }),
+        )?;
+        Ok((out, rows))
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    /// The joint limits as rows [lower, upper, velocity, effort], shape (4, n) (±inf where
+    /// none), for the pure-Python helpers.
+    fn _joint_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let joints = self.inner.joints();
+        let n = joints.len();
+        let mut v = vec![0.0; 4 * n];
+        for (i, j) in joints.iter().enumerate() {
+            let l = &j.limits;
+            v[i] = l.lower;
+            v[n + i] = l.upper;
+            v[2 * n + i] = l.velocity;
+            v[3 * n + i] = l.effort;
+        }
+        PyArray1::from_vec(py, v).reshape(vec![4, n])
+    }
+
+    /// The inertial parameters π, shape (10·n [+ n] [+ 2n],): for every body in joint order
+    /// [m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (inertia about the joint frame's
+    /// origin, in its axes), then with `motor_inertia=True` the reflected motor inertia G²·Jm
+    /// of every joint, then with `friction=True` the viscous coefficients B and the Coulomb
+    /// levels Fc of every joint; τ = regressor(q, qd, qdd, friction, motor_inertia) @ π.
+    #[pyo3(signature = (friction = false, motor_inertia = false))]
+    fn inertial_parameters<'py>(
+        &self,
+        py: Python<'py>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let pi = self
+            .inner
+            .inertial_parameters(layout(friction, motor_inertia));
+        PyArray1::from_slice(py, pi.as_slice())
+    }
+
+    /// A new robot with the inertial parameters `pi`, laid out as `inertial_parameters`
+    /// gives them. A negative mass, a first moment without mass, a non-finite value or a
+    /// negative motor inertia or friction coefficient is a ValueError; a body whose inertia is
+    /// not physically consistent (not positive semi-definite about its centre of mass, or
+    /// breaking the triangle inequality) is accepted with a PhysicalConsistencyWarning.
+    #[pyo3(signature = (pi, friction = false, motor_inertia = false))]
+    fn with_inertial_parameters(
+        &self,
+        py: Python<'_>,
+        pi: &Bound<'_, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<PyRobot> {
+        let l = layout(friction, motor_inertia);
+        let n = self.inner.n();
+        let p = l.count(n);
+        let pi_in = input("pi", pi, p)?;
+        if pi_in.rows.is_some() {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "pi: expected shape ({p},), got a batch of {}",
+                pi_in.rows.unwrap_or(0)
+            )));
+        }
+        let values = pi_in.all().to_vec();
+        let old = self.inner.inertial_parameters(l);
+        let robot = (*self.inner)
+            .clone()
+            .with_inertial_parameters(&values, l)
+            .map_err(to_py_err)?;
+        let names = robot.joint_names();
+        for (j, name) in names.iter().enumerate() {
+            // Bodies given as they were (a model loaded with such a tensor) pass quietly.
+            let range = 10 * j..10 * j + 10;
+            if values[range.clone()] == old.as_slice()[range] {
+                continue;
+            }
+            if let Err(why) = physical_consistency(&values[10 * j..10 * j + 10]) {
+                let module = py.import("robodyn")?;
+                let category = module
+                    .getattr("PhysicalConsistencyWarning")
+                    .unwrap_or_else(|_| {
+                        py.get_type::<pyo3::exceptions::PyUserWarning>().into_any()
+                    });
+                let message = std::ffi::CString::new(format!(
+                    "pi[{}:{}] (body of joint {name:?}): not a physical body: {why}",
+                    10 * j,
+                    10 * j + 10
+                ))
+                .unwrap_or_default();
+                PyErr::warn(py, &category, &message, 1)?;
+            }
+        }
+        Ok(PyRobot::wrap(robot))
+    }
+
+    /// The joint-torque regressor Y(q, q̇, q̈): τ = Y @ π with π = inertial_parameters(friction,
+    /// motor_inertia) (τ of inverse_dynamics(q, qd, qdd, friction=friction), the Coulomb term
+    /// taken symmetric). Shape (n, p), or (N, n, p) for a batch; computed by a recursion over
+    /// the tree (one forward pass, then each body's regressor projected on its ancestors' axes).
+    #[pyo3(signature = (q, qd, qdd, friction = false, motor_inertia = false))]
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        Ok(self
+            .regressor_array(py, q, qd, qdd, layout(friction, motor_inertia))?
+            .0)
+    }
+
+    /// The regressors of a batch stacked for least squares: shape (N·n, p), rows k·n .. k·n + n
+    /// being Y of state k (a single state gives (n, p)); τ stacked the same way is
+    /// `tau.reshape(-1)`.
+    #[pyo3(signature = (q, qd, qdd, friction = false, motor_inertia = false))]
+    fn regressor_stack<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let l = layout(friction, motor_inertia);
+        let n = self.inner.n();
+        let p = l.count(n);
+        let (y, rows) = self.regressor_array(py, q, qd, qdd, l)?;
+        match rows {
+            None => Ok(y),
+            Some(m) => y.reshape(vec![m * n, p]),
+        }
+    }
+}
