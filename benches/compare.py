@@ -73,7 +73,8 @@ RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
 
-GOAL_RUST = 0.7  # robodyn Rust time / Pinocchio C++ time, at most
+GOAL_RUST = 0.5  # robodyn Rust time / Pinocchio C++ time, at most
+GOAL_RUST_BATCH = 0.3  # robodyn batched time per state (one thread) / Pinocchio C++ one call, at most
 GOAL_PY_CALL = 0.8  # robodyn Python time / pin Python time, at most
 GOAL_PY_BATCH = 10.0  # robodyn batched throughput / Python loop over pin, at least
 
@@ -598,8 +599,10 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "(SIMD across states), fastest sample. Pinocchio C++: one call, as above (its wheel has no batched kernels). "
         "Multiply by the cores for a machine's throughput.",
         "",
-        "| robot | algorithm | robodyn batched, per state | robodyn one call | Pinocchio C++ one call | ratio to Pinocchio |",
-        "|---|---|---|---|---|---|",
+        f"Goal: ratio ≤ {GOAL_RUST_BATCH}.",
+        "",
+        "| robot | algorithm | robodyn batched, per state | robodyn one call | Pinocchio C++ one call | ratio to Pinocchio | goal met |",
+        "|---|---|---|---|---|---|---|",
     ]
     any_row = False
     for robot in robots:
@@ -610,9 +613,11 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             any_row = True
             r = rust.get(robot, {}).get(alg)
             c = cpp.get(robot, {}).get(CPP_NAMES[alg])
+            ratio = b / c[1] if c is not None else None
+            met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST_BATCH else "no")
             L.append(
                 f"| {robot} | {alg} | {fmt(b / 1e3)} | {fmt(r / 1e3 if r is not None else None)} | "
-                f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(b / c[1] if c is not None else None, 2)} |"
+                f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
             )
     if not any_row:
         L.append("| — | no batched Rust numbers this run | | | | |")
