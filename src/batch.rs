@@ -20,19 +20,17 @@
 //!
 //! ## Row drivers
 //!
-//! For batch loops of one's own (other input layouts, extra terms per row), the pieces
-//! the functions above are made of are public: [`run_rows`] runs a one-state function on
-//! every row in parallel, [`run_in_lanes`] runs a four-state function on each group of
-//! [`LANES`] rows (and a one-state function on the rows left over), and
-//! [`inverse_dynamics4`], [`mass_matrix4`], [`forward_dynamics4`] are the four-state
-//! kernels, fed by [`four_rows`] and using a [`LaneWorkspace`]. Errors carry the failing
-//! row ([`RowError`]).
+//! For batch loops of one's own (other input layouts, extra terms per row, stretches of a
+//! larger array), [`inverse_dynamics_rows`], [`mass_matrix_rows`] and
+//! [`forward_dynamics_rows`] run the four-state kernels over row-major arrays without the
+//! output check, and [`run_rows`] runs any one-state function on every row in parallel.
+//! Errors carry the failing row ([`RowError`]).
 
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
 use crate::algorithms::{aba::aba_lanes, crba::crba_lanes, rnea::rnea_lanes};
 use crate::error::{check_vector, Error, Result};
 use crate::lanes;
-pub use crate::lanes::LaneWorkspace;
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 pub use crate::scalar::LANES;
 use crate::workspace::Workspace;
@@ -49,7 +47,7 @@ pub type RowError = (usize, Error);
 /// Rows `k..k + LANES` of an input, `rows(i)` giving row i: the argument form of the
 /// four-state kernels.
 #[inline]
-pub fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a [f64]; LANES] {
+pub(crate) fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a [f64]; LANES] {
     std::array::from_fn(|j| rows(k + j))
 }
 
@@ -75,7 +73,7 @@ fn check_rows(
 
 /// τ = RNEA(q, q̇, q̈) (Featherstone 2008, §5.3) for rows k..k+4 into `out` (four rows of
 /// n); the rows are checked (length n, finite) and an error names the failing row.
-pub fn inverse_dynamics4(
+pub(crate) fn inverse_dynamics4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
@@ -98,7 +96,7 @@ pub fn inverse_dynamics4(
 
 /// H(q) by CRBA (Featherstone 2008, §6.2) for rows k..k+4 into `out` (four n×n
 /// matrices; H is symmetric, so row- and column-major agree).
-pub fn mass_matrix4(
+pub(crate) fn mass_matrix4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
@@ -116,7 +114,7 @@ pub fn mass_matrix4(
 /// q̈ = FD(q, q̇, τ) by ABA (Featherstone 2008, §7.3) for rows k..k+4 into `out`; states
 /// whose mass matrix is singular are rerun one by one in `ws`, which reports the error.
 #[allow(clippy::too_many_arguments)]
-pub fn forward_dynamics4(
+pub(crate) fn forward_dynamics4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     ws: &mut Workspace,
@@ -147,7 +145,7 @@ pub fn forward_dynamics4(
 /// Runs `four(lanes, ws, k, out)` on each group of four rows starting at row k, and
 /// `one(ws, k, out)` on the rows left over, in parallel over groups. `out` holds `rows`
 /// rows of `per` values. Returns the first failing row's error.
-pub fn run_in_lanes<F1, F4>(
+pub(crate) fn run_in_lanes<F1, F4>(
     robot: &Robot,
     rows: usize,
     per: usize,
@@ -270,27 +268,39 @@ pub(crate) fn row_error((row, e): RowError) -> Error {
     )
 }
 
-/// τ = RNEA(q, q̇, q̈) for every row of the row-major N×n arrays `q`, `qd`, `qdd`, into
-/// `tau` (N×n).
-pub fn inverse_dynamics_batch(
+/// The rows of a stretch: `out.len() / per` (every input holding that many rows of n).
+fn stretch_rows(
+    inputs: &[(&str, &[f64])],
+    n: usize,
+    out: &[f64],
+    per: usize,
+) -> std::result::Result<usize, RowError> {
+    let rows = out.len().checked_div(per).unwrap_or(0);
+    for (name, x) in inputs {
+        batch_rows(name, x, n, Some(rows)).map_err(|e| (0, e))?;
+    }
+    Ok(rows)
+}
+
+/// τ = RNEA(q, q̇, q̈) (Featherstone 2008, §5.3) for the rows of the row-major arrays `q`,
+/// `qd`, `qdd` (rows of n) into `out` (as many rows of n), four states per kernel call and
+/// in parallel; the outputs are not checked for finiteness. An error names the failing
+/// row, counted from 0 in these arrays. The batch loop of [`inverse_dynamics_batch`] and of
+/// the Python bindings.
+pub fn inverse_dynamics_rows(
     robot: &Robot,
     q: &[f64],
     qd: &[f64],
     qdd: &[f64],
-    tau: &mut [f64],
-) -> Result<()> {
-    crate::threads::check()?;
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    for (name, x) in [("qd", qd), ("qdd", qdd)] {
-        batch_rows(name, x, n, Some(rows))?;
-    }
-    batch_rows("tau", tau, n, Some(rows))?;
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, n)?;
     run_in_lanes(
         robot,
         rows,
         n,
-        tau,
+        out,
         &|ws, k, out| {
             let t = rnea(robot, ws, row(q, n, k), row(qd, n, k), row(qdd, n, k), None)?;
             out.copy_from_slice(t.as_slice());
@@ -308,57 +318,47 @@ pub fn inverse_dynamics_batch(
             )
         },
     )
-    .map_err(row_error)?;
-    check_outputs(
-        "inverse_dynamics_batch",
-        tau,
-        n,
-        &[("q", q), ("qd", qd), ("qdd", qdd)],
-        n,
-    )
 }
 
-/// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
-pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
-    crate::threads::check()?;
+/// H(q) by CRBA (Featherstone 2008, §6.2) for the rows of the row-major array `q` (rows of
+/// n) into `out` (as many n×n matrices; H is symmetric, so row- and column-major agree),
+/// as [`inverse_dynamics_rows`] does.
+pub fn mass_matrix_rows(
+    robot: &Robot,
+    q: &[f64],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    batch_rows("h", h, n * n, Some(rows))?;
+    let rows = stretch_rows(&[("q", q)], n, out, n * n)?;
     run_in_lanes(
         robot,
         rows,
         n * n,
-        h,
+        out,
         &|ws, k, out| {
             out.copy_from_slice(crba(robot, ws, row(q, n, k))?.as_slice());
             Ok(())
         },
         &|lw, _, k, out| mass_matrix4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
     )
-    .map_err(row_error)?;
-    check_outputs("mass_matrix_batch", h, n * n, &[("q", q)], n)
 }
 
-/// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
-pub fn forward_dynamics_batch(
+/// q̈ = FD(q, q̇, τ) by ABA (Featherstone 2008, §7.3) for the rows of the row-major arrays
+/// `q`, `qd`, `tau` (rows of n) into `out`, as [`inverse_dynamics_rows`] does.
+pub fn forward_dynamics_rows(
     robot: &Robot,
     q: &[f64],
     qd: &[f64],
     tau: &[f64],
-    qdd: &mut [f64],
-) -> Result<()> {
-    crate::threads::check()?;
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    for (name, x) in [("qd", qd), ("tau", tau)] {
-        batch_rows(name, x, n, Some(rows))?;
-    }
-    batch_rows("qdd", qdd, n, Some(rows))?;
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, n)?;
     run_in_lanes(
         robot,
         rows,
         n,
-        qdd,
+        out,
         &|ws, k, out| {
             out.copy_from_slice(
                 aba(robot, ws, row(q, n, k), row(qd, n, k), row(tau, n, k))?.as_slice(),
@@ -378,7 +378,60 @@ pub fn forward_dynamics_batch(
             )
         },
     )
-    .map_err(row_error)?;
+}
+
+/// τ = RNEA(q, q̇, q̈) for every row of the row-major N×n arrays `q`, `qd`, `qdd`, into
+/// `tau` (N×n).
+pub fn inverse_dynamics_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    for (name, x) in [("qd", qd), ("qdd", qdd)] {
+        batch_rows(name, x, n, Some(rows))?;
+    }
+    batch_rows("tau", tau, n, Some(rows))?;
+    inverse_dynamics_rows(robot, q, qd, qdd, tau).map_err(row_error)?;
+    check_outputs(
+        "inverse_dynamics_batch",
+        tau,
+        n,
+        &[("q", q), ("qd", qd), ("qdd", qdd)],
+        n,
+    )
+}
+
+/// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
+pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    batch_rows("h", h, n * n, Some(rows))?;
+    mass_matrix_rows(robot, q, h).map_err(row_error)?;
+    check_outputs("mass_matrix_batch", h, n * n, &[("q", q)], n)
+}
+
+/// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
+pub fn forward_dynamics_batch(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    for (name, x) in [("qd", qd), ("tau", tau)] {
+        batch_rows(name, x, n, Some(rows))?;
+    }
+    batch_rows("qdd", qdd, n, Some(rows))?;
+    forward_dynamics_rows(robot, q, qd, tau, qdd).map_err(row_error)?;
     check_outputs(
         "forward_dynamics_batch",
         qdd,

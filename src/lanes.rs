@@ -12,7 +12,7 @@ type Lanes<T> = Vec<T>;
 
 /// Scratch space of the four-state kernels for one robot (the lane counterpart of
 /// [`crate::Workspace`]); one per worker thread, reused.
-pub struct LaneWorkspace {
+pub(crate) struct LaneWorkspace {
     pub(crate) q: Lanes<F64x4>,
     pub(crate) qd: Lanes<F64x4>,
     pub(crate) qdd: Lanes<F64x4>,
@@ -37,7 +37,7 @@ pub struct LaneWorkspace {
 
 impl LaneWorkspace {
     /// Scratch space sized for `robot`.
-    pub fn new(robot: &Robot) -> Self {
+    pub(crate) fn new(robot: &Robot) -> Self {
         let n = robot.n();
         let z = vec![F64x4::ZERO; n];
         LaneWorkspace {

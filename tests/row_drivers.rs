@@ -1,5 +1,5 @@
 //! The public row drivers of `robodyn::batch` (what the Python bindings build their batch
-//! loops from): results per row and the failing row's index.
+//! loops from): results per row against the one-state kernels and the failing row's index.
 
 use robodyn::algorithms::rnea::rnea;
 use robodyn::{batch, models, Error};
@@ -57,49 +57,73 @@ fn run_rows_reports_the_failing_row() {
     }
 }
 
-/// Rows k..k+4 of a row-major array of rows of n.
-fn four_rows_of(x: &[f64], n: usize, k: usize) -> [&[f64]; batch::LANES] {
-    batch::four_rows(|j| &x[j * n..(j + 1) * n], k)
-}
-
 #[test]
-fn run_in_lanes_with_the_four_state_kernel_equals_the_batch_function() {
+fn the_rows_drivers_equal_the_one_state_kernels_row_by_row() {
     let puma = models::puma560();
     let n = puma.n();
     let rows = 4 * 5 + 3; // five groups of four and three rows left over
     let q = q_rows(rows, n);
     let qd: Vec<f64> = q.iter().map(|x| 0.5 * x).collect();
-    let qdd = vec![0.2; rows * n];
+    let qdd: Vec<f64> = q.iter().map(|x| 0.2 - x).collect();
     let row = |x: &[f64], k: usize| x[k * n..(k + 1) * n].to_vec();
-    let mut expected = vec![0.0; rows * n];
-    batch::inverse_dynamics_batch(&puma, &q, &qd, &qdd, &mut expected).unwrap();
-    let mut out = vec![f64::NAN; rows * n];
-    batch::run_in_lanes(
-        &puma,
-        rows,
-        n,
-        &mut out,
-        &|ws, k, o| {
-            let t = rnea(&puma, ws, &row(&q, k), &row(&qd, k), &row(&qdd, k), None)?;
-            o.copy_from_slice(t.as_slice());
-            Ok(())
-        },
-        &|lw, _, k, o| {
-            batch::inverse_dynamics4(
-                &puma,
-                lw,
-                k,
-                four_rows_of(&q, n, k),
-                four_rows_of(&qd, n, k),
-                four_rows_of(&qdd, n, k),
-                o,
-            )
-        },
-    )
-    .unwrap();
-    for (i, (a, b)) in out.iter().zip(&expected).enumerate() {
-        assert!((a - b).abs() < 1e-12, "entry {i}: {a} vs {b}");
+    let mut tau = vec![f64::NAN; rows * n];
+    batch::inverse_dynamics_rows(&puma, &q, &qd, &qdd, &mut tau).unwrap();
+    let mut h = vec![f64::NAN; rows * n * n];
+    batch::mass_matrix_rows(&puma, &q, &mut h).unwrap();
+    let mut qdd_back = vec![f64::NAN; rows * n];
+    batch::forward_dynamics_rows(&puma, &q, &qd, &tau, &mut qdd_back).unwrap();
+    let mut ws = robodyn::Workspace::new(&puma);
+    for k in 0..rows {
+        let t = rnea(
+            &puma,
+            &mut ws,
+            &row(&q, k),
+            &row(&qd, k),
+            &row(&qdd, k),
+            None,
+        )
+        .unwrap();
+        for i in 0..n {
+            let a = tau[k * n + i];
+            assert!(
+                (a - t[i]).abs() < 1e-12,
+                "tau row {k} entry {i}: {a} vs {}",
+                t[i]
+            );
+            let b = qdd_back[k * n + i];
+            assert!(
+                (b - qdd[k * n + i]).abs() < 1e-9,
+                "qdd row {k} entry {i}: {b}"
+            );
+        }
+        let hk = robodyn::algorithms::crba::crba(&puma, &mut ws, &row(&q, k)).unwrap();
+        for (i, x) in hk.iter().enumerate() {
+            let a = h[k * n * n + i];
+            assert!((a - x).abs() < 1e-12, "H row {k} entry {i}: {a} vs {x}");
+        }
     }
+}
+
+#[test]
+fn the_rows_drivers_report_the_failing_row_of_their_arrays() {
+    let puma = models::puma560();
+    let n = puma.n();
+    let rows = 11;
+    let mut q = q_rows(rows, n);
+    q[6 * n + 2] = f64::NAN; // in the second group of four
+    let zeros = vec![0.0; rows * n];
+    let mut out = vec![0.0; rows * n];
+    let (k, e) = batch::inverse_dynamics_rows(&puma, &q, &zeros, &zeros, &mut out).unwrap_err();
+    assert_eq!(k, 6);
+    assert!(matches!(e, Error::NonFinite { index: 2, .. }), "{e}");
+    let mut h = vec![0.0; rows * n * n];
+    let (k, _) = batch::mass_matrix_rows(&puma, &q, &mut h).unwrap_err();
+    assert_eq!(k, 6);
+    // A q of the wrong length is refused rather than read past its end.
+    let (k, e) =
+        batch::forward_dynamics_rows(&puma, &q[..n], &zeros, &zeros, &mut out).unwrap_err();
+    assert_eq!(k, 0);
+    assert!(matches!(e, Error::Shape { .. }), "{e}");
 }
 
 #[test]

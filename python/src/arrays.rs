@@ -45,9 +45,11 @@ impl<'a> Rows<'a> {
         &self.data[k * self.width..(k + 1) * self.width]
     }
 
-    /// Rows k..k+4, for the four-state kernels.
-    pub fn four(&self, k: usize) -> [&'a [f64]; robodyn::batch::LANES] {
-        robodyn::batch::four_rows(|j| self.row(j), k)
+    /// Rows start..start + rows, as one row-major slice (a single state repeats for a batch
+    /// only through `row`, so this is for inputs with one row per state).
+    #[inline]
+    pub fn stretch(&self, start: usize, rows: usize) -> &'a [f64] {
+        &self.data[start * self.width..(start + rows) * self.width]
     }
 }
 
@@ -320,42 +322,27 @@ fn batch_output<'py>(
     }
 }
 
-/// [`run_batched`] for kernels that also have a four-state form: batches go through
-/// `four(lanes, ws, k, out)` for each group of four rows from row k (and `one` for the
-/// rows left over), without the GIL and in parallel; a single state runs `one`.
-pub(crate) fn run_batched_lanes<'py, F1, F4>(
+/// [`run_batched`] for kernels with a batched form in `robodyn::batch` (four states per
+/// kernel call): a batch goes through `many(start, rows, out)` stretch by stretch (rows
+/// start..start + rows into `out`, without the GIL; an error's row counts from `start`);
+/// a single state runs `one`.
+pub(crate) fn run_batched_rows<'py, F1, FN>(
     py: Python<'py>,
     robot: &Robot,
     cached: &std::sync::Mutex<Workspace>,
     rows: Option<usize>,
     out_shape: &[usize],
     one: F1,
-    four: F4,
+    many: FN,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
     F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
-    F4: Fn(
-            &mut robodyn::batch::LaneWorkspace,
-            &mut Workspace,
-            usize,
-            &mut [f64],
-        ) -> Result<(), robodyn::batch::RowError>
-        + Sync,
+    FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
 {
-    let Some(n) = rows else {
-        return run_batched(py, robot, cached, None, out_shape, one);
-    };
-    let per: usize = out_shape.iter().product();
-    batch_output(py, n, out_shape, |start, m, out| {
-        robodyn::batch::run_in_lanes(
-            robot,
-            m,
-            per,
-            out,
-            &|ws, k, o| one(ws, start + k, o),
-            &|lw, ws, k, o| four(lw, ws, start + k, o).map_err(|(r, e)| (r - start, e)),
-        )
-    })
+    match rows {
+        None => run_batched(py, robot, cached, None, out_shape, one),
+        Some(n) => batch_output(py, n, out_shape, many),
+    }
 }
 
 /// Uses the robot's cached workspace when it is free, else a fresh one.

@@ -1,8 +1,8 @@
 //! The `Robot` class.
 
 use super::arrays::{
-    checked, common_rows, input, pose_arg, run_batched, run_batched_lanes, vector_arg,
-    write_matrix, write_pose,
+    checked, common_rows, input, pose_arg, run_batched, run_batched_rows, vector_arg, write_matrix,
+    write_pose,
 };
 use super::dh::PyDHLink;
 use super::to_py_err;
@@ -13,7 +13,7 @@ use pyo3::types::PyTuple;
 use robodyn::algorithms::{
     aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
 };
-use robodyn::batch::{forward_dynamics4, inverse_dynamics4, mass_matrix4};
+use robodyn::batch::{forward_dynamics_rows, inverse_dynamics_rows, mass_matrix_rows};
 use robodyn::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
 
@@ -373,7 +373,7 @@ impl PyRobot {
             return checked(
                 "inverse_dynamics",
                 &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
-                run_batched_lanes(
+                run_batched_rows(
                     py,
                     r,
                     &self.ws,
@@ -388,11 +388,12 @@ impl PyRobot {
                         }
                         Ok(())
                     },
-                    |lw, _, k, out| {
-                        inverse_dynamics4(r, lw, k, qv.four(k), qdv.four(k), qddv.four(k), out)?;
-                        if friction {
+                    |start, m, out| {
+                        let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                        inverse_dynamics_rows(r, q, qd, qddv.stretch(start, m), out)?;
+                        if friction && n > 0 {
                             for (j, row) in out.chunks_mut(n).enumerate() {
-                                add_friction(r, qdv.row(k + j), -1.0, row);
+                                add_friction(r, qdv.row(start + j), -1.0, row);
                             }
                         }
                         Ok(())
@@ -435,7 +436,7 @@ impl PyRobot {
         checked(
             "mass_matrix",
             &[("q", &qi)],
-            run_batched_lanes(
+            run_batched_rows(
                 py,
                 r,
                 &self.ws,
@@ -446,7 +447,7 @@ impl PyRobot {
                     out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
                     Ok(())
                 },
-                |lw, _, k, out| mass_matrix4(r, lw, k, qv.four(k), out),
+                |start, m, out| mass_matrix_rows(r, qv.stretch(start, m), out),
             ),
         )
     }
@@ -544,7 +545,7 @@ impl PyRobot {
             return checked(
                 "forward_dynamics",
                 &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
-                run_batched_lanes(
+                run_batched_rows(
                     py,
                     r,
                     &self.ws,
@@ -556,8 +557,9 @@ impl PyRobot {
                         );
                         Ok(())
                     },
-                    |lw, ws, k, out| {
-                        forward_dynamics4(r, lw, ws, k, qv.four(k), qdv.four(k), tv.four(k), out)
+                    |start, m, out| {
+                        let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                        forward_dynamics_rows(r, q, qd, tv.stretch(start, m), out)
                     },
                 ),
             );
