@@ -1,6 +1,6 @@
 """Checks the core crate as a dependency sees it: a plain rlib with no pyo3 in its
 dependency tree, and with `default-features = false` none of the optional dependencies
-(urdf-rs; rayon once the `parallel` feature gates it)."""
+(roxmltree; rayon once the `parallel` feature gates it)."""
 
 import json
 import subprocess
@@ -26,7 +26,7 @@ def main() -> int:
     full = tree()
     if any(name.startswith("pyo3") or name == "numpy" for name in full):
         errors.append("pyo3 is in robodyn's dependency tree")
-    optional = {"urdf": "urdf-rs", "parallel": "rayon", "serde": "serde"}
+    optional = {"urdf": "roxmltree", "parallel": "rayon", "serde": "serde"}
     lean = tree("--no-default-features")
     for feature, crate in optional.items():
         if feature in core["features"] and crate in lean:

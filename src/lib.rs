@@ -38,8 +38,8 @@
 //!
 //! - `parallel` (default): batches run on a pool of worker threads (rayon; see
 //!   [`threads`]); without it they run on the calling thread.
-//! - `urdf` (default): `Robot::from_urdf` and `Robot::from_urdf_string`, parsed by
-//!   the `urdf-rs` crate.
+//! - `urdf` (default): `Robot::from_urdf`, `Robot::from_urdf_string` and `Robot::to_urdf`
+//!   (the XML is read by the `roxmltree` crate).
 //! - `serde` (off): `Serialize` and `Deserialize` for the model, DH links, trajectories,
 //!   controllers and simulation results. A [`Robot`] serialises as what it was built from
 //!   (builder input or DH table, then its `with_*` changes), tagged with `SERDE_FORMAT`,
@@ -65,6 +65,8 @@ pub mod scalar;
 pub mod simulate;
 pub mod spatial;
 pub mod threads;
+#[cfg(feature = "urdf")]
+mod to_urdf;
 pub mod trajectory;
 #[cfg(feature = "urdf")]
 mod urdf;
@@ -78,12 +80,14 @@ pub use error::{check_finite, check_output, overflow_error, Error, Result};
 #[cfg(feature = "serde")]
 pub use model::SERDE_FORMAT;
 pub use model::{
-    inertia_from_parameters, Friction, Joint, JointKind, JointLimits, Link, Robot, RobotBuilder,
-    STANDARD_GRAVITY,
+    inertia_from_parameters, Friction, Inconsistency, Joint, JointKind, JointLimits, Link,
+    LinkInfo, PhysicalFinding, Robot, RobotBuilder, STANDARD_GRAVITY,
 };
 pub use model::{
     inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,
     BODY_PARAMETER_NAMES,
 };
 pub use spatial::{Force, Inertia, Motion, Pose};
+#[cfg(feature = "urdf")]
+pub use urdf::UrdfOptions;
 pub use workspace::Workspace;

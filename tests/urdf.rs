@@ -2,7 +2,7 @@ mod common;
 use common::*;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use rand::Rng;
-use robodyn::{ForwardDynamicsMethod, JacobianFrame, Robot};
+use robodyn::{ForwardDynamicsMethod, Inconsistency, JacobianFrame, Robot, UrdfOptions};
 
 fn fixture(name: &str) -> String {
     format!("{}/tests/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -10,7 +10,7 @@ fn fixture(name: &str) -> String {
 
 #[test]
 fn inertial_rpy_rotates_the_tensor() {
-    let robot = Robot::from_urdf(&fixture("inertial_rotation.urdf"), None).unwrap();
+    let robot = Robot::from_urdf(fixture("inertial_rotation.urdf"), None).unwrap();
     let arm = &robot.links()[1];
     assert_eq!(arm.name, "arm");
     let i = arm.inertia.inertia_com();
@@ -24,7 +24,7 @@ fn inertial_rpy_rotates_the_tensor() {
 
 #[test]
 fn branched_tree_loads_in_depth_first_order() {
-    let robot = Robot::from_urdf(&fixture("branched.urdf"), None).unwrap();
+    let robot = Robot::from_urdf(fixture("branched.urdf"), None).unwrap();
     assert_eq!(
         robot.joint_names(),
         ["torso_yaw", "left_shoulder", "right_slide", "right_spin"]
@@ -89,7 +89,7 @@ fn branched_tree_loads_in_depth_first_order() {
 
 #[test]
 fn branched_tree_dynamics_identities() {
-    let robot = Robot::from_urdf(&fixture("branched.urdf"), Some("left_hand")).unwrap();
+    let robot = Robot::from_urdf(fixture("branched.urdf"), Some("left_hand")).unwrap();
     let n = robot.n();
     let free = robot.clone().with_gravity([0.0; 3]).unwrap();
     let mut r = rng(61);
@@ -132,7 +132,7 @@ fn branched_tree_dynamics_identities() {
 }
 
 fn error_of(name: &str) -> String {
-    Robot::from_urdf(&fixture(name), None)
+    Robot::from_urdf(fixture(name), None)
         .unwrap_err()
         .to_string()
 }
@@ -146,14 +146,10 @@ fn each_bad_urdf_is_a_clear_error() {
         ("cycle.urdf", vec!["cycle"]),
         ("duplicate_link.urdf", vec!["link \"a\"", "twice"]),
         ("duplicate_joint.urdf", vec!["joint \"j\"", "twice"]),
-        ("negative_mass.urdf", vec!["link \"b\"", "mass"]),
-        (
-            "indefinite_inertia.urdf",
-            vec!["link \"b\"", "positive semi-definite"],
-        ),
+        ("negative_mass.urdf", vec!["link \"b\"", "mass", "line "]),
         (
             "floating.urdf",
-            vec!["joint \"j\"", "Floating", "not supported"],
+            vec!["joint \"j\"", "floating", "not supported", "line 11"],
         ),
         ("malformed.urdf", vec!["malformed"]),
     ] {
@@ -162,6 +158,17 @@ fn each_bad_urdf_is_a_clear_error() {
             assert!(e.contains(w), "{file}: {e:?} lacks {w:?}");
         }
     }
+    // Non-physical inertias load, with a finding; a strict load refuses them.
+    let strict = UrdfOptions {
+        strict: true,
+        ..UrdfOptions::default()
+    };
+    let e = Robot::from_urdf_with(fixture("indefinite_inertia.urdf"), &strict)
+        .unwrap_err()
+        .to_string();
+    for w in ["link \"b\"", "positive semi-definite", "line 4", "strict"] {
+        assert!(e.contains(w), "indefinite_inertia.urdf: {e:?} lacks {w:?}");
+    }
     let e = Robot::from_urdf("/no/such/robot.urdf", None)
         .unwrap_err()
         .to_string();
@@ -169,7 +176,7 @@ fn each_bad_urdf_is_a_clear_error() {
         e.contains("/no/such/robot.urdf") && e.contains("cannot read"),
         "{e}"
     );
-    let e = Robot::from_urdf(&fixture("branched.urdf"), Some("nope"))
+    let e = Robot::from_urdf(fixture("branched.urdf"), Some("nope"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("tip") && e.contains("nope"), "{e}");
@@ -277,4 +284,389 @@ fn nan_limits_and_bad_dynamics_values_are_refused() {
             assert!(e.contains(w), "{limit} {dynamics}: {e:?} lacks {w:?}");
         }
     }
+}
+
+/// A one-joint robot whose second link's body is `inertial` and whose joint carries `extra`,
+/// inside a document that carries `around` beside the links.
+fn tolerant(inertial: &str, extra: &str, around: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="r">{around}
+  <link name="a"/>
+  <link name="b">{inertial}</link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/>{extra}</joint>
+</robot>"#
+    )
+}
+
+const BOB: &str = r#"<inertial><origin xyz="0.2 0 0"/><mass value="2"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.3"/></inertial>"#;
+
+/// The mass matrix of the reference one-joint robot: H = I_yy + m·x² = 0.2 + 2·0.04.
+fn h00(robot: &Robot) -> f64 {
+    robot.mass_matrix(&[0.4]).unwrap()[(0, 0)]
+}
+
+#[test]
+fn visual_collision_material_and_texture_never_stop_a_load() {
+    let reference = Robot::from_urdf_string(&tolerant(BOB, "", ""), None).unwrap();
+    assert!((h00(&reference) - 0.28).abs() < 1e-14);
+    // An empty <texture/> (no filename), materials with and without colour, meshes whose
+    // files do not exist, geometry that is not understood.
+    let visual = r#"<visual><origin xyz="1 2 3"/><geometry><mesh filename="package://x/y.dae" scale="a b c"/></geometry>
+        <material name="m"><texture/><color rgba="1 0 0"/></material></visual>
+        <collision name="c"><geometry><blob/></geometry></collision>
+        <collision><geometry><sphere/></geometry></collision>"#;
+    let xml = tolerant(
+        &format!("{visual}{BOB}{visual}"),
+        "",
+        r#"<material name="top"><texture/></material>"#,
+    );
+    let robot = Robot::from_urdf_string(&xml, None).unwrap();
+    assert_eq!(robot, reference);
+}
+
+#[test]
+fn gazebo_transmission_and_unknown_elements_never_stop_a_load() {
+    let reference = Robot::from_urdf_string(&tolerant(BOB, "", ""), None).unwrap();
+    let around = r#"<gazebo reference="b"><material>Gazebo/Grey</material><plugin name="p" filename="x.so"><a>1</a></plugin></gazebo>
+      <transmission name="t"><type>transmission_interface/SimpleTransmission</type>
+        <joint name="j"><hardwareInterface>EffortJointInterface</hardwareInterface></joint>
+        <actuator name="m"><mechanicalReduction>50</mechanicalReduction></actuator></transmission>
+      <ros2_control name="x"/><sensor name="s" update_rate="fast"/>"#;
+    let extra = r#"<calibration rising="0.0"/><safety_controller k_velocity="10" soft_lower_limit="-0.9"/>
+      <unknown attr="nonsense"/>"#;
+    let robot = Robot::from_urdf_string(&tolerant(BOB, extra, around), None).unwrap();
+    assert_eq!(robot, reference);
+    // Unknown attributes on the elements that are read.
+    let bob = BOB.replace("<mass value=\"2\"/>", "<mass value=\"2\" unit=\"kg\"/>");
+    let robot = Robot::from_urdf_string(&tolerant(&bob, "", ""), None).unwrap();
+    assert_eq!(robot, reference);
+}
+
+#[test]
+fn namespaced_elements_and_attributes_are_ignored_declared_or_not() {
+    let reference = Robot::from_urdf_string(&tolerant(BOB, "", ""), None).unwrap();
+    // xacro leftovers: prefixes used without a declaration, on elements and attributes,
+    // and a link in another namespace (which is not a URDF link).
+    let around = r#"<xacro:property name="pi" value="3.14"/><xacro:include filename="x.xacro"/>
+      <sdf:link name="a"/>"#;
+    let bob = BOB.replace(
+        "<mass value=\"2\"/>",
+        "<mass value=\"2\" xacro:unit=\"kg\" gz:x=\"1\"/>",
+    );
+    let xml = tolerant(&bob, "<xacro:insert_block name=\"x\"/>", around);
+    let robot = Robot::from_urdf_string(&xml, None).unwrap();
+    assert_eq!(robot, reference);
+    // Declared prefixes work the same; line numbers of errors are those of the file.
+    let declared = xml.replace(
+        "<robot name=\"r\">",
+        "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">",
+    );
+    assert_eq!(Robot::from_urdf_string(&declared, None).unwrap(), reference);
+    let broken = xml.replace("<mass value=\"2\"", "<mass value=\"two\"");
+    let e = Robot::from_urdf_string(&broken, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 5") && e.contains("\"two\"") && e.contains("link \"b\""),
+        "{e}"
+    );
+}
+
+#[test]
+fn inertial_without_inertia_or_mass_is_zero() {
+    // No <inertia>: a point mass, H = m·x² = 0.08.
+    let point = r#"<inertial><origin xyz="0.2 0 0"/><mass value="2"/></inertial>"#;
+    let robot = Robot::from_urdf_string(&tolerant(point, "", ""), None).unwrap();
+    assert!((h00(&robot) - 0.08).abs() < 1e-14, "{}", h00(&robot));
+    assert_eq!(robot.links()[1].inertia.inertia_com(), Matrix3::zeros());
+    // No <mass>: a massless body with a tensor, H = I_yy.
+    let massless =
+        r#"<inertial><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.3"/></inertial>"#;
+    let robot = Robot::from_urdf_string(&tolerant(massless, "", ""), None).unwrap();
+    assert_eq!(robot.links()[1].inertia.mass, 0.0);
+    assert!((h00(&robot) - 0.2).abs() < 1e-14);
+    // Missing tensor entries are zero; an empty <inertial/> is massless.
+    let partial = r#"<inertial><mass value="1"/><inertia iyy="0.5"/></inertial>"#;
+    let robot = Robot::from_urdf_string(&tolerant(partial, "", ""), None).unwrap();
+    assert!((h00(&robot) - 0.5).abs() < 1e-14);
+    let robot = Robot::from_urdf_string(&tolerant("<inertial/>", "", ""), None).unwrap();
+    assert_eq!(robot.total_mass(), 0.0);
+}
+
+#[test]
+fn errors_that_stay_errors_name_the_element_and_line() {
+    for (inertial, extra, words) in [
+        (
+            r#"<inertial><mass value="-1"/></inertial>"#,
+            "",
+            vec!["line 4", "link \"b\"", "mass", "-1"],
+        ),
+        (
+            r#"<inertial><mass value="inf"/></inertial>"#,
+            "",
+            vec!["line 4", "link \"b\"", "finite"],
+        ),
+        (
+            r#"<inertial><inertia ixx="nan"/></inertial>"#,
+            "",
+            vec!["line 4", "ixx", "finite"],
+        ),
+        (
+            r#"<inertial><origin xyz="0 0"/></inertial>"#,
+            "",
+            vec!["line 4", "xyz", "three finite numbers"],
+        ),
+        (BOB, r#"<mimic/>"#, vec![]),
+    ] {
+        let result = Robot::from_urdf_string(&tolerant(inertial, extra, ""), None);
+        if words.is_empty() {
+            assert!(result.is_ok());
+            continue;
+        }
+        let e = result.unwrap_err().to_string();
+        for w in words {
+            assert!(e.contains(w), "{inertial}: {e:?} lacks {w:?}");
+        }
+    }
+    let xml = tolerant(BOB, "", "").replace("<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 0 0\"/>");
+    let e = Robot::from_urdf_string(&xml, None).unwrap_err().to_string();
+    assert!(
+        e.contains("line 7") && e.contains("axis") && e.contains("\"j\""),
+        "{e}"
+    );
+    let xml = tolerant(BOB, "", "").replace("<child link=\"b\"/>", "<child link=\"c\"/>");
+    let e = Robot::from_urdf_string(&xml, None).unwrap_err().to_string();
+    assert!(
+        e.contains("line 6") && e.contains("\"c\"") && e.contains("does not exist"),
+        "{e}"
+    );
+    let e = Robot::from_urdf_string("<model name=\"r\"/>", None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 1") && e.contains("<robot>"), "{e}");
+    let e = Robot::from_urdf_string("<robot name=\"r\"/>", None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no <link>"), "{e}");
+}
+
+#[test]
+fn non_physical_inertias_load_with_findings() {
+    let cases = [
+        // Not positive semi-definite beyond rounding (a vendor's rounded antenna tensor).
+        (
+            r#"<inertial><mass value="0.01"/><inertia ixx="1e-8" ixy="2e-8" ixz="0" iyy="1e-8" iyz="0" izz="1e-8"/></inertial>"#,
+            "not positive semi-definite",
+        ),
+        // Principal moments 0.1, 0.1, 0.3: 0.3 > 0.1 + 0.1.
+        (
+            r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.3"/></inertial>"#,
+            "triangle inequality",
+        ),
+    ];
+    for (inertial, what) in cases {
+        let xml = tolerant(inertial, "", "");
+        let (robot, findings) =
+            Robot::from_urdf_string_with(&xml, &UrdfOptions::default()).unwrap();
+        assert_eq!(findings.len(), 1, "{findings:?}");
+        assert_eq!(findings[0].link, "b");
+        assert!(findings[0].to_string().contains(what), "{}", findings[0]);
+        assert_eq!(robot.check_physical(), findings);
+        let strict = UrdfOptions {
+            strict: true,
+            ..UrdfOptions::default()
+        };
+        let e = Robot::from_urdf_string_with(&xml, &strict)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(what) && e.contains("link \"b\"") && e.contains("line 4"),
+            "{e}"
+        );
+    }
+    let (_, findings) =
+        Robot::from_urdf_string_with(&tolerant(BOB, "", ""), &UrdfOptions::default()).unwrap();
+    assert!(findings.is_empty());
+    // Rounding in the last digits is not a finding: principal moments 1, 1, 2 + 2e-15.
+    let edge = r#"<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="2.000000000000002"/></inertial>"#;
+    let (_, findings) =
+        Robot::from_urdf_string_with(&tolerant(edge, "", ""), &UrdfOptions::default()).unwrap();
+    assert!(findings.is_empty(), "{findings:?}");
+    match &Robot::from_urdf(fixture("indefinite_inertia.urdf"), None)
+        .unwrap()
+        .check_physical()[..]
+    {
+        [f] => assert!(
+            matches!(f.problem, Inconsistency::NotPositiveSemiDefinite { principal_moments } if principal_moments == [-1.0, 1.0, 1.0]),
+            "{f:?}"
+        ),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn check_physical_on_the_library_models() {
+    assert_eq!(robodyn::models::panda().check_physical(), vec![]);
+    // The Stanford arm's link 5: moments 0, 0.0004, 0.003.
+    let stanford = robodyn::models::stanford().check_physical();
+    assert_eq!(stanford.len(), 1);
+    assert_eq!(stanford[0].link, "link5");
+    // The Puma 560 as the Robotics Toolbox publishes it: link 1 has the single
+    // moment I_yy = 0.35, link 3 the moments 0.0125, 0.066, 0.086 (0.086 > 0.0125 + 0.066).
+    let puma = robodyn::models::puma560().check_physical();
+    let links: Vec<&str> = puma.iter().map(|f| f.link.as_str()).collect();
+    assert_eq!(links, ["link1", "link3"], "{puma:?}");
+    assert!(puma
+        .iter()
+        .all(|f| matches!(f.problem, Inconsistency::TriangleInequality { .. })));
+}
+
+/// Kinematics and dynamics of two robots with the same joints agree, link frames by name.
+fn assert_same_dynamics(a: &Robot, b: &Robot, what: &str) {
+    assert_eq!(a.joint_names(), b.joint_names(), "{what}: joint order");
+    let n = a.n();
+    let mut r = rng(71);
+    for _ in 0..3 {
+        let s = random_state(&mut r, n);
+        for name in a.link_names() {
+            let (ta, tb) = (
+                a.forward_kinematics(&s.q, Some(&name)).unwrap(),
+                b.forward_kinematics(&s.q, Some(&name)).unwrap(),
+            );
+            assert!((ta - tb).amax() < 1e-12, "{what}: pose of {name}");
+        }
+        if a.target_link(None).is_ok() {
+            let (ta, tb) = (
+                a.forward_kinematics(&s.q, None).unwrap(),
+                b.forward_kinematics(&s.q, None).unwrap(),
+            );
+            assert!((ta - tb).amax() < 1e-12, "{what}: tool pose");
+        }
+        let scale = |m: &DMatrix<f64>| m.amax().max(1.0);
+        let (ha, hb) = (a.mass_matrix(&s.q).unwrap(), b.mass_matrix(&s.q).unwrap());
+        assert!(
+            (&ha - &hb).amax() < 1e-12 * scale(&ha),
+            "{what}: H\n{ha}\n{hb}"
+        );
+        let (ta, tb) = (
+            a.inverse_dynamics(&s.q, &s.qd, &s.qdd, None).unwrap(),
+            b.inverse_dynamics(&s.q, &s.qd, &s.qdd, None).unwrap(),
+        );
+        assert!(
+            (&ta - &tb).amax() < 1e-11 * ta.amax().max(1.0),
+            "{what}: RNEA"
+        );
+        let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+        a.friction_torques_into(&s.qd, &mut fa).unwrap();
+        b.friction_torques_into(&s.qd, &mut fb).unwrap();
+        assert_eq!(fa, fb, "{what}: friction");
+    }
+    assert_eq!(a.qlim(), b.qlim(), "{what}: qlim");
+    assert_eq!(a.qdlim(), b.qdlim(), "{what}: qdlim");
+    assert_eq!(
+        a.effort_limits(),
+        b.effort_limits(),
+        "{what}: effort limits"
+    );
+    assert_eq!(a.gravity(), b.gravity(), "{what}: gravity");
+    let arm = |r: &Robot| -> Vec<f64> { r.joints().iter().map(|j| j.armature()).collect() };
+    assert_eq!(arm(a), arm(b), "{what}: armature");
+}
+
+#[test]
+fn to_urdf_round_trips_the_library_models_and_urdf_robots() {
+    let mut robots: Vec<Robot> = test_robots();
+    robots.push(Robot::from_urdf(fixture("branched.urdf"), Some("left_hand")).unwrap());
+    robots.push(Robot::from_urdf(fixture("inertial_rotation.urdf"), None).unwrap());
+    robots.push(
+        robodyn::models::puma560()
+            .with_gravity([0.0, 1.0, -9.0])
+            .unwrap()
+            .with_base(robodyn::Pose::from_rpy_xyz(
+                [0.1, 0.2, 0.3],
+                [1.0, 2.0, 3.0],
+            ))
+            .unwrap()
+            .with_tool(robodyn::Pose::translation(0.0, 0.0, 0.1), None)
+            .unwrap(),
+    );
+    for robot in robots {
+        let xml = robot.to_urdf();
+        let again = Robot::from_urdf_string(&xml, None)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{xml}", robot.name()));
+        assert_same_dynamics(&robot, &again, robot.name());
+        // Written again, the document is the same (a fixed point).
+        let twice = Robot::from_urdf_string(&again.to_urdf(), None).unwrap();
+        assert_same_dynamics(&again, &twice, robot.name());
+    }
+}
+
+#[test]
+fn rpy_of_to_urdf_covers_gimbal_lock() {
+    for rpy in [
+        [0.3, std::f64::consts::FRAC_PI_2, 0.0],
+        [0.2, -std::f64::consts::FRAC_PI_2, 0.0],
+        [3.1, 0.2, -2.9],
+    ] {
+        let xml = format!(
+            r#"<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="2" izz="2.5"/></inertial></link>
+            <joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="1 2 3" rpy="{} {} {}"/><limit lower="-1" upper="1"/></joint></robot>"#,
+            rpy[0], rpy[1], rpy[2]
+        );
+        let robot = Robot::from_urdf_string(&xml, None).unwrap();
+        let again = Robot::from_urdf_string(&robot.to_urdf(), None).unwrap();
+        assert_same_dynamics(&robot, &again, "rpy");
+    }
+}
+
+#[test]
+fn read_back_accessors() {
+    let robot = Robot::from_urdf(fixture("branched.urdf"), Some("left_hand")).unwrap();
+    let [lower, upper] = robot.qlim();
+    assert_eq!((lower[1], upper[1]), (-2.0, 2.0));
+    assert!(lower[3] == f64::NEG_INFINITY && upper[3] == f64::INFINITY);
+    assert_eq!(robot.qdlim()[1], 3.0);
+    assert_eq!(robot.effort_limits()[1], 50.0);
+    let hand = robot.link("left_hand").unwrap();
+    assert_eq!(hand.joint.as_deref(), Some("left_shoulder"));
+    let upper_arm = robot.link("left_upper").unwrap();
+    assert_eq!(upper_arm.joint.as_deref(), Some("left_shoulder"));
+    assert_eq!(upper_arm.placement, robodyn::Pose::IDENTITY);
+    assert_eq!(robot.link("base").unwrap().joint, None);
+    let e = robot.link("nope").unwrap_err().to_string();
+    assert!(e.contains("nope") && e.contains("left_hand"), "{e}");
+    let arm = Robot::from_urdf(fixture("inertial_rotation.urdf"), None)
+        .unwrap()
+        .link("arm")
+        .unwrap();
+    assert!((arm.inertia - Matrix3::from_diagonal(&Vector3::new(2.0, 1.0, 2.5))).amax() < 1e-12);
+    assert!((arm.com - Vector3::new(0.1, 0.2, 0.3)).norm() < 1e-12);
+    assert_eq!(arm.mass, 2.0);
+    assert_eq!(robot.base(), robodyn::Pose::IDENTITY);
+    let b = robodyn::Pose::from_rpy_xyz([0.1, 0.0, 0.0], [0.0, 0.0, 1.0]);
+    let moved = robot.clone().with_base(b).unwrap().with_base(b).unwrap();
+    assert!((moved.base().to_homogeneous() - (b * b).to_homogeneous()).amax() < 1e-15);
+}
+
+#[test]
+fn without_friction_clears_the_dh_table_too() {
+    let puma = robodyn::models::puma560();
+    assert!(puma
+        .dh_table()
+        .unwrap()
+        .1
+        .iter()
+        .any(|r| r.viscous_friction != 0.0));
+    let clean = puma.without_friction();
+    let (convention, rows) = clean.dh_table().unwrap();
+    assert!(rows
+        .iter()
+        .all(|r| r.viscous_friction == 0.0 && r.coulomb_friction == [0.0; 2]));
+    // The table describes the robot: rebuilt from it, the robot is the same.
+    let rebuilt = Robot::from_dh(clean.name(), rows, convention).unwrap();
+    assert_eq!(rebuilt, clean);
 }

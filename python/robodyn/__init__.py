@@ -11,7 +11,16 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 (6,)
 """
 
-from ._robodyn import DHLink, Robot, SimulationResult, __version__, cpu_features, get_num_threads, set_num_threads
+from ._robodyn import (
+    DHLink,
+    PhysicalConsistencyWarning,
+    Robot,
+    SimulationResult,
+    __version__,
+    cpu_features,
+    get_num_threads,
+    set_num_threads,
+)
 from . import control, lagrangian, models, sizing, trajectory
 from . import identification
 from . import plot
@@ -23,6 +32,7 @@ __all__ = [
     "Robot",
     "DHLink",
     "SimulationResult",
+    "PhysicalConsistencyWarning",
     "models",
     "lagrangian",
     "trajectory",

@@ -23,6 +23,7 @@ __all__ = [
     "cpu_features",
     "Robot",
     "DHLink",
+    "PhysicalConsistencyWarning",
     "_two_link",
     "_puma560",
     "_stanford",
@@ -55,6 +56,11 @@ _TorqueFunction: TypeAlias = Callable[[float, _FloatArray, _FloatArray], npt.Arr
 
 __version__: str
 """The package version (the crate's ``CARGO_PKG_VERSION``)."""
+
+class PhysicalConsistencyWarning(UserWarning):
+    """A link's inertia tensor that no mass distribution has (not positive semi-definite, or
+    breaking the triangle inequality). The model loads; `strict=True` refuses it.
+    """
 
 def cpu_features() -> Literal["avx512", "avx2+fma", "baseline"]:
     """The instruction set the kernels run with on this CPU: ``"avx512"``, ``"avx2+fma"``
@@ -166,13 +172,53 @@ class Robot:
         the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
         """
     @staticmethod
-    def from_urdf(path: str | os.PathLike[str], tip: str | None = None) -> Robot:
+    def from_urdf(
+        path: str | os.PathLike[str], tip: str | None = None, mimic: bool = False, strict: bool = False
+    ) -> Robot:
         """A robot from a URDF file (fixed base). `tip` names the tool link (default: the single
-        leaf of a serial chain).
+        leaf of a serial chain). Visual, collision, material, gazebo, transmission and unknown
+        or namespaced elements are ignored. Inertias that are not physically consistent load
+        with a `PhysicalConsistencyWarning` naming the link; `strict=True` makes them a
+        ValueError. `mimic=True` is not available yet.
         """
     @staticmethod
-    def from_urdf_string(xml: str, tip: str | None = None) -> Robot:
+    def from_urdf_string(xml: str, tip: str | None = None, mimic: bool = False, strict: bool = False) -> Robot:
         """A robot from URDF text; see `from_urdf`."""
+    def link(self, name: str) -> dict[str, Any]:
+        """The link named `name` as a dict: "name", "mass" (kg), "com" (centre of mass in the
+        link frame, (3,)), "inertia" (about the centre of mass, link axes, (3, 3)), "joint" (the
+        joint that moves it, None for a link fixed to the base) and "placement" (the link frame
+        in that joint's frame, or in the base frame, (4, 4)).
+        """
+    def dh_table(self) -> list[DHLink] | None:
+        """The DH table the robot was built from, as a list of `DHLink` (None for a robot not
+        built from DH parameters); its convention is `dh_convention`.
+        """
+    @property
+    def dh_convention(self) -> Literal["standard", "modified"] | None:
+        """"standard" or "modified" for a robot built from a DH table, else None."""
+    @property
+    def base(self) -> _FloatArray:
+        """The base frame in the world frame, (4, 4): the product of the poses given to
+        `with_base` (the identity unless moved).
+        """
+    @property
+    def tool(self) -> _FloatArray:
+        """The tool frame in the frame of its link `tool_link`, (4, 4)."""
+    @property
+    def tool_link(self) -> str:
+        """The link that carries the tool frame."""
+    def to_urdf(self) -> str:
+        """The robot as a URDF document that `Robot.from_urdf_string` loads back to the same
+        kinematics and dynamics (joint order, link frames, inertias, limits, friction; rotor
+        inertias, gear ratios, gravity and the tool in elements of robodyn's namespace, which
+        other readers ignore).
+        """
+    def check_physical(self) -> list[str]:
+        """The physical inconsistencies of the links' inertias, one message per finding naming
+        the link (empty for a consistent model): tensors about the centre of mass that are not
+        positive semi-definite or break the triangle inequality of the principal moments.
+        """
     @property
     def n(self) -> int:
         """Number of joints (degrees of freedom)."""
@@ -193,7 +239,12 @@ class Robot:
         """Sum of the link masses, kg."""
     @property
     def qlim(self) -> _FloatArray:
-        """Joint position limits, shape (n, 2) ([lower, upper]; ±inf where none)."""
+        """Joint position limits, shape (2, n): the lower bounds, then the upper bounds (±inf
+        where none), as in the Robotics Toolbox.
+        """
+    @property
+    def qdlim(self) -> _FloatArray:
+        """Joint velocity limits, shape (n,) (inf where none)."""
     @property
     def effort_limits(self) -> _FloatArray:
         """Joint effort (torque or force) limits, shape (n,) (inf where none)."""

@@ -11,6 +11,7 @@ mod robot;
 mod simulation;
 mod task_space;
 mod teaching;
+mod urdf;
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -64,5 +65,6 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     robot::register_models(m)?;
     simulation::register(m)?;
+    urdf::register(m)?;
     Ok(())
 }

@@ -96,26 +96,6 @@ impl PyRobot {
         Ok(PyRobot::wrap(robot))
     }
 
-    /// A robot from a URDF file (fixed base). `tip` names the tool link (default: the single
-    /// leaf of a serial chain).
-    #[staticmethod]
-    #[pyo3(signature = (path, tip = None))]
-    fn from_urdf(path: std::path::PathBuf, tip: Option<&str>) -> PyResult<Self> {
-        let p = path.to_string_lossy().to_string();
-        Robot::from_urdf(&p, tip)
-            .map(PyRobot::wrap)
-            .map_err(to_py_err)
-    }
-
-    /// A robot from URDF text; see `from_urdf`.
-    #[staticmethod]
-    #[pyo3(signature = (xml, tip = None))]
-    fn from_urdf_string(xml: &str, tip: Option<&str>) -> PyResult<Self> {
-        Robot::from_urdf_string(xml, tip)
-            .map(PyRobot::wrap)
-            .map_err(to_py_err)
-    }
-
     /// Number of joints (degrees of freedom).
     #[getter]
     fn n(&self) -> usize {
@@ -152,16 +132,12 @@ impl PyRobot {
         self.inner.total_mass()
     }
 
-    /// Joint position limits, shape (n, 2) ([lower, upper]; ±inf where none).
+    /// Joint position limits, shape (2, n): the lower bounds, then the upper bounds (±inf
+    /// where none), as in the Robotics Toolbox.
     #[getter]
     fn qlim<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
-        let v: Vec<Vec<f64>> = self
-            .inner
-            .joints()
-            .iter()
-            .map(|j| vec![j.limits.lower, j.limits.upper])
-            .collect();
-        numpy::PyArray2::from_vec2(py, &v).expect("rows of two")
+        let [lower, upper] = self.inner.qlim();
+        numpy::PyArray2::from_vec2(py, &[lower, upper]).expect("two rows of n")
     }
 
     /// Joint effort (torque or force) limits, shape (n,) (inf where none).

@@ -401,6 +401,7 @@ impl RobotBuilder {
             links: self.links,
             tool_link,
             tool,
+            base: Pose::IDENTITY,
             gravity: self.gravity,
             dh,
             tool_missing: None,

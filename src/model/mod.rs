@@ -14,6 +14,8 @@ pub(crate) mod builder;
 mod joint;
 mod origin;
 mod parameters;
+mod physical;
+mod readback;
 mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
@@ -24,4 +26,8 @@ pub use parameters::{
     inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,
     BODY_PARAMETER_NAMES,
 };
+#[cfg(feature = "urdf")]
+pub(crate) use physical::inertia_finding;
+pub use physical::{Inconsistency, PhysicalFinding};
+pub use readback::LinkInfo;
 pub use robot::{Link, Robot, STANDARD_GRAVITY};

@@ -27,6 +27,8 @@ pub struct Robot {
     pub(crate) links: Vec<Link>,
     pub(crate) tool_link: usize,
     pub(crate) tool: Pose,
+    /// The base frame in the world frame (what [`Robot::with_base`] composed).
+    pub(crate) base: Pose,
     pub(crate) gravity: Vec3,
     pub(crate) dh: Option<(DhConvention, Vec<DHLink>)>,
     /// Set when the robot is a tree with no tool named: the list of its leaves.
@@ -178,6 +180,7 @@ impl Robot {
         for l in self.links.iter_mut().filter(|l| l.joint.is_none()) {
             l.placement = base * l.placement;
         }
+        self.base = base * self.base;
         self.origin.push(Step::Base(base));
         Ok(self)
     }
@@ -203,10 +206,16 @@ impl Robot {
         Ok(self)
     }
 
-    /// The same robot with the friction of every joint set to zero.
+    /// The same robot with the friction of every joint set to zero (in its DH table too).
     pub fn without_friction(mut self) -> Self {
         for j in &mut self.joints {
             j.friction = Friction::default();
+        }
+        if let Some((_, rows)) = &mut self.dh {
+            for row in rows {
+                row.viscous_friction = 0.0;
+                row.coulomb_friction = [0.0; 2];
+            }
         }
         self.origin.push(Step::WithoutFriction);
         self
