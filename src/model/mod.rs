@@ -12,6 +12,7 @@
 
 pub(crate) mod builder;
 mod joint;
+mod lock_joints;
 mod origin;
 mod parameters;
 mod physical;
