@@ -3,7 +3,10 @@
 //!
 //! With x = [q; q̇] and ẋ = f(x, τ) = [q̇; FD(q, q̇, τ)], the continuous-time Jacobians are
 //!
-//!   A = ∂f/∂x = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]],   B = ∂f/∂τ = [[0], [H⁻¹]]
+//! ```text
+//! A = ∂f/∂x = ⎡  0      1    ⎤    B = ∂f/∂τ = ⎡ 0  ⎤
+//!             ⎣ ∂q̈/∂q  ∂q̈/∂q̇ ⎦                ⎣ H⁻¹ ⎦
+//! ```
 //!
 //! from the forward-dynamics derivatives ([`super::aba_derivatives`]). One step of length
 //! h of the simulator's integrators ([`crate::simulate`]), τ held constant over the step:
