@@ -111,6 +111,10 @@ pub fn aba_derivatives<'w>(
     check_vector("tau", tau, n)?;
     aba_derivatives_unchecked(robot, ws, q, qd, tau, friction)?;
     let d = &ws.derivatives;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    for m in [&d.dqdd_dq, &d.dqdd_dqd, &d.minv] {
+        check_output("forward_dynamics_derivatives", m.as_slice(), &inputs)?;
+    }
     Ok((&d.dqdd_dq, &d.dqdd_dqd, &d.minv))
 }
 

@@ -145,6 +145,11 @@ pub fn jacobian_dot<'w>(
     let mut out = std::mem::replace(&mut ws.jacobian_dot, DMatrix::zeros(0, 0));
     jacobian_dot_into(robot, ws, body, &pose.trans, rot, &mut out);
     ws.jacobian_dot = out;
+    check_output(
+        "jacobian_dot",
+        ws.jacobian_dot.as_slice(),
+        &[("q", q), ("qd", qd)],
+    )?;
     Ok(&ws.jacobian_dot)
 }
 

@@ -109,6 +109,9 @@ pub fn linearize<'w>(
     aba_derivatives_unchecked(robot, ws, q, qd, tau, false)?;
     write_continuous(&mut ws.derivatives, robot.n());
     let d = &ws.derivatives;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    check_output("linearize", d.state_jacobian.as_slice(), &inputs)?;
+    check_output("linearize", d.input_jacobian.as_slice(), &inputs)?;
     Ok((&d.state_jacobian, &d.input_jacobian))
 }
 
@@ -271,6 +274,9 @@ pub fn step_derivatives<'w>(
         }
     }
     let d = &ws.derivatives;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    check_output("step_derivatives", d.state_jacobian.as_slice(), &inputs)?;
+    check_output("step_derivatives", d.input_jacobian.as_slice(), &inputs)?;
     Ok((&d.state_jacobian, &d.input_jacobian))
 }
 

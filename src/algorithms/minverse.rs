@@ -137,6 +137,11 @@ pub fn mass_matrix_inverse<'w>(
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     minverse_passes(robot, ws, q)?;
+    check_output(
+        "mass_matrix_inverse",
+        ws.derivatives.minv.as_slice(),
+        &[("q", q)],
+    )?;
     Ok(&ws.derivatives.minv)
 }
 

@@ -189,7 +189,7 @@ pub fn regressor_into(
     }
     local_poses_unchecked(robot, ws, q);
     regressor_passes(robot, ws, qd, qdd, layout, out);
-    Ok(())
+    check_output("regressor", out, &[("q", q), ("qd", qd), ("qdd", qdd)])
 }
 
 #[cold]

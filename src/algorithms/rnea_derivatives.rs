@@ -351,6 +351,18 @@ pub fn rnea_derivatives<'w>(
     }
     rnea_derivatives_passes(robot, ws, q, qd, qdd, f_tip, friction);
     let d = &ws.derivatives;
+    let f = f_tip.map_or(&[][..], |w| &w[..]);
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];
+    check_output(
+        "inverse_dynamics_derivatives",
+        d.dtau_dq.as_slice(),
+        &inputs,
+    )?;
+    check_output(
+        "inverse_dynamics_derivatives",
+        d.dtau_dqd.as_slice(),
+        &inputs,
+    )?;
     Ok((&d.dtau_dq, &d.dtau_dqd))
 }
 

@@ -109,6 +109,8 @@ pub fn tool_acceleration(
         out.fixed_rows_mut::<3>(0).copy_from(&lin);
         out.fixed_rows_mut::<3>(3).copy_from(&a.ang);
     }
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    check_output("tool_acceleration", out.as_slice(), &inputs)?;
     Ok(out)
 }
 
