@@ -58,6 +58,12 @@ pub struct UrdfOptions {
     pub strict: bool,
 }
 
+/// The line of the byte offset `start` of the document's text (error paths only: O(size)).
+#[cold]
+fn line_at(doc: &Document<'_>, start: usize) -> u32 {
+    doc.text_pos_at(start).row
+}
+
 fn urdf_error(node: Node<'_, '_>, what: impl std::fmt::Display) -> Error {
     let pos = node.document().text_pos_at(node.range().start);
     Error::Urdf(format!("line {}: {what}", pos.row))
@@ -173,7 +179,9 @@ fn required<'a>(node: Node<'a, '_>, element: &str, attribute: &str) -> Result<&'
 
 struct UrdfLink {
     name: String,
-    line: u32,
+    /// Byte offset of the element in the text: its line is counted only for an error
+    /// message (counting it for every link made loading quadratic in the file's size).
+    start: usize,
     /// The link's inertia in the link frame.
     inertia: Inertia,
 }
@@ -204,7 +212,7 @@ struct UrdfJoint {
 fn parse_link(node: Node<'_, '_>) -> Result<UrdfLink> {
     let name = required(node, "link", "name")?.to_string();
     let element = format!("link {name:?}");
-    let line = node.document().text_pos_at(node.range().start).row;
+    let start = node.range().start;
     let inertia = match child(node, "inertial") {
         None => Inertia::ZERO,
         Some(inertial) => {
@@ -234,7 +242,7 @@ fn parse_link(node: Node<'_, '_>) -> Result<UrdfLink> {
     };
     Ok(UrdfLink {
         name,
-        line,
+        start,
         inertia,
     })
 }
@@ -524,7 +532,8 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
         if link_index.insert(l.name.as_str(), i).is_some() {
             return Err(Error::Urdf(format!(
                 "line {}: link {:?} is defined twice",
-                l.line, l.name
+                line_at(doc, l.start),
+                l.name
             )));
         }
     }
@@ -587,7 +596,13 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
         many => {
             let names: Vec<String> = many
                 .iter()
-                .map(|&l| format!("{:?} (line {})", links[l].name, links[l].line))
+                .map(|&l| {
+                    format!(
+                        "{:?} (line {})",
+                        links[l].name,
+                        line_at(doc, links[l].start)
+                    )
+                })
                 .collect();
             return Err(Error::Urdf(format!(
                 "the links do not form one tree: several root links {}",
@@ -634,7 +649,7 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
             None => (parent_body, placement_in_body),
         };
         b.add_link(&link.name, body, placement, link.inertia)
-            .map_err(|e| Error::Urdf(format!("line {}: {e}", link.line)))?;
+            .map_err(|e| Error::Urdf(format!("line {}: {e}", line_at(doc, link.start))))?;
         for &ji in children_of[l].iter().rev() {
             let j = &joints[ji];
             let c = link_index[j.child.as_str()];
@@ -646,7 +661,9 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
     if let Some(l) = visited.iter().position(|v| !v) {
         return Err(Error::Urdf(format!(
             "line {}: link {:?} is not connected to the root link {:?} (the joints form a cycle)",
-            links[l].line, links[l].name, links[root].name
+            line_at(doc, links[l].start),
+            links[l].name,
+            links[root].name
         )));
     }
     if let Some(g) = extension(root_element, "gravity") {
