@@ -55,9 +55,12 @@ def test_page_runs(page, tmp_path, monkeypatch):
     for line, code in blocks:
         try:
             exec(compile(code, f"{page.relative_to(DOCS)}:{line}", "exec"), namespace)
-        except ModuleNotFoundError as e:
-            if e.name in OPTIONAL:
-                pytest.skip(f"needs {e.name}")
+        except ImportError as e:
+            # robodyn's optional modules re-raise a missing package with advice, from it.
+            missing = e if isinstance(e, ModuleNotFoundError) else e.__cause__
+            name = getattr(missing, "name", None)
+            if isinstance(missing, ModuleNotFoundError) and name and name.split(".")[0] in OPTIONAL:
+                pytest.skip(f"needs {name}")
             raise
     try:
         import matplotlib.pyplot as plt

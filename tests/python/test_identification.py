@@ -283,6 +283,7 @@ def test_excitation_drives_a_simulation():
 
 
 def test_excitation_errors():
+    pytest.importorskip("scipy")
     robot = models.two_link()
     with pytest.raises(ValueError, match="period"):
         identification.excitation_trajectory(robot, period=-1.0, harmonics=2)
