@@ -6,7 +6,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
+# A fresh clone builds everything once: incremental caches would only take disk space.
+if [ -n "${CI:-}" ]; then export CARGO_INCREMENTAL=0; fi
 step() { printf '\n== %s\n' "$*"; }
+
+echo "disk: $(df -h . | tail -1)"
 
 step "Python environment (.venv)"
 if [ ! -x .venv/bin/python ]; then
