@@ -59,16 +59,16 @@ CPP_NAMES = {
     "jacobian": "joint_jacobians",  # computeJointJacobians: every joint's Jacobian, not one tool's
     "gravity": "gravity",  # computeGeneralizedGravity; shown if a gravity/<robot> bench exists
     "jacobian_dot": "jacobians_time_variation",  # computeJointJacobiansTimeVariation: every joint's J and J̇
-    "torque_regressor": "torque_regressor",  # computeJointTorqueRegressor
+    "regressor": "torque_regressor",  # computeJointTorqueRegressor
     "rnea_derivatives": "rnea_derivatives",  # computeRNEADerivatives
     "aba_derivatives": "aba_derivatives",  # computeABADerivatives
     "minverse": "minverse",  # computeMinverse
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
-RUST_ALGORITHMS += ["torque_regressor"]
+RUST_ALGORITHMS += ["regressor"]
 RUST_ALGORITHMS += ["rnea_derivatives", "aba_derivatives", "minverse"]
 RUST_BATCHED = ["rnea", "crba", "aba"]  # `<algorithm>_batch/<robot>`: time per state
-RUST_BATCHED += ["torque_regressor"]
+RUST_BATCHED += ["regressor"]
 RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
@@ -570,7 +570,10 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
                 continue
             any_row = True
             ratio = r / c[1] if r is not None and c is not None else None
-            label = alg if alg != "jacobian" else "jacobian (robodyn: tool; Pinocchio: all joints)"
+            label = {
+                "jacobian": "jacobian (robodyn: tool; Pinocchio: all joints)",
+                "regressor": "regressor (Pinocchio: torque_regressor)",
+            }.get(alg, alg)
             met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST else "no")
             L.append(
                 f"| {robot} | {label} | {fmt(r / 1e3 if r is not None else None)} | "
@@ -591,6 +594,8 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "- `forward_kinematics`: both place every joint frame (Pinocchio's `forwardKinematics`, robodyn's "
         "`joint_poses`); link frames are a separate robodyn benchmark, `link_poses`.",
         "- `crba`: Pinocchio fills the upper triangle of H only; robodyn returns H full and symmetric.",
+        "- `regressor`: both fill the n×10n joint-torque regressor Y(q, q̇, q̈) (Pinocchio's "
+        "`computeJointTorqueRegressor`, robodyn's `regressor_into`), forward kinematics included.",
         "- States: Pinocchio's binary draws q in [-1, 1] and v, a uniform in [-1, 1]; robodyn's benchmark draws its own.",
         "",
         "## Rust, many states: time per state on one thread (μs)",

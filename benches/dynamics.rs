@@ -6,7 +6,7 @@
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
 //! `<algorithm>_batch/<robot>` (rnea, crba, aba) time 60 states on one thread through
-//! `robodyn::batch`. `torque_regressor/<robot>` and `torque_regressor_batch/<robot>` time
+//! `robodyn::batch`. `regressor/<robot>` and `regressor_batch/<robot>` time
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -194,8 +194,8 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-/// `torque_regressor/<robot>`: the joint-torque regressor Y(q, q̇, q̈) (n × 10n) of one
-/// state; `torque_regressor_batch/<robot>`: 60 states on one thread, time per state.
+/// `regressor/<robot>`: the joint-torque regressor Y(q, q̇, q̈) (n × 10n) of one
+/// state; `regressor_batch/<robot>`: 60 states on one thread, time per state.
 fn regressor_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
     use robodyn::algorithms::regressor::{regressor_batch, regressor_into};
     use robodyn::ParameterLayout;
@@ -206,7 +206,7 @@ fn regressor_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
     let mut ws = Workspace::new(robot);
     let mut y = vec![0.0; n * p];
     let mut k = 0usize;
-    c.bench_function(&format!("torque_regressor/{name}"), |b| {
+    c.bench_function(&format!("regressor/{name}"), |b| {
         b.iter(|| {
             k = (k + 1) % 64;
             regressor_into(robot, &mut ws, &s.q[k], &s.qd[k], &s.qdd[k], layout, &mut y).unwrap();
@@ -217,7 +217,7 @@ fn regressor_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
         |x: &Vec<Vec<f64>>| -> Vec<f64> { (0..BATCH).flat_map(|k| x[k % 64].clone()).collect() };
     let (q, qd, qdd) = (flat(&s.q), flat(&s.qd), flat(&s.qdd));
     let mut out = vec![0.0; BATCH * n * p];
-    let mut g = c.benchmark_group("torque_regressor_batch");
+    let mut g = c.benchmark_group("regressor_batch");
     g.throughput(Throughput::Elements(BATCH as u64));
     g.bench_function(name, |b| {
         b.iter(|| regressor_batch(robot, &q, &qd, &qdd, layout, &mut out).unwrap())
