@@ -11,7 +11,7 @@ an invalid parameter raises ValueError naming the argument.
 """
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, final, overload
 
 import numpy as np
@@ -213,6 +213,18 @@ class Robot:
         kinematics and dynamics (joint order, link frames, inertias, limits, friction; rotor
         inertias, gear ratios, gravity and the tool in elements of robodyn's namespace, which
         other readers ignore).
+        """
+    def lock_joints(
+        self, names: str | Sequence[str], q: Mapping[str, float] | npt.ArrayLike | None = None
+    ) -> Robot:
+        """A reduced robot with the joints `names` locked: each becomes a fixed joint at its
+        value in `q` — a dict by joint name, or a sequence in the order of `names`; zero for
+        a joint not given (and for all when `q` is None). The locked bodies merge into their
+        parents' (Pinocchio's `buildReducedModel` does the same); the other joints keep their
+        order, limits, friction and drives; every link keeps its name and frame, and the tool
+        stays where it was. The reduced model's kinematics and dynamics are the full model's
+        with the locked joints held at q (and at rest): H_red = H[f, f], τ_red = τ[f] for the
+        free joints f. The base pose is folded into the root joints' placements.
         """
     def check_physical(self) -> list[str]:
         """The physical inconsistencies of the links' inertias, one message per finding naming

@@ -6,6 +6,7 @@ mod arrays;
 mod derivatives;
 mod dh;
 mod identification;
+mod lock_joints;
 mod pickle;
 mod robot;
 mod simulation;

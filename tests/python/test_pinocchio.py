@@ -163,8 +163,8 @@ def urdf(name: str) -> Urdf:
 class PinRef:
     """Pinocchio's answers, mapped to a joint order given by name (robodyn's)."""
 
-    def __init__(self, path: str, joint_names: list[str]):
-        self.model = pin.buildModelFromUrdf(path)
+    def __init__(self, path: str | None, joint_names: list[str], model=None):
+        self.model = model if model is not None else pin.buildModelFromUrdf(path)
         self.data = self.model.createData()
         m = self.model
         self.n = len(joint_names)
