@@ -415,3 +415,175 @@ pub(crate) fn write_pose(p: &robodyn::Pose, out: &mut [f64]) {
         }
     }
 }
+
+/// The per-state arguments of a method (q, qd, qdd, tau, … each (width,) or (N, width)),
+/// read together: one batch size for all of them, their rows, and outputs checked against
+/// them by name.
+pub(crate) struct States<'py> {
+    inputs: Vec<(&'static str, Input<'py>)>,
+    /// The batch size (None for a single state).
+    pub rows: Option<usize>,
+}
+
+impl<'py> States<'py> {
+    /// Reads every `(name, value)` as rows of `width` floats; they must agree on the batch
+    /// size (all single states, or all N rows).
+    pub fn read(width: usize, args: &[(&'static str, &Bound<'py, PyAny>)]) -> PyResult<Self> {
+        let inputs = args
+            .iter()
+            .map(|&(name, obj)| Ok((name, input(name, obj, width)?)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let named: Vec<(&str, &Input)> = inputs.iter().map(|(n, i)| (*n, i)).collect();
+        let rows = common_rows(&named)?;
+        Ok(Self { inputs, rows })
+    }
+
+    /// The rows of the first `K` arguments, in the order they were read.
+    pub fn views<const K: usize>(&self) -> [Rows<'_>; K] {
+        std::array::from_fn(|k| self.inputs[k].1.rows_view())
+    }
+
+    /// An optional argument of `width` values per state beside these states (None or
+    /// Python's None: absent; (width,): the same for every state; (N, width): one per state).
+    pub fn beside(
+        &self,
+        name: &'static str,
+        obj: Option<&Bound<'py, PyAny>>,
+        width: usize,
+    ) -> PyResult<Option<Beside<'py>>> {
+        let Some(obj) = obj.filter(|o| !o.is_none()) else {
+            return Ok(None);
+        };
+        let input = input(name, obj, width)?;
+        match (input.rows, self.rows) {
+            (Some(got), None) => {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: expected shape ({width},) for a single state, got a batch of {got}"
+                )))
+            }
+            (Some(got), Some(n)) if got != n => {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: expected shape ({width},) or ({n}, {width}) for a batch of {n}, got a batch of {got}"
+                )))
+            }
+            _ => {}
+        }
+        Ok(Some(Beside { name, input }))
+    }
+
+    /// [`run_batched`] over these states' rows, the output (named `output` in errors) checked
+    /// for finiteness against them.
+    pub fn run<F>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        cached: &std::sync::Mutex<Workspace>,
+        output: &str,
+        out_shape: &[usize],
+        f: F,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
+    {
+        self.check(
+            output,
+            run_batched(py, robot, cached, self.rows, out_shape, f),
+        )
+    }
+
+    /// [`run_batched_rows`] over these states' rows (`one` for a single state, `many` for
+    /// stretches of a batch), the output checked as in [`States::run`].
+    pub fn run_rows<F1, FN>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        cached: &std::sync::Mutex<Workspace>,
+        output: &str,
+        out_shape: &[usize],
+        one: F1,
+        many: FN,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
+        FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
+    {
+        self.check(
+            output,
+            run_batched_rows(py, robot, cached, self.rows, out_shape, one, many),
+        )
+    }
+
+    fn check(
+        &self,
+        output: &str,
+        result: PyResult<Bound<'py, PyArrayDyn<f64>>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let named: Vec<(&str, &Input)> = self.inputs.iter().map(|(n, i)| (*n, i)).collect();
+        checked(output, &named, result)
+    }
+}
+
+/// An optional per-state argument read by [`States::beside`] (such as the tool wrench).
+pub(crate) struct Beside<'py> {
+    name: &'static str,
+    input: Input<'py>,
+}
+
+impl<'py> Beside<'py> {
+    /// Row access, shareable across threads.
+    pub fn view(&self) -> BesideRows<'_> {
+        BesideRows {
+            name: self.name,
+            rows: self.input.rows_view(),
+            batched: self.input.rows.is_some(),
+        }
+    }
+}
+
+/// The rows of a [`Beside`] argument (one row repeated for every state when not batched).
+#[derive(Clone, Copy)]
+pub(crate) struct BesideRows<'a> {
+    name: &'static str,
+    rows: Rows<'a>,
+    batched: bool,
+}
+
+impl<'a> BesideRows<'a> {
+    /// The values for state `k`, checked to be finite.
+    pub fn row(&self, k: usize) -> robodyn::Result<&'a [f64]> {
+        let row = self.rows.row(if self.batched { k } else { 0 });
+        robodyn::check_finite(self.name, row)?;
+        Ok(row)
+    }
+
+    /// The six values of a wrench for state `k`, checked to be finite.
+    pub fn wrench(&self, k: usize) -> robodyn::Result<[f64; 6]> {
+        let r = self.row(k)?;
+        Ok([r[0], r[1], r[2], r[3], r[4], r[5]])
+    }
+}
+
+/// Splits an output of shape ([N,] total) along its last axis into parts of the given
+/// shapes (each with the leading N of a batch), as views of it.
+pub(crate) fn split_parts<'py>(
+    py: Python<'py>,
+    out: Bound<'py, PyArrayDyn<f64>>,
+    rows: Option<usize>,
+    parts: &[&[usize]],
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    use pyo3::types::PySlice;
+    let mut start = 0usize;
+    let mut items = Vec::with_capacity(parts.len());
+    for shape in parts {
+        let len: usize = shape.iter().product();
+        let cut = PySlice::new(py, start as isize, (start + len) as isize, 1);
+        let full: Vec<usize> = rows.into_iter().chain(shape.iter().copied()).collect();
+        let part = match rows {
+            Some(_) => out.get_item((PySlice::full(py), cut))?,
+            None => out.get_item(cut)?,
+        };
+        items.push(part.call_method1("reshape", (full,))?);
+        start += len;
+    }
+    pyo3::types::PyTuple::new(py, items)
+}

@@ -1,7 +1,7 @@
 //! `Robot` methods for parameter identification: the inertial-parameter vector and the
 //! joint-torque regressor.
 
-use super::arrays::{checked, common_rows, input, run_batched};
+use super::arrays::{input, States};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
@@ -29,22 +29,12 @@ impl PyRobot {
         let r = &*self.inner;
         let n = r.n();
         let p = layout.count(n);
-        let (qi, qdi, qddi) = (
-            input("q", q, n)?,
-            input("qd", qd, n)?,
-            input("qdd", qdd, n)?,
-        );
-        let inputs = [("q", &qi), ("qd", &qdi), ("qdd", &qddi)];
-        let rows = common_rows(&inputs)?;
-        let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
-        let out = checked(
-            "regressor",
-            &inputs,
-            run_batched(py, r, &self.ws, rows, &[n, p], |ws, k, out| {
-                regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
-            }),
-        )?;
-        Ok((out, rows))
+        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let [qv, qdv, qddv] = states.views();
+        let out = states.run(py, r, &self.ws, "regressor", &[n, p], |ws, k, out| {
+            regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
+        })?;
+        Ok((out, states.rows))
     }
 }
 

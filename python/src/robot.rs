@@ -1,9 +1,6 @@
 //! The `Robot` class.
 
-use super::arrays::{
-    checked, common_rows, input, pose_arg, run_batched, run_batched_rows, vector_arg, write_matrix,
-    write_pose,
-};
+use super::arrays::{pose_arg, run_batched, vector_arg, write_matrix, write_pose, States};
 use super::dh::PyDHLink;
 use super::to_py_err;
 use numpy::{PyArrayDyn, PyArrayMethods};
@@ -219,16 +216,19 @@ impl PyRobot {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        checked(
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        states.run(
+            py,
+            r,
+            &self.ws,
             "forward_kinematics",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[4, 4], |ws, k, out| {
+            &[4, 4],
+            |ws, k, out| {
                 let p = forward_kinematics::frame_pose(r, ws, qv.row(k), l)?;
                 write_pose(&p, out);
                 Ok(())
-            }),
+            },
         )
     }
 
@@ -239,20 +239,16 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
         let nl = r.links().len();
-        checked(
-            "link_poses",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[nl, 4, 4], |ws, k, out| {
-                let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
-                for (i, p) in poses.iter().enumerate() {
-                    write_pose(p, &mut out[16 * i..16 * (i + 1)]);
-                }
-                Ok(())
-            }),
-        )
+        states.run(py, r, &self.ws, "link_poses", &[nl, 4, 4], |ws, k, out| {
+            let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
+            for (i, p) in poses.iter().enumerate() {
+                write_pose(p, &mut out[16 * i..16 * (i + 1)]);
+            }
+            Ok(())
+        })
     }
 
     /// The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
@@ -269,17 +265,13 @@ impl PyRobot {
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        checked(
-            "jacobian",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[6, r.n()], |ws, k, out| {
-                let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
-                write_matrix(j, out);
-                Ok(())
-            }),
-        )
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        states.run(py, r, &self.ws, "jacobian", &[6, r.n()], |ws, k, out| {
+            let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
+            write_matrix(j, out);
+            Ok(())
+        })
     }
 
     /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame.
@@ -290,12 +282,15 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let qi = input("q", q, n)?;
-        let qv = qi.rows_view();
-        checked(
+        let states = States::read(n, &[("q", q)])?;
+        let [qv] = states.views();
+        states.run(
+            py,
+            r,
+            &self.ws,
             "com_jacobians",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[n, 6, n], |ws, k, out| {
+            &[n, 6, n],
+            |ws, k, out| {
                 for (i, j) in jacobian::com_jacobians(r, ws, qv.row(k))?
                     .iter()
                     .enumerate()
@@ -303,7 +298,7 @@ impl PyRobot {
                     write_matrix(j, &mut out[6 * n * i..6 * n * (i + 1)]);
                 }
                 Ok(())
-            }),
+            },
         )
     }
 
@@ -322,81 +317,47 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let (qi, qdi, qddi) = (
-            input("q", q, n)?,
-            input("qd", qd, n)?,
-            input("qdd", qdd, n)?,
-        );
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("qdd", &qddi)])?;
-        let fi = match f_tip.filter(|f| !f.is_none()) {
-            Some(f) => {
-                let fi = input("f_tip", f, 6)?;
-                if fi.rows.is_some() && fi.rows != rows {
-                    return Err(PyValueError::new_err(format!(
-                        "f_tip: expected shape (6,) or ({}, 6), got a batch of {}",
-                        rows.unwrap_or(1),
-                        fi.rows.unwrap()
-                    )));
-                }
-                Some(fi)
-            }
-            None => None,
-        };
-        let f_batched = fi.as_ref().map(|f| f.rows.is_some()).unwrap_or(false);
-        let fv = fi.as_ref().map(|f| f.rows_view());
-        let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
-        if fv.is_none() {
-            return checked(
+        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let tip = states.beside("f_tip", f_tip, 6)?;
+        let tip = tip.as_ref().map(|f| f.view());
+        let [qv, qdv, qddv] = states.views();
+        if tip.is_none() {
+            return states.run_rows(
+                py,
+                r,
+                &self.ws,
                 "inverse_dynamics",
-                &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
-                run_batched_rows(
-                    py,
-                    r,
-                    &self.ws,
-                    rows,
-                    &[n],
-                    |ws, k, out| {
-                        out.copy_from_slice(
-                            rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), None)?.as_slice(),
-                        );
-                        if friction {
-                            add_friction(r, qdv.row(k), -1.0, out);
+                &[n],
+                |ws, k, out| {
+                    out.copy_from_slice(
+                        rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), None)?.as_slice(),
+                    );
+                    if friction {
+                        add_friction(r, qdv.row(k), -1.0, out);
+                    }
+                    Ok(())
+                },
+                |start, m, out| {
+                    let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                    inverse_dynamics_rows(r, q, qd, qddv.stretch(start, m), out)?;
+                    if friction && n > 0 {
+                        for (j, row) in out.chunks_mut(n).enumerate() {
+                            add_friction(r, qdv.row(start + j), -1.0, row);
                         }
-                        Ok(())
-                    },
-                    |start, m, out| {
-                        let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
-                        inverse_dynamics_rows(r, q, qd, qddv.stretch(start, m), out)?;
-                        if friction && n > 0 {
-                            for (j, row) in out.chunks_mut(n).enumerate() {
-                                add_friction(r, qdv.row(start + j), -1.0, row);
-                            }
-                        }
-                        Ok(())
-                    },
-                ),
+                    }
+                    Ok(())
+                },
             );
         }
-        checked(
-            "inverse_dynamics",
-            &[("q", &qi), ("qd", &qdi), ("qdd", &qddi)],
-            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-                let w = match fv {
-                    Some(f) => {
-                        let row = f.row(if f_batched { k } else { 0 });
-                        robodyn::check_finite("f_tip", row)?;
-                        Some([row[0], row[1], row[2], row[3], row[4], row[5]])
-                    }
-                    None => None,
-                };
-                let tau = rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), w.as_ref())?;
-                out.copy_from_slice(tau.as_slice());
-                if friction {
-                    add_friction(r, qdv.row(k), -1.0, out);
-                }
-                Ok(())
-            }),
-        )
+        states.run(py, r, &self.ws, "inverse_dynamics", &[n], |ws, k, out| {
+            let w = tip.map(|f| f.wrench(k)).transpose()?;
+            let tau = rnea::rnea(r, ws, qv.row(k), qdv.row(k), qddv.row(k), w.as_ref())?;
+            out.copy_from_slice(tau.as_slice());
+            if friction {
+                add_friction(r, qdv.row(k), -1.0, out);
+            }
+            Ok(())
+        })
     }
 
     /// The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm.
@@ -407,24 +368,20 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let qi = input("q", q, n)?;
-        let qv = qi.rows_view();
-        checked(
+        let states = States::read(n, &[("q", q)])?;
+        let [qv] = states.views();
+        states.run_rows(
+            py,
+            r,
+            &self.ws,
             "mass_matrix",
-            &[("q", &qi)],
-            run_batched_rows(
-                py,
-                r,
-                &self.ws,
-                qi.rows,
-                &[n, n],
-                |ws, k, out| {
-                    // H is symmetric: its column-major storage is its row-major layout.
-                    out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
-                    Ok(())
-                },
-                |start, m, out| mass_matrix_rows(r, qv.stretch(start, m), out),
-            ),
+            &[n, n],
+            |ws, k, out| {
+                // H is symmetric: its column-major storage is its row-major layout.
+                out.copy_from_slice(crba::crba(r, ws, qv.row(k))?.as_slice());
+                Ok(())
+            },
+            |start, m, out| mass_matrix_rows(r, qv.stretch(start, m), out),
         )
     }
 
@@ -437,20 +394,15 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        checked(
-            "coriolis_matrix",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[n, n], |ws, k, out| {
-                write_matrix(
-                    &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
-                    out,
-                );
-                Ok(())
-            }),
-        )
+        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
+        states.run(py, r, &self.ws, "coriolis_matrix", &[n, n], |ws, k, out| {
+            write_matrix(
+                &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
+                out,
+            );
+            Ok(())
+        })
     }
 
     /// G(q): the joint torques that hold the robot still against gravity.
@@ -460,15 +412,18 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        checked(
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        states.run(
+            py,
+            r,
+            &self.ws,
             "gravity_torques",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
+            &[r.n()],
+            |ws, k, out| {
                 out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
                 Ok(())
-            }),
+            },
         )
     }
 
@@ -481,17 +436,12 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        checked(
-            "bias_torques",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-                out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
-                Ok(())
-            }),
-        )
+        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
+        states.run(py, r, &self.ws, "bias_torques", &[n], |ws, k, out| {
+            out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
+            Ok(())
+        })
     }
 
     /// q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
@@ -510,50 +460,37 @@ impl PyRobot {
         let r = &*self.inner;
         let n = r.n();
         let m = ForwardDynamicsMethod::parse(method).map_err(to_py_err)?;
-        let (qi, qdi, ti) = (
-            input("q", q, n)?,
-            input("qd", qd, n)?,
-            input("tau", tau, n)?,
-        );
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi), ("tau", &ti)])?;
-        let (qv, qdv, tv) = (qi.rows_view(), qdi.rows_view(), ti.rows_view());
+        let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
+        let [qv, qdv, tv] = states.views();
         if !friction && m == ForwardDynamicsMethod::Aba {
-            return checked(
+            return states.run_rows(
+                py,
+                r,
+                &self.ws,
                 "forward_dynamics",
-                &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
-                run_batched_rows(
-                    py,
-                    r,
-                    &self.ws,
-                    rows,
-                    &[n],
-                    |ws, k, out| {
-                        out.copy_from_slice(
-                            aba::aba(r, ws, qv.row(k), qdv.row(k), tv.row(k))?.as_slice(),
-                        );
-                        Ok(())
-                    },
-                    |start, m, out| {
-                        let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
-                        forward_dynamics_rows(r, q, qd, tv.stretch(start, m), out)
-                    },
-                ),
+                &[n],
+                |ws, k, out| {
+                    out.copy_from_slice(
+                        aba::aba(r, ws, qv.row(k), qdv.row(k), tv.row(k))?.as_slice(),
+                    );
+                    Ok(())
+                },
+                |start, m, out| {
+                    let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                    forward_dynamics_rows(r, q, qd, tv.stretch(start, m), out)
+                },
             );
         }
-        checked(
-            "forward_dynamics",
-            &[("q", &qi), ("qd", &qdi), ("tau", &ti)],
-            run_batched(py, r, &self.ws, rows, &[n], |ws, k, out| {
-                let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
-                let qdd = if friction {
-                    forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
-                } else {
-                    forward_dynamics::forward_dynamics(r, ws, qk, qdk, tau_k, m)?
-                };
-                out.copy_from_slice(qdd.as_slice());
-                Ok(())
-            }),
-        )
+        states.run(py, r, &self.ws, "forward_dynamics", &[n], |ws, k, out| {
+            let (qk, qdk, tau_k) = (qv.row(k), qdv.row(k), tv.row(k));
+            let qdd = if friction {
+                forward_dynamics::forward_dynamics_with_friction(r, ws, qk, qdk, tau_k, m)?
+            } else {
+                forward_dynamics::forward_dynamics(r, ws, qk, qdk, tau_k, m)?
+            };
+            out.copy_from_slice(qdd.as_slice());
+            Ok(())
+        })
     }
 
     /// The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint.
@@ -563,17 +500,20 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let qi = input("qd", qd, r.n())?;
-        let qv = qi.rows_view();
-        checked(
+        let states = States::read(r.n(), &[("qd", qd)])?;
+        let [qv] = states.views();
+        states.run(
+            py,
+            r,
+            &self.ws,
             "friction_torques",
-            &[("qd", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |_, k, out| {
+            &[r.n()],
+            |_, k, out| {
                 robodyn::check_finite("qd", qv.row(k))?;
                 out.fill(0.0);
                 add_friction(r, qv.row(k), 1.0, out);
                 Ok(())
-            }),
+            },
         )
     }
 
@@ -590,32 +530,19 @@ impl PyRobot {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let qi = input("q", q, r.n())?;
-        let wi = input("wrench", wrench, 6)?;
-        let w_batched = wi.rows.is_some();
-        if w_batched && wi.rows != qi.rows {
-            return Err(PyValueError::new_err(
-                "wrench: expected shape (6,) or (N, 6) with N the batch of q",
-            ));
-        }
-        let (qv, wv) = (qi.rows_view(), wi.rows_view());
-        checked(
-            "static_torques",
-            &[("q", &qi), ("wrench", &wi)],
-            run_batched(py, r, &self.ws, qi.rows, &[r.n()], |ws, k, out| {
-                let w = wv.row(if w_batched { k } else { 0 });
-                robodyn::check_finite("wrench", w)?;
-                let t = statics::static_torques(
-                    r,
-                    ws,
-                    qv.row(k),
-                    &[w[0], w[1], w[2], w[3], w[4], w[5]],
-                    l,
-                )?;
-                out.copy_from_slice(t.as_slice());
-                Ok(())
-            }),
-        )
+        let states = States::read(r.n(), &[("q", q)])?;
+        let wrench = states.beside("wrench", Some(wrench), 6)?;
+        let wv = wrench.as_ref().map(|w| w.view());
+        let [qv] = states.views();
+        states.run(py, r, &self.ws, "static_torques", &[r.n()], |ws, k, out| {
+            let w = match wv {
+                Some(w) => w.wrench(k)?,
+                None => [0.0; 6],
+            };
+            let t = statics::static_torques(r, ws, qv.row(k), &w, l)?;
+            out.copy_from_slice(t.as_slice());
+            Ok(())
+        })
     }
 
     /// Kinetic energy K = ½ q̇ᵀ H(q) q̇ (rotor energy included), J.
@@ -626,18 +553,13 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let r = &*self.inner;
-        let (qi, qdi) = (input("q", q, r.n())?, input("qd", qd, r.n())?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        let out = checked(
-            "kinetic_energy",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[], |ws, k, out| {
-                out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
-                Ok(())
-            }),
-        )?;
-        Self::scalar_or_array(py, out, rows.is_some())
+        let states = States::read(r.n(), &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
+        let out = states.run(py, r, &self.ws, "kinetic_energy", &[], |ws, k, out| {
+            out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, states.rows.is_some())
     }
 
     /// Potential energy P = −Σ mᵢ gᵀ p_cᵢ (zero at the base origin), J.
@@ -647,17 +569,13 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let r = &*self.inner;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        let out = checked(
-            "potential_energy",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
-                out[0] = energy::potential_energy(r, ws, qv.row(k))?;
-                Ok(())
-            }),
-        )?;
-        Self::scalar_or_array(py, out, qi.rows.is_some())
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        let out = states.run(py, r, &self.ws, "potential_energy", &[], |ws, k, out| {
+            out[0] = energy::potential_energy(r, ws, qv.row(k))?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, states.rows.is_some())
     }
 
     /// The largest payload mass (kg) at the tool point that joint torque limits can hold
@@ -680,13 +598,13 @@ impl PyRobot {
                 l
             }
         };
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        let out = run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        let out = run_batched(py, r, &self.ws, states.rows, &[], |ws, k, out| {
             out[0] = statics::max_payload(r, ws, qv.row(k), &limits)?;
             Ok(())
         })?;
-        Self::scalar_or_array(py, out, qi.rows.is_some())
+        Self::scalar_or_array(py, out, states.rows.is_some())
     }
 
     /// (H, h, G) by a textbook Lagrangian formulation ("trace" or "jacobian"); use
@@ -701,21 +619,23 @@ impl PyRobot {
         let r = &*self.inner;
         let n = r.n();
         let m = robodyn::lagrangian::Method::parse(method).map_err(to_py_err)?;
-        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
         // One flat row [H (row-major), h, G] per state; the Python side splits it.
-        let all = checked(
+        let all = states.run(
+            py,
+            r,
+            &self.ws,
             "lagrangian",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[n * n + 2 * n], |_, k, out| {
+            &[n * n + 2 * n],
+            |_, k, out| {
                 let (h, hv, g) =
                     robodyn::lagrangian::equations_of_motion(r, qv.row(k), qdv.row(k), m)?;
                 write_matrix(&h, &mut out[..n * n]);
                 out[n * n..n * n + n].copy_from_slice(hv.as_slice());
                 out[n * n + n..].copy_from_slice(g.as_slice());
                 Ok(())
-            }),
+            },
         )?;
         PyTuple::new(py, [all.into_any()])
     }

@@ -1,7 +1,7 @@
 //! Robot's task-space methods: J̇, the tool acceleration, operational-space dynamics,
 //! manipulability.
 
-use super::arrays::{checked, common_rows, input, run_batched, vector_arg, write_matrix};
+use super::arrays::{split_parts, vector_arg, write_matrix, States};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::PyArrayDyn;
@@ -49,18 +49,13 @@ impl PyRobot {
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
-        checked(
-            "jacobian_dot",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[6, n], |ws, k, out| {
-                let jd = jacobian_dot::jacobian_dot(r, ws, qv.row(k), qdv.row(k), l, fr)?;
-                write_matrix(jd, out);
-                Ok(())
-            }),
-        )
+        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
+        states.run(py, r, &self.ws, "jacobian_dot", &[6, n], |ws, k, out| {
+            let jd = jacobian_dot::jacobian_dot(r, ws, qv.row(k), qdv.row(k), l, fr)?;
+            write_matrix(jd, out);
+            Ok(())
+        })
     }
 
     /// The acceleration [a; α] (6,) of the tool point (or the named link's origin) in the
@@ -78,30 +73,14 @@ impl PyRobot {
         let n = r.n();
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let (qi, qdi, qddi) = (
-            input("q", q, n)?,
-            input("qd", qd, n)?,
-            input("qdd", qdd, n)?,
-        );
-        let inputs = [("q", &qi), ("qd", &qdi), ("qdd", &qddi)];
-        let rows = common_rows(&inputs)?;
-        let (qv, qdv, qddv) = (qi.rows_view(), qdi.rows_view(), qddi.rows_view());
-        checked(
-            "tool_acceleration",
-            &inputs,
-            run_batched(py, r, &self.ws, rows, &[6], |ws, k, out| {
-                let a = tool_acceleration::tool_acceleration(
-                    r,
-                    ws,
-                    qv.row(k),
-                    qdv.row(k),
-                    qddv.row(k),
-                    l,
-                )?;
-                out.copy_from_slice(a.as_slice());
-                Ok(())
-            }),
-        )
+        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let [qv, qdv, qddv] = states.views();
+        states.run(py, r, &self.ws, "tool_acceleration", &[6], |ws, k, out| {
+            let (qk, qdk, qddk) = (qv.row(k), qdv.row(k), qddv.row(k));
+            let a = tool_acceleration::tool_acceleration(r, ws, qk, qdk, qddk, l)?;
+            out.copy_from_slice(a.as_slice());
+            Ok(())
+        })
     }
 
     /// The operational-space dynamics (Λ, μ, p) of the tool (or the named link's origin),
@@ -135,14 +114,16 @@ impl PyRobot {
         }
         let rows_sel: Vec<usize> = (0..6).filter(|&k| mask[k]).collect();
         let m = rows_sel.len();
-        let (qi, qdi) = (input("q", q, n)?, input("qd", qd, n)?);
-        let rows = common_rows(&[("q", &qi), ("qd", &qdi)])?;
-        let (qv, qdv) = (qi.rows_view(), qdi.rows_view());
+        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let [qv, qdv] = states.views();
         let per = m * m + 2 * m;
-        let all = checked(
+        let all = states.run(
+            py,
+            r,
+            &self.ws,
             "task_space_dynamics",
-            &[("q", &qi), ("qd", &qdi)],
-            run_batched(py, r, &self.ws, rows, &[per], |ws, k, out| {
+            &[per],
+            |ws, k, out| {
                 let d = task_space_dynamics::task_space_dynamics(
                     r,
                     ws,
@@ -160,19 +141,9 @@ impl PyRobot {
                     out[m * m + m + i] = d.p[a];
                 }
                 Ok(())
-            }),
+            },
         )?;
-        let np = py.import("numpy")?;
-        let parts = np.call_method1("split", (all, vec![m * m, m * m + m], -1))?;
-        let lead: Vec<usize> = rows.into_iter().collect();
-        let shape = |tail: &[usize]| -> Vec<usize> { lead.iter().chain(tail).copied().collect() };
-        let lam = parts
-            .get_item(0)?
-            .call_method1("reshape", (shape(&[m, m]),))?
-            .call_method0("copy")?;
-        let mu = parts.get_item(1)?.call_method0("copy")?;
-        let p = parts.get_item(2)?.call_method0("copy")?;
-        PyTuple::new(py, [lam, mu, p])
+        split_parts(py, all, states.rows, &[&[m, m], &[m], &[m]])
     }
 
     /// The manipulability of the tool (or the named link's origin) at q: `kind="yoshikawa"`
@@ -200,16 +171,12 @@ impl PyRobot {
         };
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let qi = input("q", q, r.n())?;
-        let qv = qi.rows_view();
-        let out = checked(
-            "manipulability",
-            &[("q", &qi)],
-            run_batched(py, r, &self.ws, qi.rows, &[], |ws, k, out| {
-                out[0] = manipulability::manipulability(r, ws, qv.row(k), l, kind, axes)?;
-                Ok(())
-            }),
-        )?;
-        Self::scalar_or_array(py, out, qi.rows.is_some())
+        let states = States::read(r.n(), &[("q", q)])?;
+        let [qv] = states.views();
+        let out = states.run(py, r, &self.ws, "manipulability", &[], |ws, k, out| {
+            out[0] = manipulability::manipulability(r, ws, qv.row(k), l, kind, axes)?;
+            Ok(())
+        })?;
+        Self::scalar_or_array(py, out, states.rows.is_some())
     }
 }
