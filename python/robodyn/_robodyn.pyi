@@ -572,9 +572,6 @@ class Robot:
         """Plays a simulation result (or an (N, n) array of configurations) and returns the
         matplotlib FuncAnimation; `filename` saves it (".gif" with Pillow, ".mp4" with ffmpeg).
         See `robodyn.plot.animate_robot`."""
-    def _dh_table(self) -> tuple[Literal["standard", "modified"], list[DHLink]] | None:
-        """The DH table the robot was built from, as (convention, links), or None for a robot
-        built otherwise (URDF, builder)."""
     def _skeleton(
         self, q: npt.ArrayLike
     ) -> tuple[_FloatArray, _FloatArray, list[int | None], list[Literal["revolute", "prismatic"]], list[int | None]]:

@@ -555,13 +555,13 @@ def equations_of_motion(
 
     if isinstance(robot_or_links, Robot):
         robot = robot_or_links
-        table = robot._dh_table()
-        if table is None:
+        numeric = robot.dh_table()
+        if numeric is None:
             raise ValueError(
                 "robot_or_links: expected a robot built from a DH table or a list of robodyn.symbolic.DHLink, "
                 f"got the robot {robot.name!r}, which was not built from a DH table"
             )
-        conv, numeric = table
+        conv = robot.dh_convention
         if gravity is not None or base is not None or convention != "standard":
             raise ValueError("convention, gravity, base: taken from the robot; give them only with a list of links")
         links = [DHLink.from_numeric(l) for l in numeric]

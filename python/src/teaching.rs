@@ -2,7 +2,6 @@
 //! and its kinematic tree posed at one configuration (`robodyn.plot`, `robodyn.symbolic`).
 
 use super::arrays::{vector_arg, with_workspace, write_pose};
-use super::dh::PyDHLink;
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::PyArray1;
@@ -22,20 +21,6 @@ type Skeleton<'py> = (
 
 #[pymethods]
 impl PyRobot {
-    /// The DH table the robot was built from, as (convention, links), or None for a robot
-    /// built otherwise (URDF, builder).
-    fn _dh_table(&self) -> Option<(&'static str, Vec<PyDHLink>)> {
-        self.inner.dh_table().map(|(convention, links)| {
-            (
-                convention.as_str(),
-                links
-                    .iter()
-                    .map(|l| PyDHLink { inner: l.clone() })
-                    .collect(),
-            )
-        })
-    }
-
     /// The kinematic tree posed at `q` (one configuration): joint poses in the base frame,
     /// joint axes in the joint frames, parents, kinds and the joint of every link.
     fn _skeleton<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Skeleton<'py>> {

@@ -162,7 +162,8 @@ def test_double_pendulum_closed_form_and_numeric_model():
 
 @pytest.mark.parametrize("method", ["lagrange", "newton-euler"])
 def test_puma_first_three_links_lambdified_equal_the_numeric_algorithms(method):
-    convention, puma_links = models.puma560()._dh_table()
+    puma = models.puma560()
+    convention, puma_links = puma.dh_convention, puma.dh_table()
     robot = Robot.from_dh(puma_links[:3], convention=convention)
     eom = equations_of_motion(robot, method, simplify=False)
     num = eom.lambdify()
