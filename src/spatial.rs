@@ -39,15 +39,225 @@ pub fn lift<T: Real>(v: &Vec3) -> Vector3<T> {
 /// An `f64` matrix broadcast to the scalar `T` (the identity for `f64`).
 #[inline(always)]
 pub fn lift_mat<T: Real>(m: &Mat3) -> Matrix3<T> {
-    m.map(T::splat)
+    ops::lift_m(m)
 }
 
 /// The cross-product matrix \[a\]ₓ, with \[a\]ₓ·b = a × b.
-#[inline]
+#[inline(always)]
 pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
     let z = T::ZERO;
     Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
 }
+
+/// Component formulas of the 3-vector and 3×3 products the spatial algebra is made of,
+/// written out so that every product is straight-line code for any scalar (one state or a
+/// lane of several), with `f64` model parameters multiplying the state's values directly.
+pub(crate) mod ops {
+    use crate::scalar::Real;
+    use nalgebra::{Matrix3, Vector3};
+
+    #[inline(always)]
+    pub fn v3<T: Real>(x: T, y: T, z: T) -> Vector3<T> {
+        Vector3::new(x, y, z)
+    }
+
+    #[inline(always)]
+    pub fn add<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        v3(a.x + b.x, a.y + b.y, a.z + b.z)
+    }
+
+    #[inline(always)]
+    pub fn sub<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        v3(a.x - b.x, a.y - b.y, a.z - b.z)
+    }
+
+    #[inline(always)]
+    pub fn neg<T: Real>(a: &Vector3<T>) -> Vector3<T> {
+        v3(-a.x, -a.y, -a.z)
+    }
+
+    #[inline(always)]
+    pub fn scale<T: Real>(a: &Vector3<T>, s: T) -> Vector3<T> {
+        v3(a.x * s, a.y * s, a.z * s)
+    }
+
+    /// a·s with an `f64` vector a and a scalar s of the state.
+    #[inline(always)]
+    pub fn scale_f<T: Real>(a: &Vector3<f64>, s: T) -> Vector3<T> {
+        v3(s * a.x, s * a.y, s * a.z)
+    }
+
+    #[inline(always)]
+    pub fn dot<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> T {
+        a.x * b.x + a.y * b.y + a.z * b.z
+    }
+
+    /// a·b with an `f64` vector a.
+    #[inline(always)]
+    pub fn dot_f<T: Real>(a: &Vector3<f64>, b: &Vector3<T>) -> T {
+        b.x * a.x + b.y * a.y + b.z * a.z
+    }
+
+    #[inline(always)]
+    pub fn cross<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+        v3(
+            a.y * b.z - a.z * b.y,
+            a.z * b.x - a.x * b.z,
+            a.x * b.y - a.y * b.x,
+        )
+    }
+
+    /// a × b with an `f64` vector a.
+    #[inline(always)]
+    pub fn cross_f<T: Real>(a: &Vector3<f64>, b: &Vector3<T>) -> Vector3<T> {
+        v3(
+            b.z * a.y - b.y * a.z,
+            b.x * a.z - b.z * a.x,
+            b.y * a.x - b.x * a.y,
+        )
+    }
+
+    /// M·x.
+    #[inline(always)]
+    pub fn mv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
+        v3(
+            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
+            m.m21 * x.x + m.m22 * x.y + m.m23 * x.z,
+            m.m31 * x.x + m.m32 * x.y + m.m33 * x.z,
+        )
+    }
+
+    /// Mᵀ·x.
+    #[inline(always)]
+    pub fn mtv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
+        v3(
+            m.m11 * x.x + m.m21 * x.y + m.m31 * x.z,
+            m.m12 * x.x + m.m22 * x.y + m.m32 * x.z,
+            m.m13 * x.x + m.m23 * x.y + m.m33 * x.z,
+        )
+    }
+
+    /// M·x with a state's matrix M and an `f64` vector x.
+    #[inline(always)]
+    pub fn mv_fx<T: Real>(m: &Matrix3<T>, x: &Vector3<f64>) -> Vector3<T> {
+        v3(
+            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
+            m.m21 * x.x + m.m22 * x.y + m.m23 * x.z,
+            m.m31 * x.x + m.m32 * x.y + m.m33 * x.z,
+        )
+    }
+
+    /// M·x with an `f64` matrix M.
+    #[inline(always)]
+    pub fn mv_f<T: Real>(m: &Matrix3<f64>, x: &Vector3<T>) -> Vector3<T> {
+        v3(
+            x.x * m.m11 + x.y * m.m12 + x.z * m.m13,
+            x.x * m.m21 + x.y * m.m22 + x.z * m.m23,
+            x.x * m.m31 + x.y * m.m32 + x.z * m.m33,
+        )
+    }
+
+    /// S·x for a symmetric S (only its upper triangle is read).
+    #[inline(always)]
+    pub fn sym_mv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
+        v3(
+            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
+            m.m12 * x.x + m.m22 * x.y + m.m23 * x.z,
+            m.m13 * x.x + m.m23 * x.y + m.m33 * x.z,
+        )
+    }
+
+    /// S·x for a symmetric `f64` matrix S (only its upper triangle is read).
+    #[inline(always)]
+    pub fn sym_mv_f<T: Real>(m: &Matrix3<f64>, x: &Vector3<T>) -> Vector3<T> {
+        v3(
+            x.x * m.m11 + x.y * m.m12 + x.z * m.m13,
+            x.x * m.m12 + x.y * m.m22 + x.z * m.m23,
+            x.x * m.m13 + x.y * m.m23 + x.z * m.m33,
+        )
+    }
+
+    /// The matrix with columns c0, c1, c2.
+    #[inline(always)]
+    pub fn from_cols<T: Real>(c0: &Vector3<T>, c1: &Vector3<T>, c2: &Vector3<T>) -> Matrix3<T> {
+        Matrix3::new(c0.x, c1.x, c2.x, c0.y, c1.y, c2.y, c0.z, c1.z, c2.z)
+    }
+
+    #[inline(always)]
+    pub fn col<T: Real>(m: &Matrix3<T>, j: usize) -> Vector3<T> {
+        match j {
+            0 => v3(m.m11, m.m21, m.m31),
+            1 => v3(m.m12, m.m22, m.m32),
+            _ => v3(m.m13, m.m23, m.m33),
+        }
+    }
+
+    #[inline(always)]
+    pub fn row<T: Real>(m: &Matrix3<T>, i: usize) -> Vector3<T> {
+        match i {
+            0 => v3(m.m11, m.m12, m.m13),
+            1 => v3(m.m21, m.m22, m.m23),
+            _ => v3(m.m31, m.m32, m.m33),
+        }
+    }
+
+    /// A·B, column by column.
+    #[inline(always)]
+    pub fn mm<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+        from_cols(&mv(a, &col(b, 0)), &mv(a, &col(b, 1)), &mv(a, &col(b, 2)))
+    }
+
+    /// A·B with an `f64` matrix A.
+    #[inline(always)]
+    pub fn mm_f<T: Real>(a: &Matrix3<f64>, b: &Matrix3<T>) -> Matrix3<T> {
+        from_cols(
+            &mv_f(a, &col(b, 0)),
+            &mv_f(a, &col(b, 1)),
+            &mv_f(a, &col(b, 2)),
+        )
+    }
+
+    /// A + B.
+    #[inline(always)]
+    pub fn madd<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+        Matrix3::new(
+            a.m11 + b.m11,
+            a.m12 + b.m12,
+            a.m13 + b.m13,
+            a.m21 + b.m21,
+            a.m22 + b.m22,
+            a.m23 + b.m23,
+            a.m31 + b.m31,
+            a.m32 + b.m32,
+            a.m33 + b.m33,
+        )
+    }
+
+    /// The symmetric matrix with upper triangle (xx, xy, xz, yy, yz, zz).
+    #[inline(always)]
+    pub fn sym<T: Real>(xx: T, xy: T, xz: T, yy: T, yz: T, zz: T) -> Matrix3<T> {
+        Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    }
+
+    /// An `f64` matrix broadcast to the scalar `T`, entry by entry.
+    #[inline(always)]
+    pub fn lift_m<T: Real>(m: &Matrix3<f64>) -> Matrix3<T> {
+        let s = T::splat;
+        Matrix3::new(
+            s(m.m11),
+            s(m.m12),
+            s(m.m13),
+            s(m.m21),
+            s(m.m22),
+            s(m.m23),
+            s(m.m31),
+            s(m.m32),
+            s(m.m33),
+        )
+    }
+}
+
+use ops::{add, cross, dot, mm, mtv, mv, neg, scale, sub, sym};
 
 /// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,96 +383,90 @@ impl<T: Real> PoseT<T> {
         PoseT::new(lift_mat(&p.rot), lift(&p.trans))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn inverse(&self) -> PoseT<T> {
         let rt = self.rot.transpose();
-        PoseT::new(rt, -(rt * self.trans))
+        PoseT::new(rt, neg(&mtv(&self.rot, &self.trans)))
     }
 
     /// x_p = R·x_c + p.
-    #[inline]
+    #[inline(always)]
     pub fn act_point(&self, x: &Vector3<T>) -> Vector3<T> {
-        self.rot * x + self.trans
+        add(&mv(&self.rot, x), &self.trans)
     }
 
     /// A motion given in the child frame, expressed in the parent frame.
-    #[inline]
+    #[inline(always)]
     pub fn act_motion(&self, m: &MotionT<T>) -> MotionT<T> {
-        let ang = self.rot * m.ang;
+        let ang = mv(&self.rot, &m.ang);
         MotionT {
             ang,
-            lin: self.rot * m.lin + self.trans.cross(&ang),
+            lin: add(&mv(&self.rot, &m.lin), &cross(&self.trans, &ang)),
         }
     }
 
     /// A motion given in the parent frame, expressed in the child frame.
-    #[inline]
+    #[inline(always)]
     pub fn inv_act_motion(&self, m: &MotionT<T>) -> MotionT<T> {
         MotionT {
-            ang: self.rot.tr_mul(&m.ang),
-            lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
+            ang: mtv(&self.rot, &m.ang),
+            lin: mtv(&self.rot, &sub(&m.lin, &cross(&self.trans, &m.ang))),
         }
     }
 
     /// A force given in the child frame, expressed in the parent frame.
-    #[inline]
+    #[inline(always)]
     pub fn act_force(&self, f: &ForceT<T>) -> ForceT<T> {
-        let lin = self.rot * f.lin;
+        let lin = mv(&self.rot, &f.lin);
         ForceT {
-            ang: self.rot * f.ang + self.trans.cross(&lin),
+            ang: add(&mv(&self.rot, &f.ang), &cross(&self.trans, &lin)),
             lin,
         }
     }
 
     /// A force given in the parent frame, expressed in the child frame.
-    #[inline]
+    #[inline(always)]
     pub fn inv_act_force(&self, f: &ForceT<T>) -> ForceT<T> {
         ForceT {
-            ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))),
-            lin: self.rot.tr_mul(&f.lin),
+            ang: mtv(&self.rot, &sub(&f.ang, &cross(&self.trans, &f.lin))),
+            lin: mtv(&self.rot, &f.lin),
         }
     }
 
     /// A rigid-body inertia given in the child frame, expressed in the parent frame:
     /// h' = R h + m p, I'_o = R I_o Rᵀ − m\[p\]ₓ² − (\[Rh\]ₓ\[p\]ₓ + \[p\]ₓ\[Rh\]ₓ), with
     /// \[a\]ₓ\[b\]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
-    #[inline]
+    #[inline(always)]
     pub fn act_inertia(&self, i: &InertiaT<T>) -> InertiaT<T> {
-        let r = &self.rot;
         let p = &self.trans;
         let m = i.mass;
-        let a = r * i.h;
-        let ri = r * i.io;
-        // R I Rᵀ, upper triangle (it is symmetric).
-        let row = |k: usize| Vector3::new(r[(k, 0)], r[(k, 1)], r[(k, 2)]);
-        let (r0, r1, r2) = (row(0), row(1), row(2));
-        let mi = |k: usize| Vector3::new(ri[(k, 0)], ri[(k, 1)], ri[(k, 2)]);
-        let (m0, m1, m2) = (mi(0), mi(1), mi(2));
-        let (xx, xy, xz) = (m0.dot(&r0), m0.dot(&r1), m0.dot(&r2));
-        let (yy, yz, zz) = (m1.dot(&r1), m1.dot(&r2), m2.dot(&r2));
+        let a = mv(&self.rot, &i.h);
+        let io = sym_sandwich(&self.rot, &i.io);
         // −m[p]² − ([a][p] + [p][a]) = −m(p pᵀ − |p|²1) − (p aᵀ + a pᵀ − 2(a·p)1)
-        let diag = m * p.dot(p) + a.dot(p) * 2.0;
-        let w = p * m + a * T::splat(2.0); // so that m p pᵀ + p aᵀ + a pᵀ = sym(p wᵀ) with w = m p + 2a (symmetrised)
-        let s = |u: usize, v: usize| (p[u] * w[v] + p[v] * w[u]) * 0.5;
-        let xx = xx - s(0, 0) + diag;
-        let yy = yy - s(1, 1) + diag;
-        let zz = zz - s(2, 2) + diag;
-        let xy = xy - s(0, 1);
-        let xz = xz - s(0, 2);
-        let yz = yz - s(1, 2);
+        //   = (m|p|² + 2a·p)·1 − sym(p wᵀ), w = m p + 2a.
+        let diag = m * dot(p, p) + dot(&a, p) * 2.0;
+        let w = add(&scale(p, m), &scale(&a, T::splat(2.0)));
+        let half = |u: T, wv: T, v: T, wu: T| (u * wv + v * wu) * 0.5;
         InertiaT {
             mass: m,
-            h: a + p * m,
-            io: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+            h: add(&a, &scale(p, m)),
+            io: sym(
+                io.m11 - p.x * w.x + diag,
+                io.m12 - half(p.x, w.y, p.y, w.x),
+                io.m13 - half(p.x, w.z, p.z, w.x),
+                io.m22 - p.y * w.y + diag,
+                io.m23 - half(p.y, w.z, p.z, w.y),
+                io.m33 - p.z * w.z + diag,
+            ),
         }
     }
 }
 
 impl<T: Real> Mul for PoseT<T> {
     type Output = PoseT<T>;
-    #[inline]
+    #[inline(always)]
     fn mul(self, rhs: PoseT<T>) -> PoseT<T> {
-        &self * &rhs
+        PoseT::new(mm(&self.rot, &rhs.rot), self.act_point(&rhs.trans))
     }
 }
 
@@ -270,23 +474,9 @@ impl<T: Real> Mul<&PoseT<T>> for &PoseT<T> {
     type Output = PoseT<T>;
     /// (R₁, p₁)(R₂, p₂) = (R₁R₂, R₁p₂ + p₁), written column by column so that each column
     /// is three independent multiply-adds of R₁'s columns.
-    #[inline]
+    #[inline(always)]
     fn mul(self, rhs: &PoseT<T>) -> PoseT<T> {
-        let a = &self.rot;
-        let (a0, a1, a2) = (
-            a.column(0).into_owned(),
-            a.column(1).into_owned(),
-            a.column(2).into_owned(),
-        );
-        let col = |v: &Vector3<T>| a0 * v.x + a1 * v.y + a2 * v.z;
-        let b = &rhs.rot;
-        let c0 = col(&b.column(0).into_owned());
-        let c1 = col(&b.column(1).into_owned());
-        let c2 = col(&b.column(2).into_owned());
-        PoseT::new(
-            Matrix3::from_columns(&[c0, c1, c2]),
-            col(&rhs.trans) + self.trans,
-        )
+        PoseT::new(mm(&self.rot, &rhs.rot), self.act_point(&rhs.trans))
     }
 }
 
@@ -297,7 +487,7 @@ pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
 }
 
 /// [`axis_angle`] from the sine and cosine of the angle.
-#[inline]
+#[inline(always)]
 pub fn axis_angle_sin_cos<T: Real>(axis: &Vec3, s: T, c: T) -> Matrix3<T> {
     let k = T::ONE - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
@@ -347,44 +537,44 @@ macro_rules! spatial_vector_ops {
         }
         impl<T: Real> Add for $t<T> {
             type Output = $t<T>;
-            #[inline]
+            #[inline(always)]
             fn add(self, o: $t<T>) -> $t<T> {
-                $t::new(self.ang + o.ang, self.lin + o.lin)
+                $t::new(add(&self.ang, &o.ang), add(&self.lin, &o.lin))
             }
         }
         impl<T: Real> Sub for $t<T> {
             type Output = $t<T>;
-            #[inline]
+            #[inline(always)]
             fn sub(self, o: $t<T>) -> $t<T> {
-                $t::new(self.ang - o.ang, self.lin - o.lin)
+                $t::new(sub(&self.ang, &o.ang), sub(&self.lin, &o.lin))
             }
         }
         impl<T: Real> AddAssign for $t<T> {
-            #[inline]
+            #[inline(always)]
             fn add_assign(&mut self, o: $t<T>) {
-                self.ang += o.ang;
-                self.lin += o.lin;
+                self.ang = add(&self.ang, &o.ang);
+                self.lin = add(&self.lin, &o.lin);
             }
         }
         impl<T: Real> SubAssign for $t<T> {
-            #[inline]
+            #[inline(always)]
             fn sub_assign(&mut self, o: $t<T>) {
-                self.ang -= o.ang;
-                self.lin -= o.lin;
+                self.ang = sub(&self.ang, &o.ang);
+                self.lin = sub(&self.lin, &o.lin);
             }
         }
         impl<T: Real> Neg for $t<T> {
             type Output = $t<T>;
-            #[inline]
+            #[inline(always)]
             fn neg(self) -> $t<T> {
-                $t::new(-self.ang, -self.lin)
+                $t::new(neg(&self.ang), neg(&self.lin))
             }
         }
         impl<T: Real> Mul<T> for $t<T> {
             type Output = $t<T>;
-            #[inline]
+            #[inline(always)]
             fn mul(self, s: T) -> $t<T> {
-                $t::new(self.ang * s, self.lin * s)
+                $t::new(scale(&self.ang, s), scale(&self.lin, s))
             }
         }
     };
@@ -394,27 +584,27 @@ spatial_vector_ops!(ForceT);
 
 impl<T: Real> MotionT<T> {
     /// The motion cross product m × m' (Featherstone's crm).
-    #[inline]
+    #[inline(always)]
     pub fn cross_motion(&self, m: &MotionT<T>) -> MotionT<T> {
         MotionT {
-            ang: self.ang.cross(&m.ang),
-            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+            ang: cross(&self.ang, &m.ang),
+            lin: add(&cross(&self.ang, &m.lin), &cross(&self.lin, &m.ang)),
         }
     }
 
     /// The force cross product m ×* f (Featherstone's crf).
-    #[inline]
+    #[inline(always)]
     pub fn cross_force(&self, f: &ForceT<T>) -> ForceT<T> {
         ForceT {
-            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
-            lin: self.ang.cross(&f.lin),
+            ang: add(&cross(&self.ang, &f.ang), &cross(&self.lin, &f.lin)),
+            lin: cross(&self.ang, &f.lin),
         }
     }
 
     /// The power pairing m·f.
-    #[inline]
+    #[inline(always)]
     pub fn dot(&self, f: &ForceT<T>) -> T {
-        self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
+        dot(&self.ang, &f.ang) + dot(&self.lin, &f.lin)
     }
 }
 
@@ -495,39 +685,57 @@ impl<T: Real> InertiaT<T> {
         }
     }
 
-    /// The momentum I·v: (I_o·ω + h × v, m·v − h × ω).
-    #[inline]
+    /// The momentum I·v: (I_o·ω + h × v, m·v − h × ω). I_o is symmetric: only its upper
+    /// triangle is read.
+    #[inline(always)]
     pub fn mul_motion(&self, v: &MotionT<T>) -> ForceT<T> {
         ForceT {
-            ang: self.io * v.ang + self.h.cross(&v.lin),
-            lin: v.lin * self.mass - self.h.cross(&v.ang),
+            ang: add(&ops::sym_mv(&self.io, &v.ang), &cross(&self.h, &v.lin)),
+            lin: sub(&scale(&v.lin, self.mass), &cross(&self.h, &v.ang)),
         }
     }
 
     /// Kinetic energy ½·vᵀ·I·v.
-    #[inline]
+    #[inline(always)]
     pub fn kinetic_energy(&self, v: &MotionT<T>) -> T {
         v.dot(&self.mul_motion(v)) * 0.5
     }
 }
 
-impl<T: Real> Add for InertiaT<T> {
-    type Output = InertiaT<T>;
-    fn add(self, o: InertiaT<T>) -> InertiaT<T> {
-        InertiaT {
-            mass: self.mass + o.mass,
-            h: self.h + o.h,
-            io: self.io + o.io,
+impl Inertia {
+    /// The momentum I·v of a state's motion v (any scalar) with this `f64` inertia: the
+    /// model's parameters multiply the state's values directly. I_o is symmetric: only its
+    /// upper triangle is read.
+    #[inline(always)]
+    pub fn mul_motion_of<T: Real>(&self, v: &MotionT<T>) -> ForceT<T> {
+        ForceT {
+            ang: add(
+                &ops::sym_mv_f(&self.io, &v.ang),
+                &ops::cross_f(&self.h, &v.lin),
+            ),
+            lin: sub(
+                &scale(&v.lin, T::splat(self.mass)),
+                &ops::cross_f(&self.h, &v.ang),
+            ),
         }
     }
 }
 
+impl<T: Real> Add for InertiaT<T> {
+    type Output = InertiaT<T>;
+    #[inline(always)]
+    fn add(mut self, o: InertiaT<T>) -> InertiaT<T> {
+        self += o;
+        self
+    }
+}
+
 impl<T: Real> AddAssign for InertiaT<T> {
-    #[inline]
+    #[inline(always)]
     fn add_assign(&mut self, o: InertiaT<T>) {
         self.mass += o.mass;
-        self.h += o.h;
-        self.io += o.io;
+        self.h = add(&self.h, &o.h);
+        self.io = ops::madd(&self.io, &o.io);
     }
 }
 
@@ -550,41 +758,91 @@ impl<T: Real> Default for ArticulatedInertiaT<T> {
 impl<T: Real> From<&InertiaT<T>> for ArticulatedInertiaT<T> {
     #[inline(always)]
     fn from(i: &InertiaT<T>) -> Self {
+        let z = T::ZERO;
+        let m = i.mass;
         ArticulatedInertiaT {
             a: i.io,
             b: skew(&i.h),
-            c: Matrix3::from_diagonal_element(i.mass),
+            c: sym(m, z, z, m, z, m),
+        }
+    }
+}
+
+impl ArticulatedInertiaT<f64> {
+    /// An `f64` rigid-body inertia broadcast to the scalar `T`, as an articulated inertia.
+    #[inline(always)]
+    pub fn lift_from<T: Real>(i: &Inertia) -> ArticulatedInertiaT<T> {
+        let s = T::splat;
+        let (z, m, h, io) = (T::ZERO, s(i.mass), &i.h, &i.io);
+        ArticulatedInertiaT {
+            a: sym(
+                s(io.m11),
+                s(io.m12),
+                s(io.m13),
+                s(io.m22),
+                s(io.m23),
+                s(io.m33),
+            ),
+            b: Matrix3::new(z, s(-h.z), s(h.y), s(h.z), z, s(-h.x), s(-h.y), s(h.x), z),
+            c: sym(m, z, z, m, z, m),
         }
     }
 }
 
 impl<T: Real> ArticulatedInertiaT<T> {
-    #[inline]
+    /// (A·ω + B·v, Bᵀ·ω + C·v); A and C are symmetric (their upper triangles are read).
+    #[inline(always)]
     pub fn mul_motion(&self, v: &MotionT<T>) -> ForceT<T> {
         ForceT {
-            ang: self.a * v.ang + self.b * v.lin,
-            lin: self.b.tr_mul(&v.ang) + self.c * v.lin,
+            ang: add(&ops::sym_mv(&self.a, &v.ang), &mv(&self.b, &v.lin)),
+            lin: add(&mtv(&self.b, &v.ang), &ops::sym_mv(&self.c, &v.lin)),
         }
     }
 
     /// self −= u·uᵀ / d, with u read as a 6-vector (ang, lin).
-    #[inline]
+    #[inline(always)]
     pub fn sub_outer(&mut self, u: &ForceT<T>, inv_d: T) {
-        let su = u.ang * inv_d;
-        let sl = u.lin * inv_d;
-        self.a -= su * u.ang.transpose();
-        self.b -= su * u.lin.transpose();
-        self.c -= sl * u.lin.transpose();
+        let su = scale(&u.ang, inv_d);
+        let sl = scale(&u.lin, inv_d);
+        let (ua, ul) = (&u.ang, &u.lin);
+        let (a, b, c) = (&self.a, &self.b, &self.c);
+        self.a = sym(
+            a.m11 - su.x * ua.x,
+            a.m12 - su.x * ua.y,
+            a.m13 - su.x * ua.z,
+            a.m22 - su.y * ua.y,
+            a.m23 - su.y * ua.z,
+            a.m33 - su.z * ua.z,
+        );
+        self.b = Matrix3::new(
+            b.m11 - su.x * ul.x,
+            b.m12 - su.x * ul.y,
+            b.m13 - su.x * ul.z,
+            b.m21 - su.y * ul.x,
+            b.m22 - su.y * ul.y,
+            b.m23 - su.y * ul.z,
+            b.m31 - su.z * ul.x,
+            b.m32 - su.z * ul.y,
+            b.m33 - su.z * ul.z,
+        );
+        self.c = sym(
+            c.m11 - sl.x * ul.x,
+            c.m12 - sl.x * ul.y,
+            c.m13 - sl.x * ul.z,
+            c.m22 - sl.y * ul.y,
+            c.m23 - sl.y * ul.z,
+            c.m33 - sl.z * ul.z,
+        );
     }
 
     /// The largest |entry| of the blocks A and C (the scale of a pivot test), lane by lane.
     #[inline(always)]
     pub fn scale(&self) -> T {
-        let mut m = T::ZERO;
-        for x in self.a.iter().chain(self.c.iter()) {
-            m = m.max(x.abs());
-        }
-        m
+        let (a, c) = (&self.a, &self.c);
+        let m = |x: T, y: T| x.abs().max(y.abs());
+        let ma = m(a.m11, a.m12).max(m(a.m13, a.m22)).max(m(a.m23, a.m33));
+        let mc = m(c.m11, c.m12).max(m(c.m13, c.m22)).max(m(c.m23, c.m33));
+        ma.max(mc)
     }
 
     /// The inertia given in the child frame of `pose`, expressed in the parent frame
@@ -594,45 +852,82 @@ impl<T: Real> ArticulatedInertiaT<T> {
         let r = &pose.rot;
         let t = &pose.trans;
         let a = sym_sandwich(r, &self.a);
-        let b = r * self.b * r.transpose();
+        let b = mmt(&mm(r, &self.b), r);
         let c = sym_sandwich(r, &self.c);
-        // [t]ₓM column by column (t × mⱼ), and M[t]ₓ row by row (mᵢ × t).
-        let tc = Matrix3::from_columns(&[
-            t.cross(&c.column(0).into_owned()),
-            t.cross(&c.column(1).into_owned()),
-            t.cross(&c.column(2).into_owned()),
-        ]);
+        // [t]ₓC column by column (t × cⱼ), and M[t]ₓ row by row (mᵢ × t).
+        let tc = ops::from_cols(
+            &cross(t, &ops::col(&c, 0)),
+            &cross(t, &ops::col(&c, 1)),
+            &cross(t, &ops::col(&c, 2)),
+        );
         let right = |m: &Matrix3<T>| {
-            let row = |i: usize| Vector3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]).cross(t);
-            let (r0, r1, r2) = (row(0), row(1), row(2));
+            let (r0, r1, r2) = (
+                cross(&ops::row(m, 0), t),
+                cross(&ops::row(m, 1), t),
+                cross(&ops::row(m, 2), t),
+            );
             Matrix3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
         };
         let bt = right(&b);
         let tct = right(&tc);
+        // A' = A − B[t]ₓ − (B[t]ₓ)ᵀ − [t]ₓC[t]ₓ, symmetric.
         ArticulatedInertiaT {
-            a: a - bt - bt.transpose() - tct,
-            b: b + tc,
+            a: sym(
+                a.m11 - bt.m11 - bt.m11 - tct.m11,
+                a.m12 - bt.m12 - bt.m21 - tct.m12,
+                a.m13 - bt.m13 - bt.m31 - tct.m13,
+                a.m22 - bt.m22 - bt.m22 - tct.m22,
+                a.m23 - bt.m23 - bt.m32 - tct.m23,
+                a.m33 - bt.m33 - bt.m33 - tct.m33,
+            ),
+            b: ops::madd(&b, &tc),
             c,
         }
     }
 }
 
-/// R·S·Rᵀ for a symmetric S, forming only one triangle.
-#[inline]
+/// A·Bᵀ (entry (i, j) the dot product of row i of A and row j of B).
+#[inline(always)]
+fn mmt<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let (a0, a1, a2) = (ops::row(a, 0), ops::row(a, 1), ops::row(a, 2));
+    let (b0, b1, b2) = (ops::row(b, 0), ops::row(b, 1), ops::row(b, 2));
+    Matrix3::new(
+        dot(&a0, &b0),
+        dot(&a0, &b1),
+        dot(&a0, &b2),
+        dot(&a1, &b0),
+        dot(&a1, &b1),
+        dot(&a1, &b2),
+        dot(&a2, &b0),
+        dot(&a2, &b1),
+        dot(&a2, &b2),
+    )
+}
+
+/// R·S·Rᵀ for a symmetric S (its upper triangle is read), forming only one triangle.
+#[inline(always)]
 fn sym_sandwich<T: Real>(r: &Matrix3<T>, s: &Matrix3<T>) -> Matrix3<T> {
-    let m = r * s;
-    let e =
-        |i: usize, j: usize| m[(i, 0)] * r[(j, 0)] + m[(i, 1)] * r[(j, 1)] + m[(i, 2)] * r[(j, 2)];
-    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    // Rows of R·S: row i of R times S.
+    let (r0, r1, r2) = (ops::row(r, 0), ops::row(r, 1), ops::row(r, 2));
+    let m0 = ops::sym_mv(s, &r0);
+    let m1 = ops::sym_mv(s, &r1);
+    let m2 = ops::sym_mv(s, &r2);
+    sym(
+        dot(&m0, &r0),
+        dot(&m0, &r1),
+        dot(&m0, &r2),
+        dot(&m1, &r1),
+        dot(&m1, &r2),
+        dot(&m2, &r2),
+    )
 }
 
 impl<T: Real> AddAssign for ArticulatedInertiaT<T> {
-    #[inline]
+    #[inline(always)]
     fn add_assign(&mut self, o: ArticulatedInertiaT<T>) {
-        self.a += o.a;
-        self.b += o.b;
-        self.c += o.c;
+        self.a = ops::madd(&self.a, &o.a);
+        self.b = ops::madd(&self.b, &o.b);
+        self.c = ops::madd(&self.c, &o.c);
     }
 }
 
@@ -643,7 +938,7 @@ impl<T: Real> AddAssign for ArticulatedInertiaT<T> {
 /// |x| = 1e5 (where the two-part reduction loses accuracy) fall back to the standard library.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= SIN_COS_REDUCED_MAX) {
+    if !in_reduced_range(x) {
         return x.sin_cos();
     }
     sin_cos_reduced(x)
@@ -651,6 +946,12 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 
 /// Largest |x| for which [`sin_cos_reduced`] keeps its accuracy.
 pub(crate) const SIN_COS_REDUCED_MAX: f64 = 1e5;
+
+/// |x| ≤ [`SIN_COS_REDUCED_MAX`]; false for NaN.
+#[inline(always)]
+fn in_reduced_range(x: f64) -> bool {
+    x.abs() <= SIN_COS_REDUCED_MAX
+}
 
 /// The kernel of [`sin_cos`] for |x| ≤ 1e5, without branches: the quadrant is read from
 /// the bits of the rounded k and applied by swapping and sign flips, so that a loop over
@@ -714,11 +1015,11 @@ pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
         let (s, c) = sin_cos_reduced(x[i]);
         sin[i] = s;
         cos[i] = c;
-        out_of_range |= !(x[i].abs() <= SIN_COS_REDUCED_MAX);
+        out_of_range |= !in_reduced_range(x[i]);
     }
     if out_of_range {
         for i in 0..n {
-            if !(x[i].abs() <= SIN_COS_REDUCED_MAX) {
+            if !in_reduced_range(x[i]) {
                 (sin[i], cos[i]) = x[i].sin_cos();
             }
         }

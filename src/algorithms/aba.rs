@@ -12,7 +12,7 @@ use crate::error::{check_output, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
-use crate::spatial::{lift, ArticulatedInertiaT, ForceT, InertiaT, MotionT, PoseT};
+use crate::spatial::{lift, ArticulatedInertia, ArticulatedInertiaT, ForceT, MotionT, PoseT};
 use crate::workspace::Workspace;
 use nalgebra::{DVector, Vector3};
 
@@ -54,9 +54,9 @@ pub(crate) fn aba_of<T: Real>(
             None => vj,
         };
         c[i] = joint.cross_s(&vi, qd[i]);
-        let inertia = InertiaT::lift(&joint.inertia);
-        ia[i] = ArticulatedInertiaT::from(&inertia);
-        let iv = inertia.mul_motion(&vi);
+        let inertia = &joint.inertia;
+        ia[i] = ArticulatedInertia::lift_from(inertia);
+        let iv = inertia.mul_motion_of(&vi);
         pa[i] = vi.cross_force(&iv);
         v[i] = vi;
     }
@@ -68,7 +68,9 @@ pub(crate) fn aba_of<T: Real>(
         let scale = ia[i].scale();
         for k in 0..T::LANES {
             let (dk, sk) = (d.lane(k), scale.lane(k).max(arm));
-            if !(dk > 1e-12 * sk) || !dk.is_finite() || sk == 0.0 {
+            // Written so that a NaN pivot or scale fails the test.
+            let pivot_ok = dk > 1e-12 * sk && dk.is_finite() && sk != 0.0;
+            if !pivot_ok {
                 return Err((i, d));
             }
         }

@@ -53,8 +53,8 @@ pub(crate) fn joint_poses_then<T: Real>(
         let li = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
         let oi = match joint.parent {
             // Parents precede their children, so p < i.
-            Some(p) if p + 1 == i => &previous * &li,
-            Some(p) => &o_m_i[p] * &li,
+            Some(p) if p + 1 == i => previous * li,
+            Some(p) => o_m_i[p] * li,
             None => li,
         };
         visit(i, &oi);
@@ -69,7 +69,7 @@ pub(crate) fn joint_poses_then<T: Real>(
 pub(crate) fn link_pose_from_joints(robot: &Robot, ws: &Workspace, l: usize) -> Pose {
     let link = &robot.links[l];
     match link.joint {
-        Some(j) => &ws.o_m_i[j] * &link.placement,
+        Some(j) => ws.o_m_i[j] * link.placement,
         None => link.placement,
     }
 }

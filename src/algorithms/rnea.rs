@@ -16,7 +16,7 @@ use crate::error::{check_finite, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::{JointKind, Robot};
 use crate::scalar::Real;
-use crate::spatial::{lift, Force, ForceT, InertiaT, MotionT, PoseT, Vec3};
+use crate::spatial::{lift, Force, ForceT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DVector, Vector3};
 
@@ -50,7 +50,7 @@ dispatched! {
     pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
         for (i, joint) in robot.joints.iter().enumerate() {
             ws.o_m_i[i] = match joint.parent {
-                Some(p) => &ws.o_m_i[p] * &ws.li_m_i[i],
+                Some(p) => ws.o_m_i[p] * ws.li_m_i[i],
                 None => ws.li_m_i[i],
             };
         }
@@ -87,9 +87,9 @@ pub(crate) fn rnea_forward<T: Real>(
             }
             None => (vj, li.inv_act_motion(&a0) + aj),
         };
-        let inertia = InertiaT::lift(&joint.inertia);
-        let iv = inertia.mul_motion(&vi);
-        f[i] = inertia.mul_motion(&ai) + vi.cross_force(&iv);
+        let inertia = &joint.inertia;
+        let iv = inertia.mul_motion_of(&vi);
+        f[i] = inertia.mul_motion_of(&ai) + vi.cross_force(&iv);
         v[i] = vi;
         a[i] = ai;
     }

@@ -8,11 +8,12 @@
 
 use crate::error::{Error, Result};
 use crate::scalar::Real;
+use crate::spatial::ops;
 use crate::spatial::{
-    lift, lift_mat, ArticulatedInertiaT, ForceT, Inertia, InertiaT, Mat3, Motion, MotionT, Pose,
-    PoseT, Vec3,
+    lift_mat, ArticulatedInertiaT, ForceT, Inertia, InertiaT, Mat3, Motion, MotionT, Pose, PoseT,
+    Vec3,
 };
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -164,7 +165,7 @@ impl Joint {
             Axis::X => Vector3::new(x, z, z),
             Axis::Y => Vector3::new(z, x, z),
             Axis::Z => Vector3::new(z, z, x),
-            Axis::General(a) => lift::<T>(&a) * x,
+            Axis::General(a) => ops::scale_f(&a, x),
         }
     }
 
@@ -183,13 +184,22 @@ impl Joint {
     #[inline(always)]
     pub(crate) fn inertia_in<T: Real>(&self, pose: &PoseT<T>) -> InertiaT<T> {
         let m = self.inertia.mass;
-        let c = pose.act_point(&lift(&self.com));
         let r = &pose.rot;
-        let ri = r * lift_mat::<T>(&self.inertia_at_com);
+        let c = ops::add(&ops::mv_fx(r, &self.com), &pose.trans);
+        // Rows of R·I_c (I_c symmetric, f64), dotted with the rows of R.
+        let (r0, r1, r2) = (ops::row(r, 0), ops::row(r, 1), ops::row(r, 2));
+        let ic = &self.inertia_at_com;
+        let (m0, m1, m2) = (
+            ops::sym_mv_f(ic, &r0),
+            ops::sym_mv_f(ic, &r1),
+            ops::sym_mv_f(ic, &r2),
+        );
         let dot = |a: usize, b: usize| {
-            ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)]
+            let ma = [&m0, &m1, &m2][a];
+            let rb = [&r0, &r1, &r2][b];
+            ops::dot(ma, rb)
         };
-        let cc = c.dot(&c);
+        let cc = ops::dot(&c, &c);
         let mt = T::splat(m);
         let (xx, yy, zz) = (
             dot(0, 0) + mt * (cc - c.x * c.x),
@@ -203,8 +213,8 @@ impl Joint {
         );
         InertiaT {
             mass: mt,
-            h: c * mt,
-            io: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+            h: ops::scale(&c, mt),
+            io: ops::sym(xx, xy, xz, yy, yz, zz),
         }
     }
 
@@ -213,10 +223,10 @@ impl Joint {
     #[inline(always)]
     pub(crate) fn axis_in<T: Real>(&self, pose: &PoseT<T>) -> Vector3<T> {
         match self.axis_kind {
-            Axis::X => pose.rot.column(0).into_owned(),
-            Axis::Y => pose.rot.column(1).into_owned(),
-            Axis::Z => pose.rot.column(2).into_owned(),
-            Axis::General(a) => pose.rot * lift::<T>(&a),
+            Axis::X => ops::col(&pose.rot, 0),
+            Axis::Y => ops::col(&pose.rot, 1),
+            Axis::Z => ops::col(&pose.rot, 2),
+            Axis::General(a) => ops::mv_fx(&pose.rot, &a),
         }
     }
 
@@ -226,23 +236,23 @@ impl Joint {
     pub(crate) fn subspace_in<T: Real>(&self, pose: &PoseT<T>) -> MotionT<T> {
         let z = self.axis_in(pose);
         match self.kind {
-            JointKind::Revolute => MotionT::new(z, pose.trans.cross(&z)),
+            JointKind::Revolute => MotionT::new(z, ops::cross(&pose.trans, &z)),
             JointKind::Prismatic => MotionT::new(Vector3::zeros(), z),
         }
     }
 
     /// Sᵀf: the component of a force along the joint's motion subspace.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn s_dot<T: Real>(&self, f: &ForceT<T>) -> T {
         match (self.kind, self.axis_kind) {
             (JointKind::Revolute, Axis::Z) => f.ang.z,
             (JointKind::Revolute, Axis::X) => f.ang.x,
             (JointKind::Revolute, Axis::Y) => f.ang.y,
-            (JointKind::Revolute, Axis::General(a)) => lift::<T>(&a).dot(&f.ang),
+            (JointKind::Revolute, Axis::General(a)) => ops::dot_f(&a, &f.ang),
             (JointKind::Prismatic, Axis::Z) => f.lin.z,
             (JointKind::Prismatic, Axis::X) => f.lin.x,
             (JointKind::Prismatic, Axis::Y) => f.lin.y,
-            (JointKind::Prismatic, Axis::General(a)) => lift::<T>(&a).dot(&f.lin),
+            (JointKind::Prismatic, Axis::General(a)) => ops::dot_f(&a, &f.lin),
         }
     }
 
@@ -254,7 +264,7 @@ impl Joint {
                 Axis::Z => Vector3::new(u.y * x, -u.x * x, T::ZERO),
                 Axis::X => Vector3::new(T::ZERO, u.z * x, -u.y * x),
                 Axis::Y => Vector3::new(-u.z * x, T::ZERO, u.x * x),
-                Axis::General(a) => u.cross(&(lift::<T>(&a) * x)),
+                Axis::General(a) => ops::cross(u, &ops::scale_f(&a, x)),
             }
         };
         match self.kind {
@@ -285,32 +295,85 @@ impl Joint {
     pub(crate) fn local_pose_sin_cos<T: Real>(&self, q: T, s: T, c: T) -> PoseT<T> {
         let p = &self.placement;
         let r = &p.rot;
-        let col = |j: usize| lift::<T>(&r.column(j).into_owned());
+        let col = |j: usize| ops::col(r, j);
+        let trans = || {
+            ops::v3(
+                T::splat(p.trans.x),
+                T::splat(p.trans.y),
+                T::splat(p.trans.z),
+            )
+        };
+        // placement · exp(S q): the placement's columns combined by cos q and sin q (mixed
+        // f64 × state products), or the axis-angle rotation for a general axis.
+        let mix = |a: &Vec3, b: &Vec3, ca: T, cb: T| {
+            ops::v3(
+                ca * a.x + cb * b.x,
+                ca * a.y + cb * b.y,
+                ca * a.z + cb * b.z,
+            )
+        };
+        let lifted = |v: &Vec3| ops::v3(T::splat(v.x), T::splat(v.y), T::splat(v.z));
         match self.kind {
             JointKind::Revolute => {
                 let rot = match self.axis_kind {
                     Axis::Z => {
                         let (c0, c1) = (col(0), col(1));
-                        Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, col(2)])
+                        ops::from_cols(
+                            &mix(&c0, &c1, c, s),
+                            &mix(&c1, &c0, c, -s),
+                            &lifted(&col(2)),
+                        )
                     }
                     Axis::X => {
                         let (c1, c2) = (col(1), col(2));
-                        Matrix3::from_columns(&[col(0), c1 * c + c2 * s, c2 * c - c1 * s])
+                        ops::from_cols(
+                            &lifted(&col(0)),
+                            &mix(&c1, &c2, c, s),
+                            &mix(&c2, &c1, c, -s),
+                        )
                     }
                     Axis::Y => {
                         let (c0, c2) = (col(0), col(2));
-                        Matrix3::from_columns(&[c0 * c - c2 * s, col(1), c0 * s + c2 * c])
+                        ops::from_cols(
+                            &mix(&c0, &c2, c, -s),
+                            &lifted(&col(1)),
+                            &mix(&c0, &c2, s, c),
+                        )
                     }
-                    Axis::General(a) => {
-                        lift_mat::<T>(r) * crate::spatial::axis_angle_sin_cos(&a, s, c)
-                    }
+                    Axis::General(a) => ops::mm_f(r, &crate::spatial::axis_angle_sin_cos(&a, s, c)),
                 };
-                PoseT::new(rot, lift(&p.trans))
+                PoseT::new(rot, trans())
             }
             JointKind::Prismatic => PoseT::new(
                 lift_mat(r),
-                lift::<T>(&p.trans) + lift_mat::<T>(r) * (lift::<T>(&self.axis) * q),
+                ops::add(&trans(), &ops::scale_f(&(r * self.axis), q)),
             ),
+        }
+    }
+}
+
+impl<T: Real> InertiaT<T> {
+    /// I·S for the motion subspace of `joint`, S = (a, 0) for a revolute joint with axis a
+    /// and (0, a) for a prismatic one: (I_o·a, −h × a) or (h × a, m·a), read off the
+    /// entries for an axis-aligned joint.
+    #[inline(always)]
+    pub(crate) fn mul_subspace(&self, joint: &Joint) -> ForceT<T> {
+        let (h, z) = (&self.h, T::ZERO);
+        let m = self.mass;
+        match (joint.kind, joint.axis_kind) {
+            (JointKind::Revolute, Axis::X) => {
+                ForceT::new(ops::col(&self.io, 0), ops::v3(z, -h.z, h.y))
+            }
+            (JointKind::Revolute, Axis::Y) => {
+                ForceT::new(ops::col(&self.io, 1), ops::v3(h.z, z, -h.x))
+            }
+            (JointKind::Revolute, Axis::Z) => {
+                ForceT::new(ops::col(&self.io, 2), ops::v3(-h.y, h.x, z))
+            }
+            (JointKind::Prismatic, Axis::X) => ForceT::new(ops::v3(z, h.z, -h.y), ops::v3(m, z, z)),
+            (JointKind::Prismatic, Axis::Y) => ForceT::new(ops::v3(-h.z, z, h.x), ops::v3(z, m, z)),
+            (JointKind::Prismatic, Axis::Z) => ForceT::new(ops::v3(h.y, -h.x, z), ops::v3(z, z, m)),
+            (_, Axis::General(_)) => self.mul_motion(&joint.subspace_times(T::ONE)),
         }
     }
 }
@@ -327,13 +390,8 @@ impl<T: Real> ArticulatedInertiaT<T> {
             Axis::General(_) => return self.mul_motion(&joint.subspace_times(T::ONE)),
         };
         match joint.kind {
-            JointKind::Revolute => ForceT::new(
-                self.a.column(k).into_owned(),
-                Vector3::new(self.b[(k, 0)], self.b[(k, 1)], self.b[(k, 2)]),
-            ),
-            JointKind::Prismatic => {
-                ForceT::new(self.b.column(k).into_owned(), self.c.column(k).into_owned())
-            }
+            JointKind::Revolute => ForceT::new(ops::col(&self.a, k), ops::row(&self.b, k)),
+            JointKind::Prismatic => ForceT::new(ops::col(&self.b, k), ops::col(&self.c, k)),
         }
     }
 }
