@@ -1,66 +1,62 @@
 //! The joint-space inertia matrix H(q) by the composite-rigid-body algorithm
-//! (Featherstone 2008, §6.2; Walker–Orin 1982).
+//! (Featherstone 2008, §6.2; Walker–Orin 1982), in the form of Carpentier & Mansard 2018.
 //!
-//! Backward pass: I^c_λ += I^cᵢ (all in the base frame); then Hᵢᵢ = Sᵢᵀ I^cᵢ Sᵢ + G²ᵢJmᵢ and,
-//! with F = I^cᵢ Sᵢ, Hᵢⱼ = Hⱼᵢ = Sⱼᵀ F for every ancestor j of i (Sⱼ the base-frame joint
-//! axes). H is returned full and symmetric.
+//! Backward pass, in each joint frame: I^c_λ += λXᵢ* I^cᵢ ⁱXλ (the composite inertia moved
+//! to the parent frame, a symmetric 6×6 kept as mass, first moment and rotational inertia);
+//! Fᵢ = I^cᵢ Sᵢ, Hᵢᵢ = Sᵢᵀ Fᵢ + G²ᵢJmᵢ; then F is carried up the chain of ancestors,
+//! F ← λXⱼ* F, and Hⱼᵢ = Hᵢⱼ = Sⱼᵀ F, so each entry is filled once and no base-frame
+//! pose is needed. H is returned full and symmetric.
 
 use super::check_workspace;
-use super::forward_kinematics::joint_poses_then;
+use super::rnea::local_poses_of;
 use crate::dispatch::dispatched;
 use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
-use crate::spatial::{InertiaT, MotionT, PoseT};
+use crate::spatial::{InertiaT, PoseT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
-/// CRBA in the base frame for any scalar: the forward pass fills the joint poses ⁰Mᵢ, the
-/// composite inertias are sums of base-frame inertias, and Hᵢⱼ = Sⱼᵀ(I^cᵢ Sᵢ) is a dot
-/// product with the base-frame joint axes Sⱼ, so no force is carried up the tree. `h` is
-/// n×n column-major; entries for joints on different branches are set to zero.
+/// CRBA for any scalar, from q: the local poses ⁱ⁻¹Mᵢ, the composite inertias in the
+/// joint frames, and each column of H by carrying Fᵢ = I^cᵢSᵢ up to the root. `h` is n×n
+/// column-major; entries for joints on different branches are set to zero.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn crba_of<T: Real>(
     robot: &Robot,
     q: &[T],
     li_m_i: &mut [PoseT<T>],
-    o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
     ic: &mut [InertiaT<T>],
-    c: &mut [MotionT<T>],
     h: &mut [T],
 ) {
     let n = robot.n();
-    let (ic, c, h) = (&mut ic[..n], &mut c[..n], &mut h[..n * n]);
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &robot.joints[i];
-        ic[i] = joint.inertia_in(oi);
-        c[i] = joint.subspace_in(oi);
-    });
-    for i in (0..n).rev() {
-        if let Some(p) = robot.joints[i].parent {
-            let add = ic[i];
-            ic[p] += add;
-        }
+    local_poses_of(robot, q, sin_q, cos_q, li_m_i);
+    let (li_m_i, ic, h) = (&li_m_i[..n], &mut ic[..n], &mut h[..n * n]);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        ic[i] = InertiaT::lift(&joint.inertia);
     }
     if !robot.is_serial() {
         h.fill(T::ZERO);
     }
     // H is column-major n×n: entry (r, c) at r + n·c.
-    for i in 0..n {
+    for i in (0..n).rev() {
         let joint = &robot.joints[i];
-        let f = ic[i].mul_motion(&c[i]);
-        h[i + n * i] = c[i].dot(&f) + T::splat(joint.armature());
-        for run in robot.ancestor_runs(i) {
-            for p in run {
-                let hij = c[p].dot(&f);
-                h[i + n * p] = hij;
-                h[p + n * i] = hij;
-            }
+        let mut f = ic[i].mul_subspace(joint);
+        h[i + n * i] = joint.s_dot(&f) + T::splat(joint.armature());
+        let mut j = i;
+        while let Some(p) = robot.joints[j].parent {
+            f = li_m_i[j].act_force(&f);
+            j = p;
+            let hji = robot.joints[j].s_dot(&f);
+            h[j + n * i] = hji;
+            h[i + n * j] = hji;
+        }
+        if let Some(p) = joint.parent {
+            let moved = li_m_i[i].act_inertia(&ic[i]);
+            ic[p] += moved;
         }
     }
 }
@@ -70,15 +66,13 @@ dispatched! {
     pub(crate) fn crba_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
         let Workspace {
             li_m_i,
-            o_m_i,
             sin_q,
             cos_q,
             ic,
-            c,
             mass_matrix,
             ..
         } = ws;
-        crba_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, ic, c, mass_matrix.as_mut_slice());
+        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, mass_matrix.as_mut_slice());
     }
 }
 
@@ -88,15 +82,13 @@ dispatched! {
         let LaneWorkspace {
             q,
             li_m_i,
-            o_m_i,
             sin_q,
             cos_q,
             ic,
-            c,
             h,
             ..
         } = lw;
-        crba_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, ic, c, h);
+        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h);
     }
 }
 
