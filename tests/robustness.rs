@@ -348,99 +348,32 @@ fn a_5000_joint_urdf_chain_loads() {
     assert_eq!(robot.tool().0, format!("l{n}"));
 }
 
+/// A tree of revolute joints about z, joint i a child of `parents[i]`, built as given.
+fn revolute_tree(parents: &[Option<usize>]) -> robodyn::Result<robodyn::Robot> {
+    let mut b = RobotBuilder::new("tree");
+    for (i, &parent) in parents.iter().enumerate() {
+        let z = [0.0, 0.0, 1.0];
+        b.add_joint(
+            &format!("j{i}"),
+            parent,
+            JointKind::Revolute,
+            z,
+            Pose::IDENTITY,
+            rod(),
+        )?;
+    }
+    b.build()
+}
+
 #[test]
 fn joints_out_of_depth_first_order_are_refused() {
     // j0 → j1, a second root j2, then j3 under j1: j1's subtree is not contiguous.
-    let mut b = RobotBuilder::new("tree");
-    let j0 = b
-        .add_joint(
-            "j0",
-            None,
-            JointKind::Revolute,
-            [0.0, 0.0, 1.0],
-            Pose::IDENTITY,
-            rod(),
-        )
-        .unwrap();
-    let j1 = b
-        .add_joint(
-            "j1",
-            Some(j0),
-            JointKind::Revolute,
-            [0.0, 0.0, 1.0],
-            Pose::IDENTITY,
-            rod(),
-        )
-        .unwrap();
-    b.add_joint(
-        "j2",
-        None,
-        JointKind::Revolute,
-        [0.0, 0.0, 1.0],
-        Pose::IDENTITY,
-        rod(),
-    )
-    .unwrap();
-    b.add_joint(
-        "j3",
-        Some(j1),
-        JointKind::Revolute,
-        [0.0, 0.0, 1.0],
-        Pose::IDENTITY,
-        rod(),
-    )
-    .unwrap();
-    let e = b.build().unwrap_err().to_string();
+    let e = revolute_tree(&[None, Some(0), None, Some(1)])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("depth-first") && e.contains("joint 3"), "{e}");
-    let mut b = RobotBuilder::new("tree");
-    let j0 = b
-        .add_joint(
-            "j0",
-            None,
-            JointKind::Revolute,
-            [0.0, 0.0, 1.0],
-            Pose::IDENTITY,
-            rod(),
-        )
-        .unwrap();
-    let j1 = b
-        .add_joint(
-            "j1",
-            Some(j0),
-            JointKind::Revolute,
-            [0.0, 0.0, 1.0],
-            Pose::IDENTITY,
-            rod(),
-        )
-        .unwrap();
-    b.add_joint(
-        "j2",
-        Some(j1),
-        JointKind::Revolute,
-        [0.0, 0.0, 1.0],
-        Pose::IDENTITY,
-        rod(),
-    )
-    .unwrap();
-    b.add_joint(
-        "j3",
-        Some(j0),
-        JointKind::Revolute,
-        [0.0, 0.0, 1.0],
-        Pose::IDENTITY,
-        rod(),
-    )
-    .unwrap();
-    b.add_joint(
-        "j4",
-        None,
-        JointKind::Revolute,
-        [0.0, 0.0, 1.0],
-        Pose::IDENTITY,
-        rod(),
-    )
-    .unwrap();
-    let robot = b.build().unwrap();
+    // j0 → j1 → j2, j0 → j3, a second root j4: depth-first, accepted.
+    let robot = revolute_tree(&[None, Some(0), Some(1), Some(0), None]).unwrap();
     assert!(!robot.is_serial() && robot.is_ancestor(0, 3) && !robot.is_ancestor(1, 3));
 }
 
