@@ -5,15 +5,25 @@
 //!
 //! with ∂τ/∂q, ∂τ/∂q̇ the inverse-dynamics derivatives ([`super::rnea_derivatives`])
 //! evaluated at q̈ = FD(q, q̇, τ) and H⁻¹ from the articulated-body recursion
-//! ([`super::minverse`]). Cost: ABA, the RNEA derivatives and H⁻¹ (each O(n²) at most),
-//! then two n×n products (O(n³), small for the n of a manipulator).
+//! ([`super::minverse`]).
+//!
+//! The three share one set of base-frame quantities, so the joint poses are computed
+//! once: a forward pass gives Sᵢ, Iᵢ, vᵢ, δvᵢ, Ẏᵢ and the accelerations and body forces
+//! at q̈ = 0; a backward pass gives the bias torques b = C(q, q̇)q̇ + G(q) as the joints'
+//! shares of the composite forces at q̈ = 0, then the recursion of H⁻¹; q̈ = H⁻¹(τ − b)
+//! (forward dynamics without a second articulated-body pass); a forward pass gives aᵢ,
+//! δaᵢ and fᵢ at that q̈; and the backward pass of the inverse-dynamics derivatives ends.
+//! Cost: O(n·d) for the recursions (depth d, O(n²) for a chain), then two n×n products
+//! (O(n³), 2n³ multiply-adds, small for the n of a manipulator).
 
 use super::check_workspace;
-use super::forward_dynamics::{forward_dynamics_with_friction, ForwardDynamicsMethod};
-use super::minverse::minverse_passes;
-use super::rnea_derivatives::{rnea_derivatives_passes, Derivatives};
+use super::forward_kinematics::joint_poses_then;
+use super::minverse::{minverse_body, minverse_recursion};
+use super::rnea_derivatives::{body_forward, derivatives_backward, Derivatives};
+use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Result};
 use crate::model::Robot;
+use crate::spatial::{Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -28,17 +38,18 @@ pub(crate) fn aba_derivatives_unchecked(
     friction: bool,
 ) -> Result<()> {
     let n = robot.n();
-    if friction {
-        forward_dynamics_with_friction(robot, ws, q, qd, tau, ForwardDynamicsMethod::Aba)?;
-    } else {
-        super::aba::aba(robot, ws, q, qd, tau)?;
-    }
     ws.derivatives.ensure(n);
-    let mut qdd = std::mem::take(&mut ws.derivatives.state);
-    qdd[..n].copy_from_slice(ws.qdd.as_slice());
-    rnea_derivatives_passes(robot, ws, q, qd, &qdd[..n], None, friction);
-    ws.derivatives.state = qdd;
-    minverse_passes(robot, ws, q)?;
+    let mut total = std::mem::take(&mut ws.derivatives.tau_total);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        total[i] = if friction {
+            tau[i] + joint.friction.torque(qd[i])
+        } else {
+            tau[i]
+        };
+    }
+    let r = shared_passes(robot, ws, q, qd, &total[..n], friction);
+    ws.derivatives.tau_total = total;
+    r?;
     let Derivatives {
         dtau_dq,
         dtau_dqd,
@@ -50,6 +61,73 @@ pub(crate) fn aba_derivatives_unchecked(
     neg_product(minv, dtau_dq, dqdd_dq);
     neg_product(minv, dtau_dqd, dqdd_dqd);
     Ok(())
+}
+
+dispatched! {
+    /// The passes of the module documentation on one set of joint poses: fills H⁻¹, q̈
+    /// (`ws.qdd`) and ∂τ/∂q, ∂τ/∂q̇ at that q̈ (`tau` includes friction when asked for).
+    fn shared_passes(
+        robot: &Robot,
+        ws: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        friction: bool,
+    ) -> Result<()> {
+        let n = robot.n();
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            derivatives: d,
+            qdd,
+            ..
+        } = ws;
+        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
+        // Forward: everything at q̈ = 0.
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let (vp, ap) = match robot.joints[i].parent {
+                Some(p) => (d.v[p], d.a[p]),
+                None => (Motion::ZERO, a0),
+            };
+            body_forward(robot, d, i, oi, &vp, &ap, qd[i], 0.0);
+            let (s, inertia) = (d.s[i], d.ic[i]);
+            minverse_body(d, i, s, &inertia);
+        });
+        // Backward: the bias torques b = C q̇ + G are the joints' shares of the composite
+        // forces at q̈ = 0; then H⁻¹.
+        for i in (0..n).rev() {
+            let fi = d.f[i];
+            d.state[i] = tau[i] - d.s[i].dot(&fi);
+            if let Some(p) = robot.joints[i].parent {
+                d.f[p] += fi;
+            }
+        }
+        minverse_recursion(robot, d)?;
+        // q̈ = H⁻¹ (τ − b).
+        let (minv, x, qdd) = (d.minv.as_slice(), &d.state[..n], &mut qdd.as_mut_slice()[..n]);
+        qdd.fill(0.0);
+        for (c, xc) in x.iter().enumerate() {
+            for (r, out) in qdd.iter_mut().enumerate() {
+                *out += minv[r + n * c] * xc;
+            }
+        }
+        // Forward: the accelerations, δa and the body forces at that q̈.
+        for i in 0..n {
+            let (vp, ap) = match robot.joints[i].parent {
+                Some(p) => (d.v[p], d.a[p]),
+                None => (Motion::ZERO, a0),
+            };
+            let (s, v) = (d.s[i], d.v[i]);
+            let a = ap + s * qdd[i] + v.cross_motion(&s) * qd[i];
+            d.da[i] = ap.cross_motion(&s) + vp.cross_motion(&d.dv[i]);
+            d.f[i] = d.ic[i].mul_motion(&a) + v.cross_force(&d.h[i]);
+            d.a[i] = a;
+        }
+        derivatives_backward(robot, d, friction);
+        Ok(())
+    }
 }
 
 /// out = −a·b for square column-major matrices of one size, column by column as sums of

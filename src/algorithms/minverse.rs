@@ -17,12 +17,118 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
+use super::rnea_derivatives::Derivatives;
 use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Force};
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
+
+/// The forward-pass part of body i: its base-frame axis Sᵢ and inertia (the start of the
+/// articulated inertia), and the start of its subtree's range.
+#[inline(always)]
+pub(crate) fn minverse_body(d: &mut Derivatives, i: usize, s: Motion, inertia: &Inertia) {
+    d.s[i] = s;
+    d.ia[i] = ArticulatedInertia::from(inertia);
+    d.end[i] = i + 1;
+}
+
+/// The two passes of the module documentation from Sᵢ and the body inertias in `d`
+/// ([`minverse_body`]) into `d.minv`; also leaves Uᵢ and 1/Dᵢ in `d.u`, `d.d_inv`. An
+/// error if a pivot Dᵢ is not positive.
+#[inline(always)]
+pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<()> {
+    let n = robot.n();
+    for i in (1..n).rev() {
+        if let Some(p) = robot.joints[i].parent {
+            d.end[p] = d.end[p].max(d.end[i]);
+        }
+    }
+    let Derivatives {
+        s: sv,
+        ia: iav,
+        u: uv,
+        d_inv: dv,
+        end: endv,
+        pf,
+        acc,
+        minv,
+        ..
+    } = d;
+    let (sv, endv) = (&sv[..n], &endv[..n]);
+    let (iav, uv, dv) = (&mut iav[..n], &mut uv[..n], &mut dv[..n]);
+    let (pf, acc) = (&mut pf[..n * n], &mut acc[..n * n]);
+    pf.fill(Force::ZERO);
+    // Column-major: entry (r, c) at r + n·c.
+    let minv = &mut minv.as_mut_slice()[..n * n];
+    for i in (0..n).rev() {
+        let joint = &robot.joints[i];
+        let s = sv[i];
+        let u = iav[i].mul_motion(&s);
+        let dd = s.dot(&u) + joint.armature();
+        let scale = iav[i].a.amax().max(iav[i].c.amax()).max(joint.armature());
+        if !(dd.is_finite() && dd > 1e-12 * scale && scale != 0.0) {
+            return Err(singular(joint, dd));
+        }
+        let d_inv = 1.0 / dd;
+        uv[i] = u;
+        dv[i] = d_inv;
+        let end = endv[i];
+        minv[i + n * i] = d_inv;
+        for k in i + 1..end {
+            minv[i + n * k] = -s.dot(&pf[i * n + k]) * d_inv;
+        }
+        if let Some(p) = joint.parent {
+            let mut ia = iav[i];
+            ia.sub_outer(&u, d_inv);
+            iav[p] += ia;
+            for k in i..end {
+                let add = pf[i * n + k] + u * minv[i + n * k];
+                pf[p * n + k] += add;
+            }
+        }
+    }
+    for i in 0..n {
+        let joint = &robot.joints[i];
+        let s = sv[i];
+        let ud = uv[i] * dv[i];
+        let end = endv[i];
+        match joint.parent {
+            Some(p) => {
+                for k in i..n {
+                    let r = if k < end { minv[i + n * k] } else { 0.0 };
+                    let ap = acc[p * n + k];
+                    let x = r - ap.dot(&ud);
+                    minv[i + n * k] = x;
+                    acc[i * n + k] = ap + s * x;
+                }
+            }
+            None => {
+                for k in i..n {
+                    let x = if k < end { minv[i + n * k] } else { 0.0 };
+                    minv[i + n * k] = x;
+                    acc[i * n + k] = s * x;
+                }
+            }
+        }
+        for k in i + 1..n {
+            minv[k + n * i] = minv[i + n * k];
+        }
+    }
+    Ok(())
+}
+
+#[cold]
+#[inline(never)]
+fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
+    Error::SingularMassMatrix {
+        detail: format!(
+            "joint {:?} has articulated inertia {dd:.3e} about its axis",
+            joint.name
+        ),
+    }
+}
 
 dispatched! {
     /// The two passes of the module documentation into `ws.derivatives.minv` (no input
@@ -40,78 +146,9 @@ dispatched! {
         d.ensure(n);
         joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
             let joint = &robot.joints[i];
-            d.s[i] = joint.subspace_in(oi);
-            d.ia[i] = ArticulatedInertia::from(&joint.inertia_in(oi));
-            d.end[i] = i + 1;
+            minverse_body(d, i, joint.subspace_in(oi), &joint.inertia_in(oi));
         });
-        for i in (1..n).rev() {
-            if let Some(p) = robot.joints[i].parent {
-                d.end[p] = d.end[p].max(d.end[i]);
-            }
-        }
-        d.pf.fill(Force::ZERO);
-        let minv = d.minv.as_mut_slice();
-        // Column-major: entry (r, c) at r + n·c.
-        for i in (0..n).rev() {
-            let joint = &robot.joints[i];
-            let s = d.s[i];
-            let u = d.ia[i].mul_motion(&s);
-            let dd = s.dot(&u) + joint.armature();
-            let scale = d.ia[i].a.amax().max(d.ia[i].c.amax()).max(joint.armature());
-            if !(dd.is_finite() && dd > 1e-12 * scale && scale != 0.0) {
-                return Err(Error::SingularMassMatrix {
-                    detail: format!(
-                        "joint {:?} has articulated inertia {dd:.3e} about its axis",
-                        joint.name
-                    ),
-                });
-            }
-            let d_inv = 1.0 / dd;
-            d.u[i] = u;
-            d.d_inv[i] = d_inv;
-            let end = d.end[i];
-            minv[i + n * i] = d_inv;
-            for k in i + 1..end {
-                minv[i + n * k] = -s.dot(&d.pf[i * n + k]) * d_inv;
-            }
-            if let Some(p) = joint.parent {
-                let mut ia = d.ia[i];
-                ia.sub_outer(&u, d_inv);
-                d.ia[p] += ia;
-                for k in i..end {
-                    let add = d.pf[i * n + k] + u * minv[i + n * k];
-                    d.pf[p * n + k] += add;
-                }
-            }
-        }
-        for i in 0..n {
-            let joint = &robot.joints[i];
-            let s = d.s[i];
-            let ud = d.u[i] * d.d_inv[i];
-            let end = d.end[i];
-            match joint.parent {
-                Some(p) => {
-                    for k in i..n {
-                        let r = if k < end { minv[i + n * k] } else { 0.0 };
-                        let ap = d.acc[p * n + k];
-                        let x = r - ap.dot(&ud);
-                        minv[i + n * k] = x;
-                        d.acc[i * n + k] = ap + s * x;
-                    }
-                }
-                None => {
-                    for k in i..n {
-                        let x = if k < end { minv[i + n * k] } else { 0.0 };
-                        minv[i + n * k] = x;
-                        d.acc[i * n + k] = s * x;
-                    }
-                }
-            }
-            for k in i + 1..n {
-                minv[k + n * i] = minv[i + n * k];
-            }
-        }
-        Ok(())
+        minverse_recursion(robot, d)
     }
 }
 

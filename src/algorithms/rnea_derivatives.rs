@@ -44,7 +44,7 @@ use super::rnea::parse_wrench;
 use crate::dispatch::dispatched;
 use crate::error::{check_finite, check_output, check_vector, Result};
 use crate::model::Robot;
-use crate::spatial::{skew, ArticulatedInertia, Force, Inertia, Mat3, Motion, Vec3};
+use crate::spatial::{skew, ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, Matrix6, Vector6};
 
@@ -66,6 +66,8 @@ pub struct Derivatives {
     pub(crate) ic: Vec<Inertia>,
     pub(crate) dy: Vec<Matrix6<f64>>,
     pub(crate) f: Vec<Force>,
+    /// The momenta hᵢ = Iᵢvᵢ.
+    pub(crate) h: Vec<Force>,
     /// Articulated inertias, U = I^A S and 1/D of the H⁻¹ recursion (base frame).
     pub(crate) ia: Vec<ArticulatedInertia>,
     pub(crate) u: Vec<Force>,
@@ -94,6 +96,8 @@ pub struct Derivatives {
     pub(crate) sum_u: DMatrix<f64>,
     pub(crate) state: Vec<f64>,
     pub(crate) stage: Vec<f64>,
+    /// τ plus the friction torque, the input of the forward-dynamics derivatives.
+    pub(crate) tau_total: Vec<f64>,
 }
 
 impl Derivatives {
@@ -119,6 +123,7 @@ impl Derivatives {
             ic: vec![Inertia::ZERO; n],
             dy: vec![Matrix6::zeros(); n],
             f: vec![Force::ZERO; n],
+            h: vec![Force::ZERO; n],
             ia: vec![ArticulatedInertia::default(); n],
             u: vec![Force::ZERO; n],
             d_inv: vec![0.0; n],
@@ -138,6 +143,7 @@ impl Derivatives {
             sum_u: m(2 * n, n),
             state: vec![0.0; n],
             stage: vec![0.0; 4 * n],
+            tau_total: vec![0.0; n],
         };
     }
 }
@@ -180,6 +186,106 @@ fn inertia_rate(i: &Inertia, v: &Motion, h: &Force) -> Matrix6<f64> {
     y
 }
 
+/// The forward step of body i in the base frame, from its pose ⁰Mᵢ and its parent's
+/// velocity v_p and acceleration a_p: Sᵢ, vᵢ, aᵢ, δvᵢ, the inertia Iᵢ (also the start of
+/// the composite), hᵢ = Iᵢvᵢ, fᵢ = Iᵢaᵢ + vᵢ ×* hᵢ and Ẏᵢ. δaᵢ is left to the caller.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn body_forward(
+    robot: &Robot,
+    d: &mut Derivatives,
+    i: usize,
+    oi: &Pose,
+    vp: &Motion,
+    ap: &Motion,
+    qd: f64,
+    qdd: f64,
+) {
+    let joint = &robot.joints[i];
+    let s = joint.subspace_in(oi);
+    let v = *vp + s * qd;
+    let a = *ap + s * qdd + v.cross_motion(&s) * qd;
+    let inertia = joint.inertia_in(oi);
+    let h = inertia.mul_motion(&v);
+    d.f[i] = inertia.mul_motion(&a) + v.cross_force(&h);
+    d.dy[i] = inertia_rate(&inertia, &v, &h);
+    d.ic[i] = inertia;
+    d.h[i] = h;
+    d.s[i] = s;
+    d.v[i] = v;
+    d.a[i] = a;
+    d.dv[i] = vp.cross_motion(&s);
+}
+
+/// Entry (i, j) of both matrices from P = I^cᵢSᵢ, Q = Ẏ^cᵢᵀSᵢ and joint j's δvⱼ, δaⱼ, Sⱼ.
+#[inline(always)]
+fn pair(dv: &Motion, da: &Motion, s: &Motion, p: &Force, qv: &Force) -> (f64, f64) {
+    (da.dot(p) + dv.dot(qv), 2.0 * dv.dot(p) + s.dot(qv))
+}
+
+/// The backward pass of the module documentation, from the per-body quantities of
+/// [`body_forward`] and δa: accumulates the composites and fills ∂τ/∂q and ∂τ/∂q̇.
+#[inline(always)]
+pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction: bool) {
+    let n = robot.n();
+    if !robot.is_serial() {
+        d.dtau_dq.fill(0.0);
+        d.dtau_dqd.fill(0.0);
+    }
+    let Derivatives {
+        s: sv,
+        ic: icv,
+        dy: dyv,
+        f: fv,
+        dv: dvv,
+        da: dav,
+        dtau_dq,
+        dtau_dqd,
+        ..
+    } = d;
+    let (sv, dvv, dav) = (&sv[..n], &dvv[..n], &dav[..n]);
+    let (icv, dyv, fv) = (&mut icv[..n], &mut dyv[..n], &mut fv[..n]);
+    let dq = &mut dtau_dq.as_mut_slice()[..n * n];
+    let dqd = &mut dtau_dqd.as_mut_slice()[..n * n];
+    for i in (0..n).rev() {
+        let joint = &robot.joints[i];
+        let s = sv[i];
+        let ic = icv[i];
+        let dy = dyv[i];
+        // P = I^c S, Q = Ẏ^cᵀ S.
+        let p = ic.mul_motion(&s);
+        let s6 = v6(&s);
+        let qv = force6(&(dy.tr_mul(&s6)));
+        // Row i, columns j = i and its ancestors.
+        let (x, y) = pair(&dvv[i], &dav[i], &s, &p, &qv);
+        dq[i + n * i] = x;
+        dqd[i + n * i] = y;
+        let dvi = dvv[i];
+        // Column i, rows of the ancestors: Sⱼᵀ W.
+        let wq = s.cross_force(&fv[i]) + ic.mul_motion(&dav[i]) + force6(&(dy * v6(&dvi)));
+        let wv = ic.mul_motion(&dvi) * 2.0 + force6(&(dy * s6));
+        for run in robot.ancestor_runs(i) {
+            for j in run {
+                let sj = &sv[j];
+                let (x, y) = pair(&dvv[j], &dav[j], sj, &p, &qv);
+                dq[i + n * j] = x;
+                dqd[i + n * j] = y;
+                dq[j + n * i] = sj.dot(&wq);
+                dqd[j + n * i] = sj.dot(&wv);
+            }
+        }
+        if friction {
+            dqd[i + n * i] += joint.friction.viscous;
+        }
+        if let Some(pj) = joint.parent {
+            let fi = fv[i];
+            icv[pj] += ic;
+            dyv[pj] += dy;
+            fv[pj] += fi;
+        }
+    }
+}
+
 dispatched! {
     /// The recursion of the module documentation into `ws.derivatives` (no input checks):
     /// fills ⁰Mᵢ, ∂τ/∂q and ∂τ/∂q̇ and returns nothing.
@@ -204,72 +310,14 @@ dispatched! {
         d.ensure(n);
         let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
         joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-            let joint = &robot.joints[i];
-            let s = joint.subspace_in(oi);
-            let (vp, ap) = match joint.parent {
+            let (vp, ap) = match robot.joints[i].parent {
                 Some(p) => (d.v[p], d.a[p]),
                 None => (Motion::ZERO, a0),
             };
-            let v = vp + s * qd[i];
-            let a = ap + s * qdd[i] + v.cross_motion(&s) * qd[i];
-            let dv = vp.cross_motion(&s);
-            let da = ap.cross_motion(&s) + vp.cross_motion(&dv);
-            let inertia = joint.inertia_in(oi);
-            let h = inertia.mul_motion(&v);
-            d.f[i] = inertia.mul_motion(&a) + v.cross_force(&h);
-            d.dy[i] = inertia_rate(&inertia, &v, &h);
-            d.ic[i] = inertia;
-            d.s[i] = s;
-            d.v[i] = v;
-            d.a[i] = a;
-            d.dv[i] = dv;
-            d.da[i] = da;
+            body_forward(robot, d, i, oi, &vp, &ap, qd[i], qdd[i]);
+            d.da[i] = ap.cross_motion(&d.s[i]) + vp.cross_motion(&d.dv[i]);
         });
-        if !robot.is_serial() {
-            d.dtau_dq.fill(0.0);
-            d.dtau_dqd.fill(0.0);
-        }
-        let dq = d.dtau_dq.as_mut_slice();
-        let dqd = d.dtau_dqd.as_mut_slice();
-        for i in (0..n).rev() {
-            let joint = &robot.joints[i];
-            let s = d.s[i];
-            let ic = d.ic[i];
-            let dy = d.dy[i];
-            // P = I^c S, Q = Ẏ^cᵀ S.
-            let p = ic.mul_motion(&s);
-            let s6 = v6(&s);
-            let qv = force6(&(dy.transpose() * s6));
-            // Row i, columns j = i and its ancestors.
-            let row = |j: usize, dq: &mut [f64], dqd: &mut [f64]| {
-                let (dvj, daj, sj) = (&d.dv[j], &d.da[j], &d.s[j]);
-                dq[i + n * j] = daj.dot(&p) + dvj.dot(&qv);
-                dqd[i + n * j] = 2.0 * dvj.dot(&p) + sj.dot(&qv);
-            };
-            row(i, dq, dqd);
-            let dvi = d.dv[i];
-            // Column i, rows of the ancestors: Sⱼᵀ W.
-            let wq = s.cross_force(&d.f[i])
-                + ic.mul_motion(&d.da[i])
-                + force6(&(dy * v6(&dvi)));
-            let wv = ic.mul_motion(&dvi) * 2.0 + force6(&(dy * s6));
-            for run in robot.ancestor_runs(i) {
-                for j in run {
-                    row(j, dq, dqd);
-                    dq[j + n * i] = d.s[j].dot(&wq);
-                    dqd[j + n * i] = d.s[j].dot(&wv);
-                }
-            }
-            if friction {
-                dqd[i + n * i] += joint.friction.viscous;
-            }
-            if let Some(pj) = joint.parent {
-                let (ici, fi) = (d.ic[i], d.f[i]);
-                d.ic[pj] += ici;
-                d.dy[pj] += dy;
-                d.f[pj] += fi;
-            }
-        }
+        derivatives_backward(robot, d, friction);
         if let Some(w) = f_tip {
             tool_wrench_terms(robot, o_m_i, d, w);
         }
