@@ -44,9 +44,9 @@ use super::rnea::parse_wrench;
 use crate::dispatch::dispatched;
 use crate::error::{check_finite, check_output, check_vector, Result};
 use crate::model::Robot;
-use crate::spatial::{skew, ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
 use crate::workspace::Workspace;
-use nalgebra::{DMatrix, Matrix6, Vector6};
+use nalgebra::DMatrix;
 
 /// Scratch and results of the derivative algorithms ([`rnea_derivatives`],
 /// [`super::minverse::mass_matrix_inverse`], [`super::aba_derivatives::aba_derivatives`],
@@ -64,7 +64,7 @@ pub struct Derivatives {
     pub(crate) da: Vec<Motion>,
     /// Composite inertia, inertia rate and force of each subtree (base frame).
     pub(crate) ic: Vec<Inertia>,
-    pub(crate) dy: Vec<Matrix6<f64>>,
+    pub(crate) dy: Vec<InertiaRate>,
     pub(crate) f: Vec<Force>,
     /// The momenta hᵢ = Iᵢvᵢ.
     pub(crate) h: Vec<Force>,
@@ -121,7 +121,7 @@ impl Derivatives {
             dv: vec![Motion::ZERO; n],
             da: vec![Motion::ZERO; n],
             ic: vec![Inertia::ZERO; n],
-            dy: vec![Matrix6::zeros(); n],
+            dy: vec![InertiaRate::default(); n],
             f: vec![Force::ZERO; n],
             h: vec![Force::ZERO; n],
             ia: vec![ArticulatedInertia::default(); n],
@@ -148,42 +148,85 @@ impl Derivatives {
     }
 }
 
-#[inline(always)]
-fn v6(m: &Motion) -> Vector6<f64> {
-    Vector6::new(m.ang.x, m.ang.y, m.ang.z, m.lin.x, m.lin.y, m.lin.z)
+/// Ẏ = X + Xᵀ + [· ×* h] with X = (v ×*)·I: the rate of change of a body's spatial
+/// inertia along its motion plus the gyroscopic term, Ẏx = v ×* (Ix) − I(v × x) + x ×* h,
+/// or the sum of these over a subtree.
+///
+/// With v = (ω, u), I = (m, c = h_I/m, I_o) and h = Iv = (h_ω, h_u), writing out the blocks
+/// (the Jacobi identity and h_u = mu + ω × h_I) leaves only the columns acting on ω:
+///
+///   Ẏ = [[A, 0], [−2[h_u]ₓ, 0]],  A = [ω]ₓI_o − I_o[ω]ₓ − ([u]ₓ[h_I]ₓ + [h_I]ₓ[u]ₓ) − [h_ω]ₓ,
+///
+/// so Ẏ is kept as A and h_u (12 numbers instead of 36).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct InertiaRate {
+    a: Mat3,
+    hu: Vec3,
 }
 
-#[inline(always)]
-fn force6(x: &Vector6<f64>) -> Force {
-    Force::new(Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]))
+impl InertiaRate {
+    /// Ẏ of one body of inertia `i` moving with `v`, with h = Iv.
+    #[inline(always)]
+    fn of(i: &Inertia, v: &Motion, h: &Force) -> InertiaRate {
+        let (w, u, c) = (&v.ang, &v.lin, &i.h);
+        // M = [ω]ₓI_o column by column; [ω]ₓI_o − I_o[ω]ₓ = M + Mᵀ (I_o is symmetric).
+        let m0 = w.cross(&i.io.column(0).into_owned());
+        let m1 = w.cross(&i.io.column(1).into_owned());
+        let m2 = w.cross(&i.io.column(2).into_owned());
+        // [u]ₓ[c]ₓ + [c]ₓ[u]ₓ = c uᵀ + u cᵀ − 2(u·c)·1.
+        let uc = 2.0 * u.dot(c);
+        let sym = |r: usize, k: usize, mr: &Vec3, mk: &Vec3| {
+            mr[k] + mk[r] - (c[r] * u[k] + u[r] * c[k]) + if r == k { uc } else { 0.0 }
+        };
+        let (xx, yy, zz) = (
+            sym(0, 0, &m0, &m0),
+            sym(1, 1, &m1, &m1),
+            sym(2, 2, &m2, &m2),
+        );
+        let (xy, xz, yz) = (
+            sym(0, 1, &m0, &m1),
+            sym(0, 2, &m0, &m2),
+            sym(1, 2, &m1, &m2),
+        );
+        let g = &h.ang;
+        InertiaRate {
+            a: Mat3::new(
+                xx,
+                xy + g.z,
+                xz - g.y,
+                xy - g.z,
+                yy,
+                yz + g.x,
+                xz + g.y,
+                yz - g.x,
+                zz,
+            ),
+            hu: h.lin,
+        }
+    }
+
+    /// Ẏx.
+    #[inline(always)]
+    fn mul(&self, x: &Motion) -> Force {
+        Force::new(self.a * x.ang, x.ang.cross(&self.hu) * 2.0)
+    }
+
+    /// Ẏᵀx (read as a force: its linear part is zero).
+    #[inline(always)]
+    fn tr_mul(&self, x: &Motion) -> Force {
+        Force::new(
+            self.a.tr_mul(&x.ang) + self.hu.cross(&x.lin) * 2.0,
+            Vec3::zeros(),
+        )
+    }
 }
 
-#[inline(always)]
-fn set_block(m: &mut Matrix6<f64>, r: usize, c: usize, b: &Mat3) {
-    m.fixed_view_mut::<3, 3>(r, c).copy_from(b);
-}
-
-/// Ẏ = X + Xᵀ + [· ×* h] with X = (v ×*)·I, the rate of change of a body's spatial
-/// inertia along its motion plus the gyroscopic term, as a 6×6 matrix on (ω, v).
-#[inline(always)]
-fn inertia_rate(i: &Inertia, v: &Motion, h: &Force) -> Matrix6<f64> {
-    // (v ×*) = [[ω×, u×], [0, ω×]], I = [[I_o, c×], [−c×, m]] with c× = [h_I]ₓ.
-    let w = skew(&v.ang);
-    let u = skew(&v.lin);
-    let c = skew(&i.h);
-    let m = i.mass;
-    let x11 = w * i.io - u * c;
-    let x12 = w * c + u * m;
-    let x21 = -(w * c);
-    let x22 = w * m;
-    let ha = skew(&h.ang);
-    let hl = skew(&h.lin);
-    let mut y = Matrix6::zeros();
-    set_block(&mut y, 0, 0, &(x11 + x11.transpose() - ha));
-    set_block(&mut y, 0, 3, &(x12 + x21.transpose() - hl));
-    set_block(&mut y, 3, 0, &(x21 + x12.transpose() - hl));
-    set_block(&mut y, 3, 3, &(x22 + x22.transpose()));
-    y
+impl std::ops::AddAssign for InertiaRate {
+    #[inline(always)]
+    fn add_assign(&mut self, o: InertiaRate) {
+        self.a += o.a;
+        self.hu += o.hu;
+    }
 }
 
 /// The forward step of body i in the base frame, from its pose ⁰Mᵢ and its parent's
@@ -208,7 +251,7 @@ pub(crate) fn body_forward(
     let inertia = joint.inertia_in(oi);
     let h = inertia.mul_motion(&v);
     d.f[i] = inertia.mul_motion(&a) + v.cross_force(&h);
-    d.dy[i] = inertia_rate(&inertia, &v, &h);
+    d.dy[i] = InertiaRate::of(&inertia, &v, &h);
     d.ic[i] = inertia;
     d.h[i] = h;
     d.s[i] = s;
@@ -254,16 +297,15 @@ pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction:
         let dy = dyv[i];
         // P = I^c S, Q = Ẏ^cᵀ S.
         let p = ic.mul_motion(&s);
-        let s6 = v6(&s);
-        let qv = force6(&(dy.tr_mul(&s6)));
+        let qv = dy.tr_mul(&s);
         // Row i, columns j = i and its ancestors.
         let (x, y) = pair(&dvv[i], &dav[i], &s, &p, &qv);
         dq[i + n * i] = x;
         dqd[i + n * i] = y;
         let dvi = dvv[i];
         // Column i, rows of the ancestors: Sⱼᵀ W.
-        let wq = s.cross_force(&fv[i]) + ic.mul_motion(&dav[i]) + force6(&(dy * v6(&dvi)));
-        let wv = ic.mul_motion(&dvi) * 2.0 + force6(&(dy * s6));
+        let wq = s.cross_force(&fv[i]) + ic.mul_motion(&dav[i]) + dy.mul(&dvi);
+        let wv = ic.mul_motion(&dvi) * 2.0 + dy.mul(&s);
         for run in robot.ancestor_runs(i) {
             for j in run {
                 let sj = &sv[j];
