@@ -49,23 +49,13 @@ pub(crate) fn aba_derivatives_unchecked(
     }
     let r = shared_passes(robot, ws, q, qd, &total[..n], friction);
     ws.derivatives.tau_total = total;
-    r?;
-    let Derivatives {
-        dtau_dq,
-        dtau_dqd,
-        minv,
-        dqdd_dq,
-        dqdd_dqd,
-        ..
-    } = &mut ws.derivatives;
-    neg_product(minv, dtau_dq, dqdd_dq);
-    neg_product(minv, dtau_dqd, dqdd_dqd);
-    Ok(())
+    r
 }
 
 dispatched! {
     /// The passes of the module documentation on one set of joint poses: fills H⁻¹, q̈
-    /// (`ws.qdd`) and ∂τ/∂q, ∂τ/∂q̇ at that q̈ (`tau` includes friction when asked for).
+    /// (`ws.qdd`), ∂τ/∂q and ∂τ/∂q̇ at that q̈ and ∂q̈/∂q, ∂q̈/∂q̇ (`tau` includes friction
+    /// when asked for).
     fn shared_passes(
         robot: &Robot,
         ws: &mut Workspace,
@@ -126,25 +116,61 @@ dispatched! {
             d.a[i] = a;
         }
         derivatives_backward(robot, d, friction);
+        // ∂q̈/∂x = −H⁻¹ ∂τ/∂x.
+        let Derivatives {
+            dtau_dq,
+            dtau_dqd,
+            minv,
+            dqdd_dq,
+            dqdd_dqd,
+            ..
+        } = d;
+        neg_products(
+            minv.as_slice(),
+            [dtau_dq.as_slice(), dtau_dqd.as_slice()],
+            [dqdd_dq.as_mut_slice(), dqdd_dqd.as_mut_slice()],
+            n,
+        );
         Ok(())
     }
 }
 
-/// out = −a·b for square column-major matrices of one size, column by column as sums of
-/// scaled columns of a (no allocation, unlike a general matrix product).
-#[inline]
-pub(crate) fn neg_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let n = a.nrows();
-    let (a, b, out) = (a.as_slice(), b.as_slice(), out.as_mut_slice());
+/// out₁ = −a·b₁ and out₂ = −a·b₂ for square column-major matrices of one size n, column
+/// by column as sums of scaled columns of a, four rows at a time (the products are
+/// 2n³ multiply-adds; no allocation, unlike a general matrix product).
+#[inline(always)]
+fn neg_products(a: &[f64], b: [&[f64]; 2], out: [&mut [f64]; 2], n: usize) {
+    let [b1, b2] = b;
+    let [o1, o2] = out;
+    let (a, b1, b2) = (&a[..n * n], &b1[..n * n], &b2[..n * n]);
+    let (o1, o2) = (&mut o1[..n * n], &mut o2[..n * n]);
+    let full = n / 4 * 4;
     for j in 0..n {
-        let col = &mut out[j * n..(j + 1) * n];
-        col.fill(0.0);
-        for k in 0..n {
-            let x = -b[k + n * j];
-            let ak = &a[k * n..(k + 1) * n];
-            for (o, y) in col.iter_mut().zip(ak) {
-                *o += x * y;
+        let (c1, c2) = (&b1[n * j..n * j + n], &b2[n * j..n * j + n]);
+        let mut r = 0;
+        while r < full {
+            let (mut x1, mut x2) = ([0.0; 4], [0.0; 4]);
+            for k in 0..n {
+                let col = &a[k * n + r..k * n + r + 4];
+                let (y1, y2) = (c1[k], c2[k]);
+                for t in 0..4 {
+                    x1[t] -= col[t] * y1;
+                    x2[t] -= col[t] * y2;
+                }
             }
+            o1[n * j + r..n * j + r + 4].copy_from_slice(&x1);
+            o2[n * j + r..n * j + r + 4].copy_from_slice(&x2);
+            r += 4;
+        }
+        for r in full..n {
+            let (mut x1, mut x2) = (0.0, 0.0);
+            for k in 0..n {
+                let y = a[k * n + r];
+                x1 -= y * c1[k];
+                x2 -= y * c2[k];
+            }
+            o1[n * j + r] = x1;
+            o2[n * j + r] = x2;
         }
     }
 }
