@@ -14,6 +14,8 @@ Sections, each skipped with a note when what it needs is missing:
    the median of repeats, the two libraries interleaved.
 4. Python, a batch of states (10,000 by default): robodyn's batched call vs a Python loop
    over pin, and the Robotics Toolbox for Python's Puma 560 `rne` when it is importable.
+5. Inverse kinematics: robodyn's `inverse_kinematics` against the Toolbox's `ik_LM` on the
+   same random reachable targets (Puma 560 and Panda DH): time per solve and success rate.
 
 The Markdown report is printed and written to benches/results/latest.md (with the raw
 numbers in latest.json beside it). Benchmarks measure; nothing here asserts a time.
@@ -501,6 +503,66 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
             out["rtb"]["version"] = getattr(rtb, "__version__", "?")
         except Exception as exc:
             skipped.append(f"Robotics Toolbox for Python: timing failed: {exc.__class__.__name__}: {exc}")
+        if robodyn is not None:
+            try:
+                out["ik"] = ik_comparison(rtb, robodyn, np, 50 if args.quick else IK_TARGETS)
+            except Exception as exc:
+                skipped.append(f"inverse kinematics against rtb's ik_LM: {exc.__class__.__name__}: {exc}")
+    return out
+
+
+IK_TARGETS = 300  # random reachable targets per robot in the inverse-kinematics comparison
+IK_TOL = 1e-10  # pose error (m and rad) that counts as reached, for both libraries
+
+
+def _pose_error(A, B) -> float:
+    """max(position distance, rotation angle) between two 4×4 poses."""
+    import numpy as np
+
+    dp = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
+    R = A[:3, :3] @ B[:3, :3].T
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return max(dp, float(np.arctan2(0.5 * np.linalg.norm(v), 0.5 * (np.trace(R) - 1.0))))
+
+
+def ik_comparison(rtb, robodyn, np, count: int) -> dict:
+    """Inverse kinematics on the same targets (tool poses of random joint vectors within
+    the limits): robodyn's `inverse_kinematics` (one call per target, and one batched call)
+    against rtb's `ETS.ik_LM` (its C++ solver, the ETS built once), both judged by the same
+    test, pose error ≤ IK_TOL through robodyn's forward kinematics. rtb's `tol` is on
+    E = ½ eᵀe, so it is given IK_TOL²/2."""
+    out = {}
+    cases = [("puma560", robodyn.models.puma560(), rtb.models.DH.Puma560()),
+             ("panda_dh", robodyn.models.panda(), rtb.models.DH.Panda())]
+    for name, rb, tb in cases:
+        ets = tb.ets()
+        rng = np.random.default_rng(17)
+        lo, hi = rb.qlim
+        T = rb.forward_kinematics(rng.uniform(lo, hi, (count, rb.n)))
+        t0 = timeit.default_timer()
+        ours = [rb.inverse_kinematics(T[k], seed=k) for k in range(count)]
+        t_rb = (timeit.default_timer() - t0) / count
+        t0 = timeit.default_timer()
+        batch = rb.inverse_kinematics(T, seed=0)
+        t_batch = (timeit.default_timer() - t0) / count
+        t0 = timeit.default_timer()
+        theirs = [ets.ik_LM(T[k], tol=0.5 * IK_TOL**2) for k in range(count)]
+        t_tb = (timeit.default_timer() - t0) / count
+        lo_ok = lambda q: bool(np.all((q >= lo - 1e-12) & (q <= hi + 1e-12)))
+        ok_rb = [_pose_error(rb.forward_kinematics(s.q), T[k]) <= IK_TOL and lo_ok(s.q) for k, s in enumerate(ours)]
+        ok_tb = [_pose_error(rb.forward_kinematics(np.asarray(s.q)), T[k]) <= IK_TOL and lo_ok(np.asarray(s.q))
+                 for k, s in enumerate(theirs)]
+        out[name] = {
+            "targets": count,
+            "robodyn_s": t_rb,
+            "robodyn_batch_s": t_batch,
+            "rtb_s": t_tb,
+            "robodyn_success": float(np.mean(ok_rb)),
+            "robodyn_batch_success": float(np.mean(batch.success)),
+            "rtb_success": float(np.mean(ok_tb)),
+            "robodyn_iterations": float(np.mean([s.iterations for s in ours])),
+            "rtb_iterations": float(np.mean([s.iterations for s in theirs])),
+        }
     return out
 
 
@@ -697,6 +759,25 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             )
         L.append("")
         L.append("rtb's Puma 560 includes friction and motor inertia; the row is for scale, not a like-for-like race.")
+    if py.get("ik"):
+        L += [
+            "",
+            f"## Inverse kinematics against the Robotics Toolbox's `ik_LM` (same targets, reached to {IK_TOL:g} within the limits)",
+            "",
+            "| robot | targets | robodyn µs/solve | rtb `ETS.ik_LM` µs/solve | ratio | goal ≤ 0.5× | robodyn reached | rtb reached | "
+            "robodyn batched µs/solve (all cores) | mean iterations robodyn / rtb |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for robot, r in py["ik"].items():
+            ratio = r["robodyn_s"] / r["rtb_s"]
+            L.append(
+                f"| {robot} | {r['targets']} | {fmt(r['robodyn_s'] * 1e6)} | {fmt(r['rtb_s'] * 1e6)} | {fmt(ratio, 2)}× | "
+                f"{'yes' if ratio <= 0.5 else 'no'} | {100 * r['robodyn_success']:.1f} % | {100 * r['rtb_success']:.1f} % | "
+                f"{fmt(r['robodyn_batch_s'] * 1e6)} | {r['robodyn_iterations']:.0f} / {r['rtb_iterations']:.0f} |"
+            )
+        L.append("")
+        L.append("Both from `q0 = None` with their default restarts; rtb's `tol` (on ½ eᵀe) is set to the same "
+                 "residual. robodyn's one-by-one time includes the Python call.")
     if skipped:
         L += ["", "## Skipped or missing", ""] + [f"- {s}" for s in skipped]
     L.append("")

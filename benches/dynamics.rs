@@ -2,7 +2,7 @@
 //!
 //! IDs are `<algorithm>/<robot>`: algorithms rnea, crba, aba, forward_kinematics (every
 //! joint frame's pose, as Pinocchio's forwardKinematics), link_poses (every link frame,
-//! fixed ones included), jacobian (the tool Jacobian), jacobian_dot (its time derivative), gravity; robots ur5, panda and talos_left_arm
+//! fixed ones included), jacobian (the tool Jacobian), jacobian_dot (its time derivative), tool_acceleration, inverse_kinematics (one solve), gravity; robots ur5, panda and talos_left_arm
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
 //! `<algorithm>_batch/<robot>` (rnea, crba, aba) time 60 states on one thread through
@@ -191,7 +191,55 @@ fn benches(c: &mut Criterion) {
         batch_benches(c, &name, &robot, &s);
         regressor_benches(c, &name, &robot, &s);
         derivative_benches(c, &name, &robot, &s);
+        task_space_benches(c, &name, &robot, &s);
     }
+}
+
+/// `tool_acceleration/<robot>`: [a; α] of the tool point by one recursive pass;
+/// `inverse_kinematics/<robot>`: one solve (default options, q0 = None) of a tool pose of
+/// a random joint vector within the limits, 64 such targets in turn.
+fn task_space_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
+    use robodyn::algorithms::inverse_kinematics::{inverse_kinematics, IkOptions, IkWorkspace};
+    use robodyn::algorithms::tool_acceleration::tool_acceleration;
+    let mut ws = Workspace::new(robot);
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % 64;
+        k
+    };
+    c.bench_function(&format!("tool_acceleration/{name}"), |b| {
+        b.iter(|| {
+            let i = next();
+            black_box(
+                tool_acceleration(robot, &mut ws, &s.q[i], &s.qd[i], &s.qdd[i], None).unwrap()[0],
+            )
+        })
+    });
+    let mut r = StdRng::seed_from_u64(7);
+    let [lo, hi] = robot.qlim();
+    let targets: Vec<Pose> = (0..64)
+        .map(|_| {
+            let q: Vec<f64> = (0..robot.n())
+                .map(|i| {
+                    let (a, b) = (lo[i].max(-3.0), hi[i].min(3.0));
+                    r.random_range(a..b)
+                })
+                .collect();
+            Pose::from_homogeneous("T", &robot.forward_kinematics(&q, None).unwrap()).unwrap()
+        })
+        .collect();
+    let mut iws = IkWorkspace::new(robot);
+    let opts = IkOptions::default();
+    c.bench_function(&format!("inverse_kinematics/{name}"), |b| {
+        b.iter(|| {
+            let t = &targets[next()];
+            black_box(
+                inverse_kinematics(robot, &mut iws, t, None, None, &opts)
+                    .unwrap()
+                    .residual,
+            )
+        })
+    });
 }
 
 /// `regressor/<robot>`: the joint-torque regressor Y(q, q̇, q̈) (n × 10n) of one

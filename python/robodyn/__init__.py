@@ -13,6 +13,7 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 
 from ._robodyn import (
     DHLink,
+    IKResult,
     PhysicalConsistencyWarning,
     Robot,
     SimulationResult,
@@ -32,6 +33,7 @@ __all__ = [
     "Robot",
     "DHLink",
     "SimulationResult",
+    "IKResult",
     "PhysicalConsistencyWarning",
     "models",
     "lagrangian",

@@ -34,6 +34,7 @@ __all__ = [
     "ComputedTorque",
     "PDGravity",
     "SimulationResult",
+    "IKResult",
     "_quintic",
     "_trapezoidal",
     "_via_points",
@@ -409,6 +410,31 @@ class Robot:
         axes: Literal["all", "trans", "rot"] | npt.ArrayLike | None = None,
         link: str | None = None,
     ) -> float | _FloatArray: ...
+    def inverse_kinematics(
+        self,
+        T: npt.ArrayLike,
+        q0: npt.ArrayLike | None = None,
+        link: str | None = None,
+        mask: Sequence[float] | npt.ArrayLike | None = None,
+        tol: float = 1e-10,
+        max_iter: int = 50,
+        max_restarts: int = 100,
+        joint_limits: bool = True,
+        seed: int | None = None,
+    ) -> IKResult:
+        """Joint vector q that puts the tool (or the named link) at the pose T (4×4, base
+        frame), by Levenberg–Marquardt with Sugihara's (2011) adaptive damping
+        λ = ½ eᵀ W e + λ̄ on the error e = [p_d − p; log(R_d Rᵀ)], restarting from random
+        joint vectors within the limits when an attempt stalls.
+
+        `q0` the start (default: the middle of the limits), `mask` six weights ≥ 0 of the
+        rows [x, y, z, ωx, ωy, ωz] (e.g. [1, 1, 1, 0, 0, 0] for the position only), `tol`
+        the weighted residual √(eᵀ W e) to reach, `max_iter` iterations per attempt,
+        `max_restarts` restarts, `joint_limits` keeps every iterate (and so the answer)
+        within the limits, `seed` seeds the restarts (None: a fresh seed per call). T of
+        shape (N, 4, 4) solves N targets in parallel without the GIL (`q0` (n,) or (N, n));
+        target k uses the seed `seed + k`, so a batch equals the single solves.
+        """
     def inverse_dynamics(
         self,
         q: npt.ArrayLike,
@@ -681,6 +707,29 @@ class SimulationResult:
         """Draws q, q̇ and τ over time (and the tracking error q_ref − q when `reference`, a
         trajectory or an array of positions, is given) and returns the matplotlib figure; see
         `robodyn.plot.plot_result`."""
+
+@final
+class IKResult:
+    """The answer of `Robot.inverse_kinematics`: `q` the joint vector (the best found when
+    the solve failed), `success` whether the weighted residual reached `tol`, `iterations`
+    over all attempts, `restarts` used, `residual` √(eᵀ W e) at `q` (m and rad). For a batch
+    of N targets: `q` (N, n) and arrays of N for the others."""
+
+    @property
+    def q(self) -> _FloatArray:
+        """The joint vector, shape (n,) or (N, n) (the best found where a solve failed)."""
+    @property
+    def success(self) -> bool | npt.NDArray[np.bool_]:
+        """Whether the weighted residual reached `tol`: a bool, or (N,) bools."""
+    @property
+    def iterations(self) -> int | npt.NDArray[np.int64]:
+        """Iterations over all attempts: an int, or (N,) ints."""
+    @property
+    def restarts(self) -> int | npt.NDArray[np.int64]:
+        """Restarts used (0 when the first attempt succeeded): an int, or (N,) ints."""
+    @property
+    def residual(self) -> float | _FloatArray:
+        """The weighted residual √(eᵀ W e) at `q`, m and rad: a float, or (N,) floats."""
 
 def set_num_threads(n: int) -> None:
     """Sets the number of threads of batched calls in this process (1: on the calling thread).

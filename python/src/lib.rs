@@ -6,6 +6,7 @@ mod arrays;
 mod derivatives;
 mod dh;
 mod identification;
+mod inverse_kinematics;
 mod lock_joints;
 mod pickle;
 mod robot;
@@ -67,5 +68,6 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     robot::register_models(m)?;
     simulation::register(m)?;
     urdf::register(m)?;
+    inverse_kinematics::register(m)?;
     Ok(())
 }

@@ -10,6 +10,7 @@ pub mod crba;
 pub mod energy;
 pub mod forward_dynamics;
 pub mod forward_kinematics;
+pub mod inverse_kinematics;
 pub mod jacobian;
 pub mod jacobian_dot;
 pub mod linearize;
