@@ -5,7 +5,7 @@ use crate::algorithms::check_workspace;
 use crate::algorithms::rnea::{gravity_torques, rnea};
 use crate::error::{check_finite, check_output, check_vector, Error, Result};
 use crate::model::Robot;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{CartesianTrajectory, Trajectory};
 use crate::workspace::Workspace;
 use std::sync::Arc;
 
@@ -208,6 +208,177 @@ impl Controller for PdGravity {
         let g = gravity_torques(&self.model, ws, q)?;
         for j in 0..self.n() {
             tau[j] = self.kp[j] * (self.q_ref[j] - q[j]) - self.kd[j] * qd[j] + g[j];
+        }
+        check_output("torque", tau, &[("q", q), ("qd", qd)])
+    }
+}
+
+/// Khatib's (1987) operational-space controller, tracking a [`CartesianTrajectory`] with
+/// the tool (or a link's origin):
+///
+/// ```text
+/// F = Λ (ẍ_d + K_d ė + K_p e) + μ + p,      e = [p_d − p; log(R_d Rᵀ)],  ė = ẋ_d − J q̇
+/// τ = Jᵀ F + N τ₀,   N = 1 − Jᵀ J̄ᵀ,  J̄ = H⁻¹ Jᵀ Λ,   τ₀ = H (K_p,null (q_null − q) − K_d,null q̇) + C q̇ + G
+/// ```
+///
+/// with Λ, μ, p the operational-space dynamics of
+/// [`task_space_dynamics`](crate::algorithms::task_space_dynamics) (damped near
+/// singularities), base-frame rows [v; ω]. With an exact model the task acceleration is
+/// ẍ = ẍ_d + K_d ė + K_p e, so the tracking error obeys ë + K_d ė + K_p e = 0. N is the
+/// dynamically consistent null-space projector: the posture torque τ₀ (a computed-torque
+/// law towards `q_null`) produces no task acceleration, J H⁻¹ N = 0, and for a redundant arm
+/// it holds the self-motion; for a six-joint arm away from singularities N ≈ 0.
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct OperationalSpace {
+    model: Arc<Robot>,
+    trajectory: CartesianTrajectory,
+    kp: [f64; 6],
+    kd: [f64; 6],
+    q_null: Vec<f64>,
+    kp_null: Vec<f64>,
+    kd_null: Vec<f64>,
+    link: Option<usize>,
+}
+
+impl OperationalSpace {
+    /// `kp`, `kd`: one gain for all six task rows or one per row; `q_null` the posture
+    /// (default: the middle of the joint limits, 0 where a joint has none), `kp_null`,
+    /// `kd_null` its gains (one or one per joint); `link` the controlled link (default the
+    /// tool).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: Arc<Robot>,
+        trajectory: CartesianTrajectory,
+        kp: &[f64],
+        kd: &[f64],
+        q_null: Option<&[f64]>,
+        kp_null: &[f64],
+        kd_null: &[f64],
+        link: Option<usize>,
+    ) -> Result<Self> {
+        let n = model.n();
+        model.target_link(link)?;
+        let six = |name: &str, k: &[f64]| -> Result<[f64; 6]> {
+            let g = gains(name, k, 6)?;
+            Ok(std::array::from_fn(|i| g[i]))
+        };
+        let q_null = match q_null {
+            Some(q) => {
+                check_vector("q_null", q, n)?;
+                q.to_vec()
+            }
+            None => model
+                .joints()
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = (j.limits.lower, j.limits.upper);
+                    if lo.is_finite() && hi.is_finite() {
+                        0.5 * (lo + hi)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        };
+        Ok(OperationalSpace {
+            kp: six("kp", kp)?,
+            kd: six("kd", kd)?,
+            kp_null: gains("kp_null", kp_null, n)?,
+            kd_null: gains("kd_null", kd_null, n)?,
+            q_null,
+            model,
+            trajectory,
+            link,
+        })
+    }
+
+    /// The controller's model.
+    pub fn model_arc(&self) -> &Arc<Robot> {
+        &self.model
+    }
+    /// The reference line.
+    pub fn trajectory(&self) -> &CartesianTrajectory {
+        &self.trajectory
+    }
+    /// Task gains K_p and K_d, one per row [x, y, z, ωx, ωy, ωz].
+    pub fn kp(&self) -> &[f64; 6] {
+        &self.kp
+    }
+    pub fn kd(&self) -> &[f64; 6] {
+        &self.kd
+    }
+    /// The posture and its gains.
+    pub fn q_null(&self) -> &[f64] {
+        &self.q_null
+    }
+    pub fn kp_null(&self) -> &[f64] {
+        &self.kp_null
+    }
+    pub fn kd_null(&self) -> &[f64] {
+        &self.kd_null
+    }
+    /// The controlled link (None: the tool).
+    pub fn link(&self) -> Option<usize> {
+        self.link
+    }
+}
+
+impl Controller for OperationalSpace {
+    fn n(&self) -> usize {
+        self.model.n()
+    }
+    fn model(&self) -> &Robot {
+        &self.model
+    }
+    fn torque(
+        &self,
+        ws: &mut Workspace,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<()> {
+        use crate::algorithms::forward_kinematics::{joint_poses_unchecked, target_pose};
+        use crate::algorithms::inverse_kinematics::rotation_log;
+        use crate::algorithms::task_space_dynamics::{task_space_dynamics, DEFAULT_DAMPING};
+        let n = self.n();
+        let robot = &*self.model;
+        check_workspace(robot, ws)?;
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_len("tau", tau, n)?;
+        if !t.is_finite() {
+            return Err(Error::invalid("t", "a finite time", t));
+        }
+        let (pose_d, v_d, a_d) = self.trajectory.sample(t)?;
+        let d = task_space_dynamics(robot, ws, q, qd, self.link, &[true; 6], DEFAULT_DAMPING)?;
+        joint_poses_unchecked(robot, ws, q);
+        let pose = target_pose(robot, ws, self.link);
+        let dp = pose_d.trans - pose.trans;
+        let dr = rotation_log(&(pose_d.rot * pose.rot.transpose()));
+        let mut a_star = nalgebra::Vector6::zeros();
+        for r in 0..6 {
+            let v: f64 = (0..n).map(|i| ws.jacobian[(r, i)] * qd[i]).sum();
+            let e = if r < 3 { dp[r] } else { dr[r - 3] };
+            a_star[r] = a_d[r] + self.kd[r] * (v_d[r] - v) + self.kp[r] * e;
+        }
+        let f = d.lambda * a_star + d.mu + d.p;
+        // τ₀ (into ws.tau): computed torque towards the posture. RNEA leaves J in
+        // ws.jacobian and H⁻¹Jᵀ in ws.jt_scratch.
+        let mut a_null = std::mem::take(&mut ws.tmp_n[1]);
+        for j in 0..n {
+            a_null[j] = self.kp_null[j] * (self.q_null[j] - q[j]) - self.kd_null[j] * qd[j];
+        }
+        let r = rnea(robot, ws, q, qd, a_null.as_slice(), None).map(|_| ());
+        ws.tmp_n[1] = a_null;
+        r?;
+        // N τ₀ = τ₀ − Jᵀ Λ (H⁻¹Jᵀ)ᵀ τ₀.
+        let (x, t0, jac) = (&ws.jt_scratch, &ws.tau, &ws.jacobian);
+        let xt_t0 = nalgebra::Vector6::from_fn(|r, _| (0..n).map(|i| x[(i, r)] * t0[i]).sum());
+        let g = f - d.lambda * xt_t0;
+        for (i, out) in tau.iter_mut().enumerate() {
+            *out = t0[i] + (0..6).map(|r| jac[(r, i)] * g[r]).sum::<f64>();
         }
         check_output("torque", tau, &[("q", q), ("qd", qd)])
     }

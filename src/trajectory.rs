@@ -326,3 +326,126 @@ impl Trajectory {
         Ok(())
     }
 }
+
+/// A straight line in task space between two poses of the tool, with quintic time
+/// scaling s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ = t/T (zero velocity and acceleration at both
+/// ends): the position moves along the segment, p(t) = p₀ + s (p₁ − p₀), and the
+/// orientation along the shortest great arc of the unit quaternions (slerp, Shoemake 1985),
+/// R(t) = R₀ exp(s ω̂), ω = log(R₀ᵀ R₁), |ω| ≤ π. In the base frame, with rows [v; ω] as in
+/// the geometric Jacobian:
+///
+/// ```text
+/// v = ṡ (p₁ − p₀),  ω = ṡ R₀ ω,  a = s̈ (p₁ − p₀),  α = s̈ R₀ ω
+/// ```
+///
+/// (the rotation axis R₀ω is fixed in the base frame, so α = ω̇ and a = p̈).
+///
+/// ```
+/// use robodyn::{Pose, trajectory::CartesianTrajectory};
+/// let a = Pose::translation(0.5, 0.0, 0.3);
+/// let b = Pose::translation(0.5, 0.2, 0.3) * Pose::rot_z(1.0);
+/// let line = CartesianTrajectory::new(&a, &b, 2.0).unwrap();
+/// let (pose, twist, _) = line.sample(1.0).unwrap();
+/// // Halfway in time and, by symmetry of the quintic, halfway along the line and the arc.
+/// assert!((pose.trans.y - 0.1).abs() < 1e-15);
+/// assert!((twist[5] - 1.0 * 30.0 / 16.0 / 2.0).abs() < 1e-12); // ṡ(½) = 30/16 / T
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CartesianTrajectory {
+    start: crate::spatial::Pose,
+    end: crate::spatial::Pose,
+    duration: f64,
+    /// log(R₀ᵀ R₁), in the start frame's axes.
+    omega: crate::spatial::Vec3,
+}
+
+impl CartesianTrajectory {
+    /// The line from `start` to `end` (poses in the base frame) in `duration` seconds.
+    pub fn new(
+        start: &crate::spatial::Pose,
+        end: &crate::spatial::Pose,
+        duration: f64,
+    ) -> Result<Self> {
+        for (name, p) in [("start", start), ("end", end)] {
+            crate::model::builder::check_pose(name, p)?;
+        }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(Error::invalid("duration", "a finite number > 0", duration));
+        }
+        let d = end.trans - start.trans;
+        for k in 0..3 {
+            check_span(d[k], duration, 0.0, 0.0)?;
+        }
+        let omega =
+            crate::algorithms::inverse_kinematics::rotation_log(&(start.rot.transpose() * end.rot));
+        Ok(CartesianTrajectory {
+            start: *start,
+            end: *end,
+            duration,
+            omega,
+        })
+    }
+
+    /// The start pose.
+    pub fn start(&self) -> &crate::spatial::Pose {
+        &self.start
+    }
+    /// The end pose.
+    pub fn end(&self) -> &crate::spatial::Pose {
+        &self.end
+    }
+    /// Time at which the line reaches its end (it holds the end pose after, and the start
+    /// pose before 0).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The pose, the twist [v; ω] and the acceleration [a; α] at time `t` (base frame).
+    pub fn sample(
+        &self,
+        t: f64,
+    ) -> Result<(
+        crate::spatial::Pose,
+        nalgebra::Vector6<f64>,
+        nalgebra::Vector6<f64>,
+    )> {
+        if t.is_nan() {
+            return Err(Error::invalid("t", "a time (not NaN)", t));
+        }
+        let h = self.duration;
+        let tau = (t / h).clamp(0.0, 1.0);
+        let inside = t > 0.0 && t < h;
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let (ds, dds) = if inside {
+            (
+                30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / h,
+                60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (h * h),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let d = self.end.trans - self.start.trans;
+        let angle = self.omega.norm();
+        let rot = if tau >= 1.0 {
+            self.end.rot
+        } else if angle > 0.0 {
+            self.start.rot * crate::spatial::axis_angle(&(self.omega / angle), s * angle)
+        } else {
+            self.start.rot
+        };
+        let trans = if tau >= 1.0 {
+            self.end.trans
+        } else {
+            self.start.trans + d * s
+        };
+        let w = self.start.rot * self.omega;
+        let mut twist = nalgebra::Vector6::zeros();
+        let mut acc = nalgebra::Vector6::zeros();
+        twist.fixed_rows_mut::<3>(0).copy_from(&(d * ds));
+        twist.fixed_rows_mut::<3>(3).copy_from(&(w * ds));
+        acc.fixed_rows_mut::<3>(0).copy_from(&(d * dds));
+        acc.fixed_rows_mut::<3>(3).copy_from(&(w * dds));
+        Ok((crate::spatial::Pose::new(rot, trans), twist, acc))
+    }
+}
