@@ -35,6 +35,8 @@ __all__ = [
     "PDGravity",
     "SimulationResult",
     "IKResult",
+    "CartesianTrajectory",
+    "OperationalSpace",
     "_quintic",
     "_trapezoidal",
     "_via_points",
@@ -609,7 +611,7 @@ class Robot:
         qd0: npt.ArrayLike,
         t_final: float,
         dt: float = 1e-3,
-        torque: npt.ArrayLike | _TorqueFunction | ComputedTorque | PDGravity | None = None,
+        torque: npt.ArrayLike | _TorqueFunction | ComputedTorque | PDGravity | OperationalSpace | None = None,
         method: _Integrator = "rk4",
         rtol: float = 1e-8,
         atol: float = 1e-10,
@@ -651,6 +653,53 @@ class Trajectory:
         """The time at which the trajectory ends (it holds its end point after)."""
     def sample(self, t: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
         """(q, qd, qdd) at `t`: arrays (n,) for a scalar t, (len(t), n) for an array."""
+
+@final
+class CartesianTrajectory:
+    """A straight line of the tool between two poses: the position along the segment, the
+    orientation along the shortest arc (slerp), both with quintic time scaling
+    s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ = t/duration (at rest at both ends, holding its end poses
+    outside [0, duration]). `sample(t)` gives the pose (4×4), the twist [v; ω] and the
+    acceleration [a; α] (6,), base frame, rows as in `Robot.jacobian`."""
+
+    def __new__(cls, start: npt.ArrayLike, end: npt.ArrayLike, duration: float) -> CartesianTrajectory: ...
+    @property
+    def start(self) -> _FloatArray:
+        """The start pose (4×4)."""
+    @property
+    def end(self) -> _FloatArray:
+        """The end pose (4×4)."""
+    @property
+    def duration(self) -> float:
+        """The time at which the line ends."""
+    def sample(self, t: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """(T, twist, acceleration) at `t`: shapes (4, 4), (6,), (6,) for a scalar t and
+        (m, 4, 4), (m, 6), (m, 6) for an array of m times."""
+
+@final
+class OperationalSpace:
+    """Khatib's (1987) operational-space controller tracking a `CartesianTrajectory` with the
+    tool (or the named link's origin): F = Λ(ẍ_d + K_d ė + K_p e) + μ + p,
+    e = [p_d − p; log(R_d Rᵀ)], τ = Jᵀ F + N τ₀ with the dynamically consistent null-space
+    projector N = 1 − Jᵀ J̄ᵀ, J̄ = H⁻¹ Jᵀ Λ, and the posture torque
+    τ₀ = H (K_p,null (q_null − q) − K_d,null q̇) + C q̇ + G (which moves a redundant arm in
+    its null space only). `kp`, `kd`: one gain or six (rows [x, y, z, ωx, ωy, ωz]);
+    `q_null` default: the middle of the joint limits; `kp_null`, `kd_null` (default 10 and
+    5): one gain or one per joint. `robot` is the controller's model of the plant."""
+
+    def __new__(
+        cls,
+        robot: Robot,
+        trajectory: CartesianTrajectory,
+        kp: npt.ArrayLike,
+        kd: npt.ArrayLike,
+        q_null: npt.ArrayLike | None = None,
+        kp_null: npt.ArrayLike | None = None,
+        kd_null: npt.ArrayLike | None = None,
+        link: str | None = None,
+    ) -> OperationalSpace: ...
+    def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+        """τ(t, q, q̇), shape (n,)."""
 
 @final
 class ComputedTorque:

@@ -3,6 +3,11 @@
 Each function returns a :class:`Trajectory` whose ``sample(t)`` gives ``(q, qd, qdd)`` for
 a time (arrays of shape (n,)) or an array of times (shape (len(t), n)). Trajectories hold
 their end points outside [0, duration].
+
+:class:`CartesianTrajectory` ``(start, end, duration)`` is a straight line of the tool between
+two 4×4 poses (position along the segment, orientation by slerp, quintic time scaling), whose
+``sample(t)`` gives ``(T, twist, acceleration)``; :class:`robodyn.control.OperationalSpace`
+tracks it.
 """
 
 from __future__ import annotations
@@ -10,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import _robodyn
-from ._robodyn import Trajectory
+from ._robodyn import CartesianTrajectory, Trajectory
 
-__all__ = ["Trajectory", "quintic", "trapezoidal", "via_points"]
+__all__ = ["Trajectory", "CartesianTrajectory", "quintic", "trapezoidal", "via_points"]
 
 
 def quintic(q0, q1, duration: float) -> Trajectory:

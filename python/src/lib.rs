@@ -3,6 +3,7 @@
 //! the GIL and run on all cores.
 
 mod arrays;
+mod cartesian;
 mod derivatives;
 mod dh;
 mod identification;
@@ -69,5 +70,6 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     simulation::register(m)?;
     urdf::register(m)?;
     inverse_kinematics::register(m)?;
+    cartesian::register(m)?;
     Ok(())
 }

@@ -85,6 +85,18 @@ pub(crate) fn _restore(
         .into_pyobject(py)?
         .into_any()
         .unbind(),
+        "CartesianTrajectory" => super::cartesian::PyCartesianTrajectory {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
+        "OperationalSpace" => super::cartesian::PyOperationalSpace {
+            inner: load(kind, data)?,
+        }
+        .into_pyobject(py)?
+        .into_any()
+        .unbind(),
         "ComputedTorque" => PyComputedTorque {
             inner: load(kind, data)?,
         }

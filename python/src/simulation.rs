@@ -87,7 +87,7 @@ impl PyTrajectory {
     }
 }
 
-fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+pub(crate) fn row_vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = real_array(name, obj)?
         .call_method1("astype", ("float64",))
         .and_then(|a| a.call_method0("tolist"))
@@ -129,7 +129,7 @@ fn _via_points(points: Vec<Vec<f64>>, times: Vec<f64>) -> PyResult<PyTrajectory>
 }
 
 /// A float that is not a bool (True would otherwise read as 1.0).
-fn real_scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+pub(crate) fn real_scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
             "{name}: expected a real number, got a bool"
@@ -138,7 +138,7 @@ fn real_scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     Ok(obj.extract::<f64>().ok())
 }
 
-fn gains_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+pub(crate) fn gains_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if let Some(x) = real_scalar(name, obj)? {
         return Ok(vec![x]);
     }
@@ -232,7 +232,7 @@ impl PyPdGravity {
     }
 }
 
-fn controller_torque<'py>(
+pub(crate) fn controller_torque<'py>(
     py: Python<'py>,
     c: &dyn Controller,
     t: f64,
@@ -445,6 +445,8 @@ pub(crate) fn simulate_py(
             if let Ok(c) = t.cast::<PyComputedTorque>() {
                 TorqueSource::Controller(&c.get().inner)
             } else if let Ok(c) = t.cast::<PyPdGravity>() {
+                TorqueSource::Controller(&c.get().inner)
+            } else if let Ok(c) = t.cast::<super::cartesian::PyOperationalSpace>() {
                 TorqueSource::Controller(&c.get().inner)
             } else if t.is_callable() {
                 python_callable = true;
