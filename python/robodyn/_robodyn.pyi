@@ -662,7 +662,8 @@ class CartesianTrajectory:
     outside [0, duration]). `sample(t)` gives the pose (4×4), the twist [v; ω] and the
     acceleration [a; α] (6,), base frame, rows as in `Robot.jacobian`."""
 
-    def __new__(cls, start: npt.ArrayLike, end: npt.ArrayLike, duration: float) -> CartesianTrajectory: ...
+    def __new__(cls, start: npt.ArrayLike, end: npt.ArrayLike, duration: float) -> CartesianTrajectory:
+        """The line from the pose `start` to the pose `end` (4×4, base frame) in `duration` s."""
     @property
     def start(self) -> _FloatArray:
         """The start pose (4×4)."""
@@ -697,7 +698,9 @@ class OperationalSpace:
         kp_null: npt.ArrayLike | None = None,
         kd_null: npt.ArrayLike | None = None,
         link: str | None = None,
-    ) -> OperationalSpace: ...
+    ) -> OperationalSpace:
+        """An operational-space controller tracking `trajectory` with the task gains `kp`,
+        `kd` and the posture `q_null` with the gains `kp_null`, `kd_null`."""
     def torque(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
         """τ(t, q, q̇), shape (n,)."""
 
