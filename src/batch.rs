@@ -1,5 +1,5 @@
-//! Many states at once: inverse dynamics, the mass matrix and forward dynamics for the
-//! rows of row-major N×n arrays, four states per kernel call (SIMD across states: every
+//! Many states at once: inverse dynamics, the mass matrix, forward dynamics, the gravity
+//! torques and the geometric Jacobian for the rows of row-major N×n arrays, four states per kernel call (SIMD across states: every
 //! scalar of the recursions holds the same quantity for four states) and the worker
 //! threads of [`crate::threads`]. Memory is the output plus one small workspace per worker
 //! thread, whatever N.
@@ -21,11 +21,13 @@
 //! ## Row drivers
 //!
 //! For batch loops of one's own (other input layouts, extra terms per row, stretches of a
-//! larger array), [`inverse_dynamics_rows`], [`mass_matrix_rows`] and
-//! [`forward_dynamics_rows`] run the four-state kernels over row-major arrays without the
+//! larger array), [`inverse_dynamics_rows`], [`mass_matrix_rows`],
+//! [`forward_dynamics_rows`], [`gravity_torques_rows`] and [`jacobian_rows`] run the four-state kernels over row-major arrays without the
 //! output check, and [`run_rows`] runs any one-state function on every row in parallel.
 //! Errors carry the failing row ([`RowError`]).
 
+use crate::algorithms::jacobian::{jacobian, jacobian_lanes, JacobianFrame};
+use crate::algorithms::rnea::{gravity_lanes, gravity_torques};
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
 use crate::algorithms::{aba::aba_lanes, crba::crba_lanes, rnea::rnea_lanes};
 use crate::error::{check_vector, Error, Result};
@@ -138,6 +140,50 @@ pub(crate) fn forward_dynamics4(
     for (j, row) in split_rows(out, n).into_iter().enumerate() {
         let qdd = aba(robot, ws, q[j], qd[j], tau[j]).map_err(|e| (k + j, e))?;
         row.copy_from_slice(qdd.as_slice());
+    }
+    Ok(())
+}
+
+/// G(q) (RNEA at q̇ = q̈ = 0, reduced to statics) for rows k..k+4 into `out` (four rows
+/// of n).
+pub(crate) fn gravity_torques4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    k: usize,
+    q: [&[f64]; LANES],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    check_rows("q", &q, n, k)?;
+    lanes::load(q, &mut lw.q);
+    gravity_lanes(robot, lw);
+    lanes::store(&lw.tau, split_rows(out, n));
+    Ok(())
+}
+
+/// The geometric Jacobian of the tool or of link `link` for rows k..k+4 into `out` (four
+/// row-major 6×n matrices).
+pub(crate) fn jacobian4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    k: usize,
+    q: [&[f64]; LANES],
+    link: Option<usize>,
+    frame: JacobianFrame,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    check_rows("q", &q, n, k)?;
+    lanes::load(q, &mut lw.q);
+    jacobian_lanes(robot, lw, link, frame);
+    let jac = &lw.jacobian[..6 * n];
+    for (j, row) in split_rows(out, 6 * n).into_iter().enumerate() {
+        // Lanes hold 6×n column-major; rows are row-major.
+        for r in 0..6 {
+            for (c, x) in row[r * n..(r + 1) * n].iter_mut().enumerate() {
+                *x = jac[r + 6 * c].0[j];
+            }
+        }
     }
     Ok(())
 }
@@ -380,6 +426,69 @@ pub fn forward_dynamics_rows(
     )
 }
 
+/// G(q), the gravity torques, for the rows of the row-major array `q` (rows of n) into
+/// `out` (as many rows of n), as [`inverse_dynamics_rows`] does.
+pub fn gravity_torques_rows(
+    robot: &Robot,
+    q: &[f64],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let rows = stretch_rows(&[("q", q)], n, out, n)?;
+    run_in_lanes(
+        robot,
+        rows,
+        n,
+        out,
+        &|ws, k, out| {
+            out.copy_from_slice(gravity_torques(robot, ws, row(q, n, k))?.as_slice());
+            Ok(())
+        },
+        &|lw, _, k, out| gravity_torques4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
+    )
+}
+
+/// The 6×n geometric Jacobian (rows [v; ω]) of the tool (`link = None`) or of link `link`
+/// for the rows of the row-major array `q` (rows of n) into `out` (as many row-major 6×n
+/// matrices), as [`inverse_dynamics_rows`] does. An unknown link is an error of row 0.
+pub fn jacobian_rows(
+    robot: &Robot,
+    q: &[f64],
+    link: Option<usize>,
+    frame: JacobianFrame,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let rows = stretch_rows(&[("q", q)], n, out, 6 * n)?;
+    robot.target_link(link).map_err(|e| (0, e))?;
+    run_in_lanes(
+        robot,
+        rows,
+        6 * n,
+        out,
+        &|ws, k, out| {
+            let j = jacobian(robot, ws, row(q, n, k), link, frame)?;
+            for r in 0..6 {
+                for c in 0..n {
+                    out[r * n + c] = j[(r, c)];
+                }
+            }
+            Ok(())
+        },
+        &|lw, _, k, out| {
+            jacobian4(
+                robot,
+                lw,
+                k,
+                four_rows(|k| row(q, n, k), k),
+                link,
+                frame,
+                out,
+            )
+        },
+    )
+}
+
 /// τ = RNEA(q, q̇, q̈) for every row of the row-major N×n arrays `q`, `qd`, `qdd`, into
 /// `tau` (N×n).
 pub fn inverse_dynamics_batch(
@@ -439,4 +548,45 @@ pub fn forward_dynamics_batch(
         &[("q", q), ("qd", qd), ("tau", tau)],
         n,
     )
+}
+
+/// G(q) for every row of the row-major N×n array `q`, into `g` (N×n).
+pub fn gravity_torques_batch(robot: &Robot, q: &[f64], g: &mut [f64]) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    batch_rows("g", g, n, Some(rows))?;
+    gravity_torques_rows(robot, q, g).map_err(row_error)?;
+    check_outputs("gravity_torques_batch", g, n, &[("q", q)], n)
+}
+
+/// The geometric Jacobian of the tool (`link = None`) or of link `link` for every row of
+/// the row-major N×n array `q`, into `jac` (N row-major 6×n matrices).
+///
+/// ```
+/// use robodyn::{batch, models, JacobianFrame};
+/// let arm = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
+/// let q = [0.0, 0.0, 0.3, -0.2];
+/// let mut jac = vec![0.0; 2 * 6 * 2];
+/// batch::jacobian_batch(&arm, &q, None, JacobianFrame::Base, &mut jac).unwrap();
+/// let one = arm.jacobian(&q[2..], JacobianFrame::Base, None).unwrap();
+/// // Row r, column c of state 1 at 12 + 2r + c.
+/// assert!((0..6).all(|r| (0..2).all(|c| (jac[12 + 2 * r + c] - one[(r, c)]).abs() < 1e-12)));
+/// // Stretched along x, the tip of state 0 moves along y at 2 m/rad and 1 m/rad.
+/// assert_eq!((jac[2], jac[3]), (2.0, 1.0));
+/// ```
+pub fn jacobian_batch(
+    robot: &Robot,
+    q: &[f64],
+    link: Option<usize>,
+    frame: JacobianFrame,
+    jac: &mut [f64],
+) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let rows = batch_rows("q", q, n, None)?;
+    batch_rows("jacobian", jac, 6 * n, Some(rows))?;
+    robot.target_link(link)?;
+    jacobian_rows(robot, q, link, frame, jac).map_err(row_error)?;
+    check_outputs("jacobian_batch", jac, 6 * n, &[("q", q)], n)
 }

@@ -7,6 +7,7 @@
 use crate::model::Robot;
 use crate::scalar::{F64x4, LANES};
 use crate::spatial::{ArticulatedInertiaT, ForceT, InertiaT, MotionT, PoseT};
+use nalgebra::Vector3;
 
 type Lanes<T> = Vec<T>;
 
@@ -20,6 +21,7 @@ pub(crate) struct LaneWorkspace {
     pub(crate) sin_q: Lanes<F64x4>,
     pub(crate) cos_q: Lanes<F64x4>,
     pub(crate) li_m_i: Lanes<PoseT<F64x4>>,
+    pub(crate) o_m_i: Lanes<PoseT<F64x4>>,
     pub(crate) v: Lanes<MotionT<F64x4>>,
     pub(crate) a: Lanes<MotionT<F64x4>>,
     pub(crate) f: Lanes<ForceT<F64x4>>,
@@ -32,6 +34,11 @@ pub(crate) struct LaneWorkspace {
     pub(crate) uu: Lanes<F64x4>,
     /// H for the four states, n×n column-major per lane.
     pub(crate) h: Lanes<F64x4>,
+    /// Subtree masses (model constants) and first moments (gravity torques).
+    pub(crate) subtree_mass: Vec<f64>,
+    pub(crate) subtree_moment: Lanes<Vector3<F64x4>>,
+    /// The Jacobian of the four states, 6×n column-major per lane.
+    pub(crate) jacobian: Lanes<F64x4>,
 }
 
 impl LaneWorkspace {
@@ -47,6 +54,7 @@ impl LaneWorkspace {
             sin_q: z.clone(),
             cos_q: z.clone(),
             li_m_i: vec![PoseT::IDENTITY; n],
+            o_m_i: vec![PoseT::IDENTITY; n],
             v: vec![MotionT::ZERO; n],
             a: vec![MotionT::ZERO; n],
             f: vec![ForceT::ZERO; n],
@@ -58,6 +66,9 @@ impl LaneWorkspace {
             d_inv: z.clone(),
             uu: z,
             h: vec![F64x4::ZERO; n * n],
+            subtree_mass: vec![0.0; n],
+            subtree_moment: vec![Vector3::from_element(F64x4::ZERO); n],
+            jacobian: vec![F64x4::ZERO; 6 * n],
         }
     }
 }

@@ -462,6 +462,21 @@ impl<T: Real> PoseT<T> {
     }
 }
 
+impl<T: Real> PoseT<T> {
+    /// self · rhs with an `f64` pose rhs (a model constant such as a link placement):
+    /// (R₁R₂, R₁p₂ + p₁), the state's values multiplied by the model's directly.
+    #[inline(always)]
+    pub fn mul_f64(&self, rhs: &Pose) -> PoseT<T> {
+        let r = &self.rot;
+        let b = &rhs.rot;
+        let c = |j: usize| ops::mv_fx(r, &ops::col(b, j));
+        PoseT::new(
+            ops::from_cols(&c(0), &c(1), &c(2)),
+            add(&ops::mv_fx(r, &rhs.trans), &self.trans),
+        )
+    }
+}
+
 impl<T: Real> Mul for PoseT<T> {
     type Output = PoseT<T>;
     #[inline(always)]

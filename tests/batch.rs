@@ -4,7 +4,7 @@
 mod common;
 
 use common::{rng, test_robots, uniform};
-use robodyn::{batch, Error, JointKind, Robot, Workspace};
+use robodyn::{batch, Error, JacobianFrame, JointKind, Robot, Workspace};
 
 /// Relative agreement of two results.
 fn assert_rows_close(batch: &[f64], one: &[f64], what: &str, row: usize) {
@@ -84,6 +84,98 @@ fn batches_equal_the_one_state_algorithms_row_by_row() {
             }
         }
     }
+}
+
+#[test]
+fn gravity_and_jacobian_batches_equal_the_one_state_algorithms_row_by_row() {
+    let mut r = rng(12);
+    for robot in robots() {
+        let n = robot.n();
+        let mut ws = Workspace::new(&robot);
+        // The tool, and a link part-way along the tree (the Jacobian of its origin).
+        let mid = robot
+            .link_names()
+            .get(robot.link_names().len() / 2)
+            .map(|l| l.to_string());
+        // (A tree without a tool has no Jacobian for link = None.)
+        let links: Vec<Option<usize>> = [None, mid.map(|l| robot.link_index("link", &l).unwrap())]
+            .into_iter()
+            .filter(|l| robot.target_link(*l).is_ok())
+            .collect();
+        for rows in [1, 3, 4, 7, 258] {
+            let mut q = uniform(&mut r, rows * n, -3.0, 3.0);
+            if let Some(j) = robot
+                .joints()
+                .iter()
+                .position(|j| j.kind == JointKind::Revolute)
+            {
+                q[(rows / 2) * n + j] = 3.0e11;
+            }
+            let mut g = vec![f64::NAN; rows * n];
+            batch::gravity_torques_batch(&robot, &q, &mut g).unwrap();
+            let mut rows_out = vec![f64::NAN; rows * n];
+            batch::gravity_torques_rows(&robot, &q, &mut rows_out).unwrap();
+            assert_eq!(g, rows_out, "{}: the row driver is the batch", robot.name());
+            for k in 0..rows {
+                let qk = &q[k * n..(k + 1) * n];
+                let one = robodyn::algorithms::rnea::gravity_torques(&robot, &mut ws, qk).unwrap();
+                let what = format!("{} G", robot.name());
+                assert_rows_close(&g[k * n..(k + 1) * n], one.as_slice(), &what, k);
+                // G is the RNEA at rest.
+                let zero = vec![0.0; n];
+                let t = robodyn::algorithms::rnea::rnea(&robot, &mut ws, qk, &zero, &zero, None)
+                    .unwrap();
+                for i in 0..n {
+                    assert!((g[k * n + i] - t[i]).abs() < 1e-9 * (1.0 + t[i].abs()));
+                }
+            }
+            for &link in &links {
+                for frame in [JacobianFrame::Base, JacobianFrame::Tool] {
+                    let mut jac = vec![f64::NAN; rows * 6 * n];
+                    batch::jacobian_batch(&robot, &q, link, frame, &mut jac).unwrap();
+                    for k in 0..rows {
+                        let qk = &q[k * n..(k + 1) * n];
+                        let one = robodyn::algorithms::jacobian::jacobian(
+                            &robot, &mut ws, qk, link, frame,
+                        )
+                        .unwrap()
+                        .clone();
+                        // The batch is row-major 6×n.
+                        let row_major: Vec<f64> = (0..6)
+                            .flat_map(|i| (0..n).map(move |c| (i, c)))
+                            .map(|ij| one[ij])
+                            .collect();
+                        let what = format!("{} J {link:?} {frame:?}", robot.name());
+                        assert_rows_close(&jac[k * 6 * n..(k + 1) * 6 * n], &row_major, &what, k);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gravity_and_jacobian_batch_errors_name_the_argument_and_the_row() {
+    let robot = robodyn::models::puma560();
+    let n = robot.n();
+    let rows = 50;
+    let mut q = vec![0.1; rows * n];
+    q[21 * n + 1] = f64::INFINITY;
+    let mut g = vec![0.0; rows * n];
+    let e = batch::gravity_torques_batch(&robot, &q, &mut g).unwrap_err();
+    assert!(e.to_string().contains("row 21"), "{e}");
+    let mut jac = vec![0.0; rows * 6 * n];
+    let e = batch::jacobian_batch(&robot, &q, None, JacobianFrame::Base, &mut jac).unwrap_err();
+    assert!(e.to_string().contains("row 21"), "{e}");
+    let e =
+        batch::jacobian_batch(&robot, &q, None, JacobianFrame::Base, &mut jac[1..]).unwrap_err();
+    assert!(
+        matches!(e, Error::Shape { ref argument, .. } if argument == "jacobian"),
+        "{e}"
+    );
+    let e =
+        batch::jacobian_batch(&robot, &q, Some(999), JacobianFrame::Base, &mut jac).unwrap_err();
+    assert!(!e.to_string().is_empty());
 }
 
 #[test]

@@ -10,7 +10,10 @@ use pyo3::types::PyTuple;
 use robodyn::algorithms::{
     aba, coriolis, crba, energy, forward_dynamics, forward_kinematics, jacobian, rnea, statics,
 };
-use robodyn::batch::{forward_dynamics_rows, inverse_dynamics_rows, mass_matrix_rows};
+use robodyn::batch::{
+    forward_dynamics_rows, gravity_torques_rows, inverse_dynamics_rows, jacobian_rows,
+    mass_matrix_rows,
+};
 use robodyn::{models, DhConvention, ForwardDynamicsMethod, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
 
@@ -267,11 +270,19 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        states.run(py, r, &self.ws, "jacobian", &[6, r.n()], |ws, k, out| {
-            let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
-            write_matrix(j, out);
-            Ok(())
-        })
+        states.run_rows(
+            py,
+            r,
+            &self.ws,
+            "jacobian",
+            &[6, r.n()],
+            |ws, k, out| {
+                let j = jacobian::jacobian(r, ws, qv.row(k), l, fr)?;
+                write_matrix(j, out);
+                Ok(())
+            },
+            |start, m, out| jacobian_rows(r, qv.stretch(start, m), l, fr, out),
+        )
     }
 
     /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame.
@@ -414,7 +425,7 @@ impl PyRobot {
         let r = &*self.inner;
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        states.run(
+        states.run_rows(
             py,
             r,
             &self.ws,
@@ -424,6 +435,7 @@ impl PyRobot {
                 out.copy_from_slice(rnea::gravity_torques(r, ws, qv.row(k))?.as_slice());
                 Ok(())
             },
+            |start, m, out| gravity_torques_rows(r, qv.stretch(start, m), out),
         )
     }
 

@@ -6,14 +6,16 @@
 //! base to the body that carries p, zero for the others (zᵢ, oᵢ: joint i's axis and origin).
 
 use super::check_workspace;
-use super::forward_kinematics::{joint_poses_unchecked, target_pose};
+use super::forward_kinematics::{joint_poses_then, joint_poses_unchecked};
 use crate::dispatch::dispatched;
 use crate::error::check_output;
 use crate::error::{check_vector, Error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::{JointKind, Robot};
-use crate::spatial::{Mat3, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{ops, Mat3, PoseT, Vec3};
 use crate::workspace::Workspace;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Frame in which a Jacobian's rows are expressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,36 +41,121 @@ impl JacobianFrame {
     }
 }
 
+/// The Jacobian columns of the point `p` (base frame) carried by the body of joint `body`,
+/// for any scalar, from the joint poses ⁰Mᵢ: `out` is 6×n column-major (entry (r, c) at
+/// r + 6c), its rows rotated by Rᵀ when `rot` is R (tool-frame rows), zero for the joints
+/// off the path to the root.
+#[inline(always)]
+pub(crate) fn point_jacobian_of<T: Real>(
+    robot: &Robot,
+    o_m_i: &[PoseT<T>],
+    body: Option<usize>,
+    p: &Vector3<T>,
+    rot: Option<&Matrix3<T>>,
+    out: &mut [T],
+) {
+    let n = robot.n();
+    let (o_m_i, out) = (&o_m_i[..n], &mut out[..6 * n]);
+    out.fill(T::ZERO);
+    let mut j = body;
+    while let Some(i) = j {
+        let joint = &robot.joints[i];
+        let m = &o_m_i[i];
+        let z = joint.axis_in(m);
+        let (mut lin, mut ang) = match joint.kind {
+            JointKind::Revolute => (ops::cross(&z, &ops::sub(p, &m.trans)), z),
+            JointKind::Prismatic => (z, Vector3::new(T::ZERO, T::ZERO, T::ZERO)),
+        };
+        if let Some(r) = rot {
+            lin = ops::mtv(r, &lin);
+            ang = ops::mtv(r, &ang);
+        }
+        let col = &mut out[6 * i..6 * i + 6];
+        col.copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+        j = joint.parent;
+    }
+}
+
+/// The pose of the tool (`link = None`) or of link `link` in the base frame, from the
+/// joint poses ⁰Mᵢ, for any scalar (the links' placements are `f64`).
+#[inline(always)]
+pub(crate) fn target_pose_of<T: Real>(
+    robot: &Robot,
+    o_m_i: &[PoseT<T>],
+    link: Option<usize>,
+) -> PoseT<T> {
+    let l = &robot.links[link.unwrap_or(robot.tool_link)];
+    let pose = match l.joint {
+        Some(j) => o_m_i[j].mul_f64(&l.placement),
+        None => PoseT::lift(&l.placement),
+    };
+    match link {
+        Some(_) => pose,
+        None => pose.mul_f64(&robot.tool),
+    }
+}
+
+/// The Jacobian of the tool or link `link` for any scalar, from q: fills the joint poses
+/// and writes `out` (6×n column-major).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn jacobian_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    link: Option<usize>,
+    frame: JacobianFrame,
+    out: &mut [T],
+) {
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    let target = link.unwrap_or(robot.tool_link);
+    let pose = target_pose_of(robot, o_m_i, link);
+    let rot = match frame {
+        JacobianFrame::Base => None,
+        JacobianFrame::Tool => Some(&pose.rot),
+    };
+    point_jacobian_of(
+        robot,
+        o_m_i,
+        robot.links[target].joint,
+        &pose.trans,
+        rot,
+        out,
+    );
+}
+
 dispatched! {
     /// Writes into `out` (6×n) the Jacobian of the point `p` (base frame) carried by the body
-    /// of joint `body`, with rows rotated by `rot_t` (the identity for base-frame rows), from
-    /// the joint poses in `ws`.
+    /// of joint `body`, with rows rotated by Rᵀ for `rot` = R (`None` for base-frame rows),
+    /// from the joint poses in `ws`.
     pub(crate) fn point_jacobian_into(
         robot: &Robot,
         ws: &Workspace,
         body: Option<usize>,
         p: &Vec3,
-        rot_t: Option<&Mat3>,
+        rot: Option<&Mat3>,
         out: &mut DMatrix<f64>,
     ) {
-        out.as_mut_slice().fill(0.0);
-        let mut j = body;
-        while let Some(i) = j {
-            let joint = &robot.joints[i];
-            let m = &ws.o_m_i[i];
-            let z = joint.axis_in(m);
-            let (mut lin, mut ang) = match joint.kind {
-                JointKind::Revolute => (z.cross(&(p - m.trans)), z),
-                JointKind::Prismatic => (z, Vec3::zeros()),
-            };
-            if let Some(r) = rot_t {
-                lin = r * lin;
-                ang = r * ang;
-            }
-            out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
-            out.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
-            j = joint.parent;
-        }
+        point_jacobian_of(robot, &ws.o_m_i, body, p, rot, out.as_mut_slice());
+    }
+}
+
+dispatched! {
+    /// [`jacobian_of`] on one state, into `ws.jacobian` (no input checks).
+    fn jacobian_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>, frame: JacobianFrame) {
+        let Workspace { li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = ws;
+        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian.as_mut_slice());
+    }
+}
+
+dispatched! {
+    /// [`jacobian_of`] on four states at once: reads `lw.q`, fills `lw.jacobian`.
+    pub(crate) fn jacobian_lanes(robot: &Robot, lw: &mut LaneWorkspace, link: Option<usize>, frame: JacobianFrame) {
+        let LaneWorkspace { q, li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = lw;
+        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
     }
 }
 
@@ -92,18 +179,8 @@ pub fn jacobian<'w>(
 ) -> Result<&'w DMatrix<f64>> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
-    let target = robot.target_link(link)?;
-    joint_poses_unchecked(robot, ws, q);
-    let pose = target_pose(robot, ws, link);
-    let body = robot.links[target].joint;
-    let rot_t = pose.rot.transpose();
-    let rot = match frame {
-        JacobianFrame::Base => None,
-        JacobianFrame::Tool => Some(&rot_t),
-    };
-    let mut out = std::mem::replace(&mut ws.jacobian, DMatrix::zeros(0, 0));
-    point_jacobian_into(robot, ws, body, &pose.trans, rot, &mut out);
-    ws.jacobian = out;
+    robot.target_link(link)?;
+    jacobian_kernel(robot, ws, q, link, frame);
     check_output("jacobian", ws.jacobian.as_slice(), &[("q", q)])?;
     Ok(&ws.jacobian)
 }

@@ -16,7 +16,7 @@ use crate::error::{check_finite, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::{JointKind, Robot};
 use crate::scalar::Real;
-use crate::spatial::{lift, Force, ForceT, MotionT, PoseT, Vec3};
+use crate::spatial::{lift, ops, Force, ForceT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DVector, Vector3};
 
@@ -234,39 +234,106 @@ pub fn gravity_torques<'w>(
     Ok(&ws.tau)
 }
 
-dispatched! {
-    /// The passes of [`gravity_torques`], without checks; fills `ws.tau`.
-    fn gravity_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+/// The passes of [`gravity_torques`] for any scalar: the joint poses ⁰Mᵢ, then the
+/// subtrees' masses Mⱼ (model constants, `f64`) and first moments Mⱼcⱼ summed towards the
+/// root while each joint balances its subtree's weight. Fills `tau`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gravity_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    tau: &mut [T],
+) {
     let n = robot.n();
-    let Workspace {
-        li_m_i,
-        o_m_i,
-        sin_q,
-        cos_q,
-        subtree_mass,
-        subtree_moment,
-        tau,
-        ..
-    } = ws;
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-        let m = robot.joints[i].inertia.mass;
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    let (o_m_i, tau) = (&o_m_i[..n], &mut tau[..n]);
+    let (subtree_mass, subtree_moment) = (&mut subtree_mass[..n], &mut subtree_moment[..n]);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let m = joint.inertia.mass;
+        let oi = &o_m_i[i];
+        let c = ops::add(&ops::mv_fx(&oi.rot, &joint.com), &oi.trans);
         subtree_mass[i] = m;
-        subtree_moment[i] = oi.act_point(&robot.joints[i].com) * m;
-    });
+        subtree_moment[i] = ops::scale(&c, T::splat(m));
+    }
     let g = &robot.gravity;
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
         let (m, mc) = (subtree_mass[i], subtree_moment[i]);
-        let axis = o_m_i[i].rot * joint.axis;
+        let oi = &o_m_i[i];
+        let axis = joint.axis_in(oi);
+        // −a·(x × g) = a·(g × x), with x = Mⱼ(cⱼ − pⱼ).
         tau[i] = match joint.kind {
-            JointKind::Revolute => -axis.dot(&(mc - o_m_i[i].trans * m).cross(g)),
-            JointKind::Prismatic => -m * axis.dot(g),
+            JointKind::Revolute => {
+                let x = ops::sub(&mc, &ops::scale(&oi.trans, T::splat(m)));
+                ops::dot(&axis, &ops::cross_f(g, &x))
+            }
+            JointKind::Prismatic => ops::dot_f(g, &axis) * -m,
         };
         if let Some(p) = joint.parent {
             subtree_mass[p] += m;
-            subtree_moment[p] += mc;
+            subtree_moment[p] = ops::add(&subtree_moment[p], &mc);
         }
     }
+}
+
+dispatched! {
+    /// The passes of [`gravity_torques`], without checks; fills `ws.tau`.
+    fn gravity_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let Workspace {
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            subtree_mass,
+            subtree_moment,
+            tau,
+            ..
+        } = ws;
+        gravity_of(
+            robot,
+            q,
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            subtree_mass,
+            subtree_moment,
+            tau.as_mut_slice(),
+        );
+    }
+}
+
+dispatched! {
+    /// G(q) on four states at once: reads `lw.q`, fills `lw.tau`.
+    pub(crate) fn gravity_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
+        let LaneWorkspace {
+            q,
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            subtree_mass,
+            subtree_moment,
+            tau,
+            ..
+        } = lw;
+        gravity_of(
+            robot,
+            q,
+            li_m_i,
+            o_m_i,
+            sin_q,
+            cos_q,
+            subtree_mass,
+            subtree_moment,
+            tau,
+        );
     }
 }
 
