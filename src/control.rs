@@ -228,6 +228,27 @@ impl Controller for PdGravity {
 /// dynamically consistent null-space projector: the posture torque τ₀ (a computed-torque
 /// law towards `q_null`) produces no task acceleration, J H⁻¹ N = 0, and for a redundant arm
 /// it holds the self-motion; for a six-joint arm away from singularities N ≈ 0.
+///
+/// ```
+/// use robodyn::{models, Pose, Workspace};
+/// use robodyn::control::{Controller, OperationalSpace};
+/// use robodyn::trajectory::CartesianTrajectory;
+/// use std::sync::Arc;
+/// let panda = Arc::new(models::panda());
+/// let q = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8];
+/// let start = Pose::from_homogeneous("T", &panda.forward_kinematics(&q, None).unwrap()).unwrap();
+/// let line = CartesianTrajectory::new(&start, &(Pose::translation(0.1, 0.0, 0.0) * start), 2.0)
+///     .unwrap();
+/// let osc = OperationalSpace::new(panda.clone(), line, &[400.0], &[40.0], Some(&q), &[10.0], &[5.0], None)
+///     .unwrap();
+/// // At rest on the line's start, in the posture: no error, so the task force is p and
+/// // the torque is Jᵀp + N G = G(q), the gravity torque, whatever the gains.
+/// let mut ws = Workspace::new(&panda);
+/// let mut tau = [0.0; 7];
+/// osc.torque(&mut ws, 0.0, &q, &[0.0; 7], &mut tau).unwrap();
+/// let g = panda.gravity_torques(&q).unwrap();
+/// assert!(tau.iter().zip(g.iter()).all(|(a, b)| (a - b).abs() < 1e-9));
+/// ```
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OperationalSpace {

@@ -101,3 +101,51 @@ fn kernels_do_not_allocate() {
         assert!(allocations_in(|| drop(robot.mass_matrix(&q).unwrap())) > 0);
     }
 }
+
+#[test]
+fn inverse_kinematics_and_operational_space_control_do_not_allocate() {
+    use robodyn::algorithms::inverse_kinematics::{inverse_kinematics, IkOptions, IkWorkspace};
+    use robodyn::control::{Controller, OperationalSpace};
+    use robodyn::trajectory::CartesianTrajectory;
+    use robodyn::Pose;
+    for robot in [models::puma560(), models::panda()] {
+        let n = robot.n();
+        let q: Vec<f64> = (0..n).map(|i| 0.2 * i as f64 - 0.5).collect();
+        let target =
+            Pose::from_homogeneous("T", &robot.forward_kinematics(&q, None).unwrap()).unwrap();
+        let mut iws = IkWorkspace::new(&robot);
+        let opts = IkOptions::default();
+        let mut st = None;
+        let count = allocations_in(|| {
+            st = Some(inverse_kinematics(&robot, &mut iws, &target, None, None, &opts).unwrap());
+        });
+        assert!(st.unwrap().success);
+        assert_eq!(count, 0, "{}: inverse_kinematics allocated", robot.name());
+
+        let end = Pose::translation(0.05, 0.0, -0.05) * target;
+        let line = CartesianTrajectory::new(&target, &end, 1.0).unwrap();
+        let robot = std::sync::Arc::new(robot);
+        let osc = OperationalSpace::new(
+            robot.clone(),
+            line,
+            &[100.0],
+            &[20.0],
+            None,
+            &[10.0],
+            &[5.0],
+            None,
+        )
+        .unwrap();
+        let mut ws = Workspace::new(&robot);
+        let mut tau = vec![0.0; n];
+        let qd = vec![0.1; n];
+        osc.torque(&mut ws, 0.3, &q, &qd, &mut tau).unwrap(); // sizes the n×n matrices
+        let count = allocations_in(|| osc.torque(&mut ws, 0.4, &q, &qd, &mut tau).unwrap());
+        assert_eq!(
+            count,
+            0,
+            "{}: OperationalSpace::torque allocated",
+            robot.name()
+        );
+    }
+}

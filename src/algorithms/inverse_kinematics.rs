@@ -308,8 +308,17 @@ fn check_options(opts: &IkOptions) -> Result<()> {
     Ok(())
 }
 
+/// The target's finiteness and rotation (as the model builder checks poses, without
+/// formatting argument names on the hot path).
 fn check_target(target: &Pose) -> Result<()> {
-    crate::model::builder::check_pose("T", target)
+    let finite = crate::error::all_finite(target.rot.as_slice())
+        && crate::error::all_finite(target.trans.as_slice());
+    let orth = (target.rot.transpose() * target.rot - Mat3::identity()).amax();
+    if finite && orth <= 1e-6 && target.rot.determinant() > 0.0 {
+        Ok(())
+    } else {
+        crate::model::builder::check_pose("T", target)
+    }
 }
 
 /// Joint vector q with the tool (`link = None`) or link `link` at `target` (base frame),
