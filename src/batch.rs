@@ -213,6 +213,10 @@ where
     if rows == 0 || per == 0 {
         return Ok(());
     }
+    // Coupled joints have no four-lane form: one state at a time.
+    if robot.coupled().is_some() {
+        return run_rows(robot, rows, per, out, one);
+    }
     let per = per.max(1);
     let group = LANES * per;
     let work = |(lw, ws): &mut (LaneWorkspace, Workspace), (g, chunk): (usize, &mut [f64])| {

@@ -81,7 +81,7 @@ pub use error::{check_finite, check_output, overflow_error, Error, Result};
 pub use model::SERDE_FORMAT;
 pub use model::{
     inertia_from_parameters, Friction, Inconsistency, Joint, JointKind, JointLimits, Link,
-    LinkInfo, PhysicalFinding, Robot, RobotBuilder, STANDARD_GRAVITY,
+    LinkInfo, MimicJoint, PhysicalFinding, Robot, RobotBuilder, STANDARD_GRAVITY,
 };
 pub use model::{
     inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,

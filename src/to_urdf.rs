@@ -108,6 +108,14 @@ impl Robot {
     /// assert!((t1 - t2).amax() < 1e-12);
     /// ```
     pub fn to_urdf(&self) -> String {
+        match &self.coupling {
+            // The full model, with a <mimic> on each mimic joint.
+            Some(c) => c.full.write_urdf(&c.spec),
+            None => self.write_urdf(&[]),
+        }
+    }
+
+    fn write_urdf(&self, mimic: &[crate::model::MimicJoint]) -> String {
         let mut used: HashSet<String> = self.links.iter().map(|l| l.name.clone()).collect();
         let mut joint_names: HashSet<String> = self.joints.iter().map(|j| j.name.clone()).collect();
         // The root link: a base link at the base frame's origin, else a new one.
@@ -233,6 +241,15 @@ impl Robot {
                     out,
                     "\n    <robodyn:drive motor_inertia=\"{:?}\" gear_ratio=\"{:?}\" coulomb_negative=\"{:?}\"/>",
                     j.motor_inertia, j.gear_ratio, f.coulomb_negative
+                );
+            }
+            if let Some(m) = mimic.iter().find(|m| m.joint == j.name) {
+                let _ = write!(
+                    out,
+                    "\n    <mimic joint=\"{}\" multiplier=\"{:?}\" offset=\"{:?}\"/>",
+                    escape(&m.mimicked),
+                    m.multiplier,
+                    m.offset
                 );
             }
             let _ = writeln!(out, "</joint>");

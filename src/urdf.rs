@@ -11,7 +11,8 @@
 //! The root link is fixed to the world (a fixed base). Revolute, continuous (one angle) and
 //! prismatic joints become degrees of freedom; fixed joints merge their child's inertia into
 //! the parent body, but every link keeps its own frame for poses and Jacobians. Mimic joints
-//! load as independent joints (as Pinocchio does by default). Floating, planar and spherical
+//! load as independent joints (as Pinocchio does by default), or coupled to the joint they
+//! mimic with [`UrdfOptions::mimic`]. Floating, planar and spherical
 //! joints are refused. Joint order is a depth-first walk from the root, children in file
 //! order. `<limit>` and `<dynamics damping friction>` are kept on the joints (friction is
 //! applied only where the caller asks for it); a movable joint without `<limit>` has none.
@@ -24,7 +25,8 @@
 
 use crate::error::{check_nonnegative, Error, Result};
 use crate::model::{
-    inertia_finding, Friction, JointKind, JointLimits, PhysicalFinding, Robot, RobotBuilder,
+    inertia_finding, Friction, JointKind, JointLimits, MimicJoint, PhysicalFinding, Robot,
+    RobotBuilder,
 };
 use crate::spatial::{Inertia, Mat3, Pose, Vec3};
 use crate::to_urdf::NAMESPACE;
@@ -56,6 +58,10 @@ pub struct UrdfOptions {
     pub tip: Option<String>,
     /// Refuse inertias that are not physically consistent (see [`Robot::check_physical`]).
     pub strict: bool,
+    /// Enforce `<mimic>`: a movable joint with `<mimic joint multiplier offset>` follows the
+    /// joint it names, q = multiplier·q_named + offset, and is not a coordinate of the robot
+    /// (see [`Robot::with_mimic`]). Off by default: mimic joints load as independent joints.
+    pub mimic: bool,
 }
 
 /// The line of the byte offset `start` of the document's text (error paths only: O(size)).
@@ -447,7 +453,7 @@ impl Robot {
     pub fn from_urdf_string(xml: &str, tip: Option<&str>) -> Result<Robot> {
         let options = UrdfOptions {
             tip: tip.map(str::to_string),
-            strict: false,
+            ..UrdfOptions::default()
         };
         Robot::from_urdf_string_with(xml, &options).map(|(robot, _)| robot)
     }
@@ -456,7 +462,7 @@ impl Robot {
     pub fn from_urdf(path: impl AsRef<Path>, tip: Option<&str>) -> Result<Robot> {
         let options = UrdfOptions {
             tip: tip.map(str::to_string),
-            strict: false,
+            ..UrdfOptions::default()
         };
         Robot::from_urdf_with(path, &options).map(|(robot, _)| robot)
     }
@@ -703,6 +709,33 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
                 robot.set_tool_link(0, Some(missing))?;
             }
         },
+    }
+    if options.mimic {
+        // Read only when asked for: without mimic=True a <mimic> is ignored, whatever it holds.
+        let mut mimic = Vec::new();
+        for (j, node) in joints.iter().zip(&joint_nodes) {
+            let Some(m) = child(*node, "mimic").filter(|_| j.kind != UrdfJointType::Fixed) else {
+                continue;
+            };
+            let element = format!("joint {:?}", j.name);
+            let mimicked = required(m, &element, "joint")?;
+            let movable = joints
+                .iter()
+                .any(|k| k.name == mimicked && k.kind != UrdfJointType::Fixed);
+            if !movable {
+                return Err(urdf_error(
+                    m,
+                    format!("{element}: <mimic joint> names {mimicked:?}, which is not a movable joint of the robot"),
+                ));
+            }
+            mimic.push(MimicJoint {
+                joint: j.name.clone(),
+                mimicked: mimicked.to_string(),
+                multiplier: finite(m, &element, "multiplier", 1.0)?,
+                offset: finite(m, &element, "offset", 0.0)?,
+            });
+        }
+        robot = robot.with_mimic(&mimic)?;
     }
     Ok((robot, findings))
 }

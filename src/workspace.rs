@@ -61,6 +61,8 @@ pub struct Workspace {
     pub(crate) factor: DMatrix<f64>,
     /// Scratch and results of the derivative algorithms (sized on first use).
     pub derivatives: crate::algorithms::rnea_derivatives::Derivatives,
+    /// The full model's scratch of a robot with mimic joints.
+    pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
 
 impl Workspace {
@@ -98,6 +100,9 @@ impl Workspace {
             jt_scratch: DMatrix::zeros(n, 6),
             factor: DMatrix::zeros(0, 0),
             derivatives: Default::default(),
+            coupled: robot
+                .coupled()
+                .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),
         }
     }
 

@@ -182,7 +182,12 @@ class Robot:
         leaf of a serial chain). Visual, collision, material, gazebo, transmission and unknown
         or namespaced elements are ignored. Inertias that are not physically consistent load
         with a `PhysicalConsistencyWarning` naming the link; `strict=True` makes them a
-        ValueError. `mimic=True` is not available yet.
+        ValueError. `mimic=True` enforces `<mimic>`: a mimic joint follows the joint it names,
+        q_m = multiplier·q + offset, and the robot's coordinates (q, `n`, `joint_names`, the
+        limits) are the other joints only; poses, Jacobians, inverse and forward dynamics, H,
+        C, gravity, energies and simulation work in them (forward dynamics by CRBA and
+        Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
+        mimic joints as independent joints.
         """
     @staticmethod
     def from_urdf_string(xml: str, tip: str | None = None, mimic: bool = False, strict: bool = False) -> Robot:

@@ -29,14 +29,10 @@ fn warn_findings(py: Python<'_>, findings: &[PhysicalFinding]) -> PyResult<()> {
 }
 
 fn options(tip: Option<&str>, mimic: bool, strict: bool) -> PyResult<UrdfOptions> {
-    if mimic {
-        return Err(pyo3::exceptions::PyNotImplementedError::new_err(
-            "mimic: mimic=True (coupled joints) is not available yet; mimic joints load as independent joints with mimic=False",
-        ));
-    }
     Ok(UrdfOptions {
         tip: tip.map(str::to_string),
         strict,
+        mimic,
     })
 }
 
@@ -53,7 +49,12 @@ impl PyRobot {
     /// leaf of a serial chain). Visual, collision, material, gazebo, transmission and unknown
     /// or namespaced elements are ignored. Inertias that are not physically consistent load
     /// with a `PhysicalConsistencyWarning` naming the link; `strict=True` makes them a
-    /// ValueError. `mimic=True` is not available yet.
+    /// ValueError. `mimic=True` enforces `<mimic>`: a mimic joint follows the joint it names,
+    /// q_m = multiplier·q + offset, and the robot's coordinates (q, `n`, `joint_names`, the
+    /// limits) are the other joints only; poses, Jacobians, inverse and forward dynamics, H,
+    /// C, gravity, energies and simulation work in them (forward dynamics by CRBA and
+    /// Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
+    /// mimic joints as independent joints.
     #[staticmethod]
     #[pyo3(signature = (path, tip = None, mimic = false, strict = false))]
     fn from_urdf(

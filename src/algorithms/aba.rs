@@ -154,6 +154,9 @@ pub fn aba<'w>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::forward_dynamics(robot, c, ws, q, qd, tau);
+    }
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;

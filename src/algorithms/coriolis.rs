@@ -22,6 +22,9 @@ pub fn coriolis_matrix(
     q: &[f64],
     qd: &[f64],
 ) -> Result<DMatrix<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::coriolis_matrix(robot, c, ws, q, qd);
+    }
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;

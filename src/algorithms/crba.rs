@@ -103,6 +103,9 @@ dispatched! {
 /// assert!((h - h.transpose()).amax() == 0.0 && h.clone().cholesky().is_some());
 /// ```
 pub fn crba<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::crba(robot, c, ws, q);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     ws.size_mass_matrix();

@@ -12,6 +12,9 @@ use crate::workspace::Workspace;
 
 /// K(q, q̇), including the rotor energy ½ G²Jm q̇².
 pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<f64> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::kinetic_energy(robot, c, ws, q, qd);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     check_vector("qd", qd, robot.n())?;
@@ -32,6 +35,9 @@ pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
 
 /// P(q) = −Σ mᵢ gᵀ p_cᵢ.
 pub fn potential_energy(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<f64> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::potential_energy(robot, c, ws, q);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     local_poses_unchecked(robot, ws, q);

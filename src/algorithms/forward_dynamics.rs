@@ -43,6 +43,9 @@ pub fn forward_dynamics_cholesky<'w>(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<&'w DVector<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::forward_dynamics(robot, c, ws, q, qd, tau);
+    }
     check_workspace(robot, ws)?;
     check_vector("tau", tau, robot.n())?;
     bias_torques(robot, ws, q, qd)?;
@@ -103,6 +106,9 @@ pub fn forward_dynamics_with_friction<'w>(
     tau: &[f64],
     method: ForwardDynamicsMethod,
 ) -> Result<&'w DVector<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::forward_dynamics_with_friction(robot, c, ws, q, qd, tau);
+    }
     check_workspace(robot, ws)?;
     check_vector("qd", qd, robot.n())?;
     check_vector("tau", tau, robot.n())?;

@@ -85,6 +85,9 @@ pub fn joint_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Resul
 
 /// ⁰Mₗ of every link frame, in the order of [`Robot::link_names`]. Fills `ws.o_m_l`.
 pub fn link_poses<'w>(robot: &Robot, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Pose]> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::link_poses(robot, c, ws, q);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
@@ -102,6 +105,9 @@ pub fn frame_pose(
     q: &[f64],
     link: Option<usize>,
 ) -> Result<Pose> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::frame_pose(robot, c, ws, q, link);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     robot.target_link(link)?;

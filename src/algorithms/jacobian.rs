@@ -177,6 +177,9 @@ pub fn jacobian<'w>(
     link: Option<usize>,
     frame: JacobianFrame,
 ) -> Result<&'w DMatrix<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::jacobian(robot, c, ws, q, link, frame);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     robot.target_link(link)?;

@@ -29,7 +29,9 @@ use crate::workspace::Workspace;
 
 #[inline]
 pub(crate) fn check_workspace(robot: &Robot, ws: &Workspace) -> Result<()> {
-    if ws.fits(robot) {
+    if robot.coupling.is_some() {
+        Err(crate::model::mimic::unsupported())
+    } else if ws.fits(robot) {
         Ok(())
     } else {
         Err(workspace_mismatch(robot, ws))

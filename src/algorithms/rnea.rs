@@ -179,6 +179,9 @@ pub fn rnea<'w>(
     qdd: &[f64],
     f_tip: Option<&[f64; 6]>,
 ) -> Result<&'w DVector<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::rnea(robot, c, ws, q, qd, qdd, f_tip);
+    }
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;
@@ -227,6 +230,9 @@ pub fn gravity_torques<'w>(
     ws: &'w mut Workspace,
     q: &[f64],
 ) -> Result<&'w DVector<f64>> {
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::gravity_torques(robot, c, ws, q);
+    }
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     gravity_kernel(robot, ws, q);

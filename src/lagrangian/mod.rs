@@ -53,6 +53,9 @@ pub fn equations_of_motion(
 ) -> Result<(DMatrix<f64>, DVector<f64>, DVector<f64>)> {
     check_vector("q", q, robot.n())?;
     check_vector("qd", qd, robot.n())?;
+    if let Some(c) = robot.coupled() {
+        return crate::model::mimic::equations_of_motion(c, q, qd, method);
+    }
     let (h, c, g) = match method {
         Method::Trace => trace::equations_of_motion(robot, q, qd),
         Method::Jacobian => jacobian::equations_of_motion(robot, q, qd),

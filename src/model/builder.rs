@@ -408,6 +408,7 @@ impl RobotBuilder {
             serial,
             run_start,
             subtree_end,
+            coupling: None,
             origin,
         })
     }

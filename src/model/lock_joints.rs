@@ -32,6 +32,9 @@ impl Robot {
     /// assert!((h.view((0, 0), (6, 6)) - h_red).amax() < 1e-12);
     /// ```
     pub fn lock_joints(&self, names: &[&str], q: Option<&[f64]>) -> Result<Robot> {
+        if self.coupling.is_some() {
+            return Err(crate::model::mimic::unsupported());
+        }
         let n = self.n();
         let zeros = vec![0.0; n];
         let q = match q {

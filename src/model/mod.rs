@@ -13,6 +13,7 @@
 pub(crate) mod builder;
 mod joint;
 mod lock_joints;
+pub(crate) mod mimic;
 mod origin;
 mod parameters;
 mod physical;
@@ -21,6 +22,7 @@ mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
 pub use joint::{Friction, Joint, JointKind, JointLimits};
+pub use mimic::MimicJoint;
 #[cfg(feature = "serde")]
 pub use origin::FORMAT as SERDE_FORMAT;
 pub use parameters::{

@@ -63,6 +63,8 @@ pub(crate) enum Step {
         values: Vec<f64>,
         layout: super::parameters::ParameterLayout,
     },
+    /// [`Robot::with_mimic`].
+    Mimic(Vec<super::mimic::MimicJoint>),
     /// The tool link by index (`missing`: the leaves of a tree that has no tool).
     ToolLink {
         link: usize,
@@ -109,6 +111,7 @@ impl Origin {
                 Step::InertialParameters { values, layout } => {
                     robot.with_inertial_parameters(values, *layout)?
                 }
+                Step::Mimic(mimic) => robot.with_mimic(mimic)?,
                 Step::ToolLink { link, missing } => {
                     robot.set_tool_link(*link, missing.clone())?;
                     robot

@@ -195,6 +195,9 @@ impl Robot {
         pi: &[f64],
         layout: ParameterLayout,
     ) -> Result<Robot> {
+        if self.coupling.is_some() {
+            return Err(crate::model::mimic::unsupported());
+        }
         let n = self.n();
         let p = layout.count(n);
         if pi.len() != p {

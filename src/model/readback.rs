@@ -59,6 +59,9 @@ impl Robot {
     /// assert!(robot.link("nope").is_err());
     /// ```
     pub fn link(&self, name: &str) -> Result<LinkInfo> {
+        if let Some(c) = self.coupled() {
+            return c.full.link(name);
+        }
         let link = &self.links[self.link_index("name", name)?];
         Ok(LinkInfo {
             name: link.name.clone(),

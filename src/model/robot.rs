@@ -40,6 +40,8 @@ pub struct Robot {
     /// For each joint i, the first joint s of the unbranched run ending at i: every joint
     /// k in s+1..=i has parent k − 1, so joints s..i are all ancestors of i.
     pub(crate) run_start: Vec<usize>,
+    /// For a robot with mimic joints: its full model and the map from its coordinates.
+    pub(crate) coupling: Option<std::sync::Arc<super::mimic::Coupling>>,
     /// What the robot was built from: with the `serde` feature, what it serialises as.
     /// Not part of the model (robots compare equal whatever their origin).
     pub(crate) origin: Origin,
@@ -90,6 +92,12 @@ impl Robot {
             .map(|l| l.inertia.mass)
             .sum();
         base + self.joints.iter().map(|j| j.inertia.mass).sum::<f64>()
+    }
+
+    /// The full model and coordinate map of a robot with mimic joints.
+    #[inline(always)]
+    pub(crate) fn coupled(&self) -> Option<&super::mimic::Coupling> {
+        self.coupling.as_deref()
     }
 
     /// Whether every joint's parent is the joint before it.
@@ -146,6 +154,9 @@ impl Robot {
 
     /// The same robot with another gravity vector.
     pub fn with_gravity(mut self, gravity: [f64; 3]) -> Result<Self> {
+        if let Some(r) = self.recouple(|full| full.with_gravity(gravity)) {
+            return r;
+        }
         check_finite("gravity", &gravity)?;
         self.gravity = Vec3::from(gravity);
         self.origin.push(Step::Gravity(gravity));
@@ -155,6 +166,9 @@ impl Robot {
     /// The same robot with another tool frame, given in the frame of link `link` (the
     /// current tool link when `None`).
     pub fn with_tool(mut self, tool: Pose, link: Option<&str>) -> Result<Self> {
+        if let Some(r) = self.recouple(|full| full.with_tool(tool, link)) {
+            return r;
+        }
         if let Some(name) = link {
             self.tool_link = self.link_index("link", name)?;
             self.tool_missing = None;
@@ -173,6 +187,9 @@ impl Robot {
     /// base-fixed links are premultiplied by `base` (a rigid transform: finite, with a
     /// proper rotation).
     pub fn with_base(mut self, base: Pose) -> Result<Self> {
+        if let Some(r) = self.recouple(|full| full.with_base(base)) {
+            return r;
+        }
         crate::model::builder::check_pose("base", &base)?;
         for j in self.joints.iter_mut().filter(|j| j.parent.is_none()) {
             j.placement = base * j.placement;
@@ -194,6 +211,14 @@ impl Robot {
                 joint,
             ));
         }
+        if let Some(c) = self.coupled() {
+            let full_joint = c.independent[joint];
+            if let Some(r) =
+                self.recouple(|full| full.with_motor(full_joint, motor_inertia, gear_ratio))
+            {
+                return r;
+            }
+        }
         check_nonnegative("motor_inertia", motor_inertia)?;
         check_finite("gear_ratio", &[gear_ratio])?;
         self.joints[joint].motor_inertia = motor_inertia;
@@ -208,6 +233,9 @@ impl Robot {
 
     /// The same robot with the friction of every joint set to zero (in its DH table too).
     pub fn without_friction(mut self) -> Self {
+        if let Some(Ok(r)) = self.recouple(|full| Ok(full.without_friction())) {
+            return r;
+        }
         for j in &mut self.joints {
             j.friction = Friction::default();
         }

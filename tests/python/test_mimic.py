@@ -1,0 +1,272 @@
+"""Mimic joints (``Robot.from_urdf(path, mimic=True)``): q_m = multiplier·q + offset.
+
+Every example-robot-data URDF with a movable mimic joint is loaded with ``mimic=True`` and
+checked against the expanded definition computed from Pinocchio's model with every joint
+independent (q_full = G·q + c, τ = Gᵀ·τ_full, H = Gᵀ·H_full·G, J = J_full·G), and against
+``pinocchio.buildModelFromUrdf(path, mimic=True)`` wherever Pinocchio loads it; then by the
+identities ½q̇ᵀHq̇ = K, forward of inverse dynamics, batches row by row, energy conservation
+in simulation, and the to_urdf round trip.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import pickle
+import warnings
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+from test_pinocchio import ROBOTS_DIR, PinRef, assert_close  # noqa: E402  (skips without the data)
+
+import robodyn  # noqa: E402
+
+
+def movable_mimics(path: str) -> dict[str, tuple[str, float, float]]:
+    """joint -> (mimicked joint, multiplier, offset), for movable joints with <mimic>."""
+    root = ET.parse(path).getroot()
+    found = {}
+    for j in root.findall("joint"):
+        m = j.find("mimic")
+        if m is not None and j.get("type") != "fixed":
+            found[j.get("name")] = (m.get("joint"), float(m.get("multiplier", 1)), float(m.get("offset", 0)))
+    return found
+
+
+def _with_mimics() -> list[str]:
+    found = []
+    for path in sorted(glob.glob(os.path.join(ROBOTS_DIR, "**", "*.urdf"), recursive=True)):
+        try:
+            if pin.buildModelFromUrdf(path).njoints <= 1 or not movable_mimics(path):
+                continue
+        except Exception:
+            continue
+        found.append(os.path.relpath(path, ROBOTS_DIR))
+    return found
+
+
+WITH_MIMICS = _with_mimics()
+
+
+def load(rel: str, **kw):
+    path = os.path.join(ROBOTS_DIR, rel)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", robodyn.PhysicalConsistencyWarning)
+        return robodyn.Robot.from_urdf(path, **kw)
+
+
+class Expanded:
+    """The coupled robot's quantities from Pinocchio's model with every joint independent."""
+
+    def __init__(self, path: str, full_names: list[str], names: list[str]):
+        self.ref = PinRef(path, full_names)
+        mimic = movable_mimics(path)
+        n, nf = len(names), len(full_names)
+        self.G = np.zeros((nf, n))
+        self.c = np.zeros(nf)
+        for i, name in enumerate(full_names):
+            mul, off, at = 1.0, 0.0, name
+            while at in mimic:
+                src, m, o = mimic[at]
+                off += mul * o
+                mul *= m
+                at = src
+            self.G[i, names.index(at)] = mul
+            self.c[i] = off
+
+    def qf(self, q):
+        return self.G @ q + self.c
+
+    def rnea(self, q, qd, qdd):
+        return self.G.T @ self.ref.rnea(self.qf(q), self.G @ qd, self.G @ qdd)
+
+    def mass_matrix(self, q):
+        return self.G.T @ self.ref.mass_matrix(self.qf(q)) @ self.G
+
+    def gravity(self, q):
+        return self.G.T @ self.ref.gravity(self.qf(q))
+
+    def jacobian(self, q, link):
+        return self.ref.jacobian(self.qf(q), link) @ self.G
+
+    def poses(self, q, links):
+        return self.ref.poses(self.qf(q), links)
+
+    def forward_dynamics(self, q, qd, tau):
+        return np.linalg.solve(self.mass_matrix(q), tau - self.rnea(q, qd, np.zeros_like(qd)))
+
+
+def test_the_sweep_finds_the_known_mimic_robots():
+    for known in ["panda_description/urdf/panda.urdf", "baxter_description/urdf/baxter.urdf",
+                  "talos_data/robots/talos_full_v2.urdf"]:
+        assert known in WITH_MIMICS, WITH_MIMICS
+
+
+def states(robot, seed, count=3):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.asarray(robot.qlim, dtype=float)
+    usable = np.isfinite(lo) & np.isfinite(hi) & (lo < hi)
+    lo, hi = np.where(usable, lo, -np.pi), np.where(usable, hi, np.pi)
+    return rng.uniform(lo, hi, (count, robot.n)), rng.standard_normal((count, robot.n)), rng.standard_normal((count, robot.n))
+
+
+def compare(robot, ref, what, seed):
+    names = list(robot.link_names)
+    links = [name for name in names if ref_model(ref).existFrame(name, pin.FrameType.BODY)]
+    jac_links = list(dict.fromkeys(links[:: max(1, len(links) // 6)] + links[-1:]))
+    Q, QD, QDD = states(robot, seed)
+    for i in range(len(Q)):
+        q, qd, qdd = Q[i], QD[i], QDD[i]
+        poses = np.asarray(robot.link_poses(q))
+        expected = ref.poses(q, links)
+        for link in links:
+            assert_close(poses[names.index(link)], expected[link], f"{what}: pose of {link}, state {i}")
+        for link in jac_links:
+            assert_close(robot.jacobian(q, link=link), ref.jacobian(q, link), f"{what}: jacobian of {link}, state {i}")
+        tau = ref.rnea(q, qd, qdd)
+        assert_close(robot.inverse_dynamics(q, qd, qdd), tau, f"{what}: RNEA, state {i}")
+        H = ref.mass_matrix(q)
+        assert_close(robot.mass_matrix(q), H, f"{what}: CRBA, state {i}")
+        assert_close(robot.gravity_torques(q), ref.gravity(q), f"{what}: gravity, state {i}")
+        if np.linalg.cond(H) < 1e6:
+            expected_qdd = np.linalg.solve(H, tau - ref.rnea(q, qd, np.zeros_like(qd)))
+            assert_close(robot.forward_dynamics(q, qd, tau), expected_qdd, f"{what}: FD, state {i}", rtol=1e-8)
+
+
+def ref_model(ref):
+    return ref.ref.model if isinstance(ref, Expanded) else ref.model
+
+
+@pytest.mark.parametrize("rel", WITH_MIMICS)
+def test_mimic_robot_agrees_with_the_expanded_definition(rel):
+    path = os.path.join(ROBOTS_DIR, rel)
+    mimic = movable_mimics(path)
+    full = load(rel)
+    known = set(full.joint_names)
+    if any(src not in known for src, _, _ in mimic.values()):
+        # The file names a joint that does not exist (Pinocchio refuses it too).
+        with pytest.raises(ValueError, match="not a movable joint"):
+            load(rel, mimic=True)
+        return
+    robot = load(rel, mimic=True)
+    assert list(robot.joint_names) == [j for j in full.joint_names if j not in mimic]
+    assert robot.n == full.n - len(mimic)
+    assert list(robot.link_names) == list(full.link_names)
+    compare(robot, Expanded(path, list(full.joint_names), list(robot.joint_names)), rel, 1)
+
+
+@pytest.mark.parametrize("rel", WITH_MIMICS)
+def test_mimic_robot_agrees_with_pinocchio_mimic_model(rel):
+    path = os.path.join(ROBOTS_DIR, rel)
+    try:
+        model = pin.buildModelFromUrdf(path, mimic=True)
+    except Exception as e:  # Pinocchio needs each mimicked joint before its mimic joints
+        pytest.skip(f"Pinocchio does not load it with mimic=True: {e}")
+    robot = load(rel, mimic=True)
+    assert robot.n == model.nv
+    compare(robot, PinRef(None, list(robot.joint_names), model=model), rel, 2)
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load("panda_description/urdf/panda.urdf", mimic=True, tip="panda_hand_tcp")
+
+
+def test_identities_on_the_panda_with_coupled_fingers(panda):
+    full = load("panda_description/urdf/panda.urdf", tip="panda_hand_tcp")
+    assert panda.n == 8 and full.n == 9
+    Q, QD, QDD = states(panda, 3, 4)
+    for q, qd, qdd in zip(Q, QD, QDD):
+        H = panda.mass_matrix(q)
+        np.testing.assert_allclose(0.5 * qd @ H @ qd, panda.kinetic_energy(q, qd), rtol=1e-12)
+        tau = panda.inverse_dynamics(q, qd, qdd)
+        np.testing.assert_allclose(panda.forward_dynamics(q, qd, tau), qdd, rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(panda.coriolis_matrix(q, qd) @ qd + panda.gravity_torques(q),
+                                   panda.inverse_dynamics(q, qd, np.zeros(8)), rtol=1e-9, atol=1e-9)
+        # G = ∂P/∂q by central differences
+        eps = 1e-6
+        grad = [(panda.potential_energy(q + eps * e) - panda.potential_energy(q - eps * e)) / (2 * eps)
+                for e in np.eye(8)]
+        np.testing.assert_allclose(grad, panda.gravity_torques(q), rtol=1e-6, atol=1e-7)
+        # the mimic finger moves with the other: the full model at q_full = (q, q_finger)
+        qf = np.append(q, q[7])
+        np.testing.assert_allclose(panda.link_poses(q), full.link_poses(qf), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(panda.forward_kinematics(q), full.forward_kinematics(qf), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(panda.potential_energy(q), full.potential_energy(qf), rtol=1e-13)
+        np.testing.assert_allclose(panda.static_torques(q, np.ones(6)), full.static_torques(qf, np.ones(6))[:8]
+                                   + np.eye(8)[7] * full.static_torques(qf, np.ones(6))[8], rtol=1e-12, atol=1e-12)
+    # batches, row by row
+    tau = panda.inverse_dynamics(Q, QD, QDD)
+    assert tau.shape == (4, 8)
+    for k in range(4):
+        np.testing.assert_array_equal(tau[k], panda.inverse_dynamics(Q[k], QD[k], QDD[k]))
+        np.testing.assert_array_equal(panda.mass_matrix(Q)[k], panda.mass_matrix(Q[k]))
+        np.testing.assert_allclose(panda.forward_dynamics(Q, QD, tau)[k], panda.forward_dynamics(Q[k], QD[k], tau[k]), rtol=1e-14)
+        np.testing.assert_array_equal(panda.gravity_torques(Q)[k], panda.gravity_torques(Q[k]))
+        np.testing.assert_array_equal(panda.jacobian(Q)[k], panda.jacobian(Q[k]))
+
+
+def test_simulation_of_a_coupled_robot_conserves_energy(panda):
+    q0 = np.array([0.1, -0.4, 0.2, -1.6, 0.1, 1.3, 0.3, 0.02])
+    qd0 = np.array([0.3, -0.2, 0.1, 0.2, -0.3, 0.1, 0.4, 0.05])
+    result = panda.simulate(q0, qd0, 0.2, dt=1e-3, method="rk4")
+    energy = [panda.kinetic_energy(q, qd) + panda.potential_energy(q) for q, qd in zip(result.q, result.qd)]
+    assert np.ptp(energy) < 1e-7 * max(1.0, abs(energy[0]))
+    assert np.asarray(result.q).shape[1] == 8
+
+
+def test_to_urdf_writes_the_mimic_joints_back(panda):
+    xml = panda.to_urdf()
+    assert '<mimic joint="panda_finger_joint1" multiplier="1.0" offset="0.0"/>' in xml
+    again = robodyn.Robot.from_urdf_string(xml, mimic=True, tip="panda_hand_tcp")
+    assert list(again.joint_names) == list(panda.joint_names)
+    q, qd, qdd = (x[0] for x in states(panda, 4, 1))
+    np.testing.assert_allclose(again.mass_matrix(q), panda.mass_matrix(q), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(again.inverse_dynamics(q, qd, qdd), panda.inverse_dynamics(q, qd, qdd), rtol=1e-12, atol=1e-12)
+    # without mimic=True the document loads every joint
+    assert robodyn.Robot.from_urdf_string(xml).n == 9
+
+
+def test_multiplier_offset_and_chains_from_urdf_text():
+    xml = """<robot name="r"><link name="base"/>
+      <link name="a"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+      <link name="b"><inertial><origin xyz="0.4 0 0"/><mass value="2"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+      <link name="c"><inertial><origin xyz="0.3 0 0"/><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j1" multiplier="-2" offset="0.3"/></joint>
+      <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.8 0 0"/><axis xyz="0 1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j2" multiplier="0.5" offset="-0.1"/></joint>
+    </robot>"""
+    full = robodyn.Robot.from_urdf_string(xml)
+    coupled = robodyn.Robot.from_urdf_string(xml, mimic=True)
+    assert coupled.n == 1 and list(coupled.joint_names) == ["j1"]
+    q = np.array([0.7])
+    # j2 = -2·j1 + 0.3; j3 = 0.5·j2 − 0.1 = −j1 + 0.05
+    qf = np.array([0.7, -2 * 0.7 + 0.3, -0.7 + 0.05])
+    G = np.array([[1.0], [-2.0], [-1.0]])
+    np.testing.assert_allclose(coupled.link_poses(q), full.link_poses(qf), atol=1e-14)
+    np.testing.assert_allclose(coupled.mass_matrix(q), G.T @ full.mass_matrix(qf) @ G, rtol=1e-13)
+    np.testing.assert_allclose(coupled.gravity_torques(q), G.T @ full.gravity_torques(qf), rtol=1e-13)
+    np.testing.assert_allclose(coupled.jacobian(q), full.jacobian(qf) @ G, atol=1e-14)
+    # the coupled robot survives derivations and pickling
+    moved = coupled.with_gravity([0.0, 0.0, -1.62])
+    np.testing.assert_allclose(moved.gravity_torques(q), G.T @ full.with_gravity([0, 0, -1.62]).gravity_torques(qf), rtol=1e-13)
+    back = pickle.loads(pickle.dumps(coupled))
+    assert back == coupled and back.n == 1
+    np.testing.assert_array_equal(back.mass_matrix(q), coupled.mass_matrix(q))
+    with pytest.raises(ValueError, match=r'line \d+: joint "j2": <mimic joint> names "nope"'):
+        robodyn.Robot.from_urdf_string(xml.replace('mimic joint="j1"', 'mimic joint="nope"'), mimic=True)
+
+
+def test_algorithms_without_a_coupled_form_refuse_a_mimic_robot(panda):
+    q = np.zeros(8)
+    for call in (lambda: panda.inverse_dynamics_derivatives(q, q, q),
+                 lambda: panda.regressor(q, q, q),
+                 lambda: panda.lock_joints(["panda_joint1"])):
+        with pytest.raises(ValueError, match="mimic"):
+            call()
