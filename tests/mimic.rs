@@ -151,6 +151,11 @@ fn coupled_robots_keep_their_coupling_through_derivations_and_refuse_the_rest() 
         .unwrap_err()
         .to_string();
     assert!(e.contains("mimic"), "{e}");
+    let mut out = vec![0.0; 16];
+    let e = batch::mass_matrix_inverse_batch(&robot, &q, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mimic"), "{e}");
     let bad = [MimicJoint {
         joint: "nope".into(),
         mimicked: full.joint_names()[0].clone(),

@@ -513,6 +513,9 @@ pub fn inverse_kinematics_batch(
     q_out: &mut [f64],
     status: &mut [IkStatus],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let rows = targets.len();
     check_options(opts)?;

@@ -163,6 +163,9 @@ pub fn jacobian_dot_batch(
     frame: JacobianFrame,
     out: &mut [f64],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let rows = crate::batch::batch_rows("q", q, n, None)?;
     crate::batch::batch_rows("qd", qd, n, Some(rows))?;

@@ -225,6 +225,9 @@ pub fn regressor_batch(
     layout: ParameterLayout,
     out: &mut [f64],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let p = layout.count(n);
     let rows = q.len().checked_div(n).unwrap_or(0);

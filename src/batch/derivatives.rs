@@ -62,6 +62,9 @@ pub fn inverse_dynamics_derivatives_batch(
     friction: bool,
     out: &mut [f64],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let per = 2 * n * n;
     let rows = check_three(robot, ["q", "qd", "qdd"], [q, qd, qdd], out, per)?;
@@ -96,6 +99,9 @@ pub fn forward_dynamics_derivatives_batch(
     friction: bool,
     out: &mut [f64],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let per = 3 * n * n;
     let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
@@ -121,6 +127,9 @@ pub fn forward_dynamics_derivatives_batch(
 /// H(q)⁻¹ ([`mass_matrix_inverse`]) for every row of the row-major N×n array `q`, into
 /// `out` (N×n×n).
 pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     crate::threads::check()?;
     let n = robot.n();
     let rows = batch_rows("q", q, n, None)?;
@@ -146,6 +155,9 @@ pub fn linearize_batch(
     step: Option<(f64, StepMethod)>,
     out: &mut [f64],
 ) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(crate::model::mimic::unsupported());
+    }
     let n = robot.n();
     let per = 6 * n * n;
     let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
