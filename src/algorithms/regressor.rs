@@ -15,7 +15,11 @@
 //! its ancestors and zero otherwise. The algorithm is one forward pass for vⱼ, aⱼ and the
 //! base-frame poses and axes ⁰Mⱼ, ⁰Sᵢ, then, for every body, Aⱼ once and a 6-vector
 //! product per ancestor with Sᵢ expressed in frame j (ʲSᵢ = ⁰Mⱼ⁻¹·⁰Sᵢ): O(n·depth), no
-//! RNEA call per column.
+//! RNEA call per column. Aⱼ is kept as its non-zero 3×10 angular and 3×4 linear blocks,
+//! so that a row block is 39 multiply-adds, and the body's own row, whose axis is a
+//! coordinate axis for most joints, is a row of Aⱼ. In depth-first joint order Y is block
+//! upper triangular: row i is zero outside the columns of the bodies of i's subtree
+//! (joints i..subtree_end(i)); those zeros are filled, every other block written once.
 //!
 //! Extras ([`ParameterLayout`]): the motor-inertia column of joint i holds q̈ᵢ in row i,
 //! the viscous column q̇ᵢ, the Coulomb column sign(q̇ᵢ) (0 at rest), so that Y·π is the
@@ -25,67 +29,144 @@ use super::check_workspace;
 use super::rnea::local_poses_unchecked;
 use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Error, Result};
-use crate::model::{ParameterLayout, Robot};
+use crate::model::Axis;
+use crate::model::{Joint, JointKind, ParameterLayout, Robot};
 use crate::spatial::{Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
-/// The body regressor Aⱼ(v, a) of the module docs, stored by its non-zero blocks.
+/// The body regressor Aⱼ(v, a) of the module docs as a dense block of its structurally
+/// non-zero entries: the angular rows feed the first-moment and inertia columns (1..10;
+/// column 0, the mass, has no moment about the origin), the linear rows the mass and
+/// first-moment columns (0..4).
 struct BodyRegressor {
-    /// Linear part of the mass column.
-    m: Vec3,
-    /// Angular and linear parts of the first-moment columns.
-    h_ang: [Vec3; 3],
-    h_lin: [Vec3; 3],
-    /// Angular parts of the inertia columns Ixx, Ixy, Iyy, Ixz, Iyz, Izz.
-    i_ang: [Vec3; 6],
+    /// ang[r][c]: angular component r of column c (ang[r][0] = 0).
+    ang: [[f64; 10]; 3],
+    /// lin[r][c]: linear component r of column c, c < 4.
+    lin: [[f64; 4]; 3],
 }
 
 impl BodyRegressor {
     #[inline(always)]
     fn new(v: &Motion, a: &Motion) -> Self {
-        let (w, vl) = (&v.ang, &v.lin);
-        let (al, ll) = (&a.ang, &a.lin);
-        let m = ll + w.cross(vl);
-        let ww = w.dot(w);
-        let e = [Vec3::x(), Vec3::y(), Vec3::z()];
-        let h_ang = [0, 1, 2].map(|k| e[k].cross(ll) + w * vl[k] - vl * w[k]);
-        let h_lin = [0, 1, 2].map(|k| w * w[k] - e[k].cross(al) - e[k] * ww);
-        let (wx, wy, wz) = (w.x, w.y, w.z);
-        let (ax, ay, az) = (al.x, al.y, al.z);
-        let i_ang = [
-            Vec3::new(ax, wx * wz, -wx * wy),
-            Vec3::new(ay - wx * wz, ax + wy * wz, wx * wx - wy * wy),
-            Vec3::new(-wy * wz, ay, wx * wy),
-            Vec3::new(az + wx * wy, wz * wz - wx * wx, ax - wy * wz),
-            Vec3::new(wy * wy - wz * wz, az - wx * wy, ay + wx * wz),
-            Vec3::new(wy * wz, -wx * wz, az),
+        let (wx, wy, wz) = (v.ang.x, v.ang.y, v.ang.z);
+        let (vx, vy, vz) = (v.lin.x, v.lin.y, v.lin.z);
+        let (ax, ay, az) = (a.ang.x, a.ang.y, a.ang.z);
+        let (lx, ly, lz) = (a.lin.x, a.lin.y, a.lin.z);
+        let ww = wx * wx + wy * wy + wz * wz;
+        // Mass column: a + ω × v (linear part only).
+        let m = [
+            lx + wy * vz - wz * vy,
+            ly + wz * vx - wx * vz,
+            lz + wx * vy - wy * vx,
         ];
-        BodyRegressor {
-            m,
-            h_ang,
-            h_lin,
-            i_ang,
-        }
+        // First-moment column k, angular part eₖ × a + vₖω − ωₖv, and linear part
+        // ωₖω − eₖ × α − |ω|²eₖ.
+        let (wxy, wxz, wyz) = (wx * wy, wx * wz, wy * wz);
+        let ang = [
+            [
+                0.0,
+                0.0,
+                lz + wx * vy - vx * wy,
+                -ly + wx * vz - vx * wz,
+                ax,
+                ay - wxz,
+                -wyz,
+                az + wxy,
+                wy * wy - wz * wz,
+                wyz,
+            ],
+            [
+                0.0,
+                -lz + wy * vx - vy * wx,
+                0.0,
+                lx + wy * vz - vy * wz,
+                wxz,
+                ax + wyz,
+                ay,
+                wz * wz - wx * wx,
+                az - wxy,
+                -wxz,
+            ],
+            [
+                0.0,
+                ly + wz * vx - vz * wx,
+                -lx + wz * vy - vz * wy,
+                0.0,
+                -wxy,
+                wx * wx - wy * wy,
+                wxy,
+                ax - wyz,
+                ay + wxz,
+                az,
+            ],
+        ];
+        let lin = [
+            [m[0], wx * wx - ww, wxy - az, wxz + ay],
+            [m[1], wxy + az, wy * wy - ww, wyz - ax],
+            [m[2], wxz - ay, wyz + ax, wz * wz - ww],
+        ];
+        BodyRegressor { ang, lin }
     }
 
-    /// sᵀ·Aⱼ, the ten entries of a row block, for a joint axis s given in frame j.
+    /// sᵀ·Aⱼ, the ten entries of a row block, for a spatial axis s = (sₐ, sₗ) in frame j.
     #[inline(always)]
-    fn project(&self, s: &Motion, out: &mut [f64]) {
-        let out = &mut out[..10];
-        out[0] = s.lin.dot(&self.m);
-        for k in 0..3 {
-            out[1 + k] = s.ang.dot(&self.h_ang[k]) + s.lin.dot(&self.h_lin[k]);
+    fn project(&self, sa: &Vec3, sl: &Vec3, out: &mut [f64]) {
+        let (a, l) = (&self.ang, &self.lin);
+        let mut o = [0.0; 10];
+        for c in 0..10 {
+            o[c] = sa.x * a[0][c] + sa.y * a[1][c] + sa.z * a[2][c];
         }
-        for k in 0..6 {
-            out[4 + k] = s.ang.dot(&self.i_ang[k]);
+        for c in 0..4 {
+            o[c] += sl.x * l[0][c] + sl.y * l[1][c] + sl.z * l[2][c];
+        }
+        out[..10].copy_from_slice(&o);
+    }
+
+    /// The block of the body's own joint, whose axis in frame j is the joint's: a row of
+    /// the block for an axis-aligned one.
+    #[inline(always)]
+    fn project_own(&self, joint: &Joint, out: &mut [f64]) {
+        let out = &mut out[..10];
+        let k = match joint.axis_kind {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+            Axis::General(_) => {
+                let s = joint.subspace();
+                return self.project(&s.ang, &s.lin, out);
+            }
+        };
+        match joint.kind {
+            JointKind::Revolute => out.copy_from_slice(&self.ang[k]),
+            JointKind::Prismatic => {
+                out[..4].copy_from_slice(&self.lin[k]);
+                out[4..].fill(0.0);
+            }
         }
     }
 }
 
+/// Whether every entry is finite, in independent lanes that vectorise (x·0 is 0 for a
+/// finite x and NaN otherwise).
+#[inline(always)]
+fn all_finite(values: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let mut chunks = values.chunks_exact(8);
+    for c in &mut chunks {
+        for l in 0..8 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    let rest: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    acc.iter().sum::<f64>() + rest == 0.0
+}
+
 dispatched! {
     /// The passes of [`regressor_into`] with the local poses in `ws`; `out` is n×p,
-    /// row-major.
+    /// row-major. Writes every entry of `out`, each once: the structural zeros of a row
+    /// (bodies outside the joint's subtree) by a fill, the blocks of its subtree from the
+    /// body regressors.
     fn regressor_passes(
         robot: &Robot,
         ws: &mut Workspace,
@@ -99,15 +180,19 @@ dispatched! {
         let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
         for (i, joint) in robot.joints.iter().enumerate() {
             let li = ws.li_m_i[i];
-            let s = joint.subspace();
-            let vj = s * qd[i];
             let (v, a, o) = match joint.parent {
                 Some(par) => {
-                    let v = li.inv_act_motion(&ws.v[par]) + vj;
-                    let a = li.inv_act_motion(&ws.a[par]) + s * qdd[i] + joint.cross_s(&v, qd[i]);
+                    let v = li.inv_act_motion(&ws.v[par]) + joint.subspace_times(qd[i]);
+                    let a = li.inv_act_motion(&ws.a[par])
+                        + joint.subspace_times(qdd[i])
+                        + joint.cross_s(&v, qd[i]);
                     (v, a, ws.o_m_i[par] * li)
                 }
-                None => (vj, li.inv_act_motion(&a0) + s * qdd[i], li),
+                None => (
+                    joint.subspace_times(qd[i]),
+                    li.inv_act_motion(&a0) + joint.subspace_times(qdd[i]),
+                    li,
+                ),
             };
             ws.v[i] = v;
             ws.a[i] = a;
@@ -115,32 +200,34 @@ dispatched! {
             ws.s_world[i] = joint.subspace_in(&o);
         }
         let out = &mut out[..n * p];
-        out.fill(0.0);
-        for (j, joint) in robot.joints.iter().enumerate() {
-            let body = BodyRegressor::new(&ws.v[j], &ws.a[j]);
-            let col = 10 * j;
-            body.project(&joint.subspace(), &mut out[j * p + col..]);
-            let oj = &ws.o_m_i[j];
-            for run in robot.ancestor_runs(j) {
-                for i in run {
-                    let s = oj.inv_act_motion(&ws.s_world[i]);
-                    body.project(&s, &mut out[i * p + col..]);
-                }
-            }
-        }
         for i in 0..n {
+            let row = &mut out[i * p..(i + 1) * p];
+            row[..10 * i].fill(0.0);
+            row[10 * robot.subtree_end[i]..].fill(0.0);
             if let Some(k) = layout.motor_index(n, i) {
-                out[i * p + k] = qdd[i];
+                row[k] = qdd[i];
             }
             if let Some((kv, kc)) = layout.friction_indices(n, i) {
-                out[i * p + kv] = qd[i];
-                out[i * p + kc] = if qd[i] > 0.0 {
+                row[kv] = qd[i];
+                row[kc] = if qd[i] > 0.0 {
                     1.0
                 } else if qd[i] < 0.0 {
                     -1.0
                 } else {
                     0.0
                 };
+            }
+        }
+        for (j, joint) in robot.joints.iter().enumerate() {
+            let body = BodyRegressor::new(&ws.v[j], &ws.a[j]);
+            let col = 10 * j;
+            body.project_own(joint, &mut out[j * p + col..]);
+            let oj = &ws.o_m_i[j];
+            for run in robot.ancestor_runs(j) {
+                for i in run {
+                    let s = oj.inv_act_motion(&ws.s_world[i]);
+                    body.project(&s.ang, &s.lin, &mut out[i * p + col..]);
+                }
             }
         }
     }
@@ -178,6 +265,24 @@ pub fn regressor_into(
     layout: ParameterLayout,
     out: &mut [f64],
 ) -> Result<()> {
+    regressor_row(robot, ws, q, qd, qdd, layout, out)?;
+    if all_finite(out) {
+        return Ok(());
+    }
+    check_output("regressor", out, &[("q", q), ("qd", qd), ("qdd", qdd)])
+}
+
+/// [`regressor_into`] without the check of the output (the batch checks it once).
+#[inline]
+fn regressor_row(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    layout: ParameterLayout,
+    out: &mut [f64],
+) -> Result<()> {
     check_workspace(robot, ws)?;
     let n = robot.n();
     check_vector("q", q, n)?;
@@ -189,7 +294,7 @@ pub fn regressor_into(
     }
     local_poses_unchecked(robot, ws, q);
     regressor_passes(robot, ws, qd, qdd, layout, out);
-    check_output("regressor", out, &[("q", q), ("qd", qd), ("qdd", qdd)])
+    Ok(())
 }
 
 #[cold]
@@ -253,7 +358,7 @@ pub fn regressor_batch(
     let row = |k: usize| k * n..(k + 1) * n;
     crate::batch::run_rows(robot, rows, n * p, out, &|ws, k, o| {
         let r = row(k);
-        regressor_into(robot, ws, &q[r.clone()], &qd[r.clone()], &qdd[r], layout, o)
+        regressor_row(robot, ws, &q[r.clone()], &qd[r.clone()], &qdd[r], layout, o)
     })
     .map_err(|(k, e)| {
         Error::invalid(
@@ -262,6 +367,9 @@ pub fn regressor_batch(
             format!("in row {k}: {e}"),
         )
     })?;
+    if all_finite(out) {
+        return Ok(());
+    }
     if let Some(i) = out.iter().position(|x| !x.is_finite()) {
         let k = i / (n * p).max(1);
         let r = row(k);
@@ -298,7 +406,6 @@ impl Robot {
         let mut ws = Workspace::new(self);
         let mut rows = vec![0.0; n * p];
         regressor_into(self, &mut ws, q, qd, qdd, layout, &mut rows)?;
-        check_output("regressor", &rows, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
         Ok(DMatrix::from_row_slice(n, p, &rows))
     }
 }

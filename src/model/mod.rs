@@ -21,6 +21,7 @@ mod readback;
 mod robot;
 
 pub use builder::{inertia_from_parameters, RobotBuilder};
+pub(crate) use joint::Axis;
 pub use joint::{Friction, Joint, JointKind, JointLimits};
 pub use mimic::MimicJoint;
 #[cfg(feature = "serde")]
