@@ -356,7 +356,8 @@ fn derivative_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) 
         g.finish();
     };
     bench("rnea_derivatives", &mut || {
-        batch::inverse_dynamics_derivatives_batch(robot, &q, &qd, &qdd, false, &mut two).unwrap()
+        batch::inverse_dynamics_derivatives_batch(robot, &q, &qd, &qdd, None, false, &mut two)
+            .unwrap()
     });
     bench("aba_derivatives", &mut || {
         batch::forward_dynamics_derivatives_batch(robot, &q, &qd, &qdd, false, &mut three).unwrap()

@@ -83,11 +83,12 @@ fn kernels_do_not_allocate() {
             rnea_derivatives::rnea_derivatives(&robot, &mut ws, &q, &qd, &qdd, w, true).unwrap();
             minverse::mass_matrix_inverse(&robot, &mut ws, &q).unwrap();
             aba_derivatives::aba_derivatives(&robot, &mut ws, &q, &qd, &qdd, false).unwrap();
-            linearize::linearize(&robot, &mut ws, &q, &qd, &qdd).unwrap();
+            linearize::linearize(&robot, &mut ws, &q, &qd, &qdd, true).unwrap();
             let euler = linearize::StepMethod::SemiImplicitEuler;
-            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, euler).unwrap();
+            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, euler, false)
+                .unwrap();
             let rk4 = linearize::StepMethod::Rk4;
-            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, rk4).unwrap();
+            linearize::step_derivatives(&robot, &mut ws, &q, &qd, &qdd, 1e-3, rk4, true).unwrap();
         };
         kernels();
         let count = allocations_in(kernels);

@@ -164,9 +164,10 @@ fn linearize_stacks_the_forward_dynamics_derivatives() {
         let mut r = rng(8);
         let s = random_state(&mut r, n);
         let tau = uniform(&mut r, n, -1.0, 1.0);
-        let (a, b) = robot.linearize(&s.q, &s.qd, &tau).unwrap();
+        let friction = robot.n() % 2 == 0;
+        let (a, b) = robot.linearize(&s.q, &s.qd, &tau, friction).unwrap();
         let (dq, dqd, minv) = robot
-            .forward_dynamics_derivatives(&s.q, &s.qd, &tau, false)
+            .forward_dynamics_derivatives(&s.q, &s.qd, &tau, friction)
             .unwrap();
         let mut ea = DMatrix::zeros(2 * n, 2 * n);
         ea.view_mut((0, n), (n, n)).fill_with_identity();
@@ -181,10 +182,24 @@ fn linearize_stacks_the_forward_dynamics_derivatives() {
 
 /// One step of the simulator from (q, q̇) under constant τ, as x' = [q'; q̇'].
 fn sim_step(robot: &Robot, x: &[f64], tau: &[f64], dt: f64, method: Integrator) -> DVector<f64> {
+    sim_step_with(robot, x, tau, dt, method, false)
+}
+
+/// [`sim_step`] with joint friction on or off (the exact sign law of Coulomb friction).
+fn sim_step_with(
+    robot: &Robot,
+    x: &[f64],
+    tau: &[f64],
+    dt: f64,
+    method: Integrator,
+    friction: bool,
+) -> DVector<f64> {
     let n = robot.n();
     let options = SimulationOptions {
         dt,
         integrator: method,
+        friction,
+        friction_velocity: 0.0,
         ..Default::default()
     };
     let src = TorqueSource::Constant(tau.to_vec());
@@ -210,7 +225,7 @@ fn step_derivatives_equal_central_differences_of_the_simulator_step() {
         ] {
             let dt = 0.01;
             let (ad, bd) = robot
-                .step_derivatives(&s.q, &s.qd, &tau, dt, method)
+                .step_derivatives(&s.q, &s.qd, &tau, dt, method, false)
                 .unwrap();
             let fx = central(&x, 2 * n, |x| sim_step(&robot, x, &tau, dt, integrator));
             let fu = central(&tau, 2 * n, |t| sim_step(&robot, &x, t, dt, integrator));
@@ -219,6 +234,123 @@ fn step_derivatives_equal_central_differences_of_the_simulator_step() {
             assert_close(&bd, &fu, 1e-6, &format!("B_d {what}"));
         }
     }
+}
+
+#[test]
+fn step_derivatives_with_friction_equal_central_differences_of_the_simulator_step() {
+    // The Puma 560 has viscous and Coulomb friction on every joint.
+    let robot = models::puma560();
+    let n = robot.n();
+    assert!(robot
+        .joints()
+        .iter()
+        .all(|j| j.friction.viscous > 0.0 && j.friction.coulomb_positive > 0.0));
+    let mut r = rng(31);
+    let s = random_state(&mut r, n);
+    // Joint speeds well away from zero, so that no Coulomb term switches within a step.
+    let qd: Vec<f64> = s.qd.iter().map(|v| v.signum() * (1.0 + v.abs())).collect();
+    let tau = uniform(&mut r, n, -1.0, 1.0);
+    let x: Vec<f64> = s.q.iter().chain(&qd).copied().collect();
+    for (method, integrator) in [
+        (StepMethod::SemiImplicitEuler, Integrator::SemiImplicitEuler),
+        (StepMethod::Rk4, Integrator::Rk4),
+    ] {
+        let dt = 0.005;
+        let step = |x: &[f64], t: &[f64]| sim_step_with(&robot, x, t, dt, integrator, true);
+        let (ad, bd) = robot
+            .step_derivatives(&s.q, &qd, &tau, dt, method, true)
+            .unwrap();
+        let fx = central(&x, 2 * n, |x| step(x, &tau));
+        let fu = central(&tau, 2 * n, |t| step(&x, t));
+        assert_close(&ad, &fx, 1e-6, &format!("A_d with friction {method:?}"));
+        assert_close(&bd, &fu, 1e-6, &format!("B_d with friction {method:?}"));
+        // Without friction the Jacobians differ (the viscous term is not small).
+        let (plain, _) = robot
+            .step_derivatives(&s.q, &qd, &tau, dt, method, false)
+            .unwrap();
+        assert!((plain - &ad).amax() > 1e-4 * ad.amax());
+    }
+    // The continuous-time A with friction: ∂q̈/∂q̇ of forward dynamics with friction.
+    let (a, _) = robot.linearize(&s.q, &qd, &tau, true).unwrap();
+    let fdyn = |q: &[f64], v: &[f64]| {
+        let mut ws = Workspace::new(&robot);
+        robodyn::algorithms::forward_dynamics::forward_dynamics_with_friction(
+            &robot,
+            &mut ws,
+            q,
+            v,
+            &tau,
+            ForwardDynamicsMethod::Aba,
+        )
+        .unwrap()
+        .clone()
+    };
+    let fv = central(&qd, n, |v| fdyn(&s.q, v));
+    let fq = central(&s.q, n, |q| fdyn(q, &qd));
+    assert_close(
+        &a.view((n, n), (n, n)).into_owned(),
+        &fv,
+        1e-6,
+        "dqdd/dqd friction",
+    );
+    assert_close(
+        &a.view((n, 0), (n, n)).into_owned(),
+        &fq,
+        1e-6,
+        "dqdd/dq friction",
+    );
+}
+
+#[test]
+fn tool_wrench_batches_equal_one_state_calls_row_by_row() {
+    let robot = models::panda();
+    let n = robot.n();
+    let rows = 6;
+    let mut r = rng(5);
+    let q = uniform(&mut r, rows * n, -2.0, 2.0);
+    let qd = uniform(&mut r, rows * n, -2.0, 2.0);
+    let qdd = uniform(&mut r, rows * n, -2.0, 2.0);
+    let per_row = uniform(&mut r, rows * 6, -5.0, 5.0);
+    let shared = &per_row[..6];
+    let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
+    for (wrenches, per) in [(&per_row[..], 6), (shared, 0)] {
+        let mut out = vec![0.0; rows * 2 * n * n];
+        batch::inverse_dynamics_derivatives_batch(
+            &robot,
+            &q,
+            &qd,
+            &qdd,
+            Some(wrenches),
+            false,
+            &mut out,
+        )
+        .unwrap();
+        for k in 0..rows {
+            let w = &wrenches[k * per..k * per + 6];
+            let (qk, qdk, ak) = (&q[k * n..][..n], &qd[k * n..][..n], &qdd[k * n..][..n]);
+            let (a, b) = robot
+                .inverse_dynamics_derivatives(qk, qdk, ak, Some(w), false)
+                .unwrap();
+            assert_eq!(out[k * 2 * n * n..][..2 * n * n], [rm(&a), rm(&b)].concat());
+            // The wrench matters: without it ∂τ/∂q differs.
+            let (plain, _) = robot
+                .inverse_dynamics_derivatives(qk, qdk, ak, None, false)
+                .unwrap();
+            assert!((plain - a).amax() > 1e-6);
+        }
+    }
+    let mut out = vec![0.0; rows * 2 * n * n];
+    let e = batch::inverse_dynamics_derivatives_batch(
+        &robot,
+        &q,
+        &qd,
+        &qdd,
+        Some(&per_row[..7]),
+        false,
+        &mut out,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("f_tip"), "{e}");
 }
 
 #[test]
@@ -231,16 +363,17 @@ fn batches_equal_one_state_calls_row_by_row() {
         let qd = uniform(&mut r, rows * n, -2.0, 2.0);
         let x = uniform(&mut r, rows * n, -2.0, 2.0);
         let mut id = vec![0.0; rows * 2 * n * n];
-        batch::inverse_dynamics_derivatives_batch(&robot, &q, &qd, &x, true, &mut id).unwrap();
+        batch::inverse_dynamics_derivatives_batch(&robot, &q, &qd, &x, None, true, &mut id)
+            .unwrap();
         let mut fd = vec![0.0; rows * 3 * n * n];
         batch::forward_dynamics_derivatives_batch(&robot, &q, &qd, &x, false, &mut fd).unwrap();
         let mut mi = vec![0.0; rows * n * n];
         batch::mass_matrix_inverse_batch(&robot, &q, &mut mi).unwrap();
         let mut lin = vec![0.0; rows * 6 * n * n];
-        batch::linearize_batch(&robot, &q, &qd, &x, None, &mut lin).unwrap();
+        batch::linearize_batch(&robot, &q, &qd, &x, None, true, &mut lin).unwrap();
         let mut st = vec![0.0; rows * 6 * n * n];
         let step = Some((0.01, StepMethod::Rk4));
-        batch::linearize_batch(&robot, &q, &qd, &x, step, &mut st).unwrap();
+        batch::linearize_batch(&robot, &q, &qd, &x, step, false, &mut st).unwrap();
         let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
         for k in 0..rows {
             let (qk, qdk, xk) = (&q[k * n..][..n], &qd[k * n..][..n], &x[k * n..][..n]);
@@ -259,10 +392,10 @@ fn batches_equal_one_state_calls_row_by_row() {
                 mi[k * n * n..][..n * n],
                 rm(&robot.mass_matrix_inverse(qk).unwrap())
             );
-            let (a, b) = robot.linearize(qk, qdk, xk).unwrap();
+            let (a, b) = robot.linearize(qk, qdk, xk, true).unwrap();
             assert_eq!(lin[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
             let (a, b) = robot
-                .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4)
+                .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4, false)
                 .unwrap();
             assert_eq!(st[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
         }
@@ -285,7 +418,7 @@ fn bad_inputs_are_errors_naming_the_argument() {
         .unwrap_err();
     assert!(e.to_string().contains("qd"), "{e}");
     let e = arm
-        .step_derivatives(&z, &z, &z, -1.0, StepMethod::Rk4)
+        .step_derivatives(&z, &z, &z, -1.0, StepMethod::Rk4, false)
         .unwrap_err();
     assert!(e.to_string().contains("dt"), "{e}");
     let e = arm

@@ -513,10 +513,12 @@ class Robot:
         applies joint friction as `forward_dynamics` does (Coulomb's derivative taken as zero).
         """
     def linearize(
-        self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike, friction: bool = False
     ) -> tuple[_FloatArray, _FloatArray]:
         """(A, B) of ẋ = f(x, τ) with x = [q; q̇]: A = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]] (2n×2n),
-        B = [[0], [H⁻¹]] (2n×n); (N, 2n, 2n) and (N, 2n, n) for a batch.
+        B = [[0], [H⁻¹]] (2n×n); (N, 2n, 2n) and (N, 2n, n) for a batch. `friction=True`
+        applies joint friction as `forward_dynamics` does: the viscous term enters ∂q̈/∂q̇,
+        Coulomb's derivative is taken as zero.
         """
     def step_derivatives(
         self,
@@ -525,10 +527,13 @@ class Robot:
         tau: npt.ArrayLike,
         dt: float,
         method: Literal["euler", "semi_implicit_euler", "rk4"] = "rk4",
+        friction: bool = False,
     ) -> tuple[_FloatArray, _FloatArray]:
         """(A_d, B_d) = (∂x'/∂x, ∂x'/∂τ) of one step x' of length `dt` of the simulator's
         integrator `method` ("euler": semi-implicit Euler, or "rk4"), τ constant over the
         step, x = [q; q̇]: (2n, 2n) and (2n, n), or (N, 2n, 2n) and (N, 2n, n) for a batch.
+        `friction=True` includes joint friction as `linearize` does: the Jacobians of
+        `simulate(..., friction=True, friction_velocity=0)` while no q̇ᵢ changes sign.
         """
     def friction_torques(self, qd: npt.ArrayLike) -> _FloatArray:
         """The joint friction torque τ_f(q̇) = −(B q̇ + Tc sign q̇) acting on each joint,

@@ -140,21 +140,27 @@ impl PyRobot {
     }
 
     /// (A, B) of ẋ = f(x, τ) with x = [q; q̇]: A = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]] (2n×2n),
-    /// B = [[0], [H⁻¹]] (2n×n); (N, 2n, 2n) and (N, 2n, n) for a batch.
+    /// B = [[0], [H⁻¹]] (2n×n); (N, 2n, 2n) and (N, 2n, n) for a batch. `friction=True`
+    /// applies joint friction as `forward_dynamics` does: the viscous term enters ∂q̈/∂q̇,
+    /// Coulomb's derivative is taken as zero.
+    #[pyo3(signature = (q, qd, tau, friction = false))]
     fn linearize<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
+        friction: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        self.state_jacobians(py, "linearize", q, qd, tau, None)
+        self.state_jacobians(py, "linearize", q, qd, tau, None, friction)
     }
 
     /// (A_d, B_d) = (∂x'/∂x, ∂x'/∂τ) of one step x' of length `dt` of the simulator's
     /// integrator `method` ("euler": semi-implicit Euler, or "rk4"), τ constant over the
     /// step, x = [q; q̇]: (2n, 2n) and (2n, n), or (N, 2n, 2n) and (N, 2n, n) for a batch.
-    #[pyo3(signature = (q, qd, tau, dt, method = "rk4"))]
+    /// `friction=True` includes joint friction as `linearize` does: the Jacobians of
+    /// `simulate(..., friction=True, friction_velocity=0)` while no q̇ᵢ changes sign.
+    #[pyo3(signature = (q, qd, tau, dt, method = "rk4", friction = false))]
     fn step_derivatives<'py>(
         &self,
         py: Python<'py>,
@@ -163,10 +169,11 @@ impl PyRobot {
         tau: &Bound<'py, PyAny>,
         dt: f64,
         method: &str,
+        friction: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let m = StepMethod::parse(method).map_err(to_py_err)?;
         check_dt(dt)?;
-        self.state_jacobians(py, "step_derivatives", q, qd, tau, Some((dt, m)))
+        self.state_jacobians(py, "step_derivatives", q, qd, tau, Some((dt, m)), friction)
     }
 }
 
@@ -180,6 +187,7 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
         step: Option<(f64, StepMethod)>,
+        friction: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let r: &Robot = &self.inner;
         let n = r.n();
@@ -188,8 +196,8 @@ impl PyRobot {
         let out = states.run(py, r, &self.ws, name, &[6 * n * n], |ws, k, out| {
             let (qk, qdk, tk) = (qv.row(k), qdv.row(k), tv.row(k));
             let (a, b) = match step {
-                None => linearize(r, ws, qk, qdk, tk)?,
-                Some((dt, m)) => step_derivatives(r, ws, qk, qdk, tk, dt, m)?,
+                None => linearize(r, ws, qk, qdk, tk, friction)?,
+                Some((dt, m)) => step_derivatives(r, ws, qk, qdk, tk, dt, m, friction)?,
             };
             let (oa, ob) = out.split_at_mut(4 * n * n);
             write_matrix(a, oa);

@@ -19,7 +19,13 @@
 //!   ∂kₛ/∂τ = cₛh Aₛ ∂kₛ₋₁/∂τ + Bₛ, with Aₛ, Bₛ the Jacobians at xₛ (four evaluations of
 //!   the forward-dynamics derivatives).
 //!
-//! Joint friction is left out (the simulator's is off by default).
+//! With `friction`, q̈ = FD(q, q̇, τ + τ_f(q̇)) with the joints' friction τ_f = −(Bq̇ +
+//! Tc·sign q̇) (as [`crate::algorithms::forward_dynamics::forward_dynamics_with_friction`]):
+//! the viscous term adds −H⁻¹B to ∂q̈/∂q̇; the Coulomb term is constant on either side of
+//! q̇ᵢ = 0 and its derivative is taken as zero (at q̇ᵢ = 0 too). The step Jacobians are then
+//! those of the simulator run with friction and `friction_velocity = 0` (the exact sign
+//! law) wherever no q̇ᵢ changes sign within the step; the simulator's regularised Coulomb
+//! term Tc·tanh(q̇/v_s) has the further slope Tc/v_s near q̇ᵢ = 0, which is left out.
 
 use super::aba_derivatives::aba_derivatives_unchecked;
 use super::check_workspace;
@@ -85,14 +91,16 @@ fn write_continuous(d: &mut Derivatives, n: usize) {
 }
 
 /// (A, B) of ẋ = f(x, τ) at (q, q̇, τ), x = [q; q̇] (2n×2n and 2n×n), as in the [module
-/// documentation](self). Fills `ws.derivatives.state_jacobian` and `.input_jacobian`.
+/// documentation](self); `friction` includes the joints' friction. Fills
+/// `ws.derivatives.state_jacobian` and `.input_jacobian`.
 ///
 /// ```
 /// use robodyn::{models, Workspace, algorithms::linearize::linearize};
 /// // A cart-pendulum at rest upright is an unstable equilibrium: A has a positive eigenvalue.
 /// let cp = models::cart_pendulum(1.0, 0.2, 0.5).unwrap();
 /// let mut ws = Workspace::new(&cp);
-/// let (a, b) = linearize(&cp, &mut ws, &[0.0, std::f64::consts::PI], &[0.0; 2], &[0.0; 2]).unwrap();
+/// let (a, b) = linearize(&cp, &mut ws, &[0.0, std::f64::consts::PI], &[0.0; 2], &[0.0; 2], false)
+///     .unwrap();
 /// let eig = a.clone().complex_eigenvalues();
 /// // λ = ±√((M + m)g/(Ml)) ≈ ±4.85 s⁻¹ for the pendulum's falling mode.
 /// assert!(eig.iter().any(|l| (l.re - 4.852).abs() < 1e-3));
@@ -104,9 +112,10 @@ pub fn linearize<'w>(
     q: &[f64],
     qd: &[f64],
     tau: &[f64],
+    friction: bool,
 ) -> Result<(&'w DMatrix<f64>, &'w DMatrix<f64>)> {
     check_inputs(robot, ws, q, qd, tau)?;
-    aba_derivatives_unchecked(robot, ws, q, qd, tau, false)?;
+    aba_derivatives_unchecked(robot, ws, q, qd, tau, friction)?;
     write_continuous(&mut ws.derivatives, robot.n());
     let d = &ws.derivatives;
     let inputs = [("q", q), ("qd", qd), ("tau", tau)];
@@ -139,7 +148,7 @@ fn apply_a(
 
 /// (∂x'/∂x, ∂x'/∂τ) of one step x' = step(x, τ, dt) of the simulator's semi-implicit
 /// Euler or RK4 (τ constant over the step), x = [q; q̇], as in the [module
-/// documentation](self). Fills `ws.derivatives.state_jacobian` (2n×2n) and
+/// documentation](self); `friction` includes the joints' friction. Fills `ws.derivatives.state_jacobian` (2n×2n) and
 /// `.input_jacobian` (2n×n).
 ///
 /// ```
@@ -147,7 +156,7 @@ fn apply_a(
 /// let arm = models::double_pendulum(1.0, 1.0, 1.0, 1.0).unwrap();
 /// let mut ws = Workspace::new(&arm);
 /// let (ad, bd) = step_derivatives(&arm, &mut ws, &[0.3, 0.2], &[0.0; 2], &[0.0; 2], 1e-3,
-///     StepMethod::Rk4).unwrap();
+///     StepMethod::Rk4, false).unwrap();
 /// // For a small step, A_d ≈ 1 + h A.
 /// assert!((ad[(0, 2)] - 1e-3).abs() < 1e-6 && bd.shape() == (4, 2));
 /// ```
@@ -159,6 +168,7 @@ pub fn step_derivatives<'w>(
     tau: &[f64],
     dt: f64,
     method: StepMethod,
+    friction: bool,
 ) -> Result<(&'w DMatrix<f64>, &'w DMatrix<f64>)> {
     check_inputs(robot, ws, q, qd, tau)?;
     if !(dt.is_finite() && dt > 0.0) {
@@ -168,7 +178,7 @@ pub fn step_derivatives<'w>(
     let h = dt;
     match method {
         StepMethod::SemiImplicitEuler => {
-            aba_derivatives_unchecked(robot, ws, q, qd, tau, false)?;
+            aba_derivatives_unchecked(robot, ws, q, qd, tau, friction)?;
             let d = &mut ws.derivatives;
             let Derivatives {
                 dqdd_dq: fq,
@@ -215,7 +225,7 @@ pub fn step_derivatives<'w>(
                         x[n + j] = qd[j] + c * h * kv;
                     }
                     let (qs, vs) = x[..2 * n].split_at(n);
-                    aba_derivatives_unchecked(robot, ws, qs, vs, tau, false)?;
+                    aba_derivatives_unchecked(robot, ws, qs, vs, tau, friction)?;
                     for j in 0..n {
                         x[2 * n + j] = x[n + j];
                         x[3 * n + j] = ws.qdd[j];
@@ -287,9 +297,10 @@ impl Robot {
         q: &[f64],
         qd: &[f64],
         tau: &[f64],
+        friction: bool,
     ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
         let mut ws = Workspace::new(self);
-        let (a, b) = linearize(self, &mut ws, q, qd, tau)?;
+        let (a, b) = linearize(self, &mut ws, q, qd, tau, friction)?;
         let inputs = [("q", q), ("qd", qd), ("tau", tau)];
         check_output("linearize", a.as_slice(), &inputs)?;
         check_output("linearize", b.as_slice(), &inputs)?;
@@ -304,9 +315,10 @@ impl Robot {
         tau: &[f64],
         dt: f64,
         method: StepMethod,
+        friction: bool,
     ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
         let mut ws = Workspace::new(self);
-        let (a, b) = step_derivatives(self, &mut ws, q, qd, tau, dt, method)?;
+        let (a, b) = step_derivatives(self, &mut ws, q, qd, tau, dt, method, friction)?;
         let inputs = [("q", q), ("qd", qd), ("tau", tau)];
         check_output("step_derivatives", a.as_slice(), &inputs)?;
         check_output("step_derivatives", b.as_slice(), &inputs)?;

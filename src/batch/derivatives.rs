@@ -7,6 +7,7 @@ use super::{batch_rows, check_outputs, row, row_error, run_rows};
 use crate::algorithms::aba_derivatives::aba_derivatives_unchecked;
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use crate::algorithms::minverse::mass_matrix_inverse;
+use crate::algorithms::rnea::parse_wrench;
 use crate::algorithms::rnea_derivatives::rnea_derivatives;
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
@@ -39,9 +40,10 @@ fn check_three(
     Ok(rows)
 }
 
-/// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for every row of the row-major
-/// N×n arrays `q`, `qd`, `qdd`; `friction` adds the torque that overcomes joint friction.
-/// `out` holds N rows of 2n² values: ∂τ/∂q then ∂τ/∂q̇, each n×n row-major.
+/// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`]) for every row of the row-major N×n arrays `q`,
+/// `qd`, `qdd`. `f_tip` is the tool wrench [f; m] of [`Robot::inverse_dynamics`]: 6 values
+/// for every row, or N rows of 6; `friction` adds the torque that overcomes joint
+/// friction. `out` holds N rows of 2n² values: ∂τ/∂q then ∂τ/∂q̇, each n×n row-major.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -50,7 +52,7 @@ fn check_three(
 /// let q: Vec<f64> = (0..3 * n).map(|k| (k as f64 * 0.37).sin()).collect();
 /// let (qd, qdd) = (vec![0.1; 3 * n], vec![0.2; 3 * n]);
 /// let mut out = vec![0.0; 3 * 2 * n * n];
-/// batch::inverse_dynamics_derivatives_batch(&arm, &q, &qd, &qdd, false, &mut out).unwrap();
+/// batch::inverse_dynamics_derivatives_batch(&arm, &q, &qd, &qdd, None, false, &mut out).unwrap();
 /// let (dq, _) = arm.inverse_dynamics_derivatives(&q[n..2 * n], &qd[..n], &qdd[..n], None, false).unwrap();
 /// assert!((out[2 * n * n + 1] - dq[(0, 1)]).abs() < 1e-12);
 /// ```
@@ -59,6 +61,7 @@ pub fn inverse_dynamics_derivatives_batch(
     q: &[f64],
     qd: &[f64],
     qdd: &[f64],
+    f_tip: Option<&[f64]>,
     friction: bool,
     out: &mut [f64],
 ) -> Result<()> {
@@ -68,14 +71,27 @@ pub fn inverse_dynamics_derivatives_batch(
     let n = robot.n();
     let per = 2 * n * n;
     let rows = check_three(robot, ["q", "qd", "qdd"], [q, qd, qdd], out, per)?;
+    let shared = match f_tip {
+        Some(w) if w.len() == 6 => parse_wrench("f_tip", Some(w))?,
+        Some(w) => {
+            batch_rows("f_tip", w, 6, Some(rows))?;
+            None
+        }
+        None => None,
+    };
     run_rows(robot, rows, per, out, &|ws, k, o| {
+        let wrench = match (shared, f_tip) {
+            (Some(w), _) => Some(w),
+            (None, Some(all)) => parse_wrench("f_tip", Some(row(all, 6, k)))?,
+            (None, None) => None,
+        };
         let (a, b) = rnea_derivatives(
             robot,
             ws,
             row(q, n, k),
             row(qd, n, k),
             row(qdd, n, k),
-            None,
+            wrench.as_ref(),
             friction,
         )?;
         let (oa, ob) = o.split_at_mut(n * n);
@@ -145,7 +161,7 @@ pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> R
 
 /// (A, B) of ẋ = f(x, τ) ([`linearize`]) for every row of the row-major N×n arrays, or
 /// with `step = Some((dt, method))` the Jacobians of one integration step
-/// ([`step_derivatives`]). `out` holds N rows of 6n² values: A (2n×2n) then B (2n×n),
+/// ([`step_derivatives`]); `friction` includes the joints' friction. `out` holds N rows of 6n² values: A (2n×2n) then B (2n×n),
 /// row-major.
 pub fn linearize_batch(
     robot: &Robot,
@@ -153,6 +169,7 @@ pub fn linearize_batch(
     qd: &[f64],
     tau: &[f64],
     step: Option<(f64, StepMethod)>,
+    friction: bool,
     out: &mut [f64],
 ) -> Result<()> {
     if robot.coupled().is_some() {
@@ -169,8 +186,8 @@ pub fn linearize_batch(
     run_rows(robot, rows, per, out, &|ws, k, o| {
         let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
         let (a, b) = match step {
-            None => linearize(robot, ws, qk, qdk, tk)?,
-            Some((dt, m)) => step_derivatives(robot, ws, qk, qdk, tk, dt, m)?,
+            None => linearize(robot, ws, qk, qdk, tk, friction)?,
+            Some((dt, m)) => step_derivatives(robot, ws, qk, qdk, tk, dt, m, friction)?,
         };
         let (oa, ob) = o.split_at_mut(4 * n * n);
         write_row_major(a, oa);

@@ -92,6 +92,38 @@ def test_linearize_and_step_derivatives(robot):
         close(Bd, central(lambda u: step(x, u), tau), 1e-6)
 
 
+def test_friction_enters_linearize_and_step_derivatives():
+    # The Puma 560 has viscous and Coulomb friction; joint speeds well away from zero keep
+    # every Coulomb term on one side within a step.
+    robot = robodyn.models.puma560()
+    rng = np.random.default_rng(12)
+    n = robot.n
+    q, tau = rng.uniform(-1, 1, (2, n))
+    qd = rng.choice([-1.0, 1.0], n) * rng.uniform(1.0, 2.0, n)
+    A, B = robot.linearize(q, qd, tau, friction=True)
+    fdyn = lambda q_, qd_: robot.forward_dynamics(q_, qd_, tau, friction=True)
+    close(A[n:, n:], central(lambda v: fdyn(q, v), qd), 1e-6)
+    close(A[n:, :n], central(lambda p: fdyn(p, qd), q), 1e-6)
+    plain, _ = robot.linearize(q, qd, tau)
+    assert np.abs(plain[n:, n:] - A[n:, n:]).max() > 1e-3
+    dt = 0.005
+    for method in ("euler", "rk4"):
+        Ad, Bd = robot.step_derivatives(q, qd, tau, dt, method=method, friction=True)
+
+        def step(x, u):
+            r = robot.simulate(
+                x[:n], x[n:], dt, dt=dt, torque=u, method=method, friction=True, friction_velocity=0.0
+            )
+            return np.concatenate([r.q[-1], r.qd[-1]])
+
+        x = np.concatenate([q, qd])
+        close(Ad, central(lambda y: step(y, tau), x), 1e-6)
+        close(Bd, central(lambda u: step(x, u), tau), 1e-6)
+    Q, QD, T = np.stack([q, q]), np.stack([qd, -qd]), np.stack([tau, tau])
+    Ab, _ = robot.step_derivatives(Q, QD, T, dt, friction=True)
+    np.testing.assert_array_equal(Ab[1], robot.step_derivatives(q, -qd, tau, dt, friction=True)[0])
+
+
 def test_batches_equal_single_states_row_by_row(robot):
     rng = np.random.default_rng(4)
     n, N = robot.n, 9
