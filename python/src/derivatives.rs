@@ -161,6 +161,7 @@ impl PyRobot {
     /// `friction=True` includes joint friction as `linearize` does: the Jacobians of
     /// `simulate(..., friction=True, friction_velocity=0)` while no q̇ᵢ changes sign.
     #[pyo3(signature = (q, qd, tau, dt, method = "rk4", friction = false))]
+    #[allow(clippy::too_many_arguments)]
     fn step_derivatives<'py>(
         &self,
         py: Python<'py>,
@@ -179,6 +180,7 @@ impl PyRobot {
 
 impl PyRobot {
     /// The (A, B) pair of `linearize` (step = None) or `step_derivatives`.
+    #[allow(clippy::too_many_arguments)]
     fn state_jacobians<'py>(
         &self,
         py: Python<'py>,

@@ -160,6 +160,7 @@ fn apply_a(
 /// // For a small step, A_d ≈ 1 + h A.
 /// assert!((ad[(0, 2)] - 1e-3).abs() < 1e-6 && bd.shape() == (4, 2));
 /// ```
+#[allow(clippy::too_many_arguments)]
 pub fn step_derivatives<'w>(
     robot: &Robot,
     ws: &'w mut Workspace,
