@@ -71,7 +71,7 @@ impl Default for IkOptions {
 const STALL: usize = 8;
 
 /// The default λ̄ of [`IkOptions::damping`].
-pub const DEFAULT_DAMPING: f64 = 1e-8;
+pub const DEFAULT_DAMPING: f64 = 1e-12;
 
 /// How a solve ended; the joint vector is [`IkWorkspace::q`].
 #[derive(Debug, Clone, Copy, PartialEq)]
