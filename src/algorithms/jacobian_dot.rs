@@ -25,11 +25,11 @@
 
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_unchecked, target_pose};
-use super::jacobian::JacobianFrame;
+use super::jacobian::{point_jacobian_of, JacobianFrame};
 use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Result};
 use crate::model::{JointKind, Robot};
-use crate::spatial::{Motion, Vec3};
+use crate::spatial::{Mat3, Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -59,22 +59,20 @@ dispatched! {
 }
 
 dispatched! {
-    /// Writes J̇ (6×n) of the point `p` carried by the body of joint `body` into `out`, from
-    /// the poses and base-frame velocities in `ws`; `rot_t` = Rᵀ of the target frame for
-    /// tool-frame rows.
+    /// Writes the base-frame J̇ (6×n) of the point `p` carried by the body of joint `body`
+    /// into `out`, from the poses and base-frame velocities in `ws`: the time derivative of
+    /// each column of [`point_jacobian_of`], walking the same ancestors.
     fn jacobian_dot_into(
         robot: &Robot,
         ws: &Workspace,
         body: Option<usize>,
         p: &Vec3,
-        rot_t: Option<&crate::spatial::Mat3>,
         out: &mut DMatrix<f64>,
     ) {
         out.as_mut_slice().fill(0.0);
         let Some(b) = body else { return };
         let vb = &ws.o_vel[b];
-        let w_e = vb.ang;
-        let p_dot = vb.lin + w_e.cross(&(p - ws.o_m_i[b].trans));
+        let p_dot = vb.lin + vb.ang.cross(&(p - ws.o_m_i[b].trans));
         let mut j = body;
         while let Some(i) = j {
             let joint = &robot.joints[i];
@@ -82,21 +80,13 @@ dispatched! {
             let z = joint.axis_in(m);
             let vi = &ws.o_vel[i];
             let z_dot = vi.ang.cross(&z);
-            let (mut lin, mut ang) = match joint.kind {
+            let (lin, ang) = match joint.kind {
                 JointKind::Revolute => {
                     let r = p - m.trans;
                     (z_dot.cross(&r) + z.cross(&(p_dot - vi.lin)), z_dot)
                 }
                 JointKind::Prismatic => (z_dot, Vec3::zeros()),
             };
-            if let Some(rt) = rot_t {
-                let (jl, ja) = match joint.kind {
-                    JointKind::Revolute => (z.cross(&(p - m.trans)), z),
-                    JointKind::Prismatic => (z, Vec3::zeros()),
-                };
-                lin = rt * (lin - w_e.cross(&jl));
-                ang = rt * (ang - w_e.cross(&ja));
-            }
             out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
             out.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
             j = joint.parent;
@@ -104,9 +94,23 @@ dispatched! {
     }
 }
 
+/// Turns base-frame J̇ into tool-frame rows: J̇_tool = diag(Rᵀ, Rᵀ)·(J̇ − ω_b × J), column
+/// by column and half by half, with J the base-frame Jacobian (6×n column-major).
+fn to_tool_rows(jd: &mut DMatrix<f64>, jac: &[f64], w_b: &Vec3, rot_t: &Mat3) {
+    for (c, col) in jac.chunks_exact(6).enumerate() {
+        for h in [0, 3] {
+            let x = Vec3::new(col[h], col[h + 1], col[h + 2]);
+            let d: Vec3 = jd.fixed_view::<3, 1>(h, c).into();
+            jd.fixed_view_mut::<3, 1>(h, c)
+                .copy_from(&(rot_t * (d - w_b.cross(&x))));
+        }
+    }
+}
+
 /// J̇(q, q̇), the 6×n time derivative of the geometric Jacobian of the tool (`link = None`)
 /// or of link `link`'s origin, rows [v̇; ω̇]-wise as in [`super::jacobian::jacobian`], in the
-/// base frame or the target's axes. Fills `ws.jacobian_dot`.
+/// base frame or the target's axes. Fills `ws.jacobian_dot` (and, for tool-frame rows,
+/// `ws.jacobian` with the base-frame J).
 ///
 /// Pinocchio computes the same matrix with `getFrameJacobianTimeVariation` in its
 /// `LOCAL_WORLD_ALIGNED` frame (Carpentier & Mansard 2018).
@@ -137,13 +141,28 @@ pub fn jacobian_dot<'w>(
     base_velocities_unchecked(robot, ws, qd);
     let pose = target_pose(robot, ws, link);
     let body = robot.links[target].joint;
-    let rot_t = pose.rot.transpose();
-    let rot = match frame {
-        JacobianFrame::Base => None,
-        JacobianFrame::Tool => Some(&rot_t),
-    };
     let mut out = std::mem::replace(&mut ws.jacobian_dot, DMatrix::zeros(0, 0));
-    jacobian_dot_into(robot, ws, body, &pose.trans, rot, &mut out);
+    jacobian_dot_into(robot, ws, body, &pose.trans, &mut out);
+    if let (JacobianFrame::Tool, Some(b)) = (frame, body) {
+        // The base-frame J (into ws.jacobian) for the rotation of the rows.
+        let Workspace {
+            o_m_i, jacobian, ..
+        } = ws;
+        point_jacobian_of(
+            robot,
+            o_m_i,
+            body,
+            &pose.trans,
+            None,
+            jacobian.as_mut_slice(),
+        );
+        to_tool_rows(
+            &mut out,
+            jacobian.as_slice(),
+            &ws.o_vel[b].ang,
+            &pose.rot.transpose(),
+        );
+    }
     ws.jacobian_dot = out;
     check_output(
         "jacobian_dot",
