@@ -564,7 +564,8 @@ impl<'a> BesideRows<'a> {
 }
 
 /// Splits an output of shape ([N,] total) along its last axis into parts of the given
-/// shapes (each with the leading N of a batch), as views of it.
+/// shapes (each with the leading N of a batch): views of it for a batch, new arrays (a
+/// copy of a few values, cheaper than slicing through Python) for one state.
 pub(crate) fn split_parts<'py>(
     py: Python<'py>,
     out: Bound<'py, PyArrayDyn<f64>>,
@@ -572,6 +573,22 @@ pub(crate) fn split_parts<'py>(
     parts: &[&[usize]],
 ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
     use pyo3::types::PySlice;
+    if rows.is_none() {
+        // SAFETY: `out` is a new contiguous array that nothing else holds yet.
+        let src = unsafe { out.as_slice() }.expect("new array is contiguous");
+        let mut start = 0usize;
+        let mut items = Vec::with_capacity(parts.len());
+        for shape in parts {
+            let len: usize = shape.iter().product();
+            let part = unsafe { PyArrayDyn::<f64>::new(py, shape.to_vec(), false) };
+            // SAFETY: a new contiguous array, fully written here.
+            let dst = unsafe { part.as_slice_mut() }.expect("new array is contiguous");
+            dst.copy_from_slice(&src[start..start + len]);
+            items.push(part);
+            start += len;
+        }
+        return pyo3::types::PyTuple::new(py, items);
+    }
     let mut start = 0usize;
     let mut items = Vec::with_capacity(parts.len());
     for shape in parts {
