@@ -1,4 +1,5 @@
-"""The ``robodyn`` command line: ``robodyn info MODEL``, ``robodyn demo`` and ``robodyn --version``."""
+"""The ``robodyn`` command line: ``robodyn info MODEL``, ``robodyn demo``, ``robodyn demo identify`` and
+``robodyn --version``."""
 
 from __future__ import annotations
 
@@ -143,6 +144,10 @@ def demo_picture(puma, traj, res, path) -> None:
 
 
 def cmd_demo(args) -> int:
+    if getattr(args, "which", None) == "identify":
+        from . import identification_demo
+
+        return identification_demo.run_command(args)
     np.set_printoptions(suppress=True)
     print("robodyn demo: kinematics and dynamics of built-in robots")
     demo_kinematics()
@@ -177,6 +182,16 @@ def main(argv=None) -> int:
         help="where to save the picture (with matplotlib; default robodyn-demo.png in the temporary directory; 'none' for none)",
     )
     p.set_defaults(func=cmd_demo)
+    demos = p.add_subparsers(dest="which", metavar="{identify}")
+    d = demos.add_parser(
+        "identify",
+        help="the Puma 560's base parameters identified from a simulated, noisy experiment",
+        description="The Puma 560 driven along an excitation trajectory in simulation, its torques measured "
+        "with noise, its base parameters identified and validated on another trajectory.",
+    )
+    from .identification_demo import add_arguments
+
+    add_arguments(d)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

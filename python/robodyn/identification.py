@@ -13,10 +13,13 @@ some have no effect and others act only in fixed linear combinations. This modul
   conditioned as the joint position, velocity and acceleration limits allow:
   :func:`excitation_trajectory`;
 - estimates the base parameters from measured q, q̇, q̈ and τ by (weighted) least squares,
-  with their standard deviations (Gautier 1997; Swevers et al. 1997): :func:`identify`.
+  with their standard deviations (Gautier 1997; Swevers et al. 1997): :func:`identify`;
+- optionally, physically consistent standard parameters whose base parameters are nearest
+  the least-squares estimate, every body's pseudo-inertia positive semi-definite (Wensing,
+  Kim & Slotine 2017): :func:`physical_parameters`, ``identify(..., physical=True)``.
 
-Needs scipy (``pip install robodyn[identification]``) for the excitation design; the rest
-runs on numpy.
+Needs scipy (``pip install robodyn[identification]``) for the excitation design and the
+physically consistent estimate; the rest runs on numpy.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ __all__ = [
     "excitation_trajectory",
     "identify",
     "parameter_names",
+    "physical_parameters",
+    "pseudo_inertia",
 ]
 
 _BODY = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -350,8 +355,10 @@ def excitation_trajectory(
     def cond(x: np.ndarray) -> float:
         q, qd, qdd = unpack(x).sample(times)
         w = base.regressor(robot.regressor_stack(q, qd, qdd, friction=friction, motor_inertia=motor_inertia))
-        s = np.linalg.svd(w, compute_uv=False)
-        return float(s[0] / s[-1]) if s[-1] > 0 else 1e12
+        # κ(W) = sqrt(λmax/λmin) of WᵀW: a small symmetric eigenproblem, much cheaper than
+        # the SVD of the tall W (and as accurate for the condition numbers sought here).
+        lam = np.linalg.eigvalsh(w.T @ w)
+        return float(np.sqrt(lam[-1] / lam[0])) if lam[0] > 1e-24 * lam[-1] else 1e12
 
     # The limits are enforced on a grid finer than the regressor's samples, so that the
     # trajectory stays within them between the grid's instants too (to well under 1%).
@@ -404,6 +411,9 @@ class Identification:
         rms: root-mean-square residual per joint (n,).
         condition: condition number of the (weighted) stacked base regressor.
         base: the :class:`BaseParameters` the estimate refers to (names, maps).
+        standard: with ``physical=True``, the physically consistent standard parameters
+            (p,) of :func:`physical_parameters`; None otherwise.
+        physical: their base parameters β·standard (b,); None without ``physical=True``.
     """
 
     parameters: np.ndarray
@@ -414,6 +424,8 @@ class Identification:
     rms: np.ndarray
     condition: float
     base: BaseParameters
+    standard: np.ndarray | None = None
+    physical: np.ndarray | None = None
 
     def predict(self, robot: Robot, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike) -> np.ndarray:
         """The torques the estimate predicts at the states given, (N, n) or (n,)."""
@@ -434,6 +446,8 @@ def identify(
     motor_inertia: bool = False,
     base: BaseParameters | None = None,
     weights: str | npt.ArrayLike | None = None,
+    physical: bool = False,
+    prior: npt.ArrayLike | None = None,
 ) -> Identification:
     """Estimates the base parameters from N measured states and torques (arrays (N, n)) by
     least squares on the stacked base regressor, W_b·π_b = τ (Gautier 1997).
@@ -443,7 +457,12 @@ def identify(
     fit first (joints of very different torque noise weigh alike); or an array of weights
     per joint (n,) or per sample (N, n), each row multiplied by its weight. Standard
     deviations follow from σ² = |r_w|²/(N·n − b), cov = σ²(W_wᵀW_w)⁻¹ on the weighted
-    system. The robot supplies the kinematics only; its inertial parameters are not used.
+    system. The robot supplies the kinematics only; its inertial parameters are not used,
+    except as the default `prior` of ``physical=True``.
+
+    `physical`: also find physically consistent standard parameters whose base projection
+    is nearest the estimate in the metric of its covariance (:func:`physical_parameters`,
+    with `prior`), returned as ``standard`` and ``physical``; needs scipy.
     """
     n = robot.n
     arrays = []
@@ -501,6 +520,10 @@ def identify(
     with np.errstate(divide="ignore", invalid="ignore"):
         rel = np.where(np.abs(x) > 0, 100.0 * std / np.abs(x), np.inf)
     residual = taua - w @ x
+    standard = consistent = None
+    if physical:
+        standard = physical_parameters(robot, base, x, cov, prior=prior)
+        consistent = base.from_standard(standard)
     return Identification(
         parameters=x,
         std=std,
@@ -510,5 +533,159 @@ def identify(
         rms=np.sqrt(np.mean(residual**2, axis=0)),
         condition=float(s[0] / s[-1]),
         base=base,
+        standard=standard,
+        physical=consistent,
     )
+
+
+def pseudo_inertia(body: npt.ArrayLike) -> np.ndarray:
+    """The 4×4 pseudo-inertia matrix J = ∫ [r; 1][r; 1]ᵀ dm = [[Σ, h], [hᵀ, m]] of a body's ten
+    standard parameters [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (inertia about the
+    body frame's origin), Σ = ½ tr(I)·1 − I ("Robotics, Chapter 4: Dynamic Analysis and
+    Forces"). The parameters are those of a real mass distribution exactly when J is
+    positive semi-definite (Wensing, Kim & Slotine 2017). Accepts a stack (..., 10)."""
+    b = np.asarray(body, dtype=float)
+    if b.shape[-1:] != (10,):
+        raise ValueError(f"body: expected ten parameters per body (..., 10), got shape {b.shape}")
+    m, h = b[..., 0], b[..., 1:4]
+    ixx, ixy, iyy, ixz, iyz, izz = (b[..., k] for k in range(4, 10))
+    inertia = np.stack(
+        [
+            np.stack([ixx, ixy, ixz], -1),
+            np.stack([ixy, iyy, iyz], -1),
+            np.stack([ixz, iyz, izz], -1),
+        ],
+        -2,
+    )
+    tr = ixx + iyy + izz
+    sigma = 0.5 * tr[..., None, None] * np.eye(3) - inertia
+    j = np.zeros(b.shape[:-1] + (4, 4))
+    j[..., :3, :3] = sigma
+    j[..., :3, 3] = h
+    j[..., 3, :3] = h
+    j[..., 3, 3] = m
+    return j
+
+
+def _body_parameters(j: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`pseudo_inertia`, for a stack (..., 4, 4)."""
+    sigma = j[..., :3, :3]
+    tr = np.trace(sigma, axis1=-2, axis2=-1)
+    inertia = tr[..., None, None] * np.eye(3) - sigma
+    return np.stack(
+        [
+            j[..., 3, 3],
+            j[..., 0, 3],
+            j[..., 1, 3],
+            j[..., 2, 3],
+            inertia[..., 0, 0],
+            inertia[..., 0, 1],
+            inertia[..., 1, 1],
+            inertia[..., 0, 2],
+            inertia[..., 1, 2],
+            inertia[..., 2, 2],
+        ],
+        -1,
+    )
+
+
+def physical_parameters(
+    robot: Robot,
+    base: BaseParameters,
+    estimate: npt.ArrayLike,
+    covariance: npt.ArrayLike | None = None,
+    *,
+    prior: npt.ArrayLike | None = None,
+    prior_weight: float = 1e-6,
+    margin: float = 1e-9,
+    max_evaluations: int = 300,
+) -> np.ndarray:
+    """Physically consistent standard parameters π (p,) whose base parameters β·π are
+    nearest a base estimate π̂_b (Wensing, Kim & Slotine 2017; Sousa & Cortesão 2014):
+
+        min  (β·π − π̂_b)ᵀ Σ⁻¹ (β·π − π̂_b) + λ·|D(π − π₀)|²   over π with every
+             body's pseudo-inertia Jⱼ(π) ⪰ 0 and G²Jm, Fv, Fc ≥ 0,
+
+    Σ the estimate's `covariance` (the identity when None), π₀ the `prior` (default: the
+    robot's own parameters), D scaling each body's parameters by its prior mass and
+    inertia, λ = `prior_weight` small, so that the prior only picks among the standard
+    vectors that the data cannot tell apart. Each Jⱼ is written as LLᵀ + ε·1 (L lower
+    triangular, ε = `margin` times the prior's scale) and the extras as squares, which
+    makes the problem an unconstrained nonlinear least-squares one, solved by scipy's
+    ``least_squares`` (Levenberg–Marquardt, analytic Jacobian) from the prior's nearest
+    consistent point, for at most `max_evaluations` evaluations: a local solution, which
+    near the boundary of the consistent set (a nearly singular Jⱼ) converges slowly, so
+    the result can be a little farther from π̂_b than the exact nearest point. Whatever
+    the stop, it passes ``robot.with_inertial_parameters(π).check_physical()``.
+    """
+    try:
+        from scipy.optimize import least_squares
+    except ImportError as e:  # pragma: no cover - exercised only without scipy
+        raise ImportError("physical_parameters needs scipy: pip install robodyn[identification]") from e
+    n = robot.n
+    extras = (n if base.motor_inertia else 0) + (2 * n if base.friction else 0)
+    p = 10 * n + extras
+    est = np.asarray(estimate, dtype=float)
+    if est.shape != (base.count,):
+        raise ValueError(f"estimate: expected shape ({base.count},), got {est.shape}")
+    if covariance is None:
+        white = np.eye(base.count)
+    else:
+        cov = np.asarray(covariance, dtype=float)
+        if cov.shape != (base.count, base.count):
+            raise ValueError(f"covariance: expected shape ({base.count}, {base.count}), got {cov.shape}")
+        # Σ^(-1/2) by the eigen-decomposition (symmetric, eigenvalues floored for rounding).
+        lam, vec = np.linalg.eigh(0.5 * (cov + cov.T))
+        lam = np.maximum(lam, lam.max(initial=0.0) * 1e-14 + 1e-300)
+        white = (vec / np.sqrt(lam)) @ vec.T
+    if prior is None:
+        pi0 = robot.inertial_parameters(friction=base.friction, motor_inertia=base.motor_inertia)
+    else:
+        pi0 = np.asarray(prior, dtype=float)
+        if pi0.shape != (p,):
+            raise ValueError(f"prior: expected shape ({p},), got {pi0.shape}")
+    if not np.all(np.isfinite(est)) or not np.all(np.isfinite(pi0)):
+        raise ValueError("estimate, prior: expected finite values")
+    j0 = pseudo_inertia(pi0[: 10 * n].reshape(n, 10))
+    # Per body: the scale of its parameters (mass, and inertia about its origin).
+    scale = np.maximum(np.abs(pi0[: 10 * n].reshape(n, 10)).max(axis=1), 1e-6)
+    eps = margin * scale
+    d = np.concatenate([np.repeat(1.0 / scale, 10), 1.0 / np.maximum(np.abs(pi0[10 * n :]), 1e-3)])
+    tril = np.tril_indices(4)
+
+    def unpack(x: np.ndarray) -> np.ndarray:
+        ell = np.zeros((n, 4, 4))
+        ell[:, tril[0], tril[1]] = x[: 10 * n].reshape(n, 10)
+        j = ell @ np.swapaxes(ell, 1, 2) + eps[:, None, None] * np.eye(4)
+        return np.concatenate([_body_parameters(j).ravel(), x[10 * n :] ** 2])
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        pi = unpack(x)
+        return np.concatenate([white @ (base.beta @ pi - est), np.sqrt(prior_weight) * d * (pi - pi0)])
+
+    outer = np.vstack([white @ base.beta, np.diag(np.sqrt(prior_weight) * d)])
+    rows, cols = tril
+
+    def jacobian(x: np.ndarray) -> np.ndarray:
+        # dJ/dL_ab = e_a·L[:, b]ᵀ + L[:, b]·e_aᵀ, mapped linearly to the ten parameters.
+        ell = np.zeros((n, 4, 4))
+        ell[:, rows, cols] = x[: 10 * n].reshape(n, 10)
+        dj = np.zeros((n, 10, 4, 4))
+        for k, (a, b) in enumerate(zip(rows, cols)):
+            dj[:, k, a, :] += ell[:, :, b]
+            dj[:, k, :, a] += ell[:, :, b]
+        dpi = np.zeros((p, len(x)))
+        blocks = np.swapaxes(_body_parameters(dj), 1, 2)  # (n, 10 parameters, 10 entries of L)
+        for j in range(n):
+            dpi[10 * j : 10 * j + 10, 10 * j : 10 * j + 10] = blocks[j]
+        dpi[10 * n :, 10 * n :] = np.diag(2.0 * x[10 * n :])
+        return outer @ dpi
+
+    # Start: the prior's pseudo-inertias with negative eigenvalues clipped, factored.
+    lam, vec = np.linalg.eigh(j0)
+    lam = np.maximum(lam - eps[:, None], 1e-6 * scale[:, None])
+    ell0 = np.linalg.cholesky((vec * lam[:, None, :]) @ np.swapaxes(vec, 1, 2))
+    x0 = np.concatenate([ell0[:, tril[0], tril[1]].ravel(), np.sqrt(np.abs(pi0[10 * n :]))])
+    sol = least_squares(residual, x0, jac=jacobian, method="lm", x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=max_evaluations)
+    return unpack(sol.x)
 

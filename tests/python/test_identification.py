@@ -234,6 +234,103 @@ def test_noisy_identification_is_within_its_standard_deviations():
     assert wls.std[base.names.index("Izz[q2]")] < ols.std[base.names.index("Izz[q2]")]
 
 
+def test_pseudo_inertia_of_point_masses_and_its_inverse():
+    # a point mass m at r: J = m·[r; 1][r; 1]ᵀ, I = m(|r|²·1 − r rᵀ)
+    m, r = 2.0, np.array([0.3, -0.2, 0.5])
+    inertia = m * (r @ r * np.eye(3) - np.outer(r, r))
+    body = np.array([m, *(m * r), inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2], inertia[2, 2]])
+    rr = np.append(r, 1.0)
+    np.testing.assert_allclose(identification.pseudo_inertia(body), m * np.outer(rr, rr), atol=1e-14)
+    stack = np.stack([body, 2 * body])
+    np.testing.assert_allclose(identification._body_parameters(identification.pseudo_inertia(stack)), stack, atol=1e-14)
+    # a thin rod's tensor with principal moments 1, 1, 3 breaks the triangle inequality: J ⋡ 0
+    bad = np.array([1.0, 0, 0, 0, 1.0, 0, 1.0, 0, 0, 3.0])
+    assert np.linalg.eigvalsh(identification.pseudo_inertia(bad)).min() < 0
+    with pytest.raises(ValueError, match="body"):
+        identification.pseudo_inertia(np.zeros(9))
+
+
+def _physical_prior(robot, seed):
+    """The robot's parameters perturbed and made physical: a prior that is not the truth."""
+    n = robot.n
+    pi = robot.inertial_parameters(motor_inertia=True)
+    j = identification.pseudo_inertia(pi[: 10 * n].reshape(n, 10))
+    lam, vec = np.linalg.eigh(j)
+    rng = np.random.default_rng(seed)
+    lam = np.maximum(lam, 1e-3) * rng.uniform(0.7, 1.3, lam.shape)
+    pi[: 10 * n] = identification._body_parameters((vec * lam[:, None, :]) @ np.swapaxes(vec, 1, 2)).ravel()
+    pi[10 * n :] = np.abs(pi[10 * n :]) * rng.uniform(0.7, 1.3, n)
+    return pi
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.02])
+def test_physical_estimate_is_consistent_and_its_base_parameters_near_least_squares(noise):
+    pytest.importorskip("scipy")
+    # Panda (published, physically consistent parameters) with drives
+    robot = models.panda()
+    assert robot.check_physical() == []
+    base = identification.base_parameters(robot, motor_inertia=True)
+    q, qd, qdd = _states(robot.n, 300, seed=11)
+    tau = robot.inverse_dynamics(q, qd, qdd)
+    rng = np.random.default_rng(12)
+    noisy = tau + rng.standard_normal(tau.shape) * noise * np.abs(tau).max(axis=0)
+    prior = _physical_prior(robot, 13)
+    est = identification.identify(robot, q, qd, qdd, noisy, base=base, physical=True, prior=prior)
+    assert est.standard is not None and est.physical is not None
+    found = robot.with_inertial_parameters(est.standard, motor_inertia=True)
+    assert found.check_physical() == []
+    n = robot.n
+    assert np.linalg.eigvalsh(identification.pseudo_inertia(est.standard[: 10 * n].reshape(n, 10))).min() >= 0
+    np.testing.assert_allclose(est.physical, base.from_standard(est.standard))
+    scale = np.abs(est.parameters).max()
+    if noise == 0.0:
+        # the truth is consistent: the least-squares estimate is reached exactly
+        np.testing.assert_allclose(est.physical, est.parameters, rtol=1e-6, atol=1e-7 * scale)
+    else:
+        # the truth is a consistent point: the nearest one, in the metric of the estimate's
+        # covariance, is no farther from the estimate than the truth
+        truth = base.from_standard(robot.inertial_parameters(motor_inertia=True))
+        w = np.linalg.inv(est.covariance)
+
+        def distance(x):
+            return float((x - est.parameters) @ w @ (x - est.parameters))
+
+        assert distance(est.physical) < 0.5 * distance(truth)
+        assert np.all(np.abs(est.physical - est.parameters) < 0.02 * scale)
+    # and it predicts the torques nearly as the least-squares estimate does
+    pred = found.inverse_dynamics(q, qd, qdd)
+    gap = np.sqrt(np.mean((pred - est.predict(robot, q, qd, qdd)) ** 2, axis=0))
+    assert np.all(gap < 2 * noise * np.abs(tau).max(axis=0) + 1e-6)
+
+
+def test_physical_estimate_repairs_a_nonphysical_fit():
+    pytest.importorskip("scipy")
+    # The Puma 560's published parameters break the triangle inequality (link 1 has only
+    # an Izz); the least-squares estimate of noiseless data is those parameters' base
+    # projection, and the nearest physical point is found instead.
+    puma = models.puma560()
+    assert puma.check_physical() != []
+    base = identification.base_parameters(puma, motor_inertia=True)
+    q, qd, qdd = _states(6, 200, seed=14)
+    tau = puma.inverse_dynamics(q, qd, qdd)
+    est = identification.identify(puma, q, qd, qdd, tau + 0.01 * RNG.standard_normal(tau.shape), base=base, physical=True)
+    assert puma.with_inertial_parameters(est.standard, motor_inertia=True).check_physical() == []
+    rel = np.abs(est.physical - est.parameters) / np.abs(est.parameters).max()
+    assert np.all(rel < 0.05)
+
+
+def test_physical_parameters_errors():
+    pytest.importorskip("scipy")
+    robot = models.two_link()
+    base = identification.base_parameters(robot)
+    with pytest.raises(ValueError, match="estimate"):
+        identification.physical_parameters(robot, base, np.zeros(base.count + 1))
+    with pytest.raises(ValueError, match="covariance"):
+        identification.physical_parameters(robot, base, np.zeros(base.count), np.eye(2))
+    with pytest.raises(ValueError, match="prior"):
+        identification.physical_parameters(robot, base, np.zeros(base.count), prior=np.zeros(3))
+
+
 def test_identify_errors():
     robot = models.two_link()
     q, qd, qdd = _states(2, 3)
@@ -300,10 +397,65 @@ def test_worked_example_runs():
     import os
     import runpy
 
+    from robodyn import identification_demo
+
     path = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "identify_puma.py")
-    example = runpy.run_path(path)
-    out = example["run"](quick=True)
-    truth, est = out["truth"], out["estimate"]
+    example = runpy.run_path(path)  # not as __main__: defines, runs nothing
+    assert example["identification_demo"] is identification_demo
+    exp = identification_demo.run(quick=True)
+    truth, est = exp.truth, exp.estimate
     # noisy data: each estimate within a few standard deviations of the truth
-    assert np.all(np.abs(est.parameters - truth) < 6 * est.std + 1e-6 * np.abs(truth).max())
-    assert np.all(np.isfinite(out["validation_rms"]))
+    assert np.all(np.abs(est.parameters - truth) < 5 * est.std + 1e-6 * np.abs(truth).max())
+    # the estimate predicts another trajectory's torques to well under the noise
+    assert np.all(exp.validation_rms < exp.noise)
+    assert np.all(exp.validation_relative < 0.02)
+    assert "largest |estimate − true|/σ" in exp.report()
+
+
+def _numbers(line: str) -> np.ndarray:
+    return np.array([float(x) for x in line.split(":", 1)[1].split()])
+
+
+def test_demo_identify_prints_a_good_estimate(tmp_path):
+    pytest.importorskip("scipy")
+    import re
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "robodyn", "demo", "identify", "--quick", "--seed", "3"]
+    picture = tmp_path / "identify.png"
+    try:
+        import matplotlib  # noqa: F401
+
+        cmd += ["--picture", str(picture)]
+    except ImportError:
+        picture = None
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    lines = out.splitlines()
+    count = int(re.search(r"Puma 560: (\d+) base parameters of 66 standard ones", out).group(1))
+    # the table: one row per base parameter, true, estimate, σ, z-score
+    start = next(i for i, line in enumerate(lines) if line.startswith("base parameter"))
+    rows = [line.split()[-4:] for line in lines[start + 1 : start + 1 + count]]
+    true, estimate, std, z = (np.array([float(r[k]) for r in rows]) for k in range(4))
+    assert count > 30 and np.all(std > 0)
+    big = std > 2e-3  # where the five printed decimals leave the ratio accurate to 1%
+    assert big.sum() > 5
+    np.testing.assert_allclose(z[big], ((estimate - true) / std)[big], atol=0.01 + 0.01 * np.abs(z).max())
+    # within a few σ of the truth (rounding of the printed numbers allowed for)
+    assert np.all(np.abs(estimate - true) <= 5 * std + 2e-5)
+    assert float(re.search(r"largest \|estimate − true\|/σ: ([0-9.]+)", out).group(1)) < 5
+    noise = _numbers(next(line for line in lines if line.startswith("torque noise")))
+    err = _numbers(next(line for line in lines if "rms torque prediction error" in line))
+    rel = _numbers(next(line for line in lines if "relative to the rms torque" in line))
+    assert len(noise) == len(err) == len(rel) == 6
+    assert np.all(err < noise) and np.all(rel < 2.0)
+    if picture is not None:
+        assert picture.stat().st_size > 1000
+
+
+def test_demo_identify_refuses_bad_options():
+    from robodyn.cli import main
+
+    assert main(["demo", "identify", "--noise", "-1"]) == 2
