@@ -53,8 +53,10 @@ use std::path::Path;
 /// ```
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct UrdfOptions {
-    /// The link that carries the tool; by default the single leaf of a serial chain (a tree
-    /// has no default tool: name one to use the tool-based calls).
+    /// The link that carries the tool. By default the single leaf of the link tree; for a
+    /// serial chain that ends in several fixed frames (UR5's `ee_link` and `tool0`), the last
+    /// of them in the depth-first walk (`tool0`). A tree has no default tool: name one to use
+    /// the tool-based calls.
     pub tip: Option<String>,
     /// Refuse inertias that are not physically consistent (see [`Robot::check_physical`]).
     pub strict: bool,
@@ -433,8 +435,9 @@ fn root_name_end(xml: &str) -> Option<usize> {
 
 impl Robot {
     /// A robot from URDF text. `tip` names the link that carries the tool; by default the
-    /// single leaf of a serial chain (a tree has no default tool: name one to use the
-    /// tool-based calls). Inertias that are not physically consistent load; see
+    /// last frame of a serial chain (its single leaf, or of several fixed frames on the last
+    /// body, such as UR5's `ee_link` and `tool0`, the last in file order: `tool0`). A tree
+    /// has no default tool: name one to use the tool-based calls. Inertias that are not physically consistent load; see
     /// [`Robot::from_urdf_string_with`] for the findings and a strict load.
     ///
     /// ```
@@ -740,8 +743,11 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
     Ok((robot, findings))
 }
 
-/// The default tool of a serial chain: its single leaf, or, when several fixed frames hang
-/// off the last body, the link that the last joint moves. `None` for a tree.
+/// The default tool: the single leaf of the link tree; else, for a serial chain (every
+/// joint's parent the joint before it), the last frame of the chain — of the leaves that the
+/// last joint carries (fixed frames such as UR5's `ee_link` and `tool0`), the last in the
+/// depth-first walk, children in file order (`tool0`), as ROS tools expect. `None` for a
+/// tree, whose tool must be named.
 fn default_tool(robot: &Robot, leaves: &[usize]) -> Option<usize> {
     if leaves.len() == 1 {
         return Some(leaves[0]);
@@ -750,16 +756,10 @@ fn default_tool(robot: &Robot, leaves: &[usize]) -> Option<usize> {
         return None;
     }
     let last = Some(robot.n() - 1);
-    let on_last: Vec<usize> = leaves
+    // Links are in depth-first order: the largest index is the last frame walked.
+    leaves
         .iter()
         .copied()
         .filter(|&l| robot.links[l].joint == last)
-        .collect();
-    match on_last.as_slice() {
-        [one] => Some(*one),
-        _ => robot
-            .links
-            .iter()
-            .position(|l| l.joint == last && l.placement == Pose::IDENTITY),
-    }
+        .max()
 }

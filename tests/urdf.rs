@@ -670,3 +670,44 @@ fn without_friction_clears_the_dh_table_too() {
     let rebuilt = Robot::from_dh(clean.name(), rows, convention).unwrap();
     assert_eq!(rebuilt, clean);
 }
+
+#[test]
+fn a_serial_chain_ending_in_fixed_frames_takes_the_last_as_its_tool() {
+    // UR5's ending: the last body carries ee_link and tool0 (fixed), and a fixed "base"
+    // frame hangs off the root: several leaves, one chain.
+    let xml = |ending: &str| {
+        format!(
+            r#"<robot name="arm"><link name="base_link"/><link name="base"/><link name="l1"/><link name="l2"/>{}
+          <joint name="b" type="fixed"><parent link="base_link"/><child link="base"/></joint>
+          <joint name="j1" type="revolute"><parent link="base_link"/><child link="l1"/><axis xyz="0 0 1"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.5"/>
+            <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          {ending}</robot>"#,
+            r#"<link name="ee_link"/><link name="flange"/><link name="tool0"/>"#
+        )
+    };
+    let frames = r#"<joint name="ee" type="fixed"><parent link="l2"/><child link="ee_link"/><origin xyz="0.1 0 0"/></joint>
+          <joint name="f" type="fixed"><parent link="l2"/><child link="flange"/><origin xyz="0 0 0.2"/></joint>
+          <joint name="t" type="fixed"><parent link="flange"/><child link="tool0"/><origin xyz="0 0 0.05"/></joint>"#;
+    let robot = Robot::from_urdf_string(&xml(frames), None).unwrap();
+    assert_eq!(robot.tool().0, "tool0");
+    let q = [0.3, -0.4];
+    let tool = robot.forward_kinematics(&q, None).unwrap();
+    assert_eq!(tool, robot.forward_kinematics(&q, Some("tool0")).unwrap());
+    assert_ne!(tool, robot.forward_kinematics(&q, Some("l2")).unwrap());
+    // the last of the frames in file order, whatever their depth
+    let swapped = r#"<joint name="f" type="fixed"><parent link="l2"/><child link="flange"/><origin xyz="0 0 0.2"/></joint>
+          <joint name="t" type="fixed"><parent link="flange"/><child link="tool0"/><origin xyz="0 0 0.05"/></joint>
+          <joint name="ee" type="fixed"><parent link="l2"/><child link="ee_link"/><origin xyz="0.1 0 0"/></joint>"#;
+    assert_eq!(
+        Robot::from_urdf_string(&xml(swapped), None)
+            .unwrap()
+            .tool()
+            .0,
+        "ee_link"
+    );
+    // tip= overrides
+    let named = Robot::from_urdf_string(&xml(frames), Some("l2")).unwrap();
+    assert_eq!(named.tool().0, "l2");
+}

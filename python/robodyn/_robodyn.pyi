@@ -178,9 +178,11 @@ class Robot:
     def from_urdf(
         path: str | os.PathLike[str], tip: str | None = None, mimic: bool = False, strict: bool = False
     ) -> Robot:
-        """A robot from a URDF file (fixed base). `tip` names the tool link (default: the single
-        leaf of a serial chain). Visual, collision, material, gazebo, transmission and unknown
-        or namespaced elements are ignored. Inertias that are not physically consistent load
+        """A robot from a URDF file (fixed base). `tip` names the tool link. By default:
+        the single leaf of the link tree; for a serial chain that ends in several fixed frames
+        on its last body (UR5's `ee_link` and `tool0`), the last of them in file order
+        (`tool0`); a tree has no default tool. Visual, collision, material, gazebo,
+        transmission and unknown or namespaced elements are ignored. Inertias that are not physically consistent load
         with a `PhysicalConsistencyWarning` naming the link; `strict=True` makes them a
         ValueError. `mimic=True` enforces `<mimic>`: a mimic joint follows the joint it names,
         q_m = multiplier·q + offset, and the robot's coordinates (q, `n`, `joint_names`, the

@@ -220,3 +220,20 @@ def test_strict_and_mimic_arguments():
         warnings.simplefilter("error")
         with pytest.raises(robodyn.PhysicalConsistencyWarning):
             robodyn.Robot.from_urdf_string(xml)
+
+
+def test_a_serial_chain_ending_in_fixed_frames_takes_the_last_as_its_tool():
+    # UR5: wrist_3_link carries the fixed frames ee_link and tool0 (in that order); ROS tools
+    # expect tool0, the flange, as the tool.
+    path = os.path.join(ROBOTS_DIR, "ur_description/urdf/ur5_robot.urdf")
+    robot = robodyn.Robot.from_urdf(path)
+    assert robot.tool_link == "tool0"
+    ref = PinRef(path, list(robot.joint_names))
+    q = np.array([0.3, -1.1, 0.8, -0.4, 1.2, 0.5])
+    assert_close(robot.forward_kinematics(q), ref.pose(q, "tool0"), "UR5 default tool pose")
+    assert_close(robot.jacobian(q), ref.jacobian(q, "tool0"), "UR5 default tool Jacobian")
+    assert robodyn.Robot.from_urdf(path, tip="wrist_3_link").tool_link == "wrist_3_link"
+    # a tree keeps having no default tool
+    panda = robodyn.Robot.from_urdf(os.path.join(ROBOTS_DIR, "panda_description/urdf/panda.urdf"))
+    with pytest.raises(ValueError, match="tree"):
+        panda.forward_kinematics(np.zeros(panda.n))
