@@ -104,7 +104,17 @@ pub fn parameters_to_inertia(p: &[f64]) -> Inertia {
 /// must be positive (or zero with no first moment and no inertia) and the inertia about the
 /// centre of mass positive semi-definite with its principal moments obeying the triangle
 /// inequality (each at most the sum of the other two; Traversaro, Brossette, Escande &
-/// Nori 2016). Tolerances are relative to the largest moment (1e-9).
+/// Nori 2016). The tensor is checked as [`Robot::check_physical`] checks a link's, with the
+/// same tolerance (10⁻¹² relative to the magnitude of the tensor about the origin) and the
+/// same words.
+///
+/// ```
+/// // A unit point mass at (1, 0, 0): consistent; a tensor with principal moments 1, 1, 3 is not.
+/// let point = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0];
+/// assert_eq!(robodyn::physical_consistency(&point), Ok(()));
+/// let flat = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 3.0];
+/// assert!(robodyn::physical_consistency(&flat).unwrap_err().contains("triangle inequality"));
+/// ```
 pub fn physical_consistency(p: &[f64]) -> std::result::Result<(), String> {
     if p.len() != 10 || p.iter().any(|x| !x.is_finite()) {
         return Err("ten finite numbers are needed".into());
@@ -120,23 +130,10 @@ pub fn physical_consistency(p: &[f64]) -> std::result::Result<(), String> {
             Err("no mass but a first moment or an inertia".into())
         };
     }
-    let ic = i.inertia_com();
-    let e = nalgebra::SymmetricEigen::new(ic).eigenvalues;
-    let scale = e.amax().max(f64::MIN_POSITIVE);
-    let tol = 1e-9 * scale;
-    if e.min() < -tol {
-        return Err(format!(
-            "the inertia about the centre of mass has a negative principal moment ({:.3e})",
-            e.min()
-        ));
+    match super::physical::inertia_inconsistency(&i) {
+        None => Ok(()),
+        Some(problem) => Err(problem.to_string()),
     }
-    let (a, b, c) = (e[0], e[1], e[2]);
-    if a > b + c + tol || b > a + c + tol || c > a + b + tol {
-        return Err(format!(
-            "the principal moments {a:.4e}, {b:.4e}, {c:.4e} break the triangle inequality"
-        ));
-    }
-    Ok(())
 }
 
 impl Robot {

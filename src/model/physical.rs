@@ -38,25 +38,33 @@ pub struct PhysicalFinding {
     pub problem: Inconsistency,
 }
 
-impl std::fmt::Display for PhysicalFinding {
+impl std::fmt::Display for Inconsistency {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.problem {
+        match self {
             Inconsistency::NotPositiveSemiDefinite { principal_moments: p } => write!(
                 f,
-                "link {:?}: the inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e} kg·m²)",
-                self.link, p[0], p[1], p[2]
+                "the inertia tensor is not positive semi-definite (a negative principal moment: principal moments {:e}, {:e}, {:e} kg·m²)",
+                p[0], p[1], p[2]
             ),
             Inconsistency::TriangleInequality { principal_moments: p } => write!(
                 f,
-                "link {:?}: the principal moments of inertia {:e}, {:e}, {:e} kg·m² break the triangle inequality ({:e} > {:e} + {:e})",
-                self.link, p[0], p[1], p[2], p[2], p[0], p[1]
+                "the principal moments of inertia {:e}, {:e}, {:e} kg·m² break the triangle inequality ({:e} > {:e} + {:e})",
+                p[0], p[1], p[2], p[2], p[0], p[1]
             ),
         }
     }
 }
 
-/// Relative tolerance of the checks: rounding of the tensor's entries is not a finding.
-const TOLERANCE: f64 = 1e-12;
+impl std::fmt::Display for PhysicalFinding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "link {:?}: {}", self.link, self.problem)
+    }
+}
+
+/// Relative tolerance of the checks, the one tolerance of every physical-consistency check
+/// of the crate ([`Robot::check_physical`], the URDF loader's findings,
+/// [`crate::physical_consistency`]): rounding of the tensor's entries is not a finding.
+pub(crate) const TOLERANCE: f64 = 1e-12;
 
 /// The inconsistency of the tensor `i_c` about the centre of mass, if any: principal
 /// moments below −ε or λ₃ > λ₁ + λ₂ + ε, with ε = 10⁻¹²·`scale` (the magnitude of the
@@ -83,10 +91,15 @@ pub(crate) fn tensor_inconsistency(i_c: &Mat3, scale: f64) -> Option<Inconsisten
     }
 }
 
+/// The inconsistency of a spatial inertia's tensor about its centre of mass, if any. That
+/// tensor is I_o + m·[c]ₓ², whose rounding scales with I_o.
+pub(crate) fn inertia_inconsistency(inertia: &Inertia) -> Option<Inconsistency> {
+    tensor_inconsistency(&inertia.inertia_com(), inertia.io.amax())
+}
+
 /// The finding for link `link` with spatial inertia `inertia` (about any frame), if any.
-/// The tensor about the centre of mass is I_o + m·[c]ₓ², whose rounding scales with I_o.
 pub(crate) fn inertia_finding(link: &str, inertia: &Inertia) -> Option<PhysicalFinding> {
-    tensor_inconsistency(&inertia.inertia_com(), inertia.io.amax()).map(|problem| PhysicalFinding {
+    inertia_inconsistency(inertia).map(|problem| PhysicalFinding {
         link: link.to_string(),
         problem,
     })
