@@ -5,7 +5,7 @@
 //! fixed ones included), jacobian (the tool Jacobian), jacobian_dot (its time derivative), tool_acceleration, inverse_kinematics (one solve), gravity; robots ur5, panda and talos_left_arm
 //! from example-robot-data's URDFs (directory in `ROBODYN_URDF_DIR`, as `benches/compare.py`
 //! sets it), the built-in DH models, and serial chains of 6 to 48 joints (`chain_N`).
-//! `<algorithm>_batch/<robot>` (rnea, crba, aba) time 60 states on one thread through
+//! `<algorithm>_batch/<robot>` (rnea, crba, aba, gravity, jacobian) time 60 states on one thread through
 //! `robodyn::batch`. `regressor/<robot>` and `regressor_batch/<robot>` time
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 
@@ -302,6 +302,15 @@ fn batch_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
         bench("aba", &mut || {
             batch::forward_dynamics_batch(robot, &q, &qd, &tau, &mut out).unwrap()
         });
+        bench("gravity", &mut || {
+            batch::gravity_torques_batch(robot, &q, &mut out).unwrap()
+        });
+        let mut jac = vec![0.0; BATCH * 6 * n];
+        if robot.target_link(None).is_ok() {
+            bench("jacobian", &mut || {
+                batch::jacobian_batch(robot, &q, None, JacobianFrame::Base, &mut jac).unwrap()
+            });
+        }
     }
 }
 
