@@ -30,7 +30,7 @@ use crate::algorithms::jacobian::{jacobian, jacobian_lanes, JacobianFrame};
 use crate::algorithms::rnea::{gravity_lanes, gravity_torques};
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
 use crate::algorithms::{aba::aba_lanes, crba::crba_lanes, rnea::rnea_lanes};
-use crate::error::{check_vector, Error, Result};
+use crate::error::{all_finite, check_vector, Error, Result};
 use crate::lanes;
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
@@ -60,7 +60,9 @@ pub(crate) fn split_rows(out: &mut [f64], per: usize) -> [&mut [f64]; LANES] {
     std::array::from_fn(|_| it.next().expect("LANES rows"))
 }
 
-/// Checks one input's four rows; the error names the failing row `k + j`.
+/// Checks one input's four rows; the error names the failing row `k + j`. The row
+/// drivers check whole inputs at once first and check rows only where some value is not
+/// finite (the lengths are whole rows by then).
 fn check_rows(
     argument: &str,
     rows: &[&[f64]; LANES],
@@ -75,19 +77,23 @@ fn check_rows(
 
 /// τ = RNEA(q, q̇, q̈) (Featherstone 2008, §5.3) for rows k..k+4 into `out` (four rows of
 /// n); the rows are checked (length n, finite) and an error names the failing row.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn inverse_dynamics4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
+    check: bool,
     q: [&[f64]; LANES],
     qd: [&[f64]; LANES],
     qdd: [&[f64]; LANES],
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    check_rows("q", &q, n, k)?;
-    check_rows("qd", &qd, n, k)?;
-    check_rows("qdd", &qdd, n, k)?;
+    if check {
+        check_rows("q", &q, n, k)?;
+        check_rows("qd", &qd, n, k)?;
+        check_rows("qdd", &qdd, n, k)?;
+    }
     lanes::load(q, &mut lw.q);
     lanes::load(qd, &mut lw.qd);
     lanes::load(qdd, &mut lw.qdd);
@@ -102,11 +108,14 @@ pub(crate) fn mass_matrix4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
+    check: bool,
     q: [&[f64]; LANES],
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    check_rows("q", &q, n, k)?;
+    if check {
+        check_rows("q", &q, n, k)?;
+    }
     lanes::load(q, &mut lw.q);
     crba_lanes(robot, lw);
     lanes::store(&lw.h, split_rows(out, n * n));
@@ -121,15 +130,18 @@ pub(crate) fn forward_dynamics4(
     lw: &mut LaneWorkspace,
     ws: &mut Workspace,
     k: usize,
+    check: bool,
     q: [&[f64]; LANES],
     qd: [&[f64]; LANES],
     tau: [&[f64]; LANES],
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    check_rows("q", &q, n, k)?;
-    check_rows("qd", &qd, n, k)?;
-    check_rows("tau", &tau, n, k)?;
+    if check {
+        check_rows("q", &q, n, k)?;
+        check_rows("qd", &qd, n, k)?;
+        check_rows("tau", &tau, n, k)?;
+    }
     lanes::load(q, &mut lw.q);
     lanes::load(qd, &mut lw.qd);
     lanes::load(tau, &mut lw.tau);
@@ -150,11 +162,14 @@ pub(crate) fn gravity_torques4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
+    check: bool,
     q: [&[f64]; LANES],
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    check_rows("q", &q, n, k)?;
+    if check {
+        check_rows("q", &q, n, k)?;
+    }
     lanes::load(q, &mut lw.q);
     gravity_lanes(robot, lw);
     lanes::store(&lw.tau, split_rows(out, n));
@@ -163,17 +178,21 @@ pub(crate) fn gravity_torques4(
 
 /// The geometric Jacobian of the tool or of link `link` for rows k..k+4 into `out` (four
 /// row-major 6×n matrices).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn jacobian4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
     k: usize,
+    check: bool,
     q: [&[f64]; LANES],
     link: Option<usize>,
     frame: JacobianFrame,
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    check_rows("q", &q, n, k)?;
+    if check {
+        check_rows("q", &q, n, k)?;
+    }
     lanes::load(q, &mut lw.q);
     jacobian_lanes(robot, lw, link, frame);
     let jac = &lw.jacobian[..6 * n];
@@ -231,14 +250,45 @@ where
         }
     };
     let out = &mut out[..rows * per];
+    if rows < 16 * LANES {
+        // A small batch runs on the calling thread, with the scratch space it kept from
+        // its last small batch (building it costs as much as several kernel calls).
+        return with_spare_workspaces(robot, |s| {
+            out.chunks_mut(group)
+                .enumerate()
+                .try_for_each(|x| work(s, x))
+        });
+    }
     crate::threads::try_for_each_chunk(
         out,
         group,
-        rows < 16 * LANES,
+        false,
         4,
         || (LaneWorkspace::new(robot), Workspace::new(robot)),
         work,
     )
+}
+
+thread_local! {
+    /// The workspaces of this thread's last small batch, reused by the next one that fits.
+    static SPARE: std::cell::Cell<Option<Box<(LaneWorkspace, Workspace)>>> =
+        const { std::cell::Cell::new(None) };
+}
+
+/// Runs `f` with this thread's spare workspaces if they fit `robot` (new ones otherwise),
+/// and keeps them for the next call. They hold scratch values only: every kernel writes
+/// what it reads.
+fn with_spare_workspaces<R>(
+    robot: &Robot,
+    f: impl FnOnce(&mut (LaneWorkspace, Workspace)) -> R,
+) -> R {
+    let mut s = SPARE
+        .with(|c| c.take())
+        .filter(|s| s.0.fits(robot) && s.1.fits(robot))
+        .unwrap_or_else(|| Box::new((LaneWorkspace::new(robot), Workspace::new(robot))));
+    let r = f(&mut s);
+    SPARE.with(|c| c.set(Some(s)));
+    r
 }
 
 /// Runs `f(ws, k, out_row)` for every row k of `out` (`rows` rows of `per` values), in
@@ -346,6 +396,7 @@ pub fn inverse_dynamics_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, n)?;
+    let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
         rows,
@@ -361,6 +412,7 @@ pub fn inverse_dynamics_rows(
                 robot,
                 lw,
                 k,
+                !clean,
                 four_rows(|k| row(q, n, k), k),
                 four_rows(|k| row(qd, n, k), k),
                 four_rows(|k| row(qdd, n, k), k),
@@ -380,6 +432,7 @@ pub fn mass_matrix_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let rows = stretch_rows(&[("q", q)], n, out, n * n)?;
+    let clean = all_finite(q);
     run_in_lanes(
         robot,
         rows,
@@ -389,7 +442,7 @@ pub fn mass_matrix_rows(
             out.copy_from_slice(crba(robot, ws, row(q, n, k))?.as_slice());
             Ok(())
         },
-        &|lw, _, k, out| mass_matrix4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
+        &|lw, _, k, out| mass_matrix4(robot, lw, k, !clean, four_rows(|k| row(q, n, k), k), out),
     )
 }
 
@@ -404,6 +457,7 @@ pub fn forward_dynamics_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, n)?;
+    let clean = all_finite(q) && all_finite(qd) && all_finite(tau);
     run_in_lanes(
         robot,
         rows,
@@ -421,6 +475,7 @@ pub fn forward_dynamics_rows(
                 lw,
                 ws,
                 k,
+                !clean,
                 four_rows(|k| row(q, n, k), k),
                 four_rows(|k| row(qd, n, k), k),
                 four_rows(|k| row(tau, n, k), k),
@@ -439,6 +494,7 @@ pub fn gravity_torques_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let rows = stretch_rows(&[("q", q)], n, out, n)?;
+    let clean = all_finite(q);
     run_in_lanes(
         robot,
         rows,
@@ -448,7 +504,9 @@ pub fn gravity_torques_rows(
             out.copy_from_slice(gravity_torques(robot, ws, row(q, n, k))?.as_slice());
             Ok(())
         },
-        &|lw, _, k, out| gravity_torques4(robot, lw, k, four_rows(|k| row(q, n, k), k), out),
+        &|lw, _, k, out| {
+            gravity_torques4(robot, lw, k, !clean, four_rows(|k| row(q, n, k), k), out)
+        },
     )
 }
 
@@ -464,6 +522,7 @@ pub fn jacobian_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let rows = stretch_rows(&[("q", q)], n, out, 6 * n)?;
+    let clean = all_finite(q);
     robot.target_link(link).map_err(|e| (0, e))?;
     run_in_lanes(
         robot,
@@ -484,6 +543,7 @@ pub fn jacobian_rows(
                 robot,
                 lw,
                 k,
+                !clean,
                 four_rows(|k| row(q, n, k), k),
                 link,
                 frame,

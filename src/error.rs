@@ -96,7 +96,7 @@ impl Error {
 /// Checks that `values` has `n` entries, all finite.
 #[inline]
 pub(crate) fn check_vector(argument: &str, values: &[f64], n: usize) -> Result<()> {
-    if values.len() == n && values.iter().all(|x| x.is_finite()) {
+    if values.len() == n && all_finite(values) {
         return Ok(());
     }
     Err(vector_error(argument, values, n))
@@ -139,8 +139,19 @@ pub fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> 
 
 /// Whether every entry is finite (the fast path of the output checks).
 #[inline]
+#[allow(clippy::eq_op)]
 pub(crate) fn all_finite(values: &[f64]) -> bool {
-    values.iter().all(|x| x.is_finite())
+    // x − x is 0 for a finite x and NaN for ±∞ or NaN; summed in four independent lanes
+    // without branches, so that the loop vectorises.
+    let mut acc = [0.0f64; 4];
+    let mut chunks = values.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k] - c[k];
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x - x).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail == 0.0
 }
 
 /// The [`Error::Overflow`] of [`check_output`], naming `output` and the input of largest

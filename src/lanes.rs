@@ -73,6 +73,13 @@ impl LaneWorkspace {
     }
 }
 
+impl LaneWorkspace {
+    /// Whether this scratch space was built for `robot`'s size.
+    pub(crate) fn fits(&self, robot: &Robot) -> bool {
+        self.q.len() == robot.n()
+    }
+}
+
 /// Loads joint values of four states (rows of n values) into lanes.
 #[inline]
 pub(crate) fn load(rows: [&[f64]; LANES], out: &mut [F64x4]) {

@@ -7,7 +7,7 @@
 //! 2. the environment variable `ROBODYN_NUM_THREADS` (a positive integer), read once, at
 //!    the first batched call or the first [`num_threads`] call,
 //! 3. the number of cores the process may run on
-//!    ([`std::thread::available_parallelism`]).
+//!    ([`std::thread::available_parallelism`]), read once.
 //!
 //! With one thread, batches run on the calling thread and no pool is started. Every row of
 //! a batch is computed by the same kernel on the same group of rows whatever the number of
@@ -73,6 +73,13 @@ fn parse_env(value: &str) -> std::result::Result<Option<usize>, String> {
     }
 }
 
+/// The number of cores the process may run on, read once (the standard library asks the
+/// operating system, and the cgroup limits on Linux, at every call).
+fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
 /// The number of threads asked for (by call, environment or core count).
 fn configured(state: &mut State) -> Result<usize> {
     if let Some(n) = state.requested {
@@ -87,7 +94,7 @@ fn configured(state: &mut State) -> Result<usize> {
         });
     match env {
         Ok(Some(n)) => Ok(*n),
-        Ok(None) => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        Ok(None) => Ok(cores()),
         Err(value) => Err(Error::invalid(
             ENV_VAR,
             "a positive integer number of threads (or unset)",
