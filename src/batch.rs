@@ -39,8 +39,8 @@ use crate::workspace::Workspace;
 
 mod derivatives;
 pub use derivatives::{
-    forward_dynamics_derivatives_batch, inverse_dynamics_derivatives_batch, linearize_batch,
-    mass_matrix_inverse_batch,
+    forward_dynamics_derivatives_batch, inverse_dynamics_derivatives_batch,
+    inverse_dynamics_derivatives_rows, linearize_batch, mass_matrix_inverse_batch,
 };
 
 /// A row's error, with the row it came from.

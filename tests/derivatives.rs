@@ -357,7 +357,8 @@ fn tool_wrench_batches_equal_one_state_calls_row_by_row() {
 fn batches_equal_one_state_calls_row_by_row() {
     for robot in [models::panda(), random_tree(4, 8, true)] {
         let n = robot.n();
-        let rows = 7;
+        // Two groups of four states and three more.
+        let rows = 11;
         let mut r = rng(2);
         let q = uniform(&mut r, rows * n, -2.0, 2.0);
         let qd = uniform(&mut r, rows * n, -2.0, 2.0);
@@ -380,7 +381,16 @@ fn batches_equal_one_state_calls_row_by_row() {
             let (a, b) = robot
                 .inverse_dynamics_derivatives(qk, qdk, xk, None, true)
                 .unwrap();
-            assert_eq!(id[k * 2 * n * n..][..2 * n * n], [rm(&a), rm(&b)].concat());
+            // Four states per kernel call for rows 0..4, one at a time for the rest: equal
+            // to rounding.
+            let want = [rm(&a), rm(&b)].concat();
+            let got = &id[k * 2 * n * n..][..2 * n * n];
+            let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let err = got
+                .iter()
+                .zip(&want)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(err <= 1e-12 * scale, "row {k}: {err:e} (scale {scale:e})");
             let (a, b, c) = robot
                 .forward_dynamics_derivatives(qk, qdk, xk, false)
                 .unwrap();

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use robodyn::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use robodyn::algorithms::{aba_derivatives, minverse, rnea_derivatives};
+use robodyn::batch::inverse_dynamics_derivatives_rows;
 use robodyn::Robot;
 
 fn check_dt(dt: f64) -> PyResult<()> {
@@ -45,6 +46,36 @@ impl PyRobot {
         let tip = states.beside("f_tip", f_tip, 6)?;
         let tip = tip.as_ref().map(|f| f.view());
         let [qv, qdv, qddv] = states.views();
+        if tip.is_none() {
+            let out = states.run_rows(
+                py,
+                r,
+                &self.ws,
+                "inverse_dynamics_derivatives",
+                &[2 * n * n],
+                |ws, k, out| {
+                    let (a, b) = rnea_derivatives::rnea_derivatives(
+                        r,
+                        ws,
+                        qv.row(k),
+                        qdv.row(k),
+                        qddv.row(k),
+                        None,
+                        friction,
+                    )?;
+                    let (oa, ob) = out.split_at_mut(n * n);
+                    write_matrix(a, oa);
+                    write_matrix(b, ob);
+                    Ok(())
+                },
+                |start, m, out| {
+                    let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                    let qdd = qddv.stretch(start, m);
+                    inverse_dynamics_derivatives_rows(r, q, qd, qdd, friction, out)
+                },
+            )?;
+            return split_parts(py, out, states.rows, &[&[n, n], &[n, n]]);
+        }
         let out = states.run(
             py,
             r,

@@ -43,10 +43,14 @@ use super::forward_kinematics::joint_poses_then;
 use super::rnea::parse_wrench;
 use crate::dispatch::dispatched;
 use crate::error::{check_finite, check_output, check_vector, Result};
+use crate::lanes::LaneWorkspace;
+use crate::model::Joint;
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
+use crate::scalar::{F64x4, Real};
+use crate::spatial::{lift, ArticulatedInertia, Force, ForceT, Inertia, InertiaT, Motion, MotionT};
+use crate::spatial::{Pose, PoseT, Vec3};
 use crate::workspace::Workspace;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Scratch and results of the derivative algorithms ([`rnea_derivatives`],
 /// [`super::minverse::mass_matrix_inverse`], [`super::aba_derivatives::aba_derivatives`],
@@ -98,6 +102,8 @@ pub struct Derivatives {
     pub(crate) stage: Vec<f64>,
     /// τ plus the friction torque, the input of the forward-dynamics derivatives.
     pub(crate) tau_total: Vec<f64>,
+    /// Scratch of the four-state form.
+    pub(crate) lanes: DerivativeLanes,
 }
 
 impl Derivatives {
@@ -144,6 +150,7 @@ impl Derivatives {
             state: vec![0.0; n],
             stage: vec![0.0; 4 * n],
             tau_total: vec![0.0; n],
+            lanes: DerivativeLanes::default(),
         };
     }
 }
@@ -158,39 +165,51 @@ impl Derivatives {
 ///   Ẏ = [[A, 0], [−2[h_u]ₓ, 0]],  A = [ω]ₓI_o − I_o[ω]ₓ − ([u]ₓ[h_I]ₓ + [h_I]ₓ[u]ₓ) − [h_ω]ₓ,
 ///
 /// so Ẏ is kept as A and h_u (12 numbers instead of 36).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct InertiaRate {
-    a: Mat3,
-    hu: Vec3,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InertiaRateT<T> {
+    a: Matrix3<T>,
+    hu: Vector3<T>,
 }
 
-impl InertiaRate {
+/// [`InertiaRateT`] for one state.
+pub(crate) type InertiaRate = InertiaRateT<f64>;
+
+impl<T: Real> Default for InertiaRateT<T> {
+    fn default() -> Self {
+        InertiaRateT {
+            a: Matrix3::zeros(),
+            hu: Vector3::zeros(),
+        }
+    }
+}
+
+impl<T: Real> InertiaRateT<T> {
     /// Ẏ of one body of inertia `i` moving with `v`, with h = Iv.
     #[inline(always)]
-    fn of(i: &Inertia, v: &Motion, h: &Force) -> InertiaRate {
+    fn of(i: &InertiaT<T>, v: &MotionT<T>, h: &ForceT<T>) -> Self {
         let (w, u, c) = (&v.ang, &v.lin, &i.h);
         // M = [ω]ₓI_o column by column; [ω]ₓI_o − I_o[ω]ₓ = M + Mᵀ (I_o is symmetric).
         let m0 = w.cross(&i.io.column(0).into_owned());
         let m1 = w.cross(&i.io.column(1).into_owned());
         let m2 = w.cross(&i.io.column(2).into_owned());
         // [u]ₓ[c]ₓ + [c]ₓ[u]ₓ = c uᵀ + u cᵀ − 2(u·c)·1.
-        let uc = 2.0 * u.dot(c);
-        let sym = |r: usize, k: usize, mr: &Vec3, mk: &Vec3| {
-            mr[k] + mk[r] - (c[r] * u[k] + u[r] * c[k]) + if r == k { uc } else { 0.0 }
+        let uc = u.dot(c) * 2.0;
+        let off = |r: usize, k: usize, mr: &Vector3<T>, mk: &Vector3<T>| {
+            mr[k] + mk[r] - (c[r] * u[k] + u[r] * c[k])
         };
         let (xx, yy, zz) = (
-            sym(0, 0, &m0, &m0),
-            sym(1, 1, &m1, &m1),
-            sym(2, 2, &m2, &m2),
+            off(0, 0, &m0, &m0) + uc,
+            off(1, 1, &m1, &m1) + uc,
+            off(2, 2, &m2, &m2) + uc,
         );
         let (xy, xz, yz) = (
-            sym(0, 1, &m0, &m1),
-            sym(0, 2, &m0, &m2),
-            sym(1, 2, &m1, &m2),
+            off(0, 1, &m0, &m1),
+            off(0, 2, &m0, &m2),
+            off(1, 2, &m1, &m2),
         );
         let g = &h.ang;
-        InertiaRate {
-            a: Mat3::new(
+        InertiaRateT {
+            a: Matrix3::new(
                 xx,
                 xy + g.z,
                 xz - g.y,
@@ -207,31 +226,71 @@ impl InertiaRate {
 
     /// Ẏx.
     #[inline(always)]
-    fn mul(&self, x: &Motion) -> Force {
-        Force::new(self.a * x.ang, x.ang.cross(&self.hu) * 2.0)
+    fn mul(&self, x: &MotionT<T>) -> ForceT<T> {
+        ForceT::new(self.a * x.ang, x.ang.cross(&self.hu) * T::splat(2.0))
     }
 
     /// Ẏᵀx (read as a force: its linear part is zero).
     #[inline(always)]
-    fn tr_mul(&self, x: &Motion) -> Force {
-        Force::new(
-            self.a.tr_mul(&x.ang) + self.hu.cross(&x.lin) * 2.0,
-            Vec3::zeros(),
+    fn tr_mul(&self, x: &MotionT<T>) -> ForceT<T> {
+        ForceT::new(
+            self.a.tr_mul(&x.ang) + self.hu.cross(&x.lin) * T::splat(2.0),
+            Vector3::zeros(),
         )
     }
 }
 
-impl std::ops::AddAssign for InertiaRate {
+impl<T: Real> std::ops::AddAssign for InertiaRateT<T> {
     #[inline(always)]
-    fn add_assign(&mut self, o: InertiaRate) {
+    fn add_assign(&mut self, o: InertiaRateT<T>) {
         self.a += o.a;
         self.hu += o.hu;
     }
 }
 
-/// The forward step of body i in the base frame, from its pose ⁰Mᵢ and its parent's
-/// velocity v_p and acceleration a_p: Sᵢ, vᵢ, aᵢ, δvᵢ, the inertia Iᵢ (also the start of
-/// the composite), hᵢ = Iᵢvᵢ, fᵢ = Iᵢaᵢ + vᵢ ×* hᵢ and Ẏᵢ. δaᵢ is left to the caller.
+/// What the forward pass computes for one body (see [`body_step`]).
+pub(crate) struct BodyStep<T> {
+    pub s: MotionT<T>,
+    pub v: MotionT<T>,
+    pub a: MotionT<T>,
+    pub dv: MotionT<T>,
+    pub inertia: InertiaT<T>,
+    pub h: ForceT<T>,
+    pub f: ForceT<T>,
+    pub dy: InertiaRateT<T>,
+}
+
+/// The forward step of a body in the base frame, from its joint's pose ⁰Mᵢ and its
+/// parent's velocity v_p and acceleration a_p: Sᵢ, vᵢ, aᵢ, δvᵢ, the inertia Iᵢ (also the
+/// start of the composite), hᵢ = Iᵢvᵢ, fᵢ = Iᵢaᵢ + vᵢ ×* hᵢ and Ẏᵢ. δaᵢ is left to the
+/// caller. For any scalar.
+#[inline(always)]
+pub(crate) fn body_step<T: Real>(
+    joint: &Joint,
+    oi: &PoseT<T>,
+    vp: &MotionT<T>,
+    ap: &MotionT<T>,
+    qd: T,
+    qdd: T,
+) -> BodyStep<T> {
+    let s = joint.subspace_in(oi);
+    let v = *vp + s * qd;
+    let a = *ap + s * qdd + v.cross_motion(&s) * qd;
+    let inertia = joint.inertia_in(oi);
+    let h = inertia.mul_motion(&v);
+    BodyStep {
+        s,
+        v,
+        a,
+        dv: vp.cross_motion(&s),
+        inertia,
+        h,
+        f: inertia.mul_motion(&a) + v.cross_force(&h),
+        dy: InertiaRateT::of(&inertia, &v, &h),
+    }
+}
+
+/// [`body_step`] of body i stored into `d`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn body_forward(
@@ -244,52 +303,54 @@ pub(crate) fn body_forward(
     qd: f64,
     qdd: f64,
 ) {
-    let joint = &robot.joints[i];
-    let s = joint.subspace_in(oi);
-    let v = *vp + s * qd;
-    let a = *ap + s * qdd + v.cross_motion(&s) * qd;
-    let inertia = joint.inertia_in(oi);
-    let h = inertia.mul_motion(&v);
-    d.f[i] = inertia.mul_motion(&a) + v.cross_force(&h);
-    d.dy[i] = InertiaRate::of(&inertia, &v, &h);
-    d.ic[i] = inertia;
-    d.h[i] = h;
-    d.s[i] = s;
-    d.v[i] = v;
-    d.a[i] = a;
-    d.dv[i] = vp.cross_motion(&s);
+    let b = body_step(&robot.joints[i], oi, vp, ap, qd, qdd);
+    d.f[i] = b.f;
+    d.dy[i] = b.dy;
+    d.ic[i] = b.inertia;
+    d.h[i] = b.h;
+    d.s[i] = b.s;
+    d.v[i] = b.v;
+    d.a[i] = b.a;
+    d.dv[i] = b.dv;
 }
 
 /// Entry (i, j) of both matrices from P = I^cᵢSᵢ, Q = Ẏ^cᵢᵀSᵢ and joint j's δvⱼ, δaⱼ, Sⱼ.
 #[inline(always)]
-fn pair(dv: &Motion, da: &Motion, s: &Motion, p: &Force, qv: &Force) -> (f64, f64) {
-    (da.dot(p) + dv.dot(qv), 2.0 * dv.dot(p) + s.dot(qv))
+fn pair<T: Real>(
+    dv: &MotionT<T>,
+    da: &MotionT<T>,
+    s: &MotionT<T>,
+    p: &ForceT<T>,
+    qv: &ForceT<T>,
+) -> (T, T) {
+    (da.dot(p) + dv.dot(qv), dv.dot(p) * 2.0 + s.dot(qv))
 }
 
-/// The backward pass of the module documentation, from the per-body quantities of
-/// [`body_forward`] and δa: accumulates the composites and fills ∂τ/∂q and ∂τ/∂q̇.
+/// The backward pass of the module documentation for any scalar, from the per-body
+/// quantities of [`body_step`] and δa: accumulates the composites (in `ic`, `dy`, `f`)
+/// and fills ∂τ/∂q and ∂τ/∂q̇ (n×n column-major, `dq` and `dqd`).
 #[inline(always)]
-pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction: bool) {
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn backward_of<T: Real>(
+    robot: &Robot,
+    sv: &[MotionT<T>],
+    dvv: &[MotionT<T>],
+    dav: &[MotionT<T>],
+    icv: &mut [InertiaT<T>],
+    dyv: &mut [InertiaRateT<T>],
+    fv: &mut [ForceT<T>],
+    dq: &mut [T],
+    dqd: &mut [T],
+    friction: bool,
+) {
     let n = robot.n();
-    if !robot.is_serial() {
-        d.dtau_dq.fill(0.0);
-        d.dtau_dqd.fill(0.0);
-    }
-    let Derivatives {
-        s: sv,
-        ic: icv,
-        dy: dyv,
-        f: fv,
-        dv: dvv,
-        da: dav,
-        dtau_dq,
-        dtau_dqd,
-        ..
-    } = d;
     let (sv, dvv, dav) = (&sv[..n], &dvv[..n], &dav[..n]);
     let (icv, dyv, fv) = (&mut icv[..n], &mut dyv[..n], &mut fv[..n]);
-    let dq = &mut dtau_dq.as_mut_slice()[..n * n];
-    let dqd = &mut dtau_dqd.as_mut_slice()[..n * n];
+    let (dq, dqd) = (&mut dq[..n * n], &mut dqd[..n * n]);
+    if !robot.is_serial() {
+        dq.fill(T::ZERO);
+        dqd.fill(T::ZERO);
+    }
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
         let s = sv[i];
@@ -305,7 +366,7 @@ pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction:
         let dvi = dvv[i];
         // Column i, rows of the ancestors: Sⱼᵀ W.
         let wq = s.cross_force(&fv[i]) + ic.mul_motion(&dav[i]) + dy.mul(&dvi);
-        let wv = ic.mul_motion(&dvi) * 2.0 + dy.mul(&s);
+        let wv = ic.mul_motion(&dvi) * T::splat(2.0) + dy.mul(&s);
         for run in robot.ancestor_runs(i) {
             for j in run {
                 let sj = &sv[j];
@@ -317,7 +378,7 @@ pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction:
             }
         }
         if friction {
-            dqd[i + n * i] += joint.friction.viscous;
+            dqd[i + n * i] += T::splat(joint.friction.viscous);
         }
         if let Some(pj) = joint.parent {
             let fi = fv[i];
@@ -325,6 +386,109 @@ pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction:
             dyv[pj] += dy;
             fv[pj] += fi;
         }
+    }
+}
+
+/// [`backward_of`] on the quantities in `d`, into `d.dtau_dq` and `d.dtau_dqd`.
+#[inline(always)]
+pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction: bool) {
+    let Derivatives {
+        s,
+        ic,
+        dy,
+        f,
+        dv,
+        da,
+        dtau_dq,
+        dtau_dqd,
+        ..
+    } = d;
+    backward_of(
+        robot,
+        s,
+        dv,
+        da,
+        ic,
+        dy,
+        f,
+        dtau_dq.as_mut_slice(),
+        dtau_dqd.as_mut_slice(),
+        friction,
+    );
+}
+
+/// Scratch of the four-state form of the inverse-dynamics derivatives (every value holds
+/// four states), sized on first use.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DerivativeLanes {
+    n: usize,
+    s: Vec<MotionT<F64x4>>,
+    v: Vec<MotionT<F64x4>>,
+    a: Vec<MotionT<F64x4>>,
+    dv: Vec<MotionT<F64x4>>,
+    da: Vec<MotionT<F64x4>>,
+    ic: Vec<InertiaT<F64x4>>,
+    dy: Vec<InertiaRateT<F64x4>>,
+    f: Vec<ForceT<F64x4>>,
+    /// ∂τ/∂q and ∂τ/∂q̇ of the four states, n×n column-major.
+    pub(crate) dq: Vec<F64x4>,
+    pub(crate) dqd: Vec<F64x4>,
+}
+
+impl DerivativeLanes {
+    #[inline]
+    fn ensure(&mut self, n: usize) {
+        if self.n == n && self.s.len() == n {
+            return;
+        }
+        let m = vec![MotionT::ZERO; n];
+        *self = DerivativeLanes {
+            n,
+            s: m.clone(),
+            v: m.clone(),
+            a: m.clone(),
+            dv: m.clone(),
+            da: m,
+            ic: vec![InertiaT::ZERO; n],
+            dy: vec![InertiaRateT::default(); n],
+            f: vec![ForceT::ZERO; n],
+            dq: vec![F64x4::ZERO; n * n],
+            dqd: vec![F64x4::ZERO; n * n],
+        };
+    }
+}
+
+dispatched! {
+    /// The inverse-dynamics derivatives (no tool wrench) of the four states in `lw.q`,
+    /// `lw.qd`, `lw.qdd`, into `dl.dq` and `dl.dqd`: the recursion of the module
+    /// documentation with every scalar holding four states.
+    pub(crate) fn rnea_derivatives_lanes(
+        robot: &Robot,
+        lw: &mut LaneWorkspace,
+        dl: &mut DerivativeLanes,
+        friction: bool,
+    ) {
+        let n = robot.n();
+        dl.ensure(n);
+        let LaneWorkspace { q, qd, qdd, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let a0 = MotionT::new(Vector3::zeros(), -lift::<F64x4>(&robot.gravity));
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let (vp, ap) = match robot.joints[i].parent {
+                Some(p) => (dl.v[p], dl.a[p]),
+                None => (MotionT::ZERO, a0),
+            };
+            let b = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], qdd[i]);
+            dl.da[i] = ap.cross_motion(&b.s) + vp.cross_motion(&b.dv);
+            dl.f[i] = b.f;
+            dl.dy[i] = b.dy;
+            dl.ic[i] = b.inertia;
+            dl.s[i] = b.s;
+            dl.v[i] = b.v;
+            dl.a[i] = b.a;
+            dl.dv[i] = b.dv;
+        });
+        let DerivativeLanes { s, dv, da, ic, dy, f, dq, dqd, .. } = dl;
+        backward_of(robot, s, dv, da, ic, dy, f, dq, dqd, friction);
     }
 }
 

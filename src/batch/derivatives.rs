@@ -1,15 +1,20 @@
 //! The derivative algorithms for many states: each row of the row-major N×n inputs gives
 //! one row of the output, computed in parallel over rows with one [`Workspace`] per worker
 //! thread (the one-state kernels, see [`crate::algorithms::rnea_derivatives`] and the
-//! modules next to it). Matrices are written row-major.
+//! modules next to it; the inverse-dynamics derivatives without a tool wrench run four
+//! states per kernel call, SIMD across states, as [`crate::batch`]'s kernels do). Matrices
+//! are written row-major.
 
-use super::{batch_rows, check_outputs, row, row_error, run_rows};
+use super::RowError;
+use super::{batch_rows, check_outputs, four_rows, row, row_error, run_in_lanes, run_rows};
 use crate::algorithms::aba_derivatives::aba_derivatives_unchecked;
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use crate::algorithms::minverse::mass_matrix_inverse;
 use crate::algorithms::rnea::parse_wrench;
 use crate::algorithms::rnea_derivatives::rnea_derivatives;
+use crate::algorithms::rnea_derivatives::rnea_derivatives_lanes;
 use crate::error::{check_vector, Result};
+use crate::lanes;
 use crate::model::Robot;
 use nalgebra::DMatrix;
 
@@ -79,6 +84,11 @@ pub fn inverse_dynamics_derivatives_batch(
         }
         None => None,
     };
+    if f_tip.is_none() {
+        inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out).map_err(row_error)?;
+        let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+        return check_outputs("inverse_dynamics_derivatives_batch", out, per, &inputs, n);
+    }
     run_rows(robot, rows, per, out, &|ws, k, o| {
         let wrench = match (shared, f_tip) {
             (Some(w), _) => Some(w),
@@ -102,6 +112,91 @@ pub fn inverse_dynamics_derivatives_batch(
     .map_err(row_error)?;
     let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
     check_outputs("inverse_dynamics_derivatives_batch", out, per, &inputs, n)
+}
+
+/// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for the rows of the row-major
+/// arrays `q`, `qd`, `qdd` (rows of n) into `out` (as many rows of 2n²: ∂τ/∂q then ∂τ/∂q̇,
+/// each n×n row-major), four states per kernel call (SIMD across states) and in parallel;
+/// the outputs are not checked for finiteness. An error names the failing row, counted
+/// from 0 in these arrays. The batch loop of [`inverse_dynamics_derivatives_batch`] and of
+/// the Python bindings.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::panda();
+/// let (n, rows) = (arm.n(), 5);
+/// let q: Vec<f64> = (0..rows * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let (qd, qdd) = (vec![0.1; rows * n], vec![0.2; rows * n]);
+/// let mut out = vec![0.0; rows * 2 * n * n];
+/// batch::inverse_dynamics_derivatives_rows(&arm, &q, &qd, &qdd, false, &mut out).unwrap();
+/// // Row 2 (computed with rows 0, 1 and 3, four states at once) is the one-state result.
+/// let (dq, dqd) = arm.inverse_dynamics_derivatives(&q[2 * n..3 * n], &qd[..n], &qdd[..n], None, false)
+///     .unwrap();
+/// let row = &out[2 * 2 * n * n..3 * 2 * n * n];
+/// assert!((row[1] - dq[(0, 1)]).abs() < 1e-12 && (row[n * n + n] - dqd[(1, 0)]).abs() < 1e-12);
+/// ```
+pub fn inverse_dynamics_derivatives_rows(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let per = 2 * n * n;
+    let rows = out.len().checked_div(per).unwrap_or(0);
+    for (name, x) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+        batch_rows(name, x, n, Some(rows)).map_err(|e| (0, e))?;
+    }
+    run_in_lanes(
+        robot,
+        rows,
+        per,
+        out,
+        &|ws, k, o| {
+            let (a, b) = rnea_derivatives(
+                robot,
+                ws,
+                row(q, n, k),
+                row(qd, n, k),
+                row(qdd, n, k),
+                None,
+                friction,
+            )?;
+            let (oa, ob) = o.split_at_mut(n * n);
+            write_row_major(a, oa);
+            write_row_major(b, ob);
+            Ok(())
+        },
+        &|lw, ws, k, o| {
+            let (q4, qd4, qdd4) = (
+                four_rows(|k| row(q, n, k), k),
+                four_rows(|k| row(qd, n, k), k),
+                four_rows(|k| row(qdd, n, k), k),
+            );
+            for (name, x) in [("q", &q4), ("qd", &qd4), ("qdd", &qdd4)] {
+                for (j, r) in x.iter().enumerate() {
+                    check_vector(name, r, n).map_err(|e| (k + j, e))?;
+                }
+            }
+            lanes::load(q4, &mut lw.q);
+            lanes::load(qd4, &mut lw.qd);
+            lanes::load(qdd4, &mut lw.qdd);
+            let dl = &mut ws.derivatives.lanes;
+            rnea_derivatives_lanes(robot, lw, dl, friction);
+            for (j, o) in o.chunks_mut(per).enumerate() {
+                let (oa, ob) = o.split_at_mut(n * n);
+                for r in 0..n {
+                    for c in 0..n {
+                        oa[r * n + c] = dl.dq[r + n * c].0[j];
+                        ob[r * n + c] = dl.dqd[r + n * c].0[j];
+                    }
+                }
+            }
+            Ok(())
+        },
+    )
 }
 
 /// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])

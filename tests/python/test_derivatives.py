@@ -149,6 +149,23 @@ def test_batches_equal_single_states_row_by_row(robot):
             np.testing.assert_array_equal(got, want)
 
 
+def test_inverse_dynamics_derivative_batches_without_a_tool_wrench_equal_single_states(robot):
+    # Without f_tip the batch runs four states per kernel call: equal to rounding.
+    rng = np.random.default_rng(6)
+    n, N = robot.n, 9
+    Q, QD, QDD = rng.uniform(-2, 2, (3, N, n))
+    for friction in (False, True):
+        dq, dqd = robot.inverse_dynamics_derivatives(Q, QD, QDD, friction=friction)
+        for k in range(N):
+            a, b = robot.inverse_dynamics_derivatives(Q[k], QD[k], QDD[k], friction=friction)
+            close(dq[k], a, 1e-12)
+            close(dqd[k], b, 1e-12)
+    with pytest.raises(ValueError, match="row 5"):
+        bad = Q.copy()
+        bad[5, 0] = np.inf
+        robot.inverse_dynamics_derivatives(bad, QD, QDD)
+
+
 def test_bad_arguments_raise_errors_naming_them():
     arm = robodyn.models.panda()
     z = np.zeros(7)
