@@ -308,7 +308,7 @@ def excitation_trajectory(
     """An excitation trajectory for identification (Swevers et al. 1997): the Fourier
     coefficients a, b (and the offsets q0 unless given) that minimise the condition number
     of the base regressor stacked over `samples` instants of one period, subject to
-    qlim[0] ≤ q(t) ≤ qlim[1], |q̇(t)| ≤ qdlim, |q̈(t)| ≤ qddlim on a grid of max(8·samples, 400)
+    qlim[0] ≤ q(t) ≤ qlim[1], abs(q̇(t)) ≤ qdlim, abs(q̈(t)) ≤ qddlim on a grid of max(8·samples, 400)
     instants of the period.
 
     Limits default to the robot's joint position and velocity limits where finite and to
@@ -405,7 +405,7 @@ class Identification:
     Attributes:
         parameters: the estimated base parameters π̂_b (b,).
         std: their standard deviations σ(π̂_b) (b,), from the residual variance.
-        relative_std: 100·σ/|π̂_b| (%), the usual measure of how well each is identified.
+        relative_std: 100·σ/abs(π̂_b) (%), the usual measure of how well each is identified.
         covariance: (b, b) covariance of π̂_b.
         residual: τ − Y_b·π̂_b, shape (N, n), unweighted.
         rms: root-mean-square residual per joint (n,).
@@ -456,7 +456,7 @@ def identify(
     that divides each joint's rows by the standard deviation of its residual in an ordinary
     fit first (joints of very different torque noise weigh alike); or an array of weights
     per joint (n,) or per sample (N, n), each row multiplied by its weight. Standard
-    deviations follow from σ² = |r_w|²/(N·n − b), cov = σ²(W_wᵀW_w)⁻¹ on the weighted
+    deviations follow from σ² = ‖r_w‖²/(N·n − b), cov = σ²(W_wᵀW_w)⁻¹ on the weighted
     system. The robot supplies the kinematics only; its inertial parameters are not used,
     except as the default `prior` of ``physical=True``.
 
@@ -603,7 +603,7 @@ def physical_parameters(
     """Physically consistent standard parameters π (p,) whose base parameters β·π are
     nearest a base estimate π̂_b (Wensing, Kim & Slotine 2017; Sousa & Cortesão 2014):
 
-        min  (β·π − π̂_b)ᵀ Σ⁻¹ (β·π − π̂_b) + λ·|D(π − π₀)|²   over π with every
+        min  (β·π − π̂_b)ᵀ Σ⁻¹ (β·π − π̂_b) + λ·‖D(π − π₀)‖²   over π with every
              body's pseudo-inertia Jⱼ(π) ⪰ 0 and G²Jm, Fv, Fc ≥ 0,
 
     Σ the estimate's `covariance` (the identity when None), π₀ the `prior` (default: the
