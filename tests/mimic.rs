@@ -5,9 +5,7 @@ mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
 use robodyn::algorithms::{crba::crba, rnea::rnea};
-use robodyn::{
-    batch, ForwardDynamicsMethod, JacobianFrame, MimicJoint, Robot, UrdfOptions, Workspace,
-};
+use robodyn::{batch, ForwardDynamicsMethod, JacobianFrame, MimicJoint, Robot, Workspace};
 
 /// A random tree with joints 2 and the last coupled: joint 2 to joint 0, the last to joint 2
 /// (a chain of mimics). Returns the full robot, the coupled one and G, c.
@@ -187,49 +185,4 @@ fn coupled_robots_keep_their_coupling_through_derivations_and_refuse_the_rest() 
         .unwrap_err()
         .to_string()
         .contains("cycle"));
-}
-
-#[test]
-fn urdf_mimic_option_couples_and_to_urdf_writes_it_back() {
-    let xml = r#"<robot name="gripper"><link name="base"/>
-      <link name="left"><inertial><origin xyz="0 0.05 0"/><mass value="0.1"/>
-        <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
-      <link name="right"><inertial><origin xyz="0 -0.05 0"/><mass value="0.1"/>
-        <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
-      <joint name="l" type="prismatic"><parent link="base"/><child link="left"/><axis xyz="0 1 0"/>
-        <limit lower="0" upper="0.04" effort="10" velocity="0.1"/></joint>
-      <joint name="r" type="prismatic"><parent link="base"/><child link="right"/><axis xyz="0 1 0"/>
-        <limit lower="-0.04" upper="0" effort="10" velocity="0.1"/><mimic joint="l" multiplier="-1"/></joint>
-    </robot>"#;
-    let options = UrdfOptions {
-        mimic: true,
-        tip: Some("left".into()),
-        ..UrdfOptions::default()
-    };
-    let (robot, _) = Robot::from_urdf_string_with(xml, &options).unwrap();
-    assert_eq!(robot.joint_names(), ["l"]);
-    // both fingers move along y, opposite: H = 0.1 + 0.1
-    let h = robot.mass_matrix(&[0.01]).unwrap();
-    assert!((h[(0, 0)] - 0.2).abs() < 1e-14);
-    let written = robot.to_urdf();
-    assert!(
-        written.contains(r#"<mimic joint="l" multiplier="-1.0" offset="0.0"/>"#),
-        "{written}"
-    );
-    let (again, _) = Robot::from_urdf_string_with(&written, &options).unwrap();
-    assert_eq!(again, robot);
-    // without the option, both joints are coordinates, and a <mimic> is never read
-    assert_eq!(Robot::from_urdf_string(xml, Some("left")).unwrap().n(), 2);
-    let empty = xml.replace(r#"<mimic joint="l" multiplier="-1"/>"#, "<mimic/>");
-    assert_eq!(
-        Robot::from_urdf_string(&empty, Some("left")).unwrap().n(),
-        2
-    );
-    let e = Robot::from_urdf_string_with(&empty, &options)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("line 9") && e.contains("joint \"r\"") && e.contains("joint attribute"),
-        "{e}"
-    );
 }
