@@ -382,9 +382,13 @@ impl Dynamics<'_, '_> {
         self.torque(t, q, qd)?;
         self.total.copy_from_slice(&self.tau);
         if self.friction {
-            for ((total, joint), &v) in self.total.iter_mut().zip(self.robot.joints()).zip(qd) {
-                *total += friction_torque(&joint.friction, v, self.friction_velocity);
-            }
+            let vs = self.friction_velocity;
+            self.robot.add_friction_torques(
+                qd,
+                1.0,
+                |f, v| friction_torque(f, v, vs),
+                &mut self.total,
+            );
         }
         let a = match aba(self.robot, &mut self.ws, q, qd, &self.total) {
             Err(Error::Overflow { .. }) => return Err(diverged(t, q, qd)),

@@ -756,3 +756,55 @@ fn urdf_mimic_option_couples_and_to_urdf_writes_it_back() {
         "{e}"
     );
 }
+
+/// With mimic joints every joint of the full model rubs at its own velocity v = G·q̇, and its
+/// friction torque reaches the coordinates as Gᵀ·τ_f,full: the same in `friction_torques_into`
+/// and in forward dynamics with friction.
+#[test]
+fn a_mimic_joint_s_friction_acts_through_the_coupling() {
+    let xml = r#"<robot name="gripper"><link name="base"/>
+      <link name="left"><inertial><origin xyz="0 0.05 0"/><mass value="0.1"/>
+        <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+      <link name="right"><inertial><origin xyz="0 -0.05 0"/><mass value="0.1"/>
+        <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+      <joint name="l" type="prismatic"><parent link="base"/><child link="left"/><axis xyz="0 1 0"/>
+        <limit lower="0" upper="0.04" effort="10" velocity="0.1"/><dynamics damping="0.5" friction="0.1"/></joint>
+      <joint name="r" type="prismatic"><parent link="base"/><child link="right"/><axis xyz="0 1 0"/>
+        <limit lower="-0.08" upper="0" effort="10" velocity="0.1"/><dynamics damping="0.3" friction="0.2"/>
+        <mimic joint="l" multiplier="-2"/></joint>
+    </robot>"#;
+    let options = UrdfOptions {
+        mimic: true,
+        tip: Some("left".into()),
+        ..UrdfOptions::default()
+    };
+    let (robot, _) = Robot::from_urdf_string_with(xml, &options).unwrap();
+    // v_l = 0.1, v_r = −0.2: τ_l = −(0.5·0.1 + 0.1) = −0.15, τ_r = −(0.3·(−0.2) − 0.2) = 0.26;
+    // on the coordinate: τ_l − 2·τ_r = −0.67.
+    let mut tau_f = [0.0];
+    robot.friction_torques_into(&[0.1], &mut tau_f).unwrap();
+    assert!((tau_f[0] + 0.67).abs() < 1e-14, "{tau_f:?}");
+    let mut ws = robodyn::Workspace::new(&robot);
+    let (q, qd, tau) = ([0.01], [0.1], [0.4]);
+    let qdd = robodyn::algorithms::forward_dynamics::forward_dynamics_with_friction(
+        &robot,
+        &mut ws,
+        &q,
+        &qd,
+        &tau,
+        robodyn::ForwardDynamicsMethod::Aba,
+    )
+    .unwrap()[0];
+    let free = robot
+        .forward_dynamics(
+            &q,
+            &qd,
+            &[tau[0] + tau_f[0]],
+            robodyn::ForwardDynamicsMethod::Aba,
+        )
+        .unwrap()[0];
+    assert!(
+        (qdd - free).abs() < 1e-12 * free.abs().max(1.0),
+        "{qdd} vs {free}"
+    );
+}

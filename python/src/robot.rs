@@ -60,9 +60,8 @@ impl PyRobot {
 
 /// out += sign·τ_f(q̇), the joint friction torques.
 fn add_friction(robot: &Robot, qd: &[f64], sign: f64, out: &mut [f64]) {
-    for (i, j) in robot.joints().iter().enumerate() {
-        out[i] += sign * j.friction.torque(qd[i]);
-    }
+    // Lengths are the robot's: the rows come from inputs checked against n.
+    let _ = robot.add_friction_torques_into(qd, sign, out);
 }
 
 #[pymethods]

@@ -288,9 +288,49 @@ impl Robot {
                 format!("{} values", out.len()),
             ));
         }
-        for (i, j) in self.joints.iter().enumerate() {
-            out[i] = j.friction.torque(qd[i]);
-        }
+        out.fill(0.0);
+        self.add_friction_torques(qd, 1.0, |f, v| f.torque(v), out);
         crate::error::check_output("friction_torques", out, &[("qd", qd)])
+    }
+
+    /// Adds `scale`·τ_f(q̇) to `out`, the friction torque of each joint being
+    /// `torque(friction, velocity)`. With mimic joints every joint of the full model rubs at
+    /// its own velocity v = G·q̇ and its torque reaches the coordinates as Gᵀ·τ_f,full (virtual
+    /// work). `qd` and `out` hold n values (checked by the callers).
+    pub(crate) fn add_friction_torques(
+        &self,
+        qd: &[f64],
+        scale: f64,
+        torque: impl Fn(&super::joint::Friction, f64) -> f64,
+        out: &mut [f64],
+    ) {
+        match self.coupled() {
+            None => {
+                for ((o, j), &v) in out.iter_mut().zip(&self.joints).zip(qd) {
+                    *o += scale * torque(&j.friction, v);
+                }
+            }
+            Some(c) => {
+                for (j, &(k, m, _)) in c.full.joints().iter().zip(&c.map) {
+                    out[k] += scale * m * torque(&j.friction, m * qd[k]);
+                }
+            }
+        }
+    }
+
+    /// Adds `scale`·τ_f(q̇) (the friction torques of [`Robot::friction_torques_into`]) to
+    /// `out`: `scale` = −1 gives the torque that overcomes friction, as inverse dynamics with
+    /// friction adds it.
+    pub fn add_friction_torques_into(&self, qd: &[f64], scale: f64, out: &mut [f64]) -> Result<()> {
+        crate::error::check_vector("qd", qd, self.n())?;
+        if out.len() != self.n() {
+            return Err(Error::shape(
+                "out",
+                format!("room for {} values (one per joint)", self.n()),
+                format!("{} values", out.len()),
+            ));
+        }
+        self.add_friction_torques(qd, scale, |f, v| f.torque(v), out);
+        Ok(())
     }
 }
