@@ -327,6 +327,58 @@ class PinStates:
         self.iv = iv
 
 
+
+def pin_loops(pin, np, model, data, st, n_states: int) -> dict:
+    """Python loops over Pinocchio's one-state calls for the first `n_states` of the states
+    `st` (its Qp, Vp, Ap, Tp rows), each result stored in a preallocated array: what a
+    robodyn batch is timed against."""
+    Qp, Vp, Ap, Tp = st.Qp, st.Vp, st.Ap, st.Tp
+    nv, N = model.nv, n_states
+
+    def rnea():
+        res = np.empty((N, nv))
+        for i in range(N):
+            res[i] = pin.rnea(model, data, Qp[i], Vp[i], Ap[i])
+        return res
+
+    def crba():
+        res = np.empty((N, nv, nv))
+        for i in range(N):
+            res[i] = pin.crba(model, data, Qp[i])
+        return res
+
+    def aba():
+        res = np.empty((N, nv))
+        for i in range(N):
+            res[i] = pin.aba(model, data, Qp[i], Vp[i], Tp[i])
+        return res
+
+    def rnea_derivatives():
+        res = np.empty((2, N, nv, nv))
+        for i in range(N):
+            pin.computeRNEADerivatives(model, data, Qp[i], Vp[i], Ap[i])
+            res[0, i] = data.dtau_dq
+            res[1, i] = data.dtau_dv
+        return res
+
+    def aba_derivatives():
+        res = np.empty((3, N, nv, nv))
+        for i in range(N):
+            pin.computeABADerivatives(model, data, Qp[i], Vp[i], Tp[i])
+            res[0, i] = data.ddq_dq
+            res[1, i] = data.ddq_dv
+            res[2, i] = data.Minv
+        return res
+
+    def minverse():
+        res = np.empty((N, nv, nv))
+        for i in range(N):
+            res[i] = pin.computeMinverse(model, data, Qp[i])
+        return res
+
+    return {"rnea": rnea, "crba": crba, "aba": aba, "rnea_derivatives": rnea_derivatives,
+            "aba_derivatives": aba_derivatives, "minverse": minverse}
+
 def min_of_medians(timers: dict, rounds: int, repeat: int) -> dict:
     """timers: {label: timeit.Timer}; rounds interleave the labels. Seconds per call."""
     numbers = {}
@@ -415,50 +467,14 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
             batch = {}
             N = args.batch
             Q, QD, QDD, TAU = st.Q, st.QD, st.QDD, st.TAU
-            Qp, Vp, Ap, Tp = st.Qp, st.Vp, st.Ap, st.Tp
-            nv = model.nv
-
-            def loop_rnea():
-                res = np.empty((N, nv))
-                for i in range(N):
-                    res[i] = pin.rnea(model, data, Qp[i], Vp[i], Ap[i])
-                return res
-
-            def loop_crba():
-                res = np.empty((N, nv, nv))
-                for i in range(N):
-                    res[i] = pin.crba(model, data, Qp[i])
-                return res
-
-            def loop_aba():
-                res = np.empty((N, nv))
-                for i in range(N):
-                    res[i] = pin.aba(model, data, Qp[i], Vp[i], Tp[i])
-                return res
-
-            def loop_rnea_derivatives():
-                res = np.empty((2, N, nv, nv))
-                for i in range(N):
-                    pin.computeRNEADerivatives(model, data, Qp[i], Vp[i], Ap[i])
-                    res[0, i] = data.dtau_dq
-                    res[1, i] = data.dtau_dv
-                return res
-
-            def loop_aba_derivatives():
-                res = np.empty((3, N, nv, nv))
-                for i in range(N):
-                    pin.computeABADerivatives(model, data, Qp[i], Vp[i], Tp[i])
-                    res[0, i] = data.ddq_dq
-                    res[1, i] = data.ddq_dv
-                    res[2, i] = data.Minv
-                return res
+            loops = pin_loops(pin, np, model, data, st, N)
 
             cases = {
-                "rnea_derivatives": (lambda: rb.inverse_dynamics_derivatives(Q, QD, QDD), loop_rnea_derivatives),
-                "aba_derivatives": (lambda: rb.forward_dynamics_derivatives(Q, QD, TAU), loop_aba_derivatives),
-                "rnea": (lambda: rb.inverse_dynamics(Q, QD, QDD), loop_rnea),
-                "crba": (lambda: rb.mass_matrix(Q), loop_crba),
-                "aba": (lambda: rb.forward_dynamics(Q, QD, TAU), loop_aba),
+                "rnea_derivatives": (lambda: rb.inverse_dynamics_derivatives(Q, QD, QDD), loops["rnea_derivatives"]),
+                "aba_derivatives": (lambda: rb.forward_dynamics_derivatives(Q, QD, TAU), loops["aba_derivatives"]),
+                "rnea": (lambda: rb.inverse_dynamics(Q, QD, QDD), loops["rnea"]),
+                "crba": (lambda: rb.mass_matrix(Q), loops["crba"]),
+                "aba": (lambda: rb.forward_dynamics(Q, QD, TAU), loops["aba"]),
             }
             brep = 2 if args.quick else 5
             for alg, (f_rb, f_pin) in cases.items():

@@ -84,36 +84,12 @@ def run(robot: str, urdf_dir: str, batch: int, quick: bool, pin, robodyn) -> lis
 
     N = batch
     Q, QD, QDD, TAU = st.Q, st.QD, st.QDD, st.TAU
-    Qp, Vp, Ap, Tp = st.Qp, st.Vp, st.Ap, st.Tp
-    nv = model.nv
-
-    def loop_rnea_derivatives():
-        res = np.empty((2, N, nv, nv))
-        for i in range(N):
-            pin.computeRNEADerivatives(model, data, Qp[i], Vp[i], Ap[i])
-            res[0, i] = data.dtau_dq
-            res[1, i] = data.dtau_dv
-        return res
-
-    def loop_aba_derivatives():
-        res = np.empty((3, N, nv, nv))
-        for i in range(N):
-            pin.computeABADerivatives(model, data, Qp[i], Vp[i], Tp[i])
-            res[0, i] = data.ddq_dq
-            res[1, i] = data.ddq_dv
-            res[2, i] = data.Minv
-        return res
-
-    def loop_minverse():
-        res = np.empty((N, nv, nv))
-        for i in range(N):
-            res[i] = pin.computeMinverse(model, data, Qp[i])
-        return res
+    loops = compare.pin_loops(pin, np, model, data, st, N)
 
     cases = {
-        "rnea_derivatives": (lambda: rb.inverse_dynamics_derivatives(Q, QD, QDD), loop_rnea_derivatives),
-        "aba_derivatives": (lambda: rb.forward_dynamics_derivatives(Q, QD, TAU), loop_aba_derivatives),
-        "minverse": (lambda: rb.mass_matrix_inverse(Q), loop_minverse),
+        "rnea_derivatives": (lambda: rb.inverse_dynamics_derivatives(Q, QD, QDD), loops["rnea_derivatives"]),
+        "aba_derivatives": (lambda: rb.forward_dynamics_derivatives(Q, QD, TAU), loops["aba_derivatives"]),
+        "minverse": (lambda: rb.mass_matrix_inverse(Q), loops["minverse"]),
     }
     brep = 2 if quick else 5
     for alg, (f_rb, f_pin) in cases.items():
