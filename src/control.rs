@@ -1,7 +1,7 @@
 //! Model-based controllers. A controller holds its own robot model, which may differ from
 //! the simulated plant (to study model error).
 
-use crate::algorithms::check_workspace;
+use crate::algorithms::check_workspace_fits;
 use crate::algorithms::rnea::{gravity_torques, rnea};
 use crate::error::{check_finite, check_output, check_vector, Error, Result};
 use crate::model::Robot;
@@ -26,28 +26,62 @@ pub trait Controller: Send + Sync {
     fn model(&self) -> &Robot;
 }
 
-fn check_len(argument: &str, out: &[f64], n: usize) -> Result<()> {
-    if out.len() != n {
+/// The checks every controller makes of a call before it computes: a workspace made for
+/// its model, q and q̇ of n finite values, room for n torques, a finite time.
+fn check_call(
+    model: &Robot,
+    ws: &Workspace,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<()> {
+    let n = model.n();
+    check_workspace_fits(model, ws)?;
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    if tau.len() != n {
         return Err(Error::shape(
-            argument,
+            "tau",
             format!("room for {n} values (one per joint)"),
-            format!("{} values", out.len()),
+            format!("{} values", tau.len()),
         ));
+    }
+    if !t.is_finite() {
+        return Err(Error::invalid("t", "a finite time", t));
     }
     Ok(())
 }
 
-fn gains(argument: &str, k: &[f64], n: usize) -> Result<Vec<f64>> {
+/// The gains of a PD pair (`names` = the arguments of K_p and K_d): each one finite value
+/// for all `rows` or one per row.
+fn pd_gains(names: [&str; 2], kp: &[f64], kd: &[f64], rows: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    Ok((gains(names[0], kp, rows)?, gains(names[1], kd, rows)?))
+}
+
+fn gains(argument: &str, k: &[f64], rows: usize) -> Result<Vec<f64>> {
     check_finite(argument, k)?;
     match k.len() {
-        1 => Ok(vec![k[0]; n]),
-        m if m == n => Ok(k.to_vec()),
+        1 => Ok(vec![k[0]; rows]),
+        m if m == rows => Ok(k.to_vec()),
         m => Err(Error::shape(
             argument,
-            format!("1 or {n} gains"),
+            format!("1 or {rows} gains"),
             format!("{m} values"),
         )),
     }
+}
+
+/// A reference trajectory for the controller's model: `got` joints where `n` are needed.
+fn check_reference(argument: &str, got: usize, n: usize) -> Result<()> {
+    if got != n {
+        return Err(Error::shape(
+            argument,
+            format!("a trajectory of {n} joints"),
+            format!("{got} joints"),
+        ));
+    }
+    Ok(())
 }
 
 /// The computed-torque method (the course chapter's CTM; Siciliano et al. 2009, §8.5.2):
@@ -66,16 +100,11 @@ impl ComputedTorque {
     /// `kp`, `kd`: one gain for all joints or one per joint.
     pub fn new(model: Arc<Robot>, trajectory: Trajectory, kp: &[f64], kd: &[f64]) -> Result<Self> {
         let n = model.n();
-        if trajectory.n() != n {
-            return Err(Error::shape(
-                "trajectory",
-                format!("a trajectory of {n} joints"),
-                format!("{} joints", trajectory.n()),
-            ));
-        }
+        check_reference("trajectory", trajectory.n(), n)?;
+        let (kp, kd) = pd_gains(["kp", "kd"], kp, kd, n)?;
         Ok(ComputedTorque {
-            kp: gains("kp", kp, n)?,
-            kd: gains("kd", kd, n)?,
+            kp,
+            kd,
             model,
             trajectory,
         })
@@ -115,13 +144,7 @@ impl Controller for ComputedTorque {
         tau: &mut [f64],
     ) -> Result<()> {
         let n = self.n();
-        check_workspace(&self.model, ws)?;
-        check_vector("q", q, n)?;
-        check_vector("qd", qd, n)?;
-        check_len("tau", tau, n)?;
-        if !t.is_finite() {
-            return Err(Error::invalid("t", "a finite time", t));
-        }
+        check_call(&self.model, ws, t, q, qd, tau)?;
         let mut buf = std::mem::take(&mut ws.tmp_n);
         let r = (|| {
             let [qr, qdr, a] = &mut buf;
@@ -162,9 +185,10 @@ impl PdGravity {
     pub fn new(model: Arc<Robot>, q_ref: &[f64], kp: &[f64], kd: &[f64]) -> Result<Self> {
         let n = model.n();
         check_vector("q_ref", q_ref, n)?;
+        let (kp, kd) = pd_gains(["kp", "kd"], kp, kd, n)?;
         Ok(PdGravity {
-            kp: gains("kp", kp, n)?,
-            kd: gains("kd", kd, n)?,
+            kp,
+            kd,
             q_ref: q_ref.to_vec(),
             model,
         })
@@ -198,13 +222,12 @@ impl Controller for PdGravity {
     fn torque(
         &self,
         ws: &mut Workspace,
-        _t: f64,
+        t: f64,
         q: &[f64],
         qd: &[f64],
         tau: &mut [f64],
     ) -> Result<()> {
-        check_vector("qd", qd, self.n())?;
-        check_len("tau", tau, self.n())?;
+        check_call(&self.model, ws, t, q, qd, tau)?;
         let g = gravity_torques(&self.model, ws, q)?;
         for j in 0..self.n() {
             tau[j] = self.kp[j] * (self.q_ref[j] - q[j]) - self.kd[j] * qd[j] + g[j];
@@ -279,11 +302,13 @@ impl OperationalSpace {
         link: Option<usize>,
     ) -> Result<Self> {
         let n = model.n();
+        if model.coupled().is_some() {
+            // The task-space dynamics have no form for coupled joints.
+            return Err(crate::model::mimic::unsupported());
+        }
         model.target_link(link)?;
-        let six = |name: &str, k: &[f64]| -> Result<[f64; 6]> {
-            let g = gains(name, k, 6)?;
-            Ok(std::array::from_fn(|i| g[i]))
-        };
+        let (kp, kd) = pd_gains(["kp", "kd"], kp, kd, 6)?;
+        let (kp_null, kd_null) = pd_gains(["kp_null", "kd_null"], kp_null, kd_null, n)?;
         let q_null = match q_null {
             Some(q) => {
                 check_vector("q_null", q, n)?;
@@ -303,10 +328,10 @@ impl OperationalSpace {
                 .collect(),
         };
         Ok(OperationalSpace {
-            kp: six("kp", kp)?,
-            kd: six("kd", kd)?,
-            kp_null: gains("kp_null", kp_null, n)?,
-            kd_null: gains("kd_null", kd_null, n)?,
+            kp: std::array::from_fn(|i| kp[i]),
+            kd: std::array::from_fn(|i| kd[i]),
+            kp_null,
+            kd_null,
             q_null,
             model,
             trajectory,
@@ -365,13 +390,7 @@ impl Controller for OperationalSpace {
         use crate::algorithms::task_space_dynamics::{task_space_dynamics, DEFAULT_DAMPING};
         let n = self.n();
         let robot = &*self.model;
-        check_workspace(robot, ws)?;
-        check_vector("q", q, n)?;
-        check_vector("qd", qd, n)?;
-        check_len("tau", tau, n)?;
-        if !t.is_finite() {
-            return Err(Error::invalid("t", "a finite time", t));
-        }
+        check_call(robot, ws, t, q, qd, tau)?;
         let (pose_d, v_d, a_d) = self.trajectory.sample(t)?;
         let d = task_space_dynamics(robot, ws, q, qd, self.link, &[true; 6], DEFAULT_DAMPING)?;
         joint_poses_unchecked(robot, ws, q);

@@ -31,7 +31,15 @@ use crate::workspace::Workspace;
 pub(crate) fn check_workspace(robot: &Robot, ws: &Workspace) -> Result<()> {
     if robot.coupling.is_some() {
         Err(crate::model::mimic::unsupported())
-    } else if ws.fits(robot) {
+    } else {
+        check_workspace_fits(robot, ws)
+    }
+}
+
+/// That `ws` was made for `robot` (which may have mimic joints).
+#[inline]
+pub(crate) fn check_workspace_fits(robot: &Robot, ws: &Workspace) -> Result<()> {
+    if ws.fits(robot) {
         Ok(())
     } else {
         Err(workspace_mismatch(robot, ws))
