@@ -1,13 +1,19 @@
 //! Run-time choice of the instruction set the hot kernels run with.
 //!
 //! The crate is compiled for the baseline of its target (x86-64: SSE2), so that one build
-//! runs on every CPU of that architecture. On x86-64 the hot kernels are compiled twice
-//! more, for AVX2 + FMA and for AVX-512, and each call takes the widest of these that the
-//! running CPU supports (detected once, at the first call). Users who build for one
-//! machine only can still compile everything for it with `RUSTFLAGS="-C target-cpu=native"`;
+//! runs on every CPU of that architecture. On x86-64 the hot kernels are compiled once
+//! more, for AVX2 + FMA, and each call takes that copy when the running CPU supports it
+//! (detected once, at the first call).
+//!
+//! There is no AVX-512 copy: compiled with AVX-512 enabled for a generic CPU, LLVM packs the
+//! kernels' 3-vectors and four-state lanes into 512-bit registers with many shuffles, and
+//! nearly every kernel ran slower than its AVX2 copy on an AVX-512 Xeon (one call on UR5:
+//! CRBA 404 ns against 297 ns, ABA 1.00 µs against 0.71 µs, the Jacobian 218 ns against
+//! 148 ns; batched RNEA 122 ns per state against 107 ns). AVX-512 CPUs run the AVX2 + FMA
+//! copy. Users who build for one machine only can still compile everything for it with `RUSTFLAGS="-C target-cpu=native"`;
 //! the dispatch then costs one predictable branch per call.
 //!
-//! The environment variable `ROBODYN_CPU` (`baseline`, `avx2` or `avx512`), read at the
+//! The environment variable `ROBODYN_CPU` (`baseline` or `avx2`), read at the
 //! first call, caps the choice below what the CPU offers, to compare the paths.
 
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -18,25 +24,21 @@ use std::sync::atomic::{AtomicU8, Ordering};
 pub enum CpuPath {
     /// The target's baseline (SSE2 on x86-64, NEON on aarch64).
     Baseline,
-    /// x86-64 with AVX2 and FMA (Haswell and later, Zen).
+    /// x86-64 with AVX2 and FMA (Haswell and later, Zen; also taken on AVX-512 CPUs).
     Avx2Fma,
-    /// x86-64 with AVX-512 F, VL, DQ and BW (Skylake-SP and later, Zen 4).
-    Avx512,
 }
 
 impl CpuPath {
-    /// "baseline", "avx2+fma" or "avx512".
+    /// "baseline" or "avx2+fma".
     pub fn as_str(&self) -> &'static str {
         match self {
             CpuPath::Baseline => "baseline",
             CpuPath::Avx2Fma => "avx2+fma",
-            CpuPath::Avx512 => "avx512",
         }
     }
 
     fn from_u8(x: u8) -> CpuPath {
         match x {
-            2 => CpuPath::Avx512,
             1 => CpuPath::Avx2Fma,
             _ => CpuPath::Baseline,
         }
@@ -56,15 +58,6 @@ static PATH: AtomicU8 = AtomicU8::new(UNKNOWN);
 fn detect() -> CpuPath {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            return CpuPath::Avx512;
-        }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             return CpuPath::Avx2Fma;
@@ -77,7 +70,7 @@ fn detect() -> CpuPath {
 ///
 /// ```
 /// let path = robodyn::cpu_path();
-/// assert!(["baseline", "avx2+fma", "avx512"].contains(&path.as_str()));
+/// assert!(["baseline", "avx2+fma"].contains(&path.as_str()));
 /// ```
 #[inline]
 pub fn cpu_path() -> CpuPath {
@@ -95,7 +88,6 @@ fn choose() -> CpuPath {
         let cap = match cap.trim() {
             "baseline" => Some(CpuPath::Baseline),
             "avx2" | "avx2+fma" => Some(CpuPath::Avx2Fma),
-            "avx512" => Some(CpuPath::Avx512),
             _ => None,
         };
         if let Some(cap) = cap {
@@ -117,14 +109,10 @@ macro_rules! dispatched {
             #[cfg(target_arch = "x86_64")]
             {
                 #[allow(clippy::too_many_arguments)]
-                #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-                fn avx512($($arg: $ty),*) $(-> $ret)? $body
-                #[allow(clippy::too_many_arguments)]
                 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
                 fn avx2($($arg: $ty),*) $(-> $ret)? $body
                 match $crate::dispatch::cpu_path() {
                     // SAFETY: cpu_path() reports only paths whose features this CPU has.
-                    $crate::dispatch::CpuPath::Avx512 => return unsafe { avx512($($arg),*) },
                     $crate::dispatch::CpuPath::Avx2Fma => return unsafe { avx2($($arg),*) },
                     $crate::dispatch::CpuPath::Baseline => {}
                 }
@@ -147,10 +135,6 @@ mod tests {
         if path >= CpuPath::Avx2Fma {
             assert!(std::arch::is_x86_feature_detected!("avx2"));
             assert!(std::arch::is_x86_feature_detected!("fma"));
-        }
-        #[cfg(target_arch = "x86_64")]
-        if path == CpuPath::Avx512 {
-            assert!(std::arch::is_x86_feature_detected!("avx512f"));
         }
         assert_eq!(cpu_path(), path, "the choice is made once");
     }

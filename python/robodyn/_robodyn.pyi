@@ -65,10 +65,10 @@ class PhysicalConsistencyWarning(UserWarning):
     breaking the triangle inequality). The model loads; `strict=True` refuses it.
     """
 
-def cpu_features() -> Literal["avx512", "avx2+fma", "baseline"]:
-    """The instruction set the kernels run with on this CPU: ``"avx512"``, ``"avx2+fma"``
-    or ``"baseline"``, the widest the CPU supports (chosen at the first call; the
-    environment variable ``ROBODYN_CPU`` can cap it)."""
+def cpu_features() -> Literal["avx2+fma", "baseline"]:
+    """The instruction set the kernels run with on this CPU: ``"avx2+fma"`` (also on
+    AVX-512 CPUs) or ``"baseline"``, the widest the CPU supports (chosen at the first
+    call; the environment variable ``ROBODYN_CPU`` can cap it)."""
 
 @final
 class DHLink:

@@ -50,7 +50,7 @@ fn get_num_threads() -> PyResult<usize> {
 }
 
 /// The instruction set the kernels run with on this CPU, chosen at the first call from
-/// what the CPU supports: "avx512", "avx2+fma" or "baseline" (the environment variable
+/// what the CPU supports: "avx2+fma" (also on AVX-512 CPUs) or "baseline" (the environment variable
 /// ROBODYN_CPU can cap it).
 #[pyfunction]
 fn cpu_features() -> &'static str {

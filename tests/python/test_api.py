@@ -218,9 +218,7 @@ def test_cpu_features_reports_the_widest_path_this_cpu_supports():
     flags = _cpu_flags()
     if platform.machine() not in ("x86_64", "AMD64") or not flags:
         pytest.skip("reads x86-64 Linux CPU flags")
-    if {"avx512f", "avx512vl", "avx512dq", "avx512bw", "avx2", "fma"} <= flags:
-        expected = "avx512"
-    elif {"avx2", "fma"} <= flags:
+    if {"avx2", "fma"} <= flags:
         expected = "avx2+fma"
     else:
         expected = "baseline"
