@@ -39,8 +39,9 @@ use crate::workspace::Workspace;
 
 mod derivatives;
 pub use derivatives::{
-    forward_dynamics_derivatives_batch, inverse_dynamics_derivatives_batch,
-    inverse_dynamics_derivatives_rows, linearize_batch, mass_matrix_inverse_batch,
+    forward_dynamics_derivatives_batch, forward_dynamics_derivatives_rows,
+    inverse_dynamics_derivatives_batch, inverse_dynamics_derivatives_rows, linearize_batch,
+    linearize_rows, mass_matrix_inverse_batch, mass_matrix_inverse_rows,
 };
 
 /// A row's error, with the row it came from.
@@ -63,7 +64,7 @@ pub(crate) fn split_rows(out: &mut [f64], per: usize) -> [&mut [f64]; LANES] {
 /// Checks one input's four rows; the error names the failing row `k + j`. The row
 /// drivers check whole inputs at once first and check rows only where some value is not
 /// finite (the lengths are whole rows by then).
-fn check_rows(
+pub(crate) fn check_rows(
     argument: &str,
     rows: &[&[f64]; LANES],
     n: usize,
@@ -369,7 +370,7 @@ pub(crate) fn row_error((row, e): RowError) -> Error {
 }
 
 /// The rows of a stretch: `out.len() / per` (every input holding that many rows of n).
-fn stretch_rows(
+pub(crate) fn stretch_rows(
     inputs: &[(&str, &[f64])],
     n: usize,
     out: &[f64],

@@ -353,8 +353,22 @@ fn tool_wrench_batches_equal_one_state_calls_row_by_row() {
     assert!(e.to_string().contains("f_tip"), "{e}");
 }
 
+/// `got` equals `want` to rounding: the largest difference at most `tol` times the largest
+/// |entry| of `want` (the four-state kernels sum in the same order as the one-state ones,
+/// but their compiled arithmetic may contract differently).
+fn assert_rows_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}");
+    let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let err = got
+        .iter()
+        .zip(want)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(err <= tol * scale, "{what}: {err:e} (scale {scale:e})");
+}
+
 #[test]
 fn batches_equal_one_state_calls_row_by_row() {
+    // A chain, and a tree with prismatic joints and general axes.
     for robot in [models::panda(), random_tree(4, 8, true)] {
         let n = robot.n();
         // Two groups of four states and three more.
@@ -368,6 +382,8 @@ fn batches_equal_one_state_calls_row_by_row() {
             .unwrap();
         let mut fd = vec![0.0; rows * 3 * n * n];
         batch::forward_dynamics_derivatives_batch(&robot, &q, &qd, &x, false, &mut fd).unwrap();
+        let mut fdf = vec![0.0; rows * 3 * n * n];
+        batch::forward_dynamics_derivatives_batch(&robot, &q, &qd, &x, true, &mut fdf).unwrap();
         let mut mi = vec![0.0; rows * n * n];
         batch::mass_matrix_inverse_batch(&robot, &q, &mut mi).unwrap();
         let mut lin = vec![0.0; rows * 6 * n * n];
@@ -375,41 +391,154 @@ fn batches_equal_one_state_calls_row_by_row() {
         let mut st = vec![0.0; rows * 6 * n * n];
         let step = Some((0.01, StepMethod::Rk4));
         batch::linearize_batch(&robot, &q, &qd, &x, step, false, &mut st).unwrap();
+        let mut eu = vec![0.0; rows * 6 * n * n];
+        let euler = Some((0.01, StepMethod::SemiImplicitEuler));
+        batch::linearize_batch(&robot, &q, &qd, &x, euler, true, &mut eu).unwrap();
         let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
         for k in 0..rows {
             let (qk, qdk, xk) = (&q[k * n..][..n], &qd[k * n..][..n], &x[k * n..][..n]);
             let (a, b) = robot
                 .inverse_dynamics_derivatives(qk, qdk, xk, None, true)
                 .unwrap();
-            // Four states per kernel call for rows 0..4, one at a time for the rest: equal
+            // Four states per kernel call for rows 0..8, one at a time for the rest: equal
             // to rounding.
             let want = [rm(&a), rm(&b)].concat();
             let got = &id[k * 2 * n * n..][..2 * n * n];
-            let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            let err = got
-                .iter()
-                .zip(&want)
-                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-            assert!(err <= 1e-12 * scale, "row {k}: {err:e} (scale {scale:e})");
-            let (a, b, c) = robot
-                .forward_dynamics_derivatives(qk, qdk, xk, false)
-                .unwrap();
-            assert_eq!(
-                fd[k * 3 * n * n..][..3 * n * n],
-                [rm(&a), rm(&b), rm(&c)].concat()
-            );
-            assert_eq!(
-                mi[k * n * n..][..n * n],
-                rm(&robot.mass_matrix_inverse(qk).unwrap())
+            assert_rows_close(got, &want, 1e-12, &format!("row {k} dtau"));
+            for (out, friction) in [(&fd, false), (&fdf, true)] {
+                let (a, b, c) = robot
+                    .forward_dynamics_derivatives(qk, qdk, xk, friction)
+                    .unwrap();
+                let want = [rm(&a), rm(&b), rm(&c)].concat();
+                let got = &out[k * 3 * n * n..][..3 * n * n];
+                assert_rows_close(got, &want, 1e-11, &format!("row {k} dqdd {friction}"));
+            }
+            let want = rm(&robot.mass_matrix_inverse(qk).unwrap());
+            assert_rows_close(
+                &mi[k * n * n..][..n * n],
+                &want,
+                1e-12,
+                &format!("row {k} minv"),
             );
             let (a, b) = robot.linearize(qk, qdk, xk, true).unwrap();
-            assert_eq!(lin[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
+            let want = [rm(&a), rm(&b)].concat();
+            let got = &lin[k * 6 * n * n..][..6 * n * n];
+            assert_rows_close(got, &want, 1e-11, &format!("row {k} linearize"));
             let (a, b) = robot
                 .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4, false)
                 .unwrap();
             assert_eq!(st[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
+            let (a, b) = robot
+                .step_derivatives(qk, qdk, xk, 0.01, StepMethod::SemiImplicitEuler, true)
+                .unwrap();
+            let want = [rm(&a), rm(&b)].concat();
+            let got = &eu[k * 6 * n * n..][..6 * n * n];
+            assert_rows_close(got, &want, 1e-11, &format!("row {k} euler"));
         }
     }
+}
+
+#[test]
+fn four_state_rows_equal_one_state_calls_for_every_batch_size() {
+    // Every remainder after the groups of four, and a batch large enough to run on
+    // several threads.
+    let robot = random_tree(9, 7, true);
+    let n = robot.n();
+    let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
+    for rows in [1, 2, 3, 4, 5, 6, 7, 70] {
+        let mut r = rng(rows as u64);
+        let q = uniform(&mut r, rows * n, -3.0, 3.0);
+        let qd = uniform(&mut r, rows * n, -2.0, 2.0);
+        let tau = uniform(&mut r, rows * n, -5.0, 5.0);
+        let mut fd = vec![0.0; rows * 3 * n * n];
+        batch::forward_dynamics_derivatives_rows(&robot, &q, &qd, &tau, false, &mut fd).unwrap();
+        let mut mi = vec![0.0; rows * n * n];
+        batch::mass_matrix_inverse_rows(&robot, &q, &mut mi).unwrap();
+        for k in 0..rows {
+            let (qk, qdk, tk) = (&q[k * n..][..n], &qd[k * n..][..n], &tau[k * n..][..n]);
+            let (a, b, c) = robot
+                .forward_dynamics_derivatives(qk, qdk, tk, false)
+                .unwrap();
+            let want = [rm(&a), rm(&b), rm(&c)].concat();
+            let got = &fd[k * 3 * n * n..][..3 * n * n];
+            assert_rows_close(got, &want, 1e-11, &format!("{rows} rows, row {k}"));
+            let want = rm(&robot.mass_matrix_inverse(qk).unwrap());
+            let got = &mi[k * n * n..][..n * n];
+            assert_rows_close(got, &want, 1e-12, &format!("{rows} rows, row {k} minv"));
+        }
+    }
+}
+
+#[test]
+fn a_bad_row_in_a_group_of_four_is_an_error_naming_it() {
+    let robot = models::panda();
+    let n = robot.n();
+    let rows = 8;
+    let mut r = rng(3);
+    let mut q = uniform(&mut r, rows * n, -2.0, 2.0);
+    let qd = uniform(&mut r, rows * n, -2.0, 2.0);
+    let tau = uniform(&mut r, rows * n, -2.0, 2.0);
+    q[5 * n + 2] = f64::NAN;
+    let mut out = vec![0.0; rows * 3 * n * n];
+    let e = batch::forward_dynamics_derivatives_batch(&robot, &q, &qd, &tau, false, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 5") && e.contains("q"), "{e}");
+    let mut out = vec![0.0; rows * n * n];
+    let e = batch::mass_matrix_inverse_batch(&robot, &q, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 5"), "{e}");
+    let mut out = vec![0.0; rows * 6 * n * n];
+    let e = batch::linearize_batch(&robot, &q, &qd, &tau, None, false, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 5"), "{e}");
+}
+
+#[test]
+fn a_singular_state_in_a_group_of_four_is_reported_by_row() {
+    // A two-joint chain whose second joint moves nothing: H is singular at every q, so
+    // every group of four fails in the lanes, is rerun one state at a time, and the first
+    // row is named.
+    let mut b = robodyn::RobotBuilder::new("massless tip");
+    let body = robodyn::Inertia::from_com(
+        1.0,
+        nalgebra::Vector3::new(0.1, 0.0, 0.0),
+        nalgebra::Matrix3::identity() * 0.01,
+    );
+    let j0 = b
+        .add_joint(
+            "j0",
+            None,
+            robodyn::JointKind::Revolute,
+            [0.0, 0.0, 1.0],
+            robodyn::Pose::IDENTITY,
+            body,
+        )
+        .unwrap();
+    b.add_joint(
+        "j1",
+        Some(j0),
+        robodyn::JointKind::Revolute,
+        [0.0, 0.0, 1.0],
+        robodyn::Pose::IDENTITY,
+        robodyn::Inertia::ZERO,
+    )
+    .unwrap();
+    let robot = b.build().unwrap();
+    let rows = 5;
+    let q = vec![0.3; rows * 2];
+    let mut out = vec![0.0; rows * 4];
+    let e = batch::mass_matrix_inverse_batch(&robot, &q, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 0") && e.contains("j1"), "{e}");
+    let mut out = vec![0.0; rows * 12];
+    let e = batch::forward_dynamics_derivatives_batch(&robot, &q, &q, &q, false, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 0") && e.contains("j1"), "{e}");
 }
 
 #[test]

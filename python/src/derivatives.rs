@@ -10,7 +10,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use robodyn::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use robodyn::algorithms::{aba_derivatives, minverse, rnea_derivatives};
-use robodyn::batch::inverse_dynamics_derivatives_rows;
+use robodyn::batch::{
+    forward_dynamics_derivatives_rows, inverse_dynamics_derivatives_rows, linearize_rows,
+    mass_matrix_inverse_rows,
+};
 use robodyn::Robot;
 
 fn check_dt(dt: f64) -> PyResult<()> {
@@ -114,7 +117,7 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q)])?;
         let [qv] = states.views();
-        states.run(
+        states.run_rows(
             py,
             r,
             &self.ws,
@@ -125,6 +128,7 @@ impl PyRobot {
                 out.copy_from_slice(minverse::mass_matrix_inverse(r, ws, qv.row(k))?.as_slice());
                 Ok(())
             },
+            |start, m, out| mass_matrix_inverse_rows(r, qv.stretch(start, m), out),
         )
     }
 
@@ -144,7 +148,7 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
         let [qv, qdv, tv] = states.views();
-        let out = states.run(
+        let out = states.run_rows(
             py,
             r,
             &self.ws,
@@ -165,6 +169,10 @@ impl PyRobot {
                 write_matrix(b, ob);
                 oc.copy_from_slice(c.as_slice());
                 Ok(())
+            },
+            |start, m, out| {
+                let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                forward_dynamics_derivatives_rows(r, q, qd, tv.stretch(start, m), friction, out)
             },
         )?;
         split_parts(py, out, states.rows, &[&[n, n], &[n, n], &[n, n]])
@@ -226,17 +234,28 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
         let [qv, qdv, tv] = states.views();
-        let out = states.run(py, r, &self.ws, name, &[6 * n * n], |ws, k, out| {
-            let (qk, qdk, tk) = (qv.row(k), qdv.row(k), tv.row(k));
-            let (a, b) = match step {
-                None => linearize(r, ws, qk, qdk, tk, friction)?,
-                Some((dt, m)) => step_derivatives(r, ws, qk, qdk, tk, dt, m, friction)?,
-            };
-            let (oa, ob) = out.split_at_mut(4 * n * n);
-            write_matrix(a, oa);
-            write_matrix(b, ob);
-            Ok(())
-        })?;
+        let out = states.run_rows(
+            py,
+            r,
+            &self.ws,
+            name,
+            &[6 * n * n],
+            |ws, k, out| {
+                let (qk, qdk, tk) = (qv.row(k), qdv.row(k), tv.row(k));
+                let (a, b) = match step {
+                    None => linearize(r, ws, qk, qdk, tk, friction)?,
+                    Some((dt, m)) => step_derivatives(r, ws, qk, qdk, tk, dt, m, friction)?,
+                };
+                let (oa, ob) = out.split_at_mut(4 * n * n);
+                write_matrix(a, oa);
+                write_matrix(b, ob);
+                Ok(())
+            },
+            |start, m, out| {
+                let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                linearize_rows(r, q, qd, tv.stretch(start, m), step, friction, out)
+            },
+        )?;
         split_parts(py, out, states.rows, &[&[2 * n, 2 * n], &[2 * n, n]])
     }
 }

@@ -18,14 +18,16 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
-use super::minverse::{minverse_body, minverse_recursion};
-use super::rnea_derivatives::{body_forward, derivatives_backward, Derivatives};
+use super::minverse::{minverse_recursion_of, singular};
+use super::rnea_derivatives::{backward_of, body_step, DerivativeLanes, Derivatives, InertiaRateT};
 use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::spatial::{Motion, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{lift, ArticulatedInertiaT, ForceT, InertiaT, MotionT, PoseT};
 use crate::workspace::Workspace;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Vector3};
 
 /// The kernel of [`aba_derivatives`] (inputs checked for length and finiteness by the
 /// caller): also leaves q̈ in `ws.qdd`.
@@ -64,7 +66,6 @@ dispatched! {
         tau: &[f64],
         friction: bool,
     ) -> Result<()> {
-        let n = robot.n();
         let Workspace {
             li_m_i,
             o_m_i,
@@ -74,72 +75,214 @@ dispatched! {
             qdd,
             ..
         } = ws;
-        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
-        // Forward: everything at q̈ = 0.
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-            let (vp, ap) = match robot.joints[i].parent {
-                Some(p) => (d.v[p], d.a[p]),
-                None => (Motion::ZERO, a0),
-            };
-            body_forward(robot, d, i, oi, &vp, &ap, qd[i], 0.0);
-            let (s, inertia) = (d.s[i], d.ic[i]);
-            minverse_body(d, i, s, &inertia);
-        });
-        // Backward: the bias torques b = C q̇ + G are the joints' shares of the composite
-        // forces at q̈ = 0; then H⁻¹.
-        for i in (0..n).rev() {
-            let fi = d.f[i];
-            d.state[i] = tau[i] - d.s[i].dot(&fi);
-            if let Some(p) = robot.joints[i].parent {
-                d.f[p] += fi;
-            }
-        }
-        minverse_recursion(robot, d)?;
-        // q̈ = H⁻¹ (τ − b).
-        let (minv, x, qdd) = (d.minv.as_slice(), &d.state[..n], &mut qdd.as_mut_slice()[..n]);
-        qdd.fill(0.0);
-        for (c, xc) in x.iter().enumerate() {
-            for (r, out) in qdd.iter_mut().enumerate() {
-                *out += minv[r + n * c] * xc;
-            }
-        }
-        // Forward: the accelerations, δa and the body forces at that q̈.
-        for i in 0..n {
-            let (vp, ap) = match robot.joints[i].parent {
-                Some(p) => (d.v[p], d.a[p]),
-                None => (Motion::ZERO, a0),
-            };
-            let (s, v) = (d.s[i], d.v[i]);
-            let a = ap + s * qdd[i] + v.cross_motion(&s) * qd[i];
-            d.da[i] = ap.cross_motion(&s) + vp.cross_motion(&d.dv[i]);
-            d.f[i] = d.ic[i].mul_motion(&a) + v.cross_force(&d.h[i]);
-            d.a[i] = a;
-        }
-        derivatives_backward(robot, d, friction);
-        // ∂q̈/∂x = −H⁻¹ ∂τ/∂x.
         let Derivatives {
+            s,
+            v,
+            a,
+            dv,
+            da,
+            ic,
+            dy,
+            f,
+            h,
+            ia,
+            u,
+            d_inv,
+            end,
+            pf,
+            acc,
+            minv,
+            state,
             dtau_dq,
             dtau_dqd,
-            minv,
             dqdd_dq,
             dqdd_dqd,
             ..
         } = d;
-        neg_products(
-            minv.as_slice(),
-            [dtau_dq.as_slice(), dtau_dqd.as_slice()],
-            [dqdd_dq.as_mut_slice(), dqdd_dqd.as_mut_slice()],
-            n,
-        );
-        Ok(())
+        let b = Buffers {
+            s,
+            v,
+            a,
+            dv,
+            da,
+            ic,
+            dy,
+            f,
+            h,
+            ia,
+            u,
+            d_inv,
+            end,
+            pf,
+            acc,
+            minv: minv.as_mut_slice(),
+            state,
+            qdd: qdd.as_mut_slice(),
+            dq: dtau_dq.as_mut_slice(),
+            dqd: dtau_dqd.as_mut_slice(),
+            dqdd_dq: dqdd_dq.as_mut_slice(),
+            dqdd_dqd: dqdd_dqd.as_mut_slice(),
+        };
+        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
+            .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
+}
+
+dispatched! {
+    /// The forward-dynamics derivatives of the four states in `lw.q`, `lw.qd`, `lw.tau`
+    /// (τ including the friction torque when `friction`), into `dl.dqdd_dq`,
+    /// `dl.dqdd_dqd`, `dl.minv` (n×n column-major) and q̈ into `lw.qdd`: the passes of the
+    /// module documentation with every scalar holding four states. False if a pivot fails
+    /// in some lane (the caller then runs those states one by one to report the error).
+    pub(crate) fn aba_derivatives_lanes(
+        robot: &Robot,
+        lw: &mut LaneWorkspace,
+        dl: &mut DerivativeLanes,
+        friction: bool,
+    ) -> bool {
+        dl.ensure(robot.n());
+        let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let DerivativeLanes {
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, dq, dqd,
+            dqdd_dq, dqdd_dqd, ..
+        } = dl;
+        let b = Buffers {
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
+            dqdd_dq, dqdd_dqd,
+        };
+        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction).is_ok()
+    }
+}
+
+/// The per-body and n×n buffers of [`passes_of`], for one scalar.
+struct Buffers<'a, T> {
+    s: &'a mut [MotionT<T>],
+    v: &'a mut [MotionT<T>],
+    a: &'a mut [MotionT<T>],
+    dv: &'a mut [MotionT<T>],
+    da: &'a mut [MotionT<T>],
+    ic: &'a mut [InertiaT<T>],
+    dy: &'a mut [InertiaRateT<T>],
+    f: &'a mut [ForceT<T>],
+    h: &'a mut [ForceT<T>],
+    ia: &'a mut [ArticulatedInertiaT<T>],
+    u: &'a mut [ForceT<T>],
+    d_inv: &'a mut [T],
+    end: &'a mut [usize],
+    pf: &'a mut [ForceT<T>],
+    acc: &'a mut [MotionT<T>],
+    minv: &'a mut [T],
+    state: &'a mut [T],
+    qdd: &'a mut [T],
+    dq: &'a mut [T],
+    dqd: &'a mut [T],
+    dqdd_dq: &'a mut [T],
+    dqdd_dqd: &'a mut [T],
+}
+
+/// The passes of the module documentation for any scalar (f64 for one state,
+/// [`crate::scalar::F64x4`] for four). On a pivot that is not positive, the joint and its
+/// value of Dᵢ ([`minverse_recursion_of`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn passes_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    qd: &[T],
+    tau: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    b: Buffers<'_, T>,
+    friction: bool,
+) -> std::result::Result<(), (usize, f64)> {
+    let n = robot.n();
+    let Buffers {
+        s,
+        v,
+        a,
+        dv,
+        da,
+        ic,
+        dy,
+        f,
+        h,
+        ia,
+        u,
+        d_inv,
+        end,
+        pf,
+        acc,
+        minv,
+        state,
+        qdd,
+        dq,
+        dqd,
+        dqdd_dq,
+        dqdd_dqd,
+    } = b;
+    let (qd, tau) = (&qd[..n], &tau[..n]);
+    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    // Forward: everything at q̈ = 0.
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        let (vp, ap) = match robot.joints[i].parent {
+            Some(p) => (v[p], a[p]),
+            None => (MotionT::ZERO, a0),
+        };
+        let bs = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], T::ZERO);
+        s[i] = bs.s;
+        v[i] = bs.v;
+        a[i] = bs.a;
+        dv[i] = bs.dv;
+        ic[i] = bs.inertia;
+        h[i] = bs.h;
+        f[i] = bs.f;
+        dy[i] = bs.dy;
+        ia[i] = ArticulatedInertiaT::from(&bs.inertia);
+        end[i] = i + 1;
+    });
+    // Backward: the bias torques b = C q̇ + G are the joints' shares of the composite
+    // forces at q̈ = 0; then H⁻¹.
+    for i in (0..n).rev() {
+        let fi = f[i];
+        state[i] = tau[i] - s[i].dot(&fi);
+        if let Some(p) = robot.joints[i].parent {
+            f[p] += fi;
+        }
+    }
+    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv)?;
+    // q̈ = H⁻¹ (τ − b).
+    let (minv, x, qdd) = (&minv[..n * n], &state[..n], &mut qdd[..n]);
+    qdd.fill(T::ZERO);
+    for (c, xc) in x.iter().enumerate() {
+        for (r, out) in qdd.iter_mut().enumerate() {
+            *out += minv[r + n * c] * *xc;
+        }
+    }
+    // Forward: the accelerations, δa and the body forces at that q̈.
+    for i in 0..n {
+        let (vp, ap) = match robot.joints[i].parent {
+            Some(p) => (v[p], a[p]),
+            None => (MotionT::ZERO, a0),
+        };
+        let (si, vi) = (s[i], v[i]);
+        let ai = ap + si * qdd[i] + vi.cross_motion(&si) * qd[i];
+        da[i] = ap.cross_motion(&si) + vp.cross_motion(&dv[i]);
+        f[i] = ic[i].mul_motion(&ai) + vi.cross_force(&h[i]);
+        a[i] = ai;
+    }
+    backward_of(robot, s, dv, da, ic, dy, f, dq, dqd, friction);
+    // ∂q̈/∂x = −H⁻¹ ∂τ/∂x.
+    neg_products(minv, [dq, dqd], [dqdd_dq, dqdd_dqd], n);
+    Ok(())
 }
 
 /// out₁ = −a·b₁ and out₂ = −a·b₂ for square column-major matrices of one size n, column
 /// by column as sums of scaled columns of a, four rows at a time (the products are
 /// 2n³ multiply-adds; no allocation, unlike a general matrix product).
 #[inline(always)]
-fn neg_products(a: &[f64], b: [&[f64]; 2], out: [&mut [f64]; 2], n: usize) {
+fn neg_products<T: Real>(a: &[T], b: [&[T]; 2], out: [&mut [T]; 2], n: usize) {
     let [b1, b2] = b;
     let [o1, o2] = out;
     let (a, b1, b2) = (&a[..n * n], &b1[..n * n], &b2[..n * n]);
@@ -149,7 +292,7 @@ fn neg_products(a: &[f64], b: [&[f64]; 2], out: [&mut [f64]; 2], n: usize) {
         let (c1, c2) = (&b1[n * j..n * j + n], &b2[n * j..n * j + n]);
         let mut r = 0;
         while r < full {
-            let (mut x1, mut x2) = ([0.0; 4], [0.0; 4]);
+            let (mut x1, mut x2) = ([T::ZERO; 4], [T::ZERO; 4]);
             for k in 0..n {
                 let col = &a[k * n + r..k * n + r + 4];
                 let (y1, y2) = (c1[k], c2[k]);
@@ -163,7 +306,7 @@ fn neg_products(a: &[f64], b: [&[f64]; 2], out: [&mut [f64]; 2], n: usize) {
             r += 4;
         }
         for r in full..n {
-            let (mut x1, mut x2) = (0.0, 0.0);
+            let (mut x1, mut x2) = (T::ZERO, T::ZERO);
             for k in 0..n {
                 let y = a[k * n + r];
                 x1 -= y * c1[k];

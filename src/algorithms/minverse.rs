@@ -17,11 +17,13 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
-use super::rnea_derivatives::Derivatives;
+use super::rnea_derivatives::{DerivativeLanes, Derivatives};
 use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion};
+use crate::scalar::Real;
+use crate::spatial::{ArticulatedInertia, ArticulatedInertiaT, ForceT, Inertia, Motion, MotionT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -39,39 +41,66 @@ pub(crate) fn minverse_body(d: &mut Derivatives, i: usize, s: Motion, inertia: &
 /// error if a pivot Dᵢ is not positive.
 #[inline(always)]
 pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<()> {
-    let n = robot.n();
-    for i in (1..n).rev() {
-        if let Some(p) = robot.joints[i].parent {
-            d.end[p] = d.end[p].max(d.end[i]);
-        }
-    }
     let Derivatives {
-        s: sv,
-        ia: iav,
-        u: uv,
-        d_inv: dv,
-        end: endv,
+        s,
+        ia,
+        u,
+        d_inv,
+        end,
         pf,
         acc,
         minv,
         ..
     } = d;
+    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv.as_mut_slice())
+        .map_err(|(i, dd)| singular(&robot.joints[i], dd))
+}
+
+/// The two passes of the module documentation for any scalar (f64 for one state,
+/// [`crate::scalar::F64x4`] for four): from the base-frame axes `sv` and the body inertias
+/// in `iav` (the start of the articulated inertias; `endv[i] = i + 1`) into `minv` (n×n
+/// column-major), leaving Uᵢ and 1/Dᵢ in `uv`, `dv`. `pf` and `acc` hold n×n forces and
+/// motions (row i, column k at i·n + k). On a pivot Dᵢ that is not positive in some lane,
+/// the joint and that lane's value of Dᵢ.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn minverse_recursion_of<T: Real>(
+    robot: &Robot,
+    sv: &[MotionT<T>],
+    iav: &mut [ArticulatedInertiaT<T>],
+    uv: &mut [ForceT<T>],
+    dv: &mut [T],
+    endv: &mut [usize],
+    pf: &mut [ForceT<T>],
+    acc: &mut [MotionT<T>],
+    minv: &mut [T],
+) -> std::result::Result<(), (usize, f64)> {
+    let n = robot.n();
+    for i in (1..n).rev() {
+        if let Some(p) = robot.joints[i].parent {
+            endv[p] = endv[p].max(endv[i]);
+        }
+    }
     let (sv, endv) = (&sv[..n], &endv[..n]);
     let (iav, uv, dv) = (&mut iav[..n], &mut uv[..n], &mut dv[..n]);
     let (pf, acc) = (&mut pf[..n * n], &mut acc[..n * n]);
-    pf.fill(Force::ZERO);
+    pf.fill(ForceT::ZERO);
     // Column-major: entry (r, c) at r + n·c.
-    let minv = &mut minv.as_mut_slice()[..n * n];
+    let minv = &mut minv[..n * n];
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
         let s = sv[i];
         let u = iav[i].mul_motion(&s);
-        let dd = s.dot(&u) + joint.armature();
-        let scale = iav[i].a.amax().max(iav[i].c.amax()).max(joint.armature());
-        if !(dd.is_finite() && dd > 1e-12 * scale && scale != 0.0) {
-            return Err(singular(joint, dd));
+        let armature = joint.armature();
+        let dd = s.dot(&u) + T::splat(armature);
+        let scale = iav[i].scale().max(T::splat(armature));
+        for k in 0..T::LANES {
+            let (x, sc) = (dd.lane(k), scale.lane(k));
+            if !(x.is_finite() && x > 1e-12 * sc && sc != 0.0) {
+                return Err((i, x));
+            }
         }
-        let d_inv = 1.0 / dd;
+        let d_inv = T::ONE / dd;
         uv[i] = u;
         dv[i] = d_inv;
         let end = endv[i];
@@ -97,7 +126,7 @@ pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<(
         match joint.parent {
             Some(p) => {
                 for k in i..n {
-                    let r = if k < end { minv[i + n * k] } else { 0.0 };
+                    let r = if k < end { minv[i + n * k] } else { T::ZERO };
                     let ap = acc[p * n + k];
                     let x = r - ap.dot(&ud);
                     minv[i + n * k] = x;
@@ -106,7 +135,7 @@ pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<(
             }
             None => {
                 for k in i..n {
-                    let x = if k < end { minv[i + n * k] } else { 0.0 };
+                    let x = if k < end { minv[i + n * k] } else { T::ZERO };
                     minv[i + n * k] = x;
                     acc[i * n + k] = s * x;
                 }
@@ -121,7 +150,7 @@ pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<(
 
 #[cold]
 #[inline(never)]
-fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
+pub(crate) fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
     Error::SingularMassMatrix {
         detail: format!(
             "joint {:?} has articulated inertia {dd:.3e} about its axis",
@@ -149,6 +178,26 @@ dispatched! {
             minverse_body(d, i, joint.subspace_in(oi), &joint.inertia_in(oi));
         });
         minverse_recursion(robot, d)
+    }
+}
+
+dispatched! {
+    /// H⁻¹ of the four states in `lw.q` into `dl.minv` (n×n column-major): the recursion
+    /// of the module documentation with every scalar holding four states. False if a
+    /// pivot fails in some lane (the caller then runs those states one by one to report
+    /// the error).
+    pub(crate) fn minverse_lanes(robot: &Robot, lw: &mut LaneWorkspace, dl: &mut DerivativeLanes) -> bool {
+        let n = robot.n();
+        dl.ensure(n);
+        let LaneWorkspace { q, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+            let joint = &robot.joints[i];
+            s[i] = joint.subspace_in(oi);
+            ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
+            end[i] = i + 1;
+        });
+        minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv).is_ok()
     }
 }
 

@@ -47,7 +47,8 @@ use crate::lanes::LaneWorkspace;
 use crate::model::Joint;
 use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
-use crate::spatial::{lift, ArticulatedInertia, Force, ForceT, Inertia, InertiaT, Motion, MotionT};
+use crate::spatial::{lift, ArticulatedInertia, ArticulatedInertiaT, Force, ForceT, Inertia};
+use crate::spatial::{InertiaT, Motion, MotionT};
 use crate::spatial::{Pose, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -422,26 +423,45 @@ pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction:
 #[derive(Debug, Clone, Default)]
 pub(crate) struct DerivativeLanes {
     n: usize,
-    s: Vec<MotionT<F64x4>>,
-    v: Vec<MotionT<F64x4>>,
-    a: Vec<MotionT<F64x4>>,
-    dv: Vec<MotionT<F64x4>>,
-    da: Vec<MotionT<F64x4>>,
-    ic: Vec<InertiaT<F64x4>>,
-    dy: Vec<InertiaRateT<F64x4>>,
-    f: Vec<ForceT<F64x4>>,
+    pub(crate) s: Vec<MotionT<F64x4>>,
+    pub(crate) v: Vec<MotionT<F64x4>>,
+    pub(crate) a: Vec<MotionT<F64x4>>,
+    pub(crate) dv: Vec<MotionT<F64x4>>,
+    pub(crate) da: Vec<MotionT<F64x4>>,
+    pub(crate) ic: Vec<InertiaT<F64x4>>,
+    pub(crate) dy: Vec<InertiaRateT<F64x4>>,
+    pub(crate) f: Vec<ForceT<F64x4>>,
+    pub(crate) h: Vec<ForceT<F64x4>>,
     /// ∂τ/∂q and ∂τ/∂q̇ of the four states, n×n column-major.
     pub(crate) dq: Vec<F64x4>,
     pub(crate) dqd: Vec<F64x4>,
+    /// The H⁻¹ recursion's scratch (as in [`Derivatives`]) and H⁻¹, n×n column-major.
+    pub(crate) ia: Vec<ArticulatedInertiaT<F64x4>>,
+    pub(crate) u: Vec<ForceT<F64x4>>,
+    pub(crate) d_inv: Vec<F64x4>,
+    pub(crate) end: Vec<usize>,
+    pub(crate) pf: Vec<ForceT<F64x4>>,
+    pub(crate) acc: Vec<MotionT<F64x4>>,
+    pub(crate) minv: Vec<F64x4>,
+    /// τ − b, then ∂q̈/∂q and ∂q̈/∂q̇ (n×n column-major) of the forward-dynamics derivatives.
+    pub(crate) state: Vec<F64x4>,
+    pub(crate) dqdd_dq: Vec<F64x4>,
+    pub(crate) dqdd_dqd: Vec<F64x4>,
 }
 
 impl DerivativeLanes {
     #[inline]
-    fn ensure(&mut self, n: usize) {
+    pub(crate) fn ensure(&mut self, n: usize) {
         if self.n == n && self.s.len() == n {
             return;
         }
+        self.resize(n);
+    }
+
+    #[cold]
+    fn resize(&mut self, n: usize) {
         let m = vec![MotionT::ZERO; n];
+        let z = vec![F64x4::ZERO; n * n];
         *self = DerivativeLanes {
             n,
             s: m.clone(),
@@ -452,8 +472,19 @@ impl DerivativeLanes {
             ic: vec![InertiaT::ZERO; n],
             dy: vec![InertiaRateT::default(); n],
             f: vec![ForceT::ZERO; n],
-            dq: vec![F64x4::ZERO; n * n],
-            dqd: vec![F64x4::ZERO; n * n],
+            h: vec![ForceT::ZERO; n],
+            dq: z.clone(),
+            dqd: z.clone(),
+            ia: vec![ArticulatedInertiaT::default(); n],
+            u: vec![ForceT::ZERO; n],
+            d_inv: vec![F64x4::ZERO; n],
+            end: vec![0; n],
+            pf: vec![ForceT::ZERO; n * n],
+            acc: vec![MotionT::ZERO; n * n],
+            minv: z.clone(),
+            state: vec![F64x4::ZERO; n],
+            dqdd_dq: z.clone(),
+            dqdd_dqd: z,
         };
     }
 }

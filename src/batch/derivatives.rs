@@ -1,21 +1,25 @@
 //! The derivative algorithms for many states: each row of the row-major N×n inputs gives
-//! one row of the output, computed in parallel over rows with one [`Workspace`] per worker
-//! thread (the one-state kernels, see [`crate::algorithms::rnea_derivatives`] and the
-//! modules next to it; the inverse-dynamics derivatives without a tool wrench run four
-//! states per kernel call, SIMD across states, as [`crate::batch`]'s kernels do). Matrices
-//! are written row-major.
+//! one row of the output, computed in parallel over groups of rows with one scratch space
+//! per worker thread. The kernels run four states per call, SIMD across states, as
+//! [`crate::batch`]'s kernels do (the recursions of [`crate::algorithms::rnea_derivatives`]
+//! and the modules next to it, written once for any scalar); the rows left over after the
+//! last group of four, a tool wrench and the Runge–Kutta step Jacobians run one state per
+//! call. Matrices are written row-major.
 
 use super::RowError;
-use super::{batch_rows, check_outputs, four_rows, row, row_error, run_in_lanes, run_rows};
-use crate::algorithms::aba_derivatives::aba_derivatives_unchecked;
+use super::{batch_rows, check_outputs, check_rows, four_rows, row, row_error};
+use super::{run_in_lanes, run_rows, stretch_rows};
+use crate::algorithms::aba_derivatives::{aba_derivatives_lanes, aba_derivatives_unchecked};
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
-use crate::algorithms::minverse::mass_matrix_inverse;
+use crate::algorithms::minverse::{mass_matrix_inverse, minverse_lanes};
 use crate::algorithms::rnea::parse_wrench;
 use crate::algorithms::rnea_derivatives::rnea_derivatives;
-use crate::algorithms::rnea_derivatives::rnea_derivatives_lanes;
-use crate::error::{check_vector, Result};
-use crate::lanes;
+use crate::algorithms::rnea_derivatives::{rnea_derivatives_lanes, DerivativeLanes};
+use crate::error::{all_finite, check_vector, Result};
+use crate::lanes::{self, LaneWorkspace};
 use crate::model::Robot;
+use crate::scalar::LANES;
+use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
 /// Writes a column-major matrix row-major into `out`.
@@ -145,10 +149,8 @@ pub fn inverse_dynamics_derivatives_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let per = 2 * n * n;
-    let rows = out.len().checked_div(per).unwrap_or(0);
-    for (name, x) in [("q", q), ("qd", qd), ("qdd", qdd)] {
-        batch_rows(name, x, n, Some(rows)).map_err(|e| (0, e))?;
-    }
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, per)?;
+    let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
         rows,
@@ -175,10 +177,10 @@ pub fn inverse_dynamics_derivatives_rows(
                 four_rows(|k| row(qd, n, k), k),
                 four_rows(|k| row(qdd, n, k), k),
             );
-            for (name, x) in [("q", &q4), ("qd", &qd4), ("qdd", &qdd4)] {
-                for (j, r) in x.iter().enumerate() {
-                    check_vector(name, r, n).map_err(|e| (k + j, e))?;
-                }
+            if !clean {
+                check_rows("q", &q4, n, k)?;
+                check_rows("qd", &qd4, n, k)?;
+                check_rows("qdd", &qdd4, n, k)?;
             }
             lanes::load(q4, &mut lw.q);
             lanes::load(qd4, &mut lw.qd);
@@ -199,6 +201,145 @@ pub fn inverse_dynamics_derivatives_rows(
     )
 }
 
+/// Loads rows k..k+4 of `q`, `qd`, `tau` into lanes (checking them first when `check`),
+/// adds the friction torque when `friction`, and runs the four-state forward-dynamics
+/// derivatives ([`aba_derivatives_lanes`]). Then `write(dl, j, row)` gives output row
+/// k + j; if a pivot failed in some lane, `one` computes the four rows one by one instead
+/// (and reports the failing row).
+#[allow(clippy::too_many_arguments)]
+fn forward_derivatives4<F1>(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    ws: &mut Workspace,
+    k: usize,
+    check: bool,
+    x: [&[f64]; 3],
+    friction: bool,
+    out: &mut [f64],
+    one: &F1,
+    write: impl Fn(&DerivativeLanes, usize, &mut [f64]),
+) -> std::result::Result<(), RowError>
+where
+    F1: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()>,
+{
+    let n = robot.n();
+    let per = out.len() / LANES;
+    let [q, qd, tau] = x;
+    let (q4, qd4, t4) = (
+        four_rows(|k| row(q, n, k), k),
+        four_rows(|k| row(qd, n, k), k),
+        four_rows(|k| row(tau, n, k), k),
+    );
+    if check {
+        check_rows("q", &q4, n, k)?;
+        check_rows("qd", &qd4, n, k)?;
+        check_rows("tau", &t4, n, k)?;
+    }
+    lanes::load(q4, &mut lw.q);
+    lanes::load(qd4, &mut lw.qd);
+    lanes::load(t4, &mut lw.tau);
+    if friction {
+        for (joint, (t, v)) in robot.joints.iter().zip(lw.tau.iter_mut().zip(&lw.qd)) {
+            for j in 0..LANES {
+                t.0[j] += joint.friction.torque(v.0[j]);
+            }
+        }
+    }
+    let dl = &mut ws.derivatives.lanes;
+    if aba_derivatives_lanes(robot, lw, dl, friction) {
+        for (j, o) in out.chunks_mut(per).enumerate() {
+            write(dl, j, o);
+        }
+        return Ok(());
+    }
+    for (j, o) in out.chunks_mut(per).enumerate() {
+        one(ws, k + j, o).map_err(|e| (k + j, e))?;
+    }
+    Ok(())
+}
+
+/// Lane `j` of the n×n column-major lanes `m`, row-major into `out`.
+#[inline]
+fn write_lane(m: &[crate::scalar::F64x4], n: usize, j: usize, out: &mut [f64]) {
+    for r in 0..n {
+        for c in 0..n {
+            out[r * n + c] = m[r + n * c].0[j];
+        }
+    }
+}
+
+/// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])
+/// for the rows of the row-major arrays `q`, `qd`, `tau` (rows of n) into `out` (as many
+/// rows of 3n²: the three n×n matrices in that order, row-major), four states per kernel
+/// call (SIMD across states) and in parallel; `friction` applies the joints' friction. The
+/// outputs are not checked for finiteness. An error names the failing row, counted from 0
+/// in these arrays. The batch loop of [`forward_dynamics_derivatives_batch`] and of the
+/// Python bindings.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::panda();
+/// let (n, rows) = (arm.n(), 5);
+/// let q: Vec<f64> = (0..rows * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let (qd, tau) = (vec![0.1; rows * n], vec![0.2; rows * n]);
+/// let mut out = vec![0.0; rows * 3 * n * n];
+/// batch::forward_dynamics_derivatives_rows(&arm, &q, &qd, &tau, false, &mut out).unwrap();
+/// // Row 2 (computed with rows 0, 1 and 3, four states at once) is the one-state result.
+/// let (dq, _, minv) = arm
+///     .forward_dynamics_derivatives(&q[2 * n..3 * n], &qd[..n], &tau[..n], false)
+///     .unwrap();
+/// let row = &out[2 * 3 * n * n..3 * 3 * n * n];
+/// assert!((row[1] - dq[(0, 1)]).abs() < 1e-9 * dq.amax());
+/// assert!((row[2 * n * n + n] - minv[(1, 0)]).abs() < 1e-9 * minv.amax());
+/// ```
+pub fn forward_dynamics_derivatives_rows(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let per = 3 * n * n;
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, per)?;
+    let clean = all_finite(q) && all_finite(qd) && all_finite(tau);
+    let one = |ws: &mut Workspace, k: usize, o: &mut [f64]| -> Result<()> {
+        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
+        check_vector("q", qk, n)?;
+        check_vector("qd", qdk, n)?;
+        check_vector("tau", tk, n)?;
+        aba_derivatives_unchecked(robot, ws, qk, qdk, tk, friction)?;
+        let d = &ws.derivatives;
+        let (oa, rest) = o.split_at_mut(n * n);
+        let (ob, oc) = rest.split_at_mut(n * n);
+        write_row_major(&d.dqdd_dq, oa);
+        write_row_major(&d.dqdd_dqd, ob);
+        oc.copy_from_slice(d.minv.as_slice());
+        Ok(())
+    };
+    run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+        forward_derivatives4(
+            robot,
+            lw,
+            ws,
+            k,
+            !clean,
+            [q, qd, tau],
+            friction,
+            o,
+            &one,
+            |dl, j, o| {
+                let (oa, rest) = o.split_at_mut(n * n);
+                let (ob, oc) = rest.split_at_mut(n * n);
+                write_lane(&dl.dqdd_dq, n, j, oa);
+                write_lane(&dl.dqdd_dqd, n, j, ob);
+                write_lane(&dl.minv, n, j, oc);
+            },
+        )
+    })
+}
+
 /// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])
 /// for every row of the row-major N×n arrays `q`, `qd`, `tau`. `out` holds N rows of 3n²
 /// values, the three n×n matrices in that order, row-major.
@@ -215,24 +356,57 @@ pub fn forward_dynamics_derivatives_batch(
     }
     let n = robot.n();
     let per = 3 * n * n;
-    let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
-    run_rows(robot, rows, per, out, &|ws, k, o| {
-        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
-        check_vector("q", qk, n)?;
-        check_vector("qd", qdk, n)?;
-        check_vector("tau", tk, n)?;
-        aba_derivatives_unchecked(robot, ws, qk, qdk, tk, friction)?;
-        let d = &ws.derivatives;
-        let (oa, rest) = o.split_at_mut(n * n);
-        let (ob, oc) = rest.split_at_mut(n * n);
-        write_row_major(&d.dqdd_dq, oa);
-        write_row_major(&d.dqdd_dqd, ob);
-        oc.copy_from_slice(d.minv.as_slice());
-        Ok(())
-    })
-    .map_err(row_error)?;
+    check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
+    forward_dynamics_derivatives_rows(robot, q, qd, tau, friction, out).map_err(row_error)?;
     let inputs = [("q", q), ("qd", qd), ("tau", tau)];
     check_outputs("forward_dynamics_derivatives_batch", out, per, &inputs, n)
+}
+
+/// H(q)⁻¹ ([`mass_matrix_inverse`]) for the rows of the row-major array `q` (rows of n)
+/// into `out` (as many n×n matrices), four states per kernel call (SIMD across states)
+/// and in parallel; the outputs are not checked for finiteness. An error names the
+/// failing row. The batch loop of [`mass_matrix_inverse_batch`] and of the Python bindings.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::stanford();
+/// let (n, rows) = (arm.n(), 6);
+/// let q: Vec<f64> = (0..rows * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let mut out = vec![0.0; rows * n * n];
+/// batch::mass_matrix_inverse_rows(&arm, &q, &mut out).unwrap();
+/// let h = arm.mass_matrix(&q[n..2 * n]).unwrap();
+/// let minv = nalgebra::DMatrix::from_row_slice(n, n, &out[n * n..2 * n * n]);
+/// assert!((minv * h - nalgebra::DMatrix::identity(n, n)).amax() < 1e-9);
+/// ```
+pub fn mass_matrix_inverse_rows(
+    robot: &Robot,
+    q: &[f64],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let rows = stretch_rows(&[("q", q)], n, out, n * n)?;
+    let clean = all_finite(q);
+    let one = |ws: &mut Workspace, k: usize, o: &mut [f64]| -> Result<()> {
+        // Symmetric: column-major storage is the row-major layout.
+        o.copy_from_slice(mass_matrix_inverse(robot, ws, row(q, n, k))?.as_slice());
+        Ok(())
+    };
+    run_in_lanes(robot, rows, n * n, out, &one, &|lw, ws, k, o| {
+        let q4 = four_rows(|k| row(q, n, k), k);
+        if !clean {
+            check_rows("q", &q4, n, k)?;
+        }
+        lanes::load(q4, &mut lw.q);
+        let dl = &mut ws.derivatives.lanes;
+        if minverse_lanes(robot, lw, dl) {
+            lanes::store(&dl.minv[..n * n], super::split_rows(o, n * n));
+            return Ok(());
+        }
+        for (j, o) in o.chunks_mut(n * n).enumerate() {
+            one(ws, k + j, o).map_err(|e| (k + j, e))?;
+        }
+        Ok(())
+    })
 }
 
 /// H(q)⁻¹ ([`mass_matrix_inverse`]) for every row of the row-major N×n array `q`, into
@@ -245,13 +419,122 @@ pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> R
     let n = robot.n();
     let rows = batch_rows("q", q, n, None)?;
     batch_rows("out", out, n * n, Some(rows))?;
-    run_rows(robot, rows, n * n, out, &|ws, k, o| {
-        // Symmetric: column-major storage is the row-major layout.
-        o.copy_from_slice(mass_matrix_inverse(robot, ws, row(q, n, k))?.as_slice());
-        Ok(())
-    })
-    .map_err(row_error)?;
+    mass_matrix_inverse_rows(robot, q, out).map_err(row_error)?;
     check_outputs("mass_matrix_inverse_batch", out, n * n, &[("q", q)], n)
+}
+
+/// (A, B) of ẋ = f(x, τ) ([`linearize`]) for the rows of the row-major arrays `q`, `qd`,
+/// `tau` (rows of n), or with `step = Some((dt, method))` the Jacobians of one
+/// integration step ([`step_derivatives`]); `friction` includes the joints' friction.
+/// `out` holds as many rows of 6n² values: A (2n×2n) then B (2n×n), row-major. The
+/// linearisation and the semi-implicit Euler step run four states per kernel call (SIMD
+/// across states), the Runge–Kutta step one state per call; all in parallel. The outputs
+/// are not checked for finiteness; `dt` must be positive and finite. An error names the
+/// failing row. The batch loop of [`linearize_batch`] and of the Python bindings.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// use robodyn::algorithms::linearize::StepMethod;
+/// let arm = models::puma560();
+/// let (n, rows) = (arm.n(), 5);
+/// let q: Vec<f64> = (0..rows * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let (qd, tau) = (vec![0.1; rows * n], vec![0.2; rows * n]);
+/// let mut out = vec![0.0; rows * 6 * n * n];
+/// let step = Some((0.01, StepMethod::SemiImplicitEuler));
+/// batch::linearize_rows(&arm, &q, &qd, &tau, step, false, &mut out).unwrap();
+/// let (a, _) = arm.step_derivatives(&q[n..2 * n], &qd[..n], &tau[..n], 0.01, StepMethod::SemiImplicitEuler, false)
+///     .unwrap();
+/// let row = &out[6 * n * n..12 * n * n];
+/// assert!((row[2 * n + 1] - a[(1, 1)]).abs() < 1e-12);
+/// ```
+pub fn linearize_rows(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    step: Option<(f64, StepMethod)>,
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let per = 6 * n * n;
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, per)?;
+    if let Some((dt, _)) = step {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err((0, crate::Error::invalid("dt", "a positive finite step", dt)));
+        }
+    }
+    let clean = all_finite(q) && all_finite(qd) && all_finite(tau);
+    let one = |ws: &mut Workspace, k: usize, o: &mut [f64]| -> Result<()> {
+        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
+        let (a, b) = match step {
+            None => linearize(robot, ws, qk, qdk, tk, friction)?,
+            Some((dt, m)) => step_derivatives(robot, ws, qk, qdk, tk, dt, m, friction)?,
+        };
+        let (oa, ob) = o.split_at_mut(4 * n * n);
+        write_row_major(a, oa);
+        write_row_major(b, ob);
+        Ok(())
+    };
+    let h = match step {
+        None => None,
+        Some((dt, StepMethod::SemiImplicitEuler)) => Some(dt),
+        Some(_) => return run_rows(robot, rows, per, out, &one),
+    };
+    run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+        forward_derivatives4(
+            robot,
+            lw,
+            ws,
+            k,
+            !clean,
+            [q, qd, tau],
+            friction,
+            o,
+            &one,
+            |dl, j, o| write_state_jacobians(dl, n, j, h, o),
+        )
+    })
+}
+
+/// Lane `j`'s (A, B), row-major into `out` (2n×2n then 2n×n), from its forward-dynamics
+/// derivatives F_q, F_v and H⁻¹: the continuous-time Jacobians (`h = None`) or those of
+/// one semi-implicit Euler step of length h ([`crate::algorithms::linearize`]).
+fn write_state_jacobians(
+    dl: &DerivativeLanes,
+    n: usize,
+    j: usize,
+    h: Option<f64>,
+    out: &mut [f64],
+) {
+    let (a, b) = out.split_at_mut(4 * n * n);
+    let w = 2 * n;
+    for r in 0..n {
+        for c in 0..n {
+            let at = r + n * c;
+            let (fq, fv, m) = (dl.dqdd_dq[at].0[j], dl.dqdd_dqd[at].0[j], dl.minv[at].0[j]);
+            let id = if r == c { 1.0 } else { 0.0 };
+            match h {
+                None => {
+                    a[r * w + c] = 0.0;
+                    a[r * w + n + c] = id;
+                    a[(n + r) * w + c] = fq;
+                    a[(n + r) * w + n + c] = fv;
+                    b[r * n + c] = 0.0;
+                    b[(n + r) * n + c] = m;
+                }
+                Some(h) => {
+                    let (vq, vv) = (h * fq, id + h * fv);
+                    a[(n + r) * w + c] = vq;
+                    a[(n + r) * w + n + c] = vv;
+                    a[r * w + c] = id + h * vq;
+                    a[r * w + n + c] = h * vv;
+                    b[(n + r) * n + c] = h * m;
+                    b[r * n + c] = h * h * m;
+                }
+            }
+        }
+    }
 }
 
 /// (A, B) of ẋ = f(x, τ) ([`linearize`]) for every row of the row-major N×n arrays, or
@@ -272,24 +555,50 @@ pub fn linearize_batch(
     }
     let n = robot.n();
     let per = 6 * n * n;
-    let rows = check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
+    check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
     if let Some((dt, _)) = step {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(crate::Error::invalid("dt", "a positive finite step", dt));
         }
     }
-    run_rows(robot, rows, per, out, &|ws, k, o| {
-        let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
-        let (a, b) = match step {
-            None => linearize(robot, ws, qk, qdk, tk, friction)?,
-            Some((dt, m)) => step_derivatives(robot, ws, qk, qdk, tk, dt, m, friction)?,
-        };
-        let (oa, ob) = o.split_at_mut(4 * n * n);
-        write_row_major(a, oa);
-        write_row_major(b, ob);
-        Ok(())
-    })
-    .map_err(row_error)?;
+    linearize_rows(robot, q, qd, tau, step, friction, out).map_err(row_error)?;
     let inputs = [("q", q), ("qd", qd), ("tau", tau)];
     check_outputs("linearize_batch", out, per, &inputs, n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models;
+
+    #[test]
+    fn the_four_state_kernels_run_on_lanes_and_match_one_state() {
+        let robot = models::panda();
+        let n = robot.n();
+        let rows: Vec<Vec<f64>> = (0..LANES)
+            .map(|j| {
+                (0..n)
+                    .map(|i| ((i * 7 + j * 3) as f64 * 0.41).sin())
+                    .collect()
+            })
+            .collect();
+        let four = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+        let mut lw = LaneWorkspace::new(&robot);
+        let mut dl = DerivativeLanes::default();
+        lanes::load(four, &mut lw.q);
+        lanes::load(four, &mut lw.qd);
+        lanes::load(four, &mut lw.tau);
+        assert!(aba_derivatives_lanes(&robot, &mut lw, &mut dl, false));
+        let fq: Vec<_> = dl.dqdd_dq.clone();
+        assert!(minverse_lanes(&robot, &mut lw, &mut dl));
+        for (j, x) in four.iter().enumerate() {
+            let (a, _, c) = robot.forward_dynamics_derivatives(x, x, x, false).unwrap();
+            for r in 0..n {
+                for k in 0..n {
+                    assert!((fq[r + n * k].0[j] - a[(r, k)]).abs() < 1e-10 * a.amax());
+                    assert!((dl.minv[r + n * k].0[j] - c[(r, k)]).abs() < 1e-12 * c.amax());
+                }
+            }
+        }
+    }
 }
