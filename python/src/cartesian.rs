@@ -2,7 +2,7 @@
 
 use super::arrays::{pose_arg, vector_arg, write_pose};
 use super::robot::PyRobot;
-use super::simulation::{controller_torque, gains_arg, real_scalar, row_vector};
+use super::simulation::{gains_arg, py_controller, real_scalar, row_vector};
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -177,23 +177,9 @@ impl PyOperationalSpace {
         .map_err(to_py_err)?;
         Ok(PyOperationalSpace { inner })
     }
-
-    /// Pickling and copying (with the controller's robot and reference).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        super::pickle::reduce(py, "OperationalSpace", &self.inner)
-    }
-
-    /// τ(t, q, q̇).
-    fn torque<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        controller_torque(py, &self.inner, t, q, qd)
-    }
 }
+
+py_controller!(PyOperationalSpace, OperationalSpace, "OperationalSpace");
 
 /// The posture gains when none are given (1/s² and 1/s: a slow, well-damped self-motion).
 const DEFAULT_KP_NULL: f64 = 10.0;

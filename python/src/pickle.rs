@@ -3,9 +3,12 @@
 //! the recipe it was built from, so that unpickling rebuilds it. `format` is the version
 //! of this arrangement; a pickle of a newer one is refused by number.
 
+use super::cartesian::PyOperationalSpace;
 use super::dh::PyDHLink;
 use super::robot::PyRobot;
-use super::simulation::{PyComputedTorque, PyPdGravity, PySimulationResult, PyTrajectory};
+use super::simulation::{
+    restore_controller, PyComputedTorque, PyPdGravity, PySimulationResult, PyTrajectory,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyTuple};
@@ -28,7 +31,7 @@ pub(crate) fn reduce<'py, T: Serialize>(
     PyTuple::new(py, [restore, args.into_any()])
 }
 
-fn load<T: DeserializeOwned>(kind: &str, data: &[u8]) -> PyResult<T> {
+pub(crate) fn load<T: DeserializeOwned>(kind: &str, data: &[u8]) -> PyResult<T> {
     postcard::from_bytes(data).map_err(|e| {
         PyValueError::new_err(format!(
             "{kind}: the pickled data is not a valid {kind}: {e}"
@@ -91,32 +94,17 @@ pub(crate) fn _restore(
         .into_pyobject(py)?
         .into_any()
         .unbind(),
-        "OperationalSpace" => super::cartesian::PyOperationalSpace {
-            inner: load(kind, data)?,
-        }
-        .into_pyobject(py)?
-        .into_any()
-        .unbind(),
-        "ComputedTorque" => PyComputedTorque {
-            inner: load(kind, data)?,
-        }
-        .into_pyobject(py)?
-        .into_any()
-        .unbind(),
-        "PDGravity" => PyPdGravity {
-            inner: load(kind, data)?,
-        }
-        .into_pyobject(py)?
-        .into_any()
-        .unbind(),
+        "OperationalSpace" => restore_controller::<PyOperationalSpace>(py, data)?,
+        "ComputedTorque" => restore_controller::<PyComputedTorque>(py, data)?,
+        "PDGravity" => restore_controller::<PyPdGravity>(py, data)?,
         "SimulationResult" => PySimulationResult::from_simulation(load(kind, data)?)
             .into_pyobject(py)?
             .into_any()
             .unbind(),
         other => {
             return Err(PyValueError::new_err(format!(
-                "kind: expected one of Robot, DHLink, Trajectory, ComputedTorque, PDGravity, \
-                 SimulationResult, got {other:?}"
+                "kind: expected one of Robot, DHLink, Trajectory, CartesianTrajectory, \
+                 ComputedTorque, PDGravity, OperationalSpace, SimulationResult, got {other:?}"
             )))
         }
     })

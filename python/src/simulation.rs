@@ -170,23 +170,9 @@ impl PyComputedTorque {
         .map_err(to_py_err)?;
         Ok(PyComputedTorque { inner })
     }
-
-    /// Pickling and copying (with the controller's robot and reference).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        super::pickle::reduce(py, "ComputedTorque", &self.inner)
-    }
-
-    /// τ(t, q, q̇).
-    fn torque<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        controller_torque(py, &self.inner, t, q, qd)
-    }
 }
+
+py_controller!(PyComputedTorque, ComputedTorque, "ComputedTorque");
 
 /// PD control with gravity compensation: τ = K_p(q_ref − q) − K_d q̇ + G(q).
 #[pyclass(frozen, name = "PDGravity", module = "robodyn.control")]
@@ -214,24 +200,67 @@ impl PyPdGravity {
         .map_err(to_py_err)?;
         Ok(PyPdGravity { inner })
     }
-
-    /// Pickling and copying (with the controller's robot and reference).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        super::pickle::reduce(py, "PDGravity", &self.inner)
-    }
-
-    /// τ(t, q, q̇).
-    fn torque<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        controller_torque(py, &self.inner, t, q, qd)
-    }
 }
 
+py_controller!(PyPdGravity, PdGravity, "PDGravity");
+
+/// A Python controller class: a frozen wrapper of a core [`Controller`], pickled under
+/// `KIND` (its class name). [`py_controller!`] implements it and the methods every
+/// controller has; a controller class states only its constructor and its docs.
+pub(crate) trait PyController:
+    pyo3::PyClass<Frozen = pyo3::pyclass::boolean_struct::True>
+    + Into<pyo3::PyClassInitializer<Self>>
+    + Sync
+{
+    type Inner: Controller + serde::Serialize + serde::de::DeserializeOwned;
+    /// The class name, also the kind of its pickled form.
+    const KIND: &'static str;
+    fn inner(&self) -> &Self::Inner;
+    fn wrap(inner: Self::Inner) -> Self;
+}
+
+/// Implements [`PyController`] for `$class` (a `#[pyclass(frozen)]` with a field `inner` of
+/// the core controller `$inner`) and its Python methods `__reduce__` (pickling and copying,
+/// with the controller's robot and reference) and `torque(t, q, qd)`.
+macro_rules! py_controller {
+    ($class:ident, $inner:ty, $kind:literal) => {
+        impl $crate::simulation::PyController for $class {
+            type Inner = $inner;
+            const KIND: &'static str = $kind;
+            fn inner(&self) -> &$inner {
+                &self.inner
+            }
+            fn wrap(inner: $inner) -> Self {
+                $class { inner }
+            }
+        }
+
+        #[pyo3::pymethods]
+        impl $class {
+            /// Pickling and copying (with the controller's robot and reference).
+            fn __reduce__<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::pickle::reduce(py, $kind, &self.inner)
+            }
+
+            /// τ(t, q, q̇).
+            fn torque<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+                t: f64,
+                q: &pyo3::Bound<'py, pyo3::PyAny>,
+                qd: &pyo3::Bound<'py, pyo3::PyAny>,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, numpy::PyArray1<f64>>> {
+                $crate::simulation::controller_torque(py, &self.inner, t, q, qd)
+            }
+        }
+    };
+}
+pub(crate) use py_controller;
+
+/// τ(t, q, q̇) of a controller, for its `torque` method.
 pub(crate) fn controller_torque<'py>(
     py: Python<'py>,
     c: &dyn Controller,
@@ -245,6 +274,27 @@ pub(crate) fn controller_torque<'py>(
     let mut tau = vec![0.0; n];
     c.torque(&mut ws, t, &q, &qd, &mut tau).map_err(to_py_err)?;
     Ok(PyArray1::from_vec(py, tau))
+}
+
+/// The core controller of `obj` if it is one of the controller classes.
+fn controller_of<'a>(obj: &'a Bound<'_, PyAny>) -> Option<&'a dyn Controller> {
+    fn of<'a, T: PyController>(obj: &'a Bound<'_, PyAny>) -> Option<&'a dyn Controller> {
+        obj.cast::<T>()
+            .ok()
+            .map(|c| c.get().inner() as &dyn Controller)
+    }
+    of::<PyComputedTorque>(obj)
+        .or_else(|| of::<PyPdGravity>(obj))
+        .or_else(|| of::<super::cartesian::PyOperationalSpace>(obj))
+}
+
+/// A pickled controller of class `T`, rebuilt.
+pub(crate) fn restore_controller<T: PyController>(
+    py: Python<'_>,
+    data: &[u8],
+) -> PyResult<Py<PyAny>> {
+    let inner = super::pickle::load(T::KIND, data)?;
+    Ok(Bound::new(py, T::wrap(inner))?.into_any().unbind())
 }
 
 /// The sampled motion of `Robot.simulate`: arrays t (m,), q, qd, qdd, tau (m, n).
@@ -442,12 +492,8 @@ pub(crate) fn simulate_py(
     let source: TorqueSource<'_> = match torque {
         None => TorqueSource::Zero,
         Some(t) => {
-            if let Ok(c) = t.cast::<PyComputedTorque>() {
-                TorqueSource::Controller(&c.get().inner)
-            } else if let Ok(c) = t.cast::<PyPdGravity>() {
-                TorqueSource::Controller(&c.get().inner)
-            } else if let Ok(c) = t.cast::<super::cartesian::PyOperationalSpace>() {
-                TorqueSource::Controller(&c.get().inner)
+            if let Some(c) = controller_of(t) {
+                TorqueSource::Controller(c)
             } else if t.is_callable() {
                 python_callable = true;
                 let raised = &raised;

@@ -204,8 +204,30 @@ def test_garbage_and_unknown_kinds_raise():
     fn, (kind, fmt, data) = models.puma560().__reduce__()
     with pytest.raises(ValueError, match="Robot: the pickled data is not a valid Robot"):
         fn(kind, fmt, data[: len(data) // 2])
-    with pytest.raises(ValueError, match="kind: expected one of Robot"):
+    with pytest.raises(ValueError, match="kind: expected one of Robot") as info:
         fn("Spaceship", fmt, data)
+    for kind in ("CartesianTrajectory", "ComputedTorque", "PDGravity", "OperationalSpace", "SimulationResult"):
+        assert kind in str(info.value), kind
+
+
+def test_every_controller_class_pickles_under_its_name_and_checks_the_data():
+    panda = models.panda()
+    q = np.array([0.1, -0.3, 0.2, -2.0, 0.1, 1.8, 0.7])
+    start = panda.forward_kinematics(q)
+    end = start.copy()
+    end[0, 3] += 0.1
+    ctrls = list(controllers().values()) + [
+        control.OperationalSpace(panda, trajectory.CartesianTrajectory(start, end, 1.0), kp=400.0, kd=40.0)]
+    for ctrl in ctrls:
+        fn, (kind, fmt, data) = ctrl.__reduce__()
+        assert kind == type(ctrl).__name__
+        back = fn(kind, fmt, data)
+        assert type(back) is type(ctrl)
+        x = q if kind == "OperationalSpace" else q[:6]
+        assert back.torque(0.2, x, 0 * x).tobytes() == ctrl.torque(0.2, x, 0 * x).tobytes()
+        with pytest.raises(ValueError, match=f"{kind}: the pickled data is not a valid {kind}"):
+            fn(kind, fmt, data[: len(data) // 2])
+        assert type(ctrl).torque.__doc__ == "τ(t, q, q̇)."
 
 
 def _work(robot):
