@@ -28,7 +28,7 @@ const LAYOUTS: [ParameterLayout; 4] = [
 /// parameter vector.
 fn with_drives(robot: &Robot, seed: u64) -> Robot {
     let n = robot.n();
-    let mut pi = robot.inertial_parameters(ALL);
+    let mut pi = robot.inertial_parameters(ALL).unwrap();
     let mut r = rng(seed);
     let extra = uniform(&mut r, 3 * n, 0.05, 0.8);
     pi.as_mut_slice()[10 * n..].copy_from_slice(&extra);
@@ -78,7 +78,7 @@ fn regressor_times_parameters_equals_inverse_dynamics() {
         let n = robot.n();
         let mut r = rng(11 + k as u64);
         for layout in LAYOUTS {
-            let pi = robot.inertial_parameters(layout);
+            let pi = robot.inertial_parameters(layout).unwrap();
             assert_eq!(pi.len(), layout.count(n));
             for _ in 0..4 {
                 let s = random_state(&mut r, n);
@@ -108,7 +108,9 @@ fn regressor_columns_are_the_torques_of_unit_parameter_bodies() {
     let y = robot
         .regressor(&s.q, &s.qd, &s.qdd, ParameterLayout::STANDARD)
         .unwrap();
-    let pi = robot.inertial_parameters(ParameterLayout::STANDARD);
+    let pi = robot
+        .inertial_parameters(ParameterLayout::STANDARD)
+        .unwrap();
     // By linearity, τ(π + δ·e_c) − τ(π) = δ·Y[:, c] for the inertia columns (the mass and
     // first moment must stay those of a body with mass, so they are moved together).
     for c in 0..10 * n {
@@ -186,12 +188,17 @@ fn parameters_round_trip_and_scale_the_dynamics() {
     for robot in test_robots() {
         let n = robot.n();
         for layout in LAYOUTS {
-            let pi = robot.inertial_parameters(layout);
+            let pi = robot.inertial_parameters(layout).unwrap();
             let same = robot
                 .clone()
                 .with_inertial_parameters(pi.as_slice(), layout)
                 .unwrap();
-            assert_eq!(same.inertial_parameters(layout), pi, "{}", robot.name());
+            assert_eq!(
+                same.inertial_parameters(layout).unwrap(),
+                pi,
+                "{}",
+                robot.name()
+            );
             assert_eq!(
                 same,
                 robot,
@@ -200,7 +207,9 @@ fn parameters_round_trip_and_scale_the_dynamics() {
             );
         }
         // Doubling every inertial parameter doubles τ (gravity included).
-        let pi = robot.inertial_parameters(ParameterLayout::STANDARD);
+        let pi = robot
+            .inertial_parameters(ParameterLayout::STANDARD)
+            .unwrap();
         let doubled = robot
             .clone()
             .with_inertial_parameters((&pi * 2.0).as_slice(), ParameterLayout::STANDARD)
@@ -230,7 +239,7 @@ fn parameters_round_trip_and_scale_the_dynamics() {
 #[test]
 fn drives_set_through_parameters_reach_the_model() {
     let robot = with_drives(&models::puma560(), 1);
-    let pi = robot.inertial_parameters(ALL);
+    let pi = robot.inertial_parameters(ALL).unwrap();
     let n = robot.n();
     for (i, j) in robot.joints().iter().enumerate() {
         assert!((j.armature() - pi[10 * n + i]).abs() < 1e-12);
@@ -246,7 +255,7 @@ fn drives_set_through_parameters_reach_the_model() {
     let b = rebuilt.inverse_dynamics(&q, &qd, &qdd, None).unwrap();
     assert_close_v(&a, &b, 1e-12, "DH table");
     assert_close_v(
-        &rebuilt.inertial_parameters(ALL),
+        &rebuilt.inertial_parameters(ALL).unwrap(),
         &pi,
         1e-12,
         "parameters of the rebuilt robot",
@@ -256,7 +265,9 @@ fn drives_set_through_parameters_reach_the_model() {
 #[test]
 fn invalid_parameter_vectors_are_refused() {
     let robot = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
-    let pi = robot.inertial_parameters(ParameterLayout::STANDARD);
+    let pi = robot
+        .inertial_parameters(ParameterLayout::STANDARD)
+        .unwrap();
     let e = robot
         .clone()
         .with_inertial_parameters(&pi.as_slice()[..19], ParameterLayout::STANDARD)
@@ -288,7 +299,7 @@ fn invalid_parameter_vectors_are_refused() {
         .with_inertial_parameters(bad.as_slice(), ParameterLayout::STANDARD)
         .unwrap_err();
     assert!(e.to_string().contains("first moment"), "{e}");
-    let mut bad = robot.inertial_parameters(ALL);
+    let mut bad = robot.inertial_parameters(ALL).unwrap();
     bad[23] = -0.1; // viscous friction of joint 2
     let e = robot
         .clone()
@@ -303,7 +314,9 @@ fn invalid_parameter_vectors_are_refused() {
 #[test]
 fn physical_consistency_names_what_is_wrong() {
     let robot = models::panda();
-    let pi = robot.inertial_parameters(ParameterLayout::STANDARD);
+    let pi = robot
+        .inertial_parameters(ParameterLayout::STANDARD)
+        .unwrap();
     for j in 0..robot.n() {
         assert_eq!(
             physical_consistency(&pi.as_slice()[10 * j..10 * j + 10]),

@@ -236,6 +236,13 @@ class Robot:
         with the locked joints held at q (and at rest): H_red = H[f, f], τ_red = τ[f] for the
         free joints f. The base pose is folded into the root joints' placements.
         """
+    @property
+    def mimic_joints(self) -> list[tuple[str, str, float, float]]:
+        """The mimic joints of a robot loaded with `mimic=True`, one tuple (joint, mimicked,
+        multiplier, offset) each: `joint` follows `mimicked` as
+        q_joint = multiplier·q_mimicked + offset. Empty for a robot without mimic joints
+        (also one loaded with `mimic=False`, whose mimic joints are independent joints).
+        """
     def check_physical(self) -> list[str]:
         """The physical inconsistencies of the links' inertias, one message per finding naming
         the link (empty for a consistent model): tensors about the centre of mass that are not
@@ -292,6 +299,8 @@ class Robot:
         origin, in its axes), then with `motor_inertia=True` the reflected motor inertia G²·Jm
         of every joint, then with `friction=True` the viscous coefficients B and the Coulomb
         levels Fc of every joint; τ = regressor(q, qd, qdd, friction, motor_inertia) @ π.
+        A robot with mimic joints is a ValueError naming them: identify the robot loaded with
+        `mimic=False`, whose bodies these are.
         """
     def with_inertial_parameters(
         self, pi: npt.ArrayLike, friction: bool = False, motor_inertia: bool = False

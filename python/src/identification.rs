@@ -61,17 +61,20 @@ impl PyRobot {
     /// origin, in its axes), then with `motor_inertia=True` the reflected motor inertia G²·Jm
     /// of every joint, then with `friction=True` the viscous coefficients B and the Coulomb
     /// levels Fc of every joint; τ = regressor(q, qd, qdd, friction, motor_inertia) @ π.
+    /// A robot with mimic joints is a ValueError naming them: identify the robot loaded with
+    /// `mimic=False`, whose bodies these are.
     #[pyo3(signature = (friction = false, motor_inertia = false))]
     fn inertial_parameters<'py>(
         &self,
         py: Python<'py>,
         friction: bool,
         motor_inertia: bool,
-    ) -> Bound<'py, PyArray1<f64>> {
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pi = self
             .inner
-            .inertial_parameters(layout(friction, motor_inertia));
-        PyArray1::from_slice(py, pi.as_slice())
+            .inertial_parameters(layout(friction, motor_inertia))
+            .map_err(to_py_err)?;
+        Ok(PyArray1::from_slice(py, pi.as_slice()))
     }
 
     /// A new robot with the inertial parameters `pi`, laid out as `inertial_parameters`
@@ -98,7 +101,7 @@ impl PyRobot {
             )));
         }
         let values = pi_in.all().to_vec();
-        let old = self.inner.inertial_parameters(l);
+        let old = self.inner.inertial_parameters(l).map_err(to_py_err)?;
         let robot = (*self.inner)
             .clone()
             .with_inertial_parameters(&values, l)

@@ -90,6 +90,19 @@ impl PyRobot {
         Ok(PyRobot::wrap(robot))
     }
 
+    /// The mimic joints of a robot loaded with `mimic=True`, one tuple (joint, mimicked,
+    /// multiplier, offset) each: `joint` follows `mimicked` as
+    /// q_joint = multiplier·q_mimicked + offset. Empty for a robot without mimic joints
+    /// (also one loaded with `mimic=False`, whose mimic joints are independent joints).
+    #[getter]
+    fn mimic_joints(&self) -> Vec<(String, String, f64, f64)> {
+        self.inner
+            .mimic_joints()
+            .iter()
+            .map(|m| (m.joint.clone(), m.mimicked.clone(), m.multiplier, m.offset))
+            .collect()
+    }
+
     /// The physical inconsistencies of the links' inertias, one message per finding naming
     /// the link (empty for a consistent model): tensors about the centre of mass that are not
     /// positive semi-definite or break the triangle inequality of the principal moments.

@@ -249,7 +249,7 @@ dispatched! {
 /// let mut y = vec![0.0; n * p];
 /// regressor_into(&puma, &mut ws, &q, &qd, &qdd, layout, &mut y).unwrap();
 /// // Y·π is the inverse dynamics.
-/// let pi = puma.inertial_parameters(layout);
+/// let pi = puma.inertial_parameters(layout).unwrap();
 /// let tau = puma.inverse_dynamics(&q, &qd, &qdd, None).unwrap();
 /// for i in 0..n {
 ///     let yi: f64 = (0..p).map(|k| y[i * p + k] * pi[k]).sum();

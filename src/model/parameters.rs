@@ -142,14 +142,51 @@ impl Robot {
     /// τ = [`Robot::regressor`]`(q, q̇, q̈, layout)`·π. The Coulomb level is the mean of the
     /// joint's positive and negative levels (the regressor models a symmetric Coulomb term).
     ///
+    /// A robot with mimic joints is refused with an error naming them: its bodies are those
+    /// of its full model, whose mimic joints move bodies of their own, so that no vector of
+    /// one body per coordinate describes it (and the regressor refuses it too). Identify the
+    /// full model instead, [`Robot::uncoupled`] (in Python, the robot loaded with
+    /// `mimic=False`), whose parameters these are.
+    ///
     /// ```
-    /// use robodyn::{models, ParameterLayout};
+    /// use robodyn::{models, MimicJoint, ParameterLayout};
     /// let arm = models::two_link(2.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
-    /// let pi = arm.inertial_parameters(ParameterLayout::STANDARD);
+    /// let pi = arm.inertial_parameters(ParameterLayout::STANDARD).unwrap();
     /// assert_eq!(pi.len(), 20);
     /// assert_eq!(pi[0], 2.0); // the first body's mass
+    /// let follow = MimicJoint { joint: "q2".into(), mimicked: "q1".into(), multiplier: 1.0, offset: 0.0 };
+    /// let coupled = arm.with_mimic(&[follow]).unwrap();
+    /// let e = coupled.inertial_parameters(ParameterLayout::STANDARD).unwrap_err().to_string();
+    /// assert!(e.contains("\"q2\" (mimics \"q1\")"));
+    /// assert_eq!(coupled.uncoupled().unwrap().inertial_parameters(ParameterLayout::STANDARD).unwrap(), pi);
     /// ```
-    pub fn inertial_parameters(&self, layout: ParameterLayout) -> DVector<f64> {
+    pub fn inertial_parameters(&self, layout: ParameterLayout) -> Result<DVector<f64>> {
+        if self.coupling.is_some() {
+            return Err(self.coupled_parameters_error());
+        }
+        Ok(self.parameters(layout))
+    }
+
+    /// The refusal of a parameter vector for a robot with mimic joints, naming them.
+    #[cold]
+    #[inline(never)]
+    fn coupled_parameters_error(&self) -> Error {
+        let joints: Vec<String> = self
+            .mimic_joints()
+            .iter()
+            .map(|m| format!("{:?} (mimics {:?})", m.joint, m.mimicked))
+            .collect();
+        Error::invalid(
+            "robot",
+            "a robot without mimic joints for inertial parameters (its bodies are those of \
+             the full model: identify that, Robot::uncoupled, or in Python the robot loaded \
+             with mimic=False)",
+            format!("a robot with the mimic joints {}", joints.join(", ")),
+        )
+    }
+
+    /// [`Robot::inertial_parameters`] of a robot without mimic joints.
+    fn parameters(&self, layout: ParameterLayout) -> DVector<f64> {
         let n = self.n();
         let mut pi = DVector::zeros(layout.count(n));
         for (j, joint) in self.joints.iter().enumerate() {
@@ -181,7 +218,7 @@ impl Robot {
     /// ```
     /// use robodyn::{models, ParameterLayout};
     /// let arm = models::two_link(1.0, 1.0, 1.0, 1.0, [0.0, 0.0]).unwrap();
-    /// let mut pi = arm.inertial_parameters(ParameterLayout::STANDARD);
+    /// let mut pi = arm.inertial_parameters(ParameterLayout::STANDARD).unwrap();
     /// pi[10] = 3.0; // the second body's mass, its centre of mass unchanged:
     /// pi[11] *= 3.0; pi[12] *= 3.0; pi[13] *= 3.0;
     /// let heavier = arm.with_inertial_parameters(pi.as_slice(), ParameterLayout::STANDARD).unwrap();
@@ -193,7 +230,7 @@ impl Robot {
         layout: ParameterLayout,
     ) -> Result<Robot> {
         if self.coupling.is_some() {
-            return Err(crate::model::mimic::unsupported());
+            return Err(self.coupled_parameters_error());
         }
         let n = self.n();
         let p = layout.count(n);
@@ -251,7 +288,7 @@ impl Robot {
         }
         // Bodies and drives given exactly as they are keep their links and DH rows
         // untouched, so that a round trip gives back an equal robot.
-        let old = self.inertial_parameters(layout);
+        let old = self.parameters(layout);
         let changed: Vec<bool> = (0..n)
             .map(|j| {
                 let mut idx: Vec<usize> = (10 * j..10 * j + 10).collect();

@@ -270,3 +270,41 @@ def test_algorithms_without_a_coupled_form_refuse_a_mimic_robot(panda):
                  lambda: panda.lock_joints(["panda_joint1"])):
         with pytest.raises(ValueError, match="mimic"):
             call()
+
+
+def test_mimic_joints_lists_the_coupling_as_loaded():
+    xml = TWO_FINGERS
+    coupled = robodyn.Robot.from_urdf_string(xml, mimic=True)
+    assert coupled.mimic_joints == [("right", "left", -1.0, 0.01)]
+    back = pickle.loads(pickle.dumps(coupled))
+    assert back.mimic_joints == coupled.mimic_joints
+    # loaded without mimic=True, the follower is a joint of its own
+    assert robodyn.Robot.from_urdf_string(xml).mimic_joints == []
+    assert robodyn.models.panda().mimic_joints == []
+
+
+def test_inertial_parameters_of_a_mimic_robot_name_its_mimic_joints():
+    coupled = robodyn.Robot.from_urdf_string(TWO_FINGERS, mimic=True)
+    for call in (lambda: coupled.inertial_parameters(),
+                 lambda: coupled.inertial_parameters(friction=True, motor_inertia=True),
+                 lambda: coupled.with_inertial_parameters(np.zeros(10))):
+        with pytest.raises(ValueError, match=r'mimic=False.*mimic joints "right" \(mimics "left"\)'):
+            call()
+    # the full model has a body per joint: those are the parameters to identify
+    full = robodyn.Robot.from_urdf_string(TWO_FINGERS)
+    pi = full.inertial_parameters()
+    assert pi.shape == (20,)
+    np.testing.assert_allclose(pi[[0, 10]], [0.1, 0.2])
+    Y = full.regressor(np.array([0.01, -0.01]), np.array([0.1, 0.2]), np.array([-0.3, 0.4]))
+    np.testing.assert_allclose(Y @ pi, full.inverse_dynamics([0.01, -0.01], [0.1, 0.2], [-0.3, 0.4]),
+                               rtol=1e-12, atol=1e-14)
+
+
+# A gripper: two prismatic fingers, the right one following the left, mirrored.
+TWO_FINGERS = """<robot name="gripper"><link name="palm"/>
+  <link name="l"><inertial><origin xyz="0 0.02 0"/><mass value="0.1"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link>
+  <link name="r"><inertial><origin xyz="0 -0.02 0"/><mass value="0.2"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="2e-5" iyz="0" izz="2e-5"/></inertial></link>
+  <joint name="left" type="prismatic"><parent link="palm"/><child link="l"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/></joint>
+  <joint name="right" type="prismatic"><parent link="palm"/><child link="r"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>
+    <mimic joint="left" multiplier="-1" offset="0.01"/></joint>
+</robot>"""
