@@ -10,7 +10,8 @@
 
 use crate::error::{check_finite, check_nonnegative, Error, Result};
 use crate::model::{
-    inertia_from_parameters, Friction, JointKind, JointLimits, Robot, RobotBuilder,
+    inertia_finding, inertia_from_parameters, Friction, JointKind, JointLimits, PhysicalFinding,
+    Robot, RobotBuilder,
 };
 use crate::spatial::{Inertia, Pose};
 
@@ -160,8 +161,9 @@ impl DHLink {
     }
 
     /// Checks the parameters of the link at index `i` of a DH table (finite numbers, a
-    /// physical inertia, non-negative motor inertia; errors name `links[i]`) and returns
-    /// its spatial inertia.
+    /// non-negative mass and motor inertia, a symmetric inertia tensor, as
+    /// [`inertia_from_parameters`] checks it; errors name `links[i]`) and returns its
+    /// spatial inertia.
     pub fn validate(&self, i: usize) -> Result<Inertia> {
         let arg = format!("links[{i}]");
         check_finite(
@@ -231,15 +233,59 @@ impl Robot {
     /// let t = arm.forward_kinematics(&[0.0, std::f64::consts::FRAC_PI_2], None).unwrap();
     /// assert!((t[(0, 3)] - 1.0).abs() < 1e-12 && (t[(1, 3)] - 1.0).abs() < 1e-12);
     /// ```
+    ///
+    /// Inertias that are not physically consistent load; see [`Robot::from_dh_with`] for
+    /// the findings and a strict load.
     pub fn from_dh(name: &str, links: &[DHLink], convention: DhConvention) -> Result<Robot> {
+        Robot::from_dh_with(name, links, convention, false).map(|(robot, _)| robot)
+    }
+
+    /// A serial robot from a DH table (see [`Robot::from_dh`]), with the physical
+    /// inconsistencies of its links' inertias, as the URDF loader reports them
+    /// ([`Robot::from_urdf_string_with`]): one finding per link whose tensor about its centre
+    /// of mass is not positive semi-definite or breaks the triangle inequality, the same
+    /// findings as [`Robot::check_physical`]. `strict` refuses such a link instead, with an
+    /// error naming its row.
+    ///
+    /// ```
+    /// use robodyn::{DHLink, DhConvention, Robot};
+    /// // Principal moments 1, 1, 3 break the triangle inequality: a finding, not an error ...
+    /// let flat = DHLink::revolute(1.0, 0.0, 0.0, 0.0)
+    ///     .with_inertial(1.0, [0.5, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]);
+    /// let (robot, findings) = Robot::from_dh_with("arm", &[flat.clone()], DhConvention::Standard, false).unwrap();
+    /// assert_eq!(robot.n(), 1);
+    /// assert_eq!(findings, robot.check_physical());
+    /// assert_eq!(findings[0].link, "link1");
+    /// // ... unless the load is strict.
+    /// let e = Robot::from_dh_with("arm", &[flat], DhConvention::Standard, true).unwrap_err().to_string();
+    /// assert!(e.starts_with("links[0] inertia") && e.contains("triangle inequality"));
+    /// ```
+    pub fn from_dh_with(
+        name: &str,
+        links: &[DHLink],
+        convention: DhConvention,
+        strict: bool,
+    ) -> Result<(Robot, Vec<PhysicalFinding>)> {
         if links.is_empty() {
             return Err(Error::shape("links", "at least one DH row", "none"));
         }
         let mut b = RobotBuilder::new(name);
         let mut post_prev = Pose::IDENTITY;
         let mut prev: Option<usize> = None;
+        let mut findings = Vec::new();
         for (i, row) in links.iter().enumerate() {
             let inertia = row.validate(i)?;
+            let link_name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
+            if let Some(f) = inertia_finding(&link_name, &inertia) {
+                if strict {
+                    return Err(Error::invalid(
+                        &format!("links[{i}] inertia"),
+                        "a physically consistent inertia (strict load)",
+                        f,
+                    ));
+                }
+                findings.push(f);
+            }
             let (pre, post) = row.split(convention);
             let j = b.add_joint(
                 &format!("q{}", i + 1),
@@ -261,11 +307,11 @@ impl Robot {
                     },
                 )?;
             }
-            let link_name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
             b.add_link(&link_name, Some(j), post, inertia)?;
             post_prev = post;
             prev = Some(j);
         }
-        b.build_with_dh(Some((convention, links.to_vec())))
+        let robot = b.build_with_dh(Some((convention, links.to_vec())))?;
+        Ok((robot, findings))
     }
 }

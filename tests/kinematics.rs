@@ -223,10 +223,28 @@ fn bad_inputs_are_errors_not_panics() {
         [0.0; 3],
         [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
     );
-    let e = Robot::from_dh("x", &[indefinite], DhConvention::Standard)
+    // A tensor that no body has loads, as it does from a URDF file, with a finding naming
+    // the link; a strict load refuses it, naming the row.
+    let rows = [DHLink::revolute(1.0, 0.0, 0.0, 0.0), indefinite];
+    let (robot, findings) = Robot::from_dh_with("x", &rows, DhConvention::Standard, false).unwrap();
+    assert_eq!(robot.n(), 2);
+    assert_eq!(findings, robot.check_physical());
+    assert_eq!(findings.len(), 1);
+    assert_eq!(findings[0].link, "link2");
+    assert!(findings[0].to_string().contains("positive semi-definite"));
+    assert_eq!(
+        Robot::from_dh("x", &rows, DhConvention::Standard).unwrap(),
+        robot
+    );
+    let e = Robot::from_dh_with("x", &rows, DhConvention::Standard, true)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("positive semi-definite"), "{e}");
+    assert!(
+        e.starts_with("links[1] inertia") && e.contains("positive semi-definite"),
+        "{e}"
+    );
+    let consistent = Robot::from_dh_with("x", &rows[..1], DhConvention::Standard, true).unwrap();
+    assert!(consistent.1.is_empty());
     assert!(Robot::from_dh("x", &[], DhConvention::Standard).is_err());
     assert!(DhConvention::parse("weird")
         .unwrap_err()

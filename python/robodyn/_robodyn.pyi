@@ -82,7 +82,8 @@ class DHLink:
 
     `joint` is "revolute" (also "continuous", "R") or "prismatic" (also "P"). `com` (3 numbers),
     `qlim` and `Tc` (2 numbers each) take any sequence or array. Invalid parameters raise
-    ValueError.
+    ValueError; a tensor that no body has (not positive semi-definite, or breaking the
+    triangle inequality) is accepted, and `Robot.from_dh` warns of it.
     """
 
     def __new__(
@@ -169,10 +170,13 @@ class Robot:
         base: npt.ArrayLike | None = None,
         tool: npt.ArrayLike | None = None,
         name: str = "robot",
+        strict: bool = False,
     ) -> Robot:
         """A serial robot from a DH table: a list of `DHLink`. `convention` is "standard"
         (Aᵢ = Rz(θ)Tz(d)Tx(a)Rx(α)) or "modified" (Craig: Rx(α)Tx(a)Rz(θ)Tz(d)); `gravity` in
         the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
+        Inertias that are not physically consistent load with a `PhysicalConsistencyWarning`
+        naming the link, as from a URDF file; `strict=True` makes them a ValueError.
         """
     @staticmethod
     def from_urdf(

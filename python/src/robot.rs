@@ -69,19 +69,26 @@ impl PyRobot {
     /// A serial robot from a DH table: a list of `DHLink`. `convention` is "standard"
     /// (Aᵢ = Rz(θ)Tz(d)Tx(a)Rx(α)) or "modified" (Craig: Rx(α)Tx(a)Rz(θ)Tz(d)); `gravity` in
     /// the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
+    /// Inertias that are not physically consistent load with a `PhysicalConsistencyWarning`
+    /// naming the link, as from a URDF file; `strict=True` makes them a ValueError.
     #[staticmethod]
-    #[pyo3(signature = (links, convention = "standard", gravity = None, base = None, tool = None, name = "robot"))]
+    #[pyo3(signature = (links, convention = "standard", gravity = None, base = None, tool = None, name = "robot", strict = false))]
+    #[allow(clippy::too_many_arguments)]
     fn from_dh(
+        py: Python<'_>,
         links: Vec<PyRef<'_, PyDHLink>>,
         convention: &str,
         gravity: Option<&Bound<'_, PyAny>>,
         base: Option<&Bound<'_, PyAny>>,
         tool: Option<&Bound<'_, PyAny>>,
         name: &str,
+        strict: bool,
     ) -> PyResult<Self> {
         let conv = DhConvention::parse(convention).map_err(to_py_err)?;
         let rows: Vec<robodyn::DHLink> = links.iter().map(|l| l.inner.clone()).collect();
-        let mut robot = Robot::from_dh(name, &rows, conv).map_err(to_py_err)?;
+        let (mut robot, findings) =
+            Robot::from_dh_with(name, &rows, conv, strict).map_err(to_py_err)?;
+        super::urdf::warn_findings(py, &findings)?;
         if let Some(g) = gravity.filter(|g| !g.is_none()) {
             let g = vector_arg("gravity", g, 3)?;
             robot = robot.with_gravity([g[0], g[1], g[2]]).map_err(to_py_err)?;

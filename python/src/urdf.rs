@@ -19,7 +19,7 @@ pyo3::create_exception!(
 );
 
 /// Warns once per finding, as a PhysicalConsistencyWarning.
-fn warn_findings(py: Python<'_>, findings: &[PhysicalFinding]) -> PyResult<()> {
+pub(crate) fn warn_findings(py: Python<'_>, findings: &[PhysicalFinding]) -> PyResult<()> {
     let category = py.get_type::<PhysicalConsistencyWarning>();
     for f in findings {
         let message = CString::new(f.to_string()).unwrap_or_default();

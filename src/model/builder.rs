@@ -9,8 +9,21 @@ use super::origin::Origin;
 use super::robot::{Link, Robot, STANDARD_GRAVITY};
 
 /// Validates mass, centre of mass and the inertia tensor about it, and returns the
-/// spatial inertia. The tensor must be symmetric (to 1e-9 relative) and positive
-/// semi-definite (eigenvalues ≥ −1e-12·trace); the triangle inequality is not enforced.
+/// spatial inertia: the mass finite and ≥ 0, the numbers finite, the tensor symmetric (to
+/// 1e-9 relative). A tensor that no mass distribution has (not positive semi-definite, or
+/// breaking the triangle inequality) is accepted, as every loader of the crate accepts it
+/// (published models have such tensors): [`physical_consistency`](crate::physical_consistency)
+/// and [`Robot::check_physical`] tell what is wrong with it, and
+/// [`Robot::from_dh_with`] reports it or, strict, refuses it.
+///
+/// ```
+/// // Principal moments 1, −1, 1: not positive semi-definite, yet a spatial inertia.
+/// let i = robodyn::inertia_from_parameters("link", 1.0, [0.0; 3], [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
+/// assert_eq!(i.mass, 1.0);
+/// let asymmetric = [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+/// let e = robodyn::inertia_from_parameters("link", 1.0, [0.0; 3], asymmetric).unwrap_err();
+/// assert!(e.to_string().contains("symmetric"));
+/// ```
 pub fn inertia_from_parameters(
     argument: &str,
     mass: f64,
@@ -28,15 +41,6 @@ pub fn inertia_from_parameters(
             &format!("{argument} inertia"),
             "a symmetric 3×3 tensor",
             format!("{:?}", inertia),
-        ));
-    }
-    let eig = nalgebra::SymmetricEigen::new(i).eigenvalues;
-    let min = eig.min();
-    if min < -1e-12 * scale.max(i.trace().abs()) {
-        return Err(Error::invalid(
-            &format!("{argument} inertia"),
-            "a positive semi-definite tensor",
-            format!("{:?} (smallest eigenvalue {min:.3e})", inertia),
         ));
     }
     Ok(Inertia::from_com(mass, Vec3::from(com), i))

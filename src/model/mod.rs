@@ -30,7 +30,6 @@ pub use parameters::{
     inertia_to_parameters, parameters_to_inertia, physical_consistency, ParameterLayout,
     BODY_PARAMETER_NAMES,
 };
-#[cfg(feature = "urdf")]
 pub(crate) use physical::inertia_finding;
 pub use physical::{Inconsistency, PhysicalFinding};
 pub use readback::LinkInfo;

@@ -5,6 +5,7 @@ import os
 import platform
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -147,7 +148,7 @@ def test_bad_input_raises_value_error_naming_the_argument():
         (lambda: robot.forward_dynamics(z, z, z, method="euler"), ["method", "aba"]),
         (lambda: DHLink(joint="spherical"), ["joint", "revolute"]),
         (lambda: DHLink(mass=1, inertia=[[1, 2, 0], [0, 1, 0], [0, 0, 1]]), ["inertia", "symmetric"]),
-        (lambda: DHLink(mass=1, inertia=[1, -1, 1]), ["inertia", "positive semi-definite"]),
+        (lambda: Robot.from_dh([DHLink(mass=1, inertia=[1, -1, 1])], strict=True), ["links[0] inertia", "positive semi-definite"]),
         (lambda: DHLink(mass=float("nan")), ["mass"]),
         (lambda: Robot.from_dh([], convention="standard"), ["links"]),
         (lambda: Robot.from_dh([DHLink()], convention="craig2"), ["convention", "modified"]),
@@ -258,3 +259,23 @@ def test_every_kernel_path_gives_the_results_of_the_default_one(cap, tmp_path):
     for k in default.files:
         if k != "path":
             np.testing.assert_allclose(capped[k], default[k], rtol=1e-13, atol=1e-13)
+
+
+def test_from_dh_warns_of_inertias_no_body_has_as_from_urdf_does():
+    indefinite = DHLink(a=0.5, mass=1.0, inertia=[1, -1, 1], name="bad")  # a row is accepted
+    with pytest.warns(robodyn.PhysicalConsistencyWarning, match='link "bad".*positive semi-definite'):
+        robot = Robot.from_dh([DHLink(a=0.5, mass=1.0, inertia=[0.1, 0.1, 0.1]), indefinite])
+    assert robot.n == 2
+    assert len(robot.check_physical()) == 1 and "bad" in robot.check_physical()[0]
+    with pytest.raises(ValueError, match=r"links\[1\] inertia.*positive semi-definite"):
+        Robot.from_dh([DHLink(a=0.5, mass=1.0), indefinite], strict=True)
+    # Corke's Puma 560 table: one warning per finding of the library's own model.
+    puma = models.puma560()
+    with pytest.warns(robodyn.PhysicalConsistencyWarning) as record:
+        again = Robot.from_dh(puma.dh_table())
+    assert [str(w.message) for w in record] == puma.check_physical() != []
+    np.testing.assert_allclose(again.mass_matrix(np.full(6, 0.3)), puma.mass_matrix(np.full(6, 0.3)), rtol=1e-13)
+    # A consistent table loads quietly.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Robot.from_dh([DHLink(a=0.5, mass=1.0, inertia=[0.1, 0.1, 0.1])], strict=True)

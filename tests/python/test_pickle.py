@@ -111,7 +111,7 @@ def test_equality_compares_models():
 
 def test_dhlink_round_trips():
     link = DHLink(a=0.3, alpha=0.2, d=0.1, theta=0.4, offset=0.05, joint="prismatic", mass=2.0,
-                  com=(0.1, 0.2, 0.3), inertia=(0.1, 0.2, 0.3, 0.01, 0.02, 0.03), motor_inertia=1e-4,
+                  com=(0.1, 0.2, 0.3), inertia=(0.2, 0.25, 0.3, 0.01, 0.02, 0.03), motor_inertia=1e-4,
                   gear_ratio=-30.0, qlim=(-1.0, 2.0), name="slider", B=0.1, Tc=(0.2, -0.1))
     names = ["a", "alpha", "d", "theta", "offset", "joint", "mass", "com", "motor_inertia",
              "gear_ratio", "qlim", "name", "B", "Tc"]

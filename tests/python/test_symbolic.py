@@ -161,6 +161,7 @@ def test_double_pendulum_closed_form_and_numeric_model():
 
 
 @pytest.mark.parametrize("method", ["lagrange", "newton-euler"])
+@pytest.mark.filterwarnings("ignore::robodyn.PhysicalConsistencyWarning")  # Corke's tensors
 def test_puma_first_three_links_lambdified_equal_the_numeric_algorithms(method):
     puma = models.puma560()
     convention, puma_links = puma.dh_convention, puma.dh_table()
