@@ -491,6 +491,31 @@ impl<'py> States<'py> {
         )
     }
 
+    /// [`States::run`] for a filler whose every output value comes from a core function that
+    /// has checked it for finiteness already, with an overflow error that names the same
+    /// output and inputs: the second pass over the output is left out. A robot with mimic
+    /// joints is still checked here (the core checks its full model's results, which the
+    /// coupling then reduces).
+    pub fn run_checked_in_core<F>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        cached: &std::sync::Mutex<Workspace>,
+        output: &str,
+        out_shape: &[usize],
+        f: F,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
+    {
+        let out = run_batched(py, robot, cached, self.rows, out_shape, f);
+        if robot.mimic_joints().is_empty() {
+            out
+        } else {
+            self.check(output, out)
+        }
+    }
+
     /// [`run_batched_rows`] over these states' rows (`one` for a single state, `many` for
     /// stretches of a batch), the output checked as in [`States::run`].
     pub fn run_rows<F1, FN>(

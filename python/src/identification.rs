@@ -31,9 +31,11 @@ impl PyRobot {
         let p = layout.count(n);
         let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
         let [qv, qdv, qddv] = states.views();
-        let out = states.run(py, r, &self.ws, "regressor", &[n, p], |ws, k, out| {
-            regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
-        })?;
+        // regressor_into checks Y for finiteness (and refuses robots with mimic joints).
+        let out =
+            states.run_checked_in_core(py, r, &self.ws, "regressor", &[n, p], |ws, k, out| {
+                regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
+            })?;
         Ok((out, states.rows))
     }
 }

@@ -227,7 +227,8 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        states.run(
+        // frame_pose checks the pose for finiteness.
+        states.run_checked_in_core(
             py,
             r,
             &self.ws,
@@ -251,7 +252,8 @@ impl PyRobot {
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
         let nl = r.links().len();
-        states.run(py, r, &self.ws, "link_poses", &[nl, 4, 4], |ws, k, out| {
+        // link_poses checks the poses for finiteness.
+        states.run_checked_in_core(py, r, &self.ws, "link_poses", &[nl, 4, 4], |ws, k, out| {
             let poses = forward_kinematics::link_poses(r, ws, qv.row(k))?;
             for (i, p) in poses.iter().enumerate() {
                 write_pose(p, &mut out[16 * i..16 * (i + 1)]);
@@ -301,7 +303,8 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q)])?;
         let [qv] = states.views();
-        states.run(
+        // com_jacobians checks each Jacobian for finiteness.
+        states.run_checked_in_core(
             py,
             r,
             &self.ws,
@@ -413,7 +416,8 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q), ("qd", qd)])?;
         let [qv, qdv] = states.views();
-        states.run(py, r, &self.ws, "coriolis_matrix", &[n, n], |ws, k, out| {
+        // coriolis_matrix checks C for finiteness.
+        states.run_checked_in_core(py, r, &self.ws, "coriolis_matrix", &[n, n], |ws, k, out| {
             write_matrix(
                 &coriolis::coriolis_matrix(r, ws, qv.row(k), qdv.row(k))?,
                 out,
@@ -573,10 +577,12 @@ impl PyRobot {
         let r = &*self.inner;
         let states = States::read(r.n(), &[("q", q), ("qd", qd)])?;
         let [qv, qdv] = states.views();
-        let out = states.run(py, r, &self.ws, "kinetic_energy", &[], |ws, k, out| {
-            out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
-            Ok(())
-        })?;
+        // kinetic_energy and potential_energy check their value for finiteness.
+        let out =
+            states.run_checked_in_core(py, r, &self.ws, "kinetic_energy", &[], |ws, k, out| {
+                out[0] = energy::kinetic_energy(r, ws, qv.row(k), qdv.row(k))?;
+                Ok(())
+            })?;
         Self::scalar_or_array(py, out, states.rows.is_some())
     }
 
@@ -589,10 +595,17 @@ impl PyRobot {
         let r = &*self.inner;
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        let out = states.run(py, r, &self.ws, "potential_energy", &[], |ws, k, out| {
-            out[0] = energy::potential_energy(r, ws, qv.row(k))?;
-            Ok(())
-        })?;
+        let out = states.run_checked_in_core(
+            py,
+            r,
+            &self.ws,
+            "potential_energy",
+            &[],
+            |ws, k, out| {
+                out[0] = energy::potential_energy(r, ws, qv.row(k))?;
+                Ok(())
+            },
+        )?;
         Self::scalar_or_array(py, out, states.rows.is_some())
     }
 

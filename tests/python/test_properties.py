@@ -146,3 +146,37 @@ def test_an_overflow_is_an_error_naming_the_input():
         puma.inverse_dynamics(Q, QD, QD * 0)
     with pytest.raises(ValueError, match=r"^row 2: coriolis_matrix: .* qd"):
         puma.coriolis_matrix(Q, QD * 1e100)
+
+
+def test_overflows_the_core_reports_keep_their_words_single_and_batched():
+    # Two prismatic joints along z: 1.7e308 + 1.7e308 overflows every pose past the first.
+    body = dict(joint="prismatic", mass=1.0, inertia=[0.1, 0.1, 0.1])
+    slider = robodyn.Robot.from_dh([robodyn.DHLink(**body), robodyn.DHLink(**body)])
+    far = np.full(2, 1.7e308)
+    cause = r"overflowed to non-finite values; the input of largest magnitude is q \(1.7e\+?308 at index 0\)"
+    for name in ("forward_kinematics", "link_poses", "potential_energy"):
+        f = getattr(slider, name)
+        with pytest.raises(ValueError, match=rf"^{name}: the result {cause}"):
+            f(far)
+        with pytest.raises(ValueError, match=rf"^row 1: {name}: the result {cause}"):
+            f(np.stack([np.zeros(2), far]))
+    with pytest.raises(ValueError, match=r"^row 1: kinetic_energy: .*overflowed.* qd \(1e\+?200 at index 0\)"):
+        slider.kinetic_energy(np.zeros((2, 2)), np.array([[0.0, 0.0], [1e200, 1e200]]))
+    with pytest.raises(ValueError, match=r"^regressor: .*overflowed.* qd \(1e\+?200 at index 0\)"):
+        ROBOTS["puma"].regressor(np.zeros(6), np.full(6, 1e200), np.zeros(6))
+
+
+def test_a_coupling_that_overflows_what_the_full_model_kept_finite_is_an_error():
+    # q2 = 1e200·q1: the full model's C at q̇_full = (1e-200, 1) is finite, GᵀCG is not.
+    xml = """<robot name="r"><link name="base"/>
+      <link name="a"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+      <link name="b"><inertial><origin xyz="0.4 0 0"/><mass value="2"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+      <joint name="j1" type="continuous"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>
+      <joint name="j2" type="continuous"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+        <mimic joint="j1" multiplier="1e200"/></joint>
+    </robot>"""
+    coupled = robodyn.Robot.from_urdf_string(xml, mimic=True)
+    with pytest.raises(ValueError, match=r"^coriolis_matrix: the result overflowed"):
+        coupled.coriolis_matrix([0.0], [1e-200])
+    with pytest.raises(ValueError, match=r"^row 0: coriolis_matrix: the result overflowed"):
+        coupled.coriolis_matrix([[0.0]], [[1e-200]])
