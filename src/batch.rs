@@ -348,6 +348,9 @@ pub(crate) fn check_outputs(
     inputs: &[(&str, &[f64])],
     n: usize,
 ) -> Result<()> {
+    if all_finite(out) {
+        return Ok(());
+    }
     match out.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
         Some(i) => {

@@ -224,13 +224,15 @@ fn passes_of<T: Real>(
     } = b;
     let (qd, tau) = (&qd[..n], &tau[..n]);
     let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
-    // Forward: everything at q̈ = 0.
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+    // Forward: everything at q̈ = 0 (after the poses rather than in a visitor closure,
+    // which is too large to be inlined into the dispatched copies).
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    for i in 0..n {
         let (vp, ap) = match robot.joints[i].parent {
             Some(p) => (v[p], a[p]),
             None => (MotionT::ZERO, a0),
         };
-        let bs = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], T::ZERO);
+        let bs = body_step(&robot.joints[i], &o_m_i[i], &vp, &ap, qd[i], T::ZERO);
         s[i] = bs.s;
         v[i] = bs.v;
         a[i] = bs.a;
@@ -241,7 +243,7 @@ fn passes_of<T: Real>(
         dy[i] = bs.dy;
         ia[i] = ArticulatedInertiaT::from(&bs.inertia);
         end[i] = i + 1;
-    });
+    }
     // Backward: the bias torques b = C q̇ + G are the joints' shares of the composite
     // forces at q̈ = 0; then H⁻¹.
     for i in (0..n).rev() {

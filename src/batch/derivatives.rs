@@ -203,8 +203,8 @@ pub fn inverse_dynamics_derivatives_rows(
 
 /// Loads rows k..k+4 of `q`, `qd`, `tau` into lanes (checking them first when `check`),
 /// adds the friction torque when `friction`, and runs the four-state forward-dynamics
-/// derivatives ([`aba_derivatives_lanes`]). Then `write(dl, j, row)` gives output row
-/// k + j; if a pivot failed in some lane, `one` computes the four rows one by one instead
+/// derivatives ([`aba_derivatives_lanes`]). Then `write(dl, out)` writes the four output
+/// rows; if a pivot failed in some lane, `one` computes the four rows one by one instead
 /// (and reports the failing row).
 #[allow(clippy::too_many_arguments)]
 fn forward_derivatives4<F1>(
@@ -217,7 +217,7 @@ fn forward_derivatives4<F1>(
     friction: bool,
     out: &mut [f64],
     one: &F1,
-    write: impl Fn(&DerivativeLanes, usize, &mut [f64]),
+    write: impl Fn(&DerivativeLanes, &mut [f64]),
 ) -> std::result::Result<(), RowError>
 where
     F1: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()>,
@@ -247,9 +247,7 @@ where
     }
     let dl = &mut ws.derivatives.lanes;
     if aba_derivatives_lanes(robot, lw, dl, friction) {
-        for (j, o) in out.chunks_mut(per).enumerate() {
-            write(dl, j, o);
-        }
+        write(dl, out);
         return Ok(());
     }
     for (j, o) in out.chunks_mut(per).enumerate() {
@@ -258,14 +256,33 @@ where
     Ok(())
 }
 
-/// Lane `j` of the n×n column-major lanes `m`, row-major into `out`.
+/// The n×n column-major lanes `m` into four row-major n×n matrices, the one of lane j at
+/// `out[j]`, each read value serving all four lanes.
 #[inline]
-fn write_lane(m: &[crate::scalar::F64x4], n: usize, j: usize, out: &mut [f64]) {
-    for r in 0..n {
-        for c in 0..n {
-            out[r * n + c] = m[r + n * c].0[j];
+fn write_lanes(m: &[crate::scalar::F64x4], n: usize, out: [&mut [f64]; LANES]) {
+    let [o0, o1, o2, o3] = out;
+    let (o0, o1, o2, o3) = (
+        &mut o0[..n * n],
+        &mut o1[..n * n],
+        &mut o2[..n * n],
+        &mut o3[..n * n],
+    );
+    for (c, col) in m[..n * n].chunks_exact(n).enumerate() {
+        for (r, v) in col.iter().enumerate() {
+            let at = r * n + c;
+            o0[at] = v.0[0];
+            o1[at] = v.0[1];
+            o2[at] = v.0[2];
+            o3[at] = v.0[3];
         }
     }
+}
+
+/// Part `part` (of n² values) of each of the four rows of `out` (rows of `per`).
+#[inline]
+fn parts(out: &mut [f64], per: usize, part: usize, n: usize) -> [&mut [f64]; LANES] {
+    let mut it = out.chunks_mut(per);
+    std::array::from_fn(|_| &mut it.next().expect("LANES rows")[part * n * n..(part + 1) * n * n])
 }
 
 /// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])
@@ -329,12 +346,10 @@ pub fn forward_dynamics_derivatives_rows(
             friction,
             o,
             &one,
-            |dl, j, o| {
-                let (oa, rest) = o.split_at_mut(n * n);
-                let (ob, oc) = rest.split_at_mut(n * n);
-                write_lane(&dl.dqdd_dq, n, j, oa);
-                write_lane(&dl.dqdd_dqd, n, j, ob);
-                write_lane(&dl.minv, n, j, oc);
+            |dl, o| {
+                write_lanes(&dl.dqdd_dq, n, parts(o, per, 0, n));
+                write_lanes(&dl.dqdd_dqd, n, parts(o, per, 1, n));
+                write_lanes(&dl.minv, n, parts(o, per, 2, n));
             },
         )
     })
@@ -492,7 +507,11 @@ pub fn linearize_rows(
             friction,
             o,
             &one,
-            |dl, j, o| write_state_jacobians(dl, n, j, h, o),
+            |dl, o| {
+                for (j, o) in o.chunks_mut(per).enumerate() {
+                    write_state_jacobians(dl, n, j, h, o);
+                }
+            },
         )
     })
 }
