@@ -84,16 +84,16 @@ pub(crate) fn minverse_recursion_of<T: Real>(
     let (sv, endv) = (&sv[..n], &endv[..n]);
     let (iav, uv, dv) = (&mut iav[..n], &mut uv[..n], &mut dv[..n]);
     let (pf, acc) = (&mut pf[..n * n], &mut acc[..n * n]);
-    pf.fill(ForceT::ZERO);
     // Column-major: entry (r, c) at r + n·c.
     let minv = &mut minv[..n * n];
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
         let s = sv[i];
-        let u = iav[i].mul_motion(&s);
-        let armature = joint.armature();
-        let dd = s.dot(&u) + T::splat(armature);
-        let scale = iav[i].scale().max(T::splat(armature));
+        let ia = iav[i];
+        let u = ia.mul_motion(&s);
+        let armature = T::splat(joint.armature());
+        let dd = s.dot(&u) + armature;
+        let scale = diagonal_scale(&ia).max(armature);
         for k in 0..T::LANES {
             let (x, sc) = (dd.lane(k), scale.lane(k));
             if !(x.is_finite() && x > 1e-12 * sc && sc != 0.0) {
@@ -105,16 +105,17 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         dv[i] = d_inv;
         let end = endv[i];
         minv[i + n * i] = d_inv;
+        // pᵢₖ for k in the subtree of i below i was written by the one child whose
+        // subtree holds k (siblings' subtrees are disjoint), and pᵢᵢ = 0: so nothing
+        // needs clearing, and each parent entry is written once.
         for k in i + 1..end {
             minv[i + n * k] = -s.dot(&pf[i * n + k]) * d_inv;
         }
         if let Some(p) = joint.parent {
-            let mut ia = iav[i];
-            ia.sub_outer(&u, d_inv);
-            iav[p] += ia;
-            for k in i..end {
-                let add = pf[i * n + k] + u * minv[i + n * k];
-                pf[p * n + k] += add;
+            add_reduced(&mut iav[p], &ia, &u, d_inv);
+            pf[p * n + i] = u * d_inv;
+            for k in i + 1..end {
+                pf[p * n + k] = pf[i * n + k] + u * minv[i + n * k];
             }
         }
     }
@@ -125,19 +126,27 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         let end = endv[i];
         match joint.parent {
             Some(p) => {
-                for k in i..n {
-                    let r = if k < end { minv[i + n * k] } else { T::ZERO };
+                for k in i..end {
                     let ap = acc[p * n + k];
-                    let x = r - ap.dot(&ud);
+                    let x = minv[i + n * k] - ap.dot(&ud);
+                    minv[i + n * k] = x;
+                    acc[i * n + k] = ap + s * x;
+                }
+                for k in end..n {
+                    let ap = acc[p * n + k];
+                    let x = -ap.dot(&ud);
                     minv[i + n * k] = x;
                     acc[i * n + k] = ap + s * x;
                 }
             }
             None => {
-                for k in i..n {
-                    let x = if k < end { minv[i + n * k] } else { T::ZERO };
-                    minv[i + n * k] = x;
+                for k in i..end {
+                    let x = minv[i + n * k];
                     acc[i * n + k] = s * x;
+                }
+                for k in end..n {
+                    minv[i + n * k] = T::ZERO;
+                    acc[i * n + k] = MotionT::ZERO;
                 }
             }
         }
@@ -146,6 +155,50 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         }
     }
     Ok(())
+}
+
+/// The largest |diagonal entry| of the blocks A and C: for a positive semi-definite
+/// inertia, the largest |entry| of those blocks (|aᵢⱼ| ≤ √(aᵢᵢaⱼⱼ)), the scale of the pivot
+/// test at half the cost.
+#[inline(always)]
+fn diagonal_scale<T: Real>(ia: &ArticulatedInertiaT<T>) -> T {
+    let (a, c) = (&ia.a, &ia.c);
+    let m = |x: T, y: T| x.abs().max(y.abs());
+    m(a.m11, a.m22).max(m(a.m33, c.m11)).max(m(c.m22, c.m33))
+}
+
+/// parent += child − u·uᵀ/D (u read as a 6-vector (ang, lin)) in one pass, on the upper
+/// triangles of the symmetric blocks A and C (all that [`ArticulatedInertiaT::mul_motion`]
+/// reads) and all of B: the articulated inertia a child passes to its parent.
+#[inline(always)]
+fn add_reduced<T: Real>(
+    parent: &mut ArticulatedInertiaT<T>,
+    child: &ArticulatedInertiaT<T>,
+    u: &ForceT<T>,
+    d_inv: T,
+) {
+    let (ua, ul) = (&u.ang, &u.lin);
+    let (sa, sl) = (ua * d_inv, ul * d_inv);
+    let (pa, ca) = (&mut parent.a, &child.a);
+    pa.m11 += ca.m11 - sa.x * ua.x;
+    pa.m12 += ca.m12 - sa.x * ua.y;
+    pa.m13 += ca.m13 - sa.x * ua.z;
+    pa.m22 += ca.m22 - sa.y * ua.y;
+    pa.m23 += ca.m23 - sa.y * ua.z;
+    pa.m33 += ca.m33 - sa.z * ua.z;
+    let (pb, cb) = (&mut parent.b, &child.b);
+    for r in 0..3 {
+        for c in 0..3 {
+            pb[(r, c)] += cb[(r, c)] - sa[r] * ul[c];
+        }
+    }
+    let (pc, cc) = (&mut parent.c, &child.c);
+    pc.m11 += cc.m11 - sl.x * ul.x;
+    pc.m12 += cc.m12 - sl.x * ul.y;
+    pc.m13 += cc.m13 - sl.x * ul.z;
+    pc.m22 += cc.m22 - sl.y * ul.y;
+    pc.m23 += cc.m23 - sl.y * ul.z;
+    pc.m33 += cc.m33 - sl.z * ul.z;
 }
 
 #[cold]
