@@ -315,6 +315,30 @@ where
     crate::threads::try_for_each_chunk(out, per, rows < 64, 16, || Workspace::new(robot), work)
 }
 
+/// The sequence of every public batch function: checks the thread pool's configuration,
+/// that the inputs hold one number N of rows of n values each and `out` = (name, values,
+/// per) N rows of `per`; runs `rows` (a row driver, which fills `out`); and checks the
+/// outputs' finiteness once on the way out, an overflow naming `output`, the row and the
+/// input of largest magnitude in it. A failing row's error names the row.
+pub(crate) fn checked_batch(
+    robot: &Robot,
+    output: &str,
+    inputs: &[(&str, &[f64])],
+    out: (&str, &mut [f64], usize),
+    rows: impl FnOnce(&mut [f64]) -> std::result::Result<(), RowError>,
+) -> Result<()> {
+    crate::threads::check()?;
+    let n = robot.n();
+    let (out_name, out, per) = out;
+    let mut count = None;
+    for (name, x) in inputs {
+        count = Some(batch_rows(name, x, n, count)?);
+    }
+    batch_rows(out_name, out, per, count)?;
+    rows(out).map_err(row_error)?;
+    check_outputs(output, out, per, inputs, n)
+}
+
 /// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.
 pub(crate) fn batch_rows(
     argument: &str,
@@ -355,11 +379,13 @@ pub(crate) fn check_outputs(
         None => Ok(()),
         Some(i) => {
             let k = i / per.max(1);
-            let rows: Vec<(&str, &[f64])> = inputs
-                .iter()
-                .map(|(name, x)| (*name, &x[k * n..(k + 1) * n]))
-                .collect();
-            Err(row_error((k, crate::error::overflow_error(output, &rows))))
+            // Row k of each input (a batch function has at most four), without allocating.
+            let mut rows: [(&str, &[f64]); 4] = [("", &[]); 4];
+            for (slot, (name, x)) in rows.iter_mut().zip(inputs) {
+                *slot = (name, &x[k * n..(k + 1) * n]);
+            }
+            let rows = &rows[..inputs.len().min(4)];
+            Err(row_error((k, crate::error::overflow_error(output, rows))))
         }
     }
 }
@@ -566,31 +592,26 @@ pub fn inverse_dynamics_batch(
     qdd: &[f64],
     tau: &mut [f64],
 ) -> Result<()> {
-    crate::threads::check()?;
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    for (name, x) in [("qd", qd), ("qdd", qdd)] {
-        batch_rows(name, x, n, Some(rows))?;
-    }
-    batch_rows("tau", tau, n, Some(rows))?;
-    inverse_dynamics_rows(robot, q, qd, qdd, tau).map_err(row_error)?;
-    check_outputs(
+    checked_batch(
+        robot,
         "inverse_dynamics_batch",
-        tau,
-        n,
         &[("q", q), ("qd", qd), ("qdd", qdd)],
-        n,
+        ("tau", tau, n),
+        |out| inverse_dynamics_rows(robot, q, qd, qdd, out),
     )
 }
 
 /// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
 pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
-    crate::threads::check()?;
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    batch_rows("h", h, n * n, Some(rows))?;
-    mass_matrix_rows(robot, q, h).map_err(row_error)?;
-    check_outputs("mass_matrix_batch", h, n * n, &[("q", q)], n)
+    checked_batch(
+        robot,
+        "mass_matrix_batch",
+        &[("q", q)],
+        ("h", h, n * n),
+        |out| mass_matrix_rows(robot, q, out),
+    )
 }
 
 /// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
@@ -601,31 +622,26 @@ pub fn forward_dynamics_batch(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<()> {
-    crate::threads::check()?;
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    for (name, x) in [("qd", qd), ("tau", tau)] {
-        batch_rows(name, x, n, Some(rows))?;
-    }
-    batch_rows("qdd", qdd, n, Some(rows))?;
-    forward_dynamics_rows(robot, q, qd, tau, qdd).map_err(row_error)?;
-    check_outputs(
+    checked_batch(
+        robot,
         "forward_dynamics_batch",
-        qdd,
-        n,
         &[("q", q), ("qd", qd), ("tau", tau)],
-        n,
+        ("qdd", qdd, n),
+        |out| forward_dynamics_rows(robot, q, qd, tau, out),
     )
 }
 
 /// G(q) for every row of the row-major N×n array `q`, into `g` (N×n).
 pub fn gravity_torques_batch(robot: &Robot, q: &[f64], g: &mut [f64]) -> Result<()> {
-    crate::threads::check()?;
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    batch_rows("g", g, n, Some(rows))?;
-    gravity_torques_rows(robot, q, g).map_err(row_error)?;
-    check_outputs("gravity_torques_batch", g, n, &[("q", q)], n)
+    checked_batch(
+        robot,
+        "gravity_torques_batch",
+        &[("q", q)],
+        ("g", g, n),
+        |out| gravity_torques_rows(robot, q, out),
+    )
 }
 
 /// The geometric Jacobian of the tool (`link = None`) or of link `link` for every row of
@@ -650,11 +666,12 @@ pub fn jacobian_batch(
     frame: JacobianFrame,
     jac: &mut [f64],
 ) -> Result<()> {
-    crate::threads::check()?;
-    let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    batch_rows("jacobian", jac, 6 * n, Some(rows))?;
     robot.target_link(link)?;
-    jacobian_rows(robot, q, link, frame, jac).map_err(row_error)?;
-    check_outputs("jacobian_batch", jac, 6 * n, &[("q", q)], n)
+    checked_batch(
+        robot,
+        "jacobian_batch",
+        &[("q", q)],
+        ("jacobian", jac, 6 * robot.n()),
+        |out| jacobian_rows(robot, q, link, frame, out),
+    )
 }

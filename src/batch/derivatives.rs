@@ -7,7 +7,7 @@
 //! call. Matrices are written row-major.
 
 use super::RowError;
-use super::{batch_rows, check_outputs, check_rows, four_rows, row, row_error};
+use super::{batch_rows, check_rows, checked_batch, four_rows, row};
 use super::{run_in_lanes, run_rows, stretch_rows};
 use crate::algorithms::aba_derivatives::{aba_derivatives_lanes, aba_derivatives_unchecked};
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
@@ -31,22 +31,6 @@ fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
             out[i * c + j] = m[(i, j)];
         }
     }
-}
-
-fn check_three(
-    robot: &Robot,
-    names: [&str; 3],
-    x: [&[f64]; 3],
-    out: &[f64],
-    per: usize,
-) -> Result<usize> {
-    crate::threads::check()?;
-    let n = robot.n();
-    let rows = batch_rows(names[0], x[0], n, None)?;
-    batch_rows(names[1], x[1], n, Some(rows))?;
-    batch_rows(names[2], x[2], n, Some(rows))?;
-    batch_rows("out", out, per, Some(rows))?;
-    Ok(rows)
 }
 
 /// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`]) for every row of the row-major N×n arrays `q`,
@@ -79,25 +63,43 @@ pub fn inverse_dynamics_derivatives_batch(
     }
     let n = robot.n();
     let per = 2 * n * n;
-    let rows = check_three(robot, ["q", "qd", "qdd"], [q, qd, qdd], out, per)?;
-    let shared = match f_tip {
-        Some(w) if w.len() == 6 => parse_wrench("f_tip", Some(w))?,
-        Some(w) => {
-            batch_rows("f_tip", w, 6, Some(rows))?;
-            None
-        }
-        None => None,
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    let output = "inverse_dynamics_derivatives_batch";
+    let Some(f_tip) = f_tip else {
+        return checked_batch(robot, output, &inputs, ("out", out, per), |out| {
+            inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out)
+        });
     };
-    if f_tip.is_none() {
-        inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out).map_err(row_error)?;
-        let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
-        return check_outputs("inverse_dynamics_derivatives_batch", out, per, &inputs, n);
-    }
+    let rows = batch_rows("q", q, n, None)?;
+    let shared = if f_tip.len() == 6 {
+        parse_wrench("f_tip", Some(f_tip))?
+    } else {
+        batch_rows("f_tip", f_tip, 6, Some(rows))?;
+        None
+    };
+    checked_batch(robot, output, &inputs, ("out", out, per), |out| {
+        inverse_dynamics_derivatives_with_wrench(robot, [q, qd, qdd], f_tip, shared, friction, out)
+    })
+}
+
+/// The rows of [`inverse_dynamics_derivatives_batch`] with a tool wrench: one state per
+/// kernel call, in parallel.
+fn inverse_dynamics_derivatives_with_wrench(
+    robot: &Robot,
+    x: [&[f64]; 3],
+    f_tip: &[f64],
+    shared: Option<[f64; 6]>,
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let [q, qd, qdd] = x;
+    let n = robot.n();
+    let per = 2 * n * n;
+    let rows = out.len().checked_div(per).unwrap_or(0);
     run_rows(robot, rows, per, out, &|ws, k, o| {
-        let wrench = match (shared, f_tip) {
-            (Some(w), _) => Some(w),
-            (None, Some(all)) => parse_wrench("f_tip", Some(row(all, 6, k)))?,
-            (None, None) => None,
+        let wrench = match shared {
+            Some(w) => Some(w),
+            None => parse_wrench("f_tip", Some(row(f_tip, 6, k)))?,
         };
         let (a, b) = rnea_derivatives(
             robot,
@@ -113,9 +115,6 @@ pub fn inverse_dynamics_derivatives_batch(
         write_row_major(b, ob);
         Ok(())
     })
-    .map_err(row_error)?;
-    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
-    check_outputs("inverse_dynamics_derivatives_batch", out, per, &inputs, n)
 }
 
 /// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for the rows of the row-major
@@ -370,11 +369,13 @@ pub fn forward_dynamics_derivatives_batch(
         return Err(crate::model::mimic::unsupported());
     }
     let n = robot.n();
-    let per = 3 * n * n;
-    check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
-    forward_dynamics_derivatives_rows(robot, q, qd, tau, friction, out).map_err(row_error)?;
-    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
-    check_outputs("forward_dynamics_derivatives_batch", out, per, &inputs, n)
+    checked_batch(
+        robot,
+        "forward_dynamics_derivatives_batch",
+        &[("q", q), ("qd", qd), ("tau", tau)],
+        ("out", out, 3 * n * n),
+        |out| forward_dynamics_derivatives_rows(robot, q, qd, tau, friction, out),
+    )
 }
 
 /// H(q)⁻¹ ([`mass_matrix_inverse`]) for the rows of the row-major array `q` (rows of n)
@@ -430,12 +431,14 @@ pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> R
     if robot.coupled().is_some() {
         return Err(crate::model::mimic::unsupported());
     }
-    crate::threads::check()?;
     let n = robot.n();
-    let rows = batch_rows("q", q, n, None)?;
-    batch_rows("out", out, n * n, Some(rows))?;
-    mass_matrix_inverse_rows(robot, q, out).map_err(row_error)?;
-    check_outputs("mass_matrix_inverse_batch", out, n * n, &[("q", q)], n)
+    checked_batch(
+        robot,
+        "mass_matrix_inverse_batch",
+        &[("q", q)],
+        ("out", out, n * n),
+        |out| mass_matrix_inverse_rows(robot, q, out),
+    )
 }
 
 /// (A, B) of ẋ = f(x, τ) ([`linearize`]) for the rows of the row-major arrays `q`, `qd`,
@@ -572,17 +575,18 @@ pub fn linearize_batch(
     if robot.coupled().is_some() {
         return Err(crate::model::mimic::unsupported());
     }
-    let n = robot.n();
-    let per = 6 * n * n;
-    check_three(robot, ["q", "qd", "tau"], [q, qd, tau], out, per)?;
     if let Some((dt, _)) = step {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(crate::Error::invalid("dt", "a positive finite step", dt));
         }
     }
-    linearize_rows(robot, q, qd, tau, step, friction, out).map_err(row_error)?;
-    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
-    check_outputs("linearize_batch", out, per, &inputs, n)
+    checked_batch(
+        robot,
+        "linearize_batch",
+        &[("q", q), ("qd", qd), ("tau", tau)],
+        ("out", out, 6 * robot.n() * robot.n()),
+        |out| linearize_rows(robot, q, qd, tau, step, friction, out),
+    )
 }
 
 #[cfg(test)]
