@@ -131,7 +131,7 @@ fn vector_error(argument: &str, values: &[f64], n: usize) -> Error {
 /// ```
 #[inline]
 pub fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> Result<()> {
-    if values.iter().all(|x| x.is_finite()) {
+    if all_finite(values) {
         return Ok(());
     }
     Err(overflow_error(output, inputs))

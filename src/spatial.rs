@@ -15,6 +15,11 @@ use crate::scalar::Real;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
+pub(crate) mod rotation;
+pub(crate) use rotation::by_shape;
+pub(crate) use rotation::RotationShape;
+use rotation::{Full, Rotation};
+
 pub type Vec3 = Vector3<f64>;
 pub type Mat3 = Matrix3<f64>;
 pub type Mat4 = Matrix4<f64>;
@@ -408,20 +413,13 @@ impl<T: Real> PoseT<T> {
     /// A motion given in the parent frame, expressed in the child frame.
     #[inline(always)]
     pub fn inv_act_motion(&self, m: &MotionT<T>) -> MotionT<T> {
-        MotionT {
-            ang: mtv(&self.rot, &m.ang),
-            lin: mtv(&self.rot, &sub(&m.lin, &cross(&self.trans, &m.ang))),
-        }
+        self.inv_act_motion_by(Full(&self.rot), m)
     }
 
     /// A force given in the child frame, expressed in the parent frame.
     #[inline(always)]
     pub fn act_force(&self, f: &ForceT<T>) -> ForceT<T> {
-        let lin = mv(&self.rot, &f.lin);
-        ForceT {
-            ang: add(&mv(&self.rot, &f.ang), &cross(&self.trans, &lin)),
-            lin,
-        }
+        self.act_force_by(Full(&self.rot), f)
     }
 
     /// A force given in the parent frame, expressed in the child frame.
@@ -438,10 +436,57 @@ impl<T: Real> PoseT<T> {
     /// \[a\]ₓ\[b\]ₓ = b aᵀ − (a·b)·1 so that only symmetric outer products are formed.
     #[inline(always)]
     pub fn act_inertia(&self, i: &InertiaT<T>) -> InertiaT<T> {
+        self.act_inertia_by(Full(&self.rot), i)
+    }
+
+    /// [`inv_act_motion`](Self::inv_act_motion) for a pose whose rotation has `shape`.
+    #[inline(always)]
+    pub(crate) fn inv_act_motion_shaped(&self, shape: RotationShape, m: &MotionT<T>) -> MotionT<T> {
+        by_shape!(shape, &self.rot, |r| self.inv_act_motion_by(r, m))
+    }
+
+    /// [`act_force`](Self::act_force) for a pose whose rotation has `shape`.
+    #[inline(always)]
+    pub(crate) fn act_force_shaped(&self, shape: RotationShape, f: &ForceT<T>) -> ForceT<T> {
+        by_shape!(shape, &self.rot, |r| self.act_force_by(r, f))
+    }
+
+    /// [`act_inertia`](Self::act_inertia) for a pose whose rotation has `shape`.
+    #[inline(always)]
+    pub(crate) fn act_inertia_shaped(&self, shape: RotationShape, i: &InertiaT<T>) -> InertiaT<T> {
+        by_shape!(shape, &self.rot, |r| self.act_inertia_by(r, i))
+    }
+
+    /// self · rhs for a pose rhs whose rotation has `shape`.
+    #[inline(always)]
+    pub(crate) fn mul_shaped(&self, rhs: &PoseT<T>, shape: RotationShape) -> PoseT<T> {
+        let rot = by_shape!(shape, &rhs.rot, |r| r.right_of(&self.rot));
+        PoseT::new(rot, self.act_point(&rhs.trans))
+    }
+
+    #[inline(always)]
+    fn inv_act_motion_by<R: Rotation<T>>(&self, r: R, m: &MotionT<T>) -> MotionT<T> {
+        MotionT {
+            ang: r.mtv(&m.ang),
+            lin: r.mtv(&sub(&m.lin, &cross(&self.trans, &m.ang))),
+        }
+    }
+
+    #[inline(always)]
+    fn act_force_by<R: Rotation<T>>(&self, r: R, f: &ForceT<T>) -> ForceT<T> {
+        let lin = r.mv(&f.lin);
+        ForceT {
+            ang: add(&r.mv(&f.ang), &cross(&self.trans, &lin)),
+            lin,
+        }
+    }
+
+    #[inline(always)]
+    fn act_inertia_by<R: Rotation<T>>(&self, r: R, i: &InertiaT<T>) -> InertiaT<T> {
         let p = &self.trans;
         let m = i.mass;
-        let a = mv(&self.rot, &i.h);
-        let io = sym_sandwich(&self.rot, &i.io);
+        let a = r.mv(&i.h);
+        let io = r.sym_sandwich(&i.io);
         // −m[p]² − ([a][p] + [p][a]) = −m(p pᵀ − |p|²1) − (p aᵀ + a pᵀ − 2(a·p)1)
         //   = (m|p|² + 2a·p)·1 − sym(p wᵀ), w = m p + 2a.
         let diag = m * dot(p, p) + dot(&a, p) * 2.0;
@@ -864,11 +909,29 @@ impl<T: Real> ArticulatedInertiaT<T> {
     /// (Xᵀ·I·X with X the parent-to-child motion transform).
     #[inline(always)]
     pub fn transformed_by(&self, pose: &PoseT<T>) -> ArticulatedInertiaT<T> {
-        let r = &pose.rot;
-        let t = &pose.trans;
-        let a = sym_sandwich(r, &self.a);
-        let b = mmt(&mm(r, &self.b), r);
-        let c = sym_sandwich(r, &self.c);
+        self.transformed_by_rotation(Full(&pose.rot), &pose.trans)
+    }
+
+    /// [`transformed_by`](Self::transformed_by) for a pose whose rotation has `shape`.
+    #[inline(always)]
+    pub(crate) fn transformed_by_shaped(
+        &self,
+        pose: &PoseT<T>,
+        shape: RotationShape,
+    ) -> ArticulatedInertiaT<T> {
+        by_shape!(shape, &pose.rot, |r| self
+            .transformed_by_rotation(r, &pose.trans))
+    }
+
+    #[inline(always)]
+    fn transformed_by_rotation<R: Rotation<T>>(
+        &self,
+        r: R,
+        t: &Vector3<T>,
+    ) -> ArticulatedInertiaT<T> {
+        let a = r.sym_sandwich(&self.a);
+        let b = r.sandwich(&self.b);
+        let c = r.sym_sandwich(&self.c);
         // [t]ₓC column by column (t × cⱼ), and M[t]ₓ row by row (mᵢ × t).
         let tc = ops::from_cols(
             &cross(t, &ops::col(&c, 0)),
@@ -903,7 +966,7 @@ impl<T: Real> ArticulatedInertiaT<T> {
 
 /// A·Bᵀ (entry (i, j) the dot product of row i of A and row j of B).
 #[inline(always)]
-fn mmt<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+pub(crate) fn mmt<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     let (a0, a1, a2) = (ops::row(a, 0), ops::row(a, 1), ops::row(a, 2));
     let (b0, b1, b2) = (ops::row(b, 0), ops::row(b, 1), ops::row(b, 2));
     Matrix3::new(
@@ -921,7 +984,7 @@ fn mmt<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
 
 /// R·S·Rᵀ for a symmetric S (its upper triangle is read), forming only one triangle.
 #[inline(always)]
-fn sym_sandwich<T: Real>(r: &Matrix3<T>, s: &Matrix3<T>) -> Matrix3<T> {
+pub(crate) fn sym_sandwich<T: Real>(r: &Matrix3<T>, s: &Matrix3<T>) -> Matrix3<T> {
     // Rows of R·S: row i of R times S.
     let (r0, r1, r2) = (ops::row(r, 0), ops::row(r, 1), ops::row(r, 2));
     let m0 = ops::sym_mv(s, &r0);

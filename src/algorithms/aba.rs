@@ -50,7 +50,7 @@ pub(crate) fn aba_of<T: Real>(
     for (i, joint) in robot.joints.iter().enumerate() {
         let vj = joint.subspace_times(qd[i]);
         let vi = match joint.parent {
-            Some(p) => li_m_i[i].inv_act_motion(&v[p]) + vj,
+            Some(p) => li_m_i[i].inv_act_motion_shaped(joint.rotation, &v[p]) + vj,
             None => vj,
         };
         c[i] = joint.cross_s(&vi, qd[i]);
@@ -84,8 +84,8 @@ pub(crate) fn aba_of<T: Real>(
             iai.sub_outer(&ui, di);
             let pai = pa[i] + iai.mul_motion(&c[i]) + ui * (uui * di);
             let li = &li_m_i[i];
-            let ia_p = iai.transformed_by(li);
-            let pa_p = li.act_force(&pai);
+            let ia_p = iai.transformed_by_shaped(li, joint.rotation);
+            let pa_p = li.act_force_shaped(joint.rotation, &pai);
             ia[p] += ia_p;
             pa[p] += pa_p;
         }
@@ -96,7 +96,7 @@ pub(crate) fn aba_of<T: Real>(
             Some(p) => a[p],
             None => a0,
         };
-        let ai = li_m_i[i].inv_act_motion(&ap) + c[i];
+        let ai = li_m_i[i].inv_act_motion_shaped(joint.rotation, &ap) + c[i];
         let qddi = (uu[i] - ai.dot(&u[i])) * d_inv[i];
         qdd[i] = qddi;
         a[i] = ai + joint.subspace_times(qddi);

@@ -48,14 +48,14 @@ pub(crate) fn crba_of<T: Real>(
         h[i + n * i] = joint.s_dot(&f) + T::splat(joint.armature());
         let mut j = i;
         while let Some(p) = robot.joints[j].parent {
-            f = li_m_i[j].act_force(&f);
+            f = li_m_i[j].act_force_shaped(robot.joints[j].rotation, &f);
             j = p;
             let hji = robot.joints[j].s_dot(&f);
             h[j + n * i] = hji;
             h[i + n * j] = hji;
         }
         if let Some(p) = joint.parent {
-            let moved = li_m_i[i].act_inertia(&ic[i]);
+            let moved = li_m_i[i].act_inertia_shaped(joint.rotation, &ic[i]);
             ic[p] += moved;
         }
     }

@@ -23,7 +23,7 @@ pub fn kinetic_energy(robot: &Robot, ws: &mut Workspace, q: &[f64], qd: &[f64]) 
     for (i, joint) in robot.joints.iter().enumerate() {
         let vj = joint.subspace() * qd[i];
         let v = match joint.parent {
-            Some(p) => ws.li_m_i[i].inv_act_motion(&ws.v[p]) + vj,
+            Some(p) => ws.li_m_i[i].inv_act_motion_shaped(joint.rotation, &ws.v[p]) + vj,
             None => vj,
         };
         ws.v[i] = v;

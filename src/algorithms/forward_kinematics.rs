@@ -53,8 +53,8 @@ pub(crate) fn joint_poses_then<T: Real>(
         let li = joint.local_pose_sin_cos(q[i], sin_q[i], cos_q[i]);
         let oi = match joint.parent {
             // Parents precede their children, so p < i.
-            Some(p) if p + 1 == i => previous * li,
-            Some(p) => o_m_i[p] * li,
+            Some(p) if p + 1 == i => previous.mul_shaped(&li, joint.rotation),
+            Some(p) => o_m_i[p].mul_shaped(&li, joint.rotation),
             None => li,
         };
         visit(i, &oi);

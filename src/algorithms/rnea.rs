@@ -50,7 +50,7 @@ dispatched! {
     pub(crate) fn world_poses_from_local(robot: &Robot, ws: &mut Workspace) {
         for (i, joint) in robot.joints.iter().enumerate() {
             ws.o_m_i[i] = match joint.parent {
-                Some(p) => ws.o_m_i[p] * ws.li_m_i[i],
+                Some(p) => ws.o_m_i[p].mul_shaped(&ws.li_m_i[i], joint.rotation),
                 None => ws.li_m_i[i],
             };
         }
@@ -81,11 +81,13 @@ pub(crate) fn rnea_forward<T: Real>(
         let aj = joint.subspace_times(qdd[i]);
         let (vi, ai) = match joint.parent {
             Some(p) => {
-                let vi = li.inv_act_motion(&v[p]) + vj;
-                let ai = li.inv_act_motion(&a[p]) + aj + joint.cross_s(&vi, qd[i]);
+                let vi = li.inv_act_motion_shaped(joint.rotation, &v[p]) + vj;
+                let ai = li.inv_act_motion_shaped(joint.rotation, &a[p])
+                    + aj
+                    + joint.cross_s(&vi, qd[i]);
                 (vi, ai)
             }
-            None => (vj, li.inv_act_motion(&a0) + aj),
+            None => (vj, li.inv_act_motion_shaped(joint.rotation, &a0) + aj),
         };
         let inertia = &joint.inertia;
         let iv = inertia.mul_motion_of(&vi);
@@ -111,7 +113,7 @@ pub(crate) fn rnea_backward<T: Real>(
         let joint = &robot.joints[i];
         tau[i] = joint.s_dot(&f[i]) + qdd[i] * joint.armature();
         if let Some(p) = joint.parent {
-            let fp = li_m_i[i].act_force(&f[i]);
+            let fp = li_m_i[i].act_force_shaped(joint.rotation, &f[i]);
             f[p] += fp;
         }
     }

@@ -2,7 +2,7 @@
 
 use crate::dh::{DHLink, DhConvention};
 use crate::error::{check_finite, check_nonnegative, Error, Result};
-use crate::spatial::{Inertia, Mat3, Pose, Vec3};
+use crate::spatial::{Inertia, Mat3, Pose, RotationShape, Vec3};
 
 use super::joint::{Axis, Friction, Joint, JointKind, JointLimits};
 use super::origin::Origin;
@@ -161,6 +161,7 @@ impl RobotBuilder {
             kind,
             axis: a,
             axis_kind: Axis::classify(&a),
+            rotation: RotationShape::General,
             parent,
             placement,
             inertia,
@@ -387,6 +388,7 @@ impl RobotBuilder {
         for j in &mut self.joints {
             j.com = j.inertia.com();
             j.inertia_at_com = j.inertia.inertia_com();
+            j.rotation = j.rotation_shape();
         }
         let mut run_start: Vec<usize> = Vec::with_capacity(self.joints.len());
         for (i, j) in self.joints.iter().enumerate() {

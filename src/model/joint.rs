@@ -9,11 +9,12 @@
 use crate::error::{Error, Result};
 use crate::scalar::Real;
 use crate::spatial::ops;
+use crate::spatial::RotationShape;
 use crate::spatial::{
     lift_mat, ArticulatedInertiaT, ForceT, Inertia, InertiaT, Mat3, Motion, MotionT, Pose, PoseT,
     Vec3,
 };
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The kind of a joint's single degree of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,6 +130,10 @@ pub struct Joint {
     /// Unit axis in the joint frame.
     pub axis: Vec3,
     pub(crate) axis_kind: Axis,
+    /// The shape of the local rotation placement · exp(S q), from `placement` and the axis
+    /// (set when the robot is built; `General` is always valid).
+    #[cfg_attr(feature = "serde", serde(skip))]
+    pub(crate) rotation: RotationShape,
     /// Index of the parent joint (whose body this joint is mounted on); `None` for the base.
     pub parent: Option<usize>,
     /// Joint frame in the parent joint frame (or the base frame) at q = 0.
@@ -147,6 +152,17 @@ pub struct Joint {
 }
 
 impl Joint {
+    /// The shape of this joint's local rotation, from its placement and axis.
+    pub(crate) fn rotation_shape(&self) -> RotationShape {
+        let axis = match self.axis_kind {
+            Axis::X => Some(0),
+            Axis::Y => Some(1),
+            Axis::Z => Some(2),
+            Axis::General(_) => None,
+        };
+        RotationShape::of_joint(&self.placement.rot, self.kind == JointKind::Revolute, axis)
+    }
+
     /// The motion subspace S (the joint's spatial axis) in the joint frame.
     #[inline]
     pub fn subspace(&self) -> Motion {
@@ -313,8 +329,19 @@ impl Joint {
             )
         };
         let lifted = |v: &Vec3| ops::v3(T::splat(v.x), T::splat(v.y), T::splat(v.z));
-        match self.kind {
-            JointKind::Revolute => {
+        let (o, z) = (T::ONE, T::ZERO);
+        match (self.kind, self.rotation) {
+            // An unrotated placement: the plane rotation itself, no products.
+            (JointKind::Revolute, RotationShape::AboutX) => {
+                PoseT::new(Matrix3::new(o, z, z, z, c, -s, z, s, c), trans())
+            }
+            (JointKind::Revolute, RotationShape::AboutY) => {
+                PoseT::new(Matrix3::new(c, z, s, z, o, z, -s, z, c), trans())
+            }
+            (JointKind::Revolute, RotationShape::AboutZ) => {
+                PoseT::new(Matrix3::new(c, -s, z, s, c, z, z, z, o), trans())
+            }
+            (JointKind::Revolute, _) => {
                 let rot = match self.axis_kind {
                     Axis::Z => {
                         let (c0, c1) = (col(0), col(1));
@@ -344,7 +371,7 @@ impl Joint {
                 };
                 PoseT::new(rot, trans())
             }
-            JointKind::Prismatic => PoseT::new(
+            (JointKind::Prismatic, _) => PoseT::new(
                 lift_mat(r),
                 ops::add(&trans(), &ops::scale_f(&(r * self.axis), q)),
             ),

@@ -193,6 +193,7 @@ impl Robot {
         crate::model::builder::check_pose("base", &base)?;
         for j in self.joints.iter_mut().filter(|j| j.parent.is_none()) {
             j.placement = base * j.placement;
+            j.rotation = j.rotation_shape();
         }
         for l in self.links.iter_mut().filter(|l| l.joint.is_none()) {
             l.placement = base * l.placement;

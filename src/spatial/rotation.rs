@@ -1,0 +1,380 @@
+//! Rotations whose shape the model knows, so that the spatial transforms of a joint's local
+//! pose read only the entries that are not structurally 0 or 1.
+//!
+//! A joint's local pose is ⁱ⁻¹Mᵢ(q) = placement · exp(Sᵢqᵢ). When the placement has no
+//! rotation (URDF `rpy="0 0 0"`, the common case: every joint of the Talos arm, four of the
+//! UR5's six) and the joint turns about a coordinate axis, ⁱ⁻¹Rᵢ is a plane rotation: its
+//! axis row and column are those of the identity. Moving a force, a motion or an inertia
+//! across such a joint then costs a 2×2 rotation where a general rotation costs a 3×3
+//! product: R·f is 4 multiplies instead of 9, R·I·Rᵀ about 20 instead of 75. A prismatic
+//! joint with such a placement has no rotation at all.
+//!
+//! [`RotationShape`] records which case a joint is in (decided once, when the robot is
+//! built, from exact zeros and ones of the placement, so that the shaped transforms give the
+//! same numbers as the general ones); [`Rotation`] is the set of products the spatial
+//! transforms need, implemented by [`Full`] (any rotation), [`Plane`] (about one coordinate
+//! axis) and [`Unit`] (none).
+
+use super::ops::{mm, mtv, mv, sym};
+use super::{mmt, sym_sandwich};
+use crate::scalar::Real;
+use nalgebra::{Matrix3, Vector3};
+
+/// What is known of a local rotation ⁱ⁻¹Rᵢ before q is: any rotation, none, or a rotation
+/// about the x, y or z axis of the joint frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum RotationShape {
+    /// Any rotation (a rotated placement, or a joint axis off the coordinate axes).
+    #[default]
+    General,
+    /// No rotation (a prismatic joint with an unrotated placement).
+    Identity,
+    /// A rotation about x: rows and columns y, z only.
+    AboutX,
+    /// A rotation about y: rows and columns z, x only.
+    AboutY,
+    /// A rotation about z: rows and columns x, y only.
+    AboutZ,
+}
+
+/// The products of a rotation R that the spatial transforms are made of.
+pub trait Rotation<T: Real>: Copy {
+    /// R·v.
+    fn mv(self, v: &Vector3<T>) -> Vector3<T>;
+    /// Rᵀ·v.
+    fn mtv(self, v: &Vector3<T>) -> Vector3<T>;
+    /// R·M·Rᵀ for any M.
+    fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T>;
+    /// R·S·Rᵀ for a symmetric S (its upper triangle is read; the result is symmetric).
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T>;
+    /// P·R.
+    fn right_of(self, p: &Matrix3<T>) -> Matrix3<T>;
+}
+
+/// Any rotation: every entry is read.
+#[derive(Clone, Copy)]
+pub struct Full<'a, T>(pub &'a Matrix3<T>);
+
+/// The identity: nothing is read.
+#[derive(Clone, Copy)]
+pub struct Unit;
+
+/// A rotation in the plane of the axes `I` and `J` (the third axis fixed): only the entries
+/// (I, I), (I, J), (J, I), (J, J) are read.
+#[derive(Clone, Copy)]
+pub struct Plane<'a, T, const I: usize, const J: usize>(pub &'a Matrix3<T>);
+
+impl<T: Real> Rotation<T> for Full<'_, T> {
+    #[inline(always)]
+    fn mv(self, v: &Vector3<T>) -> Vector3<T> {
+        mv(self.0, v)
+    }
+    #[inline(always)]
+    fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
+        mtv(self.0, v)
+    }
+    #[inline(always)]
+    fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T> {
+        mmt(&mm(self.0, m), self.0)
+    }
+    #[inline(always)]
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
+        sym_sandwich(self.0, s)
+    }
+    #[inline(always)]
+    fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
+        mm(p, self.0)
+    }
+}
+
+impl<T: Real> Rotation<T> for Unit {
+    #[inline(always)]
+    fn mv(self, v: &Vector3<T>) -> Vector3<T> {
+        *v
+    }
+    #[inline(always)]
+    fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
+        *v
+    }
+    #[inline(always)]
+    fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T> {
+        *m
+    }
+    #[inline(always)]
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
+        sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33)
+    }
+    #[inline(always)]
+    fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
+        *p
+    }
+}
+
+impl<T: Real, const I: usize, const J: usize> Plane<'_, T, I, J> {
+    /// The four entries of the 2×2 block: (R_II, R_IJ, R_JI, R_JJ).
+    #[inline(always)]
+    fn block(&self) -> (T, T, T, T) {
+        let r = self.0;
+        (r[(I, I)], r[(I, J)], r[(J, I)], r[(J, J)])
+    }
+}
+
+impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J> {
+    #[inline(always)]
+    fn mv(self, v: &Vector3<T>) -> Vector3<T> {
+        let (ii, ij, ji, jj) = self.block();
+        let mut o = *v;
+        o[I] = ii * v[I] + ij * v[J];
+        o[J] = ji * v[I] + jj * v[J];
+        o
+    }
+    #[inline(always)]
+    fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
+        let (ii, ij, ji, jj) = self.block();
+        let mut o = *v;
+        o[I] = ii * v[I] + ji * v[J];
+        o[J] = ij * v[I] + jj * v[J];
+        o
+    }
+    #[inline(always)]
+    fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T> {
+        let (ii, ij, ji, jj) = self.block();
+        // X = R·M: rows I and J mixed.
+        let mut x = *m;
+        for c in 0..3 {
+            x[(I, c)] = ii * m[(I, c)] + ij * m[(J, c)];
+            x[(J, c)] = ji * m[(I, c)] + jj * m[(J, c)];
+        }
+        // X·Rᵀ: columns I and J mixed.
+        let mut y = x;
+        for r in 0..3 {
+            y[(r, I)] = x[(r, I)] * ii + x[(r, J)] * ij;
+            y[(r, J)] = x[(r, I)] * ji + x[(r, J)] * jj;
+        }
+        y
+    }
+    #[inline(always)]
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
+        let full = sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
+        let y = self.sandwich(&full);
+        // Only the upper triangle is formed (the lower one is its mirror).
+        sym(y.m11, y.m12, y.m13, y.m22, y.m23, y.m33)
+    }
+    #[inline(always)]
+    fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
+        let (ii, ij, ji, jj) = self.block();
+        let mut o = *p;
+        for r in 0..3 {
+            o[(r, I)] = p[(r, I)] * ii + p[(r, J)] * ji;
+            o[(r, J)] = p[(r, I)] * ij + p[(r, J)] * jj;
+        }
+        o
+    }
+}
+
+/// Runs `$body` with `$r` bound to the [`Rotation`] of `$rot` that `$shape` allows.
+macro_rules! by_shape {
+    ($shape:expr, $rot:expr, |$r:ident| $body:expr) => {
+        match $shape {
+            $crate::spatial::RotationShape::General => {
+                let $r = $crate::spatial::rotation::Full($rot);
+                $body
+            }
+            $crate::spatial::RotationShape::Identity => {
+                let $r = $crate::spatial::rotation::Unit;
+                $body
+            }
+            $crate::spatial::RotationShape::AboutX => {
+                let $r = $crate::spatial::rotation::Plane::<_, 1, 2>($rot);
+                $body
+            }
+            $crate::spatial::RotationShape::AboutY => {
+                let $r = $crate::spatial::rotation::Plane::<_, 2, 0>($rot);
+                $body
+            }
+            $crate::spatial::RotationShape::AboutZ => {
+                let $r = $crate::spatial::rotation::Plane::<_, 0, 1>($rot);
+                $body
+            }
+        }
+    };
+}
+pub(crate) use by_shape;
+
+impl RotationShape {
+    /// The shape of placement · exp(S q) for a joint of `kind` turning about the coordinate
+    /// axis `axis` (0, 1, 2 for x, y, z; `None` for another axis): a plane rotation or none
+    /// when the placement's rotation is exactly the identity, else general.
+    pub(crate) fn of_joint(placement: &Matrix3<f64>, revolute: bool, axis: Option<usize>) -> Self {
+        if *placement != Matrix3::identity() {
+            return RotationShape::General;
+        }
+        match (revolute, axis) {
+            (false, _) => RotationShape::Identity,
+            (true, Some(0)) => RotationShape::AboutX,
+            (true, Some(1)) => RotationShape::AboutY,
+            (true, Some(2)) => RotationShape::AboutZ,
+            (true, _) => RotationShape::General,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::axis_angle;
+    use crate::spatial::Vec3;
+
+    fn check<R: Rotation<f64>>(r: R, full: &Matrix3<f64>) {
+        let v = Vec3::new(0.3, -1.2, 0.7);
+        let m = Matrix3::new(0.1, 0.2, -0.3, 0.4, -0.5, 0.6, 0.7, 0.8, -0.9);
+        let s = m + m.transpose();
+        let close =
+            |a: &Matrix3<f64>, b: &Matrix3<f64>| assert!((a - b).amax() < 1e-14, "{a} vs {b}");
+        assert!((r.mv(&v) - full * v).amax() < 1e-14);
+        assert!((r.mtv(&v) - full.transpose() * v).amax() < 1e-14);
+        close(&r.sandwich(&m), &(full * m * full.transpose()));
+        close(&r.sym_sandwich(&s), &(full * s * full.transpose()));
+        close(&r.right_of(&m), &(m * full));
+    }
+
+    #[test]
+    fn the_shaped_products_equal_the_full_ones() {
+        for (axis, k) in [(Vec3::x(), 0), (Vec3::y(), 1), (Vec3::z(), 2)] {
+            let rot = axis_angle(&axis, 0.83);
+            let shape = RotationShape::of_joint(&Matrix3::identity(), true, Some(k));
+            by_shape!(shape, &rot, |r| check(r, &rot));
+            check(Full(&rot), &rot);
+        }
+        check(Unit, &Matrix3::identity());
+        assert_eq!(
+            RotationShape::of_joint(&Matrix3::identity(), false, Some(2)),
+            RotationShape::Identity
+        );
+        let tilted = axis_angle(&Vec3::x(), 1e-300);
+        assert_eq!(
+            RotationShape::of_joint(&tilted, true, Some(2)),
+            RotationShape::General
+        );
+    }
+}
+
+/// The kernels give the same numbers on a robot whose unrotated placements are read as
+/// plane rotations and on the same robot read as general rotations.
+#[cfg(test)]
+mod kernels_tests {
+    use super::RotationShape;
+    use crate::algorithms::{aba::aba, crba::crba, forward_kinematics::joint_poses, rnea::rnea};
+    use crate::batch;
+    use crate::{Inertia, JointKind, Pose, Robot, RobotBuilder, Workspace};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// A tree of every kind of joint: revolute about x, y, z and a general axis, and
+    /// prismatic, each with an unrotated or a rotated placement.
+    fn tree() -> Robot {
+        let mut b = RobotBuilder::new("shapes");
+        let axes = [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.3, -0.5, 0.8],
+        ];
+        let mut parent = None;
+        for i in 0..11 {
+            let kind = if i % 4 == 3 {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            };
+            let t = Pose::translation(0.05 * i as f64, -0.1, 0.2 + 0.01 * i as f64);
+            let placement = if i % 3 == 1 {
+                Pose::rot_x(0.4 + 0.1 * i as f64) * t
+            } else {
+                t
+            };
+            let inertia = Inertia::from_com(
+                1.0 + 0.1 * i as f64,
+                Vector3::new(0.02, -0.03 * i as f64, 0.1),
+                Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.025),
+            );
+            // Joints 6 and 9 start branches off joint 2.
+            let p = if i == 6 || i == 9 { Some(2) } else { parent };
+            let name = format!("j{i}");
+            parent = Some(
+                b.add_joint(&name, p, kind, axes[i % 4], placement, inertia)
+                    .unwrap(),
+            );
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn shaped_and_general_rotations_give_the_same_dynamics() {
+        let shaped = tree();
+        let shapes: Vec<RotationShape> = shaped.joints.iter().map(|j| j.rotation).collect();
+        for s in [
+            RotationShape::AboutX,
+            RotationShape::AboutY,
+            RotationShape::AboutZ,
+            RotationShape::Identity,
+            RotationShape::General,
+        ] {
+            assert!(shapes.contains(&s), "{s:?} not exercised: {shapes:?}");
+        }
+        let mut general = shaped.clone();
+        for j in &mut general.joints {
+            j.rotation = RotationShape::General;
+        }
+        let n = shaped.n();
+        let q: Vec<f64> = (0..n).map(|i| 0.7 - 0.23 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| -0.4 + 0.17 * i as f64).collect();
+        let qdd: Vec<f64> = (0..n).map(|i| 0.9 - 0.11 * i as f64).collect();
+        let (mut w1, mut w2) = (Workspace::new(&shaped), Workspace::new(&general));
+        let close = |a: &[f64], b: &[f64], what: &str| {
+            let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 1e-13 * scale, "{what}: {x} vs {y}");
+            }
+        };
+        let t1 = rnea(&shaped, &mut w1, &q, &qd, &qdd, None).unwrap().clone();
+        let t2 = rnea(&general, &mut w2, &q, &qd, &qdd, None)
+            .unwrap()
+            .clone();
+        close(t1.as_slice(), t2.as_slice(), "rnea");
+        let h1 = crba(&shaped, &mut w1, &q).unwrap().clone();
+        let h2 = crba(&general, &mut w2, &q).unwrap().clone();
+        close(h1.as_slice(), h2.as_slice(), "crba");
+        let a1 = aba(&shaped, &mut w1, &q, &qd, &qdd).unwrap().clone();
+        let a2 = aba(&general, &mut w2, &q, &qd, &qdd).unwrap().clone();
+        close(a1.as_slice(), a2.as_slice(), "aba");
+        let p1: Vec<f64> = joint_poses(&shaped, &mut w1, &q)
+            .unwrap()
+            .iter()
+            .flat_map(|p| p.to_homogeneous().as_slice().to_vec())
+            .collect();
+        let p2: Vec<f64> = joint_poses(&general, &mut w2, &q)
+            .unwrap()
+            .iter()
+            .flat_map(|p| p.to_homogeneous().as_slice().to_vec())
+            .collect();
+        close(&p1, &p2, "joint poses");
+        // The four-state lanes: five states, so that one lane group is partial.
+        let rows = |x: &[f64]| -> Vec<f64> {
+            (0..5)
+                .flat_map(|k| x.iter().map(move |v| v + 0.1 * k as f64))
+                .collect()
+        };
+        let (qb, qdb, qddb) = (rows(&q), rows(&qd), rows(&qdd));
+        let (mut b1, mut b2) = (vec![0.0; 5 * n], vec![0.0; 5 * n]);
+        batch::inverse_dynamics_batch(&shaped, &qb, &qdb, &qddb, &mut b1).unwrap();
+        batch::inverse_dynamics_batch(&general, &qb, &qdb, &qddb, &mut b2).unwrap();
+        close(&b1, &b2, "rnea batch");
+        let (mut m1, mut m2) = (vec![0.0; 5 * n * n], vec![0.0; 5 * n * n]);
+        batch::mass_matrix_batch(&shaped, &qb, &mut m1).unwrap();
+        batch::mass_matrix_batch(&general, &qb, &mut m2).unwrap();
+        close(&m1, &m2, "crba batch");
+        batch::forward_dynamics_batch(&shaped, &qb, &qdb, &qddb, &mut b1).unwrap();
+        batch::forward_dynamics_batch(&general, &qb, &qdb, &qddb, &mut b2).unwrap();
+        close(&b1, &b2, "aba batch");
+    }
+}
