@@ -14,7 +14,9 @@
 //! (forward dynamics without a second articulated-body pass); a forward pass gives aᵢ,
 //! δaᵢ and fᵢ at that q̈; and the backward pass of the inverse-dynamics derivatives ends.
 //! Cost: O(n·d) for the recursions (depth d, O(n²) for a chain), then two n×n products
-//! (O(n³), 2n³ multiply-adds, small for the n of a manipulator).
+//! (O(n³), 2n³ multiply-adds, small for the n of a manipulator). The passes are written
+//! once for any scalar: the batch forms ([`crate::batch::forward_dynamics_derivatives_rows`],
+//! [`crate::batch::linearize_rows`]) run them on four states at once, SIMD across states.
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;

@@ -13,7 +13,15 @@
 //! forward pass (i = 1 … n), for k ≥ i (H⁻¹ is symmetric, so the upper triangle suffices):
 //!   (H⁻¹)ᵢₖ = Rᵢₖ − (Uᵢ/Dᵢ)ᵀ a_λₖ,  aᵢₖ = a_λₖ + Sᵢ (H⁻¹)ᵢₖ   (a₀ = 0).
 //!
-//! Cost O(n²) (O(n·d) in the backward pass for depth d), against O(n³) for inverting H.
+//! Each p_λₖ has one contribution: siblings' subtrees are disjoint, so the one child whose
+//! subtree holds k writes it, and nothing needs clearing first.
+//!
+//! Cost O(n²) (O(n·d) in the backward pass for depth d: per joint one 6×6 articulated
+//! inertia times Sᵢ and its rank-one reduction, then one 6-vector dot product and update
+//! per (i, k) pair; the forward pass one per entry of the upper triangle), against O(n³)
+//! for inverting H. The recursion is written once for any scalar: the batch forms
+//! ([`crate::batch::mass_matrix_inverse_rows`]) run it on four states at once, SIMD across
+//! states.
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
