@@ -182,15 +182,17 @@ dispatched! {
             let li = ws.li_m_i[i];
             let (v, a, o) = match joint.parent {
                 Some(par) => {
-                    let v = li.inv_act_motion(&ws.v[par]) + joint.subspace_times(qd[i]);
-                    let a = li.inv_act_motion(&ws.a[par])
+                    let shape = joint.rotation;
+                    let v = li.inv_act_motion_shaped(shape, &ws.v[par])
+                        + joint.subspace_times(qd[i]);
+                    let a = li.inv_act_motion_shaped(shape, &ws.a[par])
                         + joint.subspace_times(qdd[i])
                         + joint.cross_s(&v, qd[i]);
-                    (v, a, ws.o_m_i[par] * li)
+                    (v, a, ws.o_m_i[par].mul_shaped(&li, shape))
                 }
                 None => (
                     joint.subspace_times(qd[i]),
-                    li.inv_act_motion(&a0) + joint.subspace_times(qdd[i]),
+                    li.inv_act_motion_shaped(joint.rotation, &a0) + joint.subspace_times(qdd[i]),
                     li,
                 ),
             };
