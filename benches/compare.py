@@ -676,6 +676,18 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "`computeJointTorqueRegressor`, robodyn's `regressor_into`), forward kinematics included.",
         "- States: Pinocchio's binary draws q in [-1, 1] and v, a uniform in [-1, 1]; robodyn's benchmark draws its own.",
         "",
+        "Where one-call CRBA stands. robodyn's CRBA is the local-frame form (Fᵢ = I^cᵢSᵢ carried up the ancestors "
+        "by λXⱼ*, each entry of H filled once): n(n−1)/2 force transforms and n−1 inertia transforms. Across a joint "
+        "whose placement has no rotation (every joint of the Talos arm, four of the UR5's six) they are 2×2 plane "
+        "rotations, about 24 and 60 multiplies and adds instead of 42 and 140; the Panda's placements are all rotated "
+        "(rpy ±π/2 about x), so every transform there is a general one. Callgrind, AVX2 path, instructions per call: "
+        "UR5 3,429, Panda 6,717, Talos arm 3,806 (before the plane rotations: 3,862, 6,737, 4,845), about a third of "
+        "them the multiplies and adds. The world-frame form Pinocchio uses trades the force transforms for 6-vector "
+        "dot products but needs every body's inertia rotated to the base frame, no fewer operations for these arms. "
+        "What the portable build lacks against Pinocchio's -march=native build is fused multiply-add: Rust does not "
+        "contract a·b + c, and the dispatched copies are compiled from one generic source, in which an explicit "
+        "mul_add would be a library call in the baseline copy.",
+        "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
         "robodyn: `<algorithm>_batch/<robot>`, `robodyn::batch` on 60 states, four states per kernel call "
