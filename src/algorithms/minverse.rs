@@ -116,14 +116,21 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         // pᵢₖ for k in the subtree of i below i was written by the one child whose
         // subtree holds k (siblings' subtrees are disjoint), and pᵢᵢ = 0: so nothing
         // needs clearing, and each parent entry is written once.
-        for k in i + 1..end {
-            minv[i + n * k] = -s.dot(&pf[i * n + k]) * d_inv;
-        }
-        if let Some(p) = joint.parent {
-            add_reduced(&mut iav[p], &ia, &u, d_inv);
-            pf[p * n + i] = u * d_inv;
-            for k in i + 1..end {
-                pf[p * n + k] = pf[i * n + k] + u * minv[i + n * k];
+        match joint.parent {
+            Some(p) => {
+                add_reduced(&mut iav[p], &ia, &u, d_inv);
+                pf[p * n + i] = u * d_inv;
+                for k in i + 1..end {
+                    let pk = pf[i * n + k];
+                    let x = -s.dot(&pk) * d_inv;
+                    minv[i + n * k] = x;
+                    pf[p * n + k] = pk + u * x;
+                }
+            }
+            None => {
+                for k in i + 1..end {
+                    minv[i + n * k] = -s.dot(&pf[i * n + k]) * d_inv;
+                }
             }
         }
     }
@@ -132,34 +139,36 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         let s = sv[i];
         let ud = uv[i] * dv[i];
         let end = endv[i];
+        // Row i from column i on, mirrored into column i as it is written.
         match joint.parent {
             Some(p) => {
                 for k in i..end {
                     let ap = acc[p * n + k];
                     let x = minv[i + n * k] - ap.dot(&ud);
                     minv[i + n * k] = x;
+                    minv[k + n * i] = x;
                     acc[i * n + k] = ap + s * x;
                 }
                 for k in end..n {
                     let ap = acc[p * n + k];
                     let x = -ap.dot(&ud);
                     minv[i + n * k] = x;
+                    minv[k + n * i] = x;
                     acc[i * n + k] = ap + s * x;
                 }
             }
             None => {
                 for k in i..end {
                     let x = minv[i + n * k];
+                    minv[k + n * i] = x;
                     acc[i * n + k] = s * x;
                 }
                 for k in end..n {
                     minv[i + n * k] = T::ZERO;
+                    minv[k + n * i] = T::ZERO;
                     acc[i * n + k] = MotionT::ZERO;
                 }
             }
-        }
-        for k in i + 1..n {
-            minv[k + n * i] = minv[i + n * k];
         }
     }
     Ok(())
