@@ -264,8 +264,10 @@ pub(crate) mod ops {
 
 use ops::{add, cross, dot, mm, mtv, mv, neg, scale, sub, sym};
 
-/// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`.
+/// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`, laid out
+/// as twelve consecutive scalars (the rotation column by column, then the translation).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -277,6 +279,18 @@ use ops::{add, cross, dot, mm, mtv, mv, neg, scale, sub, sym};
 pub struct PoseT<T> {
     pub rot: Matrix3<T>,
     pub trans: Vector3<T>,
+}
+
+impl Pose {
+    /// The entries of `poses` as one slice of 12·len scalars (each pose's rotation column by
+    /// column, then its translation).
+    pub(crate) fn flat(poses: &[Pose]) -> &[f64] {
+        const _: () = assert!(std::mem::size_of::<Pose>() == 12 * std::mem::size_of::<f64>());
+        // SAFETY: Pose is repr(C) over a Matrix3<f64> (repr(C) over a repr(transparent)
+        // [[f64; 3]; 3]) and a Vector3<f64> ([f64; 3]): twelve f64 without padding, as the
+        // size assertion above checks, and f64's alignment.
+        unsafe { std::slice::from_raw_parts(poses.as_ptr().cast::<f64>(), 12 * poses.len()) }
+    }
 }
 
 impl<T: Real> Default for PoseT<T> {
@@ -1106,7 +1120,18 @@ pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+
+    #[test]
+    fn a_pose_is_twelve_scalars_rotation_column_by_column_then_translation() {
+        let p = Pose::from_rpy_xyz([0.1, -0.7, 1.3], [0.4, 0.5, -0.6]);
+        let q = Pose::translation(1.0, 2.0, 3.0);
+        let poses = [p, q];
+        let flat = Pose::flat(&poses);
+        assert_eq!(&flat[..9], p.rot.as_slice());
+        assert_eq!(&flat[9..12], p.trans.as_slice());
+        assert_eq!(&flat[21..], &[1.0, 2.0, 3.0]);
+    }
+    use super::{sin_cos, Pose};
 
     #[test]
     fn sin_cos_matches_the_standard_library_to_a_few_ulps() {

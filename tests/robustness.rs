@@ -516,6 +516,10 @@ fn in_place_algorithms_refuse_overflowing_results() {
         "q",
     );
     overflow(
+        forward_kinematics::joint_poses(&slides, &mut ws, &far).unwrap_err(),
+        "q",
+    );
+    overflow(
         forward_kinematics::frame_pose(&slides, &mut ws, &far, None).unwrap_err(),
         "q",
     );

@@ -119,8 +119,7 @@ pub fn frame_pose(
 
 /// The poses' finiteness (a prismatic joint far out can overflow), naming the input.
 fn check_poses(output: &str, poses: &[Pose], q: &[f64]) -> Result<()> {
-    let finite = |p: &Pose| all_finite(p.rot.as_slice()) && all_finite(p.trans.as_slice());
-    if poses.iter().all(finite) {
+    if all_finite(Pose::flat(poses)) {
         Ok(())
     } else {
         Err(overflow_error(output, &[("q", q)]))
