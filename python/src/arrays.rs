@@ -192,16 +192,21 @@ pub(crate) fn input<'py>(
 /// the output, the row of a batch and the input of largest magnitude in that row.
 pub(crate) fn checked<'py>(
     output: &str,
-    inputs: &[(&str, &Input)],
+    inputs: &[(&str, Input)],
     result: PyResult<Bound<'py, PyArrayDyn<f64>>>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let out = result?;
     let bad = {
         let ro = out.readonly();
         let data = ro.as_slice()?;
-        data.iter()
-            .position(|x| !x.is_finite())
-            .map(|i| (i, data.len()))
+        // The core's vectorised test first; the offending index only when it fails.
+        if robodyn::check_output(output, data, &[]).is_ok() {
+            None
+        } else {
+            data.iter()
+                .position(|x| !x.is_finite())
+                .map(|i| (i, data.len()))
+        }
     };
     let Some((i, len)) = bad else {
         return Ok(out);
@@ -543,8 +548,7 @@ impl<'py> States<'py> {
         output: &str,
         result: PyResult<Bound<'py, PyArrayDyn<f64>>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let named: Vec<(&str, &Input)> = self.inputs.iter().map(|(n, i)| (*n, i)).collect();
-        checked(output, &named, result)
+        checked(output, &self.inputs, result)
     }
 }
 
