@@ -40,8 +40,9 @@ use crate::workspace::Workspace;
 mod derivatives;
 pub use derivatives::{
     forward_dynamics_derivatives_batch, forward_dynamics_derivatives_rows,
-    inverse_dynamics_derivatives_batch, inverse_dynamics_derivatives_rows, linearize_batch,
-    linearize_rows, mass_matrix_inverse_batch, mass_matrix_inverse_rows,
+    inverse_dynamics_derivatives_batch, inverse_dynamics_derivatives_rows,
+    inverse_dynamics_derivatives_wrench_rows, linearize_batch, linearize_rows,
+    mass_matrix_inverse_batch, mass_matrix_inverse_rows,
 };
 
 /// A row's error, with the row it came from.

@@ -303,54 +303,80 @@ fn step_derivatives_with_friction_equal_central_differences_of_the_simulator_ste
 
 #[test]
 fn tool_wrench_batches_equal_one_state_calls_row_by_row() {
-    let robot = models::panda();
-    let n = robot.n();
-    let rows = 6;
-    let mut r = rng(5);
-    let q = uniform(&mut r, rows * n, -2.0, 2.0);
-    let qd = uniform(&mut r, rows * n, -2.0, 2.0);
-    let qdd = uniform(&mut r, rows * n, -2.0, 2.0);
-    let per_row = uniform(&mut r, rows * 6, -5.0, 5.0);
-    let shared = &per_row[..6];
+    // Every remainder after the groups of four and more than one group, on a chain and a
+    // tree with prismatic joints and general axes; a wrench per row and one shared.
     let rm = |m: &DMatrix<f64>| -> Vec<f64> { m.transpose().as_slice().to_vec() };
-    for (wrenches, per) in [(&per_row[..], 6), (shared, 0)] {
-        let mut out = vec![0.0; rows * 2 * n * n];
-        batch::inverse_dynamics_derivatives_batch(
-            &robot,
-            &q,
-            &qd,
-            &qdd,
-            Some(wrenches),
-            false,
-            &mut out,
-        )
-        .unwrap();
-        for k in 0..rows {
-            let w = &wrenches[k * per..k * per + 6];
-            let (qk, qdk, ak) = (&q[k * n..][..n], &qd[k * n..][..n], &qdd[k * n..][..n]);
-            let (a, b) = robot
-                .inverse_dynamics_derivatives(qk, qdk, ak, Some(w), false)
+    for robot in [models::panda(), random_tree(4, 8, true)] {
+        let n = robot.n();
+        for rows in [1, 2, 3, 4, 5, 6, 7, 11] {
+            let mut r = rng(5 + rows as u64);
+            let q = uniform(&mut r, rows * n, -2.0, 2.0);
+            let qd = uniform(&mut r, rows * n, -2.0, 2.0);
+            let qdd = uniform(&mut r, rows * n, -2.0, 2.0);
+            let per_row = uniform(&mut r, rows * 6, -5.0, 5.0);
+            let shared = uniform(&mut r, 6, -5.0, 5.0);
+            for (wrenches, per, friction) in [(&per_row[..], 6, false), (&shared[..], 0, true)] {
+                let mut out = vec![0.0; rows * 2 * n * n];
+                batch::inverse_dynamics_derivatives_batch(
+                    &robot,
+                    &q,
+                    &qd,
+                    &qdd,
+                    Some(wrenches),
+                    friction,
+                    &mut out,
+                )
                 .unwrap();
-            assert_eq!(out[k * 2 * n * n..][..2 * n * n], [rm(&a), rm(&b)].concat());
-            // The wrench matters: without it ∂τ/∂q differs.
-            let (plain, _) = robot
-                .inverse_dynamics_derivatives(qk, qdk, ak, None, false)
-                .unwrap();
-            assert!((plain - a).amax() > 1e-6);
+                for k in 0..rows {
+                    let w = &wrenches[k * per..k * per + 6];
+                    let (qk, qdk, ak) = (&q[k * n..][..n], &qd[k * n..][..n], &qdd[k * n..][..n]);
+                    let (a, b) = robot
+                        .inverse_dynamics_derivatives(qk, qdk, ak, Some(w), friction)
+                        .unwrap();
+                    let want = [rm(&a), rm(&b)].concat();
+                    let got = &out[k * 2 * n * n..][..2 * n * n];
+                    assert_rows_close(got, &want, 1e-12, &format!("{rows} rows, row {k}"));
+                    // The wrench matters: without it ∂τ/∂q differs.
+                    let (plain, _) = robot
+                        .inverse_dynamics_derivatives(qk, qdk, ak, None, friction)
+                        .unwrap();
+                    assert!((plain - a).amax() > 1e-6);
+                }
+            }
         }
     }
+    let robot = models::panda();
+    let n = robot.n();
+    let rows = 8;
+    let mut r = rng(5);
+    let q = uniform(&mut r, rows * n, -2.0, 2.0);
+    let mut per_row = uniform(&mut r, rows * 6, -5.0, 5.0);
     let mut out = vec![0.0; rows * 2 * n * n];
     let e = batch::inverse_dynamics_derivatives_batch(
         &robot,
         &q,
-        &qd,
-        &qdd,
+        &q,
+        &q,
         Some(&per_row[..7]),
         false,
         &mut out,
     )
     .unwrap_err();
     assert!(e.to_string().contains("f_tip"), "{e}");
+    // A wrench that is not finite in a group of four names its row.
+    per_row[5 * 6 + 4] = f64::INFINITY;
+    let e = batch::inverse_dynamics_derivatives_batch(
+        &robot,
+        &q,
+        &q,
+        &q,
+        Some(&per_row),
+        false,
+        &mut out,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("f_tip") && e.contains("row 5"), "{e}");
 }
 
 /// `got` equals `want` to rounding: the largest difference at most `tol` times the largest
@@ -391,6 +417,8 @@ fn batches_equal_one_state_calls_row_by_row() {
         let mut st = vec![0.0; rows * 6 * n * n];
         let step = Some((0.01, StepMethod::Rk4));
         batch::linearize_batch(&robot, &q, &qd, &x, step, false, &mut st).unwrap();
+        let mut stf = vec![0.0; rows * 6 * n * n];
+        batch::linearize_batch(&robot, &q, &qd, &x, step, true, &mut stf).unwrap();
         let mut eu = vec![0.0; rows * 6 * n * n];
         let euler = Some((0.01, StepMethod::SemiImplicitEuler));
         batch::linearize_batch(&robot, &q, &qd, &x, euler, true, &mut eu).unwrap();
@@ -424,10 +452,14 @@ fn batches_equal_one_state_calls_row_by_row() {
             let want = [rm(&a), rm(&b)].concat();
             let got = &lin[k * 6 * n * n..][..6 * n * n];
             assert_rows_close(got, &want, 1e-11, &format!("row {k} linearize"));
-            let (a, b) = robot
-                .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4, false)
-                .unwrap();
-            assert_eq!(st[k * 6 * n * n..][..6 * n * n], [rm(&a), rm(&b)].concat());
+            for (out, friction) in [(&st, false), (&stf, true)] {
+                let (a, b) = robot
+                    .step_derivatives(qk, qdk, xk, 0.01, StepMethod::Rk4, friction)
+                    .unwrap();
+                let want = [rm(&a), rm(&b)].concat();
+                let got = &out[k * 6 * n * n..][..6 * n * n];
+                assert_rows_close(got, &want, 1e-11, &format!("row {k} rk4 {friction}"));
+            }
             let (a, b) = robot
                 .step_derivatives(qk, qdk, xk, 0.01, StepMethod::SemiImplicitEuler, true)
                 .unwrap();
@@ -454,6 +486,9 @@ fn four_state_rows_equal_one_state_calls_for_every_batch_size() {
         batch::forward_dynamics_derivatives_rows(&robot, &q, &qd, &tau, false, &mut fd).unwrap();
         let mut mi = vec![0.0; rows * n * n];
         batch::mass_matrix_inverse_rows(&robot, &q, &mut mi).unwrap();
+        let mut st = vec![0.0; rows * 6 * n * n];
+        let step = Some((0.02, StepMethod::Rk4));
+        batch::linearize_rows(&robot, &q, &qd, &tau, step, true, &mut st).unwrap();
         for k in 0..rows {
             let (qk, qdk, tk) = (&q[k * n..][..n], &qd[k * n..][..n], &tau[k * n..][..n]);
             let (a, b, c) = robot
@@ -465,6 +500,12 @@ fn four_state_rows_equal_one_state_calls_for_every_batch_size() {
             let want = rm(&robot.mass_matrix_inverse(qk).unwrap());
             let got = &mi[k * n * n..][..n * n];
             assert_rows_close(got, &want, 1e-12, &format!("{rows} rows, row {k} minv"));
+            let (a, b) = robot
+                .step_derivatives(qk, qdk, tk, 0.02, StepMethod::Rk4, true)
+                .unwrap();
+            let want = [rm(&a), rm(&b)].concat();
+            let got = &st[k * 6 * n * n..][..6 * n * n];
+            assert_rows_close(got, &want, 1e-11, &format!("{rows} rows, row {k} rk4"));
         }
     }
 }
@@ -494,6 +535,14 @@ fn a_bad_row_in_a_group_of_four_is_an_error_naming_it() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("row 5"), "{e}");
+    let mut qd = qd;
+    q[5 * n + 2] = 0.1;
+    qd[6 * n + 3] = f64::NAN;
+    let step = Some((0.01, StepMethod::Rk4));
+    let e = batch::linearize_batch(&robot, &q, &qd, &tau, step, false, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 6") && e.contains("qd"), "{e}");
 }
 
 #[test]
@@ -536,6 +585,12 @@ fn a_singular_state_in_a_group_of_four_is_reported_by_row() {
     assert!(e.contains("row 0") && e.contains("j1"), "{e}");
     let mut out = vec![0.0; rows * 12];
     let e = batch::forward_dynamics_derivatives_batch(&robot, &q, &q, &q, false, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 0") && e.contains("j1"), "{e}");
+    let mut out = vec![0.0; rows * 24];
+    let step = Some((0.01, StepMethod::Rk4));
+    let e = batch::linearize_batch(&robot, &q, &q, &q, step, false, &mut out)
         .unwrap_err()
         .to_string();
     assert!(e.contains("row 0") && e.contains("j1"), "{e}");

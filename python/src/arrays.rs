@@ -585,6 +585,16 @@ impl<'a> BesideRows<'a> {
         Ok(row)
     }
 
+    /// The values of states start..start + rows as one row-major slice, or the one row
+    /// shared by every state (not checked).
+    pub fn stretch(&self, start: usize, rows: usize) -> &'a [f64] {
+        if self.batched {
+            self.rows.stretch(start, rows)
+        } else {
+            self.rows.row(0)
+        }
+    }
+
     /// The six values of a wrench for state `k`, checked to be finite.
     pub fn wrench(&self, k: usize) -> robodyn::Result<[f64; 6]> {
         let r = self.row(k)?;

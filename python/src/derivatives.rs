@@ -11,8 +11,8 @@ use pyo3::types::PyTuple;
 use robodyn::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use robodyn::algorithms::{aba_derivatives, minverse, rnea_derivatives};
 use robodyn::batch::{
-    forward_dynamics_derivatives_rows, inverse_dynamics_derivatives_rows, linearize_rows,
-    mass_matrix_inverse_rows,
+    forward_dynamics_derivatives_rows, inverse_dynamics_derivatives_rows,
+    inverse_dynamics_derivatives_wrench_rows, linearize_rows, mass_matrix_inverse_rows,
 };
 use robodyn::Robot;
 
@@ -79,7 +79,7 @@ impl PyRobot {
             )?;
             return split_parts(py, out, states.rows, &[&[n, n], &[n, n]]);
         }
-        let out = states.run(
+        let out = states.run_rows(
             py,
             r,
             &self.ws,
@@ -100,6 +100,14 @@ impl PyRobot {
                 write_matrix(a, oa);
                 write_matrix(b, ob);
                 Ok(())
+            },
+            |start, m, out| {
+                let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
+                let (qdd, w) = (
+                    qddv.stretch(start, m),
+                    tip.expect("a wrench").stretch(start, m),
+                );
+                inverse_dynamics_derivatives_wrench_rows(r, q, qd, qdd, w, friction, out)
             },
         )?;
         split_parts(py, out, states.rows, &[&[n, n], &[n, n]])

@@ -30,8 +30,10 @@
 use super::aba_derivatives::aba_derivatives_unchecked;
 use super::check_workspace;
 use super::rnea_derivatives::Derivatives;
+use crate::dispatch::dispatched;
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::model::Robot;
+use crate::scalar::{F64x4, Real};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -124,25 +126,199 @@ pub fn linearize<'w>(
     Ok((&d.state_jacobian, &d.input_jacobian))
 }
 
-/// out = A·m for A = [[0, 1], [F_q, F_v]] (2n×2n) and m with 2n rows: out = [m_v; F_q m_q + F_v m_v].
-fn apply_a(
-    fq: &DMatrix<f64>,
-    fv: &DMatrix<f64>,
-    m: &DMatrix<f64>,
-    out: &mut DMatrix<f64>,
-    n: usize,
-) {
-    for c in 0..m.ncols() {
-        for r in 0..n {
-            out[(r, c)] = m[(n + r, c)];
-        }
-        for r in 0..n {
-            let mut x = 0.0;
-            for k in 0..n {
-                x += fq[(r, k)] * m[(k, c)] + fv[(r, k)] * m[(n + k, c)];
+/// out = A·m for A = [[0, 1], [F_q, F_v]] (2n×2n) and m (2n × `cols`, column-major, as
+/// `out`): out = [m_v; F_q m_q + F_v m_v], with F_q, F_v n×n column-major.
+#[inline(always)]
+fn apply_a<T: Real>(fq: &[T], fv: &[T], m: &[T], out: &mut [T], n: usize, cols: usize) {
+    let w = 2 * n;
+    let (fq, fv) = (&fq[..n * n], &fv[..n * n]);
+    for (mc, oc) in m[..w * cols].chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+        let (top, bottom) = oc.split_at_mut(n);
+        top.copy_from_slice(&mc[n..]);
+        bottom.fill(T::ZERO);
+        for k in 0..n {
+            let (x, y) = (mc[k], mc[n + k]);
+            let (fqk, fvk) = (&fq[k * n..(k + 1) * n], &fv[k * n..(k + 1) * n]);
+            for r in 0..n {
+                bottom[r] += fqk[r] * x + fvk[r] * y;
             }
-            out[(n + r, c)] = x;
         }
+    }
+}
+
+/// The classic Runge–Kutta stages: (cₛ, weight).
+const RK4: [(f64, f64); 4] = [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)];
+
+/// Scratch of the Runge–Kutta step Jacobians for any scalar (one state, or four in
+/// lanes): the stage state and the previous stage's k, the stages' Jacobians, their
+/// weighted sums (column-major), and for the four-state form the step's start and τ.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Rk4Scratch<T> {
+    n: usize,
+    /// x[0..n], x[n..2n]: the stage state; x[2n..4n]: the previous stage's k.
+    pub(crate) x: Vec<T>,
+    m_x: Vec<T>,
+    m_u: Vec<T>,
+    k_x: Vec<T>,
+    k_u: Vec<T>,
+    pub(crate) sum_x: Vec<T>,
+    pub(crate) sum_u: Vec<T>,
+    pub(crate) q: Vec<T>,
+    pub(crate) qd: Vec<T>,
+    pub(crate) tau: Vec<T>,
+}
+
+impl<T: Real> Rk4Scratch<T> {
+    /// Sizes the buffers for `n` joints (a no-op once sized).
+    #[inline]
+    pub(crate) fn ensure(&mut self, n: usize) {
+        if self.n == n && self.x.len() == 4 * n {
+            return;
+        }
+        self.resize(n);
+    }
+
+    #[cold]
+    fn resize(&mut self, n: usize) {
+        let z = |len: usize| vec![T::ZERO; len];
+        *self = Rk4Scratch {
+            n,
+            x: z(4 * n),
+            m_x: z(4 * n * n),
+            m_u: z(2 * n * n),
+            k_x: z(4 * n * n),
+            k_u: z(2 * n * n),
+            sum_x: z(4 * n * n),
+            sum_u: z(2 * n * n),
+            q: z(n),
+            qd: z(n),
+            tau: z(n),
+        };
+    }
+
+    /// Stage s's state xₛ = x + cₛh kₛ₋₁ (x itself for s = 0) into `self.x[..2n]`, x =
+    /// [q; q̇].
+    #[inline(always)]
+    pub(crate) fn stage_state(&mut self, s: usize, q: &[T], qd: &[T], h: f64) {
+        stage_state_of(&mut self.x, s, q, qd, h, self.n);
+    }
+
+    /// [`Rk4Scratch::stage_state`] from the start x = [`self.q`; `self.qd`].
+    #[inline(always)]
+    pub(crate) fn stage_state_from_start(&mut self, s: usize, h: f64) {
+        stage_state_of(&mut self.x, s, &self.q, &self.qd, h, self.n);
+    }
+
+    /// After stage s's forward-dynamics derivatives F_q, F_v, H⁻¹ and q̈ at xₛ: kₛ, its
+    /// Jacobians ∂kₛ/∂x = Aₛ(1 + cₛh ∂kₛ₋₁/∂x), ∂kₛ/∂τ = cₛh Aₛ ∂kₛ₋₁/∂τ + Bₛ, and their
+    /// weighted sums.
+    #[inline(always)]
+    pub(crate) fn stage_update(
+        &mut self,
+        s: usize,
+        h: f64,
+        fq: &[T],
+        fv: &[T],
+        minv: &[T],
+        qdd: &[T],
+    ) {
+        let n = self.n;
+        let w = 2 * n;
+        let (c, weight) = RK4[s];
+        let Rk4Scratch {
+            x,
+            m_x,
+            m_u,
+            k_x,
+            k_u,
+            sum_x,
+            sum_u,
+            ..
+        } = self;
+        for j in 0..n {
+            x[2 * n + j] = x[n + j];
+            x[3 * n + j] = qdd[j];
+        }
+        let minv = &minv[..n * n];
+        if s == 0 {
+            // k₁: ∂k/∂x = A₁, ∂k/∂τ = B₁.
+            for c in 0..n {
+                let (lo, hi) = k_x[w * c..w * (c + 1)].split_at_mut(n);
+                lo.fill(T::ZERO);
+                hi.copy_from_slice(&fq[n * c..n * c + n]);
+                let col = &mut k_x[w * (n + c)..w * (n + c + 1)];
+                let (lo, hi) = col.split_at_mut(n);
+                lo.fill(T::ZERO);
+                lo[c] = T::ONE;
+                hi.copy_from_slice(&fv[n * c..n * c + n]);
+                let (lo, hi) = k_u[w * c..w * (c + 1)].split_at_mut(n);
+                lo.fill(T::ZERO);
+                hi.copy_from_slice(&minv[n * c..n * c + n]);
+            }
+            sum_x.copy_from_slice(k_x);
+            sum_u.copy_from_slice(k_u);
+            return;
+        }
+        // M = 1 + c h ∂kₛ₋₁/∂x, then ∂kₛ/∂x = Aₛ M; likewise for τ with Bₛ added.
+        let ch = T::splat(c * h);
+        for (m, k) in m_x.iter_mut().zip(k_x.iter()) {
+            *m = *k * ch;
+        }
+        for j in 0..w {
+            m_x[j + w * j] += T::ONE;
+        }
+        apply_a(fq, fv, m_x, k_x, n, w);
+        for (m, k) in m_u.iter_mut().zip(k_u.iter()) {
+            *m = *k * ch;
+        }
+        apply_a(fq, fv, m_u, k_u, n, n);
+        for c in 0..n {
+            for (o, m) in k_u[w * c + n..w * (c + 1)]
+                .iter_mut()
+                .zip(&minv[n * c..n * c + n])
+            {
+                *o += *m;
+            }
+        }
+        let weight = T::splat(weight);
+        for (acc, k) in sum_x.iter_mut().zip(k_x.iter()) {
+            *acc += weight * *k;
+        }
+        for (acc, k) in sum_u.iter_mut().zip(k_u.iter()) {
+            *acc += weight * *k;
+        }
+    }
+}
+
+/// The stage state of [`Rk4Scratch::stage_state`] into `x`.
+#[inline(always)]
+fn stage_state_of<T: Real>(x: &mut [T], s: usize, q: &[T], qd: &[T], h: f64, n: usize) {
+    let (c, _) = RK4[s];
+    let (state, k) = x.split_at_mut(2 * n);
+    let ch = T::splat(c * h);
+    for j in 0..n {
+        if s == 0 {
+            state[j] = q[j];
+            state[n + j] = qd[j];
+        } else {
+            state[j] = q[j] + ch * k[j];
+            state[n + j] = qd[j] + ch * k[n + j];
+        }
+    }
+}
+
+dispatched! {
+    /// [`Rk4Scratch::stage_update`] for four states.
+    pub(crate) fn rk4_stage_update_lanes(
+        sc: &mut Rk4Scratch<F64x4>,
+        s: usize,
+        h: f64,
+        fq: &[F64x4],
+        fv: &[F64x4],
+        minv: &[F64x4],
+        qdd: &[F64x4],
+    ) {
+        sc.stage_update(s, h, fq, fv, minv, qdd)
     }
 }
 
@@ -205,82 +381,40 @@ pub fn step_derivatives<'w>(
         }
         StepMethod::Rk4 => {
             ws.derivatives.ensure(n);
-            let mut x = std::mem::take(&mut ws.derivatives.stage);
-            // x[0..n], x[n..2n]: the stage state; x[2n..4n]: the previous stage's k.
-            let (mut sum_x, mut sum_u) = (
-                std::mem::take(&mut ws.derivatives.sum_x),
-                std::mem::take(&mut ws.derivatives.sum_u),
-            );
+            let mut sc = std::mem::take(&mut ws.derivatives.rk4);
+            sc.ensure(n);
             let r = (|| -> Result<()> {
-                for (s, (c, w)) in [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    for j in 0..n {
-                        let (kq, kv) = if s == 0 {
-                            (0.0, 0.0)
-                        } else {
-                            (x[2 * n + j], x[3 * n + j])
-                        };
-                        x[j] = q[j] + c * h * kq;
-                        x[n + j] = qd[j] + c * h * kv;
-                    }
-                    let (qs, vs) = x[..2 * n].split_at(n);
+                for s in 0..RK4.len() {
+                    sc.stage_state(s, q, qd, h);
+                    let (qs, vs) = sc.x[..2 * n].split_at(n);
                     aba_derivatives_unchecked(robot, ws, qs, vs, tau, friction)?;
-                    for j in 0..n {
-                        x[2 * n + j] = x[n + j];
-                        x[3 * n + j] = ws.qdd[j];
-                    }
-                    let Derivatives {
-                        dqdd_dq: fq,
-                        dqdd_dqd: fv,
-                        minv,
-                        state_jacobian: m_x,
-                        input_jacobian: m_u,
-                        stage_x: k_x,
-                        stage_u: k_u,
-                        ..
-                    } = &mut ws.derivatives;
-                    if s == 0 {
-                        // k₁: ∂k/∂x = A₁, ∂k/∂τ = B₁.
-                        m_x.fill_with_identity();
-                        apply_a(fq, fv, m_x, k_x, n);
-                        k_u.fill(0.0);
-                        k_u.view_mut((n, 0), (n, n)).copy_from(minv);
-                        sum_x.copy_from(k_x);
-                        sum_u.copy_from(k_u);
-                        continue;
-                    }
-                    // M = 1 + c h ∂kₛ₋₁/∂x, then ∂kₛ/∂x = Aₛ M; likewise for τ with Bₛ added.
-                    m_x.copy_from(k_x);
-                    *m_x *= c * h;
-                    for j in 0..2 * n {
-                        m_x[(j, j)] += 1.0;
-                    }
-                    apply_a(fq, fv, m_x, k_x, n);
-                    m_u.copy_from(k_u);
-                    *m_u *= c * h;
-                    apply_a(fq, fv, m_u, k_u, n);
-                    let mut bottom = k_u.view_mut((n, 0), (n, n));
-                    bottom += &*minv;
-                    sum_x.zip_apply(k_x, |acc, k| *acc += w * k);
-                    sum_u.zip_apply(k_u, |acc, k| *acc += w * k);
+                    let d = &ws.derivatives;
+                    sc.stage_update(
+                        s,
+                        h,
+                        d.dqdd_dq.as_slice(),
+                        d.dqdd_dqd.as_slice(),
+                        d.minv.as_slice(),
+                        ws.qdd.as_slice(),
+                    );
                 }
                 Ok(())
             })();
             let d = &mut ws.derivatives;
             if r.is_ok() {
-                d.state_jacobian.copy_from(&sum_x);
-                d.state_jacobian *= h / 6.0;
+                // x' = x + h/6 Σ wₛkₛ.
+                let step = h / 6.0;
+                for (o, x) in d.state_jacobian.as_mut_slice().iter_mut().zip(&sc.sum_x) {
+                    *o = x * step;
+                }
                 for j in 0..2 * n {
                     d.state_jacobian[(j, j)] += 1.0;
                 }
-                d.input_jacobian.copy_from(&sum_u);
-                d.input_jacobian *= h / 6.0;
+                for (o, x) in d.input_jacobian.as_mut_slice().iter_mut().zip(&sc.sum_u) {
+                    *o = x * step;
+                }
             }
-            d.stage = x;
-            d.sum_x = sum_x;
-            d.sum_u = sum_u;
+            d.rk4 = sc;
             r?;
         }
     }

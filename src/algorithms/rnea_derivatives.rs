@@ -40,6 +40,7 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
+use super::linearize::Rk4Scratch;
 use super::rnea::parse_wrench;
 use crate::dispatch::dispatched;
 use crate::error::{check_finite, check_output, check_vector, Result};
@@ -94,13 +95,10 @@ pub struct Derivatives {
     /// filled by [`super::linearize`].
     pub state_jacobian: DMatrix<f64>,
     pub input_jacobian: DMatrix<f64>,
-    /// Scratch of the step Jacobians: the stages' Jacobians and the state.
-    pub(crate) stage_x: DMatrix<f64>,
-    pub(crate) stage_u: DMatrix<f64>,
-    pub(crate) sum_x: DMatrix<f64>,
-    pub(crate) sum_u: DMatrix<f64>,
+    /// Scratch of the Runge–Kutta step Jacobians.
+    pub(crate) rk4: Rk4Scratch<f64>,
+    /// τ − b (b = C q̇ + G) of the forward-dynamics derivatives.
     pub(crate) state: Vec<f64>,
-    pub(crate) stage: Vec<f64>,
     /// τ plus the friction torque, the input of the forward-dynamics derivatives.
     pub(crate) tau_total: Vec<f64>,
     /// Scratch of the four-state form.
@@ -144,12 +142,8 @@ impl Derivatives {
             dqdd_dqd: m(n, n),
             state_jacobian: m(2 * n, 2 * n),
             input_jacobian: m(2 * n, n),
-            stage_x: m(2 * n, 2 * n),
-            stage_u: m(2 * n, n),
-            sum_x: m(2 * n, 2 * n),
-            sum_u: m(2 * n, n),
+            rk4: Rk4Scratch::default(),
             state: vec![0.0; n],
-            stage: vec![0.0; 4 * n],
             tau_total: vec![0.0; n],
             lanes: DerivativeLanes::default(),
         };
@@ -447,6 +441,8 @@ pub(crate) struct DerivativeLanes {
     pub(crate) state: Vec<F64x4>,
     pub(crate) dqdd_dq: Vec<F64x4>,
     pub(crate) dqdd_dqd: Vec<F64x4>,
+    /// Scratch of the Runge–Kutta step Jacobians.
+    pub(crate) rk4: Rk4Scratch<F64x4>,
 }
 
 impl DerivativeLanes {
@@ -485,18 +481,21 @@ impl DerivativeLanes {
             state: vec![F64x4::ZERO; n],
             dqdd_dq: z.clone(),
             dqdd_dqd: z,
+            rk4: Rk4Scratch::default(),
         };
     }
 }
 
 dispatched! {
-    /// The inverse-dynamics derivatives (no tool wrench) of the four states in `lw.q`,
-    /// `lw.qd`, `lw.qdd`, into `dl.dq` and `dl.dqd`: the recursion of the module
-    /// documentation with every scalar holding four states.
+    /// The inverse-dynamics derivatives of the four states in `lw.q`, `lw.qd`, `lw.qdd`
+    /// (with the tool wrenches `f_tip`, one per lane, when given), into `dl.dq` and
+    /// `dl.dqd`: the recursion of the module documentation with every scalar holding four
+    /// states.
     pub(crate) fn rnea_derivatives_lanes(
         robot: &Robot,
         lw: &mut LaneWorkspace,
         dl: &mut DerivativeLanes,
+        f_tip: Option<&[F64x4; 6]>,
         friction: bool,
     ) {
         let n = robot.n();
@@ -520,6 +519,9 @@ dispatched! {
         });
         let DerivativeLanes { s, dv, da, ic, dy, f, dq, dqd, .. } = dl;
         backward_of(robot, s, dv, da, ic, dy, f, dq, dqd, friction);
+        if let Some(w) = f_tip {
+            tool_wrench_terms_of(robot, o_m_i, s, dq, w);
+        }
     }
 }
 
@@ -556,38 +558,41 @@ dispatched! {
         });
         derivatives_backward(robot, d, friction);
         if let Some(w) = f_tip {
-            tool_wrench_terms(robot, o_m_i, d, w);
+            tool_wrench_terms_of(robot, o_m_i, &d.s, d.dtau_dq.as_mut_slice(), w);
         }
     }
 }
 
-/// Adds the tool wrench's terms (module documentation) to ∂τ/∂q.
-fn tool_wrench_terms(
+/// Adds the tool wrench's terms (module documentation) to ∂τ/∂q (`dq`, n×n column-major)
+/// from the joint poses ⁰Mᵢ, the base-frame axes Sᵢ and the wrench `w` = [f; m], for any
+/// scalar (one state, or four with a wrench per lane).
+#[inline(always)]
+pub(crate) fn tool_wrench_terms_of<T: Real>(
     robot: &Robot,
-    o_m_i: &[crate::spatial::Pose],
-    d: &mut Derivatives,
-    w: &[f64; 6],
+    o_m_i: &[PoseT<T>],
+    s: &[MotionT<T>],
+    dq: &mut [T],
+    w: &[T; 6],
 ) {
     let Some(body) = robot.links[robot.tool_link].joint else {
         return;
     };
     let n = robot.n();
-    let tool = o_m_i[body] * robot.links[robot.tool_link].placement * robot.tool;
+    let tool = o_m_i[body].mul_f64(&(robot.links[robot.tool_link].placement * robot.tool));
     let p = tool.trans;
-    let f = Vec3::new(w[0], w[1], w[2]);
-    let m = Vec3::new(w[3], w[4], w[5]);
-    let e = Force::new(m + p.cross(&f), f);
-    let dq = d.dtau_dq.as_mut_slice();
+    let f = Vector3::new(w[0], w[1], w[2]);
+    let m = Vector3::new(w[3], w[4], w[5]);
+    let e = ForceT::new(m + p.cross(&f), f);
     let mut j = Some(body);
     while let Some(jj) = j {
-        let sj = d.s[jj];
+        let sj = s[jj];
         let dp = sj.ang.cross(&p) + sj.lin;
-        let dj = Force::new(dp.cross(&f), Vec3::zeros());
+        let dj = ForceT::new(dp.cross(&f), Vector3::zeros());
         let gj = dj - sj.cross_force(&e);
         let mut i = Some(body);
         while let Some(ii) = i {
             let t = if ii >= jj { gj } else { dj };
-            dq[ii + n * jj] += d.s[ii].dot(&t);
+            dq[ii + n * jj] += s[ii].dot(&t);
             i = robot.joints[ii].parent;
         }
         j = robot.joints[jj].parent;

@@ -2,14 +2,15 @@
 //! one row of the output, computed in parallel over groups of rows with one scratch space
 //! per worker thread. The kernels run four states per call, SIMD across states, as
 //! [`crate::batch`]'s kernels do (the recursions of [`crate::algorithms::rnea_derivatives`]
-//! and the modules next to it, written once for any scalar); the rows left over after the
-//! last group of four, a tool wrench and the Runge–Kutta step Jacobians run one state per
-//! call. Matrices are written row-major.
+//! and the modules next to it, written once for any scalar), a tool wrench per lane and the
+//! Runge–Kutta stages included; the rows left over after the last group of four run one
+//! state per call. Matrices are written row-major.
 
 use super::RowError;
 use super::{batch_rows, check_rows, checked_batch, four_rows, row};
-use super::{run_in_lanes, run_rows, stretch_rows};
+use super::{run_in_lanes, stretch_rows};
 use crate::algorithms::aba_derivatives::{aba_derivatives_lanes, aba_derivatives_unchecked};
+use crate::algorithms::linearize::rk4_stage_update_lanes;
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
 use crate::algorithms::minverse::{mass_matrix_inverse, minverse_lanes};
 use crate::algorithms::rnea::parse_wrench;
@@ -18,7 +19,7 @@ use crate::algorithms::rnea_derivatives::{rnea_derivatives_lanes, DerivativeLane
 use crate::error::{all_finite, check_vector, Result};
 use crate::lanes::{self, LaneWorkspace};
 use crate::model::Robot;
-use crate::scalar::LANES;
+use crate::scalar::{F64x4, LANES};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -65,56 +66,18 @@ pub fn inverse_dynamics_derivatives_batch(
     let per = 2 * n * n;
     let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
     let output = "inverse_dynamics_derivatives_batch";
-    let Some(f_tip) = f_tip else {
-        return checked_batch(robot, output, &inputs, ("out", out, per), |out| {
-            inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out)
-        });
-    };
-    let rows = batch_rows("q", q, n, None)?;
-    let shared = if f_tip.len() == 6 {
-        parse_wrench("f_tip", Some(f_tip))?
-    } else {
-        batch_rows("f_tip", f_tip, 6, Some(rows))?;
-        None
-    };
-    checked_batch(robot, output, &inputs, ("out", out, per), |out| {
-        inverse_dynamics_derivatives_with_wrench(robot, [q, qd, qdd], f_tip, shared, friction, out)
-    })
-}
-
-/// The rows of [`inverse_dynamics_derivatives_batch`] with a tool wrench: one state per
-/// kernel call, in parallel.
-fn inverse_dynamics_derivatives_with_wrench(
-    robot: &Robot,
-    x: [&[f64]; 3],
-    f_tip: &[f64],
-    shared: Option<[f64; 6]>,
-    friction: bool,
-    out: &mut [f64],
-) -> std::result::Result<(), RowError> {
-    let [q, qd, qdd] = x;
-    let n = robot.n();
-    let per = 2 * n * n;
-    let rows = out.len().checked_div(per).unwrap_or(0);
-    run_rows(robot, rows, per, out, &|ws, k, o| {
-        let wrench = match shared {
-            Some(w) => Some(w),
-            None => parse_wrench("f_tip", Some(row(f_tip, 6, k)))?,
-        };
-        let (a, b) = rnea_derivatives(
-            robot,
-            ws,
-            row(q, n, k),
-            row(qd, n, k),
-            row(qdd, n, k),
-            wrench.as_ref(),
-            friction,
-        )?;
-        let (oa, ob) = o.split_at_mut(n * n);
-        write_row_major(a, oa);
-        write_row_major(b, ob);
-        Ok(())
-    })
+    checked_batch(
+        robot,
+        output,
+        &inputs,
+        ("out", out, per),
+        |out| match f_tip {
+            None => inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out),
+            Some(w) => {
+                inverse_dynamics_derivatives_wrench_rows(robot, q, qd, qdd, w, friction, out)
+            }
+        },
+    )
 }
 
 /// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for the rows of the row-major
@@ -146,9 +109,76 @@ pub fn inverse_dynamics_derivatives_rows(
     friction: bool,
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
+    derivative_rows(robot, [q, qd, qdd], None, friction, out)
+}
+
+/// [`inverse_dynamics_derivatives_rows`] with a tool wrench [f; m] (the `f_tip` of
+/// [`Robot::inverse_dynamics`], base frame): `f_tip` holds 6 values for every row, or one
+/// row of 6 for each row of `q`. Four states per kernel call (SIMD across states, a
+/// wrench per lane) and in parallel; the outputs are not checked for finiteness. An error
+/// names the failing row.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::stanford();
+/// let (n, rows) = (arm.n(), 5);
+/// let q: Vec<f64> = (0..rows * n).map(|k| (k as f64 * 0.37).sin()).collect();
+/// let (qd, qdd) = (vec![0.1; rows * n], vec![0.2; rows * n]);
+/// let f_tip: Vec<f64> = (0..rows * 6).map(|k| (k as f64 * 0.7).cos()).collect();
+/// let mut out = vec![0.0; rows * 2 * n * n];
+/// batch::inverse_dynamics_derivatives_wrench_rows(&arm, &q, &qd, &qdd, &f_tip, false, &mut out)
+///     .unwrap();
+/// let (dq, _) = arm
+///     .inverse_dynamics_derivatives(&q[2 * n..3 * n], &qd[..n], &qdd[..n], Some(&f_tip[12..18]), false)
+///     .unwrap();
+/// let row = &out[2 * 2 * n * n..3 * 2 * n * n];
+/// assert!((row[1] - dq[(0, 1)]).abs() < 1e-12 * dq.amax());
+/// ```
+pub fn inverse_dynamics_derivatives_wrench_rows(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    f_tip: &[f64],
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    derivative_rows(robot, [q, qd, qdd], Some(f_tip), friction, out)
+}
+
+/// The rows of [`inverse_dynamics_derivatives_rows`], with the tool wrenches `f_tip` (6
+/// values shared by every row, or a row of 6 per row) when given.
+fn derivative_rows(
+    robot: &Robot,
+    x: [&[f64]; 3],
+    f_tip: Option<&[f64]>,
+    friction: bool,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let [q, qd, qdd] = x;
     let n = robot.n();
     let per = 2 * n * n;
     let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, per)?;
+    // The wrench of row k: the shared one, or row k of `f_tip`, checked.
+    let shared = match f_tip {
+        Some(w) if w.len() == 6 => {
+            robot.target_link(None).map_err(|e| (0, e))?;
+            parse_wrench("f_tip", Some(w)).map_err(|e| (0, e))?
+        }
+        Some(w) => {
+            robot.target_link(None).map_err(|e| (0, e))?;
+            batch_rows("f_tip", w, 6, Some(rows)).map_err(|e| (0, e))?;
+            None
+        }
+        None => None,
+    };
+    let wrench = |k: usize| -> Result<Option<[f64; 6]>> {
+        match (shared, f_tip) {
+            (Some(w), _) => Ok(Some(w)),
+            (None, Some(w)) => parse_wrench("f_tip", Some(row(w, 6, k))),
+            (None, None) => Ok(None),
+        }
+    };
     let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
@@ -162,7 +192,7 @@ pub fn inverse_dynamics_derivatives_rows(
                 row(q, n, k),
                 row(qd, n, k),
                 row(qdd, n, k),
-                None,
+                wrench(k)?.as_ref(),
                 friction,
             )?;
             let (oa, ob) = o.split_at_mut(n * n);
@@ -181,11 +211,22 @@ pub fn inverse_dynamics_derivatives_rows(
                 check_rows("qd", &qd4, n, k)?;
                 check_rows("qdd", &qdd4, n, k)?;
             }
+            let mut w4 = None;
+            if f_tip.is_some() {
+                let mut w = [F64x4::ZERO; 6];
+                for j in 0..LANES {
+                    let wj = wrench(k + j).map_err(|e| (k + j, e))?.expect("a wrench");
+                    for (x, v) in w.iter_mut().zip(wj) {
+                        x.0[j] = v;
+                    }
+                }
+                w4 = Some(w);
+            }
             lanes::load(q4, &mut lw.q);
             lanes::load(qd4, &mut lw.qd);
             lanes::load(qdd4, &mut lw.qdd);
             let dl = &mut ws.derivatives.lanes;
-            rnea_derivatives_lanes(robot, lw, dl, friction);
+            rnea_derivatives_lanes(robot, lw, dl, w4.as_ref(), friction);
             for (j, o) in o.chunks_mut(per).enumerate() {
                 let (oa, ob) = o.split_at_mut(n * n);
                 for r in 0..n {
@@ -444,9 +485,9 @@ pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> R
 /// (A, B) of ẋ = f(x, τ) ([`linearize`]) for the rows of the row-major arrays `q`, `qd`,
 /// `tau` (rows of n), or with `step = Some((dt, method))` the Jacobians of one
 /// integration step ([`step_derivatives`]); `friction` includes the joints' friction.
-/// `out` holds as many rows of 6n² values: A (2n×2n) then B (2n×n), row-major. The
-/// linearisation and the semi-implicit Euler step run four states per kernel call (SIMD
-/// across states), the Runge–Kutta step one state per call; all in parallel. The outputs
+/// `out` holds as many rows of 6n² values: A (2n×2n) then B (2n×n), row-major. All run
+/// four states per kernel call (SIMD across states; for the Runge–Kutta step, each
+/// stage's derivatives and the chain rule through the stages) and in parallel. The outputs
 /// are not checked for finiteness; `dt` must be positive and finite. An error names the
 /// failing row. The batch loop of [`linearize_batch`] and of the Python bindings.
 ///
@@ -497,7 +538,22 @@ pub fn linearize_rows(
     let h = match step {
         None => None,
         Some((dt, StepMethod::SemiImplicitEuler)) => Some(dt),
-        Some(_) => return run_rows(robot, rows, per, out, &one),
+        Some((dt, _)) => {
+            return run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+                rk4_four(
+                    robot,
+                    lw,
+                    ws,
+                    k,
+                    !clean,
+                    [q, qd, tau],
+                    dt,
+                    friction,
+                    o,
+                    &one,
+                )
+            })
+        }
     };
     run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
         forward_derivatives4(
@@ -517,6 +573,96 @@ pub fn linearize_rows(
             },
         )
     })
+}
+
+/// The Runge–Kutta step Jacobians ([`step_derivatives`]) of rows k..k+4 of `q`, `qd`,
+/// `tau` (checked first when `check`) into `out` (four rows of 6n²: A then B,
+/// row-major): each stage's forward-dynamics derivatives run on the four states at once
+/// ([`aba_derivatives_lanes`]), and so does the chain rule through the stages. If a pivot
+/// fails in some lane, `one` computes the four rows one by one instead (and reports the
+/// failing row).
+#[allow(clippy::too_many_arguments)]
+fn rk4_four<F1>(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    ws: &mut Workspace,
+    k: usize,
+    check: bool,
+    x: [&[f64]; 3],
+    h: f64,
+    friction: bool,
+    out: &mut [f64],
+    one: &F1,
+) -> std::result::Result<(), RowError>
+where
+    F1: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()>,
+{
+    let n = robot.n();
+    let per = out.len() / LANES;
+    let [q, qd, tau] = x;
+    let (q4, qd4, t4) = (
+        four_rows(|k| row(q, n, k), k),
+        four_rows(|k| row(qd, n, k), k),
+        four_rows(|k| row(tau, n, k), k),
+    );
+    if check {
+        check_rows("q", &q4, n, k)?;
+        check_rows("qd", &qd4, n, k)?;
+        check_rows("tau", &t4, n, k)?;
+    }
+    let dl = &mut ws.derivatives.lanes;
+    dl.ensure(n);
+    let mut sc = std::mem::take(&mut dl.rk4);
+    sc.ensure(n);
+    lanes::load(q4, &mut sc.q);
+    lanes::load(qd4, &mut sc.qd);
+    lanes::load(t4, &mut sc.tau);
+    let mut ok = true;
+    for s in 0..4 {
+        sc.stage_state_from_start(s, h);
+        lw.q[..n].copy_from_slice(&sc.x[..n]);
+        lw.qd[..n].copy_from_slice(&sc.x[n..2 * n]);
+        lw.tau[..n].copy_from_slice(&sc.tau[..n]);
+        if friction {
+            for (joint, (t, v)) in robot.joints.iter().zip(lw.tau.iter_mut().zip(&lw.qd)) {
+                for j in 0..LANES {
+                    t.0[j] += joint.friction.torque(v.0[j]);
+                }
+            }
+        }
+        if !aba_derivatives_lanes(robot, lw, dl, friction) {
+            ok = false;
+            break;
+        }
+        let (fq, fv, minv) = (&dl.dqdd_dq, &dl.dqdd_dqd, &dl.minv);
+        rk4_stage_update_lanes(&mut sc, s, h, fq, fv, minv, &lw.qdd);
+    }
+    if ok {
+        // x' = x + h/6 Σ wₛkₛ, as the one-state form rounds it.
+        let (step, w) = (h / 6.0, 2 * n);
+        for (j, o) in out.chunks_mut(per).enumerate() {
+            let (a, b) = o.split_at_mut(4 * n * n);
+            for c in 0..w {
+                for r in 0..w {
+                    let id = if r == c { 1.0 } else { 0.0 };
+                    a[r * w + c] = sc.sum_x[r + w * c].0[j] * step + id;
+                }
+            }
+            for c in 0..n {
+                for r in 0..w {
+                    b[r * n + c] = sc.sum_u[r + w * c].0[j] * step;
+                }
+            }
+        }
+    }
+    ws.derivatives.lanes.rk4 = sc;
+    if ok {
+        return Ok(());
+    }
+    for (j, o) in out.chunks_mut(per).enumerate() {
+        one(ws, k + j, o).map_err(|e| (k + j, e))?;
+    }
+    Ok(())
 }
 
 /// Lane `j`'s (A, B), row-major into `out` (2n×2n then 2n×n), from its forward-dynamics

@@ -136,10 +136,13 @@ def test_batches_equal_single_states_row_by_row(robot):
     Ad, Bd = robot.step_derivatives(Q, QD, X, 0.01, method="euler")
     assert dq.shape == fq.shape == minv.shape == (N, n, n)
     assert A.shape == (N, 2 * n, 2 * n) and B.shape == (N, 2 * n, n)
+    Ar, Br = robot.step_derivatives(Q, QD, X, 0.01, method="rk4", friction=True)
     for k in range(N):
         a, b = robot.inverse_dynamics_derivatives(Q[k], QD[k], X[k], f_tip=F[k], friction=True)
-        np.testing.assert_array_equal(dq[k], a)
-        np.testing.assert_array_equal(dqd[k], b)
+        close(dq[k], a, 1e-12)
+        close(dqd[k], b, 1e-12)
+        for got, want in zip((Ar[k], Br[k]), robot.step_derivatives(Q[k], QD[k], X[k], 0.01, friction=True)):
+            close(got, want, 1e-11)
         for got, want in zip((fq[k], fqd[k], fminv[k]), robot.forward_dynamics_derivatives(Q[k], QD[k], X[k])):
             np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(minv[k], robot.mass_matrix_inverse(Q[k]))
@@ -164,6 +167,29 @@ def test_inverse_dynamics_derivative_batches_without_a_tool_wrench_equal_single_
         bad = Q.copy()
         bad[5, 0] = np.inf
         robot.inverse_dynamics_derivatives(bad, QD, QDD)
+
+
+def test_tool_wrench_batches_equal_single_states_for_every_batch_size(robot):
+    # Four states per kernel call with a wrench per lane, and the rows left over.
+    rng = np.random.default_rng(7)
+    n = robot.n
+    shared = rng.standard_normal(6)
+    for N in (1, 2, 3, 4, 5, 6, 7, 10):
+        Q, QD, QDD = rng.uniform(-2, 2, (3, N, n))
+        F = rng.standard_normal((N, 6))
+        for wrenches, friction in ((F, False), (shared, True)):
+            dq, dqd = robot.inverse_dynamics_derivatives(Q, QD, QDD, f_tip=wrenches, friction=friction)
+            assert dq.shape == dqd.shape == (N, n, n)
+            for k in range(N):
+                w = wrenches[k] if wrenches.ndim == 2 else wrenches
+                a, b = robot.inverse_dynamics_derivatives(Q[k], QD[k], QDD[k], f_tip=w, friction=friction)
+                close(dq[k], a, 1e-12)
+                close(dqd[k], b, 1e-12)
+    Q, QD, QDD = rng.uniform(-2, 2, (3, 8, n))
+    F = rng.standard_normal((8, 6))
+    F[6, 2] = np.nan
+    with pytest.raises(ValueError, match=r"f_tip.*row 6|row 6.*f_tip"):
+        robot.inverse_dynamics_derivatives(Q, QD, QDD, f_tip=F)
 
 
 def test_bad_arguments_raise_errors_naming_them():
