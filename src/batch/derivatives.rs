@@ -227,15 +227,8 @@ fn derivative_rows(
             lanes::load(qdd4, &mut lw.qdd);
             let dl = &mut ws.derivatives.lanes;
             rnea_derivatives_lanes(robot, lw, dl, w4.as_ref(), friction);
-            for (j, o) in o.chunks_mut(per).enumerate() {
-                let (oa, ob) = o.split_at_mut(n * n);
-                for r in 0..n {
-                    for c in 0..n {
-                        oa[r * n + c] = dl.dq[r + n * c].0[j];
-                        ob[r * n + c] = dl.dqd[r + n * c].0[j];
-                    }
-                }
-            }
+            write_lanes(&dl.dq, n, parts(o, per, 0, n));
+            write_lanes(&dl.dqd, n, parts(o, per, 1, n));
             Ok(())
         },
     )
@@ -299,7 +292,7 @@ where
 /// The n×n column-major lanes `m` into four row-major n×n matrices, the one of lane j at
 /// `out[j]`, each read value serving all four lanes.
 #[inline]
-fn write_lanes(m: &[crate::scalar::F64x4], n: usize, out: [&mut [f64]; LANES]) {
+fn write_lanes(m: &[F64x4], n: usize, out: [&mut [f64]; LANES]) {
     let [o0, o1, o2, o3] = out;
     let (o0, o1, o2, o3) = (
         &mut o0[..n * n],
