@@ -102,6 +102,13 @@ fn choose() -> CpuPath {
 /// [`cpu_path`] chose. Everything the body calls with `#[inline]` or `#[inline(always)]`
 /// is compiled into each copy. Generic parameters are not supported: the body may call
 /// generic code, instantiated for each copy.
+///
+/// In the body, `arith::of(buffer)` passes a workspace buffer to a kernel generic over
+/// [`Real`](crate::scalar::Real): as it is in the baseline copy, and viewed with
+/// [`Fused`](crate::scalar::Fused) scalars in the AVX2 + FMA copy, whose multiply-adds
+/// ([`Real::mul_add`](crate::scalar::Real::mul_add)) are then single instructions with one
+/// rounding. Rust never fuses `a * b + c` by itself, and an explicit fused multiply-add in
+/// the baseline copy would be a library call, so the scalar type is what differs.
 macro_rules! dispatched {
     ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$meta])*
@@ -110,13 +117,19 @@ macro_rules! dispatched {
             {
                 #[allow(clippy::too_many_arguments)]
                 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-                fn avx2($($arg: $ty),*) $(-> $ret)? $body
+                fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    #[allow(unused_imports)]
+                    use $crate::scalar::fused as arith;
+                    $body
+                }
                 match $crate::dispatch::cpu_path() {
                     // SAFETY: cpu_path() reports only paths whose features this CPU has.
                     $crate::dispatch::CpuPath::Avx2Fma => return unsafe { avx2($($arg),*) },
                     $crate::dispatch::CpuPath::Baseline => {}
                 }
             }
+            #[allow(unused_imports)]
+            use $crate::scalar::plain as arith;
             $body
         }
     };

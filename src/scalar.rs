@@ -62,6 +62,13 @@ pub trait Real:
 
     /// sin and cos of every value of `x`, into `sin` and `cos` (all of one length).
     fn sin_cos_slice(x: &[Self], sin: &mut [Self], cos: &mut [Self]);
+
+    /// self·a + b. Two roundings for `f64` and [`F64x4`]; one (a fused multiply-add) in the
+    /// copies of the kernels compiled for CPUs with FMA, which compute with [`Fused`].
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        self * a + b
+    }
 }
 
 impl Real for f64 {
@@ -231,5 +238,253 @@ impl Real for F64x4 {
             F64x4::flat_mut(&mut sin[..n]),
             F64x4::flat_mut(&mut cos[..n]),
         );
+    }
+}
+
+/// The fused multiply-add of a scalar, one rounding: an instruction where the code is
+/// compiled for FMA, a library call elsewhere. Only the dispatched FMA copies use it.
+pub(crate) trait FusedMulAdd: Real {
+    fn fused_mul_add(self, a: Self, b: Self) -> Self;
+}
+
+impl FusedMulAdd for f64 {
+    #[inline(always)]
+    fn fused_mul_add(self, a: f64, b: f64) -> f64 {
+        f64::mul_add(self, a, b)
+    }
+}
+
+impl FusedMulAdd for F64x4 {
+    #[inline(always)]
+    fn fused_mul_add(self, a: F64x4, b: F64x4) -> F64x4 {
+        F64x4(each_lane(|k| f64::mul_add(self.0[k], a.0[k], b.0[k])))
+    }
+}
+
+/// A scalar `T` (one state or a lane of four) whose [`Real::mul_add`] is fused: the scalar
+/// of the kernels' copies compiled for AVX2 + FMA ([`crate::dispatch`]). Every other
+/// operation is `T`'s. It has `T`'s layout, so the workspace's buffers are viewed as
+/// buffers of it in place ([`fused`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(transparent)]
+pub(crate) struct Fused<T>(pub T);
+
+macro_rules! fused_op {
+    ($tr:ident, $f:ident, $op:tt, $atr:ident, $af:ident) => {
+        impl<T: FusedMulAdd> $tr for Fused<T> {
+            type Output = Fused<T>;
+            #[inline(always)]
+            fn $f(self, o: Fused<T>) -> Fused<T> {
+                Fused(self.0 $op o.0)
+            }
+        }
+        impl<T: FusedMulAdd> $atr for Fused<T> {
+            #[inline(always)]
+            fn $af(&mut self, o: Fused<T>) {
+                self.0 = self.0 $op o.0;
+            }
+        }
+    };
+}
+fused_op!(Add, add, +, AddAssign, add_assign);
+fused_op!(Sub, sub, -, SubAssign, sub_assign);
+fused_op!(Mul, mul, *, MulAssign, mul_assign);
+fused_op!(Div, div, /, DivAssign, div_assign);
+
+impl<T: FusedMulAdd> Mul<f64> for Fused<T> {
+    type Output = Fused<T>;
+    #[inline(always)]
+    fn mul(self, o: f64) -> Fused<T> {
+        Fused(self.0 * o)
+    }
+}
+
+impl<T: FusedMulAdd> Neg for Fused<T> {
+    type Output = Fused<T>;
+    #[inline(always)]
+    fn neg(self) -> Fused<T> {
+        Fused(-self.0)
+    }
+}
+
+impl<T: FusedMulAdd> num_traits::Zero for Fused<T> {
+    #[inline(always)]
+    fn zero() -> Fused<T> {
+        Fused(T::ZERO)
+    }
+    fn is_zero(&self) -> bool {
+        self.0.is_zero()
+    }
+}
+
+impl<T: FusedMulAdd> num_traits::One for Fused<T> {
+    #[inline(always)]
+    fn one() -> Fused<T> {
+        Fused(T::ONE)
+    }
+}
+
+impl<T: FusedMulAdd> Real for Fused<T> {
+    const LANES: usize = T::LANES;
+    const ZERO: Fused<T> = Fused(T::ZERO);
+    const ONE: Fused<T> = Fused(T::ONE);
+
+    #[inline(always)]
+    fn splat(x: f64) -> Fused<T> {
+        Fused(T::splat(x))
+    }
+
+    #[inline(always)]
+    fn lane(&self, k: usize) -> f64 {
+        self.0.lane(k)
+    }
+
+    #[inline(always)]
+    fn abs(self) -> Fused<T> {
+        Fused(self.0.abs())
+    }
+
+    #[inline(always)]
+    fn max(self, o: Fused<T>) -> Fused<T> {
+        Fused(self.0.max(o.0))
+    }
+
+    #[inline(always)]
+    fn sin_cos_slice(x: &[Fused<T>], sin: &mut [Fused<T>], cos: &mut [Fused<T>]) {
+        let n = x.len();
+        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+        // SAFETY: Fused<T> is repr(transparent) over T; the borrows stay unique.
+        let (x, sin, cos) = unsafe {
+            (
+                std::slice::from_raw_parts(x.as_ptr().cast::<T>(), n),
+                std::slice::from_raw_parts_mut(sin.as_mut_ptr().cast::<T>(), n),
+                std::slice::from_raw_parts_mut(cos.as_mut_ptr().cast::<T>(), n),
+            )
+        };
+        T::sin_cos_slice(x, sin, cos);
+    }
+
+    #[inline(always)]
+    fn mul_add(self, a: Fused<T>, b: Fused<T>) -> Fused<T> {
+        Fused(self.0.fused_mul_add(a.0, b.0))
+    }
+}
+
+/// A type that holds scalars `T` (`f64` or [`F64x4`]) and has the same layout with
+/// [`Fused<T>`] in their place.
+///
+/// # Safety
+/// `Self::Fused` must have the layout of `Self`, with each `T` replaced by `Fused<T>`
+/// (`repr(transparent)`): `repr(C)` structs of such fields, arrays, nalgebra's fixed-size
+/// matrices (`repr(C)` over a `repr(transparent)` array).
+pub(crate) unsafe trait Fusable {
+    type Fused;
+}
+
+// SAFETY: Fused<T> is repr(transparent) over T.
+unsafe impl Fusable for f64 {
+    type Fused = Fused<f64>;
+}
+// SAFETY: as above.
+unsafe impl Fusable for F64x4 {
+    type Fused = Fused<F64x4>;
+}
+// SAFETY: nalgebra's Matrix is repr(C) over its storage; ArrayStorage is repr(transparent)
+// over [[T; R]; C]; the phantom fields are zero-sized.
+unsafe impl<T: Fusable, const R: usize, const C: usize> Fusable
+    for nalgebra::Matrix<T, nalgebra::Const<R>, nalgebra::Const<C>, nalgebra::ArrayStorage<T, R, C>>
+{
+    type Fused = nalgebra::Matrix<
+        T::Fused,
+        nalgebra::Const<R>,
+        nalgebra::Const<C>,
+        nalgebra::ArrayStorage<T::Fused, R, C>,
+    >;
+}
+// SAFETY: an array of N elements of each layout.
+unsafe impl<T: Fusable, const N: usize> Fusable for [T; N] {
+    type Fused = [T::Fused; N];
+}
+
+/// A borrowed buffer viewed with [`Fused`] scalars ([`fused::of`]) or as it is
+/// ([`plain::of`]): the one spelling of a kernel call's arguments in both dispatched copies.
+pub(crate) trait View {
+    type Plain;
+    type Fused;
+    fn plain(self) -> Self::Plain;
+    fn fused(self) -> Self::Fused;
+}
+
+impl<'a, E: Fusable> View for &'a [E] {
+    type Plain = &'a [E];
+    type Fused = &'a [E::Fused];
+    #[inline(always)]
+    fn plain(self) -> &'a [E] {
+        self
+    }
+    #[inline(always)]
+    fn fused(self) -> &'a [E::Fused] {
+        // SAFETY: E::Fused has E's layout (Fusable), so the slice is reinterpreted in place.
+        unsafe { std::slice::from_raw_parts(self.as_ptr().cast(), self.len()) }
+    }
+}
+
+impl<'a, E: Fusable> View for &'a mut [E] {
+    type Plain = &'a mut [E];
+    type Fused = &'a mut [E::Fused];
+    #[inline(always)]
+    fn plain(self) -> &'a mut [E] {
+        self
+    }
+    #[inline(always)]
+    fn fused(self) -> &'a mut [E::Fused] {
+        // SAFETY: as above; the borrow stays unique.
+        unsafe { std::slice::from_raw_parts_mut(self.as_mut_ptr().cast(), self.len()) }
+    }
+}
+
+impl<'a, E: Fusable> View for &'a Vec<E> {
+    type Plain = &'a [E];
+    type Fused = &'a [E::Fused];
+    #[inline(always)]
+    fn plain(self) -> &'a [E] {
+        self
+    }
+    #[inline(always)]
+    fn fused(self) -> &'a [E::Fused] {
+        self.as_slice().fused()
+    }
+}
+
+impl<'a, E: Fusable> View for &'a mut Vec<E> {
+    type Plain = &'a mut [E];
+    type Fused = &'a mut [E::Fused];
+    #[inline(always)]
+    fn plain(self) -> &'a mut [E] {
+        self
+    }
+    #[inline(always)]
+    fn fused(self) -> &'a mut [E::Fused] {
+        self.as_mut_slice().fused()
+    }
+}
+
+/// Buffers as they are: the baseline copy of a dispatched kernel computes with `f64` and
+/// [`F64x4`].
+pub(crate) mod plain {
+    /// `x` unchanged (a `Vec` as its slice).
+    #[inline(always)]
+    pub(crate) fn of<X: super::View>(x: X) -> X::Plain {
+        x.plain()
+    }
+}
+
+/// Buffers viewed with [`Fused`](super::Fused) scalars: the AVX2 + FMA copy of a dispatched
+/// kernel computes with them, so that its multiply-adds are fused.
+pub(crate) mod fused {
+    /// `x`'s scalars `T` seen as `Fused<T>`, in place.
+    #[inline(always)]
+    pub(crate) fn of<X: super::View>(x: X) -> X::Fused {
+        x.fused()
     }
 }

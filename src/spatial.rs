@@ -92,23 +92,53 @@ pub(crate) mod ops {
         v3(s * a.x, s * a.y, s * a.z)
     }
 
+    /// a·b + c, fused where the scalar is [`Fused`](crate::scalar::Fused).
+    #[inline(always)]
+    pub fn mul_add<T: Real>(a: T, b: T, c: T) -> T {
+        Real::mul_add(a, b, c)
+    }
+
+    /// a·b + c with an `f64` factor b.
+    #[inline(always)]
+    pub fn mul_add_f<T: Real>(a: T, b: f64, c: T) -> T {
+        Real::mul_add(a, T::splat(b), c)
+    }
+
+    /// x₀y₀ + x₁y₁ + x₂y₂, summed in that order.
+    #[inline(always)]
+    pub fn dot3<T: Real>(x0: T, y0: T, x1: T, y1: T, x2: T, y2: T) -> T {
+        mul_add(x2, y2, mul_add(x1, y1, x0 * y0))
+    }
+
+    /// x₀y₀ + x₁y₁ + x₂y₂ with `f64` factors yᵢ.
+    #[inline(always)]
+    pub fn dot3_f<T: Real>(x0: T, y0: f64, x1: T, y1: f64, x2: T, y2: f64) -> T {
+        mul_add_f(x2, y2, mul_add_f(x1, y1, x0 * y0))
+    }
+
+    /// x₀y₀ − x₁y₁.
+    #[inline(always)]
+    pub fn det2<T: Real>(x0: T, y0: T, x1: T, y1: T) -> T {
+        mul_add(x0, y0, -(x1 * y1))
+    }
+
     #[inline(always)]
     pub fn dot<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> T {
-        a.x * b.x + a.y * b.y + a.z * b.z
+        dot3(a.x, b.x, a.y, b.y, a.z, b.z)
     }
 
     /// a·b with an `f64` vector a.
     #[inline(always)]
     pub fn dot_f<T: Real>(a: &Vector3<f64>, b: &Vector3<T>) -> T {
-        b.x * a.x + b.y * a.y + b.z * a.z
+        dot3_f(b.x, a.x, b.y, a.y, b.z, a.z)
     }
 
     #[inline(always)]
     pub fn cross<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
         v3(
-            a.y * b.z - a.z * b.y,
-            a.z * b.x - a.x * b.z,
-            a.x * b.y - a.y * b.x,
+            det2(a.y, b.z, a.z, b.y),
+            det2(a.z, b.x, a.x, b.z),
+            det2(a.x, b.y, a.y, b.x),
         )
     }
 
@@ -116,9 +146,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn cross_f<T: Real>(a: &Vector3<f64>, b: &Vector3<T>) -> Vector3<T> {
         v3(
-            b.z * a.y - b.y * a.z,
-            b.x * a.z - b.z * a.x,
-            b.y * a.x - b.x * a.y,
+            mul_add_f(b.z, a.y, -(b.y * a.z)),
+            mul_add_f(b.x, a.z, -(b.z * a.x)),
+            mul_add_f(b.y, a.x, -(b.x * a.y)),
         )
     }
 
@@ -126,9 +156,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn mv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
         v3(
-            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
-            m.m21 * x.x + m.m22 * x.y + m.m23 * x.z,
-            m.m31 * x.x + m.m32 * x.y + m.m33 * x.z,
+            dot3(m.m11, x.x, m.m12, x.y, m.m13, x.z),
+            dot3(m.m21, x.x, m.m22, x.y, m.m23, x.z),
+            dot3(m.m31, x.x, m.m32, x.y, m.m33, x.z),
         )
     }
 
@@ -136,9 +166,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn mtv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
         v3(
-            m.m11 * x.x + m.m21 * x.y + m.m31 * x.z,
-            m.m12 * x.x + m.m22 * x.y + m.m32 * x.z,
-            m.m13 * x.x + m.m23 * x.y + m.m33 * x.z,
+            dot3(m.m11, x.x, m.m21, x.y, m.m31, x.z),
+            dot3(m.m12, x.x, m.m22, x.y, m.m32, x.z),
+            dot3(m.m13, x.x, m.m23, x.y, m.m33, x.z),
         )
     }
 
@@ -146,9 +176,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn mv_fx<T: Real>(m: &Matrix3<T>, x: &Vector3<f64>) -> Vector3<T> {
         v3(
-            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
-            m.m21 * x.x + m.m22 * x.y + m.m23 * x.z,
-            m.m31 * x.x + m.m32 * x.y + m.m33 * x.z,
+            dot3_f(m.m11, x.x, m.m12, x.y, m.m13, x.z),
+            dot3_f(m.m21, x.x, m.m22, x.y, m.m23, x.z),
+            dot3_f(m.m31, x.x, m.m32, x.y, m.m33, x.z),
         )
     }
 
@@ -156,9 +186,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn mv_f<T: Real>(m: &Matrix3<f64>, x: &Vector3<T>) -> Vector3<T> {
         v3(
-            x.x * m.m11 + x.y * m.m12 + x.z * m.m13,
-            x.x * m.m21 + x.y * m.m22 + x.z * m.m23,
-            x.x * m.m31 + x.y * m.m32 + x.z * m.m33,
+            dot3_f(x.x, m.m11, x.y, m.m12, x.z, m.m13),
+            dot3_f(x.x, m.m21, x.y, m.m22, x.z, m.m23),
+            dot3_f(x.x, m.m31, x.y, m.m32, x.z, m.m33),
         )
     }
 
@@ -166,9 +196,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn sym_mv<T: Real>(m: &Matrix3<T>, x: &Vector3<T>) -> Vector3<T> {
         v3(
-            m.m11 * x.x + m.m12 * x.y + m.m13 * x.z,
-            m.m12 * x.x + m.m22 * x.y + m.m23 * x.z,
-            m.m13 * x.x + m.m23 * x.y + m.m33 * x.z,
+            dot3(m.m11, x.x, m.m12, x.y, m.m13, x.z),
+            dot3(m.m12, x.x, m.m22, x.y, m.m23, x.z),
+            dot3(m.m13, x.x, m.m23, x.y, m.m33, x.z),
         )
     }
 
@@ -176,9 +206,9 @@ pub(crate) mod ops {
     #[inline(always)]
     pub fn sym_mv_f<T: Real>(m: &Matrix3<f64>, x: &Vector3<T>) -> Vector3<T> {
         v3(
-            x.x * m.m11 + x.y * m.m12 + x.z * m.m13,
-            x.x * m.m12 + x.y * m.m22 + x.z * m.m23,
-            x.x * m.m13 + x.y * m.m23 + x.z * m.m33,
+            dot3_f(x.x, m.m11, x.y, m.m12, x.z, m.m13),
+            dot3_f(x.x, m.m12, x.y, m.m22, x.z, m.m23),
+            dot3_f(x.x, m.m13, x.y, m.m23, x.z, m.m33),
         )
     }
 
@@ -262,7 +292,7 @@ pub(crate) mod ops {
     }
 }
 
-use ops::{add, cross, dot, mm, mtv, mv, neg, scale, sub, sym};
+use ops::{add, cross, dot, mm, mtv, mul_add, mv, neg, scale, sub, sym, v3};
 
 /// A rigid transform (an element of SE(3)): rotation `rot` and translation `trans`, laid out
 /// as twelve consecutive scalars (the rotation column by column, then the translation).
@@ -503,19 +533,28 @@ impl<T: Real> PoseT<T> {
         let io = r.sym_sandwich(&i.io);
         // −m[p]² − ([a][p] + [p][a]) = −m(p pᵀ − |p|²1) − (p aᵀ + a pᵀ − 2(a·p)1)
         //   = (m|p|² + 2a·p)·1 − sym(p wᵀ), w = m p + 2a.
-        let diag = m * dot(p, p) + dot(&a, p) * 2.0;
-        let w = add(&scale(p, m), &scale(&a, T::splat(2.0)));
-        let half = |u: T, wv: T, v: T, wu: T| (u * wv + v * wu) * 0.5;
+        let two = T::splat(2.0);
+        let diag = mul_add(m, dot(p, p), dot(&a, p) * two);
+        let w = v3(
+            mul_add(p.x, m, a.x * two),
+            mul_add(p.y, m, a.y * two),
+            mul_add(p.z, m, a.z * two),
+        );
+        let half = |u: T, wv: T, v: T, wu: T| mul_add(u, wv, v * wu) * 0.5;
         InertiaT {
             mass: m,
-            h: add(&a, &scale(p, m)),
+            h: v3(
+                mul_add(p.x, m, a.x),
+                mul_add(p.y, m, a.y),
+                mul_add(p.z, m, a.z),
+            ),
             io: sym(
-                io.m11 - p.x * w.x + diag,
+                mul_add(-p.x, w.x, io.m11) + diag,
                 io.m12 - half(p.x, w.y, p.y, w.x),
                 io.m13 - half(p.x, w.z, p.z, w.x),
-                io.m22 - p.y * w.y + diag,
+                mul_add(-p.y, w.y, io.m22) + diag,
                 io.m23 - half(p.y, w.z, p.z, w.y),
-                io.m33 - p.z * w.z + diag,
+                mul_add(-p.z, w.z, io.m33) + diag,
             ),
         }
     }
@@ -580,6 +619,7 @@ pub fn axis_angle_sin_cos<T: Real>(axis: &Vec3, s: T, c: T) -> Matrix3<T> {
 
 /// A spatial motion vector (twist): angular part `ang`, linear part `lin` at the origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct MotionT<T> {
     pub ang: Vector3<T>,
     pub lin: Vector3<T>,
@@ -587,6 +627,7 @@ pub struct MotionT<T> {
 
 /// A spatial force vector (wrench): moment `ang` about the origin, force `lin`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct ForceT<T> {
     pub ang: Vector3<T>,
     pub lin: Vector3<T>,
@@ -684,6 +725,7 @@ impl<T: Real> MotionT<T> {
 
 /// A rigid-body spatial inertia about the frame origin: mass m, first moment h = m·c
 /// (c the centre of mass) and rotational inertia I_o = I_c − m·\[c\]ₓ² about the origin.
+#[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -816,6 +858,7 @@ impl<T: Real> AddAssign for InertiaT<T> {
 /// A general symmetric 6×6 spatial inertia (an articulated-body inertia), in blocks
 /// [[A, B], [Bᵀ, C]] acting on (ω, v): n = A·ω + B·v, f = Bᵀ·ω + C·v.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct ArticulatedInertiaT<T> {
     pub a: Matrix3<T>,
     pub b: Matrix3<T>,
@@ -880,32 +923,33 @@ impl<T: Real> ArticulatedInertiaT<T> {
         let sl = scale(&u.lin, inv_d);
         let (ua, ul) = (&u.ang, &u.lin);
         let (a, b, c) = (&self.a, &self.b, &self.c);
+        let ms = |x: T, y: T, z: T| mul_add(-x, y, z);
         self.a = sym(
-            a.m11 - su.x * ua.x,
-            a.m12 - su.x * ua.y,
-            a.m13 - su.x * ua.z,
-            a.m22 - su.y * ua.y,
-            a.m23 - su.y * ua.z,
-            a.m33 - su.z * ua.z,
+            ms(su.x, ua.x, a.m11),
+            ms(su.x, ua.y, a.m12),
+            ms(su.x, ua.z, a.m13),
+            ms(su.y, ua.y, a.m22),
+            ms(su.y, ua.z, a.m23),
+            ms(su.z, ua.z, a.m33),
         );
         self.b = Matrix3::new(
-            b.m11 - su.x * ul.x,
-            b.m12 - su.x * ul.y,
-            b.m13 - su.x * ul.z,
-            b.m21 - su.y * ul.x,
-            b.m22 - su.y * ul.y,
-            b.m23 - su.y * ul.z,
-            b.m31 - su.z * ul.x,
-            b.m32 - su.z * ul.y,
-            b.m33 - su.z * ul.z,
+            ms(su.x, ul.x, b.m11),
+            ms(su.x, ul.y, b.m12),
+            ms(su.x, ul.z, b.m13),
+            ms(su.y, ul.x, b.m21),
+            ms(su.y, ul.y, b.m22),
+            ms(su.y, ul.z, b.m23),
+            ms(su.z, ul.x, b.m31),
+            ms(su.z, ul.y, b.m32),
+            ms(su.z, ul.z, b.m33),
         );
         self.c = sym(
-            c.m11 - sl.x * ul.x,
-            c.m12 - sl.x * ul.y,
-            c.m13 - sl.x * ul.z,
-            c.m22 - sl.y * ul.y,
-            c.m23 - sl.y * ul.z,
-            c.m33 - sl.z * ul.z,
+            ms(sl.x, ul.x, c.m11),
+            ms(sl.x, ul.y, c.m12),
+            ms(sl.x, ul.z, c.m13),
+            ms(sl.y, ul.y, c.m22),
+            ms(sl.y, ul.z, c.m23),
+            ms(sl.z, ul.z, c.m33),
         );
     }
 
@@ -1174,4 +1218,26 @@ mod tests {
         let (s, c) = sin_cos(1e300);
         assert_eq!((s, c), 1e300f64.sin_cos());
     }
+}
+
+// SAFETY: each of these is repr(C) over fields that are Fusable (3-vectors, 3×3 matrices, T),
+// so replacing T by Fused<T> keeps every field's offset and the size.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for PoseT<T> {
+    type Fused = PoseT<T::Fused>;
+}
+// SAFETY: as above.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for MotionT<T> {
+    type Fused = MotionT<T::Fused>;
+}
+// SAFETY: as above.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for ForceT<T> {
+    type Fused = ForceT<T::Fused>;
+}
+// SAFETY: as above.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for InertiaT<T> {
+    type Fused = InertiaT<T::Fused>;
+}
+// SAFETY: as above.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for ArticulatedInertiaT<T> {
+    type Fused = ArticulatedInertiaT<T::Fused>;
 }

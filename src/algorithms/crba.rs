@@ -72,7 +72,15 @@ dispatched! {
             mass_matrix,
             ..
         } = ws;
-        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, mass_matrix.as_mut_slice());
+        crba_of(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            arith::of(ic),
+            arith::of(mass_matrix.as_mut_slice()),
+        );
     }
 }
 
@@ -88,7 +96,15 @@ dispatched! {
             h,
             ..
         } = lw;
-        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h);
+        crba_of(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            arith::of(ic),
+            arith::of(h),
+        );
     }
 }
 

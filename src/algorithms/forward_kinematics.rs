@@ -22,7 +22,15 @@ dispatched! {
             cos_q,
             ..
         } = ws;
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+        joint_poses_then(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            |_, _| {},
+        );
     }
 }
 

@@ -147,7 +147,17 @@ dispatched! {
     /// [`jacobian_of`] on one state, into `ws.jacobian` (no input checks).
     fn jacobian_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>, frame: JacobianFrame) {
         let Workspace { li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = ws;
-        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian.as_mut_slice());
+        jacobian_of(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            link,
+            frame,
+            arith::of(jacobian.as_mut_slice()),
+        );
     }
 }
 
@@ -155,7 +165,17 @@ dispatched! {
     /// [`jacobian_of`] on four states at once: reads `lw.q`, fills `lw.jacobian`.
     pub(crate) fn jacobian_lanes(robot: &Robot, lw: &mut LaneWorkspace, link: Option<usize>, frame: JacobianFrame) {
         let LaneWorkspace { q, li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = lw;
-        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
+        jacobian_of(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            link,
+            frame,
+            arith::of(jacobian),
+        );
     }
 }
 

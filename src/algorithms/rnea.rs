@@ -41,7 +41,13 @@ pub(crate) fn local_poses_of<T: Real>(
 dispatched! {
     /// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
     pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-        local_poses_of(robot, q, &mut ws.sin_q, &mut ws.cos_q, &mut ws.li_m_i);
+        local_poses_of(
+            robot,
+            arith::of(q),
+            arith::of(&mut ws.sin_q),
+            arith::of(&mut ws.cos_q),
+            arith::of(&mut ws.li_m_i),
+        );
     }
 }
 
@@ -130,6 +136,11 @@ dispatched! {
         gravity: &Vec3,
         f_tip: Option<&[f64; 6]>,
     ) {
+        // Computed with f64 in both copies. These passes are short products chained from
+        // body to body, so their time is the chain's latency, and a fused multiply-add
+        // lengthens a chain wherever the CPU's separate add is faster than its FMA (as on
+        // the Sapphire Rapids Xeon it was measured on: one call 2–12 % slower fused, where
+        // the other kernels, with more independent work per body, ran 5–20 % faster).
         rnea_forward(robot, &ws.li_m_i, qd, qdd, gravity, &mut ws.v, &mut ws.a, &mut ws.f);
         if let Some(w) = f_tip {
             apply_tool_wrench(robot, ws, w);
@@ -141,9 +152,30 @@ dispatched! {
 dispatched! {
     /// The RNEA on four states at once: reads `lw.q`, `lw.qd`, `lw.qdd`, fills `lw.tau`.
     pub(crate) fn rnea_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
-        local_poses_of(robot, &lw.q, &mut lw.sin_q, &mut lw.cos_q, &mut lw.li_m_i);
-        rnea_forward(robot, &lw.li_m_i, &lw.qd, &lw.qdd, &robot.gravity, &mut lw.v, &mut lw.a, &mut lw.f);
-        rnea_backward(robot, &lw.li_m_i, &lw.qdd, &mut lw.f, &mut lw.tau);
+        local_poses_of(
+            robot,
+            arith::of(&lw.q),
+            arith::of(&mut lw.sin_q),
+            arith::of(&mut lw.cos_q),
+            arith::of(&mut lw.li_m_i),
+        );
+        rnea_forward(
+            robot,
+            arith::of(&lw.li_m_i),
+            arith::of(&lw.qd),
+            arith::of(&lw.qdd),
+            &robot.gravity,
+            arith::of(&mut lw.v),
+            arith::of(&mut lw.a),
+            arith::of(&mut lw.f),
+        );
+        rnea_backward(
+            robot,
+            arith::of(&lw.li_m_i),
+            arith::of(&lw.qdd),
+            arith::of(&mut lw.f),
+            arith::of(&mut lw.tau),
+        );
     }
 }
 
@@ -305,14 +337,14 @@ dispatched! {
         } = ws;
         gravity_of(
             robot,
-            q,
-            li_m_i,
-            o_m_i,
-            sin_q,
-            cos_q,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
             subtree_mass,
-            subtree_moment,
-            tau.as_mut_slice(),
+            arith::of(subtree_moment),
+            arith::of(tau.as_mut_slice()),
         );
     }
 }
@@ -333,14 +365,14 @@ dispatched! {
         } = lw;
         gravity_of(
             robot,
-            q,
-            li_m_i,
-            o_m_i,
-            sin_q,
-            cos_q,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
             subtree_mass,
-            subtree_moment,
-            tau,
+            arith::of(subtree_moment),
+            arith::of(tau),
         );
     }
 }

@@ -323,9 +323,9 @@ impl Joint {
         // f64 × state products), or the axis-angle rotation for a general axis.
         let mix = |a: &Vec3, b: &Vec3, ca: T, cb: T| {
             ops::v3(
-                ca * a.x + cb * b.x,
-                ca * a.y + cb * b.y,
-                ca * a.z + cb * b.z,
+                ops::mul_add_f(cb, b.x, ca * a.x),
+                ops::mul_add_f(cb, b.y, ca * a.y),
+                ops::mul_add_f(cb, b.z, ca * a.z),
             )
         };
         let lifted = |v: &Vec3| ops::v3(T::splat(v.x), T::splat(v.y), T::splat(v.z));

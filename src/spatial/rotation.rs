@@ -15,7 +15,7 @@
 //! transforms need, implemented by [`Full`] (any rotation), [`Plane`] (about one coordinate
 //! axis) and [`Unit`] (none).
 
-use super::ops::{mm, mtv, mv, sym};
+use super::ops::{mm, mtv, mul_add, mv, sym};
 use super::{mmt, sym_sandwich};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -124,16 +124,16 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
     fn mv(self, v: &Vector3<T>) -> Vector3<T> {
         let (ii, ij, ji, jj) = self.block();
         let mut o = *v;
-        o[I] = ii * v[I] + ij * v[J];
-        o[J] = ji * v[I] + jj * v[J];
+        o[I] = mul_add(ij, v[J], ii * v[I]);
+        o[J] = mul_add(jj, v[J], ji * v[I]);
         o
     }
     #[inline(always)]
     fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
         let (ii, ij, ji, jj) = self.block();
         let mut o = *v;
-        o[I] = ii * v[I] + ji * v[J];
-        o[J] = ij * v[I] + jj * v[J];
+        o[I] = mul_add(ji, v[J], ii * v[I]);
+        o[J] = mul_add(jj, v[J], ij * v[I]);
         o
     }
     #[inline(always)]
@@ -142,14 +142,14 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
         // X = R·M: rows I and J mixed.
         let mut x = *m;
         for c in 0..3 {
-            x[(I, c)] = ii * m[(I, c)] + ij * m[(J, c)];
-            x[(J, c)] = ji * m[(I, c)] + jj * m[(J, c)];
+            x[(I, c)] = mul_add(ij, m[(J, c)], ii * m[(I, c)]);
+            x[(J, c)] = mul_add(jj, m[(J, c)], ji * m[(I, c)]);
         }
         // X·Rᵀ: columns I and J mixed.
         let mut y = x;
         for r in 0..3 {
-            y[(r, I)] = x[(r, I)] * ii + x[(r, J)] * ij;
-            y[(r, J)] = x[(r, I)] * ji + x[(r, J)] * jj;
+            y[(r, I)] = mul_add(x[(r, J)], ij, x[(r, I)] * ii);
+            y[(r, J)] = mul_add(x[(r, J)], jj, x[(r, I)] * ji);
         }
         y
     }
@@ -165,8 +165,8 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
         let (ii, ij, ji, jj) = self.block();
         let mut o = *p;
         for r in 0..3 {
-            o[(r, I)] = p[(r, I)] * ii + p[(r, J)] * ji;
-            o[(r, J)] = p[(r, I)] * ij + p[(r, J)] * jj;
+            o[(r, I)] = mul_add(p[(r, J)], ji, p[(r, I)] * ii);
+            o[(r, J)] = mul_add(p[(r, J)], jj, p[(r, I)] * ij);
         }
         o
     }
@@ -376,5 +376,145 @@ mod kernels_tests {
         batch::forward_dynamics_batch(&shaped, &qb, &qdb, &qddb, &mut b1).unwrap();
         batch::forward_dynamics_batch(&general, &qb, &qdb, &qddb, &mut b2).unwrap();
         close(&b1, &b2, "aba batch");
+    }
+
+    #[test]
+    fn the_fused_scalar_computes_what_f64_computes_to_rounding() {
+        // The kernels generic over Real, once with f64 and once with Fused<f64> over the same
+        // workspace buffers viewed in place (outside an FMA copy the fused multiply-add is the
+        // library's, correctly rounded: the same numbers the FMA instruction gives).
+        use crate::algorithms::{aba::aba_of, crba::crba_of, jacobian::jacobian_of, rnea};
+        use crate::scalar::fused;
+        use crate::JacobianFrame;
+        let robot = tree();
+        let n = robot.n();
+        let q: Vec<f64> = (0..n).map(|i| 0.7 - 0.23 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| -0.4 + 0.17 * i as f64).collect();
+        let tau: Vec<f64> = (0..n).map(|i| 0.9 - 0.11 * i as f64).collect();
+        let (mut plain, mut fused_ws) = (Workspace::new(&robot), Workspace::new(&robot));
+        let close = |a: &[f64], b: &[f64], what: &str| {
+            let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let worst = a
+                .iter()
+                .zip(b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(worst <= 1e-13 * scale, "{what}: differs by {worst:e}");
+            assert!(
+                a.iter().zip(b).any(|(x, y)| x != y),
+                "{what}: bit for bit the same, not fused"
+            );
+        };
+        // CRBA.
+        let (w, v) = (&mut plain, &mut fused_ws);
+        let mut h = vec![0.0; n * n];
+        crba_of(
+            &robot,
+            &q,
+            &mut w.li_m_i,
+            &mut w.sin_q,
+            &mut w.cos_q,
+            &mut w.ic,
+            &mut h,
+        );
+        let mut hf = vec![0.0; n * n];
+        crba_of(
+            &robot,
+            fused::of(&q[..]),
+            fused::of(&mut v.li_m_i),
+            fused::of(&mut v.sin_q),
+            fused::of(&mut v.cos_q),
+            fused::of(&mut v.ic),
+            fused::of(&mut hf[..]),
+        );
+        close(&hf, &h, "crba");
+        // ABA on the local poses just computed.
+        let mut qdd = vec![0.0; n];
+        let ok = aba_of(
+            &robot,
+            &w.li_m_i,
+            &qd,
+            &tau,
+            &mut w.v,
+            &mut w.a,
+            &mut w.c,
+            &mut w.ia,
+            &mut w.pa,
+            &mut w.u,
+            &mut w.d_inv,
+            &mut w.uu,
+            &mut qdd,
+        );
+        assert!(ok.is_ok());
+        let mut qddf = vec![0.0; n];
+        let ok = aba_of(
+            &robot,
+            fused::of(&v.li_m_i),
+            fused::of(&qd[..]),
+            fused::of(&tau[..]),
+            fused::of(&mut v.v),
+            fused::of(&mut v.a),
+            fused::of(&mut v.c),
+            fused::of(&mut v.ia),
+            fused::of(&mut v.pa),
+            fused::of(&mut v.u),
+            fused::of(&mut v.d_inv),
+            fused::of(&mut v.uu),
+            fused::of(&mut qddf[..]),
+        );
+        assert!(ok.is_ok());
+        close(&qddf, &qdd, "aba");
+        // Gravity and the Jacobian (and with them the joint poses).
+        let mut g = vec![0.0; n];
+        rnea::gravity_of(
+            &robot,
+            &q,
+            &mut w.li_m_i,
+            &mut w.o_m_i,
+            &mut w.sin_q,
+            &mut w.cos_q,
+            &mut w.subtree_mass,
+            &mut w.subtree_moment,
+            &mut g,
+        );
+        let mut gf = vec![0.0; n];
+        rnea::gravity_of(
+            &robot,
+            fused::of(&q[..]),
+            fused::of(&mut v.li_m_i),
+            fused::of(&mut v.o_m_i),
+            fused::of(&mut v.sin_q),
+            fused::of(&mut v.cos_q),
+            &mut v.subtree_mass,
+            fused::of(&mut v.subtree_moment),
+            fused::of(&mut gf[..]),
+        );
+        close(&gf, &g, "gravity");
+        let poses = |ws: &Workspace| -> Vec<f64> { crate::Pose::flat(&ws.o_m_i).to_vec() };
+        close(&poses(v), &poses(w), "joint poses");
+        let mut j = vec![0.0; 6 * n];
+        jacobian_of(
+            &robot,
+            &q,
+            &mut w.li_m_i,
+            &mut w.o_m_i,
+            &mut w.sin_q,
+            &mut w.cos_q,
+            None,
+            JacobianFrame::Base,
+            &mut j,
+        );
+        let mut jf = vec![0.0; 6 * n];
+        jacobian_of(
+            &robot,
+            fused::of(&q[..]),
+            fused::of(&mut v.li_m_i),
+            fused::of(&mut v.o_m_i),
+            fused::of(&mut v.sin_q),
+            fused::of(&mut v.cos_q),
+            None,
+            JacobianFrame::Base,
+            fused::of(&mut jf[..]),
+        );
+        close(&jf, &j, "jacobian");
     }
 }
