@@ -159,23 +159,9 @@ dispatched! {
             arith::of(&mut lw.cos_q),
             arith::of(&mut lw.li_m_i),
         );
-        rnea_forward(
-            robot,
-            arith::of(&lw.li_m_i),
-            arith::of(&lw.qd),
-            arith::of(&lw.qdd),
-            &robot.gravity,
-            arith::of(&mut lw.v),
-            arith::of(&mut lw.a),
-            arith::of(&mut lw.f),
-        );
-        rnea_backward(
-            robot,
-            arith::of(&lw.li_m_i),
-            arith::of(&lw.qdd),
-            arith::of(&mut lw.f),
-            arith::of(&mut lw.tau),
-        );
+        // Unfused, as in rnea_passes (and so with its results, state by state).
+        rnea_forward(robot, &lw.li_m_i, &lw.qd, &lw.qdd, &robot.gravity, &mut lw.v, &mut lw.a, &mut lw.f);
+        rnea_backward(robot, &lw.li_m_i, &lw.qdd, &mut lw.f, &mut lw.tau);
     }
 }
 
