@@ -102,31 +102,42 @@ dispatched! {
             ..
         } = d;
         let b = Buffers {
-            s,
-            v,
-            a,
-            dv,
-            da,
-            ic,
-            dy,
-            f,
-            h,
-            ia,
-            u,
-            d_inv,
+            s: arith::of(s),
+            v: arith::of(v),
+            a: arith::of(a),
+            dv: arith::of(dv),
+            da: arith::of(da),
+            ic: arith::of(ic),
+            dy: arith::of(dy),
+            f: arith::of(f),
+            h: arith::of(h),
+            ia: arith::of(ia),
+            u: arith::of(u),
+            d_inv: arith::of(d_inv),
             end,
-            pf,
-            acc,
-            minv: minv.as_mut_slice(),
-            state,
-            qdd: qdd.as_mut_slice(),
-            dq: dtau_dq.as_mut_slice(),
-            dqd: dtau_dqd.as_mut_slice(),
-            dqdd_dq: dqdd_dq.as_mut_slice(),
-            dqdd_dqd: dqdd_dqd.as_mut_slice(),
+            pf: arith::of(pf),
+            acc: arith::of(acc),
+            minv: arith::of(minv.as_mut_slice()),
+            state: arith::of(state),
+            qdd: arith::of(qdd.as_mut_slice()),
+            dq: arith::of(dtau_dq.as_mut_slice()),
+            dqd: arith::of(dtau_dqd.as_mut_slice()),
+            dqdd_dq: arith::of(dqdd_dq.as_mut_slice()),
+            dqdd_dqd: arith::of(dqdd_dqd.as_mut_slice()),
         };
-        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
-            .map_err(|(i, dd)| singular(&robot.joints[i], dd))
+        passes_of(
+            robot,
+            arith::of(q),
+            arith::of(qd),
+            arith::of(tau),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            b,
+            friction,
+        )
+        .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
 
@@ -149,10 +160,42 @@ dispatched! {
             dqdd_dq, dqdd_dqd, ..
         } = dl;
         let b = Buffers {
-            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
-            dqdd_dq, dqdd_dqd,
+            s: arith::of(s),
+            v: arith::of(v),
+            a: arith::of(a),
+            dv: arith::of(dv),
+            da: arith::of(da),
+            ic: arith::of(ic),
+            dy: arith::of(dy),
+            f: arith::of(f),
+            h: arith::of(h),
+            ia: arith::of(ia),
+            u: arith::of(u),
+            d_inv: arith::of(d_inv),
+            end,
+            pf: arith::of(pf),
+            acc: arith::of(acc),
+            minv: arith::of(minv),
+            state: arith::of(state),
+            qdd: arith::of(qdd),
+            dq: arith::of(dq),
+            dqd: arith::of(dqd),
+            dqdd_dq: arith::of(dqdd_dq),
+            dqdd_dqd: arith::of(dqdd_dqd),
         };
-        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction).is_ok()
+        passes_of(
+            robot,
+            arith::of(q),
+            arith::of(qd),
+            arith::of(tau),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            b,
+            friction,
+        )
+        .is_ok()
     }
 }
 

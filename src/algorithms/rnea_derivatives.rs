@@ -161,9 +161,15 @@ impl Derivatives {
 ///
 /// so Ẏ is kept as A and h_u (12 numbers instead of 36).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub(crate) struct InertiaRateT<T> {
     a: Matrix3<T>,
     hu: Vector3<T>,
+}
+
+// SAFETY: repr(C) over a 3×3 matrix and a 3-vector, each Fusable.
+unsafe impl<T: crate::scalar::Fusable> crate::scalar::Fusable for InertiaRateT<T> {
+    type Fused = InertiaRateT<T::Fused>;
 }
 
 /// [`InertiaRateT`] for one state.
