@@ -680,13 +680,13 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "by λXⱼ*, each entry of H filled once): n(n−1)/2 force transforms and n−1 inertia transforms. Across a joint "
         "whose placement has no rotation (every joint of the Talos arm, four of the UR5's six) they are 2×2 plane "
         "rotations, about 24 and 60 multiplies and adds instead of 42 and 140; the Panda's placements are all rotated "
-        "(rpy ±π/2 about x), so every transform there is a general one. Callgrind, AVX2 path, instructions per call: "
-        "UR5 3,429, Panda 6,717, Talos arm 3,806 (before the plane rotations: 3,862, 6,737, 4,845), about a third of "
-        "them the multiplies and adds. The world-frame form Pinocchio uses trades the force transforms for 6-vector "
-        "dot products but needs every body's inertia rotated to the base frame, no fewer operations for these arms. "
-        "What the portable build lacks against Pinocchio's -march=native build is fused multiply-add: Rust does not "
-        "contract a·b + c, and the dispatched copies are compiled from one generic source, in which an explicit "
-        "mul_add would be a library call in the baseline copy.",
+        "(rpy ±π/2 about x, whose cosine is 6e-17, not 0), so every transform there is a general one. The AVX2 copy "
+        "computes with fused multiply-adds, as Pinocchio's -march=native build does. Callgrind, AVX2 path, "
+        "instructions per call: UR5 3,108, Panda 5,784, Talos arm 3,552 (unfused: 3,442, 6,719, 3,816; before the "
+        "plane rotations: 3,862, 6,737, 4,845). The world-frame form Pinocchio uses trades the force transforms for "
+        "6-vector dot products but needs every body's inertia rotated to the base frame, no fewer operations for "
+        "these arms. The count grows with the number of (joint, ancestor) pairs, 35 on the Panda (nine joints, two of "
+        "them fingers on the hand) against 15 on the UR5, so the Panda is the furthest from the goal.",
         "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
