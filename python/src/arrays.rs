@@ -13,7 +13,7 @@ use std::borrow::Cow;
 
 /// A float64 view of an array-like argument: its rows of length `width` (one row when 1-D).
 pub(crate) struct Input<'py> {
-    _array: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    _array: Held<'py>,
     data: Cow<'py, [f64]>,
     pub rows: Option<usize>,
     pub width: usize,
@@ -30,6 +30,41 @@ impl<'py> Input<'py> {
     pub fn all(&self) -> &[f64] {
         &self.data
     }
+}
+
+/// What keeps an input's data alive: the float64 array itself, or numpy's conversion of
+/// anything else. Held, never read.
+#[allow(dead_code)]
+enum Held<'py> {
+    Array(Bound<'py, PyArrayDyn<f64>>),
+    Converted(PyArrayLikeDyn<'py, f64, AllowTypeChange>),
+}
+
+/// An exact `numpy.ndarray` of native float64, C-contiguous and aligned: what nearly every
+/// call passes, read in place without rust-numpy's borrow bookkeeping (which costs more
+/// than the dynamics of a small robot). The data are only read, and the array is held for
+/// as long as they are.
+fn plain_float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+) -> Option<(Bound<'py, PyArrayDyn<f64>>, &'py [f64])> {
+    if !obj.is_exact_instance_of::<PyUntypedArray>() {
+        return None;
+    }
+    let array = obj.cast::<PyArrayDyn<f64>>().ok()?;
+    let ptr = array.data();
+    if !array.is_c_contiguous() || ptr.align_offset(std::mem::align_of::<f64>()) != 0 {
+        return None;
+    }
+    let len = array.len();
+    let data: &'py [f64] = if len == 0 {
+        &[]
+    } else {
+        // SAFETY: a C-contiguous, aligned float64 array holds `len` values at `ptr`; they
+        // stay valid while the array is held (it is returned with them and kept in the
+        // Input), and robodyn never writes an input.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    };
+    Some((array.clone(), data))
 }
 
 /// Row access to an input's data (Send + Sync, unlike the numpy handle).
@@ -148,6 +183,15 @@ pub(crate) fn input<'py>(
     obj: &Bound<'py, PyAny>,
     width: usize,
 ) -> PyResult<Input<'py>> {
+    if let Some((array, data)) = plain_float_array(obj) {
+        let rows = rows_of(name, array.shape(), width)?;
+        return Ok(Input {
+            _array: Held::Array(array),
+            data: Cow::Borrowed(data),
+            rows,
+            width,
+        });
+    }
     let obj = &real_array(name, obj)?;
     let array: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         PyValueError::new_err(format!(
@@ -158,17 +202,7 @@ pub(crate) fn input<'py>(
                 .unwrap_or_else(|_| "an object".into())
         ))
     })?;
-    let shape = array.shape();
-    let rows = match shape {
-        [w] if *w == width => None,
-        [n, w] if *w == width => Some(*n),
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "{name}: expected shape ({width},) or (N, {width}), got {}",
-                shape_str(shape)
-            )))
-        }
-    };
+    let rows = rows_of(name, array.shape(), width)?;
     // Borrow contiguous data without copying; copy anything else.
     let c_order = array.is_c_contiguous();
     let data: Cow<'py, [f64]> = match array.as_slice() {
@@ -180,11 +214,23 @@ pub(crate) fn input<'py>(
         _ => Cow::Owned(array.as_array().iter().copied().collect()),
     };
     Ok(Input {
-        _array: array,
+        _array: Held::Converted(array),
         data,
         rows,
         width,
     })
+}
+
+/// None for shape (width,), Some(N) for (N, width); else an error naming the argument.
+fn rows_of(name: &str, shape: &[usize], width: usize) -> PyResult<Option<usize>> {
+    match shape {
+        [w] if *w == width => Ok(None),
+        [n, w] if *w == width => Ok(Some(*n)),
+        _ => Err(PyValueError::new_err(format!(
+            "{name}: expected shape ({width},) or (N, {width}), got {}",
+            shape_str(shape)
+        ))),
+    }
 }
 
 /// Checks a fresh output for finiteness on its way out (one pass over it): a NaN or an
@@ -197,8 +243,9 @@ pub(crate) fn checked<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let out = result?;
     let bad = {
-        let ro = out.readonly();
-        let data = ro.as_slice()?;
+        // SAFETY: `out` is the fresh, C-contiguous array the call just filled; nothing else
+        // holds it yet.
+        let data = unsafe { out.as_slice() }.map_err(|e| PyValueError::new_err(e.to_string()))?;
         // The core's vectorised test first; the offending index only when it fails.
         if robodyn::check_output(output, data, &[]).is_ok() {
             None

@@ -55,6 +55,36 @@ def test_integer_and_float_arrays_of_any_width_are_accepted(puma):
         np.testing.assert_allclose(got, ref, rtol=1e-6)
 
 
+def test_every_memory_layout_of_a_float_array_gives_the_same_results(puma):
+    # Exact C-contiguous native float64 arrays are read in place; every other layout is
+    # converted first. Both must give the same numbers, bit for bit.
+    rng = np.random.default_rng(7)
+    q, qd, qdd = (rng.uniform(-1, 1, (5, 6)) for _ in range(3))
+    expected = puma.inverse_dynamics(q, qd, qdd)
+    wide = np.zeros((5, 12))
+    wide[:, ::2] = q
+    unaligned = np.frombuffer(b"\0" + q.tobytes(), dtype=np.float64, offset=1).reshape(5, 6)
+    readonly = q.copy()
+    readonly.flags.writeable = False
+
+    class Sub(np.ndarray):
+        pass
+
+    for layout in [
+        wide[:, ::2],  # strided
+        np.asfortranarray(q),
+        q.astype(">f8"),  # big-endian
+        unaligned,
+        readonly,
+        q.view(Sub),
+        q.tolist(),
+    ]:
+        np.testing.assert_array_equal(puma.inverse_dynamics(layout, qd, qdd), expected)
+    np.testing.assert_array_equal(puma.inverse_dynamics(q[2], qd[2], qdd[2]), expected[2])
+    np.testing.assert_array_equal(puma.inverse_dynamics(wide[2, ::2], qd[2], qdd[2]), expected[2])
+    assert puma.gravity_torques(np.zeros((0, 6))).shape == (0, 6)
+
+
 def test_masked_arrays_pass_only_without_masked_entries(puma):
     q = np.linspace(-1, 1, 6)
     clear = np.ma.masked_array(q, mask=np.zeros(6, dtype=bool))
