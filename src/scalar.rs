@@ -64,7 +64,8 @@ pub trait Real:
     fn sin_cos_slice(x: &[Self], sin: &mut [Self], cos: &mut [Self]);
 
     /// self·a + b. Two roundings for `f64` and [`F64x4`]; one (a fused multiply-add) in the
-    /// copies of the kernels compiled for CPUs with FMA, which compute with [`Fused`].
+    /// copies of the kernels compiled for CPUs with FMA ([`crate::cpu_path`]), which compute
+    /// with a scalar of their own that overrides this method.
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         self * a + b
