@@ -17,7 +17,9 @@
 //! - classic Runge–Kutta, x' = x + h/6 (k₁ + 2k₂ + 2k₃ + k₄), kₛ = f(xₛ, τ) at
 //!   xₛ = x + cₛh kₛ₋₁ (c = ½, ½, 1): by the chain rule ∂kₛ/∂x = Aₛ(1 + cₛh ∂kₛ₋₁/∂x) and
 //!   ∂kₛ/∂τ = cₛh Aₛ ∂kₛ₋₁/∂τ + Bₛ, with Aₛ, Bₛ the Jacobians at xₛ (four evaluations of
-//!   the forward-dynamics derivatives).
+//!   the forward-dynamics derivatives). The chain rule through the stages is written once
+//!   for any scalar: [`crate::batch::linearize_rows`] runs the four stages on four states
+//!   at once, SIMD across states.
 //!
 //! With `friction`, q̈ = FD(q, q̇, τ + τ_f(q̇)) with the joints' friction τ_f = −(Bq̇ +
 //! Tc·sign q̇) (as [`crate::algorithms::forward_dynamics::forward_dynamics_with_friction`]):

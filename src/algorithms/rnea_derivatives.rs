@@ -37,6 +37,11 @@
 //! for, is the torque that overcomes it, −τ_f(q̇) = Bq̇ + Tc·sign q̇: it adds the viscous
 //! coefficients B to the diagonal of ∂τ/∂q̇. The Coulomb term is constant on either side of
 //! q̇ᵢ = 0 and jumps there; its derivative is taken as zero everywhere, at q̇ᵢ = 0 too.
+//!
+//! The passes, the tool wrench's terms included, are written once for any scalar: the
+//! batch forms ([`crate::batch::inverse_dynamics_derivatives_rows`],
+//! [`crate::batch::inverse_dynamics_derivatives_wrench_rows`]) run them on four states at
+//! once, SIMD across states, with a wrench per lane.
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
