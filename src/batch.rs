@@ -197,15 +197,8 @@ pub(crate) fn jacobian4(
     }
     lanes::load(q, &mut lw.q);
     jacobian_lanes(robot, lw, link, frame);
-    let jac = &lw.jacobian[..6 * n];
-    for (j, row) in split_rows(out, 6 * n).into_iter().enumerate() {
-        // Lanes hold 6×n column-major; rows are row-major.
-        for r in 0..6 {
-            for (c, x) in row[r * n..(r + 1) * n].iter_mut().enumerate() {
-                *x = jac[r + 6 * c].0[j];
-            }
-        }
-    }
+    // Lanes hold 6×n column-major; each state's output is row-major.
+    lanes::store_transposed(&lw.jacobian, 6, n, split_rows(out, 6 * n));
     Ok(())
 }
 

@@ -100,3 +100,22 @@ pub(crate) fn store(values: &[F64x4], rows: [&mut [f64]; LANES]) {
         }
     }
 }
+
+/// Writes an r×c matrix held in lanes column-major (entry (i, j) at i + r·j) as four
+/// row-major r×c matrices, in one pass over the lanes.
+#[inline]
+pub(crate) fn store_transposed(m: &[F64x4], r: usize, c: usize, out: [&mut [f64]; LANES]) {
+    let [o0, o1, o2, o3] = out;
+    let (o0, o1, o2, o3) = (
+        &mut o0[..r * c],
+        &mut o1[..r * c],
+        &mut o2[..r * c],
+        &mut o3[..r * c],
+    );
+    for (j, column) in m[..r * c].chunks_exact(r).enumerate() {
+        for (i, v) in column.iter().enumerate() {
+            let at = i * c + j;
+            (o0[at], o1[at], o2[at], o3[at]) = (v.0[0], v.0[1], v.0[2], v.0[3]);
+        }
+    }
+}

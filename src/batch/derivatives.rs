@@ -227,8 +227,8 @@ fn derivative_rows(
             lanes::load(qdd4, &mut lw.qdd);
             let dl = &mut ws.derivatives.lanes;
             rnea_derivatives_lanes(robot, lw, dl, w4.as_ref(), friction);
-            write_lanes(&dl.dq, n, parts(o, per, 0, n));
-            write_lanes(&dl.dqd, n, parts(o, per, 1, n));
+            lanes::store_transposed(&dl.dq, n, n, parts(o, per, 0, n));
+            lanes::store_transposed(&dl.dqd, n, n, parts(o, per, 1, n));
             Ok(())
         },
     )
@@ -287,28 +287,6 @@ where
         one(ws, k + j, o).map_err(|e| (k + j, e))?;
     }
     Ok(())
-}
-
-/// The n×n column-major lanes `m` into four row-major n×n matrices, the one of lane j at
-/// `out[j]`, each read value serving all four lanes.
-#[inline]
-fn write_lanes(m: &[F64x4], n: usize, out: [&mut [f64]; LANES]) {
-    let [o0, o1, o2, o3] = out;
-    let (o0, o1, o2, o3) = (
-        &mut o0[..n * n],
-        &mut o1[..n * n],
-        &mut o2[..n * n],
-        &mut o3[..n * n],
-    );
-    for (c, col) in m[..n * n].chunks_exact(n).enumerate() {
-        for (r, v) in col.iter().enumerate() {
-            let at = r * n + c;
-            o0[at] = v.0[0];
-            o1[at] = v.0[1];
-            o2[at] = v.0[2];
-            o3[at] = v.0[3];
-        }
-    }
 }
 
 /// Part `part` (of n² values) of each of the four rows of `out` (rows of `per`).
@@ -380,9 +358,9 @@ pub fn forward_dynamics_derivatives_rows(
             o,
             &one,
             |dl, o| {
-                write_lanes(&dl.dqdd_dq, n, parts(o, per, 0, n));
-                write_lanes(&dl.dqdd_dqd, n, parts(o, per, 1, n));
-                write_lanes(&dl.minv, n, parts(o, per, 2, n));
+                lanes::store_transposed(&dl.dqdd_dq, n, n, parts(o, per, 0, n));
+                lanes::store_transposed(&dl.dqdd_dqd, n, n, parts(o, per, 1, n));
+                lanes::store_transposed(&dl.minv, n, n, parts(o, per, 2, n));
             },
         )
     })
