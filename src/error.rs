@@ -137,21 +137,28 @@ pub fn check_output(output: &str, values: &[f64], inputs: &[(&str, &[f64])]) -> 
     Err(overflow_error(output, inputs))
 }
 
-/// Whether every entry is finite (the fast path of the output checks).
-#[inline]
+crate::dispatch::dispatched! {
+    /// Whether every entry is finite (the fast path of the output checks), with the AVX2
+    /// instructions where the CPU has them: eight values per two vector instructions.
+    pub(crate) fn all_finite(values: &[f64]) -> bool {
+        all_finite_of(values)
+    }
+}
+
+#[inline(always)]
 #[allow(clippy::eq_op)]
-pub(crate) fn all_finite(values: &[f64]) -> bool {
-    // x − x is 0 for a finite x and NaN for ±∞ or NaN; summed in four independent lanes
+fn all_finite_of(values: &[f64]) -> bool {
+    // x − x is 0 for a finite x and NaN for ±∞ or NaN; summed in eight independent lanes
     // without branches, so that the loop vectorises.
-    let mut acc = [0.0f64; 4];
-    let mut chunks = values.chunks_exact(4);
+    let mut acc = [0.0f64; 8];
+    let mut chunks = values.chunks_exact(8);
     for c in &mut chunks {
-        for k in 0..4 {
+        for k in 0..8 {
             acc[k] += c[k] - c[k];
         }
     }
     let tail: f64 = chunks.remainder().iter().map(|x| x - x).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail == 0.0
+    acc.iter().sum::<f64>() + tail == 0.0
 }
 
 /// The [`Error::Overflow`] of [`check_output`], naming `output` and the input of largest
