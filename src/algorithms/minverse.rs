@@ -31,38 +31,9 @@ use crate::error::{check_output, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
-use crate::spatial::{ArticulatedInertia, ArticulatedInertiaT, ForceT, Inertia, Motion, MotionT};
+use crate::spatial::{ArticulatedInertiaT, ForceT, MotionT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
-
-/// The forward-pass part of body i: its base-frame axis Sᵢ and inertia (the start of the
-/// articulated inertia), and the start of its subtree's range.
-#[inline(always)]
-pub(crate) fn minverse_body(d: &mut Derivatives, i: usize, s: Motion, inertia: &Inertia) {
-    d.s[i] = s;
-    d.ia[i] = ArticulatedInertia::from(inertia);
-    d.end[i] = i + 1;
-}
-
-/// The two passes of the module documentation from Sᵢ and the body inertias in `d`
-/// ([`minverse_body`]) into `d.minv`; also leaves Uᵢ and 1/Dᵢ in `d.u`, `d.d_inv`. An
-/// error if a pivot Dᵢ is not positive.
-#[inline(always)]
-pub(crate) fn minverse_recursion(robot: &Robot, d: &mut Derivatives) -> Result<()> {
-    let Derivatives {
-        s,
-        ia,
-        u,
-        d_inv,
-        end,
-        pf,
-        acc,
-        minv,
-        ..
-    } = d;
-    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv.as_mut_slice())
-        .map_err(|(i, dd)| singular(&robot.joints[i], dd))
-}
 
 /// The two passes of the module documentation for any scalar (f64 for one state,
 /// [`crate::scalar::F64x4`] for four): from the base-frame axes `sv` and the body inertias
@@ -243,11 +214,34 @@ dispatched! {
             ..
         } = ws;
         d.ensure(n);
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-            let joint = &robot.joints[i];
-            minverse_body(d, i, joint.subspace_in(oi), &joint.inertia_in(oi));
-        });
-        minverse_recursion(robot, d)
+        let Derivatives { s, ia, u, d_inv, end, pf, acc, minv, .. } = d;
+        let (s, ia) = (arith::of(s), arith::of(ia));
+        joint_poses_then(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            |i, oi| {
+                let joint = &robot.joints[i];
+                s[i] = joint.subspace_in(oi);
+                ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
+                end[i] = i + 1;
+            },
+        );
+        minverse_recursion_of(
+            robot,
+            s,
+            ia,
+            arith::of(u),
+            arith::of(d_inv),
+            end,
+            arith::of(pf),
+            arith::of(acc),
+            arith::of(minv.as_mut_slice()),
+        )
+        .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
 
@@ -261,13 +255,33 @@ dispatched! {
         dl.ensure(n);
         let LaneWorkspace { q, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
         let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
-            let joint = &robot.joints[i];
-            s[i] = joint.subspace_in(oi);
-            ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-            end[i] = i + 1;
-        });
-        minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv).is_ok()
+        let (s, ia) = (arith::of(s), arith::of(ia));
+        joint_poses_then(
+            robot,
+            arith::of(q),
+            arith::of(li_m_i),
+            arith::of(o_m_i),
+            arith::of(sin_q),
+            arith::of(cos_q),
+            |i, oi| {
+                let joint = &robot.joints[i];
+                s[i] = joint.subspace_in(oi);
+                ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
+                end[i] = i + 1;
+            },
+        );
+        minverse_recursion_of(
+            robot,
+            s,
+            ia,
+            arith::of(u),
+            arith::of(d_inv),
+            end,
+            arith::of(pf),
+            arith::of(acc),
+            arith::of(minv),
+        )
+        .is_ok()
     }
 }
 
