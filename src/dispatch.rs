@@ -103,7 +103,7 @@ fn choose() -> CpuPath {
 /// is compiled into each copy. Generic parameters are not supported: the body may call
 /// generic code, instantiated for each copy.
 ///
-/// In the body, `arith::of(buffer)` passes a workspace buffer to a kernel generic over
+/// In the body, `arith::of(buffer)` (or [`view!`]) passes a workspace buffer to a kernel generic over
 /// [`Real`](crate::scalar::Real): as it is in the baseline copy, and viewed with
 /// [`Fused`](crate::scalar::Fused) scalars in the AVX2 + FMA copy, whose multiply-adds
 /// ([`Real::mul_add`](crate::scalar::Real::mul_add)) are then single instructions with one
@@ -135,6 +135,15 @@ macro_rules! dispatched {
     };
 }
 pub(crate) use dispatched;
+
+/// In a [`dispatched!`] body, `view!(a, b, …)` rebinds each named buffer to `arith::of`
+/// of it (its view for this copy), so that the kernel call is written with the plain names.
+macro_rules! view {
+    ($($x:ident),+ $(,)?) => {
+        $(let $x = arith::of($x);)+
+    };
+}
+pub(crate) use view;
 
 #[cfg(test)]
 mod tests {

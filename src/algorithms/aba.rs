@@ -7,7 +7,7 @@
 
 use super::check_workspace;
 use super::rnea::{local_poses_of, local_poses_unchecked};
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
@@ -109,22 +109,10 @@ dispatched! {
     /// Dᵢ is not positive (a joint that moves no mass and has no motor inertia).
     pub(crate) fn aba_passes(robot: &Robot, ws: &mut Workspace, qd: &[f64], tau: &[f64]) -> Result<()> {
         let Workspace { li_m_i, v, a, c, ia, pa, u, d_inv, uu, qdd, .. } = ws;
-        aba_of(
-            robot,
-            arith::of(&*li_m_i),
-            arith::of(qd),
-            arith::of(tau),
-            arith::of(v),
-            arith::of(a),
-            arith::of(c),
-            arith::of(ia),
-            arith::of(pa),
-            arith::of(u),
-            arith::of(d_inv),
-            arith::of(uu),
-            arith::of(qdd.as_mut_slice()),
-        )
-        .map_err(|(i, d)| singular(robot, i, d.lane(0)))
+        let qdd = qdd.as_mut_slice();
+        view!(li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd);
+        aba_of(robot, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd)
+            .map_err(|(i, d)| singular(robot, i, d.lane(0)))
     }
 }
 
@@ -134,23 +122,9 @@ dispatched! {
     /// runs those states one by one to report the error).
     pub(crate) fn aba_lanes(robot: &Robot, lw: &mut LaneWorkspace) -> bool {
         let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, li_m_i, v, a, c, ia, pa, u, d_inv, uu, .. } = lw;
-        local_poses_of(robot, arith::of(q), arith::of(sin_q), arith::of(cos_q), arith::of(&mut *li_m_i));
-        aba_of(
-            robot,
-            arith::of(&*li_m_i),
-            arith::of(qd),
-            arith::of(tau),
-            arith::of(v),
-            arith::of(a),
-            arith::of(c),
-            arith::of(ia),
-            arith::of(pa),
-            arith::of(u),
-            arith::of(d_inv),
-            arith::of(uu),
-            arith::of(qdd),
-        )
-        .is_ok()
+        view!(q, sin_q, cos_q, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd);
+        local_poses_of(robot, q, sin_q, cos_q, li_m_i);
+        aba_of(robot, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd).is_ok()
     }
 }
 

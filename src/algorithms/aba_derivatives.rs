@@ -22,7 +22,7 @@ use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
 use super::minverse::{minverse_recursion_of, singular};
 use super::rnea_derivatives::{backward_of, body_step, DerivativeLanes, Derivatives, InertiaRateT};
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, check_vector, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
@@ -101,42 +101,16 @@ dispatched! {
             dqdd_dqd,
             ..
         } = d;
+        let (minv, qdd) = (minv.as_mut_slice(), qdd.as_mut_slice());
+        let (dq, dqd) = (dtau_dq.as_mut_slice(), dtau_dqd.as_mut_slice());
+        let (dqdd_dq, dqdd_dqd) = (dqdd_dq.as_mut_slice(), dqdd_dqd.as_mut_slice());
+        view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
+        view!(dqdd_dq, dqdd_dqd, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q);
         let b = Buffers {
-            s: arith::of(s),
-            v: arith::of(v),
-            a: arith::of(a),
-            dv: arith::of(dv),
-            da: arith::of(da),
-            ic: arith::of(ic),
-            dy: arith::of(dy),
-            f: arith::of(f),
-            h: arith::of(h),
-            ia: arith::of(ia),
-            u: arith::of(u),
-            d_inv: arith::of(d_inv),
-            end,
-            pf: arith::of(pf),
-            acc: arith::of(acc),
-            minv: arith::of(minv.as_mut_slice()),
-            state: arith::of(state),
-            qdd: arith::of(qdd.as_mut_slice()),
-            dq: arith::of(dtau_dq.as_mut_slice()),
-            dqd: arith::of(dtau_dqd.as_mut_slice()),
-            dqdd_dq: arith::of(dqdd_dq.as_mut_slice()),
-            dqdd_dqd: arith::of(dqdd_dqd.as_mut_slice()),
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
+            dqdd_dq, dqdd_dqd,
         };
-        passes_of(
-            robot,
-            arith::of(q),
-            arith::of(qd),
-            arith::of(tau),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            b,
-            friction,
-        )
+        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
         .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
@@ -159,42 +133,13 @@ dispatched! {
             s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, dq, dqd,
             dqdd_dq, dqdd_dqd, ..
         } = dl;
+        view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
+        view!(dqdd_dq, dqdd_dqd, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q);
         let b = Buffers {
-            s: arith::of(s),
-            v: arith::of(v),
-            a: arith::of(a),
-            dv: arith::of(dv),
-            da: arith::of(da),
-            ic: arith::of(ic),
-            dy: arith::of(dy),
-            f: arith::of(f),
-            h: arith::of(h),
-            ia: arith::of(ia),
-            u: arith::of(u),
-            d_inv: arith::of(d_inv),
-            end,
-            pf: arith::of(pf),
-            acc: arith::of(acc),
-            minv: arith::of(minv),
-            state: arith::of(state),
-            qdd: arith::of(qdd),
-            dq: arith::of(dq),
-            dqd: arith::of(dqd),
-            dqdd_dq: arith::of(dqdd_dq),
-            dqdd_dqd: arith::of(dqdd_dqd),
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
+            dqdd_dq, dqdd_dqd,
         };
-        passes_of(
-            robot,
-            arith::of(q),
-            arith::of(qd),
-            arith::of(tau),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            b,
-            friction,
-        )
+        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
         .is_ok()
     }
 }

@@ -9,7 +9,7 @@
 
 use super::check_workspace;
 use super::rnea::local_poses_of;
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::check_output;
 use crate::error::{check_vector, Result};
 use crate::lanes::LaneWorkspace;
@@ -72,15 +72,9 @@ dispatched! {
             mass_matrix,
             ..
         } = ws;
-        crba_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            arith::of(ic),
-            arith::of(mass_matrix.as_mut_slice()),
-        );
+        let h = mass_matrix.as_mut_slice();
+        view!(q, li_m_i, sin_q, cos_q, ic, h);
+        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h);
     }
 }
 
@@ -96,15 +90,8 @@ dispatched! {
             h,
             ..
         } = lw;
-        crba_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            arith::of(ic),
-            arith::of(h),
-        );
+        view!(q, li_m_i, sin_q, cos_q, ic, h);
+        crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h);
     }
 }
 

@@ -4,7 +4,7 @@
 //! i; for a DH chain this is T⁰ᵢ = A₁A₂⋯Aᵢ (Paul 1981; "Robotics, Chapter 4: Dynamic Analysis and Forces").
 
 use super::check_workspace;
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, check_output, overflow_error};
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
@@ -22,15 +22,8 @@ dispatched! {
             cos_q,
             ..
         } = ws;
-        joint_poses_then(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            |_, _| {},
-        );
+        view!(q, li_m_i, o_m_i, sin_q, cos_q);
+        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
     }
 }
 

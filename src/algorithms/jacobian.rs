@@ -7,7 +7,7 @@
 
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_then, joint_poses_unchecked};
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::check_output;
 use crate::error::{check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
@@ -147,17 +147,9 @@ dispatched! {
     /// [`jacobian_of`] on one state, into `ws.jacobian` (no input checks).
     fn jacobian_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>, frame: JacobianFrame) {
         let Workspace { li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = ws;
-        jacobian_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            link,
-            frame,
-            arith::of(jacobian.as_mut_slice()),
-        );
+        let jacobian = jacobian.as_mut_slice();
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, jacobian);
+        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
     }
 }
 
@@ -165,17 +157,8 @@ dispatched! {
     /// [`jacobian_of`] on four states at once: reads `lw.q`, fills `lw.jacobian`.
     pub(crate) fn jacobian_lanes(robot: &Robot, lw: &mut LaneWorkspace, link: Option<usize>, frame: JacobianFrame) {
         let LaneWorkspace { q, li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = lw;
-        jacobian_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            link,
-            frame,
-            arith::of(jacobian),
-        );
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, jacobian);
+        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
     }
 }
 

@@ -26,12 +26,12 @@
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
 use super::rnea_derivatives::{DerivativeLanes, Derivatives};
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
-use crate::spatial::{ArticulatedInertiaT, ForceT, MotionT};
+use crate::spatial::{ArticulatedInertiaT, ForceT, MotionT, PoseT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -200,6 +200,35 @@ pub(crate) fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
     }
 }
 
+/// H⁻¹ from q for any scalar: the joint poses, each body's base-frame axis and inertia
+/// (the start of its articulated inertia), then [`minverse_recursion_of`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn minverse_passes_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    s: &mut [MotionT<T>],
+    ia: &mut [ArticulatedInertiaT<T>],
+    u: &mut [ForceT<T>],
+    d_inv: &mut [T],
+    end: &mut [usize],
+    pf: &mut [ForceT<T>],
+    acc: &mut [MotionT<T>],
+    minv: &mut [T],
+) -> std::result::Result<(), (usize, f64)> {
+    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        let joint = &robot.joints[i];
+        s[i] = joint.subspace_in(oi);
+        ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
+        end[i] = i + 1;
+    });
+    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv)
+}
+
 dispatched! {
     /// The two passes of the module documentation into `ws.derivatives.minv` (no input
     /// checks); an error if a pivot Dᵢ is not positive.
@@ -215,33 +244,10 @@ dispatched! {
         } = ws;
         d.ensure(n);
         let Derivatives { s, ia, u, d_inv, end, pf, acc, minv, .. } = d;
-        let (s, ia) = (arith::of(s), arith::of(ia));
-        joint_poses_then(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            |i, oi| {
-                let joint = &robot.joints[i];
-                s[i] = joint.subspace_in(oi);
-                ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-                end[i] = i + 1;
-            },
-        );
-        minverse_recursion_of(
-            robot,
-            s,
-            ia,
-            arith::of(u),
-            arith::of(d_inv),
-            end,
-            arith::of(pf),
-            arith::of(acc),
-            arith::of(minv.as_mut_slice()),
-        )
-        .map_err(|(i, dd)| singular(&robot.joints[i], dd))
+        let minv = minv.as_mut_slice();
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
+        minverse_passes_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
+            .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
 
@@ -255,32 +261,8 @@ dispatched! {
         dl.ensure(n);
         let LaneWorkspace { q, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
         let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
-        let (s, ia) = (arith::of(s), arith::of(ia));
-        joint_poses_then(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            |i, oi| {
-                let joint = &robot.joints[i];
-                s[i] = joint.subspace_in(oi);
-                ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-                end[i] = i + 1;
-            },
-        );
-        minverse_recursion_of(
-            robot,
-            s,
-            ia,
-            arith::of(u),
-            arith::of(d_inv),
-            end,
-            arith::of(pf),
-            arith::of(acc),
-            arith::of(minv),
-        )
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
+        minverse_passes_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
         .is_ok()
     }
 }

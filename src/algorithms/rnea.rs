@@ -10,7 +10,7 @@
 
 use super::check_workspace;
 use super::forward_kinematics::{joint_poses_then, target_pose};
-use crate::dispatch::dispatched;
+use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, check_output, overflow_error};
 use crate::error::{check_finite, check_vector, Error, Result};
 use crate::lanes::LaneWorkspace;
@@ -41,13 +41,9 @@ pub(crate) fn local_poses_of<T: Real>(
 dispatched! {
     /// Fills ⁱ⁻¹Mᵢ only (what the body-frame recursions need).
     pub(crate) fn local_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
-        local_poses_of(
-            robot,
-            arith::of(q),
-            arith::of(&mut ws.sin_q),
-            arith::of(&mut ws.cos_q),
-            arith::of(&mut ws.li_m_i),
-        );
+        let Workspace { sin_q, cos_q, li_m_i, .. } = ws;
+        view!(q, sin_q, cos_q, li_m_i);
+        local_poses_of(robot, q, sin_q, cos_q, li_m_i);
     }
 }
 
@@ -152,13 +148,11 @@ dispatched! {
 dispatched! {
     /// The RNEA on four states at once: reads `lw.q`, `lw.qd`, `lw.qdd`, fills `lw.tau`.
     pub(crate) fn rnea_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
-        local_poses_of(
-            robot,
-            arith::of(&lw.q),
-            arith::of(&mut lw.sin_q),
-            arith::of(&mut lw.cos_q),
-            arith::of(&mut lw.li_m_i),
-        );
+        {
+            let LaneWorkspace { q, sin_q, cos_q, li_m_i, .. } = &mut *lw;
+            view!(q, sin_q, cos_q, li_m_i);
+            local_poses_of(robot, q, sin_q, cos_q, li_m_i);
+        }
         // Unfused, as in rnea_passes (and so with its results, state by state).
         rnea_forward(robot, &lw.li_m_i, &lw.qd, &lw.qdd, &robot.gravity, &mut lw.v, &mut lw.a, &mut lw.f);
         rnea_backward(robot, &lw.li_m_i, &lw.qdd, &mut lw.f, &mut lw.tau);
@@ -321,17 +315,9 @@ dispatched! {
             tau,
             ..
         } = ws;
-        gravity_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            subtree_mass,
-            arith::of(subtree_moment),
-            arith::of(tau.as_mut_slice()),
-        );
+        let tau = tau.as_mut_slice();
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, subtree_moment, tau);
+        gravity_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
     }
 }
 
@@ -349,17 +335,8 @@ dispatched! {
             tau,
             ..
         } = lw;
-        gravity_of(
-            robot,
-            arith::of(q),
-            arith::of(li_m_i),
-            arith::of(o_m_i),
-            arith::of(sin_q),
-            arith::of(cos_q),
-            subtree_mass,
-            arith::of(subtree_moment),
-            arith::of(tau),
-        );
+        view!(q, li_m_i, o_m_i, sin_q, cos_q, subtree_moment, tau);
+        gravity_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
     }
 }
 

@@ -308,6 +308,20 @@ mod kernels_tests {
         b.build().unwrap()
     }
 
+    /// q, q̇ and q̈ (or τ) of a state of `n` joints.
+    fn state(n: usize) -> [Vec<f64>; 3] {
+        [(0.7, -0.23), (-0.4, 0.17), (0.9, -0.11)]
+            .map(|(a, b)| (0..n).map(|i| a + b * i as f64).collect())
+    }
+
+    /// `a` equals `b` to 1e-13 of b's largest entry (at least 1).
+    fn close(a: &[f64], b: &[f64], what: &str) {
+        let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-13 * scale, "{what}: {x} vs {y}");
+        }
+    }
+
     #[test]
     fn shaped_and_general_rotations_give_the_same_dynamics() {
         let shaped = tree();
@@ -326,16 +340,8 @@ mod kernels_tests {
             j.rotation = RotationShape::General;
         }
         let n = shaped.n();
-        let q: Vec<f64> = (0..n).map(|i| 0.7 - 0.23 * i as f64).collect();
-        let qd: Vec<f64> = (0..n).map(|i| -0.4 + 0.17 * i as f64).collect();
-        let qdd: Vec<f64> = (0..n).map(|i| 0.9 - 0.11 * i as f64).collect();
+        let [q, qd, qdd] = state(n);
         let (mut w1, mut w2) = (Workspace::new(&shaped), Workspace::new(&general));
-        let close = |a: &[f64], b: &[f64], what: &str| {
-            let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            for (x, y) in a.iter().zip(b) {
-                assert!((x - y).abs() <= 1e-13 * scale, "{what}: {x} vs {y}");
-            }
-        };
         let t1 = rnea(&shaped, &mut w1, &q, &qd, &qdd, None).unwrap().clone();
         let t2 = rnea(&general, &mut w2, &q, &qd, &qdd, None)
             .unwrap()
@@ -388,17 +394,10 @@ mod kernels_tests {
         use crate::JacobianFrame;
         let robot = tree();
         let n = robot.n();
-        let q: Vec<f64> = (0..n).map(|i| 0.7 - 0.23 * i as f64).collect();
-        let qd: Vec<f64> = (0..n).map(|i| -0.4 + 0.17 * i as f64).collect();
-        let tau: Vec<f64> = (0..n).map(|i| 0.9 - 0.11 * i as f64).collect();
+        let [q, qd, tau] = state(n);
         let (mut plain, mut fused_ws) = (Workspace::new(&robot), Workspace::new(&robot));
         let close = |a: &[f64], b: &[f64], what: &str| {
-            let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            let worst = a
-                .iter()
-                .zip(b)
-                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-            assert!(worst <= 1e-13 * scale, "{what}: differs by {worst:e}");
+            close(a, b, what);
             assert!(
                 a.iter().zip(b).any(|(x, y)| x != y),
                 "{what}: bit for bit the same, not fused"
