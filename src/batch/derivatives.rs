@@ -23,6 +23,24 @@ use crate::scalar::{F64x4, LANES};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
+/// Rows k..k + 4 of three row-major inputs of n values a row, each checked (finite, of
+/// length n) when `check`; an error names the input and the row.
+#[inline]
+fn three_rows<'a>(
+    x: [(&str, &'a [f64]); 3],
+    n: usize,
+    k: usize,
+    check: bool,
+) -> std::result::Result<[[&'a [f64]; LANES]; 3], RowError> {
+    let rows = x.map(|(_, v)| four_rows(|k| row(v, n, k), k));
+    if check {
+        for ((name, _), r) in x.iter().zip(&rows) {
+            check_rows(name, r, n, k)?;
+        }
+    }
+    Ok(rows)
+}
+
 /// Writes a column-major matrix row-major into `out`.
 #[inline]
 fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
@@ -201,16 +219,7 @@ fn derivative_rows(
             Ok(())
         },
         &|lw, ws, k, o| {
-            let (q4, qd4, qdd4) = (
-                four_rows(|k| row(q, n, k), k),
-                four_rows(|k| row(qd, n, k), k),
-                four_rows(|k| row(qdd, n, k), k),
-            );
-            if !clean {
-                check_rows("q", &q4, n, k)?;
-                check_rows("qd", &qd4, n, k)?;
-                check_rows("qdd", &qdd4, n, k)?;
-            }
+            let [q4, qd4, qdd4] = three_rows([("q", q), ("qd", qd), ("qdd", qdd)], n, k, !clean)?;
             let mut w4 = None;
             if f_tip.is_some() {
                 let mut w = [F64x4::ZERO; 6];
@@ -258,16 +267,7 @@ where
     let n = robot.n();
     let per = out.len() / LANES;
     let [q, qd, tau] = x;
-    let (q4, qd4, t4) = (
-        four_rows(|k| row(q, n, k), k),
-        four_rows(|k| row(qd, n, k), k),
-        four_rows(|k| row(tau, n, k), k),
-    );
-    if check {
-        check_rows("q", &q4, n, k)?;
-        check_rows("qd", &qd4, n, k)?;
-        check_rows("tau", &t4, n, k)?;
-    }
+    let [q4, qd4, t4] = three_rows([("q", q), ("qd", qd), ("tau", tau)], n, k, check)?;
     lanes::load(q4, &mut lw.q);
     lanes::load(qd4, &mut lw.qd);
     lanes::load(t4, &mut lw.tau);
@@ -571,16 +571,7 @@ where
     let n = robot.n();
     let per = out.len() / LANES;
     let [q, qd, tau] = x;
-    let (q4, qd4, t4) = (
-        four_rows(|k| row(q, n, k), k),
-        four_rows(|k| row(qd, n, k), k),
-        four_rows(|k| row(tau, n, k), k),
-    );
-    if check {
-        check_rows("q", &q4, n, k)?;
-        check_rows("qd", &qd4, n, k)?;
-        check_rows("tau", &t4, n, k)?;
-    }
+    let [q4, qd4, t4] = three_rows([("q", q), ("qd", qd), ("tau", tau)], n, k, check)?;
     let dl = &mut ws.derivatives.lanes;
     dl.ensure(n);
     let mut sc = std::mem::take(&mut dl.rk4);
