@@ -111,45 +111,58 @@ impl<T: Real> Rotation<T> for Unit {
 }
 
 impl<T: Real, const I: usize, const J: usize> Plane<'_, T, I, J> {
-    /// The four entries of the 2×2 block: (R_II, R_IJ, R_JI, R_JJ).
+    /// The 2×2 block (R_II, R_IJ, R_JI, R_JJ).
     #[inline(always)]
-    fn block(&self) -> (T, T, T, T) {
+    fn block(&self) -> Block<T> {
         let r = self.0;
-        (r[(I, I)], r[(I, J)], r[(J, I)], r[(J, J)])
+        Block(r[(I, I)], r[(I, J)], r[(J, I)], r[(J, J)])
+    }
+}
+
+/// A 2×2 matrix (a, b; c, d).
+#[derive(Clone, Copy)]
+struct Block<T>(T, T, T, T);
+
+impl<T: Real> Block<T> {
+    /// The block times (x, y): (a·x + b·y, c·x + d·y).
+    #[inline(always)]
+    fn times(self, x: T, y: T) -> (T, T) {
+        (
+            mul_add(self.1, y, self.0 * x),
+            mul_add(self.3, y, self.2 * x),
+        )
+    }
+
+    #[inline(always)]
+    fn transpose(self) -> Block<T> {
+        Block(self.0, self.2, self.1, self.3)
     }
 }
 
 impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J> {
     #[inline(always)]
     fn mv(self, v: &Vector3<T>) -> Vector3<T> {
-        let (ii, ij, ji, jj) = self.block();
         let mut o = *v;
-        o[I] = mul_add(ij, v[J], ii * v[I]);
-        o[J] = mul_add(jj, v[J], ji * v[I]);
+        (o[I], o[J]) = self.block().times(v[I], v[J]);
         o
     }
     #[inline(always)]
     fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
-        let (ii, ij, ji, jj) = self.block();
         let mut o = *v;
-        o[I] = mul_add(ji, v[J], ii * v[I]);
-        o[J] = mul_add(jj, v[J], ij * v[I]);
+        (o[I], o[J]) = self.block().transpose().times(v[I], v[J]);
         o
     }
     #[inline(always)]
     fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T> {
-        let (ii, ij, ji, jj) = self.block();
-        // X = R·M: rows I and J mixed.
+        let b = self.block();
+        // X = R·M: rows I and J mixed; then X·Rᵀ: columns I and J mixed by the same block.
         let mut x = *m;
         for c in 0..3 {
-            x[(I, c)] = mul_add(ij, m[(J, c)], ii * m[(I, c)]);
-            x[(J, c)] = mul_add(jj, m[(J, c)], ji * m[(I, c)]);
+            (x[(I, c)], x[(J, c)]) = b.times(m[(I, c)], m[(J, c)]);
         }
-        // X·Rᵀ: columns I and J mixed.
         let mut y = x;
         for r in 0..3 {
-            y[(r, I)] = mul_add(x[(r, J)], ij, x[(r, I)] * ii);
-            y[(r, J)] = mul_add(x[(r, J)], jj, x[(r, I)] * ji);
+            (y[(r, I)], y[(r, J)]) = b.times(x[(r, I)], x[(r, J)]);
         }
         y
     }
@@ -162,11 +175,11 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
     }
     #[inline(always)]
     fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
-        let (ii, ij, ji, jj) = self.block();
+        // P·R: columns I and J mixed by Rᵀ's block.
+        let bt = self.block().transpose();
         let mut o = *p;
         for r in 0..3 {
-            o[(r, I)] = mul_add(p[(r, J)], ji, p[(r, I)] * ii);
-            o[(r, J)] = mul_add(p[(r, J)], jj, p[(r, I)] * ij);
+            (o[(r, I)], o[(r, J)]) = bt.times(p[(r, I)], p[(r, J)]);
         }
         o
     }
