@@ -339,31 +339,45 @@ impl Pose {
         Pose::new(axis_angle(axis, angle), Vec3::zeros())
     }
 
+    /// Rotation by `angle` about x. An angle within a few ulps of a multiple of π/2 is taken
+    /// as that quarter turn, with sine and cosine exactly 0 and ±1 (so that `rot_x(FRAC_PI_2)`
+    /// is a signed permutation, which the dynamics kernels transform cheaply); the same
+    /// holds for [`Pose::rot_y`], [`Pose::rot_z`], [`Pose::from_rpy_xyz`] and the DH
+    /// constructors.
+    ///
+    /// ```
+    /// use robodyn::Pose;
+    /// let r = Pose::rot_x(std::f64::consts::FRAC_PI_2).rot;
+    /// assert_eq!((r[(1, 1)], r[(2, 1)]), (0.0, 1.0));
+    /// ```
     pub fn rot_x(angle: f64) -> Self {
-        let (s, c) = angle.sin_cos();
+        let (s, c) = quarter_turn_sin_cos(angle);
         Pose::new(
             Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
             Vec3::zeros(),
         )
     }
 
+    /// Rotation by `angle` about y (quarter turns exact, as for [`Pose::rot_x`]).
     pub fn rot_y(angle: f64) -> Self {
-        let (s, c) = angle.sin_cos();
+        let (s, c) = quarter_turn_sin_cos(angle);
         Pose::new(
             Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
             Vec3::zeros(),
         )
     }
 
+    /// Rotation by `angle` about z (quarter turns exact, as for [`Pose::rot_x`]).
     pub fn rot_z(angle: f64) -> Self {
-        let (s, c) = angle.sin_cos();
+        let (s, c) = quarter_turn_sin_cos(angle);
         Pose::new(
             Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
             Vec3::zeros(),
         )
     }
 
-    /// The URDF convention: R = Rz(yaw)·Ry(pitch)·Rx(roll).
+    /// The URDF convention: R = Rz(yaw)·Ry(pitch)·Rx(roll) (quarter turns exact, as for
+    /// [`Pose::rot_x`]).
     pub fn from_rpy_xyz(rpy: [f64; 3], xyz: [f64; 3]) -> Self {
         let r = Pose::rot_z(rpy[2]).rot * Pose::rot_y(rpy[1]).rot * Pose::rot_x(rpy[0]).rot;
         Pose::new(r, Vec3::new(xyz[0], xyz[1], xyz[2]))
@@ -1067,6 +1081,31 @@ impl<T: Real> AddAssign for ArticulatedInertiaT<T> {
     }
 }
 
+/// sin and cos of a constant angle of a model (a placement's roll, pitch or yaw, a DH twist
+/// or offset), with the quarter turns exact: within a few ulps of k·π/2 (8ε·max(1, |angle|))
+/// they are 0 and ±1.
+///
+/// A quarter turn written as `1.5707963267948966` (π/2 to the last digit, as the Panda's
+/// URDF has it) has a cosine of 6e-17, not 0; read as exact, the rotation is a signed
+/// permutation, which the kernels transform with a quarter of the products (see
+/// [`RotationShape`]). The rotation moves by no more than its rounding. A shorter π/2
+/// (`1.57079632679`, 5e-12 rad off) is taken as written, so that a model written out and
+/// read back stays the same to 1e-15.
+pub(crate) fn quarter_turn_sin_cos(angle: f64) -> (f64, f64) {
+    let k = (angle / std::f64::consts::FRAC_PI_2).round();
+    let tolerance = 8.0 * f64::EPSILON * angle.abs().max(1.0);
+    if k.abs() < 1e6 && (angle - k * std::f64::consts::FRAC_PI_2).abs() <= tolerance {
+        match (k as i64).rem_euclid(4) {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        }
+    } else {
+        angle.sin_cos()
+    }
+}
+
 /// sin x and cos x together, to within a couple of ulps of the correctly rounded values:
 /// Cody–Waite reduction by π/2 (k = round(2x/π), r = x − kπ/2 in two parts) and the
 /// minimax kernels on [−π/4, π/4] whose coefficients fdlibm publishes. Inlined in the
@@ -1166,6 +1205,39 @@ pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
 mod tests {
 
     #[test]
+    #[allow(clippy::approx_constant)] // the angles as URDFs write them
+    fn quarter_turns_have_exact_sines_and_cosines_and_other_angles_the_usual_ones() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let exact = [
+            (0.0, (0.0, 1.0)),
+            (FRAC_PI_2, (1.0, 0.0)),
+            (-FRAC_PI_2, (-1.0, 0.0)),
+            (PI, (0.0, -1.0)),
+            (-PI, (0.0, -1.0)),
+            (3.0 * FRAC_PI_2, (-1.0, 0.0)),
+            (FRAC_PI_2 + 2e-16, (1.0, 0.0)),
+            (4.0 * PI + 8e-16, (0.0, 1.0)),
+        ];
+        for (angle, want) in exact {
+            assert_eq!(quarter_turn_sin_cos(angle), want, "{angle}");
+        }
+        for angle in [
+            1.5708,
+            1.57079632679,
+            -3.14159265359,
+            FRAC_PI_2 + 1e-14,
+            0.3,
+            -2.0,
+            1e7 * FRAC_PI_2,
+        ] {
+            assert_eq!(quarter_turn_sin_cos(angle), angle.sin_cos(), "{angle}");
+        }
+        assert!(quarter_turn_sin_cos(f64::NAN).0.is_nan());
+        let r = Pose::from_rpy_xyz([-FRAC_PI_2, 0.0, PI], [0.0; 3]).rot;
+        assert!(r.iter().all(|x| [-1.0, 0.0, 1.0].contains(x)), "{r}");
+    }
+
+    #[test]
     fn a_pose_is_twelve_scalars_rotation_column_by_column_then_translation() {
         let p = Pose::from_rpy_xyz([0.1, -0.7, 1.3], [0.4, 0.5, -0.6]);
         let q = Pose::translation(1.0, 2.0, 3.0);
@@ -1175,7 +1247,7 @@ mod tests {
         assert_eq!(&flat[9..12], p.trans.as_slice());
         assert_eq!(&flat[21..], &[1.0, 2.0, 3.0]);
     }
-    use super::{sin_cos, Pose};
+    use super::{quarter_turn_sin_cos, sin_cos, Pose};
 
     #[test]
     fn sin_cos_matches_the_standard_library_to_a_few_ulps() {

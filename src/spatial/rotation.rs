@@ -9,11 +9,21 @@
 //! product: R·f is 4 multiplies instead of 9, R·I·Rᵀ about 20 instead of 75. A prismatic
 //! joint with such a placement has no rotation at all.
 //!
+//! The other common placement is a quarter turn: URDF `rpy="±π/2 0 0"` on every joint of
+//! the Franka Panda but the first, a DH twist α = ±π/2. Such a placement is a signed
+//! permutation P that exchanges the joint axis K with another axis L, and ⁱ⁻¹Rᵢ = P·Rot_K(q)
+//! has five nonzero entries: the 2×2 plane block, moved to other rows, and ±1 at (L, K).
+//! Its products cost what a plane rotation's do, the moved rows and the sign included. Only
+//! joints about z have these shapes (the URDF and DH habit): each shape is one more arm in
+//! every transform's dispatch, and more arms slowed the four-state kernels.
+//!
 //! [`RotationShape`] records which case a joint is in (decided once, when the robot is
 //! built, from exact zeros and ones of the placement, so that the shaped transforms give the
 //! same numbers as the general ones); [`Rotation`] is the set of products the spatial
 //! transforms need, implemented by [`Full`] (any rotation), [`Plane`] (about one coordinate
-//! axis) and [`Unit`] (none).
+//! axis), [`Swapped`] (about one axis after a quarter turn) and [`Unit`] (none). The
+//! quarter turns are exact because a placement's angles within a few ulps of a multiple of
+//! π/2 are read as that multiple ([`crate::spatial::quarter_turn_sin_cos`]).
 
 use super::ops::{mm, mtv, mul_add, mv, sym};
 use super::{mmt, sym_sandwich};
@@ -35,6 +45,19 @@ pub enum RotationShape {
     AboutY,
     /// A rotation about z: rows and columns x, y only.
     AboutZ,
+    /// A rotation about x after a placement rotated about x (by any angle): the products
+    /// of [`RotationShape::AboutX`], the local pose built from the placement.
+    AboutXRotated,
+    /// A rotation about y after a placement rotated about y (the UR5's shoulder-lift and
+    /// first wrist joints, URDF `rpy="0 π/2 0"` with axis y).
+    AboutYRotated,
+    /// A rotation about z after a placement rotated about z.
+    AboutZRotated,
+    /// A rotation about z after a quarter turn taking z to ±x.
+    ZAlongX,
+    /// A rotation about z after a quarter turn taking z to ±y (URDF `rpy="±π/2 0 0"`, the
+    /// Franka Panda's joints 2 to 7; a modified-DH twist α = ±π/2).
+    ZAlongY,
 }
 
 /// The products of a rotation R that the spatial transforms are made of.
@@ -185,6 +208,102 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
     }
 }
 
+/// P·Rot_K(q) for a signed permutation P that exchanges rows K and L (L ≠ K) and keeps the
+/// third: the plane block of Rot_K, in columns `I` and `J` (the axes after K, cyclically)
+/// and rows `moved(I)`, `moved(J)`, and the entry ±1 at (L, K). Only those five entries are
+/// read.
+#[derive(Clone, Copy)]
+pub struct Swapped<'a, T, const I: usize, const J: usize, const K: usize, const L: usize>(
+    pub &'a Matrix3<T>,
+);
+
+impl<T: Real, const I: usize, const J: usize, const K: usize, const L: usize>
+    Swapped<'_, T, I, J, K, L>
+{
+    /// The row that P moves row x of Rot_K to (a constant once the shape is known).
+    #[inline(always)]
+    const fn moved(x: usize) -> usize {
+        if x == K {
+            L
+        } else if x == L {
+            K
+        } else {
+            x
+        }
+    }
+
+    /// The plane block as it stands in R: rows moved(I), moved(J) of columns I, J.
+    #[inline(always)]
+    fn block(&self) -> Block<T> {
+        let (r, a, b) = (self.0, Self::moved(I), Self::moved(J));
+        Block(r[(a, I)], r[(a, J)], r[(b, I)], r[(b, J)])
+    }
+
+    /// R_LK = ±1: the joint axis, as the parent's axis L.
+    #[inline(always)]
+    fn axis(&self) -> T {
+        self.0[(L, K)]
+    }
+}
+
+impl<T: Real, const I: usize, const J: usize, const K: usize, const L: usize> Rotation<T>
+    for Swapped<'_, T, I, J, K, L>
+{
+    #[inline(always)]
+    fn mv(self, v: &Vector3<T>) -> Vector3<T> {
+        let mut o = *v;
+        (o[Self::moved(I)], o[Self::moved(J)]) = self.block().times(v[I], v[J]);
+        o[L] = self.axis() * v[K];
+        o
+    }
+    #[inline(always)]
+    fn mtv(self, v: &Vector3<T>) -> Vector3<T> {
+        let mut o = *v;
+        (o[I], o[J]) = self
+            .block()
+            .transpose()
+            .times(v[Self::moved(I)], v[Self::moved(J)]);
+        o[K] = self.axis() * v[L];
+        o
+    }
+    #[inline(always)]
+    fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T> {
+        let (b, e) = (self.block(), self.axis());
+        let (a, bb) = (Self::moved(I), Self::moved(J));
+        // X = R·M: rows I and J mixed into rows moved(I), moved(J), row K to row L; then
+        // X·Rᵀ: the same for the columns.
+        let mut x = *m;
+        for c in 0..3 {
+            (x[(a, c)], x[(bb, c)]) = b.times(m[(I, c)], m[(J, c)]);
+            x[(L, c)] = e * m[(K, c)];
+        }
+        let mut y = x;
+        for r in 0..3 {
+            (y[(r, a)], y[(r, bb)]) = b.times(x[(r, I)], x[(r, J)]);
+            y[(r, L)] = e * x[(r, K)];
+        }
+        y
+    }
+    #[inline(always)]
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
+        let full = sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
+        let y = self.sandwich(&full);
+        sym(y.m11, y.m12, y.m13, y.m22, y.m23, y.m33)
+    }
+    #[inline(always)]
+    fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
+        // (P·R) column I = P_{:,moved(I)} R_{moved(I),I} + P_{:,moved(J)} R_{moved(J),I}, and
+        // likewise column J; column K = P_{:,L} R_{L,K}.
+        let (bt, e) = (self.block().transpose(), self.axis());
+        let mut o = *p;
+        for r in 0..3 {
+            (o[(r, I)], o[(r, J)]) = bt.times(p[(r, Self::moved(I))], p[(r, Self::moved(J))]);
+            o[(r, K)] = e * p[(r, L)];
+        }
+        o
+    }
+}
+
 /// Runs `$body` with `$r` bound to the [`Rotation`] of `$rot` that `$shape` allows.
 macro_rules! by_shape {
     ($shape:expr, $rot:expr, |$r:ident| $body:expr) => {
@@ -197,16 +316,27 @@ macro_rules! by_shape {
                 let $r = $crate::spatial::rotation::Unit;
                 $body
             }
-            $crate::spatial::RotationShape::AboutX => {
+            $crate::spatial::RotationShape::AboutX
+            | $crate::spatial::RotationShape::AboutXRotated => {
                 let $r = $crate::spatial::rotation::Plane::<_, 1, 2>($rot);
                 $body
             }
-            $crate::spatial::RotationShape::AboutY => {
+            $crate::spatial::RotationShape::AboutY
+            | $crate::spatial::RotationShape::AboutYRotated => {
                 let $r = $crate::spatial::rotation::Plane::<_, 2, 0>($rot);
                 $body
             }
-            $crate::spatial::RotationShape::AboutZ => {
+            $crate::spatial::RotationShape::AboutZ
+            | $crate::spatial::RotationShape::AboutZRotated => {
                 let $r = $crate::spatial::rotation::Plane::<_, 0, 1>($rot);
+                $body
+            }
+            $crate::spatial::RotationShape::ZAlongX => {
+                let $r = $crate::spatial::rotation::Swapped::<_, 0, 1, 2, 0>($rot);
+                $body
+            }
+            $crate::spatial::RotationShape::ZAlongY => {
+                let $r = $crate::spatial::rotation::Swapped::<_, 0, 1, 2, 1>($rot);
                 $body
             }
         }
@@ -217,17 +347,51 @@ pub(crate) use by_shape;
 impl RotationShape {
     /// The shape of placement · exp(S q) for a joint of `kind` turning about the coordinate
     /// axis `axis` (0, 1, 2 for x, y, z; `None` for another axis): a plane rotation or none
-    /// when the placement's rotation is exactly the identity, else general.
+    /// when the placement's rotation is exactly the identity, a plane rotation built from the
+    /// placement when that is exactly a rotation about the joint axis, a swapped plane rotation when
+    /// it is exactly a signed permutation exchanging the joint axis with another, else
+    /// general.
     pub(crate) fn of_joint(placement: &Matrix3<f64>, revolute: bool, axis: Option<usize>) -> Self {
-        if *placement != Matrix3::identity() {
-            return RotationShape::General;
+        use RotationShape::*;
+        if *placement == Matrix3::identity() {
+            return match (revolute, axis) {
+                (false, _) => Identity,
+                (true, Some(0)) => AboutX,
+                (true, Some(1)) => AboutY,
+                (true, Some(2)) => AboutZ,
+                (true, _) => General,
+            };
         }
-        match (revolute, axis) {
-            (false, _) => RotationShape::Identity,
-            (true, Some(0)) => RotationShape::AboutX,
-            (true, Some(1)) => RotationShape::AboutY,
-            (true, Some(2)) => RotationShape::AboutZ,
-            (true, _) => RotationShape::General,
+        let Some(k) = axis.filter(|_| revolute) else {
+            return General;
+        };
+        // A placement rotated about the joint axis: row and column k are those of 1.
+        let e = Matrix3::<f64>::identity();
+        if placement.row(k) == e.row(k) && placement.column(k) == e.column(k) {
+            return [AboutXRotated, AboutYRotated, AboutZRotated][k];
+        }
+        // Column c of the placement must be ±e of row c with K and L exchanged.
+        let exchanges = |l: usize| {
+            let moved = |c: usize| {
+                if c == k {
+                    l
+                } else if c == l {
+                    k
+                } else {
+                    c
+                }
+            };
+            (0..3).all(|c| {
+                (0..3).all(|r| match r == moved(c) {
+                    true => placement[(r, c)].abs() == 1.0,
+                    false => placement[(r, c)] == 0.0,
+                })
+            })
+        };
+        match (k, (0..3).find(|&l| l != k && exchanges(l))) {
+            (2, Some(0)) => ZAlongX,
+            (2, Some(1)) => ZAlongY,
+            _ => General,
         }
     }
 }
@@ -252,6 +416,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // 1.5708: a quarter turn as some URDFs write it
     fn the_shaped_products_equal_the_full_ones() {
         for (axis, k) in [(Vec3::x(), 0), (Vec3::y(), 1), (Vec3::z(), 2)] {
             let rot = axis_angle(&axis, 0.83);
@@ -260,6 +425,49 @@ mod tests {
             check(Full(&rot), &rot);
         }
         check(Unit, &Matrix3::identity());
+        // Quarter turns about the third axis m exchange the joint axis k with l, either way
+        // round, and give the swapped shapes (for k = z); a turn by a non-quarter angle does
+        // not.
+        use crate::Pose;
+        use RotationShape::{AboutXRotated, AboutYRotated, AboutZRotated};
+        let turn = |m: usize, angle: f64| match m {
+            0 => Pose::rot_x(angle).rot,
+            1 => Pose::rot_y(angle).rot,
+            _ => Pose::rot_z(angle).rot,
+        };
+        let mut seen = std::collections::HashSet::new();
+        for k in 0..3 {
+            let axis = Vec3::ith(k, 1.0);
+            for m in (0..3).filter(|&m| m != k) {
+                for quarters in [1.0, -1.0, 3.0] {
+                    let placement = turn(m, quarters * std::f64::consts::FRAC_PI_2);
+                    let shape = RotationShape::of_joint(&placement, true, Some(k));
+                    // Only joints about z (the URDF and DH habit) have swapped shapes.
+                    assert_eq!(matches!(shape, RotationShape::General), k != 2, "{k} {m}");
+                    seen.insert(shape);
+                    let rot = placement * axis_angle(&axis, 0.83);
+                    by_shape!(shape, &rot, |r| check(r, &rot));
+                }
+                let off = turn(m, 1.5708);
+                assert_eq!(
+                    RotationShape::of_joint(&off, true, Some(k)),
+                    RotationShape::General
+                );
+                assert_eq!(
+                    RotationShape::of_joint(&turn(m, std::f64::consts::FRAC_PI_2), false, Some(k)),
+                    RotationShape::General
+                );
+            }
+            // A placement turned about the joint axis itself, by any angle, keeps the plane.
+            for angle in [std::f64::consts::FRAC_PI_2, 0.37] {
+                let placement = turn(k, angle);
+                let shape = RotationShape::of_joint(&placement, true, Some(k));
+                assert_eq!(shape, [AboutXRotated, AboutYRotated, AboutZRotated][k]);
+                let rot = placement * axis_angle(&axis, 0.83);
+                by_shape!(shape, &rot, |r| check(r, &rot));
+            }
+        }
+        assert_eq!(seen.len(), 3);
         assert_eq!(
             RotationShape::of_joint(&Matrix3::identity(), false, Some(2)),
             RotationShape::Identity
@@ -300,10 +508,18 @@ mod kernels_tests {
                 JointKind::Revolute
             };
             let t = Pose::translation(0.05 * i as f64, -0.1, 0.2 + 0.01 * i as f64);
-            let placement = if i % 3 == 1 {
-                Pose::rot_x(0.4 + 0.1 * i as f64) * t
-            } else {
-                t
+            // Quarter turns exchanging the joint axis with another: joint 2 (about z, z to
+            // y), 6 (about z, z to x), 5 (about y, y to x), 8 (about x, x to z).
+            let quarter = std::f64::consts::FRAC_PI_2;
+            let placement = match i % 3 {
+                _ if i == 6 => Pose::rot_y(-quarter) * t,
+                1 if i != 10 => Pose::rot_x(0.4 + 0.1 * i as f64) * t,
+                2 => match i {
+                    2 => Pose::rot_x(quarter) * t,
+                    5 => Pose::rot_z(-quarter) * t,
+                    _ => Pose::rot_y(3.0 * quarter) * t,
+                },
+                _ => t,
             };
             let inertia = Inertia::from_com(
                 1.0 + 0.1 * i as f64,
@@ -345,6 +561,9 @@ mod kernels_tests {
             RotationShape::AboutZ,
             RotationShape::Identity,
             RotationShape::General,
+            RotationShape::ZAlongY,
+            RotationShape::ZAlongX,
+            RotationShape::AboutXRotated,
         ] {
             assert!(shapes.contains(&s), "{s:?} not exercised: {shapes:?}");
         }
