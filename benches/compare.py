@@ -691,7 +691,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "## Rust, many states: time per state on one thread (μs)",
         "",
         "robodyn: `<algorithm>_batch/<robot>`, `robodyn::batch` on 60 states, four states per kernel call "
-        "(SIMD across states; the regressor: one state per kernel call, its output checked once per batch), "
+        "(SIMD across states), "
         "fastest sample. Pinocchio C++: one call, as above (its wheel has no batched kernels). "
         "Multiply by the cores for a machine's throughput.",
         "",

@@ -39,6 +39,11 @@ pub(crate) struct LaneWorkspace {
     pub(crate) subtree_moment: Lanes<Vector3<F64x4>>,
     /// The Jacobian of the four states, 6×n column-major per lane.
     pub(crate) jacobian: Lanes<F64x4>,
+    /// The joint axes in the base frame (the regressor's).
+    pub(crate) s_world: Lanes<MotionT<F64x4>>,
+    /// The regressor of the four states, n×p row-major per lane (sized by its driver: p
+    /// depends on the parameter layout).
+    pub(crate) regressor: Lanes<F64x4>,
 }
 
 impl LaneWorkspace {
@@ -69,6 +74,8 @@ impl LaneWorkspace {
             subtree_mass: vec![0.0; n],
             subtree_moment: vec![Vector3::from_element(F64x4::ZERO); n],
             jacobian: vec![F64x4::ZERO; 6 * n],
+            s_world: vec![MotionT::ZERO; n],
+            regressor: Vec::new(),
         }
     }
 }

@@ -6,7 +6,7 @@ use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
-use robodyn::algorithms::regressor::regressor_into;
+use robodyn::algorithms::regressor::{regressor_into, regressor_rows};
 use robodyn::{physical_consistency, ParameterLayout};
 
 fn layout(friction: bool, motor_inertia: bool) -> ParameterLayout {
@@ -31,11 +31,24 @@ impl PyRobot {
         let p = layout.count(n);
         let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
         let [qv, qdv, qddv] = states.views();
-        // regressor_into checks Y for finiteness (and refuses robots with mimic joints).
-        let out =
-            states.run_checked_in_core(py, r, &self.ws, "regressor", &[n, p], |ws, k, out| {
-                regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out)
-            })?;
+        // One state: regressor_into checks Y for finiteness (and refuses robots with mimic
+        // joints). A batch: four states per kernel call, Y checked once.
+        let out = states.run_rows(
+            py,
+            r,
+            &self.ws,
+            "regressor",
+            &[n, p],
+            |ws, k, out| regressor_into(r, ws, qv.row(k), qdv.row(k), qddv.row(k), layout, out),
+            |start, m, out| {
+                let (q, qd, qdd) = (
+                    qv.stretch(start, m),
+                    qdv.stretch(start, m),
+                    qddv.stretch(start, m),
+                );
+                regressor_rows(r, q, qd, qdd, layout, out)
+            },
+        )?;
         Ok((out, states.rows))
     }
 }

@@ -21,34 +21,42 @@
 //! upper triangular: row i is zero outside the columns of the bodies of i's subtree
 //! (joints i..subtree_end(i)); those zeros are filled, every other block written once.
 //!
+//! The recursion is written once, generic over the scalar: [`regressor_batch`] runs it
+//! on four states at once, SIMD across states, and writes each state's block.
+//!
 //! Extras ([`ParameterLayout`]): the motor-inertia column of joint i holds q̈ᵢ in row i,
 //! the viscous column q̇ᵢ, the Coulomb column sign(q̇ᵢ) (0 at rest), so that Y·π is the
 //! torque of [`Robot::inverse_dynamics`] plus B·q̇ + Fc·sign(q̇).
 
 use super::check_workspace;
-use super::rnea::local_poses_unchecked;
-use crate::dispatch::dispatched;
-use crate::error::{check_output, check_vector, Error, Result};
+use super::rnea::local_poses_of;
+use crate::batch::{
+    check_rows, four_rows, row as row_of, run_in_lanes, split_rows, stretch_rows, RowError,
+};
+use crate::dispatch::{dispatched, view};
+use crate::error::{all_finite, check_output, check_vector, Error, Result};
+use crate::lanes::{self, LaneWorkspace};
 use crate::model::Axis;
 use crate::model::{Joint, JointKind, ParameterLayout, Robot};
-use crate::spatial::{Motion, Vec3};
+use crate::scalar::{F64x4, Real, LANES};
+use crate::spatial::{lift, MotionT, PoseT};
 use crate::workspace::Workspace;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Vector3};
 
 /// The body regressor Aⱼ(v, a) of the module docs as a dense block of its structurally
 /// non-zero entries: the angular rows feed the first-moment and inertia columns (1..10;
 /// column 0, the mass, has no moment about the origin), the linear rows the mass and
 /// first-moment columns (0..4).
-struct BodyRegressor {
+struct BodyRegressor<T> {
     /// ang[r][c]: angular component r of column c (ang[r][0] = 0).
-    ang: [[f64; 10]; 3],
+    ang: [[T; 10]; 3],
     /// lin[r][c]: linear component r of column c, c < 4.
-    lin: [[f64; 4]; 3],
+    lin: [[T; 4]; 3],
 }
 
-impl BodyRegressor {
+impl<T: Real> BodyRegressor<T> {
     #[inline(always)]
-    fn new(v: &Motion, a: &Motion) -> Self {
+    fn new(v: &MotionT<T>, a: &MotionT<T>) -> Self {
         let (wx, wy, wz) = (v.ang.x, v.ang.y, v.ang.z);
         let (vx, vy, vz) = (v.lin.x, v.lin.y, v.lin.z);
         let (ax, ay, az) = (a.ang.x, a.ang.y, a.ang.z);
@@ -63,10 +71,11 @@ impl BodyRegressor {
         // First-moment column k, angular part eₖ × a + vₖω − ωₖv, and linear part
         // ωₖω − eₖ × α − |ω|²eₖ.
         let (wxy, wxz, wyz) = (wx * wy, wx * wz, wy * wz);
+        let z = T::ZERO;
         let ang = [
             [
-                0.0,
-                0.0,
+                z,
+                z,
                 lz + wx * vy - vx * wy,
                 -ly + wx * vz - vx * wz,
                 ax,
@@ -77,9 +86,9 @@ impl BodyRegressor {
                 wyz,
             ],
             [
-                0.0,
+                z,
                 -lz + wy * vx - vy * wx,
-                0.0,
+                z,
                 lx + wy * vz - vy * wz,
                 wxz,
                 ax + wyz,
@@ -89,10 +98,10 @@ impl BodyRegressor {
                 -wxz,
             ],
             [
-                0.0,
+                z,
                 ly + wz * vx - vz * wx,
                 -lx + wz * vy - vz * wy,
-                0.0,
+                z,
                 -wxy,
                 wx * wx - wy * wy,
                 wxy,
@@ -111,127 +120,164 @@ impl BodyRegressor {
 
     /// sᵀ·Aⱼ, the ten entries of a row block, for a spatial axis s = (sₐ, sₗ) in frame j.
     #[inline(always)]
-    fn project(&self, sa: &Vec3, sl: &Vec3, out: &mut [f64]) {
+    fn project(&self, s: &MotionT<T>, out: &mut [T]) {
         let (a, l) = (&self.ang, &self.lin);
-        let mut o = [0.0; 10];
-        for c in 0..10 {
-            o[c] = sa.x * a[0][c] + sa.y * a[1][c] + sa.z * a[2][c];
-        }
+        let (sa, sl) = (&s.ang, &s.lin);
+        // Written entry by entry (a copy of a finished block would be a memcpy call).
+        let out = &mut out[..10];
         for c in 0..4 {
-            o[c] += sl.x * l[0][c] + sl.y * l[1][c] + sl.z * l[2][c];
+            out[c] = sa.x * a[0][c]
+                + sa.y * a[1][c]
+                + sa.z * a[2][c]
+                + (sl.x * l[0][c] + sl.y * l[1][c] + sl.z * l[2][c]);
         }
-        out[..10].copy_from_slice(&o);
+        for c in 4..10 {
+            out[c] = sa.x * a[0][c] + sa.y * a[1][c] + sa.z * a[2][c];
+        }
     }
 
     /// The block of the body's own joint, whose axis in frame j is the joint's: a row of
     /// the block for an axis-aligned one.
     #[inline(always)]
-    fn project_own(&self, joint: &Joint, out: &mut [f64]) {
+    fn project_own(&self, joint: &Joint, out: &mut [T]) {
         let out = &mut out[..10];
         let k = match joint.axis_kind {
             Axis::X => 0,
             Axis::Y => 1,
             Axis::Z => 2,
-            Axis::General(_) => {
-                let s = joint.subspace();
-                return self.project(&s.ang, &s.lin, out);
-            }
+            Axis::General(_) => return self.project(&joint.subspace_times(T::ONE), out),
         };
+        let row: &mut [T; 10] = out.try_into().expect("ten entries");
         match joint.kind {
-            JointKind::Revolute => out.copy_from_slice(&self.ang[k]),
+            JointKind::Revolute => *row = self.ang[k],
             JointKind::Prismatic => {
-                out[..4].copy_from_slice(&self.lin[k]);
-                out[4..].fill(0.0);
+                let l = &self.lin[k];
+                let z = T::ZERO;
+                *row = [l[0], l[1], l[2], l[3], z, z, z, z, z, z];
             }
         }
     }
 }
 
-/// Whether every entry is finite, in independent lanes that vectorise (x·0 is 0 for a
-/// finite x and NaN otherwise).
+/// The regressor of the module docs for any scalar (f64 for one state,
+/// [`crate::scalar::F64x4`] for four): the local poses, the forward pass for vⱼ, aⱼ, ⁰Mⱼ
+/// and ⁰Sᵢ, then every entry of `out` (n×p row-major), each once: the structural zeros of a
+/// row (bodies outside the joint's subtree) by a fill, the blocks of its subtree from the
+/// body regressors, the extra columns. The Coulomb columns, sign(q̇ᵢ), are left at zero for
+/// [`write_coulomb_signs`] (a sign has no arithmetic form for a lane of states).
 #[inline(always)]
-fn all_finite(values: &[f64]) -> bool {
-    let mut acc = [0.0f64; 8];
-    let mut chunks = values.chunks_exact(8);
-    for c in &mut chunks {
-        for l in 0..8 {
-            acc[l] += c[l] * 0.0;
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn regressor_of<T: Real>(
+    robot: &Robot,
+    [q, qd, qdd]: [&[T]; 3],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    [v, a, s_world]: [&mut [MotionT<T>]; 3],
+    layout: ParameterLayout,
+    out: &mut [T],
+) {
+    let n = robot.n();
+    let p = layout.count(n);
+    local_poses_of(robot, q, sin_q, cos_q, li_m_i);
+    let (qd, qdd) = (&qd[..n], &qdd[..n]);
+    let a0 = MotionT::new(Vector3::zeros(), lift(&-robot.gravity));
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let li = li_m_i[i];
+        let shape = joint.rotation;
+        let (vi, ai, oi) = match joint.parent {
+            Some(par) => {
+                let vi = li.inv_act_motion_shaped(shape, &v[par]) + joint.subspace_times(qd[i]);
+                let ai = li.inv_act_motion_shaped(shape, &a[par])
+                    + joint.subspace_times(qdd[i])
+                    + joint.cross_s(&vi, qd[i]);
+                (vi, ai, o_m_i[par].mul_shaped(&li, shape))
+            }
+            None => (
+                joint.subspace_times(qd[i]),
+                li.inv_act_motion_shaped(shape, &a0) + joint.subspace_times(qdd[i]),
+                li,
+            ),
+        };
+        v[i] = vi;
+        a[i] = ai;
+        o_m_i[i] = oi;
+        s_world[i] = joint.subspace_in(&oi);
+    }
+    let out = &mut out[..n * p];
+    for i in 0..n {
+        let row = &mut out[i * p..(i + 1) * p];
+        row[..10 * i].fill(T::ZERO);
+        row[10 * robot.subtree_end[i]..].fill(T::ZERO);
+        if let Some(k) = layout.motor_index(n, i) {
+            row[k] = qdd[i];
+        }
+        if let Some((kv, _)) = layout.friction_indices(n, i) {
+            row[kv] = qd[i];
         }
     }
-    let rest: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
-    acc.iter().sum::<f64>() + rest == 0.0
+    for (j, joint) in robot.joints.iter().enumerate() {
+        let body = BodyRegressor::new(&v[j], &a[j]);
+        let col = 10 * j;
+        body.project_own(joint, &mut out[j * p + col..]);
+        let oj = &o_m_i[j];
+        for run in robot.ancestor_runs(j) {
+            for i in run {
+                let s = oj.inv_act_motion(&s_world[i]);
+                body.project(&s, &mut out[i * p + col..]);
+            }
+        }
+    }
+}
+
+/// The Coulomb columns of one state's regressor (n×p row-major): sign(q̇ᵢ), 0 at rest.
+#[inline]
+pub(crate) fn write_coulomb_signs(
+    robot: &Robot,
+    qd: &[f64],
+    layout: ParameterLayout,
+    out: &mut [f64],
+) {
+    let n = robot.n();
+    let p = layout.count(n);
+    for (i, &x) in qd[..n].iter().enumerate() {
+        if let Some((_, kc)) = layout.friction_indices(n, i) {
+            out[i * p + kc] = if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+        }
+    }
 }
 
 dispatched! {
-    /// The passes of [`regressor_into`] with the local poses in `ws`; `out` is n×p,
-    /// row-major. Writes every entry of `out`, each once: the structural zeros of a row
-    /// (bodies outside the joint's subtree) by a fill, the blocks of its subtree from the
-    /// body regressors.
+    /// [`regressor_of`] on one state, into `out`.
     fn regressor_passes(
         robot: &Robot,
         ws: &mut Workspace,
+        q: &[f64],
         qd: &[f64],
         qdd: &[f64],
         layout: ParameterLayout,
         out: &mut [f64],
     ) {
-        let n = robot.n();
-        let p = layout.count(n);
-        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
-        for (i, joint) in robot.joints.iter().enumerate() {
-            let li = ws.li_m_i[i];
-            let (v, a, o) = match joint.parent {
-                Some(par) => {
-                    let shape = joint.rotation;
-                    let v = li.inv_act_motion_shaped(shape, &ws.v[par])
-                        + joint.subspace_times(qd[i]);
-                    let a = li.inv_act_motion_shaped(shape, &ws.a[par])
-                        + joint.subspace_times(qdd[i])
-                        + joint.cross_s(&v, qd[i]);
-                    (v, a, ws.o_m_i[par].mul_shaped(&li, shape))
-                }
-                None => (
-                    joint.subspace_times(qd[i]),
-                    li.inv_act_motion_shaped(joint.rotation, &a0) + joint.subspace_times(qdd[i]),
-                    li,
-                ),
-            };
-            ws.v[i] = v;
-            ws.a[i] = a;
-            ws.o_m_i[i] = o;
-            ws.s_world[i] = joint.subspace_in(&o);
-        }
-        let out = &mut out[..n * p];
-        for i in 0..n {
-            let row = &mut out[i * p..(i + 1) * p];
-            row[..10 * i].fill(0.0);
-            row[10 * robot.subtree_end[i]..].fill(0.0);
-            if let Some(k) = layout.motor_index(n, i) {
-                row[k] = qdd[i];
-            }
-            if let Some((kv, kc)) = layout.friction_indices(n, i) {
-                row[kv] = qd[i];
-                row[kc] = if qd[i] > 0.0 {
-                    1.0
-                } else if qd[i] < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-            }
-        }
-        for (j, joint) in robot.joints.iter().enumerate() {
-            let body = BodyRegressor::new(&ws.v[j], &ws.a[j]);
-            let col = 10 * j;
-            body.project_own(joint, &mut out[j * p + col..]);
-            let oj = &ws.o_m_i[j];
-            for run in robot.ancestor_runs(j) {
-                for i in run {
-                    let s = oj.inv_act_motion(&ws.s_world[i]);
-                    body.project(&s.ang, &s.lin, &mut out[i * p + col..]);
-                }
-            }
-        }
+        let Workspace { sin_q, cos_q, li_m_i, o_m_i, v, a, s_world, .. } = ws;
+        view!(q, qd, qdd, sin_q, cos_q, li_m_i, o_m_i, v, a, s_world, out);
+        regressor_of(robot, [q, qd, qdd], sin_q, cos_q, li_m_i, o_m_i, [v, a, s_world], layout, out);
+    }
+}
+
+dispatched! {
+    /// [`regressor_of`] on four states at once: reads `lw.q`, `lw.qd`, `lw.qdd`, fills
+    /// `lw.regressor` (n×p row-major, sized by the caller).
+    pub(crate) fn regressor_lanes(robot: &Robot, lw: &mut LaneWorkspace, layout: ParameterLayout) {
+        let LaneWorkspace { q, qd, qdd, sin_q, cos_q, li_m_i, o_m_i, v, a, s_world, regressor, .. } = lw;
+        view!(q, qd, qdd, sin_q, cos_q, li_m_i, o_m_i, v, a, s_world, regressor);
+        regressor_of(robot, [q, qd, qdd], sin_q, cos_q, li_m_i, o_m_i, [v, a, s_world], layout, regressor);
     }
 }
 
@@ -294,8 +340,79 @@ fn regressor_row(
     if out.len() != n * p {
         return Err(out_shape_error(n, p, out.len()));
     }
-    local_poses_unchecked(robot, ws, q);
-    regressor_passes(robot, ws, qd, qdd, layout, out);
+    regressor_passes(robot, ws, q, qd, qdd, layout, out);
+    write_coulomb_signs(robot, qd, layout, out);
+    Ok(())
+}
+
+/// The regressors of the rows of the row-major arrays `q`, `qd`, `qdd` (rows of n) into `out`
+/// (as many n×p blocks), four states per kernel call and in parallel; the outputs are not
+/// checked for finiteness. An error names the failing row, counted from 0 in these arrays.
+/// The batch loop of [`regressor_batch`], and of the Python bindings on stretches of a batch.
+pub fn regressor_rows(
+    robot: &Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    layout: ParameterLayout,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    if robot.coupled().is_some() {
+        return Err((0, crate::model::mimic::unsupported()));
+    }
+    let n = robot.n();
+    let p = layout.count(n);
+    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, n * p)?;
+    let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
+    run_in_lanes(
+        robot,
+        rows,
+        n * p,
+        out,
+        &|ws, k, o| {
+            let (q, qd, qdd) = (row_of(q, n, k), row_of(qd, n, k), row_of(qdd, n, k));
+            regressor_row(robot, ws, q, qd, qdd, layout, o)
+        },
+        &|lw, _, k, o| {
+            let inputs = [
+                four_rows(|k| row_of(q, n, k), k),
+                four_rows(|k| row_of(qd, n, k), k),
+                four_rows(|k| row_of(qdd, n, k), k),
+            ];
+            regressor4(robot, lw, k, !clean, inputs, layout, o)
+        },
+    )
+}
+
+/// The regressors of rows k..k+4 into `out` (four n×p blocks), SIMD across the states;
+/// the rows are checked (length n, finite) when `check` and an error names the failing row.
+fn regressor4(
+    robot: &Robot,
+    lw: &mut LaneWorkspace,
+    k: usize,
+    check: bool,
+    [q, qd, qdd]: [[&[f64]; LANES]; 3],
+    layout: ParameterLayout,
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let per = n * layout.count(n);
+    if check {
+        check_rows("q", &q, n, k)?;
+        check_rows("qd", &qd, n, k)?;
+        check_rows("qdd", &qdd, n, k)?;
+    }
+    lanes::load(q, &mut lw.q);
+    lanes::load(qd, &mut lw.qd);
+    lanes::load(qdd, &mut lw.qdd);
+    lw.regressor.resize(per, F64x4::ZERO);
+    regressor_lanes(robot, lw, layout);
+    for (j, o) in split_rows(out, per).into_iter().enumerate() {
+        for (x, v) in o.iter_mut().zip(&lw.regressor) {
+            *x = v.0[j];
+        }
+        write_coulomb_signs(robot, qd[j], layout, o);
+    }
     Ok(())
 }
 
@@ -358,11 +475,7 @@ pub fn regressor_batch(
         ));
     }
     let row = |k: usize| k * n..(k + 1) * n;
-    crate::batch::run_rows(robot, rows, n * p, out, &|ws, k, o| {
-        let r = row(k);
-        regressor_row(robot, ws, &q[r.clone()], &qd[r.clone()], &qdd[r], layout, o)
-    })
-    .map_err(|(k, e)| {
+    regressor_rows(robot, q, qd, qdd, layout, out).map_err(|(k, e)| {
         Error::invalid(
             "batch",
             "valid inputs in every row",

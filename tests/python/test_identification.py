@@ -71,6 +71,17 @@ def test_batch_rows_equal_single_states_and_stack():
     np.testing.assert_array_equal(robot.regressor_stack(q[0], qd[0], qdd[0]), robot.regressor(q[0], qd[0], qdd[0]))
     qf = np.asfortranarray(q)
     np.testing.assert_array_equal(robot.regressor(qf, qd, qdd, friction=True), y)
+    # a batch for the worker threads (four states per kernel call), every extra column, a
+    # joint at rest (Coulomb column 0), and an error naming its row
+    q, qd, qdd = _states(robot.n, 70, seed=4)
+    qd[5, 2] = 0.0
+    y = robot.regressor(q, qd, qdd, friction=True, motor_inertia=True)
+    for k in (0, 5, 63, 69):
+        np.testing.assert_array_equal(y[k], robot.regressor(q[k], qd[k], qdd[k], friction=True, motor_inertia=True))
+    assert y[5, 2, -robot.n + 2] == 0.0 and abs(y[6, 2, -robot.n + 2]) == 1.0
+    q[66, 1] = np.nan
+    with pytest.raises(ValueError, match="row 66.*q"):
+        robot.regressor(q, qd, qdd)
 
 
 def test_inertial_parameters_layout_and_round_trip():
