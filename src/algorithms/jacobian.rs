@@ -76,6 +76,29 @@ pub(crate) fn point_jacobian_of<T: Real>(
     }
 }
 
+/// The origin of the tool (`link = None`) or of link `link` in the base frame, from the
+/// joint poses ⁰Mᵢ: the translation of [`target_pose_of`], with the constant offsets (the
+/// link's placement and the tool's) composed in f64 and applied as one point transform.
+#[inline(always)]
+pub(crate) fn target_point_of<T: Real>(
+    robot: &Robot,
+    o_m_i: &[PoseT<T>],
+    link: Option<usize>,
+) -> Vector3<T> {
+    let l = &robot.links[link.unwrap_or(robot.tool_link)];
+    let local = match link {
+        Some(_) => l.placement.trans,
+        None => l.placement.act_point(&robot.tool.trans),
+    };
+    match l.joint {
+        Some(j) => {
+            let m = &o_m_i[j];
+            ops::add(&ops::mv_fx(&m.rot, &local), &m.trans)
+        }
+        None => crate::spatial::lift(&local),
+    }
+}
+
 /// The pose of the tool (`link = None`) or of link `link` in the base frame, from the
 /// joint poses ⁰Mᵢ, for any scalar (the links' placements are `f64`).
 #[inline(always)]
@@ -111,20 +134,18 @@ pub(crate) fn jacobian_of<T: Real>(
     out: &mut [T],
 ) {
     joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
-    let target = link.unwrap_or(robot.tool_link);
-    let pose = target_pose_of(robot, o_m_i, link);
-    let rot = match frame {
-        JacobianFrame::Base => None,
-        JacobianFrame::Tool => Some(&pose.rot),
-    };
-    point_jacobian_of(
-        robot,
-        o_m_i,
-        robot.links[target].joint,
-        &pose.trans,
-        rot,
-        out,
-    );
+    let body = robot.links[link.unwrap_or(robot.tool_link)].joint;
+    match frame {
+        // Base-frame rows need the target's origin only: one point transform.
+        JacobianFrame::Base => {
+            let p = target_point_of(robot, o_m_i, link);
+            point_jacobian_of(robot, o_m_i, body, &p, None, out)
+        }
+        JacobianFrame::Tool => {
+            let pose = target_pose_of(robot, o_m_i, link);
+            point_jacobian_of(robot, o_m_i, body, &pose.trans, Some(&pose.rot), out)
+        }
+    }
 }
 
 dispatched! {
