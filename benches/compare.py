@@ -7,7 +7,8 @@ Sections, each skipped with a note when what it needs is missing:
 
 1. Pinocchio C++: builds (once) benches/pinocchio's timings binary into
    target/pinocchio-timings with that directory's build.sh (needs `pin` in this Python,
-   g++ and libeigen3-dev), exports each robot with its export_model.py and runs it.
+   g++ and libeigen3-dev), exports each robot with its export_model.py and runs it, before
+   and again after section 2 (each timing the faster of the two: the host drifts).
 2. robodyn Rust: `cargo bench --bench dynamics -- --noplot` with ROBODYN_URDF_DIR set to
    example-robot-data's robots directory, then the criterion medians of `<algorithm>/<robot>`.
 3. Python, one call: robodyn vs `pin` (rnea, crba, aba), timeit, the minimum over rounds of
@@ -629,7 +630,8 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "## Rust vs Pinocchio C++, one call, single thread (μs)",
         "",
         f"robodyn: the fastest of criterion's samples in `cargo bench --bench dynamics`. Pinocchio: the fastest of "
-        f"7 runs of {args.cpp_calls} calls over 1024 random states (`benches/pinocchio/timings.cpp`, g++ -O3 -march=native). "
+        f"7 runs of {args.cpp_calls} calls over 1024 random states (`benches/pinocchio/timings.cpp`, g++ -O3 -march=native), "
+        "run before and again after robodyn's benchmarks (the faster kept). "
         "The machine is shared and noise only adds time, so both sides are compared at their best "
         "(medians of both are in latest.json). "
         f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
@@ -839,6 +841,14 @@ def main(argv=None) -> int:
         note(f"URDFs from {urdf_dir}")
     cpp = cpp_timings(args, args.robots, urdf_dir, skipped)
     rust = rust_timings(args, args.robots, urdf_dir, skipped)
+    if cpp and rust and not args.reuse_rust:
+        # The host's speed drifts over the minutes the Rust benchmarks take: Pinocchio runs
+        # again after them, and each of its timings is the faster of the two runs.
+        again = cpp_timings(args, args.robots, urdf_dir, [])
+        for robot, rows in again.items():
+            for alg, (median, best) in rows.items():
+                old = cpp.setdefault(robot, {}).get(alg, (median, best))
+                cpp[robot][alg] = (min(old[0], median), min(old[1], best))
     py = python_timings(args, args.robots, urdf_dir, skipped)
     info = machine_info()
     text = report(args, info, args.robots, cpp, rust, py, skipped)
