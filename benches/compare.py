@@ -680,15 +680,18 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "",
         "Where one-call CRBA stands. robodyn's CRBA is the local-frame form (Fᵢ = I^cᵢSᵢ carried up the ancestors "
         "by λXⱼ*, each entry of H filled once): n(n−1)/2 force transforms and n−1 inertia transforms. Across a joint "
-        "whose placement has no rotation (every joint of the Talos arm, four of the UR5's six) they are 2×2 plane "
-        "rotations, about 24 and 60 multiplies and adds instead of 42 and 140; the Panda's placements are all rotated "
-        "(rpy ±π/2 about x, whose cosine is 6e-17, not 0), so every transform there is a general one. The AVX2 copy "
-        "computes with fused multiply-adds, as Pinocchio's -march=native build does. Callgrind, AVX2 path, "
-        "instructions per call: UR5 3,108, Panda 5,784, Talos arm 3,552 (unfused: 3,442, 6,719, 3,816; before the "
-        "plane rotations: 3,862, 6,737, 4,845). The world-frame form Pinocchio uses trades the force transforms for "
-        "6-vector dot products but needs every body's inertia rotated to the base frame, no fewer operations for "
-        "these arms. The count grows with the number of (joint, ancestor) pairs, 35 on the Panda (nine joints, two of "
-        "them fingers on the hand) against 15 on the UR5, so the Panda is the furthest from the goal.",
+        "whose rotation keeps a coordinate axis they are 2×2 plane rotations, about 24 and 60 multiplies and adds "
+        "instead of 42 and 140: an unrotated placement (every joint of the Talos arm), a placement turned about the "
+        "joint's own axis (the UR5's shoulder-lift and first wrist joints, rpy 0 π/2 0 about y), or a quarter turn "
+        "that exchanges the joint's z with another axis (the Panda's joints 2 to 7, rpy ±π/2 0 0; read as exact "
+        "quarter turns, their cosines 0 rather than 6e-17). The AVX2 copy computes with fused multiply-adds, as "
+        "Pinocchio's -march=native build does. Callgrind, AVX2 path, instructions per call: UR5 2,923, Panda 5,178, "
+        "Talos arm 3,522 (before the own-axis and quarter-turn shapes: 3,102, 5,683, 3,501; unfused: 3,442, 6,719, "
+        "3,816). The world-frame form Pinocchio uses trades the force transforms for 6-vector dot products but needs "
+        "every body's inertia rotated to the base frame, no fewer operations for these arms. What is left grows with "
+        "the (joint, ancestor) pairs, 35 on the Panda (nine joints, two of them fingers on the hand) against 15 on "
+        "the UR5; carrying a whole subtree's forces across each joint at once (the joint's kind and shape matched "
+        "once per joint rather than per entry) was slower, the forces then passing through memory between joints.",
         "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
