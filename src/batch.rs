@@ -55,6 +55,24 @@ pub(crate) fn four_rows<'a>(rows: impl Fn(usize) -> &'a [f64], k: usize) -> [&'a
     std::array::from_fn(|j| rows(k + j))
 }
 
+/// Rows k..k + 4 of three row-major inputs of n values a row, each checked (finite, of
+/// length n) when `check`; an error names the input and the row.
+#[inline]
+pub(crate) fn three_rows<'a>(
+    x: [(&str, &'a [f64]); 3],
+    n: usize,
+    k: usize,
+    check: bool,
+) -> std::result::Result<[[&'a [f64]; LANES]; 3], RowError> {
+    let rows = x.map(|(_, v)| four_rows(|k| row(v, n, k), k));
+    if check {
+        for ((name, _), r) in x.iter().zip(&rows) {
+            check_rows(name, r, n, k)?;
+        }
+    }
+    Ok(rows)
+}
+
 /// Splits `out` (LANES rows of `per` values) into its rows.
 #[inline]
 pub(crate) fn split_rows(out: &mut [f64], per: usize) -> [&mut [f64]; LANES] {

@@ -30,9 +30,7 @@
 
 use super::check_workspace;
 use super::rnea::local_poses_of;
-use crate::batch::{
-    check_rows, four_rows, row as row_of, run_in_lanes, split_rows, stretch_rows, RowError,
-};
+use crate::batch::{row as row_of, run_in_lanes, split_rows, stretch_rows, three_rows, RowError};
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, check_output, check_vector, Error, Result};
 use crate::lanes::{self, LaneWorkspace};
@@ -374,34 +372,24 @@ pub fn regressor_rows(
             regressor_row(robot, ws, q, qd, qdd, layout, o)
         },
         &|lw, _, k, o| {
-            let inputs = [
-                four_rows(|k| row_of(q, n, k), k),
-                four_rows(|k| row_of(qd, n, k), k),
-                four_rows(|k| row_of(qdd, n, k), k),
-            ];
-            regressor4(robot, lw, k, !clean, inputs, layout, o)
+            let inputs = three_rows([("q", q), ("qd", qd), ("qdd", qdd)], n, k, !clean)?;
+            regressor4(robot, lw, inputs, layout, o);
+            Ok(())
         },
     )
 }
 
-/// The regressors of rows k..k+4 into `out` (four n×p blocks), SIMD across the states;
-/// the rows are checked (length n, finite) when `check` and an error names the failing row.
+/// The regressors of four states (rows of `q`, `qd`, `qdd`, already checked) into `out`
+/// (four n×p blocks), SIMD across the states.
 fn regressor4(
     robot: &Robot,
     lw: &mut LaneWorkspace,
-    k: usize,
-    check: bool,
     [q, qd, qdd]: [[&[f64]; LANES]; 3],
     layout: ParameterLayout,
     out: &mut [f64],
-) -> std::result::Result<(), RowError> {
+) {
     let n = robot.n();
     let per = n * layout.count(n);
-    if check {
-        check_rows("q", &q, n, k)?;
-        check_rows("qd", &qd, n, k)?;
-        check_rows("qdd", &qdd, n, k)?;
-    }
     lanes::load(q, &mut lw.q);
     lanes::load(qd, &mut lw.qd);
     lanes::load(qdd, &mut lw.qdd);
@@ -413,7 +401,6 @@ fn regressor4(
         }
         write_coulomb_signs(robot, qd[j], layout, o);
     }
-    Ok(())
 }
 
 #[cold]

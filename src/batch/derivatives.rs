@@ -7,7 +7,7 @@
 //! state per call. Matrices are written row-major.
 
 use super::RowError;
-use super::{batch_rows, check_rows, checked_batch, four_rows, row};
+use super::{batch_rows, check_rows, checked_batch, four_rows, row, three_rows};
 use super::{run_in_lanes, stretch_rows};
 use crate::algorithms::aba_derivatives::{aba_derivatives_lanes, aba_derivatives_unchecked};
 use crate::algorithms::linearize::rk4_stage_update_lanes;
@@ -22,24 +22,6 @@ use crate::model::Robot;
 use crate::scalar::{F64x4, LANES};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
-
-/// Rows k..k + 4 of three row-major inputs of n values a row, each checked (finite, of
-/// length n) when `check`; an error names the input and the row.
-#[inline]
-fn three_rows<'a>(
-    x: [(&str, &'a [f64]); 3],
-    n: usize,
-    k: usize,
-    check: bool,
-) -> std::result::Result<[[&'a [f64]; LANES]; 3], RowError> {
-    let rows = x.map(|(_, v)| four_rows(|k| row(v, n, k), k));
-    if check {
-        for ((name, _), r) in x.iter().zip(&rows) {
-            check_rows(name, r, n, k)?;
-        }
-    }
-    Ok(rows)
-}
 
 /// Writes a column-major matrix row-major into `out`.
 #[inline]

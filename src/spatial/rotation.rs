@@ -68,8 +68,13 @@ pub trait Rotation<T: Real>: Copy {
     fn mtv(self, v: &Vector3<T>) -> Vector3<T>;
     /// R·M·Rᵀ for any M.
     fn sandwich(self, m: &Matrix3<T>) -> Matrix3<T>;
-    /// R·S·Rᵀ for a symmetric S (its upper triangle is read; the result is symmetric).
-    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T>;
+    /// R·S·Rᵀ for a symmetric S (its upper triangle is read; the result is symmetric). By
+    /// default the full sandwich of S mirrored, its upper triangle kept.
+    #[inline(always)]
+    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
+        let y = self.sandwich(&sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33));
+        sym(y.m11, y.m12, y.m13, y.m22, y.m23, y.m33)
+    }
     /// P·R.
     fn right_of(self, p: &Matrix3<T>) -> Matrix3<T>;
 }
@@ -190,13 +195,6 @@ impl<T: Real, const I: usize, const J: usize> Rotation<T> for Plane<'_, T, I, J>
         y
     }
     #[inline(always)]
-    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
-        let full = sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
-        let y = self.sandwich(&full);
-        // Only the upper triangle is formed (the lower one is its mirror).
-        sym(y.m11, y.m12, y.m13, y.m22, y.m23, y.m33)
-    }
-    #[inline(always)]
     fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
         // P·R: columns I and J mixed by Rᵀ's block.
         let bt = self.block().transpose();
@@ -283,12 +281,6 @@ impl<T: Real, const I: usize, const J: usize, const K: usize, const L: usize> Ro
             y[(r, L)] = e * x[(r, K)];
         }
         y
-    }
-    #[inline(always)]
-    fn sym_sandwich(self, s: &Matrix3<T>) -> Matrix3<T> {
-        let full = sym(s.m11, s.m12, s.m13, s.m22, s.m23, s.m33);
-        let y = self.sandwich(&full);
-        sym(y.m11, y.m12, y.m13, y.m22, y.m23, y.m33)
     }
     #[inline(always)]
     fn right_of(self, p: &Matrix3<T>) -> Matrix3<T> {
