@@ -30,7 +30,9 @@
 
 use super::check_workspace;
 use super::rnea::local_poses_of;
-use crate::batch::{row as row_of, run_in_lanes, split_rows, stretch_rows, three_rows, RowError};
+use crate::batch::{
+    checked_batch, row as row_of, run_in_lanes, split_rows, stretch_rows, three_rows, RowError,
+};
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, check_output, check_vector, Error, Result};
 use crate::lanes::{self, LaneWorkspace};
@@ -440,56 +442,13 @@ pub fn regressor_batch(
         return Err(crate::model::mimic::unsupported());
     }
     let n = robot.n();
-    let p = layout.count(n);
-    let rows = q.len().checked_div(n).unwrap_or(0);
-    for (name, x) in [("q", q), ("qd", qd), ("qdd", qdd)] {
-        if x.len() != rows * n || (n > 0 && !q.len().is_multiple_of(n)) {
-            return Err(Error::shape(
-                name,
-                format!("{rows} rows of {n} values (like q)"),
-                format!("{} values", x.len()),
-            ));
-        }
-    }
-    if out.len() != rows * n * p {
-        return Err(Error::shape(
-            "out",
-            format!(
-                "room for {rows} regressors of {n}×{p} ({} values)",
-                rows * n * p
-            ),
-            format!("{} values", out.len()),
-        ));
-    }
-    let row = |k: usize| k * n..(k + 1) * n;
-    regressor_rows(robot, q, qd, qdd, layout, out).map_err(|(k, e)| {
-        Error::invalid(
-            "batch",
-            "valid inputs in every row",
-            format!("in row {k}: {e}"),
-        )
-    })?;
-    if all_finite(out) {
-        return Ok(());
-    }
-    if let Some(i) = out.iter().position(|x| !x.is_finite()) {
-        let k = i / (n * p).max(1);
-        let r = row(k);
-        let inputs = [
-            ("q", &q[r.clone()]),
-            ("qd", &qd[r.clone()]),
-            ("qdd", &qdd[r]),
-        ];
-        return Err(Error::invalid(
-            "batch",
-            "valid inputs in every row",
-            format!(
-                "in row {k}: {}",
-                crate::error::overflow_error("regressor", &inputs)
-            ),
-        ));
-    }
-    Ok(())
+    checked_batch(
+        robot,
+        "regressor",
+        &[("q", q), ("qd", qd), ("qdd", qdd)],
+        ("out", out, n * layout.count(n)),
+        |out| regressor_rows(robot, q, qd, qdd, layout, out),
+    )
 }
 
 impl Robot {
