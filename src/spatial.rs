@@ -314,6 +314,7 @@ pub struct PoseT<T> {
 impl Pose {
     /// The entries of `poses` as one slice of 12·len scalars (each pose's rotation column by
     /// column, then its translation).
+    #[cfg(test)]
     pub(crate) fn flat(poses: &[Pose]) -> &[f64] {
         const _: () = assert!(std::mem::size_of::<Pose>() == 12 * std::mem::size_of::<f64>());
         // SAFETY: Pose is repr(C) over a Matrix3<f64> (repr(C) over a repr(transparent)

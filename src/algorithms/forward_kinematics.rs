@@ -5,7 +5,7 @@
 
 use super::check_workspace;
 use crate::dispatch::{dispatched, view};
-use crate::error::{all_finite, check_output, overflow_error};
+use crate::error::{check_output, overflow_error};
 use crate::error::{check_vector, Result};
 use crate::model::Robot;
 use crate::scalar::Real;
@@ -118,9 +118,17 @@ pub fn frame_pose(
     Ok(pose)
 }
 
-/// The poses' finiteness (a prismatic joint far out can overflow), naming the input.
+/// The poses' finiteness (a prismatic joint far out can overflow), naming the input. Only
+/// the translations are read: the rotations are products of the model's orthonormal
+/// placements (checked when the model is built) and rotations by finite angles, so their
+/// entries stay within ±1 (to rounding) and cannot overflow; a translation can.
 fn check_poses(output: &str, poses: &[Pose], q: &[f64]) -> Result<()> {
-    if all_finite(Pose::flat(poses)) {
+    #[allow(clippy::eq_op)] // x − x is 0 for a finite x, NaN otherwise
+    let spread: f64 = poses
+        .iter()
+        .map(|p| (p.trans.x - p.trans.x) + (p.trans.y - p.trans.y) + (p.trans.z - p.trans.z))
+        .sum();
+    if spread == 0.0 {
         Ok(())
     } else {
         Err(overflow_error(output, &[("q", q)]))
