@@ -12,7 +12,9 @@ use nalgebra::{DMatrix, DVector};
 #[derive(Debug, Clone)]
 pub struct Workspace {
     pub(crate) n: usize,
-    /// ⁱ⁻¹Mᵢ: joint frame i in its parent's joint frame.
+    /// ⁱ⁻¹Mᵢ: joint frame i in its parent's joint frame, filled by the body-frame
+    /// recursions (RNEA, CRBA, ABA, the regressor); the base-frame passes compose each local
+    /// pose in registers and do not keep it.
     pub(crate) li_m_i: Vec<Pose>,
     /// sin qᵢ and cos qᵢ, computed together for all joints before the forward pass.
     pub(crate) sin_q: Vec<f64>,

@@ -69,7 +69,6 @@ dispatched! {
         friction: bool,
     ) -> Result<()> {
         let Workspace {
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
@@ -105,12 +104,12 @@ dispatched! {
         let (dq, dqd) = (dtau_dq.as_mut_slice(), dtau_dqd.as_mut_slice());
         let (dqdd_dq, dqdd_dqd) = (dqdd_dq.as_mut_slice(), dqdd_dqd.as_mut_slice());
         view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
-        view!(dqdd_dq, dqdd_dqd, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q);
+        view!(dqdd_dq, dqdd_dqd, q, qd, tau, o_m_i, sin_q, cos_q);
         let b = Buffers {
             s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
             dqdd_dq, dqdd_dqd,
         };
-        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
+        passes_of(robot, q, qd, tau, o_m_i, sin_q, cos_q, b, friction)
         .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
@@ -128,18 +127,18 @@ dispatched! {
         friction: bool,
     ) -> bool {
         dl.ensure(robot.n());
-        let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, o_m_i, .. } = lw;
         let DerivativeLanes {
             s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, dq, dqd,
             dqdd_dq, dqdd_dqd, ..
         } = dl;
         view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
-        view!(dqdd_dq, dqdd_dqd, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q);
+        view!(dqdd_dq, dqdd_dqd, q, qd, tau, o_m_i, sin_q, cos_q);
         let b = Buffers {
             s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
             dqdd_dq, dqdd_dqd,
         };
-        passes_of(robot, q, qd, tau, li_m_i, o_m_i, sin_q, cos_q, b, friction)
+        passes_of(robot, q, qd, tau, o_m_i, sin_q, cos_q, b, friction)
         .is_ok()
     }
 }
@@ -180,7 +179,6 @@ fn passes_of<T: Real>(
     q: &[T],
     qd: &[T],
     tau: &[T],
-    li_m_i: &mut [PoseT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -216,7 +214,7 @@ fn passes_of<T: Real>(
     let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
     // Forward: everything at q̈ = 0 (after the poses rather than in a visitor closure,
     // which is too large to be inlined into the dispatched copies).
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
     for i in 0..n {
         let (vp, ap) = match robot.joints[i].parent {
             Some(p) => (v[p], a[p]),

@@ -13,17 +13,16 @@ use crate::spatial::{Mat4, Pose, PoseT};
 use crate::workspace::Workspace;
 
 dispatched! {
-    /// Fills ⁱ⁻¹Mᵢ and ⁰Mᵢ of every joint frame (no input checks).
+    /// Fills ⁰Mᵢ of every joint frame (no input checks).
     pub(crate) fn joint_poses_unchecked(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
         let Workspace {
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
             ..
         } = ws;
-        view!(q, li_m_i, o_m_i, sin_q, cos_q);
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+        view!(q, o_m_i, sin_q, cos_q);
+        joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
     }
 }
 
@@ -33,12 +32,12 @@ dispatched! {
 ///
 /// Generic over the scalar (one state or a lane of several). sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
 /// of the previous joint is carried in registers, so a serial chain never reloads the pose
-/// it has just stored.
+/// it has just stored. The local poses ⁱ⁻¹Mᵢ are composed in registers and not stored (the
+/// body-frame recursions that need them compute them).
 #[inline(always)]
 pub(crate) fn joint_poses_then<T: Real>(
     robot: &Robot,
     q: &[T],
-    li_m_i: &mut [PoseT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -47,7 +46,7 @@ pub(crate) fn joint_poses_then<T: Real>(
     let n = robot.n();
     let q = &q[..n];
     T::sin_cos_slice(q, sin_q, cos_q);
-    let (li_m_i, o_m_i) = (&mut li_m_i[..n], &mut o_m_i[..n]);
+    let o_m_i = &mut o_m_i[..n];
     let (sin_q, cos_q) = (&sin_q[..n], &cos_q[..n]);
     let mut previous = PoseT::IDENTITY;
     for (i, joint) in robot.joints.iter().enumerate() {
@@ -60,7 +59,6 @@ pub(crate) fn joint_poses_then<T: Real>(
         };
         visit(i, &oi);
         o_m_i[i] = oi;
-        li_m_i[i] = li;
         previous = oi;
     }
 }

@@ -125,7 +125,6 @@ pub(crate) fn target_pose_of<T: Real>(
 pub(crate) fn jacobian_of<T: Real>(
     robot: &Robot,
     q: &[T],
-    li_m_i: &mut [PoseT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -133,7 +132,7 @@ pub(crate) fn jacobian_of<T: Real>(
     frame: JacobianFrame,
     out: &mut [T],
 ) {
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
     let body = robot.links[link.unwrap_or(robot.tool_link)].joint;
     match frame {
         // Base-frame rows need the target's origin only: one point transform.
@@ -167,19 +166,19 @@ dispatched! {
 dispatched! {
     /// [`jacobian_of`] on one state, into `ws.jacobian` (no input checks).
     fn jacobian_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64], link: Option<usize>, frame: JacobianFrame) {
-        let Workspace { li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = ws;
+        let Workspace { o_m_i, sin_q, cos_q, jacobian, .. } = ws;
         let jacobian = jacobian.as_mut_slice();
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, jacobian);
-        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
+        view!(q, o_m_i, sin_q, cos_q, jacobian);
+        jacobian_of(robot, q, o_m_i, sin_q, cos_q, link, frame, jacobian);
     }
 }
 
 dispatched! {
     /// [`jacobian_of`] on four states at once: reads `lw.q`, fills `lw.jacobian`.
     pub(crate) fn jacobian_lanes(robot: &Robot, lw: &mut LaneWorkspace, link: Option<usize>, frame: JacobianFrame) {
-        let LaneWorkspace { q, li_m_i, o_m_i, sin_q, cos_q, jacobian, .. } = lw;
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, jacobian);
-        jacobian_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, link, frame, jacobian);
+        let LaneWorkspace { q, o_m_i, sin_q, cos_q, jacobian, .. } = lw;
+        view!(q, o_m_i, sin_q, cos_q, jacobian);
+        jacobian_of(robot, q, o_m_i, sin_q, cos_q, link, frame, jacobian);
     }
 }
 

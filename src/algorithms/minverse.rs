@@ -207,7 +207,6 @@ pub(crate) fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
 fn minverse_passes_of<T: Real>(
     robot: &Robot,
     q: &[T],
-    li_m_i: &mut [PoseT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -220,7 +219,7 @@ fn minverse_passes_of<T: Real>(
     acc: &mut [MotionT<T>],
     minv: &mut [T],
 ) -> std::result::Result<(), (usize, f64)> {
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
         let joint = &robot.joints[i];
         s[i] = joint.subspace_in(oi);
         ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
@@ -235,7 +234,6 @@ dispatched! {
     pub(crate) fn minverse_passes(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<()> {
         let n = robot.n();
         let Workspace {
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
@@ -245,8 +243,8 @@ dispatched! {
         d.ensure(n);
         let Derivatives { s, ia, u, d_inv, end, pf, acc, minv, .. } = d;
         let minv = minv.as_mut_slice();
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
-        minverse_passes_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
+        view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
+        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
             .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
@@ -259,10 +257,10 @@ dispatched! {
     pub(crate) fn minverse_lanes(robot: &Robot, lw: &mut LaneWorkspace, dl: &mut DerivativeLanes) -> bool {
         let n = robot.n();
         dl.ensure(n);
-        let LaneWorkspace { q, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let LaneWorkspace { q, sin_q, cos_q, o_m_i, .. } = lw;
         let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
-        minverse_passes_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
+        view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
+        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
         .is_ok()
     }
 }

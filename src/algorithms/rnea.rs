@@ -262,7 +262,6 @@ pub fn gravity_torques<'w>(
 pub(crate) fn gravity_of<T: Real>(
     robot: &Robot,
     q: &[T],
-    li_m_i: &mut [PoseT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -271,7 +270,7 @@ pub(crate) fn gravity_of<T: Real>(
     tau: &mut [T],
 ) {
     let n = robot.n();
-    joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |_, _| {});
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
     let (o_m_i, tau) = (&o_m_i[..n], &mut tau[..n]);
     let (subtree_mass, subtree_moment) = (&mut subtree_mass[..n], &mut subtree_moment[..n]);
     for (i, joint) in robot.joints.iter().enumerate() {
@@ -306,7 +305,6 @@ dispatched! {
     /// The passes of [`gravity_torques`], without checks; fills `ws.tau`.
     fn gravity_kernel(robot: &Robot, ws: &mut Workspace, q: &[f64]) {
         let Workspace {
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
@@ -316,8 +314,8 @@ dispatched! {
             ..
         } = ws;
         let tau = tau.as_mut_slice();
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, subtree_moment, tau);
-        gravity_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+        view!(q, o_m_i, sin_q, cos_q, subtree_moment, tau);
+        gravity_of(robot, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
     }
 }
 
@@ -326,7 +324,6 @@ dispatched! {
     pub(crate) fn gravity_lanes(robot: &Robot, lw: &mut LaneWorkspace) {
         let LaneWorkspace {
             q,
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
@@ -335,8 +332,8 @@ dispatched! {
             tau,
             ..
         } = lw;
-        view!(q, li_m_i, o_m_i, sin_q, cos_q, subtree_moment, tau);
-        gravity_of(robot, q, li_m_i, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+        view!(q, o_m_i, sin_q, cos_q, subtree_moment, tau);
+        gravity_of(robot, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
     }
 }
 

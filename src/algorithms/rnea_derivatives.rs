@@ -511,9 +511,9 @@ dispatched! {
     ) {
         let n = robot.n();
         dl.ensure(n);
-        let LaneWorkspace { q, qd, qdd, sin_q, cos_q, li_m_i, o_m_i, .. } = lw;
+        let LaneWorkspace { q, qd, qdd, sin_q, cos_q, o_m_i, .. } = lw;
         let a0 = MotionT::new(Vector3::zeros(), -lift::<F64x4>(&robot.gravity));
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
             let (vp, ap) = match robot.joints[i].parent {
                 Some(p) => (dl.v[p], dl.a[p]),
                 None => (MotionT::ZERO, a0),
@@ -550,7 +550,6 @@ dispatched! {
     ) {
         let n = robot.n();
         let Workspace {
-            li_m_i,
             o_m_i,
             sin_q,
             cos_q,
@@ -559,7 +558,7 @@ dispatched! {
         } = ws;
         d.ensure(n);
         let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
-        joint_poses_then(robot, q, li_m_i, o_m_i, sin_q, cos_q, |i, oi| {
+        joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
             let (vp, ap) = match robot.joints[i].parent {
                 Some(p) => (d.v[p], d.a[p]),
                 None => (Motion::ZERO, a0),

@@ -691,7 +691,6 @@ mod kernels_tests {
         rnea::gravity_of(
             &robot,
             &q,
-            &mut w.li_m_i,
             &mut w.o_m_i,
             &mut w.sin_q,
             &mut w.cos_q,
@@ -703,7 +702,6 @@ mod kernels_tests {
         rnea::gravity_of(
             &robot,
             fused::of(&q[..]),
-            fused::of(&mut v.li_m_i),
             fused::of(&mut v.o_m_i),
             fused::of(&mut v.sin_q),
             fused::of(&mut v.cos_q),
@@ -718,7 +716,6 @@ mod kernels_tests {
         jacobian_of(
             &robot,
             &q,
-            &mut w.li_m_i,
             &mut w.o_m_i,
             &mut w.sin_q,
             &mut w.cos_q,
@@ -730,7 +727,6 @@ mod kernels_tests {
         jacobian_of(
             &robot,
             fused::of(&q[..]),
-            fused::of(&mut v.li_m_i),
             fused::of(&mut v.o_m_i),
             fused::of(&mut v.sin_q),
             fused::of(&mut v.cos_q),
