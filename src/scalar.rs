@@ -234,11 +234,19 @@ impl Real for F64x4 {
     #[inline(always)]
     fn sin_cos_slice(x: &[F64x4], sin: &mut [F64x4], cos: &mut [F64x4]) {
         let n = x.len();
-        crate::spatial::sin_cos_slice(
-            F64x4::flat(x),
-            F64x4::flat_mut(&mut sin[..n]),
-            F64x4::flat_mut(&mut cos[..n]),
-        );
+        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+        let mut within = true;
+        for i in 0..n {
+            (sin[i], cos[i]) = crate::spatial::sin_cos_reduced(x[i]);
+            within &= crate::spatial::within_reduced_range(x[i]);
+        }
+        if !within {
+            crate::spatial::sin_cos_slice(
+                F64x4::flat(x),
+                F64x4::flat_mut(sin),
+                F64x4::flat_mut(cos),
+            );
+        }
     }
 }
 

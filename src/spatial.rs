@@ -11,7 +11,7 @@
 //! the `T` ([`Motion`], [`Pose`], …) are the `f64` types; [`lift`] and the `lift` methods
 //! broadcast `f64` values (the robot's parameters) to another scalar.
 
-use crate::scalar::Real;
+use crate::scalar::{F64x4, Real};
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
@@ -1129,77 +1129,154 @@ fn in_reduced_range(x: f64) -> bool {
     x.abs() <= SIN_COS_REDUCED_MAX
 }
 
-/// The kernel of [`sin_cos`] for |x| ≤ 1e5, without branches: the quadrant is read from
-/// the bits of the rounded k and applied by swapping and sign flips, so that a loop over
-/// many angles vectorises.
+/// The kernel of [`sin_cos`] for |x| ≤ 1e5, without branches, on one angle (`f64`) or four
+/// ([`F64x4`], one block of vector instructions): the quadrant is read from the bits of the
+/// rounded k and applied by swapping and sign flips.
 #[inline(always)]
 #[allow(clippy::excessive_precision)]
-pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos_reduced<T: SinCosLanes>(x: T) -> (T, T) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
     // Round to nearest by the 1.5·2⁵² trick: the low mantissa bits of `shifted` hold k.
-    const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let shifted = x * std::f64::consts::FRAC_2_PI + SHIFTER;
-    let k = shifted - SHIFTER;
+    let shifted = x * std::f64::consts::FRAC_2_PI + T::splat(SIN_COS_SHIFTER);
+    let k = shifted - T::splat(SIN_COS_SHIFTER);
     // r = x − k·π/2 with π/2 split so that k·PIO2_1 and k·PIO2_2 are exact.
     let r0 = x - k * PIO2_1;
     let w = k * PIO2_2;
     let r = (r0 - w) - (k * PIO2_2T - ((r0 - (r0 - w)) - w));
-    let r = if k == 0.0 { x } else { r };
+    let r = T::where_zero(k, x, r);
     let z = r * r;
+    // Horner: c₀ + z(c₁ + z(c₂ + …)).
+    let horner = |c: &[f64]| {
+        let (last, rest) = c.split_last().expect("coefficients");
+        rest.iter()
+            .rev()
+            .fold(T::splat(*last), |acc, c| T::splat(*c) + z * acc)
+    };
     let s = r + r
         * z
-        * (-1.666_666_666_666_663_243_48e-1
-            + z * (8.333_333_333_322_489_461_24e-3
-                + z * (-1.984_126_982_985_794_931_34e-4
-                    + z * (2.755_731_370_707_006_767_89e-6
-                        + z * (-2.505_076_025_340_686_341_95e-8
-                            + z * 1.589_690_995_211_550_102_21e-10)))));
-    let hz = 0.5 * z;
+        * horner(&[
+            -1.666_666_666_666_663_243_48e-1,
+            8.333_333_333_322_489_461_24e-3,
+            -1.984_126_982_985_794_931_34e-4,
+            2.755_731_370_707_006_767_89e-6,
+            -2.505_076_025_340_686_341_95e-8,
+            1.589_690_995_211_550_102_21e-10,
+        ]);
+    let hz = z * 0.5;
     let p = z
         * z
-        * (4.166_666_666_666_660_190_37e-2
-            + z * (-1.388_888_888_887_410_957_49e-3
-                + z * (2.480_158_728_947_672_941_78e-5
-                    + z * (-2.755_731_435_139_066_330_35e-7
-                        + z * (2.087_572_321_298_174_827_90e-9
-                            + z * -1.135_964_755_778_819_482_65e-11)))));
-    let one_minus = 1.0 - hz;
-    let c = one_minus + (((1.0 - one_minus) - hz) + p);
-    // Quadrant k mod 4: odd quadrants swap sin and cos; sin changes sign in quadrants 2
-    // and 3, cos in quadrants 1 and 2.
-    let bits = shifted.to_bits();
-    let (s1, c1) = if bits & 1 == 1 { (c, s) } else { (s, c) };
-    let sin_sign = (bits & 2) << 62;
-    let cos_sign = ((bits ^ (bits >> 1)) & 1) << 63;
-    (
-        f64::from_bits(s1.to_bits() ^ sin_sign),
-        f64::from_bits(c1.to_bits() ^ cos_sign),
-    )
+        * horner(&[
+            4.166_666_666_666_660_190_37e-2,
+            -1.388_888_888_887_410_957_49e-3,
+            2.480_158_728_947_672_941_78e-5,
+            -2.755_731_435_139_066_330_35e-7,
+            2.087_572_321_298_174_827_90e-9,
+            -1.135_964_755_778_819_482_65e-11,
+        ]);
+    let one = T::ONE;
+    let one_minus = one - hz;
+    let c = one_minus + (((one - one_minus) - hz) + p);
+    T::by_quadrant(shifted, s, c)
+}
+
+/// 1.5·2⁵²: added to a value below 2⁵¹ in magnitude, it rounds it to an integer kept in
+/// the low mantissa bits.
+const SIN_COS_SHIFTER: f64 = 6_755_399_441_055_744.0;
+
+/// The steps of [`sin_cos_reduced`] that read a value's bits, for one angle or four.
+pub(crate) trait SinCosLanes: Real {
+    /// `x` where `k` is zero, `r` elsewhere.
+    fn where_zero(k: Self, x: Self, r: Self) -> Self;
+    /// (sin, cos) from the kernels' values on the reduced angle and the quadrant k mod 4
+    /// held in the low bits of `shifted`: odd quadrants swap sin and cos; sin changes sign
+    /// in quadrants 2 and 3, cos in quadrants 1 and 2.
+    fn by_quadrant(shifted: Self, s: Self, c: Self) -> (Self, Self);
+}
+
+impl SinCosLanes for f64 {
+    #[inline(always)]
+    fn where_zero(k: f64, x: f64, r: f64) -> f64 {
+        if k == 0.0 {
+            x
+        } else {
+            r
+        }
+    }
+
+    #[inline(always)]
+    fn by_quadrant(shifted: f64, s: f64, c: f64) -> (f64, f64) {
+        let bits = shifted.to_bits();
+        let (s1, c1) = if bits & 1 == 1 { (c, s) } else { (s, c) };
+        let sin_sign = (bits & 2) << 62;
+        let cos_sign = ((bits ^ (bits >> 1)) & 1) << 63;
+        (
+            f64::from_bits(s1.to_bits() ^ sin_sign),
+            f64::from_bits(c1.to_bits() ^ cos_sign),
+        )
+    }
+}
+
+impl SinCosLanes for F64x4 {
+    #[inline(always)]
+    fn where_zero(k: F64x4, x: F64x4, r: F64x4) -> F64x4 {
+        F64x4(std::array::from_fn(|l| {
+            f64::where_zero(k.0[l], x.0[l], r.0[l])
+        }))
+    }
+
+    #[inline(always)]
+    fn by_quadrant(shifted: F64x4, s: F64x4, c: F64x4) -> (F64x4, F64x4) {
+        let each = |l: usize| f64::by_quadrant(shifted.0[l], s.0[l], c.0[l]);
+        (
+            F64x4(std::array::from_fn(|l| each(l).0)),
+            F64x4(std::array::from_fn(|l| each(l).1)),
+        )
+    }
 }
 
 /// sin and cos of every angle in `x`, written to `sin` and `cos` (all the same length):
-/// the branch-free kernel over the whole slice (it vectorises), then the standard library
-/// for any angle beyond its range (and for NaN).
+/// the branch-free kernel on blocks of four angles (the last block overlaps the one before
+/// it, or is padded when there are fewer than four angles), then the standard library for
+/// any angle beyond its range (and for NaN).
 #[inline(always)]
 pub(crate) fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let n = x.len();
     let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
-    let mut out_of_range = false;
-    for i in 0..n {
-        let (s, c) = sin_cos_reduced(x[i]);
-        sin[i] = s;
-        cos[i] = c;
-        out_of_range |= !in_reduced_range(x[i]);
+    let mut within = true;
+    if n >= 4 {
+        let mut start = 0;
+        while start < n {
+            let at = start.min(n - 4);
+            let block = F64x4(x[at..at + 4].try_into().expect("four angles"));
+            let (s, c) = sin_cos_reduced(block);
+            sin[at..at + 4].copy_from_slice(&s.0);
+            cos[at..at + 4].copy_from_slice(&c.0);
+            within &= within_reduced_range(block);
+            start += 4;
+        }
+    } else {
+        let mut block = F64x4::ZERO;
+        block.0[..n].copy_from_slice(x);
+        let (s, c) = sin_cos_reduced(block);
+        sin.copy_from_slice(&s.0[..n]);
+        cos.copy_from_slice(&c.0[..n]);
+        within &= within_reduced_range(block);
     }
-    if out_of_range {
+    if !within {
         for i in 0..n {
             if !in_reduced_range(x[i]) {
                 (sin[i], cos[i]) = x[i].sin_cos();
             }
         }
     }
+}
+
+/// Whether every lane of `x` is within [`SIN_COS_REDUCED_MAX`] (false for NaN).
+#[inline(always)]
+pub(crate) fn within_reduced_range(x: F64x4) -> bool {
+    x.0.iter().fold(true, |all, v| all & in_reduced_range(*v))
 }
 
 #[cfg(test)]
@@ -1287,6 +1364,14 @@ mod tests {
         super::sin_cos_slice(&x, &mut s, &mut c);
         for i in 0..37 {
             assert_eq!((s[i], c[i]), sin_cos(x[i]), "x = {}", x[i]);
+        }
+        for len in 0..10 {
+            let (mut s, mut c) = (vec![0.0; len], vec![0.0; len]);
+            let x = &x[3..3 + len]; // index 5, beyond the kernel's range, from length 3 on
+            super::sin_cos_slice(x, &mut s, &mut c);
+            for i in 0..len {
+                assert_eq!((s[i], c[i]), sin_cos(x[i]), "length {len}, x = {}", x[i]);
+            }
         }
         let (s, c) = sin_cos(1e300);
         assert_eq!((s, c), 1e300f64.sin_cos());
