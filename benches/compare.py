@@ -8,9 +8,11 @@ Sections, each skipped with a note when what it needs is missing:
 1. Pinocchio C++: builds (once) benches/pinocchio's timings binary into
    target/pinocchio-timings with that directory's build.sh (needs `pin` in this Python,
    g++ and libeigen3-dev), exports each robot with its export_model.py and runs it, before
-   and again after section 2 (each timing the faster of the two: the host drifts).
+   section 2 and again after each of its rounds (each timing the fastest of the runs: the
+   host drifts).
 2. robodyn Rust: `cargo bench --bench dynamics -- --noplot` with ROBODYN_URDF_DIR set to
-   example-robot-data's robots directory, then the criterion medians of `<algorithm>/<robot>`.
+   example-robot-data's robots directory, `--rounds` times (default 1), then the criterion
+   results of `<algorithm>/<robot>`, each the fastest over the rounds.
 3. Python, one call: robodyn vs `pin` (rnea, crba, aba), timeit, the minimum over rounds of
    the median of repeats, the two libraries interleaved.
 4. Python, a batch of states (10,000 by default): robodyn's batched call vs a Python loop
@@ -631,7 +633,8 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "",
         f"robodyn: the fastest of criterion's samples in `cargo bench --bench dynamics`. Pinocchio: the fastest of "
         f"7 runs of {args.cpp_calls} calls over 1024 random states (`benches/pinocchio/timings.cpp`, g++ -O3 -march=native), "
-        "run before and again after robodyn's benchmarks (the faster kept). "
+        f"run before robodyn's benchmarks and again after each of their {args.rounds} round(s); each side's "
+        "fastest over the runs is kept. "
         "The machine is shared and noise only adds time, so both sides are compared at their best "
         "(medians of both are in latest.json). "
         f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
@@ -827,6 +830,9 @@ def main(argv=None) -> int:
     ap.add_argument("--batch", type=int, default=10000, help="states in the Python batch section")
     ap.add_argument("--criterion-args", default="", help="extra arguments for criterion, e.g. '--measurement-time 3'")
     ap.add_argument("--reuse-rust", action="store_true", help="read existing criterion results, do not run cargo bench")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="rounds of robodyn's benchmarks, each followed by Pinocchio's; each timing is the fastest "
+                    "over the rounds, so that both sides meet the host's fast and slow phases alike")
     ap.add_argument("--skip-cpp", action="store_true")
     ap.add_argument("--skip-rust", action="store_true")
     ap.add_argument("--skip-python", action="store_true")
@@ -842,16 +848,26 @@ def main(argv=None) -> int:
         )
     else:
         note(f"URDFs from {urdf_dir}")
+    if args.rounds < 1 or (args.reuse_rust and args.rounds != 1):
+        ap.error(f"--rounds: expected at least 1 (and 1 with --reuse-rust), received {args.rounds}")
     cpp = cpp_timings(args, args.robots, urdf_dir, skipped)
-    rust = rust_timings(args, args.robots, urdf_dir, skipped)
-    if cpp and rust and not args.reuse_rust:
-        # The host's speed drifts over the minutes the Rust benchmarks take: Pinocchio runs
-        # again after them, and each of its timings is the faster of the two runs.
-        again = cpp_timings(args, args.robots, urdf_dir, [])
-        for robot, rows in again.items():
-            for alg, (median, best) in rows.items():
-                old = cpp.setdefault(robot, {}).get(alg, (median, best))
-                cpp[robot][alg] = (min(old[0], median), min(old[1], best))
+    rust: dict = {}
+    for k in range(args.rounds):
+        if k:
+            note(f"round {k + 1} of {args.rounds}")
+        this_round = rust_timings(args, args.robots, urdf_dir, skipped if k == 0 else [])
+        for robot, row in this_round.items():
+            kept = rust.setdefault(robot, {})
+            for key, ns in row.items():
+                kept[key] = min(kept.get(key, ns), ns)
+        if cpp and this_round and not args.reuse_rust:
+            # The host's speed drifts over the minutes the Rust benchmarks take: Pinocchio
+            # runs again after each round, and each of its timings is the fastest of the runs.
+            again = cpp_timings(args, args.robots, urdf_dir, [])
+            for robot, rows in again.items():
+                for alg, (median, best) in rows.items():
+                    old = cpp.setdefault(robot, {}).get(alg, (median, best))
+                    cpp[robot][alg] = (min(old[0], median), min(old[1], best))
     py = python_timings(args, args.robots, urdf_dir, skipped)
     info = machine_info()
     text = report(args, info, args.robots, cpp, rust, py, skipped)
