@@ -7,7 +7,7 @@
 //! the two frames without forming 6×6 matrices.
 //!
 //! Every type is generic over a [`Real`] scalar ([`MotionT<T>`], [`PoseT<T>`], …): `f64` for
-//! one state, [`F64x4`](crate::scalar::F64x4) for four states at once. The names without
+//! one state, [`F64x4`] for four states at once. The names without
 //! the `T` ([`Motion`], [`Pose`], …) are the `f64` types; [`lift`] and the `lift` methods
 //! broadcast `f64` values (the robot's parameters) to another scalar.
 
