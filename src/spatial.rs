@@ -1373,6 +1373,25 @@ mod tests {
                 assert_eq!((s[i], c[i]), sin_cos(x[i]), "length {len}, x = {}", x[i]);
             }
         }
+        // Four states at once (the batched kernels' path): with a lane beyond the kernel's
+        // range (the second value holds x[5]) and without.
+        use crate::scalar::{F64x4, Real};
+        let lanes: Vec<F64x4> = x
+            .chunks_exact(4)
+            .map(|c| F64x4(c.try_into().unwrap()))
+            .collect();
+        for values in [&lanes[..], &lanes[2..]] {
+            let (mut s, mut c) = (
+                vec![F64x4::ZERO; values.len()],
+                vec![F64x4::ZERO; values.len()],
+            );
+            F64x4::sin_cos_slice(values, &mut s, &mut c);
+            for (i, v) in values.iter().enumerate() {
+                for l in 0..4 {
+                    assert_eq!((s[i].0[l], c[i].0[l]), sin_cos(v.0[l]), "x = {}", v.0[l]);
+                }
+            }
+        }
         let (s, c) = sin_cos(1e300);
         assert_eq!((s, c), 1e300f64.sin_cos());
     }
