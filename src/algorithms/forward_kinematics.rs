@@ -30,7 +30,7 @@ dispatched! {
 /// pose is produced, so that algorithms needing per-joint base-frame quantities compute
 /// them while the pose is still in registers.
 ///
-/// Generic over the scalar (one state or a lane of several). sin qᵢ and cos qᵢ are computed for all joints first (a loop that vectorises); the pose
+/// Generic over the scalar (one state or a lane of several). sin qᵢ and cos qᵢ are computed for all joints first (four angles at a time); the pose
 /// of the previous joint is carried in registers, so a serial chain never reloads the pose
 /// it has just stored. The local poses ⁱ⁻¹Mᵢ are composed in registers and not stored (the
 /// body-frame recursions that need them compute them).

@@ -20,7 +20,7 @@ use crate::spatial::{lift, ops, Force, ForceT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DVector, Vector3};
 
-/// Fills ⁱ⁻¹Mᵢ from q for any scalar (sin and cos of every q first, a loop that vectorises).
+/// Fills ⁱ⁻¹Mᵢ from q for any scalar (sin and cos of every q first, four angles at a time).
 #[inline(always)]
 pub(crate) fn local_poses_of<T: Real>(
     robot: &Robot,
