@@ -22,15 +22,17 @@
 //!
 //! For batch loops of one's own (other input layouts, extra terms per row, stretches of a
 //! larger array), [`inverse_dynamics_rows`], [`mass_matrix_rows`],
-//! [`forward_dynamics_rows`], [`gravity_torques_rows`] and [`jacobian_rows`] run the four-state kernels over row-major arrays without the
-//! output check, and [`run_rows`] runs any one-state function on every row in parallel.
+//! [`forward_dynamics_rows`], [`gravity_torques_rows`] and [`jacobian_rows`] run the four-state kernels over row-major arrays,
+//! each group of rows checked for finiteness as soon as it is written (while it is still in
+//! the cache, on the thread that wrote it, rather than in a pass over the whole output
+//! afterwards), and [`run_rows`] runs any one-state function on every row in parallel.
 //! Errors carry the failing row ([`RowError`]).
 
 use crate::algorithms::jacobian::{jacobian, jacobian_lanes, JacobianFrame};
 use crate::algorithms::rnea::{gravity_lanes, gravity_torques};
 use crate::algorithms::{aba::aba, crba::crba, rnea::rnea};
 use crate::algorithms::{aba::aba_lanes, crba::crba_lanes, rnea::rnea_lanes};
-use crate::error::{all_finite, check_vector, Error, Result};
+use crate::error::{all_finite, check_vector, overflow_error, Error, Result};
 use crate::lanes;
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
@@ -222,9 +224,13 @@ pub(crate) fn jacobian4(
 
 /// Runs `four(lanes, ws, k, out)` on each group of four rows starting at row k, and
 /// `one(ws, k, out)` on the rows left over, in parallel over groups. `out` holds `rows`
-/// rows of `per` values. Returns the first failing row's error.
+/// rows of `per` values. Each group is checked for finiteness as soon as it is written
+/// (a non-finite row is the overflow error of `arrays`). Returns the first failing row's
+/// error.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run_in_lanes<F1, F4>(
     robot: &Robot,
+    arrays: &RowArrays<'_>,
     rows: usize,
     per: usize,
     out: &mut [f64],
@@ -247,20 +253,24 @@ where
     }
     // Coupled joints have no four-lane form: one state at a time.
     if robot.coupled().is_some() {
-        return run_rows(robot, rows, per, out, one);
+        return run_rows(robot, rows, per, out, &|ws, k, o| {
+            one(ws, k, o)?;
+            arrays.check_written(k, o, per).map_err(|(_, e)| e)
+        });
     }
     let per = per.max(1);
     let group = LANES * per;
     let work = |(lw, ws): &mut (LaneWorkspace, Workspace), (g, chunk): (usize, &mut [f64])| {
         let k = g * LANES;
         if chunk.len() == group {
-            four(lw, ws, k, chunk)
+            four(lw, ws, k, chunk)?;
         } else {
             chunk
                 .chunks_mut(per)
                 .enumerate()
-                .try_for_each(|(j, row)| one(ws, k + j, row).map_err(|e| (k + j, e)))
+                .try_for_each(|(j, row)| one(ws, k + j, row).map_err(|e| (k + j, e)))?;
         }
+        arrays.check_written(k, chunk, per)
     };
     let out = &mut out[..rows * per];
     if rows < 16 * LANES {
@@ -329,12 +339,11 @@ where
 
 /// The sequence of every public batch function: checks the thread pool's configuration,
 /// that the inputs hold one number N of rows of n values each and `out` = (name, values,
-/// per) N rows of `per`; runs `rows` (a row driver, which fills `out`); and checks the
-/// outputs' finiteness once on the way out, an overflow naming `output`, the row and the
-/// input of largest magnitude in it. A failing row's error names the row.
+/// per) N rows of `per`; and runs `rows` (a row driver, which fills `out` and checks it
+/// for finiteness as it goes: an overflow names the row and the input of largest magnitude
+/// in it). A failing row's error names the row.
 pub(crate) fn checked_batch(
     robot: &Robot,
-    output: &str,
     inputs: &[(&str, &[f64])],
     out: (&str, &mut [f64], usize),
     rows: impl FnOnce(&mut [f64]) -> std::result::Result<(), RowError>,
@@ -347,8 +356,7 @@ pub(crate) fn checked_batch(
         count = Some(batch_rows(name, x, n, count)?);
     }
     batch_rows(out_name, out, per, count)?;
-    rows(out).map_err(row_error)?;
-    check_outputs(output, out, per, inputs, n)
+    rows(out).map_err(row_error)
 }
 
 /// Checks that a row-major batch has a whole number of rows of `n` and returns the rows.
@@ -375,8 +383,9 @@ pub(crate) fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
     &x[k * n..(k + 1) * n]
 }
 
-/// The outputs' finiteness, checked once on the way out: an overflow names the row and
-/// the input of largest magnitude in it.
+/// The outputs' finiteness, checked once on the way out (for batch functions whose rows
+/// are not written by [`run_in_lanes`]): an overflow names the row and the input of
+/// largest magnitude in it.
 pub(crate) fn check_outputs(
     output: &str,
     out: &[f64],
@@ -391,14 +400,67 @@ pub(crate) fn check_outputs(
         None => Ok(()),
         Some(i) => {
             let k = i / per.max(1);
-            // Row k of each input (a batch function has at most four), without allocating.
-            let mut rows: [(&str, &[f64]); 4] = [("", &[]); 4];
-            for (slot, (name, x)) in rows.iter_mut().zip(inputs) {
-                *slot = (name, &x[k * n..(k + 1) * n]);
-            }
-            let rows = &rows[..inputs.len().min(4)];
-            Err(row_error((k, crate::error::overflow_error(output, rows))))
+            Err(row_error((
+                k,
+                RowArrays::new(output, inputs, n).overflow(k),
+            )))
         }
+    }
+}
+
+/// What a row driver reads and what it is called: its output's name and its inputs, each
+/// row-major with rows of n values. An overflow in row k names the output, the row and the
+/// input of largest magnitude in that row.
+#[derive(Clone, Copy)]
+pub(crate) struct RowArrays<'a> {
+    output: &'a str,
+    inputs: &'a [(&'a str, &'a [f64])],
+    n: usize,
+}
+
+impl<'a> RowArrays<'a> {
+    pub(crate) fn new(output: &'a str, inputs: &'a [(&'a str, &'a [f64])], n: usize) -> Self {
+        RowArrays { output, inputs, n }
+    }
+
+    /// The rows of a stretch: `out.len() / per`, every input holding that many rows of n.
+    pub(crate) fn rows(&self, out: &[f64], per: usize) -> std::result::Result<usize, RowError> {
+        let rows = out.len().checked_div(per).unwrap_or(0);
+        for (name, x) in self.inputs {
+            batch_rows(name, x, self.n, Some(rows)).map_err(|e| (0, e))?;
+        }
+        Ok(rows)
+    }
+
+    /// The overflow error of row k.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn overflow(&self, k: usize) -> Error {
+        // Row k of each input (a row driver has at most four), without allocating.
+        let mut rows: [(&str, &[f64]); 4] = [("", &[]); 4];
+        for (slot, (name, x)) in rows.iter_mut().zip(self.inputs) {
+            *slot = (name, row(x, self.n, k));
+        }
+        overflow_error(self.output, &rows[..self.inputs.len().min(4)])
+    }
+
+    /// Checks rows k.. of `out` (rows of `per` values), just written: the first row that
+    /// is not finite is an overflow error of that row.
+    #[inline]
+    pub(crate) fn check_written(
+        &self,
+        k: usize,
+        out: &[f64],
+        per: usize,
+    ) -> std::result::Result<(), RowError> {
+        if all_finite(out) {
+            return Ok(());
+        }
+        let j = out
+            .chunks(per.max(1))
+            .position(|r| !all_finite(r))
+            .unwrap_or(0);
+        Err((k + j, self.overflow(k + j)))
     }
 }
 
@@ -410,23 +472,9 @@ pub(crate) fn row_error((row, e): RowError) -> Error {
     )
 }
 
-/// The rows of a stretch: `out.len() / per` (every input holding that many rows of n).
-pub(crate) fn stretch_rows(
-    inputs: &[(&str, &[f64])],
-    n: usize,
-    out: &[f64],
-    per: usize,
-) -> std::result::Result<usize, RowError> {
-    let rows = out.len().checked_div(per).unwrap_or(0);
-    for (name, x) in inputs {
-        batch_rows(name, x, n, Some(rows)).map_err(|e| (0, e))?;
-    }
-    Ok(rows)
-}
-
 /// τ = RNEA(q, q̇, q̈) (Featherstone 2008, §5.3) for the rows of the row-major arrays `q`,
 /// `qd`, `qdd` (rows of n) into `out` (as many rows of n), four states per kernel call and
-/// in parallel; the outputs are not checked for finiteness. An error names the failing
+/// in parallel; a non-finite output row is an overflow error. An error names the failing
 /// row, counted from 0 in these arrays. The batch loop of [`inverse_dynamics_batch`] and of
 /// the Python bindings.
 pub fn inverse_dynamics_rows(
@@ -437,10 +485,13 @@ pub fn inverse_dynamics_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, n)?;
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    let arrays = RowArrays::new("inverse_dynamics", &inputs, n);
+    let rows = arrays.rows(out, n)?;
     let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         n,
         out,
@@ -473,10 +524,13 @@ pub fn mass_matrix_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q)], n, out, n * n)?;
+    let inputs = [("q", q)];
+    let arrays = RowArrays::new("mass_matrix", &inputs, n);
+    let rows = arrays.rows(out, n * n)?;
     let clean = all_finite(q);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         n * n,
         out,
@@ -498,10 +552,13 @@ pub fn forward_dynamics_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, n)?;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    let arrays = RowArrays::new("forward_dynamics", &inputs, n);
+    let rows = arrays.rows(out, n)?;
     let clean = all_finite(q) && all_finite(qd) && all_finite(tau);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         n,
         out,
@@ -535,10 +592,13 @@ pub fn gravity_torques_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q)], n, out, n)?;
+    let inputs = [("q", q)];
+    let arrays = RowArrays::new("gravity_torques", &inputs, n);
+    let rows = arrays.rows(out, n)?;
     let clean = all_finite(q);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         n,
         out,
@@ -563,11 +623,14 @@ pub fn jacobian_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q)], n, out, 6 * n)?;
+    let inputs = [("q", q)];
+    let arrays = RowArrays::new("jacobian", &inputs, n);
+    let rows = arrays.rows(out, 6 * n)?;
     let clean = all_finite(q);
     robot.target_link(link).map_err(|e| (0, e))?;
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         6 * n,
         out,
@@ -607,7 +670,6 @@ pub fn inverse_dynamics_batch(
     let n = robot.n();
     checked_batch(
         robot,
-        "inverse_dynamics_batch",
         &[("q", q), ("qd", qd), ("qdd", qdd)],
         ("tau", tau, n),
         |out| inverse_dynamics_rows(robot, q, qd, qdd, out),
@@ -617,13 +679,9 @@ pub fn inverse_dynamics_batch(
 /// H(q) for every row of the row-major N×n array `q`, into `h` (N×n×n).
 pub fn mass_matrix_batch(robot: &Robot, q: &[f64], h: &mut [f64]) -> Result<()> {
     let n = robot.n();
-    checked_batch(
-        robot,
-        "mass_matrix_batch",
-        &[("q", q)],
-        ("h", h, n * n),
-        |out| mass_matrix_rows(robot, q, out),
-    )
+    checked_batch(robot, &[("q", q)], ("h", h, n * n), |out| {
+        mass_matrix_rows(robot, q, out)
+    })
 }
 
 /// q̈ = FD(q, q̇, τ) by ABA for every row of the row-major N×n arrays, into `qdd` (N×n).
@@ -637,7 +695,6 @@ pub fn forward_dynamics_batch(
     let n = robot.n();
     checked_batch(
         robot,
-        "forward_dynamics_batch",
         &[("q", q), ("qd", qd), ("tau", tau)],
         ("qdd", qdd, n),
         |out| forward_dynamics_rows(robot, q, qd, tau, out),
@@ -647,13 +704,9 @@ pub fn forward_dynamics_batch(
 /// G(q) for every row of the row-major N×n array `q`, into `g` (N×n).
 pub fn gravity_torques_batch(robot: &Robot, q: &[f64], g: &mut [f64]) -> Result<()> {
     let n = robot.n();
-    checked_batch(
-        robot,
-        "gravity_torques_batch",
-        &[("q", q)],
-        ("g", g, n),
-        |out| gravity_torques_rows(robot, q, out),
-    )
+    checked_batch(robot, &[("q", q)], ("g", g, n), |out| {
+        gravity_torques_rows(robot, q, out)
+    })
 }
 
 /// The geometric Jacobian of the tool (`link = None`) or of link `link` for every row of
@@ -681,7 +734,6 @@ pub fn jacobian_batch(
     robot.target_link(link)?;
     checked_batch(
         robot,
-        "jacobian_batch",
         &[("q", q)],
         ("jacobian", jac, 6 * robot.n()),
         |out| jacobian_rows(robot, q, link, frame, out),

@@ -138,3 +138,126 @@ fn check_finite_names_the_argument_and_the_first_bad_entry() {
         }
     );
 }
+
+/// A row whose result overflows (finite inputs, non-finite output) is reported by its
+/// number, with the driver's output and the input of largest magnitude in that row, on the
+/// parallel path (70 rows) and on the calling thread (11 rows).
+#[test]
+fn the_rows_drivers_report_an_overflowing_row_by_its_number_and_input() {
+    use robodyn::algorithms::linearize::StepMethod;
+    use robodyn::algorithms::regressor::regressor_rows;
+    use robodyn::ParameterLayout;
+    let puma = models::puma560();
+    let n = puma.n();
+    let expect = |r: Result<(), batch::RowError>, row: usize, output: &str, input: &str| {
+        let (k, e) = r.expect_err(output);
+        let msg = e.to_string();
+        assert_eq!(k, row, "{msg}");
+        assert!(matches!(e, Error::Overflow { .. }), "{msg}");
+        assert!(
+            msg.starts_with(&format!("{output}: the result overflowed")),
+            "{msg}"
+        );
+        assert!(
+            msg.contains(&format!("is {input} (")),
+            "{msg} should name {input}"
+        );
+    };
+    for (rows, bad) in [(70, 37), (11, 6)] {
+        let q = q_rows(rows, n);
+        let z = vec![0.0; rows * n];
+        let mut fast = z.clone();
+        fast[bad * n..(bad + 1) * n].fill(1e200);
+        let mut tau = z.clone();
+        for (i, t) in tau[bad * n..(bad + 1) * n].iter_mut().enumerate() {
+            *t = if i % 2 == 0 { 1e308 } else { -1e308 };
+        }
+        let mut out = vec![0.0; rows * 6 * n * n.max(10) * 2];
+        let o = |per: usize| rows * per;
+        expect(
+            batch::inverse_dynamics_rows(&puma, &q, &fast, &z, &mut out[..o(n)]),
+            bad,
+            "inverse_dynamics",
+            "qd",
+        );
+        expect(
+            batch::forward_dynamics_rows(&puma, &q, &z, &tau, &mut out[..o(n)]),
+            bad,
+            "forward_dynamics",
+            "tau",
+        );
+        expect(
+            batch::inverse_dynamics_derivatives_rows(
+                &puma,
+                &q,
+                &fast,
+                &z,
+                false,
+                &mut out[..o(2 * n * n)],
+            ),
+            bad,
+            "inverse_dynamics_derivatives",
+            "qd",
+        );
+        expect(
+            batch::forward_dynamics_derivatives_rows(
+                &puma,
+                &q,
+                &fast,
+                &z,
+                false,
+                &mut out[..o(3 * n * n)],
+            ),
+            bad,
+            "forward_dynamics_derivatives",
+            "qd",
+        );
+        expect(
+            batch::linearize_rows(&puma, &q, &fast, &z, None, false, &mut out[..o(6 * n * n)]),
+            bad,
+            "linearize",
+            "qd",
+        );
+        let step = Some((0.01, StepMethod::SemiImplicitEuler));
+        expect(
+            batch::linearize_rows(&puma, &q, &fast, &z, step, false, &mut out[..o(6 * n * n)]),
+            bad,
+            "step_derivatives",
+            "qd",
+        );
+        let p = ParameterLayout::STANDARD.count(n);
+        expect(
+            regressor_rows(
+                &puma,
+                &q,
+                &fast,
+                &z,
+                ParameterLayout::STANDARD,
+                &mut out[..o(n * p)],
+            ),
+            bad,
+            "regressor",
+            "qd",
+        );
+        // The Stanford arm's third joint slides: 1.7e308 m out, m·d² overflows H and the
+        // weight's moment about the shoulder overflows G.
+        let stanford = models::stanford();
+        let mut far = q_rows(rows, n);
+        far[bad * n + 2] = 1.7e308;
+        expect(
+            batch::mass_matrix_rows(&stanford, &far, &mut out[..o(n * n)]),
+            bad,
+            "mass_matrix",
+            "q",
+        );
+        expect(
+            batch::gravity_torques_rows(&stanford, &far, &mut out[..o(n)]),
+            bad,
+            "gravity_torques",
+            "q",
+        );
+        // The rows before and after the bad one are unaffected.
+        far[bad * n + 2] = 0.3;
+        batch::mass_matrix_rows(&stanford, &far, &mut out[..o(n * n)]).unwrap();
+    }
+}

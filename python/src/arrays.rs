@@ -569,7 +569,9 @@ impl<'py> States<'py> {
     }
 
     /// [`run_batched_rows`] over these states' rows (`one` for a single state, `many` for
-    /// stretches of a batch), the output checked as in [`States::run`].
+    /// stretches of a batch). A single state's output is checked as in [`States::run`]; a
+    /// batch's rows are checked by `many` (the core's row drivers check each group of rows
+    /// as they write it, so no pass over the whole output is made here).
     pub fn run_rows<F1, FN>(
         &self,
         py: Python<'py>,
@@ -584,10 +586,11 @@ impl<'py> States<'py> {
         F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
         FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
     {
-        self.check(
-            output,
-            run_batched_rows(py, robot, cached, self.rows, out_shape, one, many),
-        )
+        let result = run_batched_rows(py, robot, cached, self.rows, out_shape, one, many);
+        match self.rows {
+            Some(_) => result,
+            None => self.check(output, result),
+        }
     }
 
     fn check(

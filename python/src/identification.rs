@@ -32,7 +32,8 @@ impl PyRobot {
         let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
         let [qv, qdv, qddv] = states.views();
         // One state: regressor_into checks Y for finiteness (and refuses robots with mimic
-        // joints). A batch: four states per kernel call, Y checked once.
+        // joints). A batch: four states per kernel call, each group of rows of Y checked as it
+        // is written.
         let out = states.run_rows(
             py,
             r,

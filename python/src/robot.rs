@@ -362,7 +362,12 @@ impl PyRobot {
                     inverse_dynamics_rows(r, q, qd, qddv.stretch(start, m), out)?;
                     if friction && n > 0 {
                         for (j, row) in out.chunks_mut(n).enumerate() {
-                            add_friction(r, qdv.row(start + j), -1.0, row);
+                            let k = start + j;
+                            add_friction(r, qdv.row(k), -1.0, row);
+                            let inputs =
+                                [("q", qv.row(k)), ("qd", qdv.row(k)), ("qdd", qddv.row(k))];
+                            robodyn::check_output("inverse_dynamics", row, &inputs)
+                                .map_err(|e| (j, e))?;
                         }
                     }
                     Ok(())

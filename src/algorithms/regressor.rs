@@ -31,7 +31,7 @@
 use super::check_workspace;
 use super::rnea::local_poses_of;
 use crate::batch::{
-    checked_batch, row as row_of, run_in_lanes, split_rows, stretch_rows, three_rows, RowError,
+    checked_batch, row as row_of, run_in_lanes, split_rows, three_rows, RowArrays, RowError,
 };
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, check_output, check_vector, Error, Result};
@@ -345,10 +345,11 @@ fn regressor_row(
     Ok(())
 }
 
-/// The regressors of the rows of the row-major arrays `q`, `qd`, `qdd` (rows of n) into `out`
-/// (as many n×p blocks), four states per kernel call and in parallel; the outputs are not
-/// checked for finiteness. An error names the failing row, counted from 0 in these arrays.
-/// The batch loop of [`regressor_batch`], and of the Python bindings on stretches of a batch.
+/// The regressors of the rows of the row-major arrays `q`, `qd`, `qdd` (rows of n) into
+/// `out` (as many n×p blocks), four states per kernel call and in parallel; a non-finite
+/// output row is an overflow error. An error names the failing row, counted from 0 in these
+/// arrays. The batch loop of [`regressor_batch`], and of the Python bindings on stretches
+/// of a batch.
 pub fn regressor_rows(
     robot: &Robot,
     q: &[f64],
@@ -362,10 +363,13 @@ pub fn regressor_rows(
     }
     let n = robot.n();
     let p = layout.count(n);
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, n * p)?;
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    let arrays = RowArrays::new("regressor", &inputs, n);
+    let rows = arrays.rows(out, n * p)?;
     let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         n * p,
         out,
@@ -444,7 +448,6 @@ pub fn regressor_batch(
     let n = robot.n();
     checked_batch(
         robot,
-        "regressor",
         &[("q", q), ("qd", qd), ("qdd", qdd)],
         ("out", out, n * layout.count(n)),
         |out| regressor_rows(robot, q, qd, qdd, layout, out),

@@ -8,7 +8,7 @@
 
 use super::RowError;
 use super::{batch_rows, check_rows, checked_batch, four_rows, row, three_rows};
-use super::{run_in_lanes, stretch_rows};
+use super::{run_in_lanes, RowArrays};
 use crate::algorithms::aba_derivatives::{aba_derivatives_lanes, aba_derivatives_unchecked};
 use crate::algorithms::linearize::rk4_stage_update_lanes;
 use crate::algorithms::linearize::{linearize, step_derivatives, StepMethod};
@@ -65,27 +65,18 @@ pub fn inverse_dynamics_derivatives_batch(
     let n = robot.n();
     let per = 2 * n * n;
     let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
-    let output = "inverse_dynamics_derivatives_batch";
-    checked_batch(
-        robot,
-        output,
-        &inputs,
-        ("out", out, per),
-        |out| match f_tip {
-            None => inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out),
-            Some(w) => {
-                inverse_dynamics_derivatives_wrench_rows(robot, q, qd, qdd, w, friction, out)
-            }
-        },
-    )
+    checked_batch(robot, &inputs, ("out", out, per), |out| match f_tip {
+        None => inverse_dynamics_derivatives_rows(robot, q, qd, qdd, friction, out),
+        Some(w) => inverse_dynamics_derivatives_wrench_rows(robot, q, qd, qdd, w, friction, out),
+    })
 }
 
 /// ∂τ/∂q and ∂τ/∂q̇ ([`rnea_derivatives`], no tool wrench) for the rows of the row-major
 /// arrays `q`, `qd`, `qdd` (rows of n) into `out` (as many rows of 2n²: ∂τ/∂q then ∂τ/∂q̇,
-/// each n×n row-major), four states per kernel call (SIMD across states) and in parallel;
-/// the outputs are not checked for finiteness. An error names the failing row, counted
-/// from 0 in these arrays. The batch loop of [`inverse_dynamics_derivatives_batch`] and of
-/// the Python bindings.
+/// each n×n row-major), four states per kernel call (SIMD across states) and in parallel; a
+/// non-finite output row is an overflow error. An error names the failing row, counted from
+/// 0 in these arrays. The batch loop of [`inverse_dynamics_derivatives_batch`] and of the
+/// Python bindings.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -114,9 +105,9 @@ pub fn inverse_dynamics_derivatives_rows(
 
 /// [`inverse_dynamics_derivatives_rows`] with a tool wrench [f; m] (the `f_tip` of
 /// [`Robot::inverse_dynamics`], base frame): `f_tip` holds 6 values for every row, or one
-/// row of 6 for each row of `q`. Four states per kernel call (SIMD across states, a
-/// wrench per lane) and in parallel; the outputs are not checked for finiteness. An error
-/// names the failing row.
+/// row of 6 for each row of `q`. Four states per kernel call (SIMD across states, a wrench
+/// per lane) and in parallel; a non-finite output row is an overflow error. An error names
+/// the failing row.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -158,7 +149,9 @@ fn derivative_rows(
     let [q, qd, qdd] = x;
     let n = robot.n();
     let per = 2 * n * n;
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("qdd", qdd)], n, out, per)?;
+    let inputs = [("q", q), ("qd", qd), ("qdd", qdd)];
+    let arrays = RowArrays::new("inverse_dynamics_derivatives", &inputs, n);
+    let rows = arrays.rows(out, per)?;
     // The wrench of row k: the shared one, or row k of `f_tip`, checked.
     let shared = match f_tip {
         Some(w) if w.len() == 6 => {
@@ -182,6 +175,7 @@ fn derivative_rows(
     let clean = all_finite(q) && all_finite(qd) && all_finite(qdd);
     run_in_lanes(
         robot,
+        &arrays,
         rows,
         per,
         out,
@@ -278,13 +272,13 @@ fn parts(out: &mut [f64], per: usize, part: usize, n: usize) -> [&mut [f64]; LAN
     std::array::from_fn(|_| &mut it.next().expect("LANES rows")[part * n * n..(part + 1) * n * n])
 }
 
-/// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹ ([`crate::algorithms::aba_derivatives::aba_derivatives`])
-/// for the rows of the row-major arrays `q`, `qd`, `tau` (rows of n) into `out` (as many
-/// rows of 3n²: the three n×n matrices in that order, row-major), four states per kernel
-/// call (SIMD across states) and in parallel; `friction` applies the joints' friction. The
-/// outputs are not checked for finiteness. An error names the failing row, counted from 0
-/// in these arrays. The batch loop of [`forward_dynamics_derivatives_batch`] and of the
-/// Python bindings.
+/// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂τ = H⁻¹
+/// ([`crate::algorithms::aba_derivatives::aba_derivatives`]) for the rows of the row-major
+/// arrays `q`, `qd`, `tau` (rows of n) into `out` (as many rows of 3n²: the three n×n
+/// matrices in that order, row-major), four states per kernel call (SIMD across states) and
+/// in parallel; `friction` applies the joints' friction. A non-finite output row is an
+/// overflow error. An error names the failing row, counted from 0 in these arrays. The
+/// batch loop of [`forward_dynamics_derivatives_batch`] and of the Python bindings.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -312,7 +306,9 @@ pub fn forward_dynamics_derivatives_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let per = 3 * n * n;
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, per)?;
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    let arrays = RowArrays::new("forward_dynamics_derivatives", &inputs, n);
+    let rows = arrays.rows(out, per)?;
     let clean = all_finite(q) && all_finite(qd) && all_finite(tau);
     let one = |ws: &mut Workspace, k: usize, o: &mut [f64]| -> Result<()> {
         let (qk, qdk, tk) = (row(q, n, k), row(qd, n, k), row(tau, n, k));
@@ -328,7 +324,7 @@ pub fn forward_dynamics_derivatives_rows(
         oc.copy_from_slice(d.minv.as_slice());
         Ok(())
     };
-    run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+    run_in_lanes(robot, &arrays, rows, per, out, &one, &|lw, ws, k, o| {
         forward_derivatives4(
             robot,
             lw,
@@ -365,7 +361,6 @@ pub fn forward_dynamics_derivatives_batch(
     let n = robot.n();
     checked_batch(
         robot,
-        "forward_dynamics_derivatives_batch",
         &[("q", q), ("qd", qd), ("tau", tau)],
         ("out", out, 3 * n * n),
         |out| forward_dynamics_derivatives_rows(robot, q, qd, tau, friction, out),
@@ -373,9 +368,9 @@ pub fn forward_dynamics_derivatives_batch(
 }
 
 /// H(q)⁻¹ ([`mass_matrix_inverse`]) for the rows of the row-major array `q` (rows of n)
-/// into `out` (as many n×n matrices), four states per kernel call (SIMD across states)
-/// and in parallel; the outputs are not checked for finiteness. An error names the
-/// failing row. The batch loop of [`mass_matrix_inverse_batch`] and of the Python bindings.
+/// into `out` (as many n×n matrices), four states per kernel call (SIMD across states) and
+/// in parallel; a non-finite output row is an overflow error. An error names the failing
+/// row. The batch loop of [`mass_matrix_inverse_batch`] and of the Python bindings.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -394,14 +389,16 @@ pub fn mass_matrix_inverse_rows(
     out: &mut [f64],
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
-    let rows = stretch_rows(&[("q", q)], n, out, n * n)?;
+    let inputs = [("q", q)];
+    let arrays = RowArrays::new("mass_matrix_inverse", &inputs, n);
+    let rows = arrays.rows(out, n * n)?;
     let clean = all_finite(q);
     let one = |ws: &mut Workspace, k: usize, o: &mut [f64]| -> Result<()> {
         // Symmetric: column-major storage is the row-major layout.
         o.copy_from_slice(mass_matrix_inverse(robot, ws, row(q, n, k))?.as_slice());
         Ok(())
     };
-    run_in_lanes(robot, rows, n * n, out, &one, &|lw, ws, k, o| {
+    run_in_lanes(robot, &arrays, rows, n * n, out, &one, &|lw, ws, k, o| {
         let q4 = four_rows(|k| row(q, n, k), k);
         if !clean {
             check_rows("q", &q4, n, k)?;
@@ -426,23 +423,19 @@ pub fn mass_matrix_inverse_batch(robot: &Robot, q: &[f64], out: &mut [f64]) -> R
         return Err(crate::model::mimic::unsupported());
     }
     let n = robot.n();
-    checked_batch(
-        robot,
-        "mass_matrix_inverse_batch",
-        &[("q", q)],
-        ("out", out, n * n),
-        |out| mass_matrix_inverse_rows(robot, q, out),
-    )
+    checked_batch(robot, &[("q", q)], ("out", out, n * n), |out| {
+        mass_matrix_inverse_rows(robot, q, out)
+    })
 }
 
 /// (A, B) of ẋ = f(x, τ) ([`linearize`]) for the rows of the row-major arrays `q`, `qd`,
-/// `tau` (rows of n), or with `step = Some((dt, method))` the Jacobians of one
-/// integration step ([`step_derivatives`]); `friction` includes the joints' friction.
-/// `out` holds as many rows of 6n² values: A (2n×2n) then B (2n×n), row-major. All run
-/// four states per kernel call (SIMD across states; for the Runge–Kutta step, each
-/// stage's derivatives and the chain rule through the stages) and in parallel. The outputs
-/// are not checked for finiteness; `dt` must be positive and finite. An error names the
-/// failing row. The batch loop of [`linearize_batch`] and of the Python bindings.
+/// `tau` (rows of n), or with `step = Some((dt, method))` the Jacobians of one integration
+/// step ([`step_derivatives`]); `friction` includes the joints' friction. `out` holds as
+/// many rows of 6n² values: A (2n×2n) then B (2n×n), row-major. All run four states per
+/// kernel call (SIMD across states; for the Runge–Kutta step, each stage's derivatives and
+/// the chain rule through the stages) and in parallel. A non-finite output row is an
+/// overflow error; `dt` must be positive and finite. An error names the failing row. The
+/// batch loop of [`linearize_batch`] and of the Python bindings.
 ///
 /// ```
 /// use robodyn::{batch, models};
@@ -470,7 +463,13 @@ pub fn linearize_rows(
 ) -> std::result::Result<(), RowError> {
     let n = robot.n();
     let per = 6 * n * n;
-    let rows = stretch_rows(&[("q", q), ("qd", qd), ("tau", tau)], n, out, per)?;
+    let name = match step {
+        None => "linearize",
+        Some(_) => "step_derivatives",
+    };
+    let inputs = [("q", q), ("qd", qd), ("tau", tau)];
+    let arrays = RowArrays::new(name, &inputs, n);
+    let rows = arrays.rows(out, per)?;
     if let Some((dt, _)) = step {
         if !(dt.is_finite() && dt > 0.0) {
             return Err((0, crate::Error::invalid("dt", "a positive finite step", dt)));
@@ -492,7 +491,7 @@ pub fn linearize_rows(
         None => None,
         Some((dt, StepMethod::SemiImplicitEuler)) => Some(dt),
         Some((dt, _)) => {
-            return run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+            return run_in_lanes(robot, &arrays, rows, per, out, &one, &|lw, ws, k, o| {
                 rk4_four(
                     robot,
                     lw,
@@ -508,7 +507,7 @@ pub fn linearize_rows(
             })
         }
     };
-    run_in_lanes(robot, rows, per, out, &one, &|lw, ws, k, o| {
+    run_in_lanes(robot, &arrays, rows, per, out, &one, &|lw, ws, k, o| {
         forward_derivatives4(
             robot,
             lw,
@@ -672,7 +671,6 @@ pub fn linearize_batch(
     }
     checked_batch(
         robot,
-        "linearize_batch",
         &[("q", q), ("qd", qd), ("tau", tau)],
         ("out", out, 6 * robot.n() * robot.n()),
         |out| linearize_rows(robot, q, qd, tau, step, friction, out),

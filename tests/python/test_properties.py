@@ -146,6 +146,20 @@ def test_an_overflow_is_an_error_naming_the_input():
         puma.inverse_dynamics(Q, QD, QD * 0)
     with pytest.raises(ValueError, match=r"^row 2: coriolis_matrix: .* qd"):
         puma.coriolis_matrix(Q, QD * 1e100)
+    # A batch long enough to run on the worker threads: the row is found where it is written.
+    Q, QD = np.full((100, 6), 0.1), np.zeros((100, 6))
+    QD[57] = 1e200
+    for name, call in [
+        ("inverse_dynamics", lambda: puma.inverse_dynamics(Q, QD, QD * 0, friction=True)),
+        ("inverse_dynamics_derivatives", lambda: puma.inverse_dynamics_derivatives(Q, QD, QD * 0)),
+        ("forward_dynamics_derivatives", lambda: puma.forward_dynamics_derivatives(Q, QD, QD * 0)),
+        ("linearize", lambda: puma.linearize(Q, QD, QD * 0)),
+        ("regressor", lambda: puma.regressor(Q, QD, QD * 0)),
+    ]:
+        with pytest.raises(ValueError, match=rf"^row 57: {name}: the result overflowed.* qd \(1e\+?200 at index 0\)"):
+            call()
+    QD[57] = 0.0
+    assert np.isfinite(puma.forward_dynamics_derivatives(Q, QD, QD * 0)[0]).all()
 
 
 def test_overflows_the_core_reports_keep_their_words_single_and_batched():
