@@ -22,11 +22,12 @@
 //!
 //! For batch loops of one's own (other input layouts, extra terms per row, stretches of a
 //! larger array), [`inverse_dynamics_rows`], [`mass_matrix_rows`],
-//! [`forward_dynamics_rows`], [`gravity_torques_rows`] and [`jacobian_rows`] run the four-state kernels over row-major arrays,
-//! each group of rows checked for finiteness as soon as it is written (while it is still in
-//! the cache, on the thread that wrote it, rather than in a pass over the whole output
-//! afterwards), and [`run_rows`] runs any one-state function on every row in parallel.
-//! Errors carry the failing row ([`RowError`]).
+//! [`forward_dynamics_rows`], [`gravity_torques_rows`] and [`jacobian_rows`] run the
+//! four-state kernels over row-major arrays, each group of rows checked for finiteness as
+//! soon as it is written (while it is still in the cache, on the thread that wrote it,
+//! rather than in a pass over the whole output afterwards), and [`run_rows`] runs any
+//! one-state function on every row in parallel. Errors carry the failing row
+//! ([`RowError`]).
 
 use crate::algorithms::jacobian::{jacobian, jacobian_lanes, JacobianFrame};
 use crate::algorithms::rnea::{gravity_lanes, gravity_torques};
@@ -227,7 +228,6 @@ pub(crate) fn jacobian4(
 /// rows of `per` values. Each group is checked for finiteness as soon as it is written
 /// (a non-finite row is the overflow error of `arrays`). Returns the first failing row's
 /// error.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn run_in_lanes<F1, F4>(
     robot: &Robot,
     arrays: &RowArrays<'_>,
