@@ -510,6 +510,19 @@ impl<T: Real> PoseT<T> {
         by_shape!(shape, &self.rot, |r| self.act_force_by(r, f))
     }
 
+    /// [`act_force_shaped`](Self::act_force_shaped) of two forces, the shape matched once.
+    #[inline(always)]
+    pub(crate) fn act_forces_shaped(
+        &self,
+        shape: RotationShape,
+        f: &[ForceT<T>; 2],
+    ) -> [ForceT<T>; 2] {
+        by_shape!(shape, &self.rot, |r| [
+            self.act_force_by(r, &f[0]),
+            self.act_force_by(r, &f[1])
+        ])
+    }
+
     /// [`act_inertia`](Self::act_inertia) for a pose whose rotation has `shape`.
     #[inline(always)]
     pub(crate) fn act_inertia_shaped(&self, shape: RotationShape, i: &InertiaT<T>) -> InertiaT<T> {

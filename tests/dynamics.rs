@@ -40,6 +40,50 @@ fn mass_matrix_columns_equal_rnea_with_unit_accelerations() {
 }
 
 #[test]
+fn mass_matrix_of_trees_with_siblings_and_chains_equals_rnea_columns() {
+    // Each joint's column walks to the root alone or with joint i − 1's: i − 1 the parent
+    // (1–2, 3–4, 8–9), a leaf sibling (5–6, 7–8), or neither (5 after 4).
+    let a = [
+        None,
+        Some(0),
+        Some(1),
+        Some(1),
+        Some(3),
+        Some(0),
+        Some(0),
+        Some(6),
+        Some(6),
+    ];
+    let mut b = a.to_vec();
+    b.push(Some(8));
+    for (seed, parents) in [(5, &a[..]), (6, &b[..])] {
+        let robot = tree_with_parents(seed, parents);
+        let n = robot.n();
+        let free = zero_gravity(&robot);
+        let mut r = rng(seed);
+        for _ in 0..4 {
+            let q = uniform(&mut r, n, -3.0, 3.0);
+            let h = robot.mass_matrix(&q).unwrap();
+            let mut cols = DMatrix::zeros(n, n);
+            for j in 0..n {
+                let tau = free
+                    .inverse_dynamics(&q, &vec![0.0; n], &unit(n, j), None)
+                    .unwrap();
+                cols.set_column(j, &tau);
+            }
+            assert_close(&h, &cols, 1e-12, &format!("tree {seed}: H columns"));
+            assert_eq!(h, h.transpose(), "tree {seed}: H symmetric");
+            // Joints on different branches: zero.
+            assert_eq!(
+                (h[(2, 3)], h[(4, 5)], h[(5, 7)], h[(7, 8)]),
+                (0.0, 0.0, 0.0, 0.0)
+            );
+            assert!(h[(1, 4)] != 0.0 && h[(6, 8)] != 0.0);
+        }
+    }
+}
+
+#[test]
 fn rnea_equals_h_qdd_plus_c_qd_plus_g() {
     for robot in test_robots() {
         let mut r = rng(11);

@@ -272,6 +272,26 @@ impl Joint {
         }
     }
 
+    /// [`s_dot`](Self::s_dot) of two forces, the joint's kind matched once.
+    #[inline(always)]
+    pub(crate) fn s_dot_pair<T: Real>(&self, f: &[ForceT<T>; 2]) -> [T; 2] {
+        let [a, b] = f;
+        match (self.kind, self.axis_kind) {
+            (JointKind::Revolute, Axis::Z) => [a.ang.z, b.ang.z],
+            (JointKind::Revolute, Axis::X) => [a.ang.x, b.ang.x],
+            (JointKind::Revolute, Axis::Y) => [a.ang.y, b.ang.y],
+            (JointKind::Revolute, Axis::General(u)) => {
+                [ops::dot_f(&u, &a.ang), ops::dot_f(&u, &b.ang)]
+            }
+            (JointKind::Prismatic, Axis::Z) => [a.lin.z, b.lin.z],
+            (JointKind::Prismatic, Axis::X) => [a.lin.x, b.lin.x],
+            (JointKind::Prismatic, Axis::Y) => [a.lin.y, b.lin.y],
+            (JointKind::Prismatic, Axis::General(u)) => {
+                [ops::dot_f(&u, &a.lin), ops::dot_f(&u, &b.lin)]
+            }
+        }
+    }
+
     /// v × (S·x), the velocity-product term of a joint moving at rate x.
     #[inline(always)]
     pub(crate) fn cross_s<T: Real>(&self, v: &MotionT<T>, x: T) -> MotionT<T> {

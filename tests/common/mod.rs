@@ -69,43 +69,63 @@ pub fn random_tree(seed: u64, n: usize, branching: bool) -> Robot {
         } else {
             path.last().copied()
         };
-        let kind = if r.random_bool(0.25) {
-            JointKind::Prismatic
-        } else {
-            JointKind::Revolute
-        };
-        let axis = match r.random_range(0..4) {
-            0 => [1.0, 0.0, 0.0],
-            1 => [0.0, 1.0, 0.0],
-            2 => [0.0, 0.0, 1.0],
-            _ => random_unit(&mut r),
-        };
-        let j = b
-            .add_joint(
-                &format!("j{i}"),
-                parent,
-                kind,
-                axis,
-                random_pose(&mut r),
-                random_inertia(&mut r),
-            )
-            .unwrap();
-        if r.random_bool(0.5) {
-            let jm = r.random_range(0.0..0.01);
-            let g = r.random_range(-50.0..50.0);
-            b.set_motor(j, jm, g).unwrap();
-        }
-        b.add_link(
-            &format!("l{i}"),
-            Some(j),
-            random_pose(&mut r),
-            Inertia::ZERO,
-        )
-        .unwrap();
-        path.push(j);
+        path.push(add_random_joint(&mut b, &mut r, i, parent));
     }
     b.set_gravity([0.3, -1.0, -9.81]).unwrap();
     b.build().unwrap()
+}
+
+/// A tree of random joints (as in [`random_tree`]) with the given parents, joint i's
+/// parent before it.
+pub fn tree_with_parents(seed: u64, parents: &[Option<usize>]) -> Robot {
+    let mut r = rng(seed);
+    let mut b = RobotBuilder::new("tree");
+    let mut ids = Vec::new();
+    for (i, p) in parents.iter().enumerate() {
+        let parent = p.map(|p| ids[p]);
+        ids.push(add_random_joint(&mut b, &mut r, i, parent));
+    }
+    b.set_gravity([0.3, -1.0, -9.81]).unwrap();
+    b.build().unwrap()
+}
+
+/// Joint `j{i}` of random kind, axis, placement and inertia (motor inertia on some), with
+/// a massless link `l{i}` after it; returns the joint's id.
+fn add_random_joint(
+    b: &mut RobotBuilder,
+    r: &mut StdRng,
+    i: usize,
+    parent: Option<usize>,
+) -> usize {
+    let kind = if r.random_bool(0.25) {
+        JointKind::Prismatic
+    } else {
+        JointKind::Revolute
+    };
+    let axis = match r.random_range(0..4) {
+        0 => [1.0, 0.0, 0.0],
+        1 => [0.0, 1.0, 0.0],
+        2 => [0.0, 0.0, 1.0],
+        _ => random_unit(r),
+    };
+    let j = b
+        .add_joint(
+            &format!("j{i}"),
+            parent,
+            kind,
+            axis,
+            random_pose(r),
+            random_inertia(r),
+        )
+        .unwrap();
+    if r.random_bool(0.5) {
+        let jm = r.random_range(0.0..0.01);
+        let g = r.random_range(-50.0..50.0);
+        b.set_motor(j, jm, g).unwrap();
+    }
+    b.add_link(&format!("l{i}"), Some(j), random_pose(r), Inertia::ZERO)
+        .unwrap();
+    j
 }
 
 pub struct State {
