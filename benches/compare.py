@@ -686,21 +686,25 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "- States: Pinocchio's binary draws q in [-1, 1] and v, a uniform in [-1, 1]; robodyn's benchmark draws its own.",
         "",
         "Where one-call CRBA stands. robodyn's CRBA is the local-frame form (Fᵢ = I^cᵢSᵢ carried up the ancestors "
-        "by λXⱼ*, each entry of H filled once): n(n−1)/2 force transforms and n−1 inertia transforms. Across a joint "
-        "whose rotation keeps a coordinate axis they are 2×2 plane rotations, about 24 and 60 multiplies and adds "
-        "instead of 42 and 140: an unrotated placement (every joint of the Talos arm), a placement turned about the "
-        "joint's own axis (the UR5's shoulder-lift and first wrist joints, rpy 0 π/2 0 about y), or a quarter turn "
-        "that exchanges the joint's z with another axis (the Panda's joints 2 to 7, rpy ±π/2 0 0; read as exact "
-        "quarter turns, their cosines 0 rather than 6e-17). The AVX2 copy computes with fused multiply-adds, as "
-        "Pinocchio's -march=native build does, and the joints' sines and cosines four at a time. Callgrind, AVX2 "
-        "path, instructions per call: UR5 2,705, Panda 5,229, Talos arm 3,238 (with the sines and cosines of the six "
-        "and seven joints one at a time: 2,944 and 3,545; before the own-axis and quarter-turn shapes: 3,102, 5,683, "
-        "3,501; unfused: 3,442, 6,719, 3,816). At the ratios of the last steady run, 0.5 asks for a quarter to a "
-        "third less time. The world-frame form Pinocchio uses trades the force transforms for 6-vector dot products but needs "
-        "every body's inertia rotated to the base frame, no fewer operations for these arms. What is left grows with "
-        "the (joint, ancestor) pairs, 35 on the Panda (nine joints, two of them fingers on the hand) against 15 on "
-        "the UR5; carrying a whole subtree's forces across each joint at once (the joint's kind and shape matched "
-        "once per joint rather than per entry) was slower, the forces then passing through memory between joints.",
+        "by λXⱼ*, each entry of H filled once): n(n−1)/2 force transforms and n−1 inertia transforms. Across a "
+        "joint whose rotation keeps a coordinate axis they are 2×2 plane rotations, about 24 and 60 multiplies and "
+        "adds instead of 42 and 140: an unrotated placement (every joint of the Talos arm), a placement turned "
+        "about the joint's own axis (the UR5's shoulder-lift and first wrist joints, rpy 0 π/2 0 about y), or a "
+        "quarter turn that exchanges the joint's z with another axis (the Panda's joints 2 to 7, rpy ±π/2 0 0; "
+        "read as exact quarter turns, their cosines 0 rather than 6e-17). The AVX2 copy computes with fused "
+        "multiply-adds, as Pinocchio's -march=native build does, and the joints' sines and cosines four at a time. "
+        "For one state, two columns walk up together wherever joint i − 1 is the parent or a leaf sibling of joint "
+        "i, so each transform's rotation shape and each joint's kind is matched once for both forces, which stay "
+        "in registers (four states at once already share every match across the lanes, and walk column by column). "
+        "Callgrind, AVX2 path, instructions per call: UR5 2,533, Panda 4,745, Talos arm 2,962 (column by column: "
+        "2,727, 5,252, 3,265; with the sines and cosines of the six and seven joints one at a time: 2,944 and "
+        "3,545; before the own-axis and quarter-turn shapes: 3,102, 5,683, 3,501; unfused: 3,442, 6,719, 3,816). "
+        "The world-frame form Pinocchio uses trades the force transforms for 6-vector dot products but needs every "
+        "body's inertia rotated to the base frame, no fewer operations for these arms. What is left grows with the "
+        "(joint, ancestor) pairs, 35 on the Panda (nine joints, two of them fingers on the hand) against 15 on the "
+        "UR5; carrying a whole subtree's forces across each joint at once (every column of the subtree, the "
+        "joint's kind and shape matched once per joint) was slower, the forces then passing through memory between "
+        "joints.",
         "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
