@@ -146,19 +146,42 @@ crate::dispatch::dispatched! {
 }
 
 #[inline(always)]
-#[allow(clippy::eq_op)]
 fn all_finite_of(values: &[f64]) -> bool {
-    // x − x is 0 for a finite x and NaN for ±∞ or NaN; summed in eight independent lanes
-    // without branches, so that the loop vectorises.
-    let mut acc = [0.0f64; 8];
-    let mut chunks = values.chunks_exact(8);
-    for c in &mut chunks {
-        for k in 0..8 {
-            acc[k] += c[k] - c[k];
+    // x − x is 0 for a finite x and NaN for ±∞ or NaN, so sums of these stay 0 exactly
+    // when every entry is finite. Summed four values at a time in two accumulators (vector
+    // instructions, no branches); the entries past the last whole eight are summed as the
+    // last eight again (overlapping: an entry checked twice changes nothing), and the four
+    // sums are compared with zero at once rather than added up one after another.
+    let n = values.len();
+    let s = if n >= 8 {
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        let mut chunks = values.chunks_exact(8);
+        for c in &mut chunks {
+            (a, b) = (add4(a, zeros4(&c[..4])), add4(b, zeros4(&c[4..])));
         }
-    }
-    let tail: f64 = chunks.remainder().iter().map(|x| x - x).sum();
-    acc.iter().sum::<f64>() + tail == 0.0
+        if !chunks.remainder().is_empty() {
+            let c = &values[n - 8..];
+            (a, b) = (add4(a, zeros4(&c[..4])), add4(b, zeros4(&c[4..])));
+        }
+        add4(a, b)
+    } else if n >= 4 {
+        add4(zeros4(&values[..4]), zeros4(&values[n - 4..]))
+    } else {
+        return values.iter().all(|x| x.is_finite());
+    };
+    (s[0] == 0.0) & (s[1] == 0.0) & (s[2] == 0.0) & (s[3] == 0.0)
+}
+
+/// x − x of four consecutive values: zeros where they are finite.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn zeros4(c: &[f64]) -> [f64; 4] {
+    [c[0] - c[0], c[1] - c[1], c[2] - c[2], c[3] - c[3]]
+}
+
+#[inline(always)]
+fn add4(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
 }
 
 /// The [`Error::Overflow`] of [`check_output`], naming `output` and the input of largest
@@ -210,4 +233,26 @@ pub(crate) fn check_nonnegative(argument: &str, x: f64) -> Result<()> {
         return Err(Error::invalid(argument, "a finite number ≥ 0", x));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{all_finite, all_finite_of};
+
+    #[test]
+    fn all_finite_finds_a_non_finite_entry_at_every_length_and_place() {
+        let finite = [1.7e308, -1.7e308, -0.0, 5e-324, 1.0];
+        for n in 0..41 {
+            let v: Vec<f64> = (0..n).map(|k| finite[k % finite.len()]).collect();
+            assert!(all_finite(&v) && all_finite_of(&v), "{n} finite values");
+            for at in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut w = v.clone();
+                    w[at] = bad;
+                    assert!(!all_finite(&w), "{bad} at {at} of {n}");
+                    assert!(!all_finite_of(&w), "{bad} at {at} of {n} (baseline)");
+                }
+            }
+        }
+    }
 }
