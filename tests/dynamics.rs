@@ -80,6 +80,15 @@ fn mass_matrix_of_trees_with_siblings_and_chains_equals_rnea_columns() {
             );
             assert!(h[(1, 4)] != 0.0 && h[(6, 8)] != 0.0);
         }
+        // Four states at a time walk the same pairs.
+        let qs: Vec<f64> = (0..8).flat_map(|_| uniform(&mut r, n, -3.0, 3.0)).collect();
+        let mut hb = vec![0.0; 8 * n * n];
+        robodyn::batch::mass_matrix_batch(&robot, &qs, &mut hb).unwrap();
+        for k in 0..8 {
+            let h = robot.mass_matrix(&qs[k * n..(k + 1) * n]).unwrap();
+            let row = DMatrix::from_row_slice(n, n, &hb[k * n * n..(k + 1) * n * n]);
+            assert_close(&row, &h, 1e-14, &format!("tree {seed}: batch row {k}"));
+        }
     }
 }
 

@@ -32,12 +32,11 @@ fn set_pair<T: Real>(h: &mut [T], n: usize, j: usize, cols: [usize; 2], x: [T; 2
 /// joint frames, and each column of H by carrying Fᵢ = I^cᵢSᵢ up to the root. `h` is n×n
 /// column-major; entries for joints on different branches are set to zero.
 ///
-/// For one state, two columns share their walk where they can: when joint i − 1 is the
-/// parent of i, or a sibling (then a leaf, in depth-first order), F_{i−1} and Fᵢ pass the
-/// same ancestors, and each transform's rotation shape and each joint's kind is matched
-/// once for both (a tenth fewer instructions on the UR5, the Panda and the Talos arm). For
-/// four states at once the columns walk one by one: there the match is shared by the four
-/// states anyway, and two forces of four lanes each leave too few registers.
+/// Two columns share their walk where they can: when joint i − 1 is the parent of i, or a
+/// sibling (then a leaf, in depth-first order), F_{i−1} and Fᵢ pass the same ancestors,
+/// and each transform's rotation shape and each joint's kind is matched once for both
+/// (for one state, 7–10 % fewer instructions on the UR5, the Panda and the Talos arm; for
+/// four states at once, where the four lanes already share each match, up to 2 %).
 #[inline(always)]
 pub(crate) fn crba_of<T: Real>(
     robot: &Robot,
@@ -72,7 +71,7 @@ pub(crate) fn crba_of<T: Real>(
         // the two columns walk the same ancestors, each transform matched once for both.
         let k = i.wrapping_sub(1);
         let pair = match joint.parent {
-            Some(p) if T::LANES == 1 && i > 0 => p == k || joints[k].parent == Some(p),
+            Some(p) if i > 0 => p == k || joints[k].parent == Some(p),
             _ => false,
         };
         if !pair {
