@@ -12,6 +12,19 @@ fn zero_gravity(robot: &Robot) -> Robot {
     robot.clone().with_gravity([0.0; 3]).unwrap()
 }
 
+/// The columns τ(q, 0, eⱼ) of inverse dynamics without gravity: H(q) column by column.
+fn rnea_columns(free: &Robot, q: &[f64]) -> DMatrix<f64> {
+    let n = free.n();
+    let mut cols = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let tau = free
+            .inverse_dynamics(q, &vec![0.0; n], &unit(n, j), None)
+            .unwrap();
+        cols.set_column(j, &tau);
+    }
+    cols
+}
+
 #[test]
 fn mass_matrix_columns_equal_rnea_with_unit_accelerations() {
     for robot in test_robots() {
@@ -21,13 +34,7 @@ fn mass_matrix_columns_equal_rnea_with_unit_accelerations() {
         for _ in 0..5 {
             let q = uniform(&mut r, n, -3.0, 3.0);
             let h = robot.mass_matrix(&q).unwrap();
-            let mut cols = DMatrix::zeros(n, n);
-            for j in 0..n {
-                let tau = free
-                    .inverse_dynamics(&q, &vec![0.0; n], &unit(n, j), None)
-                    .unwrap();
-                cols.set_column(j, &tau);
-            }
+            let cols = rnea_columns(&free, &q);
             assert_close(&h, &cols, 1e-12, &format!("{} H columns", robot.name()));
             assert_close(&h, &h.transpose(), 1e-14, "H symmetric");
             assert!(
@@ -64,14 +71,12 @@ fn mass_matrix_of_trees_with_siblings_and_chains_equals_rnea_columns() {
         for _ in 0..4 {
             let q = uniform(&mut r, n, -3.0, 3.0);
             let h = robot.mass_matrix(&q).unwrap();
-            let mut cols = DMatrix::zeros(n, n);
-            for j in 0..n {
-                let tau = free
-                    .inverse_dynamics(&q, &vec![0.0; n], &unit(n, j), None)
-                    .unwrap();
-                cols.set_column(j, &tau);
-            }
-            assert_close(&h, &cols, 1e-12, &format!("tree {seed}: H columns"));
+            assert_close(
+                &h,
+                &rnea_columns(&free, &q),
+                1e-12,
+                &format!("tree {seed}: H columns"),
+            );
             assert_eq!(h, h.transpose(), "tree {seed}: H symmetric");
             // Joints on different branches: zero.
             assert_eq!(
