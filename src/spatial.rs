@@ -672,6 +672,20 @@ macro_rules! spatial_vector_ops {
             pub fn new(ang: Vector3<T>, lin: Vector3<T>) -> Self {
                 $t { ang, lin }
             }
+
+            /// self·s + o, each entry one multiply-add (fused where the scalar is
+            /// [`Fused`](crate::scalar::Fused)).
+            #[inline(always)]
+            pub fn mul_add(&self, s: T, o: &$t<T>) -> Self {
+                let f = |a: &Vector3<T>, b: &Vector3<T>| {
+                    v3(
+                        mul_add(a.x, s, b.x),
+                        mul_add(a.y, s, b.y),
+                        mul_add(a.z, s, b.z),
+                    )
+                };
+                $t::new(f(&self.ang, &o.ang), f(&self.lin, &o.lin))
+            }
         }
         impl<T: Real> Default for $t<T> {
             fn default() -> Self {

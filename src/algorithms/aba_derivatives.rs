@@ -245,9 +245,9 @@ fn passes_of<T: Real>(
     // q̈ = H⁻¹ (τ − b).
     let (minv, x, qdd) = (&minv[..n * n], &state[..n], &mut qdd[..n]);
     qdd.fill(T::ZERO);
-    for (c, xc) in x.iter().enumerate() {
-        for (r, out) in qdd.iter_mut().enumerate() {
-            *out += minv[r + n * c] * *xc;
+    for (column, xc) in minv.chunks_exact(n.max(1)).zip(x) {
+        for (out, m) in qdd.iter_mut().zip(column) {
+            *out = m.mul_add(*xc, *out);
         }
     }
     // Forward: the accelerations, δa and the body forces at that q̈.
@@ -257,7 +257,9 @@ fn passes_of<T: Real>(
             None => (MotionT::ZERO, a0),
         };
         let (si, vi) = (s[i], v[i]);
-        let ai = ap + si * qdd[i] + vi.cross_motion(&si) * qd[i];
+        let ai = vi
+            .cross_motion(&si)
+            .mul_add(qd[i], &si.mul_add(qdd[i], &ap));
         da[i] = ap.cross_motion(&si) + vp.cross_motion(&dv[i]);
         f[i] = ic[i].mul_motion(&ai) + vi.cross_force(&h[i]);
         a[i] = ai;
@@ -270,40 +272,43 @@ fn passes_of<T: Real>(
 
 /// out₁ = −a·b₁ and out₂ = −a·b₂ for square column-major matrices of one size n, column
 /// by column as sums of scaled columns of a, four rows at a time (the products are
-/// 2n³ multiply-adds; no allocation, unlike a general matrix product).
+/// 2n³ multiply-adds, fused in the FMA copies; no allocation, unlike a general matrix
+/// product).
 #[inline(always)]
 fn neg_products<T: Real>(a: &[T], b: [&[T]; 2], out: [&mut [T]; 2], n: usize) {
+    if n == 0 {
+        return;
+    }
     let [b1, b2] = b;
     let [o1, o2] = out;
-    let (a, b1, b2) = (&a[..n * n], &b1[..n * n], &b2[..n * n]);
-    let (o1, o2) = (&mut o1[..n * n], &mut o2[..n * n]);
+    let a = &a[..n * n];
+    let inputs = b1[..n * n].chunks_exact(n).zip(b2[..n * n].chunks_exact(n));
+    let outputs = o1[..n * n]
+        .chunks_exact_mut(n)
+        .zip(o2[..n * n].chunks_exact_mut(n));
     let full = n / 4 * 4;
-    for j in 0..n {
-        let (c1, c2) = (&b1[n * j..n * j + n], &b2[n * j..n * j + n]);
-        let mut r = 0;
-        while r < full {
+    for ((c1, c2), (w1, w2)) in inputs.zip(outputs) {
+        for r in (0..full).step_by(4) {
             let (mut x1, mut x2) = ([T::ZERO; 4], [T::ZERO; 4]);
-            for k in 0..n {
-                let col = &a[k * n + r..k * n + r + 4];
-                let (y1, y2) = (c1[k], c2[k]);
+            for (ak, (&y1, &y2)) in a.chunks_exact(n).zip(c1.iter().zip(c2)) {
+                let col = &ak[r..r + 4];
                 for t in 0..4 {
-                    x1[t] -= col[t] * y1;
-                    x2[t] -= col[t] * y2;
+                    x1[t] = (-col[t]).mul_add(y1, x1[t]);
+                    x2[t] = (-col[t]).mul_add(y2, x2[t]);
                 }
             }
-            o1[n * j + r..n * j + r + 4].copy_from_slice(&x1);
-            o2[n * j + r..n * j + r + 4].copy_from_slice(&x2);
-            r += 4;
+            w1[r..r + 4].copy_from_slice(&x1);
+            w2[r..r + 4].copy_from_slice(&x2);
         }
         for r in full..n {
             let (mut x1, mut x2) = (T::ZERO, T::ZERO);
-            for k in 0..n {
-                let y = a[k * n + r];
-                x1 -= y * c1[k];
-                x2 -= y * c2[k];
+            for (ak, (&y1, &y2)) in a.chunks_exact(n).zip(c1.iter().zip(c2)) {
+                let y = -ak[r];
+                x1 = y.mul_add(y1, x1);
+                x2 = y.mul_add(y2, x2);
             }
-            o1[n * j + r] = x1;
-            o2[n * j + r] = x2;
+            w1[r] = x1;
+            w2[r] = x2;
         }
     }
 }

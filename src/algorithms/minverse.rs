@@ -95,7 +95,7 @@ pub(crate) fn minverse_recursion_of<T: Real>(
                     let pk = pf[i * n + k];
                     let x = -s.dot(&pk) * d_inv;
                     minv[i + n * k] = x;
-                    pf[p * n + k] = pk + u * x;
+                    pf[p * n + k] = u.mul_add(x, &pk);
                 }
             }
             None => {
@@ -118,14 +118,14 @@ pub(crate) fn minverse_recursion_of<T: Real>(
                     let x = minv[i + n * k] - ap.dot(&ud);
                     minv[i + n * k] = x;
                     minv[k + n * i] = x;
-                    acc[i * n + k] = ap + s * x;
+                    acc[i * n + k] = s.mul_add(x, &ap);
                 }
                 for k in end..n {
                     let ap = acc[p * n + k];
                     let x = -ap.dot(&ud);
                     minv[i + n * k] = x;
                     minv[k + n * i] = x;
-                    acc[i * n + k] = ap + s * x;
+                    acc[i * n + k] = s.mul_add(x, &ap);
                 }
             }
             None => {

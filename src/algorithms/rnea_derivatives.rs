@@ -280,8 +280,8 @@ pub(crate) fn body_step<T: Real>(
     qdd: T,
 ) -> BodyStep<T> {
     let s = joint.subspace_in(oi);
-    let v = *vp + s * qd;
-    let a = *ap + s * qdd + v.cross_motion(&s) * qd;
+    let v = s.mul_add(qd, vp);
+    let a = v.cross_motion(&s).mul_add(qd, &s.mul_add(qdd, ap));
     let inertia = joint.inertia_in(oi);
     let h = inertia.mul_motion(&v);
     BodyStep {
