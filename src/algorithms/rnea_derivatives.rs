@@ -53,9 +53,9 @@ use crate::lanes::LaneWorkspace;
 use crate::model::Joint;
 use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
+use crate::spatial::PoseT;
 use crate::spatial::{lift, ArticulatedInertia, ArticulatedInertiaT, Force, ForceT, Inertia};
 use crate::spatial::{InertiaT, Motion, MotionT};
-use crate::spatial::{Pose, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -296,30 +296,6 @@ pub(crate) fn body_step<T: Real>(
     }
 }
 
-/// [`body_step`] of body i stored into `d`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn body_forward(
-    robot: &Robot,
-    d: &mut Derivatives,
-    i: usize,
-    oi: &Pose,
-    vp: &Motion,
-    ap: &Motion,
-    qd: f64,
-    qdd: f64,
-) {
-    let b = body_step(&robot.joints[i], oi, vp, ap, qd, qdd);
-    d.f[i] = b.f;
-    d.dy[i] = b.dy;
-    d.ic[i] = b.inertia;
-    d.h[i] = b.h;
-    d.s[i] = b.s;
-    d.v[i] = b.v;
-    d.a[i] = b.a;
-    d.dv[i] = b.dv;
-}
-
 /// Entry (i, j) of both matrices from P = I^cᵢSᵢ, Q = Ẏ^cᵢᵀSᵢ and joint j's δvⱼ, δaⱼ, Sⱼ.
 #[inline(always)]
 fn pair<T: Real>(
@@ -395,32 +371,41 @@ pub(crate) fn backward_of<T: Real>(
     }
 }
 
-/// [`backward_of`] on the quantities in `d`, into `d.dtau_dq` and `d.dtau_dqd`.
+/// The forward pass (joint poses ⁰Mᵢ, Sᵢ, vᵢ, aᵢ, δvᵢ, δaᵢ, Iᵢ, Ẏᵢ, fᵢ) and the backward pass
+/// ([`backward_of`]) of the module documentation for any scalar (f64 for one state,
+/// [`F64x4`] for four, and their [`Fused`](crate::scalar::Fused) views in the FMA copies).
 #[inline(always)]
-pub(crate) fn derivatives_backward(robot: &Robot, d: &mut Derivatives, friction: bool) {
-    let Derivatives {
-        s,
-        ic,
-        dy,
-        f,
-        dv,
-        da,
-        dtau_dq,
-        dtau_dqd,
-        ..
-    } = d;
-    backward_of(
-        robot,
-        s,
-        dv,
-        da,
-        ic,
-        dy,
-        f,
-        dtau_dq.as_mut_slice(),
-        dtau_dqd.as_mut_slice(),
-        friction,
-    );
+#[allow(clippy::too_many_arguments)]
+fn passes_of<T: Real>(
+    robot: &Robot,
+    [q, qd, qdd]: [&[T]; 3],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    [s, v, a, dv, da]: [&mut [MotionT<T>]; 5],
+    ic: &mut [InertiaT<T>],
+    dy: &mut [InertiaRateT<T>],
+    f: &mut [ForceT<T>],
+    [dq, dqd]: [&mut [T]; 2],
+    friction: bool,
+) {
+    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
+        let (vp, ap) = match robot.joints[i].parent {
+            Some(p) => (v[p], a[p]),
+            None => (MotionT::ZERO, a0),
+        };
+        let b = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], qdd[i]);
+        da[i] = ap.cross_motion(&b.s) + vp.cross_motion(&b.dv);
+        f[i] = b.f;
+        dy[i] = b.dy;
+        ic[i] = b.inertia;
+        s[i] = b.s;
+        v[i] = b.v;
+        a[i] = b.a;
+        dv[i] = b.dv;
+    });
+    backward_of(robot, s, dv, da, ic, dy, f, dq, dqd, friction);
 }
 
 /// Scratch of the four-state form of the inverse-dynamics derivatives (every value holds
@@ -509,27 +494,22 @@ dispatched! {
         f_tip: Option<&[F64x4; 6]>,
         friction: bool,
     ) {
-        let n = robot.n();
-        dl.ensure(n);
+        dl.ensure(robot.n());
         let LaneWorkspace { q, qd, qdd, sin_q, cos_q, o_m_i, .. } = lw;
-        let a0 = MotionT::new(Vector3::zeros(), -lift::<F64x4>(&robot.gravity));
-        joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
-            let (vp, ap) = match robot.joints[i].parent {
-                Some(p) => (dl.v[p], dl.a[p]),
-                None => (MotionT::ZERO, a0),
-            };
-            let b = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], qdd[i]);
-            dl.da[i] = ap.cross_motion(&b.s) + vp.cross_motion(&b.dv);
-            dl.f[i] = b.f;
-            dl.dy[i] = b.dy;
-            dl.ic[i] = b.inertia;
-            dl.s[i] = b.s;
-            dl.v[i] = b.v;
-            dl.a[i] = b.a;
-            dl.dv[i] = b.dv;
-        });
-        let DerivativeLanes { s, dv, da, ic, dy, f, dq, dqd, .. } = dl;
-        backward_of(robot, s, dv, da, ic, dy, f, dq, dqd, friction);
+        let DerivativeLanes { s, v, a, dv, da, ic, dy, f, dq, dqd, .. } = dl;
+        passes_of(
+            robot,
+            [arith::of(&q[..]), arith::of(&qd[..]), arith::of(&qdd[..])],
+            arith::of(&mut o_m_i[..]),
+            arith::of(&mut sin_q[..]),
+            arith::of(&mut cos_q[..]),
+            [&mut s[..], &mut v[..], &mut a[..], &mut dv[..], &mut da[..]].map(arith::of),
+            arith::of(&mut ic[..]),
+            arith::of(&mut dy[..]),
+            arith::of(&mut f[..]),
+            [arith::of(&mut dq[..]), arith::of(&mut dqd[..])],
+            friction,
+        );
         if let Some(w) = f_tip {
             tool_wrench_terms_of(robot, o_m_i, s, dq, w);
         }
@@ -548,7 +528,6 @@ dispatched! {
         f_tip: Option<&[f64; 6]>,
         friction: bool,
     ) {
-        let n = robot.n();
         let Workspace {
             o_m_i,
             sin_q,
@@ -556,19 +535,23 @@ dispatched! {
             derivatives: d,
             ..
         } = ws;
-        d.ensure(n);
-        let a0 = Motion::new(Vec3::zeros(), -robot.gravity);
-        joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
-            let (vp, ap) = match robot.joints[i].parent {
-                Some(p) => (d.v[p], d.a[p]),
-                None => (Motion::ZERO, a0),
-            };
-            body_forward(robot, d, i, oi, &vp, &ap, qd[i], qdd[i]);
-            d.da[i] = ap.cross_motion(&d.s[i]) + vp.cross_motion(&d.dv[i]);
-        });
-        derivatives_backward(robot, d, friction);
+        d.ensure(robot.n());
+        let Derivatives { s, v, a, dv, da, ic, dy, f, dtau_dq, dtau_dqd, .. } = d;
+        passes_of(
+            robot,
+            [arith::of(q), arith::of(qd), arith::of(qdd)],
+            arith::of(&mut o_m_i[..]),
+            arith::of(&mut sin_q[..]),
+            arith::of(&mut cos_q[..]),
+            [&mut s[..], &mut v[..], &mut a[..], &mut dv[..], &mut da[..]].map(arith::of),
+            arith::of(&mut ic[..]),
+            arith::of(&mut dy[..]),
+            arith::of(&mut f[..]),
+            [arith::of(dtau_dq.as_mut_slice()), arith::of(dtau_dqd.as_mut_slice())],
+            friction,
+        );
         if let Some(w) = f_tip {
-            tool_wrench_terms_of(robot, o_m_i, &d.s, d.dtau_dq.as_mut_slice(), w);
+            tool_wrench_terms_of(robot, o_m_i, s, dtau_dq.as_mut_slice(), w);
         }
     }
 }
