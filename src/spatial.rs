@@ -673,8 +673,8 @@ macro_rules! spatial_vector_ops {
                 $t { ang, lin }
             }
 
-            /// self·s + o, each entry one multiply-add (fused where the scalar is
-            /// [`Fused`](crate::scalar::Fused)).
+            /// self·s + o, each entry one multiply-add (fused, one rounding, in the kernels'
+            /// AVX2 + FMA copies).
             #[inline(always)]
             pub fn mul_add(&self, s: T, o: &$t<T>) -> Self {
                 let f = |a: &Vector3<T>, b: &Vector3<T>| {
