@@ -1310,6 +1310,38 @@ pub(crate) fn within_reduced_range(x: F64x4) -> bool {
 mod tests {
 
     #[test]
+    fn spatial_vectors_mul_add_rounds_once_with_the_fused_scalar_and_twice_without() {
+        use super::{ForceT, MotionT};
+        use crate::scalar::Fused;
+        use nalgebra::Vector3;
+        // (1 + 2⁻³⁰)(1 − 2⁻³⁰) − 1 = −2⁻⁶⁰ exactly; the product alone rounds to 1.
+        let (a, s) = (1.0 + 2f64.powi(-30), 1.0 - 2f64.powi(-30));
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        let m = MotionT::new(v(a, 2.0, -a), v(0.5, a, 3.0));
+        let o = MotionT::new(v(-1.0, 1.0, 1.0), v(0.25, -1.0, -3.0));
+        let plain = m.mul_add(s, &o);
+        assert_eq!(plain, m * s + o);
+        assert_eq!(plain.ang.x, 0.0);
+        let f = |x: &Vector3<f64>| x.map(Fused);
+        let fused = MotionT::new(f(&m.ang), f(&m.lin))
+            .mul_add(Fused(s), &MotionT::new(f(&o.ang), f(&o.lin)));
+        let expect = |x: &Vector3<f64>, y: &Vector3<f64>| {
+            Vector3::new(
+                x.x.mul_add(s, y.x),
+                x.y.mul_add(s, y.y),
+                x.z.mul_add(s, y.z),
+            )
+        };
+        assert_eq!(fused.ang.map(|x| x.0), expect(&m.ang, &o.ang));
+        assert_eq!(fused.lin.map(|x| x.0), expect(&m.lin, &o.lin));
+        assert_eq!(fused.ang.x.0, -(2f64.powi(-60)));
+        assert_eq!(fused.ang.z.0, 2f64.powi(-60));
+        let w = ForceT::new(v(a, 0.0, 1.0), v(-a, 2.0, 0.0));
+        let g = ForceT::new(v(-1.0, 0.0, 0.0), v(1.0, 0.0, 0.0));
+        assert_eq!(w.mul_add(s, &g), w * s + g);
+    }
+
+    #[test]
     #[allow(clippy::approx_constant)] // the angles as URDFs write them
     fn quarter_turns_have_exact_sines_and_cosines_and_other_angles_the_usual_ones() {
         use std::f64::consts::{FRAC_PI_2, PI};
