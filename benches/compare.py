@@ -695,15 +695,24 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "multiply-adds, as Pinocchio's -march=native build does, and the joints' sines and cosines four at a time. "
         "Two columns walk up together wherever joint i − 1 is the parent or a leaf sibling of joint i, so each "
         "transform's rotation shape and each joint's kind is matched once for both forces, which stay in registers. "
-        "Callgrind, AVX2 path, instructions per call: UR5 2,456, Panda 4,691, Talos arm 2,885 (column by column, "
+        "Callgrind, AVX2 path, instructions per call: UR5 2,458, Panda 4,673, Talos arm 2,868 (column by column, "
         "with the earlier finiteness check: 2,727, 5,252, 3,265; with the sines and cosines of the six and seven "
         "joints one at a time: 2,944 and 3,545; before the own-axis and quarter-turn shapes: 3,102, 5,683, 3,501; unfused: 3,442, 6,719, 3,816). "
-        "The world-frame form Pinocchio uses trades the force transforms for 6-vector dot products but needs every "
-        "body's inertia rotated to the base frame, no fewer operations for these arms. What is left grows with the "
-        "(joint, ancestor) pairs, 35 on the Panda (nine joints, two of them fingers on the hand) against 15 on the "
-        "UR5; carrying a whole subtree's forces across each joint at once (every column of the subtree, the "
-        "joint's kind and shape matched once per joint) was slower, the forces then passing through memory between "
-        "joints.",
+        "Pinocchio's `crba` (4.1; its default, local convention, moves each joint's whole block of subtree forces "
+        "to the parent at once), built with -march=haswell for the same count (`benches/pinocchio/build.sh`, "
+        "callgrind over 10 and 20 calls a timing run): 4,633, 7,520 and 5,629 instructions. robodyn thus runs "
+        "38–49 % fewer instructions than Pinocchio but takes 0.38–0.71 of its time (0.38–0.51 on the AMD host of "
+        "2026-12-23, 0.63–0.71 on the Xeon of 2026-12-15): Pinocchio retires more instructions a cycle, the columns "
+        "of its block being independent of one another, while robodyn's walk carries each force up a chain of "
+        "dependent transforms, two chains at a time. Of robodyn's count (UR5 / Panda / Talos arm), the composite "
+        "inertias take 637 / 1,196 / 786 (127–150 a joint, the add included), the walk 671 / 1,654 / 877 (42–47 a "
+        "(joint, ancestor) pair: 15 on the UR5, 35 on the Panda, whose nine joints include two fingers on the "
+        "hand), the rest (poses, sines and cosines, the diagonal, the checks of q and H) 1,150 / 1,823 / 1,205. A "
+        "base-frame form (joint poses, each body's inertia rotated to the base frame four joints per vector, "
+        "subtree sums, Hⱼᵢ as 6-vector dot products) gives the same H but took 7,209 instructions on the Panda, "
+        "gathering the joints into vector lanes costing more than the force transforms it saves. Carrying a whole "
+        "subtree's forces across each joint at once, column by column, was slower, the forces then passing "
+        "through memory between joints; over independent columns in vector lanes it is the form left to measure.",
         "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
