@@ -703,19 +703,20 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "joint's whole block of subtree forces to the parent at once), built with -march=haswell for the same "
         "count (`benches/pinocchio/build.sh`, callgrind over 10 and 20 calls a timing run): 4,633, 7,520 and "
         "5,629 instructions. robodyn thus runs 41–51 % fewer instructions than Pinocchio's build for the same "
-        "CPU. In time it takes 0.38–0.51 of Pinocchio's -march=native build on the AMD host of 2026-12-23 and "
-        "took 0.63–0.71 on the Xeon of 2026-12-15, where that build uses AVX-512 (robodyn's copies stop at AVX2 + "
-        "FMA). Of robodyn's count with the checked stores (UR5 / Panda / Talos arm), the composite inertias take "
-        "637 / 1,196 / 786 (127–150 a joint, the add included), the walk 671 / 1,654 / 877 (42–47 a (joint, "
-        "ancestor) pair: 15 on the UR5, 35 on the Panda, whose nine joints include two fingers on the hand), the "
-        "rest (poses, sines and cosines, the diagonal, the checks of q and H) 1,150 / 1,823 / 1,205. A base-frame "
-        "form (joint poses, each body's inertia rotated to the base frame four joints per vector, subtree sums, "
-        "Hⱼᵢ as 6-vector dot products) gives the same H but took 7,209 instructions on the Panda, gathering the "
-        "joints into vector lanes costing more than the force transforms it saves. Carrying a whole subtree's "
-        "forces across each joint at once (Pinocchio's order: the columns independent, each joint's shape and "
-        "kind matched once) took 5–11 % more time than the paired walk on the AMD host (fastest of 100 runs of "
-        "2,000 calls: UR5 142 against 128 ns, Panda 252 against 239 ns, Talos arm 165 against 154 ns), the forces "
-        "passing through memory between joints.",
+        "CPU. In time it takes 0.40–0.48 of Pinocchio's -march=native build on the AMD host of 2026-12-23 "
+        "(0.38–0.51 there in a run before the unchecked stores) and took 0.63–0.71 on the Xeon of 2026-12-15, "
+        "where that build uses AVX-512 (robodyn's copies stop at AVX2 + FMA). Of robodyn's count with the checked "
+        "stores (UR5 / Panda / Talos arm), the composite inertias take 637 / 1,196 / 786 (127–150 a joint, the "
+        "add included), the walk 671 / 1,654 / 877 (42–47 a (joint, ancestor) pair: 15 on the UR5, 35 on the "
+        "Panda, whose nine joints include two fingers on the hand), the rest (poses, sines and cosines, the "
+        "diagonal, the checks of q and H) 1,150 / 1,823 / 1,205. A base-frame form (joint poses, each body's "
+        "inertia rotated to the base frame four joints per vector, subtree sums, Hⱼᵢ as 6-vector dot products) "
+        "gives the same H but took 7,209 instructions on the Panda, gathering the joints into vector lanes "
+        "costing more than the force transforms it saves. Carrying a whole subtree's forces across each joint at "
+        "once (Pinocchio's order: the columns independent, each joint's shape and kind matched once) took 5–11 % "
+        "more time than the paired walk on the AMD host (fastest of 100 runs of 2,000 calls: UR5 142 against 128 "
+        "ns, Panda 252 against 239 ns, Talos arm 165 against 154 ns), the forces passing through memory between "
+        "joints.",
         "",
         "## Rust, many states: time per state on one thread (μs)",
         "",
