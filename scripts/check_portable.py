@@ -1,9 +1,11 @@
 """Checks that the installed robodyn runs on CPUs older than the one that built it.
 
     python scripts/check_portable.py save FILE            # on the building machine
-    qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check FILE avx2+fma
-    qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check FILE baseline
+    OPENBLAS_CORETYPE=Haswell qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check FILE avx2+fma
+    OPENBLAS_CORETYPE=Nehalem qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check FILE baseline
 
+OPENBLAS_CORETYPE keeps numpy's BLAS on kernels of the emulated CPU: it reads the CPU's
+family and model, which qemu-user does not always present as the emulated CPU's.
 `save` writes a batch of states and the batched results robodyn computes here; `check`
 (run under an emulated CPU) imports robodyn, checks that the kernels chose the expected
 instruction set and that one batched call of each of inverse dynamics, the mass matrix and
