@@ -1,11 +1,9 @@
 """Checks that the installed robodyn runs on CPUs older than the one that built it.
 
     python scripts/check_portable.py save FILE            # on the building machine
-    OPENBLAS_CORETYPE=Haswell qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check FILE avx2+fma
-    OPENBLAS_CORETYPE=Nehalem qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check FILE baseline
+    qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check FILE avx2+fma
+    qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check FILE baseline
 
-OPENBLAS_CORETYPE keeps numpy's BLAS on kernels of the emulated CPU: it reads the CPU's
-family and model, which qemu-user does not always present as the emulated CPU's.
 `save` writes a batch of states and the batched results robodyn computes here; `check`
 (run under an emulated CPU) imports robodyn, checks that the kernels chose the expected
 instruction set and that one batched call of each of inverse dynamics, the mass matrix and
@@ -14,11 +12,20 @@ forward dynamics reproduces the saved results.
 
 from __future__ import annotations
 
+import os
 import sys
 
-import numpy as np
+# An OPENBLAS_CORETYPE set for the host (some machines set Haswell) would make numpy's
+# OpenBLAS run AVX2 kernels on the emulated CPU, and numpy's import die there: under `check`,
+# name the core that the expected kernels imply, before numpy loads.
+if len(sys.argv) > 3 and sys.argv[1] == "check":
+    core = {"avx2+fma": "Haswell", "baseline": "Nehalem"}.get(sys.argv[3])
+    if core is not None:
+        os.environ["OPENBLAS_CORETYPE"] = core
 
-import robodyn
+import numpy as np  # noqa: E402
+
+import robodyn  # noqa: E402
 
 
 def compute(q, qd, qdd):

@@ -92,12 +92,7 @@ if [ "$(uname -m)" = x86_64 ]; then
   fi
   portable="$(mktemp -d)"
   .venv/bin/python scripts/check_portable.py save "$portable/expected.npz"
-  # numpy's OpenBLAS picks its kernels from the CPU's family and model, which qemu-user may
-  # not present as the emulated CPU's (on an AMD host it took Haswell kernels on a Nehalem):
-  # name the core, so that numpy's import runs on the emulated CPU too.
-  OPENBLAS_CORETYPE=Haswell qemu-x86_64 -cpu Haswell \
-    .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" avx2+fma
-  OPENBLAS_CORETYPE=Nehalem qemu-x86_64 -cpu Nehalem \
-    .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" baseline
+  qemu-x86_64 -cpu Haswell .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" avx2+fma
+  qemu-x86_64 -cpu Nehalem .venv/bin/python scripts/check_portable.py check "$portable/expected.npz" baseline
   rm -rf "$portable"
 fi
