@@ -142,8 +142,20 @@ fn coupled_robots_keep_their_coupling_through_derivations_and_refuse_the_rest() 
         "with_gravity",
     );
     assert_eq!(robot.uncoupled(), Some(&full));
-    let e = robot.lock_joints(&[], None).unwrap_err().to_string();
-    assert!(e.contains("mimic"), "{e}");
+    // Locking nothing keeps the robot; locking the first coordinate locks its followers.
+    let same = robot.lock_joints(&[], None).unwrap();
+    assert_eq!(same.joint_names(), robot.joint_names());
+    assert_eq!(same.mimic_joints(), robot.mimic_joints());
+    let (h, h_same) = (
+        robot.mass_matrix(&q).unwrap(),
+        same.mass_matrix(&q).unwrap(),
+    );
+    assert!((h - h_same).amax() < 1e-12);
+    let first = robot.joint_names()[0].clone();
+    let held = robot.lock_joints(&[first.as_str()], Some(&q)).unwrap();
+    assert_eq!(held.n(), robot.n() - 1);
+    let e = robot.lock_joints(&["j2"], None).unwrap_err().to_string();
+    assert!(e.contains("names") && e.contains("\"j2\""), "{e}");
     let e = robot
         .inverse_dynamics_derivatives(&q, &q, &q, None, false)
         .unwrap_err()

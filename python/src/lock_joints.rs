@@ -95,7 +95,9 @@ impl PyRobot {
     /// order, limits, friction and drives; every link keeps its name and frame, and the tool
     /// stays where it was. The reduced model's kinematics and dynamics are the full model's
     /// with the locked joints held at q (and at rest): H_red = H[f, f], τ_red = τ[f] for the
-    /// free joints f. The base pose is folded into the root joints' placements.
+    /// free joints f. The base pose is folded into the root joints' placements. On a robot
+    /// with mimic joints, `names` are its coordinates, and the joints that follow a locked
+    /// joint are locked with it at their coupled positions; the other couplings stay.
     #[pyo3(signature = (names, q = None))]
     fn lock_joints(
         &self,
@@ -110,6 +112,6 @@ impl PyRobot {
             .inner
             .lock_joints(&refs, Some(&full))
             .map_err(to_py_err)?;
-        Ok(PyRobot::wrap(robot))
+        Ok(self.derived(robot))
     }
 }

@@ -16,7 +16,8 @@ use super::robot::Robot;
 
 impl Robot {
     /// A reduced robot with the joints named in `names` locked at `q` (full-length, one
-    /// value per joint of this robot; zero when `None`). The other joints keep their order,
+    /// value per joint of this robot; zero when `None`). On a robot with mimic joints the
+    /// joints that follow a locked joint are locked with it, at their coupled positions. The other joints keep their order,
     /// limits, friction and drives; every link keeps its name, frame and inertia. The base
     /// pose is folded into the root joints' placements (the reduced robot's `base()` is the
     /// identity). Inertia given to a locked root body directly (through
@@ -33,7 +34,7 @@ impl Robot {
     /// ```
     pub fn lock_joints(&self, names: &[&str], q: Option<&[f64]>) -> Result<Robot> {
         if self.coupling.is_some() {
-            return Err(crate::model::mimic::unsupported());
+            return self.lock_coupled_joints(names, q);
         }
         let n = self.n();
         let zeros = vec![0.0; n];
@@ -46,16 +47,7 @@ impl Robot {
         };
         let mut locked = vec![false; n];
         for name in names {
-            match self.joints.iter().position(|j| j.name == *name) {
-                Some(i) => locked[i] = true,
-                None => {
-                    return Err(Error::invalid(
-                        "names",
-                        format!("joint names of the robot, {:?}", self.joint_names()),
-                        format!("{name:?}"),
-                    ))
-                }
-            }
+            locked[self.joint_index("names", name)?] = true;
         }
         // For each old joint: the new body that carries its joint frame and the pose of that
         // frame in the new body's joint frame; the new bodies' inertias given directly.
@@ -125,5 +117,22 @@ impl Robot {
             robot = robot.with_tool(self.tool, None)?;
         }
         Ok(robot)
+    }
+}
+
+impl Robot {
+    /// The index of the joint named `name`; an unknown name is an error of `argument`
+    /// listing the joints.
+    pub(crate) fn joint_index(&self, argument: &str, name: &str) -> Result<usize> {
+        self.joints
+            .iter()
+            .position(|j| j.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    argument,
+                    format!("joint names of the robot, {:?}", self.joint_names()),
+                    format!("{name:?}"),
+                )
+            })
     }
 }

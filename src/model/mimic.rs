@@ -266,6 +266,44 @@ impl Robot {
         }
     }
 
+    /// [`Robot::lock_joints`] of a robot with mimic joints: `names` are coordinates (joints
+    /// of [`Robot::joint_names`]) and `q` one value per coordinate. The named joints are
+    /// locked in the full model together with every joint that follows them, at
+    /// q_full = G·q + c; the other mimic joints keep their coupling.
+    pub(crate) fn lock_coupled_joints(&self, names: &[&str], q: Option<&[f64]>) -> Result<Robot> {
+        let c = self.coupling.as_ref().expect("a robot with mimic joints");
+        let n = self.n();
+        let mut coordinates = vec![0.0; n];
+        if let Some(q) = q {
+            check_vector("q", q, n)?;
+            coordinates.copy_from_slice(q);
+        }
+        let mut locked = vec![false; n];
+        for name in names {
+            let i = self.joint_index("names", name)?;
+            locked[i] = true;
+        }
+        let mut full_q = vec![0.0; c.full.n()];
+        c.expand_q(&coordinates, &mut full_q);
+        let full_names: Vec<&str> = c
+            .full
+            .joints
+            .iter()
+            .zip(&c.map)
+            .filter(|(_, &(k, _, _))| locked[k])
+            .map(|(j, _)| j.name.as_str())
+            .collect();
+        let spec: Vec<MimicJoint> = c
+            .spec
+            .iter()
+            .filter(|m| !full_names.contains(&m.joint.as_str()))
+            .cloned()
+            .collect();
+        c.full
+            .lock_joints(&full_names, Some(&full_q))?
+            .with_mimic(&spec)
+    }
+
     /// A derivation of a robot with mimic joints: `f` applied to its full model, coupled again.
     pub(crate) fn recouple(&self, f: impl FnOnce(Robot) -> Result<Robot>) -> Option<Result<Robot>> {
         let c = self.coupling.as_ref()?;

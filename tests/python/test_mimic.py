@@ -266,8 +266,7 @@ def test_multiplier_offset_and_chains_from_urdf_text():
 def test_algorithms_without_a_coupled_form_refuse_a_mimic_robot(panda):
     q = np.zeros(8)
     for call in (lambda: panda.inverse_dynamics_derivatives(q, q, q),
-                 lambda: panda.regressor(q, q, q),
-                 lambda: panda.lock_joints(["panda_joint1"])):
+                 lambda: panda.regressor(q, q, q)):
         with pytest.raises(ValueError, match="mimic"):
             call()
 
@@ -308,3 +307,46 @@ TWO_FINGERS = """<robot name="gripper"><link name="palm"/>
   <joint name="right" type="prismatic"><parent link="palm"/><child link="r"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>
     <mimic joint="left" multiplier="-1" offset="0.01"/></joint>
 </robot>"""
+
+
+# A planar chain: j2 follows j1, j3 is independent.
+CHAIN = """<robot name="chain"><link name="base"/>
+  <link name="a"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="b"><inertial><origin xyz="0.4 0 0"/><mass value="0.7"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.05"/></inertial></link>
+  <link name="c"><inertial><origin xyz="0.3 0 0"/><mass value="0.4"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j1" multiplier="-2" offset="0.3"/></joint>
+  <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.8 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_lock_joints_of_a_mimic_robot_locks_the_followers_with_their_leader():
+    full = robodyn.Robot.from_urdf_string(CHAIN)
+    coupled = robodyn.Robot.from_urdf_string(CHAIN, mimic=True)
+    assert list(coupled.joint_names) == ["j1", "j3"]
+    # j1 locked: j2 = -2·0.7 + 0.3 is locked with it; j3 stays
+    held = coupled.lock_joints(["j1"], {"j1": 0.7})
+    expected = full.lock_joints(["j1", "j2"], {"j1": 0.7, "j2": -2 * 0.7 + 0.3})
+    assert list(held.joint_names) == ["j3"] and held.mimic_joints == []
+    q3 = np.array([0.4])
+    np.testing.assert_allclose(held.mass_matrix(q3), expected.mass_matrix(q3), rtol=1e-14)
+    np.testing.assert_allclose(held.link_poses(q3), expected.link_poses(q3), atol=1e-14)
+    np.testing.assert_allclose(held.inverse_dynamics(q3, [0.3], [-1.0]),
+                               expected.inverse_dynamics(q3, [0.3], [-1.0]), rtol=1e-13)
+    # j3 locked: the coupling j2 = -2·j1 + 0.3 stays, H = Gᵀ H_full G of the reduced full model
+    wrist = coupled.lock_joints(["j3"], [0.25])
+    assert list(wrist.joint_names) == ["j1"]
+    assert wrist.mimic_joints == [("j2", "j1", -2.0, 0.3)]
+    reduced_full = full.lock_joints(["j3"], {"j3": 0.25})
+    G = np.array([[1.0], [-2.0]])
+    q1 = np.array([0.7])
+    np.testing.assert_allclose(wrist.mass_matrix(q1), G.T @ reduced_full.mass_matrix([0.7, -1.1]) @ G, rtol=1e-13)
+    np.testing.assert_allclose(wrist.link_poses(q1), reduced_full.link_poses([0.7, -1.1]), atol=1e-14)
+    # a follower is no coordinate of the coupled robot
+    with pytest.raises(ValueError, match=r'names: expected joint names of the robot, \["j1", "j3"\]; got "j2"'):
+        coupled.lock_joints(["j2"])
+    # the reduced robot pickles as it was derived
+    back = pickle.loads(pickle.dumps(wrist))
+    assert back == wrist
