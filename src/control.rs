@@ -53,14 +53,22 @@ fn check_call(
     Ok(())
 }
 
-/// The gains of a PD pair (`names` = the arguments of K_p and K_d): each one finite value
-/// for all `rows` or one per row.
+/// The gains of a PD pair (`names` = the arguments of K_p and K_d): each one finite,
+/// non-negative value for all `rows` or one per row (a negative gain makes the closed loop
+/// unstable).
 fn pd_gains(names: [&str; 2], kp: &[f64], kd: &[f64], rows: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     Ok((gains(names[0], kp, rows)?, gains(names[1], kd, rows)?))
 }
 
 fn gains(argument: &str, k: &[f64], rows: usize) -> Result<Vec<f64>> {
     check_finite(argument, k)?;
+    if let Some(i) = k.iter().position(|&x| x < 0.0) {
+        return Err(Error::invalid(
+            argument,
+            "gains ≥ 0 (a negative gain destabilises the loop)",
+            format!("{} at index {i}", k[i]),
+        ));
+    }
     match k.len() {
         1 => Ok(vec![k[0]; rows]),
         m if m == rows => Ok(k.to_vec()),

@@ -147,3 +147,22 @@ def test_bad_controller_arguments_are_refused():
     with pytest.raises(TypeError):
         control.OperationalSpace(robot, np.eye(4), kp=1.0, kd=1.0)
     assert isinstance(robodyn.trajectory.CartesianTrajectory(A, B, 1.0), robodyn.trajectory.CartesianTrajectory)
+
+
+def test_negative_gains_are_refused_by_every_controller():
+    robot = models.panda()
+    line = _panda_line(robot)
+    joint_traj = trajectory.quintic(np.zeros(7), np.full(7, 0.1), 1.0)
+    made = {
+        "OperationalSpace": lambda **g: control.OperationalSpace(robot, line, **{"kp": 1.0, "kd": 1.0, **g}),
+        "ComputedTorque": lambda **g: control.ComputedTorque(robot, joint_traj, **{"kp": 1.0, "kd": 1.0, **g}),
+        "PDGravity": lambda **g: control.PDGravity(robot, np.zeros(7), **{"kp": 1.0, "kd": 1.0, **g}),
+    }
+    for name, make in made.items():
+        with pytest.raises(ValueError, match=r"kp: expected gains ≥ 0.*got -1 at index 0"):
+            make(kp=-1.0)
+        with pytest.raises(ValueError, match=r"kd: expected gains ≥ 0.*got -0.5 at index 2"):
+            make(kd=[1.0, 1.0, -0.5] + [1.0] * (4 if name != "OperationalSpace" else 3))
+        make(kp=0.0, kd=0.0)  # zero gains: an open loop, allowed
+    with pytest.raises(ValueError, match="kp_null"):
+        made["OperationalSpace"](kp_null=-2.0)
