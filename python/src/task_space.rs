@@ -12,14 +12,34 @@ use robodyn::algorithms::task_space_dynamics;
 use robodyn::algorithms::{jacobian_dot, tool_acceleration};
 use robodyn::JacobianFrame;
 
-/// Reads a task mask: None (all six rows) or six numbers, nonzero for the rows
-/// [vx, vy, vz, ωx, ωy, ωz] that take part.
+/// Reads a task mask: None (all six rows) or six booleans or 0/1 values, 1 (True) for the
+/// rows [vx, vy, vz, ωx, ωy, ωz] that take part. A mask selects rows; it does not weigh
+/// them, so any other number is refused.
 pub(crate) fn mask_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 6]> {
     match obj {
         None => Ok([true; 6]),
         Some(o) if o.is_none() => Ok([true; 6]),
         Some(o) => {
+            // Booleans are what a mask is: read them as 0/1.
+            let array = o.py().import("numpy")?.call_method1("asarray", (o,))?;
+            let is_bool = array
+                .getattr("dtype")?
+                .getattr("kind")?
+                .extract::<String>()?
+                == "b";
+            let o = if is_bool {
+                &array.call_method1("astype", ("float64",))?
+            } else {
+                o
+            };
             let v = vector_arg("mask", o, 6)?;
+            if let Some(k) = v.iter().position(|&x| x != 0.0 && x != 1.0) {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "mask: expected six booleans or 0/1 values (a mask selects rows, it does \
+                     not weigh them), got {} at index {k}",
+                    v[k]
+                )));
+            }
             let mask: [bool; 6] = std::array::from_fn(|k| v[k] != 0.0);
             if !mask.iter().any(|&b| b) {
                 return Err(pyo3::exceptions::PyValueError::new_err(
@@ -51,7 +71,7 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let states = States::read(n, &[("q", q), ("qd", qd)])?;
         let [qv, qdv] = states.views();
-        states.run(py, r, &self.ws, "jacobian_dot", &[6, n], |ws, k, out| {
+        states.run_checked_in_core(py, r, &self.ws, "jacobian_dot", &[6, n], |ws, k, out| {
             let jd = jacobian_dot::jacobian_dot(r, ws, qv.row(k), qdv.row(k), l, fr)?;
             write_matrix(jd, out);
             Ok(())
@@ -75,7 +95,7 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
         let [qv, qdv, qddv] = states.views();
-        states.run(py, r, &self.ws, "tool_acceleration", &[6], |ws, k, out| {
+        states.run_checked_in_core(py, r, &self.ws, "tool_acceleration", &[6], |ws, k, out| {
             let (qk, qdk, qddk) = (qv.row(k), qdv.row(k), qddv.row(k));
             let a = tool_acceleration::tool_acceleration(r, ws, qk, qdk, qddk, l)?;
             out.copy_from_slice(a.as_slice());
@@ -85,8 +105,9 @@ impl PyRobot {
 
     /// The operational-space dynamics (Λ, μ, p) of the tool (or the named link's origin),
     /// Khatib 1987: F = Λ ẍ + μ + p with Λ = (J H⁻¹ Jᵀ)⁻¹, μ = Λ (J H⁻¹ C q̇ − J̇ q̇),
-    /// p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six numbers,
-    /// nonzero for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by default).
+    /// p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six booleans or
+    /// 0/1 values, true for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by
+    /// default; a mask selects rows and does not weigh them, so other numbers are refused).
     /// Near a singularity Λ is a damped inverse: eigenvalues σ of J H⁻¹ Jᵀ below
     /// ε = damping·σ_max are inverted as σ/ε² (exact above, zero for σ = 0), so Λ stays
     /// finite. Shapes (m, m), (m,), (m,) for m task rows; (N, m, m), (N, m), (N, m) for a
@@ -149,7 +170,7 @@ impl PyRobot {
     /// The manipulability of the tool (or the named link's origin) at q: `kind="yoshikawa"`
     /// √det(J Jᵀ) (Yoshikawa 1985), `kind="asada"` λ_min/λ_max of the operational-space
     /// inertia Λ (Asada 1983; zero where J has rank below 6), over the base-frame Jacobian's
-    /// rows `axes="all"`, `"trans"`, `"rot"` or six numbers, nonzero for the rows
+    /// rows `axes="all"`, `"trans"`, `"rot"` or six booleans (or 0/1), true for the rows
     /// [vx, vy, vz, ωx, ωy, ωz] to use. A float, or shape (N,) for a batch.
     #[pyo3(signature = (q, kind = "yoshikawa", axes = None, link = None))]
     fn manipulability<'py>(
@@ -173,10 +194,11 @@ impl PyRobot {
         r.target_link(l).map_err(to_py_err)?;
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        let out = states.run(py, r, &self.ws, "manipulability", &[], |ws, k, out| {
-            out[0] = manipulability::manipulability(r, ws, qv.row(k), l, kind, axes)?;
-            Ok(())
-        })?;
+        let out =
+            states.run_checked_in_core(py, r, &self.ws, "manipulability", &[], |ws, k, out| {
+                out[0] = manipulability::manipulability(r, ws, qv.row(k), l, kind, axes)?;
+                Ok(())
+            })?;
         Self::scalar_or_array(py, out, states.rows.is_some())
     }
 }

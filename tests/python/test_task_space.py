@@ -141,6 +141,15 @@ def test_task_space_dynamics_mask_selects_rows():
         arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], mask=[0] * 6)
     with pytest.raises(ValueError, match="mask"):
         arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], mask=[1, 1])
+    # A mask selects rows: weights are refused, booleans are what it is.
+    for weights, bad in (([0.5] * 6, "0.5 at index 0"), ([1, 1, 2, 1, 1, 1], "2 at index 2")):
+        with pytest.raises(ValueError, match=rf"mask: expected six booleans or 0/1 values.*got {bad}"):
+            arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], mask=weights)
+    by_bool = arm.task_space_dynamics([0.3, 1.0], [0.2, -0.1], mask=np.array([True, True, False, False, False, False]), damping=0.0)
+    for x, y in zip(by_bool, (lam, mu, p)):
+        np.testing.assert_array_equal(x, y)
+    with pytest.raises(ValueError, match="mask"):
+        arm.manipulability([0.3, 1.0], axes=[0.5] * 6)
     with pytest.raises(ValueError, match="damping"):
         arm.task_space_dynamics([0.3, 1.0], [0.0, 0.0], damping=-1.0)
     # At the stretched-out singularity Λ stays finite.
