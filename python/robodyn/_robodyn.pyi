@@ -152,6 +152,10 @@ class DHLink:
     @property
     def Tc(self) -> tuple[float, float]:
         """Coulomb friction (Tc⁺, Tc⁻) (motor side, as in the Robotics Toolbox)."""
+    def __eq__(self, value: object, /) -> bool:
+        """Links are equal when every parameter is (the name included)."""
+    def __hash__(self) -> int:
+        """A hash consistent with ==."""
 
 @final
 class Robot:
@@ -238,7 +242,9 @@ class Robot:
         order, limits, friction and drives; every link keeps its name and frame, and the tool
         stays where it was. The reduced model's kinematics and dynamics are the full model's
         with the locked joints held at q (and at rest): H_red = H[f, f], τ_red = τ[f] for the
-        free joints f. The base pose is folded into the root joints' placements.
+        free joints f. The base pose is folded into the root joints' placements. On a robot
+        with mimic joints, `names` are its coordinates, and the joints that follow a locked
+        joint are locked with it at their coupled positions; the other couplings stay.
         """
     @property
     def mimic_joints(self) -> list[tuple[str, str, float, float]]:
@@ -395,8 +401,9 @@ class Robot:
     ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
         """The operational-space dynamics (Λ, μ, p) of the tool (or the named link's origin),
         Khatib 1987: F = Λ ẍ + μ + p with Λ = (J H⁻¹ Jᵀ)⁻¹, μ = Λ (J H⁻¹ C q̇ − J̇ q̇),
-        p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six numbers,
-        nonzero for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by default).
+        p = Λ J H⁻¹ G, J the base-frame Jacobian's rows selected by `mask` (six booleans or
+        0/1 values, true for the rows [vx, vy, vz, ωx, ωy, ωz] of the task; all six by
+        default; a mask selects rows and does not weigh them, so other numbers are refused).
         Near a singularity Λ is a damped inverse: eigenvalues σ of J H⁻¹ Jᵀ below
         ε = damping·σ_max are inverted as σ/ε² (exact above, zero for σ = 0), so Λ stays
         finite. Shapes (m, m), (m,), (m,) for m task rows; (N, m, m), (N, m), (N, m) for a
@@ -413,7 +420,7 @@ class Robot:
         """The manipulability of the tool (or the named link's origin) at q: `kind="yoshikawa"`
         √det(J Jᵀ) (Yoshikawa 1985), `kind="asada"` λ_min/λ_max of the operational-space
         inertia Λ (Asada 1983; zero where J has rank below 6), over the base-frame Jacobian's
-        rows `axes="all"`, `"trans"`, `"rot"` or six numbers, nonzero for the rows
+        rows `axes="all"`, `"trans"`, `"rot"` or six booleans (or 0/1), true for the rows
         [vx, vy, vz, ωx, ωy, ωz] to use. A float, or shape (N,) for a batch.
         """
     @overload
@@ -625,6 +632,10 @@ class Robot:
         """Plays a simulation result (or an (N, n) array of configurations) and returns the
         matplotlib FuncAnimation; `filename` saves it (".gif" with Pillow, ".mp4" with ffmpeg).
         See `robodyn.plot.animate_robot`."""
+    def show(self, q: npt.ArrayLike | None = None, **kwargs: Any) -> Any:
+        """Shows the robot at `q` in a 3-D viewer in the web browser and returns the
+        `robodyn.viewer.Viewer` (its address is `viewer.url`); the keyword arguments are the
+        Viewer's. Needs viser (`pip install 'robodyn[viewer]'`)."""
     def _skeleton(
         self, q: npt.ArrayLike
     ) -> tuple[_FloatArray, _FloatArray, list[int | None], list[Literal["revolute", "prismatic"]], list[int | None]]:
@@ -818,7 +829,7 @@ def get_num_threads() -> int:
     environment variable ROBODYN_NUM_THREADS (read at first use), else the number of cores.
     """
 
-def _restore(kind: str, format: int, data: bytes) -> Any:
+def _restore(kind: str, format: int, data: bytes, quiet: bool = False) -> Any:
     """Rebuilds a pickled robodyn object (`kind` its class name, `format` the version of the
     pickled form, `data` its serialised value); a newer format raises ValueError naming it.
     """

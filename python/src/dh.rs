@@ -212,6 +212,33 @@ impl PyDHLink {
         super::pickle::reduce(py, "DHLink", &self.inner)
     }
 
+    /// Links are equal when every parameter is (the name included).
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    /// Consistent with `==`: equal links hash alike (−0.0 and 0.0 included).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let l = &self.inner;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let inertia = l.inertia.iter().flatten().copied();
+        let qlim = l.qlim.into_iter().flatten();
+        [l.a, l.alpha, l.d, l.theta, l.offset, l.mass]
+            .into_iter()
+            .chain(l.com)
+            .chain(inertia)
+            .chain([l.motor_inertia, l.gear_ratio, l.viscous_friction])
+            .chain(l.coulomb_friction)
+            .chain(qlim)
+            // x + 0.0 maps −0.0 to 0.0, which compare equal.
+            .for_each(|x| (x + 0.0).to_bits().hash(&mut h));
+        l.joint.as_str().hash(&mut h);
+        l.qlim.is_some().hash(&mut h);
+        l.name.hash(&mut h);
+        h.finish()
+    }
+
     fn __repr__(&self) -> String {
         let l = &self.inner;
         format!(

@@ -145,7 +145,7 @@ impl PyRobot {
                 PyErr::warn(py, &category, &message, 1)?;
             }
         }
-        Ok(PyRobot::wrap(robot))
+        Ok(self.derived(robot))
     }
 
     /// The joint-torque regressor Y(q, q̇, q̈): τ = Y @ π with π = inertial_parameters(friction,

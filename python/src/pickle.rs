@@ -31,6 +31,27 @@ pub(crate) fn reduce<'py, T: Serialize>(
     PyTuple::new(py, [restore, args.into_any()])
 }
 
+/// A robot's `__reduce__`: as [`reduce`], with a fourth argument `True` for a robot that
+/// loads without physical-consistency warnings (a built-in model).
+pub(crate) fn reduce_robot<'py>(
+    py: Python<'py>,
+    robot: &robodyn::Robot,
+    quiet: bool,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let r = reduce(py, "Robot", robot)?;
+    if !quiet {
+        return Ok(r);
+    }
+    let args = r.get_item(1)?;
+    let args = (
+        args.get_item(0)?,
+        args.get_item(1)?,
+        args.get_item(2)?,
+        true,
+    );
+    PyTuple::new(py, [r.get_item(0)?, args.into_pyobject(py)?.into_any()])
+}
+
 pub(crate) fn load<T: DeserializeOwned>(kind: &str, data: &[u8]) -> PyResult<T> {
     postcard::from_bytes(data).map_err(|e| {
         PyValueError::new_err(format!(
@@ -56,13 +77,16 @@ fn load_robot(data: &[u8]) -> PyResult<robodyn::Robot> {
 }
 
 /// Rebuilds a pickled robodyn object: `kind` is its class name, `format` the version of
-/// the pickled form, `data` its serialised value.
+/// the pickled form, `data` its serialised value; `quiet` a robot that loads without
+/// physical-consistency warnings (others warn again, as when they were first loaded).
 #[pyfunction]
+#[pyo3(signature = (kind, format, data, quiet = false))]
 pub(crate) fn _restore(
     py: Python<'_>,
     kind: &str,
     format: u32,
     data: &[u8],
+    quiet: bool,
 ) -> PyResult<Py<PyAny>> {
     if format == 0 || format > PICKLE_FORMAT {
         return Err(PyValueError::new_err(format!(
@@ -72,10 +96,17 @@ pub(crate) fn _restore(
         )));
     }
     Ok(match kind {
-        "Robot" => PyRobot::wrap(load_robot(data)?)
-            .into_pyobject(py)?
-            .into_any()
-            .unbind(),
+        "Robot" => {
+            let robot = load_robot(data)?;
+            let robot = if quiet {
+                PyRobot::builtin(robot)
+            } else {
+                // As when it was first built: an inconsistent inertia is said again.
+                super::urdf::warn_findings(py, &robot.check_physical())?;
+                PyRobot::wrap(robot)
+            };
+            robot.into_pyobject(py)?.into_any().unbind()
+        }
         "DHLink" => PyDHLink {
             inner: load(kind, data)?,
         }

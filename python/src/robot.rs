@@ -26,6 +26,10 @@ use std::sync::{Arc, Mutex};
 pub struct PyRobot {
     pub(crate) inner: Arc<Robot>,
     pub(crate) ws: Mutex<Workspace>,
+    /// Whether its inertias load without a PhysicalConsistencyWarning: a built-in model
+    /// (Corke's Puma 560 has tensors no body has, as published) and what is derived from
+    /// one. Unpickling warns as loading did.
+    pub(crate) quiet: bool,
 }
 
 impl PyRobot {
@@ -34,6 +38,23 @@ impl PyRobot {
         PyRobot {
             inner: Arc::new(robot),
             ws,
+            quiet: false,
+        }
+    }
+
+    /// A built-in model, which loads without warnings.
+    pub(crate) fn builtin(robot: Robot) -> Self {
+        PyRobot {
+            quiet: true,
+            ..Self::wrap(robot)
+        }
+    }
+
+    /// A robot derived from this one (warning on unpickling as this one does).
+    pub(crate) fn derived(&self, robot: Robot) -> Self {
+        PyRobot {
+            quiet: self.quiet,
+            ..Self::wrap(robot)
         }
     }
 
@@ -178,7 +199,7 @@ impl PyRobot {
             .as_ref()
             .clone()
             .with_gravity([g[0], g[1], g[2]])
-            .map(PyRobot::wrap)
+            .map(|r| self.derived(r))
             .map_err(to_py_err)
     }
 
@@ -192,7 +213,7 @@ impl PyRobot {
             .as_ref()
             .clone()
             .with_tool(t, link)
-            .map(PyRobot::wrap)
+            .map(|r| self.derived(r))
             .map_err(to_py_err)
     }
 
@@ -200,7 +221,7 @@ impl PyRobot {
     fn with_base(&self, base: &Bound<'_, PyAny>) -> PyResult<Self> {
         let b = pose_arg("base", Some(base))?
             .ok_or_else(|| PyValueError::new_err("base: expected a 4×4 transform, got None"))?;
-        Ok(PyRobot::wrap(
+        Ok(self.derived(
             self.inner
                 .as_ref()
                 .clone()
@@ -211,7 +232,7 @@ impl PyRobot {
 
     /// The same robot with joint friction removed.
     fn without_friction(&self) -> Self {
-        PyRobot::wrap(self.inner.as_ref().clone().without_friction())
+        self.derived(self.inner.as_ref().clone().without_friction())
     }
 
     /// The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
@@ -561,7 +582,7 @@ impl PyRobot {
         let wrench = states.beside("wrench", Some(wrench), 6)?;
         let wv = wrench.as_ref().map(|w| w.view());
         let [qv] = states.views();
-        states.run(py, r, &self.ws, "static_torques", &[r.n()], |ws, k, out| {
+        states.run_checked_in_core(py, r, &self.ws, "static_torques", &[r.n()], |ws, k, out| {
             let w = match wv {
                 Some(w) => w.wrench(k)?,
                 None => [0.0; 6],
@@ -723,7 +744,7 @@ impl PyRobot {
 
     /// Pickling and copying: the robot as what it was built from, rebuilt on load.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        super::pickle::reduce(py, "Robot", self.inner.as_ref())
+        super::pickle::reduce_robot(py, self.inner.as_ref(), self.quiet)
     }
 
     /// Robots are equal when their models are: the same joints, links, inertias, drives,
@@ -754,30 +775,30 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
         motor_inertia: (f64, f64),
     ) -> PyResult<PyRobot> {
         models::two_link(m1, m2, l1, l2, [motor_inertia.0, motor_inertia.1])
-            .map(PyRobot::wrap)
+            .map(PyRobot::builtin)
             .map_err(to_py_err)
     }
     /// Corke's Puma 560; see robodyn.models.puma560.
     #[pyfunction]
     fn _puma560() -> PyRobot {
-        PyRobot::wrap(models::puma560())
+        PyRobot::builtin(models::puma560())
     }
     /// The Stanford arm; see robodyn.models.stanford.
     #[pyfunction]
     fn _stanford() -> PyRobot {
-        PyRobot::wrap(models::stanford())
+        PyRobot::builtin(models::stanford())
     }
     /// The Franka Emika Panda; see robodyn.models.panda.
     #[pyfunction]
     fn _panda() -> PyRobot {
-        PyRobot::wrap(models::panda())
+        PyRobot::builtin(models::panda())
     }
     /// The course chapter's Ex. 4.2; see robodyn.models.cart_pendulum.
     #[pyfunction]
     #[pyo3(signature = (cart_mass = 1.0, mass = 1.0, length = 1.0))]
     fn _cart_pendulum(cart_mass: f64, mass: f64, length: f64) -> PyResult<PyRobot> {
         models::cart_pendulum(cart_mass, mass, length)
-            .map(PyRobot::wrap)
+            .map(PyRobot::builtin)
             .map_err(to_py_err)
     }
     /// The course chapter's Ex. 4.3; see robodyn.models.double_pendulum.
@@ -785,7 +806,7 @@ pub(crate) fn register_models(m: &Bound<'_, PyModule>) -> PyResult<()> {
     #[pyo3(signature = (m1 = 1.0, m2 = 1.0, l1 = 1.0, l2 = 1.0))]
     fn _double_pendulum(m1: f64, m2: f64, l1: f64, l2: f64) -> PyResult<PyRobot> {
         models::double_pendulum(m1, m2, l1, l2)
-            .map(PyRobot::wrap)
+            .map(PyRobot::builtin)
             .map_err(to_py_err)
     }
     m.add_function(wrap_pyfunction!(_two_link, m)?)?;

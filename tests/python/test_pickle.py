@@ -5,11 +5,13 @@ that compute bitwise the same results."""
 import copy
 import multiprocessing as mp
 import pickle
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import robodyn
 from robodyn import DHLink, Robot, SimulationResult, control, models, trajectory
 
 URDF = Path(__file__).resolve().parents[1] / "urdf"
@@ -241,3 +243,36 @@ def test_robots_travel_to_spawned_processes():
         got = pool.map_async(_work, robots).get(timeout=120)
     for robot, tau in zip(robots, got):
         assert tau.tobytes() == _work(robot).tobytes()
+
+
+def test_equal_dhlinks_compare_and_hash_alike():
+    assert DHLink(a=0.3) == DHLink(a=0.3)
+    assert DHLink(a=0.3) != DHLink(a=0.31)
+    assert DHLink(a=0.3, name="x") != DHLink(a=0.3, name="y")
+    assert DHLink(a=0.3, qlim=(-1, 1)) != DHLink(a=0.3)
+    assert DHLink(a=0.3) != "DHLink(a=0.3)"
+    assert DHLink(d=-0.0) == DHLink(d=0.0) and hash(DHLink(d=-0.0)) == hash(DHLink(d=0.0))
+    assert hash(DHLink(a=0.3, mass=2.0)) == hash(DHLink(a=0.3, mass=2.0))
+    assert len({DHLink(a=0.3), DHLink(a=0.3), DHLink(a=0.4)}) == 2
+    link = DHLink(a=0.3, inertia=(0.2, 0.25, 0.3), B=0.1, Tc=(0.2, -0.1))
+    assert pickle.loads(pickle.dumps(link)) == link and copy.deepcopy(link) == link
+
+
+BAD_BODY = [DHLink(a=1.0, mass=1.0, inertia=(1.0, 0.1, 0.1), name="bad")]
+
+
+def test_unpickling_warns_of_inconsistent_inertias_as_loading_did():
+    with pytest.warns(robodyn.PhysicalConsistencyWarning, match='link "bad"'):
+        robot = Robot.from_dh(BAD_BODY)
+    data = pickle.dumps(robot.with_gravity([0.0, 0.0, -1.0]))
+    with pytest.warns(robodyn.PhysicalConsistencyWarning, match='link "bad"'):
+        back = pickle.loads(data)
+    assert back == robot.with_gravity([0.0, 0.0, -1.0])
+    # Corke's Puma 560 (a built-in model, with its published tensors) loads quietly, and so
+    # does its copy, and what is derived from it.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        puma = models.puma560()
+        assert puma.check_physical()
+        assert pickle.loads(pickle.dumps(puma)) == puma
+        assert copy.deepcopy(puma.with_gravity([0.0, 0.0, -1.0])) == puma.with_gravity([0.0, 0.0, -1.0])
