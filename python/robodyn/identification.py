@@ -62,6 +62,18 @@ def parameter_names(robot: Robot, friction: bool = False, motor_inertia: bool = 
     return names
 
 
+def _model_terms(robot: Robot, friction: bool | None, motor_inertia: bool | None) -> tuple[bool, bool]:
+    """The identification model's terms, None meaning as the robot's own inverse dynamics:
+    the reflected motor inertia G²·Jm where the robot has any (``inverse_dynamics`` always
+    includes it), and no friction (``inverse_dynamics`` adds it only with ``friction=True``)."""
+    if motor_inertia is None:
+        n = robot.n
+        motor_inertia = bool(np.any(robot.inertial_parameters(motor_inertia=True)[10 * n :] != 0.0))
+    if friction is None:
+        friction = False
+    return bool(friction), bool(motor_inertia)
+
+
 def _random_states(robot: Robot, count: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
     n = robot.n
     lo, hi = robot._joint_limits()[:2]
@@ -136,13 +148,17 @@ class BaseParameters:
 def base_parameters(
     robot: Robot,
     *,
-    friction: bool = False,
-    motor_inertia: bool = False,
+    friction: bool | None = None,
+    motor_inertia: bool | None = None,
     samples: int | None = None,
     tol: float = 1e-8,
     seed: int = 0,
 ) -> BaseParameters:
     """The base parameters of `robot` (Gautier 1990), found numerically.
+
+    `friction`, `motor_inertia`: the terms of the identification model; None (the default)
+    means as the robot's own inverse dynamics: the reflected motor inertia where the robot
+    has any, no friction.
 
     The regressors of `samples` random states (default max(100, 2p); positions within the
     joint limits, or ±π where none) are stacked into W (samples·n × p) and factored by
@@ -155,6 +171,7 @@ def base_parameters(
     dropped.
     """
     n = robot.n
+    friction, motor_inertia = _model_terms(robot, friction, motor_inertia)
     p = 10 * n + (n if motor_inertia else 0) + (2 * n if friction else 0)
     if samples is None:
         samples = max(100, 2 * p)
@@ -299,8 +316,8 @@ def excitation_trajectory(
     qdlim: npt.ArrayLike | None = None,
     qddlim: npt.ArrayLike | None = None,
     samples: int = 100,
-    friction: bool = False,
-    motor_inertia: bool = False,
+    friction: bool | None = None,
+    motor_inertia: bool | None = None,
     base: BaseParameters | None = None,
     seed: int = 0,
     maxiter: int = 200,
@@ -314,6 +331,8 @@ def excitation_trajectory(
     Limits default to the robot's joint position and velocity limits where finite and to
     ±π rad, 2 rad/s and 10 rad/s² otherwise; each is a scalar or one value per joint
     (qlim: shape (2, n)). Solved by scipy's SLSQP from a random feasible start (`seed`).
+    `friction`, `motor_inertia`: as :func:`base_parameters` (None: as the robot), unless
+    `base` is given.
     """
     try:
         from scipy.optimize import minimize
@@ -341,6 +360,7 @@ def excitation_trajectory(
         raise ValueError("qdlim, qddlim: expected positive limits")
     if base is None:
         base = base_parameters(robot, friction=friction, motor_inertia=motor_inertia, seed=seed)
+    friction, motor_inertia = base.friction, base.motor_inertia
     times = np.linspace(0.0, period, samples, endpoint=False)
     fixed_q0 = None if q0 is None else _limits(q0, n, np.zeros(n), "q0")
     wf = 2.0 * np.pi / period
@@ -442,8 +462,8 @@ def identify(
     qdd: npt.ArrayLike,
     tau: npt.ArrayLike,
     *,
-    friction: bool = False,
-    motor_inertia: bool = False,
+    friction: bool | None = None,
+    motor_inertia: bool | None = None,
     base: BaseParameters | None = None,
     weights: str | npt.ArrayLike | None = None,
     physical: bool = False,
@@ -451,6 +471,12 @@ def identify(
 ) -> Identification:
     """Estimates the base parameters from N measured states and torques (arrays (N, n)) by
     least squares on the stacked base regressor, W_b·π_b = τ (Gautier 1997).
+
+    `friction`, `motor_inertia`: the terms of the model. None (the default) means as the
+    robot's own inverse dynamics, so that torques computed by ``robot.inverse_dynamics`` fit
+    exactly: the reflected motor inertia G²·Jm where the robot has any, no friction (pass
+    ``friction=True`` for torques measured with it, or computed with
+    ``inverse_dynamics(..., friction=True)``). With `base` given, its terms are used.
 
     `weights`: None for ordinary least squares; ``"joint"`` for the weighted estimate
     that divides each joint's rows by the standard deviation of its residual in an ordinary
@@ -479,8 +505,7 @@ def identify(
         raise ValueError(f"q, qd, qdd, tau: expected the same number of rows, got {[a.shape[0] for a in arrays]}")
     if base is None:
         base = base_parameters(robot, friction=friction, motor_inertia=motor_inertia)
-    elif base.friction != friction or base.motor_inertia != motor_inertia:
-        friction, motor_inertia = base.friction, base.motor_inertia
+    friction, motor_inertia = base.friction, base.motor_inertia
     b = base.count
     if rows * n <= b:
         raise ValueError(f"q: expected more than {b} torque samples (N·n) for {b} base parameters, got {rows * n}")

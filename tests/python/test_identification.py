@@ -225,6 +225,23 @@ def test_noiseless_identification_recovers_the_base_parameters():
     np.testing.assert_allclose(est.predict(robot, q, qd, qdd), tau, atol=1e-8)
 
 
+def test_identify_by_default_fits_the_robots_own_inverse_dynamics():
+    # The Puma 560 reflects motor inertia G²·Jm into H: the default model includes it.
+    puma = models.puma560()
+    q, qd, qdd = _states(puma.n, 120, seed=7)
+    tau = puma.inverse_dynamics(q, qd, qdd)
+    est = identification.identify(puma, q, qd, qdd, tau)
+    assert est.base.motor_inertia and not est.base.friction
+    assert np.all(est.rms < 1e-9 * np.abs(tau).max())
+    # Without it, the fit cannot follow the torques (the old default's 0.8 N·m residual).
+    without = identification.identify(puma, q, qd, qdd, tau, motor_inertia=False)
+    assert without.rms.max() > 1e-2
+    # A robot without motors: no motor-inertia columns by default.
+    arm = models.two_link()
+    assert not identification.base_parameters(arm).motor_inertia
+    assert identification.base_parameters(arm, motor_inertia=True).motor_inertia
+
+
 def test_noisy_identification_is_within_its_standard_deviations():
     robot = models.two_link()
     base = identification.base_parameters(robot)
