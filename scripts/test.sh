@@ -19,6 +19,9 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
   "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy
+# JAX and PyTorch for robodyn.jax and robodyn.torch (PyPI's torch wheel brings the CUDA
+# libraries, several GB: not cached).
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-cache-dir jax torch
 
 step "Rust suite (default features)"
 cargo test --quiet
@@ -64,7 +67,8 @@ rm -rf target/sdist
 .venv/bin/python scripts/check_sdist.py target/sdist/robodyn-*.tar.gz
 
 step "Python suite"
-.venv/bin/python -m pytest tests/python -q
+# The JAX and PyTorch tests fail here, rather than skip, when their package is missing.
+ROBODYN_REQUIRE_OPTIONAL=1 .venv/bin/python -m pytest tests/python -q
 
 step "Documentation (Sphinx, warnings are errors; the Python suite runs the guide's code)"
 rm -rf target/docs
