@@ -247,6 +247,7 @@ where
         ) -> std::result::Result<(), RowError>
         + Sync,
 {
+    threads_configured()?;
     // Nothing to compute (also for a robot without joints, whose rows are empty).
     if rows == 0 || per == 0 {
         return Ok(());
@@ -314,9 +315,15 @@ fn with_spare_workspaces<R>(
     r
 }
 
+/// The thread pool's configuration, checked before a row driver starts (an invalid
+/// `ROBODYN_NUM_THREADS` is reported as an error of row 0: no row has run).
+fn threads_configured() -> std::result::Result<(), RowError> {
+    crate::threads::check().map_err(|e| (0, e))
+}
+
 /// Runs `f(ws, k, out_row)` for every row k of `out` (`rows` rows of `per` values), in
 /// parallel over rows with one [`Workspace`] per worker thread. Returns the first failing
-/// row's error.
+/// row's error; an invalid `ROBODYN_NUM_THREADS` is an error of row 0.
 pub fn run_rows<F>(
     robot: &Robot,
     rows: usize,
@@ -327,6 +334,7 @@ pub fn run_rows<F>(
 where
     F: Fn(&mut Workspace, usize, &mut [f64]) -> Result<()> + Sync,
 {
+    threads_configured()?;
     if rows == 0 || per == 0 {
         return Ok(());
     }
@@ -335,6 +343,68 @@ where
         |ws: &mut Workspace, (k, row): (usize, &mut [f64])| f(ws, k, row).map_err(|e| (k, e));
     let out = &mut out[..rows * per];
     crate::threads::try_for_each_chunk(out, per, rows < 64, 16, || Workspace::new(robot), work)
+}
+
+/// A hook called between stretches of a batch with the rows done and the rows in all:
+/// progress reports, and cancellation — an `Err` it returns stops the batch before the next
+/// stretch and is returned unchanged (as [`crate::simulate::Monitor`] does for a
+/// simulation).
+pub type BatchMonitor<'a> = &'a mut dyn FnMut(usize, usize) -> Result<()>;
+
+/// Runs a batch of `rows` rows of `per` output values in stretches of `stretch` rows (at
+/// least one): `fill(start, m, out)` computes rows start..start + m into `out` (those rows
+/// of the whole output; a row driver of this module, say, on the same rows of the inputs).
+/// `monitor` is called after every stretch but the last. A row's error names its row
+/// counted from 0 in the whole batch.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let puma = models::puma560();
+/// let (n, rows) = (puma.n(), 1000);
+/// let q = vec![0.2; rows * n];
+/// let mut tau = vec![0.0; rows * n];
+/// let mut seen = Vec::new();
+/// let mut report = |done: usize, all: usize| {
+///     seen.push(done * 100 / all);
+///     Ok(())
+/// };
+/// batch::in_stretches(rows, n, &mut tau, 256, Some(&mut report), |start, m, out| {
+///     let part = &q[start * n..(start + m) * n];
+///     batch::inverse_dynamics_rows(&puma, part, part, part, out)
+/// })
+/// .unwrap();
+/// assert_eq!(seen, [25, 51, 76]);
+/// // Cancelled: the monitor's error comes back, the rows after it are not computed.
+/// let mut cancel = |_: usize, _: usize| Err(robodyn::Error::invalid("batch", "to run", "cancelled"));
+/// let e = batch::in_stretches(rows, n, &mut tau, 256, Some(&mut cancel), |start, m, out| {
+///     let part = &q[start * n..(start + m) * n];
+///     batch::inverse_dynamics_rows(&puma, part, part, part, out)
+/// });
+/// assert!(e.unwrap_err().to_string().contains("cancelled"));
+/// ```
+pub fn in_stretches(
+    rows: usize,
+    per: usize,
+    out: &mut [f64],
+    stretch: usize,
+    mut monitor: Option<BatchMonitor<'_>>,
+    mut fill: impl FnMut(usize, usize, &mut [f64]) -> std::result::Result<(), RowError>,
+) -> Result<()> {
+    batch_rows("out", out, per, Some(rows))?;
+    let stretch = stretch.max(1);
+    let mut start = 0;
+    while start < rows {
+        let m = stretch.min(rows - start);
+        let part = &mut out[start * per..(start + m) * per];
+        fill(start, m, part).map_err(|(k, e)| row_error((start + k, e)))?;
+        start += m;
+        if start < rows {
+            if let Some(monitor) = monitor.as_mut() {
+                monitor(start, rows)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The sequence of every public batch function: checks the thread pool's configuration,
@@ -381,31 +451,6 @@ pub(crate) fn batch_rows(
 #[inline]
 pub(crate) fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
     &x[k * n..(k + 1) * n]
-}
-
-/// The outputs' finiteness, checked once on the way out (for batch functions whose rows
-/// are not written by [`run_in_lanes`]): an overflow names the row and the input of
-/// largest magnitude in it.
-pub(crate) fn check_outputs(
-    output: &str,
-    out: &[f64],
-    per: usize,
-    inputs: &[(&str, &[f64])],
-    n: usize,
-) -> Result<()> {
-    if all_finite(out) {
-        return Ok(());
-    }
-    match out.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(i) => {
-            let k = i / per.max(1);
-            Err(row_error((
-                k,
-                RowArrays::new(output, inputs, n).overflow(k),
-            )))
-        }
-    }
 }
 
 /// What a row driver reads and what it is called: its output's name and its inputs, each

@@ -261,3 +261,36 @@ fn the_rows_drivers_report_an_overflowing_row_by_its_number_and_input() {
         batch::mass_matrix_rows(&stanford, &far, &mut out[..o(n * n)]).unwrap();
     }
 }
+
+#[test]
+fn in_stretches_reports_progress_and_the_row_of_an_error_in_the_whole_batch() {
+    let puma = models::puma560();
+    let n = puma.n();
+    let rows = 700;
+    let mut q = q_rows(rows, n);
+    let mut out = vec![f64::NAN; rows * n];
+    let mut done = Vec::new();
+    let mut monitor = |k: usize, all: usize| {
+        done.push((k, all));
+        Ok(())
+    };
+    batch::in_stretches(rows, n, &mut out, 300, Some(&mut monitor), |start, m, o| {
+        batch::gravity_torques_rows(&puma, &q[start * n..(start + m) * n], o)
+    })
+    .unwrap();
+    assert_eq!(done, [(300, 700), (600, 700)]);
+    let mut whole = vec![0.0; rows * n];
+    batch::gravity_torques_batch(&puma, &q, &mut whole).unwrap();
+    assert_eq!(out, whole);
+    // A non-finite q in row 645 (the third stretch, its row 45) is reported as row 645.
+    q[645 * n + 2] = f64::NAN;
+    let e = batch::in_stretches(rows, n, &mut out, 300, None, |start, m, o| {
+        batch::gravity_torques_rows(&puma, &q[start * n..(start + m) * n], o)
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("in row 645: q"), "{e}");
+    // A wrong output length is refused before any row runs.
+    let e = batch::in_stretches(rows, n, &mut out[..10], 300, None, |_, _, _| Ok(())).unwrap_err();
+    assert!(e.to_string().contains("700 rows of 6 values"), "{e}");
+}

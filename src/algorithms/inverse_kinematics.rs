@@ -516,6 +516,7 @@ pub fn inverse_kinematics_batch(
     if robot.coupled().is_some() {
         return Err(crate::model::mimic::unsupported());
     }
+    crate::threads::check()?;
     let n = robot.n();
     let rows = targets.len();
     check_options(opts)?;
