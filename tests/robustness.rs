@@ -523,6 +523,13 @@ fn in_place_algorithms_refuse_overflowing_results() {
         forward_kinematics::frame_pose(&slides, &mut ws, &far, None).unwrap_err(),
         "q",
     );
+    // Λ, μ, p: μ holds the squares of q̇.
+    let puma_ws = &mut Workspace::new(&robot);
+    let e = robodyn::algorithms::task_space_dynamics::task_space_dynamics(
+        &robot, puma_ws, &q, &fast, None, &[true; 6], 1e-8,
+    )
+    .unwrap_err();
+    overflow(e, "qd");
     let stanford = models::stanford();
     let mut ws = Workspace::new(&stanford);
     let e = static_torques(&stanford, &mut ws, &[0.1; 6], &[f64::MAX; 6], None).unwrap_err();

@@ -57,8 +57,7 @@ pub(crate) fn point_jacobian_of<T: Real>(
     let n = robot.n();
     let (o_m_i, out) = (&o_m_i[..n], &mut out[..6 * n]);
     out.fill(T::ZERO);
-    let mut j = body;
-    while let Some(i) = j {
+    for i in robot.supporting_joints(body) {
         let joint = &robot.joints[i];
         let m = &o_m_i[i];
         let z = joint.axis_in(m);
@@ -72,7 +71,6 @@ pub(crate) fn point_jacobian_of<T: Real>(
         }
         let col = &mut out[6 * i..6 * i + 6];
         col.copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
-        j = joint.parent;
     }
 }
 

@@ -73,8 +73,7 @@ dispatched! {
         let Some(b) = body else { return };
         let vb = &ws.o_vel[b];
         let p_dot = vb.lin + vb.ang.cross(&(p - ws.o_m_i[b].trans));
-        let mut j = body;
-        while let Some(i) = j {
+        for i in robot.supporting_joints(body) {
             let joint = &robot.joints[i];
             let m = &ws.o_m_i[i];
             let z = joint.axis_in(m);
@@ -89,7 +88,6 @@ dispatched! {
             };
             out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
             out.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
-            j = joint.parent;
         }
     }
 }
@@ -196,8 +194,7 @@ pub fn jacobian_dot_batch(
         write_row_major(jd, o);
         Ok(())
     })
-    .map_err(crate::batch::row_error)?;
-    crate::batch::check_outputs("jacobian_dot_batch", out, 6 * n, &[("q", q), ("qd", qd)], n)
+    .map_err(crate::batch::row_error)
 }
 
 /// Writes a matrix into `out` row by row.
@@ -222,8 +219,6 @@ impl Robot {
     ) -> Result<DMatrix<f64>> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
-        let jd = jacobian_dot(self, &mut ws, q, qd, l, frame)?.clone();
-        check_output("jacobian_dot", jd.as_slice(), &[("q", q), ("qd", qd)])?;
-        Ok(jd)
+        Ok(jacobian_dot(self, &mut ws, q, qd, l, frame)?.clone())
     }
 }

@@ -110,6 +110,20 @@ pub fn manipulability(
     if !mask.iter().any(|&b| b) {
         return Err(Error::invalid("axes", "at least one task row", "none"));
     }
+    let w = manipulability_of(robot, ws, q, link, kind, &mask)?;
+    crate::error::check_output("manipulability", &[w], &[("q", q)])?;
+    Ok(w)
+}
+
+/// The measure `kind` on the rows of `mask`, unchecked.
+fn manipulability_of(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    link: Option<usize>,
+    kind: ManipulabilityKind,
+    mask: &[bool; 6],
+) -> Result<f64> {
     match kind {
         ManipulabilityKind::Yoshikawa => {
             let j = jacobian(robot, ws, q, link, JacobianFrame::Base)?;
@@ -153,8 +167,6 @@ impl Robot {
     ) -> Result<f64> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
-        let w = manipulability(self, &mut ws, q, l, kind, axes)?;
-        crate::error::check_output("manipulability", &[w], &[("q", q)])?;
-        Ok(w)
+        manipulability(self, &mut ws, q, l, kind, axes)
     }
 }

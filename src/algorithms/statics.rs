@@ -82,13 +82,7 @@ impl Robot {
     ) -> Result<DVector<f64>> {
         let w = parse_wrench("wrench", Some(wrench))?.expect("wrench given");
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
-        let tau = static_torques(self, &mut Workspace::new(self), q, &w, l)?;
-        check_output(
-            "static_torques",
-            tau.as_slice(),
-            &[("q", q), ("wrench", wrench)],
-        )?;
-        Ok(tau)
+        static_torques(self, &mut Workspace::new(self), q, &w, l)
     }
 
     /// The largest payload mass (kg) at the tool that `torque_limits` can hold at `q`.

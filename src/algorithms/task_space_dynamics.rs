@@ -199,12 +199,17 @@ pub fn task_space_dynamics(
     for r in (0..6).filter(|&r| mask[r]) {
         jc[r] = dot(&ws.jt_scratch, r, &ws.tau) - jg[r] - jdqd[r];
     }
-    Ok(TaskSpaceDynamics {
+    let d = TaskSpaceDynamics {
         lambda,
         mu: lambda * jc,
         p: lambda * jg,
         mask: *mask,
-    })
+    };
+    let inputs = [("q", q), ("qd", qd)];
+    check_output("task_space_dynamics", d.lambda.as_slice(), &inputs)?;
+    check_output("task_space_dynamics", d.mu.as_slice(), &inputs)?;
+    check_output("task_space_dynamics", d.p.as_slice(), &inputs)?;
+    Ok(d)
 }
 
 impl Robot {
@@ -223,10 +228,6 @@ impl Robot {
         let mut ws = Workspace::new(self);
         let mask = mask.unwrap_or([true; 6]);
         let d = task_space_dynamics(self, &mut ws, q, qd, l, &mask, damping)?;
-        let inputs = [("q", q), ("qd", qd)];
-        check_output("task_space_dynamics", d.lambda.as_slice(), &inputs)?;
-        check_output("task_space_dynamics", d.mu.as_slice(), &inputs)?;
-        check_output("task_space_dynamics", d.p.as_slice(), &inputs)?;
         Ok(d.selected())
     }
 }

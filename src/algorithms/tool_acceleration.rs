@@ -139,14 +139,7 @@ pub fn tool_acceleration_batch(
         o.copy_from_slice(a.as_slice());
         Ok(())
     })
-    .map_err(crate::batch::row_error)?;
-    crate::batch::check_outputs(
-        "tool_acceleration_batch",
-        out,
-        6,
-        &[("q", q), ("qd", qd), ("qdd", qdd)],
-        n,
-    )
+    .map_err(crate::batch::row_error)
 }
 
 impl Robot {
@@ -161,12 +154,6 @@ impl Robot {
     ) -> Result<Vector6<f64>> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
         let mut ws = Workspace::new(self);
-        let a = tool_acceleration(self, &mut ws, q, qd, qdd, l)?;
-        check_output(
-            "tool_acceleration",
-            a.as_slice(),
-            &[("q", q), ("qd", qd), ("qdd", qdd)],
-        )?;
-        Ok(a)
+        tool_acceleration(self, &mut ws, q, qd, qdd, l)
     }
 }

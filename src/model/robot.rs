@@ -121,6 +121,16 @@ impl Robot {
         })
     }
 
+    /// The joints that support `body` (Pinocchio's `supports`): joint `body` and its
+    /// ancestors, nearest first; none for `None` (a link fixed to the base).
+    #[inline]
+    pub(crate) fn supporting_joints(
+        &self,
+        body: Option<usize>,
+    ) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(body, |&i| self.joints[i].parent)
+    }
+
     /// The index of a link by name.
     pub fn link_index(&self, argument: &str, name: &str) -> Result<usize> {
         self.links
