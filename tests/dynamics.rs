@@ -235,7 +235,7 @@ fn tool_wrench_adds_jt_f() {
     }
 }
 
-/// The seed's closed-form τ for the two-link arm with l₁ = l₂ = l (page 27), with I_act.
+/// The course chapter's closed-form τ for the two-link arm with l₁ = l₂ = l (page 27), with I_act.
 #[test]
 fn two_link_matches_the_seed_closed_form() {
     let (m1, m2, l, g, ia1, ia2) = (1.7, 0.9, 0.8, 9.81, 0.05, 0.02);
