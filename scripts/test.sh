@@ -17,14 +17,16 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
+  "maturin>=1.9.4,<2" numpy pytest pytest-timeout hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
   "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy
 # JAX and PyTorch for robodyn.jax and robodyn.torch (PyPI's torch wheel brings the CUDA
 # libraries, several GB: not cached).
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-cache-dir jax torch
 
-step "Rust suite (default features)"
-cargo test --quiet
+step "Rust suite (default features, and the urdf-rs door swept over example-robot-data's URDFs)"
+ROBODYN_URDF_DIR="$(.venv/bin/python -c 'import os, sysconfig
+print(os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots"))')" \
+  cargo test --quiet --features urdf-rs
 # The serde representation of the model (off by default; the bindings enable it).
 cargo test --quiet --features serde --test serde
 cargo build --quiet --benches
@@ -83,7 +85,7 @@ print(next(re.fullmatch(r"numpy>=([0-9.]+)", d).group(1) for d in deps if d.star
 rm -rf target/oldest-numpy-venv
 python3 -m venv target/oldest-numpy-venv
 target/oldest-numpy-venv/bin/python -m pip install -q --disable-pip-version-check \
-  "numpy==$oldest" pytest "$wheel"
+  "numpy==$oldest" pytest pytest-timeout "$wheel"
 target/oldest-numpy-venv/bin/python -c 'import numpy; print("numpy", numpy.__version__)'
 target/oldest-numpy-venv/bin/python -m pytest tests/python -q -p no:cacheprovider
 

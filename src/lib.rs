@@ -70,6 +70,8 @@ mod to_urdf;
 pub mod trajectory;
 #[cfg(feature = "urdf")]
 mod urdf;
+#[cfg(feature = "urdf-rs")]
+mod urdf_model;
 mod workspace;
 
 pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
