@@ -181,12 +181,12 @@ def test_models_parameters_are_validated():
 
 
 def test_command_line_runs():
-    out = subprocess.run([sys.executable, "-m", "robodyn", "demo"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([sys.executable, "-m", "robodyn", "demo"], capture_output=True, text=True, check=True, timeout=300).stdout
     assert "Puma 560" in out and "Asada" in out
-    out = subprocess.run([sys.executable, "-m", "robodyn", "info", "puma560"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([sys.executable, "-m", "robodyn", "info", "puma560"], capture_output=True, text=True, check=True, timeout=120).stdout
     assert "standard DH" in out and "total mass" in out
     assert f"kernels: {robodyn.cpu_features()} instructions" in out
-    bad = subprocess.run([sys.executable, "-m", "robodyn", "info", "nope"], capture_output=True, text=True)
+    bad = subprocess.run([sys.executable, "-m", "robodyn", "info", "nope"], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "nope" in bad.stderr
 
 
@@ -249,7 +249,7 @@ def test_every_kernel_path_gives_the_results_of_the_default_one(cap, tmp_path):
         if cpu is not None:
             env["ROBODYN_CPU"] = cpu
         out = tmp_path / f"{name}.npz"
-        subprocess.run([sys.executable, "-c", script, str(out)], env=env, check=True)
+        subprocess.run([sys.executable, "-c", script, str(out)], env=env, check=True, timeout=300)
         runs[name] = np.load(out)
     default, capped = runs["default"], runs["capped"]
     if cap == "baseline":

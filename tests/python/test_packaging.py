@@ -20,7 +20,7 @@ def test_version_option_prints_the_package_version(capsys):
 
 
 def test_version_option_of_the_module_entry_point():
-    out = subprocess.run([sys.executable, "-m", "robodyn", "--version"], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-m", "robodyn", "--version"], capture_output=True, text=True, check=True, timeout=120)
     assert out.stdout.strip() == f"robodyn {robodyn.__version__}"
 
 

@@ -145,9 +145,9 @@ def test_demo_saves_a_picture_and_names_it(tmp_path):
 
     path = tmp_path / "demo.png"
     out = subprocess.run(
-        [sys.executable, "-m", "robodyn", "demo", "--picture", str(path)], capture_output=True, text=True, check=True
+        [sys.executable, "-m", "robodyn", "demo", "--picture", str(path)], capture_output=True, text=True, check=True, timeout=300
     ).stdout
     assert f"saved to {path}" in out
     assert_picture(matplotlib.image.imread(path), min_shape=(400, 900))
-    out = subprocess.run([sys.executable, "-m", "robodyn", "demo", "--picture", "none"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([sys.executable, "-m", "robodyn", "demo", "--picture", "none"], capture_output=True, text=True, check=True, timeout=300).stdout
     assert "saved to" not in out

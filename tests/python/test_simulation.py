@@ -191,11 +191,16 @@ def test_ctrl_c_stops_a_long_run(kind):
     import os
     import signal
     import threading
+    import time
 
     puma = models.puma560()
     q1 = np.array(models.PUMA560_QN)
+    # A process started in the background (`cmd &`, nohup, some CI runners) ignores SIGINT:
+    # Python's own handler, which raises KeyboardInterrupt, is installed for the test.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
+    deadline = time.monotonic() + 20.0
     try:
         with pytest.raises(KeyboardInterrupt):
             if kind == "controller":
@@ -207,10 +212,30 @@ def test_ctrl_c_stops_a_long_run(kind):
             else:
                 # A batch of some seconds: it stops between stretches of rows.
                 Q = np.random.default_rng(0).uniform(-1, 1, (6_000_000, 6))
-                while True:
+                while time.monotonic() < deadline:
                     puma.forward_dynamics(Q, Q, Q)
+                pytest.fail("no KeyboardInterrupt within 20 s of SIGINT")
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_the_ctrl_c_tests_pass_in_a_process_that_ignores_sigint():
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    def ignore_sigint():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    here = os.path.abspath(__file__)
+    run = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"{here}::test_ctrl_c_stops_a_long_run"],
+        preexec_fn=ignore_sigint, capture_output=True, text=True, timeout=240,
+    )
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert "3 passed" in run.stdout
 
 
 def test_a_torque_table_shorter_than_the_intervals_raises():
