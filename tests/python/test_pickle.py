@@ -177,7 +177,7 @@ class _Newer:
     """Stands for an object pickled by a later robodyn, in a newer pickle format."""
 
     def __init__(self, obj, bump):
-        self.fn, (self.kind, fmt, self.data) = obj.__reduce__()
+        self.fn, (self.kind, fmt, self.data, *_) = obj.__reduce__()
         self.fmt = fmt + bump
 
     def __reduce__(self):
@@ -187,7 +187,7 @@ class _Newer:
 @pytest.mark.parametrize("make", [models.puma560, lambda: DHLink(a=1.0), TRAJECTORIES["quintic"]])
 def test_a_newer_pickle_format_raises_naming_the_version(make):
     obj = make()
-    fn, (kind, fmt, data) = obj.__reduce__()
+    fn, (kind, fmt, data, *_) = obj.__reduce__()
     assert fmt == 1 and isinstance(data, bytes)
     blob = pickle.dumps(_Newer(obj, 1))
     with pytest.raises(ValueError, match=rf"{kind}: pickled in format {fmt + 1}, but robodyn .* reads pickle formats 1 to {fmt}"):
@@ -195,7 +195,7 @@ def test_a_newer_pickle_format_raises_naming_the_version(make):
 
 
 def test_a_newer_robot_format_inside_the_data_raises_naming_it():
-    fn, (kind, fmt, data) = models.puma560().__reduce__()
+    fn, (kind, fmt, data, *_) = models.puma560().__reduce__()
     # The robot's own serialised form starts with its format number (1): make it 7.
     assert data[0] == 1
     with pytest.raises(ValueError, match="robot: serialised in format 7, but robodyn .* reads formats 1 to 1"):
@@ -203,7 +203,7 @@ def test_a_newer_robot_format_inside_the_data_raises_naming_it():
 
 
 def test_garbage_and_unknown_kinds_raise():
-    fn, (kind, fmt, data) = models.puma560().__reduce__()
+    fn, (kind, fmt, data, *_) = models.puma560().__reduce__()
     with pytest.raises(ValueError, match="Robot: the pickled data is not a valid Robot"):
         fn(kind, fmt, data[: len(data) // 2])
     with pytest.raises(ValueError, match="kind: expected one of Robot") as info:
