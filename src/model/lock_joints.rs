@@ -130,7 +130,7 @@ impl Robot {
             .ok_or_else(|| {
                 Error::invalid(
                     argument,
-                    format!("joint names of the robot, {:?}", self.joint_names()),
+                    format!("a joint of the robot, {:?}", self.joint_names()),
                     format!("{name:?}"),
                 )
             })

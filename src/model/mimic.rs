@@ -158,18 +158,7 @@ impl Robot {
             return Ok(self.clone());
         }
         let n = self.n();
-        let index = |argument: &str, name: &str| {
-            self.joints
-                .iter()
-                .position(|j| j.name == name)
-                .ok_or_else(|| {
-                    Error::invalid(
-                        argument,
-                        format!("a joint of the robot, {:?}", self.joint_names()),
-                        format!("{name:?}"),
-                    )
-                })
-        };
+        let index = |argument: &str, name: &str| self.joint_index(argument, name);
         // Each joint's direct source: (mimicked joint, multiplier, offset).
         let mut source: Vec<Option<(usize, f64, f64)>> = vec![None; n];
         for m in mimic {
