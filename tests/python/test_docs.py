@@ -12,7 +12,7 @@ import pytest
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 PAGES = sorted(DOCS.rglob("*.rst"))
 # Pages that need an optional package are skipped without it.
-OPTIONAL = {"sympy", "matplotlib", "pinocchio", "roboticstoolbox", "PIL"}
+OPTIONAL = {"sympy", "matplotlib", "pinocchio", "roboticstoolbox", "PIL", "jax", "torch"}
 
 
 def code_blocks(text: str) -> list[tuple[int, str]]:
