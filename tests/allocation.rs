@@ -15,25 +15,73 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static BYTES: Cell<usize> = const { Cell::new(0) };
 }
 
-fn count() {
+fn count(bytes: usize) {
     // After a thread's locals are gone (at its exit) there is nothing left to count.
     let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+    let _ = BYTES.try_with(|c| c.set(c.get() + bytes));
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
+        count(layout.size());
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
+        count(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
+}
+
+/// The bytes this thread allocates in `f`.
+fn bytes_in<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    let before = BYTES.with(Cell::get);
+    let r = f();
+    (r, BYTES.with(Cell::get) - before)
+}
+
+/// A workspace costs O(n) memory: the n×n matrices (H, its Cholesky factor, the
+/// derivatives' buffers) are sized by the first call that needs them. A 2,000-joint chain's
+/// workspace takes less than 4 kB a joint (one n×n matrix would be 32 MB), and a repeated
+/// call allocates nothing.
+#[test]
+fn a_workspace_costs_memory_linear_in_the_joints() {
+    let n = 2000;
+    let links: Vec<_> = (0..n)
+        .map(|_| {
+            robodyn::DHLink::revolute(0.01, 0.3, 0.0, 0.0).with_inertial(
+                0.1,
+                [0.005, 0.0, 0.0],
+                [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4]],
+            )
+        })
+        .collect();
+    let chain = robodyn::Robot::from_dh("chain", &links, robodyn::DhConvention::Standard).unwrap();
+    let (mut ws, bytes) = bytes_in(|| Workspace::new(&chain));
+    assert!(
+        bytes < 4096 * n,
+        "Workspace::new took {bytes} bytes for {n} joints"
+    );
+    let q = vec![0.01; n];
+    // The gravity torques and inverse dynamics need no n×n buffer at all.
+    let (_, bytes) = bytes_in(|| {
+        rnea::gravity_torques(&chain, &mut ws, &q)
+            .map(|_| ())
+            .unwrap()
+    });
+    assert_eq!(bytes, 0);
+    // The first CRBA gives H its n×n shape; the next allocates nothing.
+    let (_, first) = bytes_in(|| crba(&chain, &mut ws, &q).map(|_| ()).unwrap());
+    assert!(first >= 8 * n * n, "{first}");
+    assert_eq!(
+        allocations_in(|| crba(&chain, &mut ws, &q).map(|_| ()).unwrap()),
+        0
+    );
 }
 
 #[global_allocator]
