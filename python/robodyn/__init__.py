@@ -25,9 +25,12 @@ from ._robodyn import (
 from . import control, lagrangian, models, sizing, trajectory
 from . import identification
 from . import plot
+from . import viewer
 
 # Robot.plot, Robot.animate and SimulationResult.plot (matplotlib is imported at the first call).
 plot._attach()
+# Robot.show (viser is imported when a viewer starts); Robot.from_urdf records its file.
+viewer._attach()
 
 __all__ = [
     "Robot",
@@ -41,6 +44,7 @@ __all__ = [
     "control",
     "sizing",
     "plot",
+    "viewer",
     "identification",
     "set_num_threads",
     "get_num_threads",

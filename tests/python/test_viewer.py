@@ -1,0 +1,497 @@
+"""robodyn.viewer: the browser viewer (viser), checked in a real headless Chromium.
+
+The page is loaded in headless Chromium (tests/python/_chromium.py: the DevTools protocol
+over a pipe, WebGL on SwiftShader, the network off but for this machine), which stays
+connected while the test moves the robot, and its screenshots are checked by pixels: the
+robot's colours inside the region where the camera projects the robot's joints and link
+frames, and different pictures for different configurations. The screenshots are kept in
+target/viewer/ for a person to look at. Without viser the module's tests skip, without
+Chromium the screenshot tests skip; the URDF parsing and mesh lookup run without either.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import sys
+import sysconfig
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robodyn
+from robodyn import control, models, trajectory, viewer
+
+import _chromium
+
+ROOT = Path(__file__).resolve().parents[2]
+SHOTS = ROOT / "target" / "viewer"
+SIZE = (960, 640)  # the browser window, pixels
+PANDA_URDF = "panda_description/urdf/panda.urdf"
+
+
+def robots_dir() -> str | None:
+    """example-robot-data's robots/ directory (PyPI example-robot-data installs it under
+    cmeel.prefix), as tests/python/test_pinocchio.py finds it."""
+    candidates = [os.environ.get("ROBODYN_URDF_DIR", "")]
+    try:
+        from example_robot_data.utils import getModelPath
+
+        candidates.append(getModelPath(PANDA_URDF))
+    except Exception:
+        pass
+    for p in list(sys.path) + [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]:
+        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
+    candidates.append(os.path.join(sys.prefix, "share", "example-robot-data", "robots"))
+    for c in candidates:
+        if c and os.path.isfile(os.path.join(c, PANDA_URDF)):
+            return os.path.normpath(c)
+    return None
+
+
+needs_viser = pytest.mark.skipif(
+    __import__("importlib").util.find_spec("viser") is None, reason="needs viser (pip install 'robodyn[viewer]')"
+)
+needs_browser = pytest.mark.skipif(
+    _chromium.find() is None or __import__("importlib").util.find_spec("PIL") is None,
+    reason="needs Chromium (apt-get install chromium) and Pillow",
+)
+
+
+@pytest.fixture
+def browser():
+    with _chromium.Browser(SIZE) as b:
+        yield b
+
+
+def shot(browser, name: str, ready, timeout: float = 90.0) -> np.ndarray:
+    """The page once ``ready(image)`` holds (a busy machine decodes meshes slowly), saved
+    as target/viewer/<name>.png."""
+    image = browser.wait_for(ready, timeout=timeout, path=SHOTS / f"{name}.png")
+    assert ready(image), f"the page never showed what was expected; see {SHOTS / (name + '.png')}"
+    return image
+
+
+def differs(reference: np.ndarray, at_least: float = 0.01):
+    """A predicate: at least ``at_least`` of the pixels differ clearly from ``reference``."""
+    return lambda image: (np.abs(image.astype(int) - reference.astype(int)).max(axis=2) > 40).mean() > at_least
+
+
+def both(*predicates):
+    return lambda image: all(p(image) for p in predicates)
+
+
+def project(v: viewer.Viewer, points: np.ndarray) -> np.ndarray:
+    """Pixel coordinates (x right, y down) of base-frame points, for the viewer's initial
+    camera (a pinhole with viser's vertical field of view) in a SIZE window."""
+    cam = v._server.initial_camera
+    eye, target, up = (np.asarray(a, dtype=float) for a in (cam.position, cam.look_at, cam.up))
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    d = points - eye
+    x, y, z = d @ right, d @ true_up, d @ forward
+    assert np.all(z > 0), "points behind the camera"
+    t = math.tan(cam.fov / 2)
+    w, h = SIZE
+    ndc_x, ndc_y = x / (z * t * (w / h)), y / (z * t)
+    return np.stack([(ndc_x + 1) / 2 * w, (1 - ndc_y) / 2 * h], axis=1)
+
+
+def robot_region(v: viewer.Viewer, q, margin: float = 0.15) -> tuple[slice, slice]:
+    """The rows and columns of the window around the projected joint origins, link frames
+    and base, with a margin of ``margin`` times the window's width."""
+    points = viewer._skeleton(v.robot, q).points()
+    px = project(v, points)
+    lo, hi = px.min(axis=0), px.max(axis=0)
+    pad = margin * max(SIZE)
+    x0, y0 = np.maximum(lo - pad, 0).astype(int)
+    x1, y1 = np.minimum(hi + pad, SIZE).astype(int)
+    return slice(y0, y1), slice(x0, x1)
+
+
+def page_notices(image: np.ndarray) -> np.ndarray:
+    """A mask of the page's own notices: the software-rendering notice (top left), the
+    minimised panel (top right) and the orientation axes (bottom left)."""
+    mask = np.zeros(image.shape[:2], dtype=bool)
+    mask[:170, :340] = True
+    mask[:70, -420:] = True
+    mask[-90:, :90] = True
+    return mask
+
+
+def coloured(image: np.ndarray, rgb, tol: float = 0.5) -> np.ndarray:
+    """Pixels whose colour is a shade of ``rgb`` (the same chromaticity, any brightness
+    from the lighting): the angle between the colours' directions below ``tol`` radians,
+    and not near white or black."""
+    img = image.astype(float)
+    ref = np.asarray(rgb, dtype=float)
+    norm = np.linalg.norm(img, axis=2) + 1e-9
+    cos = (img @ ref) / (norm * np.linalg.norm(ref))
+    spread = img.max(axis=2) - img.min(axis=2)
+    return (np.arccos(np.clip(cos, -1, 1)) < tol) & (spread > 40)
+
+
+def greys(image: np.ndarray, below: int = 215) -> np.ndarray:
+    """Grey pixels darker than the page's white (the Panda's white and dark grey shells)."""
+    img = image.astype(int)
+    return (img.max(axis=2) - img.min(axis=2) < 25) & (img.max(axis=2) < below)
+
+
+def assert_robot_in_region(v, q, image, mask, at_least: int, share: float = 0.9) -> None:
+    mask = mask & ~page_notices(image)
+    rows, cols = robot_region(v, q)
+    inside = mask[rows, cols].sum()
+    total = mask.sum()
+    assert inside >= at_least, f"{inside} pixels of the robot's colours where the robot should be (expected ≥ {at_least})"
+    assert inside >= share * total, f"only {inside} of {total} pixels of the robot's colours are in the robot's region"
+
+
+def drawn(image: np.ndarray) -> bool:
+    """Whether the kinematic figure has been drawn (some pixels of the links' colour)."""
+    return coloured(image, viewer._LINK_COLOUR).sum() > 500
+
+
+def meshes_drawn(image: np.ndarray) -> bool:
+    """Whether the meshes have been drawn (grey pixels outside the page's notices)."""
+    outside = ~page_notices(image)
+    return (greys(image, below=235) & outside).sum() > 8000 and (greys(image, below=140) & outside).sum() > 200
+
+
+def start(robot, **kw) -> viewer.Viewer:
+    return viewer.Viewer(robot, port=0, grid=False, controls=False, verbose=False, **kw)
+
+
+# --------------------------------------------------------------------------------------
+# Without viser or a browser: the URDF's visuals and where meshes are found
+
+
+BOX_URDF = """<robot name="boxes">
+  <material name="teal"><color rgba="0 0.5 0.5 1"/></material>
+  <link name="base"><visual><origin xyz="0 0 0.05"/><geometry><box size="0.2 0.2 0.1"/></geometry>
+    <material name="teal"/></visual></link>
+  <link name="arm">
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.4"/></geometry>
+      <material name="red"><color rgba="0.9 0.1 0.1 1"/></material></visual>
+    <visual><origin xyz="0 0 0.4"/><geometry><sphere radius="0.05"/></geometry></visual>
+    <visual><geometry><mesh filename="package://nowhere/meshes/arm.stl" scale="0.001 0.001 0.001"/></geometry></visual>
+    <visual><geometry><mesh filename="package://nowhere/meshes/arm.stl"/></geometry></visual>
+  </link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="10" velocity="1"/></joint>
+</robot>"""
+
+
+def test_urdf_visuals_are_read_with_their_origins_sizes_and_colours():
+    visuals = viewer._parse_visuals(BOX_URDF)
+    kinds = [(v.link, v.kind) for v in visuals]
+    assert kinds == [("base", "box"), ("arm", "cylinder"), ("arm", "sphere"), ("arm", "mesh"), ("arm", "mesh")]
+    box, cyl, sphere, mesh, _ = visuals
+    assert box.size == (0.2, 0.2, 0.1) and box.rgba == (0.0, 0.5, 0.5, 1.0)  # a named material
+    assert cyl.size == (0.03, 0.4) and cyl.rgba == (0.9, 0.1, 0.1, 1.0)  # an inline colour
+    assert sphere.rgba is None and np.allclose(sphere.origin[:3, 3], [0, 0, 0.4])
+    assert mesh.filename == "package://nowhere/meshes/arm.stl" and mesh.size == (0.001,) * 3
+
+
+def test_urdf_origin_rpy_is_rz_ry_rx():
+    rpy = (0.3, -0.4, 1.1)
+    xml = f'<robot name="r"><link name="a"><visual><origin rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/><geometry><sphere radius="1"/></geometry></visual></link></robot>'
+    R = viewer._parse_visuals(xml)[0].origin[:3, :3]
+
+    def rot(axis, a):
+        c, s = math.cos(a), math.sin(a)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        m = np.eye(3)
+        m[i, i] = m[j, j] = c
+        m[i, j], m[j, i] = -s, s
+        return m
+
+    assert np.allclose(R, rot(2, rpy[2]) @ rot(1, rpy[1]) @ rot(0, rpy[0]))
+    w, x, y, z = viewer._wxyz(R)
+    Rq = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    assert np.allclose(Rq, R)
+
+
+def test_malformed_urdf_numbers_name_the_element():
+    xml = '<robot name="r"><link name="a"><visual><geometry><box size="1 2"/></geometry></visual></link></robot>'
+    with pytest.raises(ValueError, match=r'link "a": <box> size: expected 3 finite numbers, got .1 2.'):
+        viewer._parse_visuals(xml)
+
+
+def test_mesh_names_resolve_like_pinocchio(tmp_path):
+    pkg = tmp_path / "share" / "my_robot"
+    (pkg / "meshes").mkdir(parents=True)
+    (pkg / "urdf").mkdir()
+    mesh = pkg / "meshes" / "link.stl"
+    mesh.write_bytes(b"solid x\nendsolid x\n")
+    urdf_dir = str(pkg / "urdf")
+    found = os.path.normpath(str(mesh))
+    # package:// against package_dirs (dir/pkg/path), the package itself, and the directories above the URDF
+    assert viewer._resolve_mesh("package://my_robot/meshes/link.stl", None, [str(tmp_path / "share")]) == found
+    assert viewer._resolve_mesh("package://my_robot/meshes/link.stl", None, [str(pkg)]) == found
+    assert viewer._resolve_mesh("package://my_robot/meshes/link.stl", urdf_dir, []) == found
+    # relative to the URDF's directory, and file:// and absolute names
+    assert viewer._resolve_mesh("../meshes/link.stl", urdf_dir, []) == found
+    assert viewer._resolve_mesh(f"file://{mesh}", None, []) == found
+    assert viewer._resolve_mesh("package://other/meshes/link.stl", urdf_dir, []) is None
+
+
+def test_from_urdf_records_its_file_and_equal_robots_find_it(tmp_path):
+    path = tmp_path / "boxes.urdf"
+    path.write_text(BOX_URDF)
+    robot = robodyn.Robot.from_urdf(str(path))
+    assert viewer._source_of(robot)[0] == str(path)
+    twin = robodyn.Robot.from_urdf_string(BOX_URDF)  # the same model from the text
+    assert twin == robot
+    assert viewer._source_of(twin)[1] == BOX_URDF
+    assert viewer._source_of(models.puma560()) == (None, None)
+
+
+def test_a_missing_viser_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "viser", None)
+    with pytest.raises(ImportError, match=r"robodyn\[viewer\]"):
+        viewer.Viewer(models.two_link())
+
+
+# --------------------------------------------------------------------------------------
+# With viser: the server, its scene and its inputs
+
+
+@needs_viser
+def test_viewer_binds_this_machine_only_and_closes(tmp_path):
+    with start(models.puma560()) as v:
+        assert v.url == f"http://127.0.0.1:{v.port}" and v.host == "127.0.0.1"
+        with socket.create_connection(("127.0.0.1", v.port), timeout=5):
+            pass
+        others = {a[4][0] for a in socket.getaddrinfo(socket.gethostname(), None, socket.AF_INET)} - {"127.0.0.1"}
+        for address in sorted(a for a in others if not a.startswith("127.")):
+            with pytest.raises(OSError):
+                socket.create_connection((address, v.port), timeout=2).close()
+    assert v.closed
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", v.port), timeout=2).close()
+    v.close()  # idempotent
+    with pytest.raises(RuntimeError, match="closed"):
+        v.display(np.zeros(6))
+
+
+@needs_viser
+def test_bad_arguments_name_the_argument():
+    robot = models.puma560()
+    for kwargs, message in [
+        ({"port": -1}, r"port: expected None or a port number in 0\.\.65535, got -1"),
+        ({"port": "80"}, r"port: expected None or a port number"),
+        ({"host": ""}, r"host: expected an address"),
+        ({"open": "yes"}, r"open: expected True or False, got 'yes'"),
+        ({"package_dirs": 3}, r"package_dirs: expected a directory or a list of directories, got 3"),
+        ({"urdf": "/nonexistent.urdf"}, r"urdf: expected the path of a URDF file"),
+        ({"q": np.zeros(4)}, r"q: expected shape \(6,\), got \(4,\)"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            viewer.Viewer(robot, verbose=False, **kwargs)
+    with start(robot) as v:
+        with pytest.raises(ValueError, match=r"q: expected shape \(6,\), got \(2, 6\)"):
+            v.display(np.zeros((2, 6)))
+        with pytest.raises(ValueError, match=r"q: expected finite numbers"):
+            v.display([0, 0, np.nan, 0, 0, 0])
+        with pytest.raises(ValueError, match=r"points: expected an array of shape \(N, 3\)"):
+            v.show_path(np.zeros((5, 2)))
+        with pytest.raises(ValueError, match=r"link: expected one of the robot's link names"):
+            v.show_wrench("hand", np.zeros(6))
+        with pytest.raises(ValueError, match=r"wrench: expected 6 finite numbers"):
+            v.show_wrench(None, np.zeros(3))
+        with pytest.raises(ValueError, match=r"speed: expected a positive number, got 0"):
+            v.play(robot.simulate(np.zeros(6), np.zeros(6), 0.01, dt=0.01), speed=0)
+        with pytest.raises(ValueError, match=r"result: expected a SimulationResult"):
+            v.play(np.zeros((3, 6)))
+
+
+@needs_viser
+def test_a_missing_mesh_is_one_warning_and_its_link_a_primitive(tmp_path):
+    path = tmp_path / "boxes.urdf"
+    path.write_text(BOX_URDF)
+    robot = robodyn.Robot.from_urdf(str(path))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with start(robot) as v:
+            assert v.missing_meshes == ["package://nowhere/meshes/arm.stl"]
+            assert v._skeleton_parts is not None and v._skeleton_parts["spheres"]  # the stand-in
+            v.display([0.5])
+    mesh_warnings = [w for w in caught if issubclass(w.category, viewer.MeshWarning)]
+    assert len(mesh_warnings) == 1
+    assert "package://nowhere/meshes/arm.stl" in str(mesh_warnings[0].message) and "arm" in str(mesh_warnings[0].message)
+
+
+@needs_viser
+def test_overlays_follow_the_robot():
+    robot = models.puma560()
+    q = np.array(models.PUMA560_QN)
+    with start(robot, frames=True, com=True) as v:
+        v.display(q)
+        assert np.allclose(v._tool_node.position, robot.forward_kinematics(q)[:3, 3])
+        poses = robot.link_poses(q)
+        for k, node in enumerate(v._link_nodes):
+            assert np.allclose(node.position, poses[k, :3, 3])
+        # The centre of mass: the links' centres of mass, weighted by mass.
+        m = np.array([robot.link(n)["mass"] for n in robot.link_names])
+        c = np.array([poses[k, :3, :3] @ robot.link(n)["com"] + poses[k, :3, 3] for k, n in enumerate(robot.link_names)])
+        assert np.allclose(v.center_of_mass(), m @ c / m.sum())
+        assert np.allclose(v._com_node.position, v.center_of_mass())
+        handle = v.show_wrench(None, [0, 0, -20, 0, 1, 0])
+        assert handle is not None and np.allclose(handle.position, robot.link_poses(q)[-1, :3, 3])
+        v.display(np.zeros(6))
+        assert np.allclose(handle.position, robot.link_poses(np.zeros(6))[-1, :3, 3])
+        path = robot.forward_kinematics(np.linspace(np.zeros(6), q, 20))[:, :3, 3]
+        assert v.show_path(path) is not None
+        v.set_overlays(frames=False, tool_frame=False, com=False)
+        assert not v._tool_node.visible and not v._com_node.visible
+        assert not any(node.show_axes for node in v._link_nodes)
+        assert [s.value for s in v._joint_sliders] == pytest.approx(list(np.zeros(6)), abs=1e-2)
+
+
+@needs_viser
+def test_robot_show_is_the_one_line_entry_point():
+    v = models.two_link().show([0.3, 0.4], port=0, verbose=False)
+    try:
+        assert isinstance(v, viewer.Viewer) and np.allclose(v.q, [0.3, 0.4])
+    finally:
+        v.close()
+
+
+# --------------------------------------------------------------------------------------
+# The server serves its own page and nothing else
+
+
+def http_get(port: int, target: str) -> tuple[int, bytes]:
+    """A raw HTTP/1.1 GET of ``target`` exactly as written (no client-side normalisation)."""
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(f"GET {target} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n".encode("latin-1"))
+        data = b""
+        while True:
+            chunk = s.recv(65536)
+            if not chunk:
+                break
+            data += chunk
+    head, _, body = data.partition(b"\r\n\r\n")
+    status = int(head.split(b" ", 2)[1]) if head.startswith(b"HTTP/") else 0
+    return status, body
+
+
+@needs_viser
+def test_no_file_outside_the_client_can_be_fetched():
+    base = robots_dir()
+    if base is None:
+        pytest.skip("example-robot-data's URDFs not found")
+    urdf = os.path.join(base, PANDA_URDF)
+    mesh = os.path.join(base, "panda_description", "meshes", "visual", "link0.dae")
+    secret = Path("/etc/passwd").read_bytes()[:64] if os.path.exists("/etc/passwd") else b"root:"
+    mesh_head = Path(mesh).read_bytes()[:200]
+    with start(robodyn.Robot.from_urdf(urdf)) as v:
+        status, page = http_get(v.port, "/")
+        assert status == 200 and b"<html" in page.lower()  # the viewer's own page
+        rel_mesh = os.path.relpath(mesh, "/")
+        targets = [
+            "/etc/passwd",
+            "//etc/passwd",
+            "/../../../../../../etc/passwd",
+            "/..%2f..%2f..%2f..%2f..%2f..%2fetc%2fpasswd",
+            "/%2e%2e/%2e%2e/%2e%2e/%2e%2e/%2e%2e/%2e%2e/etc/passwd",
+            "/%252e%252e/%252e%252e/%252e%252e/%252e%252e/etc/passwd",
+            "/.%2e/.%2e/.%2e/.%2e/.%2e/.%2e/etc/passwd",
+            "/..\\..\\..\\..\\..\\..\\etc\\passwd",
+            "/%2fetc%2fpasswd",
+            "/index.html/../../../../../../etc/passwd",
+            "/" + rel_mesh,
+            "/../../../../../../" + rel_mesh,
+            "/%2e%2e/%2e%2e/%2e%2e/%2e%2e/%2e%2e/%2e%2e/" + rel_mesh.replace("/", "%2f"),
+            "/panda_description/meshes/visual/link0.dae",
+            "/meshes/visual/link0.dae",
+            "/link0.dae",
+            "/" + PANDA_URDF,
+        ]
+        for target in targets:
+            status, body = http_get(v.port, target)
+            assert secret not in body and b"root:x:" not in body, f"{target} returned /etc/passwd"
+            assert mesh_head not in body, f"{target} returned a mesh file"
+            assert status in (400, 403, 404), f"{target}: HTTP {status}"
+
+
+# --------------------------------------------------------------------------------------
+# In a real browser
+
+
+@needs_viser
+@needs_browser
+def test_puma560_in_the_browser_is_drawn_where_it_stands_and_moves_with_q(browser):
+    robot = models.puma560()
+    qa, qb = np.array(models.PUMA560_QN), np.array([1.2, 0.3, -0.4, 0.5, 1.0, 0.0])
+    with start(robot, q=qa) as v:
+        browser.goto(v.url)
+        a = shot(browser, "puma560_qn", drawn)
+        v.display(qb)
+        b = shot(browser, "puma560_q2", both(drawn, differs(a)))
+        for q, image in ((qa, a), (qb, b)):
+            links = coloured(image, viewer._LINK_COLOUR)
+            joints = coloured(image, viewer._JOINT_COLOUR, tol=0.35)
+            assert_robot_in_region(v, q, image, links, at_least=1500)
+            assert_robot_in_region(v, q, image, joints, at_least=500)
+
+
+@needs_viser
+@needs_browser
+def test_panda_urdf_in_the_browser_shows_its_meshes_and_moves_with_q(browser):
+    base = robots_dir()
+    if base is None:
+        pytest.skip("example-robot-data's URDFs not found")
+    robot = robodyn.Robot.from_urdf(os.path.join(base, PANDA_URDF))
+    qa = np.array(models.PANDA_QR + (0.03, 0.03))
+    qb = np.array([0.9, 0.4, 0.0, -1.4, 0.0, 1.6, 0.0, 0.01, 0.01])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", viewer.MeshWarning)  # every mesh is found and read
+        v = start(robot, q=qa)
+    with v:
+        assert v.missing_meshes == [] and v._skeleton_parts is None
+        browser.goto(v.url)
+        a = shot(browser, "panda_qr", meshes_drawn)
+        v.display(qb)
+        b = shot(browser, "panda_q2", both(meshes_drawn, differs(a)))
+        for q, image in ((qa, a), (qb, b)):
+            # the white shells in the light (light greys) and the dark grey joint caps of
+            # the meshes' own materials
+            assert_robot_in_region(v, q, image, greys(image, below=235), at_least=8000)
+            assert_robot_in_region(v, q, image, greys(image, below=140), at_least=200)
+
+
+@needs_viser
+@needs_browser
+def test_a_played_simulation_moves_the_robot_in_the_browser(browser):
+    robot = models.puma560()
+    q0, q1 = np.array(models.PUMA560_QZ), np.array(models.PUMA560_QN)
+    traj = trajectory.quintic(q0, q1, duration=1.0)
+    result = robot.simulate(q0, np.zeros(6), 1.0, dt=0.005, torque=control.ComputedTorque(robot, traj, kp=100.0, kd=20.0))
+    with start(robot, q=q0) as v:
+        browser.goto(v.url)
+        before = shot(browser, "puma560_play_start", drawn)
+        shown = v._shown
+        v.play(result, speed=0.15, wait=False)  # about seven seconds
+        assert v.playing
+        during = shot(browser, "puma560_play_during", both(drawn, differs(before)), timeout=5.0)
+        assert v.playing, "the frame should change while the run plays"
+        assert v.wait(timeout=30)
+        assert not v.playing
+        assert 10 <= v._shown - shown <= len(result.t) + 1  # real time: fewer frames than samples
+        assert np.allclose(v.q, result.q[-1])
+        assert v._gui_playback["slider"].value == pytest.approx(result.t[-1])
+        after = shot(browser, "puma560_play_end", both(drawn, differs(during)))
+        assert_robot_in_region(v, result.q[-1], after, coloured(after, viewer._LINK_COLOUR), at_least=1500)
