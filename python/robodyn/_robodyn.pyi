@@ -163,7 +163,10 @@ class Robot:
 
     Build one with `Robot.from_dh`, `Robot.from_urdf` or `robodyn.models`. Every method that
     takes q, qd, qdd or tau also takes a batch: arrays of shape (N, n) give results of shape
-    (N, ...), computed without the GIL on all cores.
+    (N, ...), computed without the GIL on all cores. The methods that return one array
+    (poses, Jacobians, τ, H, C, G, q̈, H⁻¹, J̇, ...) take `out=` as numpy's functions do: a
+    writeable, C-contiguous float64 array of the result's shape, written and returned
+    instead of a new one (it may not share memory with an input).
     """
 
     @staticmethod
@@ -350,17 +353,18 @@ class Robot:
         """The joint limits as rows [lower, upper, velocity, effort], shape (4, n) (±inf where
         none), for the pure-Python helpers.
         """
-    def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None) -> _FloatArray:
+    def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None, out: _FloatArray | None = None) -> _FloatArray:
         """The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
 
         Shape (4, 4), or (N, 4, 4) for a batch q of shape (N, n).
         """
-    def link_poses(self, q: npt.ArrayLike) -> _FloatArray:
+    def link_poses(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """T⁰ₗ of every link frame, shape (links, 4, 4), in the order of `link_names`
         ((N, links, 4, 4) for a batch).
         """
     def jacobian(
-        self, q: npt.ArrayLike, frame: _JacobianFrame = "base", link: str | None = None
+        self, q: npt.ArrayLike, frame: _JacobianFrame = "base", link: str | None = None,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
         `frame="base"` or `"tool"` (the axes of the tool or link frame).
@@ -377,6 +381,7 @@ class Robot:
         qd: npt.ArrayLike,
         frame: _JacobianFrame = "base",
         link: str | None = None,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """J̇(q, q̇), the time derivative of the geometric Jacobian (6×n, rows [v; ω]) of the
         tool (or the named link's origin); `frame="base"` or `"tool"` as in `jacobian`.
@@ -384,7 +389,8 @@ class Robot:
         Shape (6, n), or (N, 6, n) for a batch.
         """
     def tool_acceleration(
-        self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike, link: str | None = None
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike, link: str | None = None,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """The acceleration [a; α] (6,) of the tool point (or the named link's origin) in the
         base frame, J q̈ + J̇ q̇, by one recursive pass.
@@ -471,6 +477,7 @@ class Robot:
         qdd: npt.ArrayLike,
         f_tip: npt.ArrayLike | None = None,
         friction: bool = False,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """τ = H(q)q̈ + C(q,q̇)q̇ + G(q) by recursive Newton–Euler. `f_tip` = [f; m] is a wrench the
         tool exerts on its environment (base frame, moment about the tool point), adding JᵀF.
@@ -478,17 +485,17 @@ class Robot:
 
         Shape (n,), or (N, n) for a batch; `f_tip` is (6,) or (N, 6).
         """
-    def mass_matrix(self, q: npt.ArrayLike) -> _FloatArray:
+    def mass_matrix(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm
         ((N, n, n) for a batch).
         """
-    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """The Coriolis/centrifugal matrix C(q, q̇) of Christoffel symbols (Ḣ − 2C is skew-symmetric),
         shape (n, n) ((N, n, n) for a batch).
         """
-    def gravity_torques(self, q: npt.ArrayLike) -> _FloatArray:
+    def gravity_torques(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """G(q): the joint torques that hold the robot still against gravity, shape (n,) ((N, n))."""
-    def bias_torques(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> _FloatArray:
+    def bias_torques(self, q: npt.ArrayLike, qd: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """C(q, q̇)q̇ + G(q), by Newton–Euler with q̈ = 0, shape (n,) ((N, n) for a batch)."""
     def forward_dynamics(
         self,
@@ -497,6 +504,7 @@ class Robot:
         tau: npt.ArrayLike,
         method: _ForwardDynamicsMethod = "aba",
         friction: bool = False,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
         `"cholesky"` (CRBA + RNEA + Cholesky). `friction=True` applies joint friction.
@@ -518,7 +526,7 @@ class Robot:
         (Carpentier & Mansard 2018). Coulomb friction's derivative is taken as zero, also
         at q̇ = 0; viscous friction adds B to the diagonal of ∂τ/∂q̇.
         """
-    def mass_matrix_inverse(self, q: npt.ArrayLike) -> _FloatArray:
+    def mass_matrix_inverse(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """H(q)⁻¹ (n×n, symmetric, or (N, n, n) for a batch), computed directly by the
         articulated-body recursion (Carpentier 2018), not by inverting H. Raises ValueError
         when H(q) is singular.
@@ -562,7 +570,8 @@ class Robot:
         shape (n,) ((N, n) for a batch).
         """
     def static_torques(
-        self, q: npt.ArrayLike, wrench: npt.ArrayLike, link: str | None = None
+        self, q: npt.ArrayLike, wrench: npt.ArrayLike, link: str | None = None,
+        out: _FloatArray | None = None,
     ) -> _FloatArray:
         """τ = JᵀF: the joint torques with which the tool (or the named link) exerts the wrench
         F = [f; m] (base frame, moment about the frame origin) on its environment.

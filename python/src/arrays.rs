@@ -309,6 +309,7 @@ pub(crate) fn run_batched<'py, F>(
     cached: &std::sync::Mutex<Workspace>,
     rows: Option<usize>,
     out_shape: &[usize],
+    dest: Option<&Bound<'py, PyArrayDyn<f64>>>,
     f: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
@@ -317,15 +318,80 @@ where
     let per: usize = out_shape.iter().product();
     match rows {
         None => {
-            let out = unsafe { PyArrayDyn::<f64>::new(py, out_shape, false) };
-            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+            let out = output_array(py, dest, &[], out_shape)?;
+            // SAFETY: a fresh array, or the caller's `out`, checked C-contiguous, aligned,
+            // writeable and apart from every input; no other reference to its data is made
+            // while it is filled.
+            let slice = unsafe { out.as_slice_mut() }.expect("checked contiguous");
             with_workspace(robot, cached, |ws| f(ws, 0, slice)).map_err(to_py_err)?;
             Ok(out)
         }
-        Some(n) => batch_output(py, n, out_shape, |start, m, out| {
+        Some(n) => batch_output(py, n, out_shape, dest, |start, m, out| {
             robodyn::batch::run_rows(robot, m, per, out, &|ws, k, o| f(ws, start + k, o))
         }),
     }
+}
+
+/// The array a call writes its result into: the caller's `out` (already checked by
+/// [`States::output`]), of shape `lead + shape`, or a fresh one of that shape.
+fn output_array<'py>(
+    py: Python<'py>,
+    dest: Option<&Bound<'py, PyArrayDyn<f64>>>,
+    lead: &[usize],
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let full: Vec<usize> = lead.iter().chain(shape).copied().collect();
+    match dest {
+        None => Ok(unsafe { PyArrayDyn::<f64>::new(py, full, false) }),
+        Some(out) if out.shape() == full.as_slice() => Ok(out.clone()),
+        Some(out) => Err(PyValueError::new_err(format!(
+            "out: expected shape {}, got {}",
+            shape_str(&full),
+            shape_str(out.shape())
+        ))),
+    }
+}
+
+/// Reads an `out=` argument: None, or a numpy float64 array that is C-contiguous, aligned
+/// and writeable (numpy's convention: the result is written into it and it is returned).
+pub(crate) fn out_arg<'py>(
+    obj: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let what = || {
+        let dtype = obj
+            .getattr("dtype")
+            .map(|d| d.to_string())
+            .unwrap_or_else(|_| {
+                obj.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            });
+        PyValueError::new_err(format!(
+            "out: expected a writeable, C-contiguous numpy array of float64, got {dtype}"
+        ))
+    };
+    let array = obj.cast::<PyArrayDyn<f64>>().map_err(|_| what())?;
+    let ptr = array.data();
+    let writeable = array
+        .getattr("flags")
+        .and_then(|f| f.getattr("writeable"))
+        .and_then(|w| w.extract::<bool>())
+        .unwrap_or(false);
+    if !array.is_c_contiguous() || ptr.align_offset(std::mem::align_of::<f64>()) != 0 {
+        return Err(PyValueError::new_err(
+            "out: expected a C-contiguous, aligned float64 array, got a strided or unaligned one",
+        ));
+    }
+    if !writeable {
+        return Err(PyValueError::new_err(
+            "out: expected a writeable array, got a read-only one",
+        ));
+    }
+    Ok(Some(array.clone()))
 }
 
 /// Rows per stretch of a batch: between stretches the loop looks at Python's signals, so
@@ -340,15 +406,16 @@ fn batch_output<'py>(
     py: Python<'py>,
     n: usize,
     out_shape: &[usize],
+    dest: Option<&Bound<'py, PyArrayDyn<f64>>>,
     fill: impl Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let mut shape = vec![n];
-    shape.extend_from_slice(out_shape);
     let per: usize = out_shape.iter().product();
-    // Every entry is written by `fill` before the array is returned; on an error the array
-    // is dropped unseen, so it need not be zeroed first.
-    let out = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
-    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    // Every entry is written by `fill` before the array is returned; on an error a fresh
+    // array is dropped unseen, so it need not be zeroed first (a caller's `out` holds
+    // what was written up to the error, as numpy's do).
+    let out = output_array(py, dest, &[n], out_shape)?;
+    // SAFETY: as in `run_batched`.
+    let slice = unsafe { out.as_slice_mut() }.expect("checked contiguous");
     robodyn::threads::num_threads().map_err(to_py_err)?;
     enum Stop {
         Row(robodyn::batch::RowError),
@@ -384,6 +451,7 @@ pub(crate) fn run_batched_rows<'py, F1, FN>(
     cached: &std::sync::Mutex<Workspace>,
     rows: Option<usize>,
     out_shape: &[usize],
+    dest: Option<&Bound<'py, PyArrayDyn<f64>>>,
     one: F1,
     many: FN,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
@@ -392,8 +460,8 @@ where
     FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
 {
     match rows {
-        None => run_batched(py, robot, cached, None, out_shape, one),
-        Some(n) => batch_output(py, n, out_shape, many),
+        None => run_batched(py, robot, cached, None, out_shape, dest, one),
+        Some(n) => batch_output(py, n, out_shape, dest, many),
     }
 }
 
@@ -475,6 +543,8 @@ pub(crate) struct States<'py> {
     inputs: Vec<(&'static str, Input<'py>)>,
     /// The batch size (None for a single state).
     pub rows: Option<usize>,
+    /// The caller's `out=` array, if any.
+    out: Option<Bound<'py, PyArrayDyn<f64>>>,
 }
 
 impl<'py> States<'py> {
@@ -487,7 +557,36 @@ impl<'py> States<'py> {
             .collect::<PyResult<Vec<_>>>()?;
         let named: Vec<(&str, &Input)> = inputs.iter().map(|(n, i)| (*n, i)).collect();
         let rows = common_rows(&named)?;
-        Ok(Self { inputs, rows })
+        Ok(Self {
+            inputs,
+            rows,
+            out: None,
+        })
+    }
+
+    /// The `out=` argument of the call (see [`out_arg`]): the result is written into it
+    /// (its shape is checked when the call knows the result's) and it is returned. It may
+    /// not share memory with an input, which the kernels read while they write it.
+    pub fn output(mut self, out: Option<&Bound<'py, PyAny>>) -> PyResult<Self> {
+        let Some(out) = out_arg(out)? else {
+            return Ok(self);
+        };
+        let start = out.data() as usize;
+        let end = start + out.len() * std::mem::size_of::<f64>();
+        for (name, input) in &self.inputs {
+            let data = input.all();
+            let (a, b) = (
+                data.as_ptr() as usize,
+                data.as_ptr() as usize + std::mem::size_of_val(data),
+            );
+            if a < end && start < b {
+                return Err(PyValueError::new_err(format!(
+                    "out: expected an array apart from the inputs, got one that shares memory with {name}"
+                )));
+            }
+        }
+        self.out = Some(out);
+        Ok(self)
     }
 
     /// The rows of the first `K` arguments, in the order they were read.
@@ -539,7 +638,15 @@ impl<'py> States<'py> {
     {
         self.check(
             output,
-            run_batched(py, robot, cached, self.rows, out_shape, f),
+            run_batched(
+                py,
+                robot,
+                cached,
+                self.rows,
+                out_shape,
+                self.out.as_ref(),
+                f,
+            ),
         )
     }
 
@@ -560,7 +667,15 @@ impl<'py> States<'py> {
     where
         F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
     {
-        let out = run_batched(py, robot, cached, self.rows, out_shape, f);
+        let out = run_batched(
+            py,
+            robot,
+            cached,
+            self.rows,
+            out_shape,
+            self.out.as_ref(),
+            f,
+        );
         if robot.mimic_joints().is_empty() {
             out
         } else {
@@ -586,7 +701,16 @@ impl<'py> States<'py> {
         F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
         FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
     {
-        let result = run_batched_rows(py, robot, cached, self.rows, out_shape, one, many);
+        let result = run_batched_rows(
+            py,
+            robot,
+            cached,
+            self.rows,
+            out_shape,
+            self.out.as_ref(),
+            one,
+            many,
+        );
         match self.rows {
             Some(_) => result,
             None => self.check(output, result),

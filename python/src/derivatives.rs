@@ -116,14 +116,16 @@ impl PyRobot {
     /// H(q)⁻¹ (n×n, symmetric, or (N, n, n) for a batch), computed directly by the
     /// articulated-body recursion (Carpentier 2018), not by inverting H. Raises ValueError
     /// when H(q) is singular.
+    #[pyo3(signature = (q, out = None))]
     fn mass_matrix_inverse<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r: &Robot = &self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?;
+        let states = States::read(n, &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,

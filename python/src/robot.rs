@@ -21,7 +21,10 @@ use std::sync::{Arc, Mutex};
 ///
 /// Build one with `Robot.from_dh`, `Robot.from_urdf` or `robodyn.models`. Every method that
 /// takes q, qd, qdd or tau also takes a batch: arrays of shape (N, n) give results of shape
-/// (N, ...), computed without the GIL on all cores.
+/// (N, ...), computed without the GIL on all cores. The methods that return one array
+/// (poses, Jacobians, τ, H, C, G, q̈, H⁻¹, J̇, ...) take `out=` as numpy's functions do: a
+/// writeable, C-contiguous float64 array of the result's shape, written and returned
+/// instead of a new one (it may not share memory with an input).
 #[pyclass(frozen, name = "Robot", module = "robodyn")]
 pub struct PyRobot {
     pub(crate) inner: Arc<Robot>,
@@ -236,17 +239,18 @@ impl PyRobot {
     }
 
     /// The 4×4 pose T⁰ of the tool, or of the named link, in the base frame.
-    #[pyo3(signature = (q, link = None))]
+    #[pyo3(signature = (q, link = None, out = None))]
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         link: Option<&str>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?;
+        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         // frame_pose checks the pose for finiteness.
         states.run_checked_in_core(
@@ -264,13 +268,15 @@ impl PyRobot {
     }
 
     /// T⁰ₗ of every link frame, shape (links, 4, 4), in the order of `link_names`.
+    #[pyo3(signature = (q, out = None))]
     fn link_poses<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let states = States::read(r.n(), &[("q", q)])?;
+        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         let nl = r.links().len();
         // link_poses checks the poses for finiteness.
@@ -285,19 +291,20 @@ impl PyRobot {
 
     /// The geometric Jacobian, 6×n, rows [v; ω] of the tool (or the named link's origin);
     /// `frame="base"` or `"tool"` (the axes of the tool or link frame).
-    #[pyo3(signature = (q, frame = "base", link = None))]
+    #[pyo3(signature = (q, frame = "base", link = None, out = None))]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         frame: &str,
         link: Option<&str>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?;
+        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -346,7 +353,7 @@ impl PyRobot {
     /// τ = H(q)q̈ + C(q,q̇)q̇ + G(q) by recursive Newton–Euler. `f_tip` = [f; m] is a wrench the
     /// tool exerts on its environment (base frame, moment about the tool point), adding JᵀF.
     /// `friction=True` adds the torque that overcomes joint friction.
-    #[pyo3(signature = (q, qd, qdd, f_tip = None, friction = false))]
+    #[pyo3(signature = (q, qd, qdd, f_tip = None, friction = false, out = None))]
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -355,10 +362,11 @@ impl PyRobot {
         qdd: &Bound<'py, PyAny>,
         f_tip: Option<&Bound<'py, PyAny>>,
         friction: bool,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?.output(out)?;
         let tip = states.beside("f_tip", f_tip, 6)?;
         let tip = tip.as_ref().map(|f| f.view());
         let [qv, qdv, qddv] = states.views();
@@ -407,14 +415,16 @@ impl PyRobot {
     }
 
     /// The joint-space inertia matrix H(q) (n×n, symmetric) by the composite-rigid-body algorithm.
+    #[pyo3(signature = (q, out = None))]
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?;
+        let states = States::read(n, &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -432,15 +442,17 @@ impl PyRobot {
     }
 
     /// The Coriolis/centrifugal matrix C(q, q̇) of Christoffel symbols (Ḣ − 2C is skew-symmetric).
+    #[pyo3(signature = (q, qd, out = None))]
     fn coriolis_matrix<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
         let [qv, qdv] = states.views();
         // coriolis_matrix checks C for finiteness.
         states.run_checked_in_core(py, r, &self.ws, "coriolis_matrix", &[n, n], |ws, k, out| {
@@ -453,13 +465,15 @@ impl PyRobot {
     }
 
     /// G(q): the joint torques that hold the robot still against gravity.
+    #[pyo3(signature = (q, out = None))]
     fn gravity_torques<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let states = States::read(r.n(), &[("q", q)])?;
+        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -476,15 +490,17 @@ impl PyRobot {
     }
 
     /// C(q, q̇)q̇ + G(q), by Newton–Euler with q̈ = 0.
+    #[pyo3(signature = (q, qd, out = None))]
     fn bias_torques<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
         let [qv, qdv] = states.views();
         states.run(py, r, &self.ws, "bias_torques", &[n], |ws, k, out| {
             out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
@@ -495,7 +511,7 @@ impl PyRobot {
     /// q̈ = H⁻¹(τ − C q̇ − G): `method="aba"` (articulated-body algorithm, O(n)) or
     /// `"cholesky"` (CRBA + RNEA + Cholesky). `friction=True` applies joint friction.
     /// Raises ValueError when H(q) is singular.
-    #[pyo3(signature = (q, qd, tau, method = "aba", friction = false))]
+    #[pyo3(signature = (q, qd, tau, method = "aba", friction = false, out = None))]
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -504,11 +520,12 @@ impl PyRobot {
         tau: &Bound<'py, PyAny>,
         method: &str,
         friction: bool,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
         let m = ForwardDynamicsMethod::parse(method).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?.output(out)?;
         let [qv, qdv, tv] = states.views();
         if !friction && m == ForwardDynamicsMethod::Aba {
             return states.run_rows(
@@ -567,18 +584,19 @@ impl PyRobot {
 
     /// τ = JᵀF: the joint torques with which the tool (or the named link) exerts the wrench
     /// F = [f; m] (base frame, moment about the frame origin) on its environment.
-    #[pyo3(signature = (q, wrench, link = None))]
+    #[pyo3(signature = (q, wrench, link = None, out = None))]
     fn static_torques<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         wrench: &Bound<'py, PyAny>,
         link: Option<&str>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?;
+        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
         let wrench = states.beside("wrench", Some(wrench), 6)?;
         let wv = wrench.as_ref().map(|w| w.view());
         let [qv] = states.views();
@@ -657,7 +675,7 @@ impl PyRobot {
         };
         let states = States::read(r.n(), &[("q", q)])?;
         let [qv] = states.views();
-        let out = run_batched(py, r, &self.ws, states.rows, &[], |ws, k, out| {
+        let out = run_batched(py, r, &self.ws, states.rows, &[], None, |ws, k, out| {
             out[0] = statics::max_payload(r, ws, qv.row(k), &limits)?;
             Ok(())
         })?;

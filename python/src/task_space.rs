@@ -55,7 +55,7 @@ pub(crate) fn mask_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<[bool; 6]> {
 impl PyRobot {
     /// J̇(q, q̇), the time derivative of the geometric Jacobian (6×n, rows [v; ω]) of the
     /// tool (or the named link's origin); `frame="base"` or `"tool"` as in `jacobian`.
-    #[pyo3(signature = (q, qd, frame = "base", link = None))]
+    #[pyo3(signature = (q, qd, frame = "base", link = None, out = None))]
     fn jacobian_dot<'py>(
         &self,
         py: Python<'py>,
@@ -63,13 +63,14 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         frame: &str,
         link: Option<&str>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
         let [qv, qdv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "jacobian_dot", &[6, n], |ws, k, out| {
             let jd = jacobian_dot::jacobian_dot(r, ws, qv.row(k), qdv.row(k), l, fr)?;
@@ -80,7 +81,7 @@ impl PyRobot {
 
     /// The acceleration [a; α] (6,) of the tool point (or the named link's origin) in the
     /// base frame, J q̈ + J̇ q̇, by one recursive pass.
-    #[pyo3(signature = (q, qd, qdd, link = None))]
+    #[pyo3(signature = (q, qd, qdd, link = None, out = None))]
     fn tool_acceleration<'py>(
         &self,
         py: Python<'py>,
@@ -88,12 +89,13 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
         link: Option<&str>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?.output(out)?;
         let [qv, qdv, qddv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "tool_acceleration", &[6], |ws, k, out| {
             let (qk, qdk, qddk) = (qv.row(k), qdv.row(k), qddv.row(k));
