@@ -25,8 +25,13 @@ from ._robodyn import (
 from . import control, lagrangian, models, sizing, trajectory
 from . import identification
 from . import plot
+from . import mujoco
+from .mujoco import MujocoConversionWarning
 from . import viewer
 
+# Robot.from_mjcf, Robot.from_mujoco, Robot.to_mjcf and the state conversions (mujoco is
+# imported at the first call).
+mujoco._attach()
 # Robot.plot, Robot.animate and SimulationResult.plot (matplotlib is imported at the first call).
 plot._attach()
 # Robot.show (viser is imported when a viewer starts); Robot.from_urdf records its file.
@@ -38,12 +43,14 @@ __all__ = [
     "SimulationResult",
     "IKResult",
     "PhysicalConsistencyWarning",
+    "MujocoConversionWarning",
     "models",
     "lagrangian",
     "trajectory",
     "control",
     "sizing",
     "plot",
+    "mujoco",
     "viewer",
     "identification",
     "set_num_threads",

@@ -1,0 +1,425 @@
+"""robodyn against MuJoCo itself, to 1e-9 relative.
+
+MuJoCo compiles the model (``mujoco.MjModel``), ``Robot.from_mujoco`` maps the compiled
+arrays, and the two libraries are compared at random states: body poses (``data.xpos``,
+``data.xmat`` after ``mj_kinematics``), the mass matrix (``mj_fullM``, armature included),
+the bias forces (``qfrc_bias``), inverse dynamics (``mj_inverse``) and forward dynamics
+(``mj_forward`` with ``qfrc_applied``). MuJoCo's passive forces (springs, dampers, fluid),
+its constraints (limits, contacts, frictionloss, equalities) and its actuators are disabled
+for these comparisons: robodyn's rigid-body dynamics has none of them (its joint friction
+enters only where ``friction=True`` is asked for, and is checked against MuJoCo's damper
+separately). The sweep covers every MJCF file shipped in the gymnasium and dm_control
+wheels that MuJoCo compiles: hinge/slide models load and agree, models with free or ball
+joints are refused with the documented ValueError.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import sysconfig
+import warnings
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import robodyn  # noqa: E402
+from robodyn import Robot  # noqa: E402
+from robodyn.mujoco import MujocoConversionWarning  # noqa: E402
+
+RTOL = 1e-9
+HINGE, SLIDE = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+FREE_OR_BALL = (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL))
+
+
+def _flag(*names: str) -> int:
+    """The disable bits that exist in this MuJoCo (PASSIVE became SPRING and DAMPER)."""
+    bits = 0
+    for n in names:
+        bits |= int(getattr(mujoco.mjtDisableBit, n, 0))
+    return bits
+
+
+RIGID_ONLY = _flag(
+    "mjDSBL_CONSTRAINT", "mjDSBL_CONTACT", "mjDSBL_LIMIT", "mjDSBL_EQUALITY", "mjDSBL_FRICTIONLOSS",
+    "mjDSBL_PASSIVE", "mjDSBL_SPRING", "mjDSBL_DAMPER", "mjDSBL_ACTUATION",
+)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _scratch_directory(tmp_path_factory):
+    """MuJoCo writes its compiler warnings to MUJOCO_LOG.TXT in the working directory."""
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("mujoco"))
+    yield
+    os.chdir(here)
+
+
+def full_mass_matrix(model, data) -> np.ndarray:
+    M = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, M)  # MuJoCo >= 4
+    except TypeError:
+        mujoco.mj_fullM(model, M, data.qM)
+    return M
+
+
+def assert_close(actual, expected, rtol=RTOL, what=""):
+    actual, expected = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
+    assert actual.shape == expected.shape, (what, actual.shape, expected.shape)
+    scale = max(float(np.max(np.abs(expected), initial=0.0)), 1e-300)
+    err = float(np.max(np.abs(actual - expected), initial=0.0))
+    assert err <= rtol * scale, f"{what}: max error {err:.3e} > {rtol:g} × {scale:.3e}"
+
+
+def body_names(model) -> list[str]:
+    return [model.body(i).name or f"body{i}" for i in range(model.nbody)]
+
+
+def random_states(model, count: int, seed: int):
+    """(qpos, qvel, qacc, tau) within the joint ranges (±π or ±1 where unlimited)."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.asarray(model.jnt_type) == SLIDE, -1.0, -np.pi)
+    hi = -lo
+    limited = np.asarray(model.jnt_limited, dtype=bool)
+    rng_lo = np.where(limited, model.jnt_range[:, 0], lo)
+    rng_hi = np.where(limited, model.jnt_range[:, 1], hi)
+    for _ in range(count):
+        qpos = rng.uniform(rng_lo, rng_hi)
+        yield qpos, rng.uniform(-2, 2, model.nv), rng.uniform(-3, 3, model.nv), rng.uniform(-1, 1, model.nv)
+
+
+def check_agrees(model, robot, count: int = 3, seed: int = 0, rtol: float = RTOL) -> None:
+    """Poses, H, the bias forces, inverse and forward dynamics of MuJoCo and robodyn."""
+    flags = int(model.opt.disableflags)
+    model.opt.disableflags = flags | RIGID_ONLY
+    try:
+        data = mujoco.MjData(model)
+        names = body_names(model)
+        index = [robot.link_names.index(n) for n in names[1:]]
+        extent = max(1.0, float(model.stat.extent))
+        for qpos, qvel, qacc, unit_tau in random_states(model, count, seed):
+            q, v = robot.from_mujoco_state(qpos, qvel)
+            data.qpos[:], data.qvel[:] = qpos, qvel
+            mujoco.mj_kinematics(model, data)
+            poses = robot.link_poses(q)[index]
+            assert_close(poses[:, :3, 3] / extent, data.xpos[1:] / extent, rtol, "body positions")
+            assert_close(poses[:, :3, :3], data.xmat[1:].reshape(-1, 3, 3), rtol, "body orientations")
+            if model.nv == 0:
+                continue
+            data.qfrc_applied[:] = 0.0
+            mujoco.mj_forward(model, data)
+            M = full_mass_matrix(model, data)
+            assert_close(robot.mass_matrix(q), M, rtol, "mass matrix")
+            assert_close(robot.bias_torques(q, v), data.qfrc_bias, rtol, "qfrc_bias")
+            data.qacc[:] = qacc
+            mujoco.mj_inverse(model, data)
+            assert_close(robot.inverse_dynamics(q, v, qacc), data.qfrc_inverse, rtol, "mj_inverse")
+            tau = np.max(np.abs(M)) * unit_tau
+            data.qfrc_applied[:] = tau
+            mujoco.mj_forward(model, data)
+            assert_close(robot.forward_dynamics(q, v, tau), data.qacc, rtol, "qacc")
+    finally:
+        model.opt.disableflags = flags
+
+
+def load(model, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MujocoConversionWarning)
+        return Robot.from_mujoco(model, **kwargs)
+
+
+# --------------------------------------------------------------------------------------
+# Hand-written models: each feature of the mapping
+
+
+# Several joints in one body (with anchors off the body origin and a ref), a slide, Euler
+# angles in degrees, classes, axis-angle and xyaxes frames, inertias from geoms, armature,
+# actuators with gear, armature and damping, and a body welded to its parent.
+FEATURES = """
+<mujoco model="features">
+  <compiler angle="degree"/>
+  <option gravity="0.3 -0.2 -9.6"/>
+  <default>
+    <joint damping="0.05" armature="0.01"/>
+    <default class="heavy"><geom density="3000"/></default>
+  </default>
+  <worldbody>
+    <body name="base" pos="0.1 -0.2 0.3" euler="10 -20 30">
+      <joint name="yaw" type="hinge" axis="0 0.3 1" pos="0.05 0.02 0" ref="15" range="-120 90"/>
+      <joint name="pitch" type="hinge" axis="1 0 0" pos="0 0.1 0.2"/>
+      <joint name="lift" type="slide" axis="0.2 0 1" range="-0.3 0.4" armature="0.2" frictionloss="0.7"/>
+      <geom type="capsule" fromto="0 0 0 0.4 0 0.1" size="0.04"/>
+      <body name="arm" pos="0.4 0 0.1" axisangle="0 1 0 35">
+        <joint name="elbow" type="hinge" axis="0 0 1" pos="0 0.05 0"/>
+        <geom class="heavy" type="box" size="0.1 0.03 0.02" pos="0.1 0 0" euler="0 20 40"/>
+        <body name="tool" pos="0.2 0 0" xyaxes="0 1 0 -1 0 0">
+          <geom type="sphere" size="0.03" pos="0.02 0 0"/>
+          <body name="finger" pos="0.03 0 0">
+            <joint name="finger" type="slide" axis="1 0 0" ref="0.01"/>
+            <geom type="ellipsoid" size="0.02 0.01 0.015"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="yaw" gear="30" ctrlrange="-1 1"/>
+    <motor joint="elbow" gear="-5" armature="0.003" damping="0.02" forcerange="-4 4"/>
+  </actuator>
+</mujoco>
+"""
+
+
+@pytest.fixture(scope="module")
+def features():
+    model = mujoco.MjModel.from_xml_string(FEATURES)
+    return model, load(model)
+
+
+def test_features_model_agrees_with_mujoco(features):
+    model, robot = features
+    check_agrees(model, robot, count=8, seed=1)
+
+
+def test_coordinates_are_mujocos_in_dof_order(features):
+    model, robot = features
+    assert robot.joint_names == ["yaw", "pitch", "lift", "elbow", "finger"]
+    assert robot.n == model.nv == model.nq
+    # the joints of one body are a chain through massless frames; bodies keep their names
+    for name in body_names(model):
+        assert name in robot.link_names
+    assert "base/yaw" in robot.link_names and robot.link("base/yaw")["mass"] == 0.0
+    for b in range(1, model.nbody):
+        link = robot.link(model.body(b).name)
+        assert link["mass"] == pytest.approx(model.body_mass[b], rel=1e-14)
+        np.testing.assert_allclose(link["com"], model.body_ipos[b], rtol=0, atol=1e-15)
+
+
+def test_the_joint_parameters_are_mapped(features):
+    model, robot = features
+    # armature with the actuators' gear² · armature: robodyn's reflected rotor inertia
+    expected = np.array(model.dof_armature)
+    expected[3] += 5.0**2 * 0.003
+    np.testing.assert_allclose(robot.armature, expected, rtol=1e-15)
+    # limits: range where limited, none where not
+    qlim = robot.qlim
+    np.testing.assert_allclose(qlim[:, 0], np.deg2rad([-120, 90]), rtol=1e-15)
+    np.testing.assert_allclose(qlim[:, 2], [-0.3, 0.4], rtol=1e-15)
+    assert np.all(np.isinf(qlim[:, [1, 3, 4]]))
+    # effort: gear · ctrlrange of a motor, |gear| · forcerange
+    np.testing.assert_allclose(robot.effort_limits, [30.0, np.inf, np.inf, 20.0, np.inf])
+    # viscous damping (with the actuator's gear² · damping) and Coulomb friction levels
+    B = np.array(model.dof_damping)
+    B[3] += 25.0 * 0.02
+    qd = np.array([0.3, -0.2, 0.5, -0.7, 0.1])
+    expected = -(B * qd + np.array(model.dof_frictionloss) * np.sign(qd))
+    np.testing.assert_allclose(robot.friction_torques(qd), expected, rtol=1e-14)
+    np.testing.assert_allclose(robot.gravity, [0.3, -0.2, -9.6])
+
+
+def test_viscous_friction_is_mujocos_damper(features):
+    """With MuJoCo's damper on (springs, constraints and actuation off), mj_inverse is
+    robodyn's inverse dynamics with friction minus its Coulomb term."""
+    model, robot = features
+    flags = int(model.opt.disableflags)
+    model.opt.disableflags = flags | (RIGID_ONLY & ~_flag("mjDSBL_DAMPER", "mjDSBL_PASSIVE"))
+    try:
+        data = mujoco.MjData(model)
+        for qpos, qvel, qacc, _ in random_states(model, 4, seed=2):
+            data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+            mujoco.mj_inverse(model, data)
+            coulomb = np.array(model.dof_frictionloss) * np.sign(qvel)
+            tau = robot.inverse_dynamics(qpos, qvel, qacc, friction=True) - coulomb
+            assert_close(tau, data.qfrc_inverse, what="mj_inverse with damping")
+    finally:
+        model.opt.disableflags = flags
+
+
+def test_disabled_gravity_is_zero_gravity():
+    model = mujoco.MjModel.from_xml_string(FEATURES)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    robot = load(model)
+    np.testing.assert_array_equal(robot.gravity, [0.0, 0.0, 0.0])
+    check_agrees(model, robot, count=2, seed=3)
+
+
+def test_from_mjcf_compiles_with_includes_and_the_compiler_options(tmp_path):
+    """<include>, inertiafromgeom, balanceinertia and boundmass are MuJoCo's: the robot has
+    the compiled masses and inertias."""
+    (tmp_path / "arm.xml").write_text(
+        """<mujoco><body name="link" pos="0 0 0.5">
+             <joint name="j" type="hinge" axis="0 1 0"/>
+             <inertial pos="0.1 0 0" mass="0.0001" diaginertia="1e-4 1e-4 5e-4"/>
+             <geom type="box" size="0.1 0.1 0.1"/>
+             <body name="rod" pos="0.3 0 0"><joint name="k" axis="0 0 1"/>
+               <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02"/></body>
+           </body></mujoco>"""
+    )
+    (tmp_path / "scene.xml").write_text(
+        """<mujoco model="scene">
+             <compiler inertiafromgeom="auto" balanceinertia="true" boundmass="0.5"/>
+             <worldbody><include file="arm.xml"/></worldbody>
+           </mujoco>"""
+    )
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
+    assert model.body_mass[1] == 0.5  # boundmass raised it
+    robot = load_file(tmp_path / "scene.xml")
+    assert robot.link("link")["mass"] == 0.5
+    assert robot.link("rod")["mass"] == pytest.approx(model.body_mass[2], rel=1e-15)
+    check_agrees(model, robot, count=3, seed=4)
+
+
+def load_file(path, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MujocoConversionWarning)
+        return Robot.from_mjcf(path, **kwargs)
+
+
+# --------------------------------------------------------------------------------------
+# What robodyn cannot represent
+
+
+def test_one_warning_lists_what_is_left_out_and_strict_refuses_it(features):
+    model, _ = features
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        Robot.from_mujoco(model)
+    found = [w for w in caught if issubclass(w.category, MujocoConversionWarning)]
+    assert len(found) == 1
+    assert "contacts" in str(found[0].message)
+    assert robodyn.MujocoConversionWarning is MujocoConversionWarning
+    with pytest.raises(ValueError, match="strict=True.*contacts"):
+        Robot.from_mujoco(model, strict=True)
+
+
+def test_a_model_without_anything_extra_loads_quietly():
+    xml = """<mujoco><option><flag contact="disable"/></option><worldbody>
+             <body><joint name="a"/><inertial pos="0 0 -1" mass="1" diaginertia="0.1 0.1 0.1"/></body>
+             </worldbody></mujoco>"""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = Robot.from_mujoco(mujoco.MjModel.from_xml_string(xml), strict=True)
+    assert robot.joint_names == ["a"]
+
+
+def test_equalities_tendons_springs_and_servos_are_listed():
+    xml = """<mujoco model="extras"><option density="1.2"/><worldbody>
+      <body name="a"><joint name="a" stiffness="3"/><geom size="0.1" pos="0 0 -1"/><site name="s1"/>
+        <body name="b" pos="0 0 -1" gravcomp="1"><joint name="b"/><geom size="0.1" pos="0 0 -1"/><site name="s2" pos="0 0 -1"/></body>
+      </body></worldbody>
+      <tendon><spatial name="t"><site site="s1"/><site site="s2"/></spatial></tendon>
+      <equality><joint name="couple" joint1="a" joint2="b"/></equality>
+      <actuator><position name="servo" joint="a" kp="10"/><motor name="plain" joint="b"/></actuator>
+    </mujoco>"""
+    with pytest.warns(MujocoConversionWarning) as record:
+        Robot.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    assert len(record) == 1
+    message = str(record[0].message)
+    for word in ("equality", "'couple'", "tendon", "'t'", "'servo'", "springs", "gravity compensation", "fluid", "contacts"):
+        assert word in message, word
+    assert "'plain'" not in message
+
+
+@pytest.mark.parametrize("kind", ["free", "ball"])
+def test_free_and_ball_joints_are_refused_by_name(kind):
+    xml = f"""<mujoco><worldbody><body name="torso"><joint name="root" type="{kind}"/>
+              <geom size="0.1"/><body name="leg"><joint name="knee"/><geom size="0.1"/></body>
+              </body></worldbody></mujoco>"""
+    with pytest.raises(ValueError, match=rf"'root' \({kind}\).*not supported yet"):
+        Robot.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_bad_arguments_name_themselves(tmp_path):
+    with pytest.raises(ValueError, match="model: expected a mujoco.MjModel, got str"):
+        Robot.from_mujoco("robot.xml")
+    with pytest.raises(ValueError, match="path: expected an MJCF file"):
+        Robot.from_mjcf(tmp_path / "missing.xml")
+    (tmp_path / "bad.xml").write_text("<mujoco><worldbody><body><joint type='hinge'/></body></worldbody></mujoco>")
+    with pytest.raises(ValueError, match="path: MuJoCo could not compile"):
+        Robot.from_mjcf(tmp_path / "bad.xml")
+
+
+def test_missing_mujoco_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    with pytest.raises(ImportError, match=r"robodyn\[mujoco\]"):
+        Robot.from_mjcf("anything.xml")
+
+
+# --------------------------------------------------------------------------------------
+# State conversion
+
+
+def test_state_conversion_is_the_identity_and_checks_shapes(features):
+    model, robot = features
+    rng = np.random.default_rng(5)
+    qpos, qvel = rng.normal(size=model.nq), rng.normal(size=model.nv)
+    q, v = robot.from_mujoco_state(qpos, qvel)
+    np.testing.assert_array_equal(q, qpos)
+    np.testing.assert_array_equal(v, qvel)
+    back = robot.mujoco_state(q, v)
+    np.testing.assert_array_equal(back[0], qpos)
+    Q, V = robot.from_mujoco_state(rng.normal(size=(4, model.nq)), rng.normal(size=(4, model.nv)))
+    assert Q.shape == (4, model.nq) and V.shape == (4, model.nv)
+    with pytest.raises(ValueError, match=r"qpos: expected shape \(5,\) or \(N, 5\).*got \(4,\)"):
+        robot.from_mujoco_state(np.zeros(4), qvel)
+    with pytest.raises(ValueError, match="qvel: expected the batch shape of qpos"):
+        robot.from_mujoco_state(np.zeros((3, 5)), np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="v: expected finite numbers"):
+        robot.mujoco_state(q, np.full(5, np.nan))
+    # a copy of the robot is the same robot; a derived one is not a MuJoCo robot
+    import pickle
+
+    pickle.loads(pickle.dumps(robot)).from_mujoco_state(qpos, qvel)
+    with pytest.raises(ValueError, match="robot: expected a robot loaded by Robot.from_mujoco"):
+        robot.with_gravity([0, 0, -1]).from_mujoco_state(qpos, qvel)
+    with pytest.raises(ValueError, match="did not come from MuJoCo"):
+        robodyn.models.panda().mujoco_state(np.zeros(7), np.zeros(7))
+
+
+# --------------------------------------------------------------------------------------
+# The sweep: every MJCF of the gymnasium and dm_control wheels that MuJoCo compiles
+
+
+def _wheel_models() -> list[str]:
+    site = sysconfig.get_paths()["purelib"]
+    found = []
+    for package in ("gymnasium", "dm_control"):
+        found += glob.glob(os.path.join(site, package, "**", "*.xml"), recursive=True)
+    return sorted(found)
+
+
+WHEEL_MODELS = _wheel_models()
+SITE = sysconfig.get_paths()["purelib"]
+
+
+def _compile(path):
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return mujoco.MjModel.from_xml_path(path)
+    except ValueError:
+        return None
+
+
+@pytest.mark.skipif(not WHEEL_MODELS, reason="needs gymnasium or dm_control (their MJCF files)")
+@pytest.mark.parametrize("path", WHEEL_MODELS, ids=[os.path.relpath(p, SITE) for p in WHEEL_MODELS])
+def test_wheel_models_load_and_agree_or_are_refused(path):
+    model = _compile(path)
+    if model is None:
+        pytest.skip("MuJoCo does not compile this file on its own (a fragment, a schema, missing meshes)")
+    free_or_ball = [j for j in range(model.njnt) if int(model.jnt_type[j]) in FREE_OR_BALL]
+    if free_or_ball:
+        name = model.joint(free_or_ball[0]).name
+        with pytest.raises(ValueError, match="free/ball joint.*not supported yet") as e:
+            load(model)
+        if name:
+            assert repr(name) in str(e.value)
+        return
+    robot = load(model)
+    assert robot.n == model.nv
+    check_agrees(model, robot, count=2 if model.nv > 20 else 3, seed=6)
