@@ -376,11 +376,9 @@ pub(crate) fn out_arg<'py>(
     };
     let array = obj.cast::<PyArrayDyn<f64>>().map_err(|_| what())?;
     let ptr = array.data();
-    let writeable = array
-        .getattr("flags")
-        .and_then(|f| f.getattr("writeable"))
-        .and_then(|w| w.extract::<bool>())
-        .unwrap_or(false);
+    // SAFETY: the array object is alive (held by `array`); its flags are a plain field.
+    let flags = unsafe { (*array.as_array_ptr()).fields.flags };
+    let writeable = flags & numpy::npyffi::NPY_ARRAY_WRITEABLE != 0;
     if !array.is_c_contiguous() || ptr.align_offset(std::mem::align_of::<f64>()) != 0 {
         return Err(PyValueError::new_err(
             "out: expected a C-contiguous, aligned float64 array, got a strided or unaligned one",
