@@ -807,6 +807,19 @@ def to_mjcf(robot) -> str:
         body.alive = False
         for f in frames:
             bodies[f].alive = False
+    # MuJoCo wants positive principal moments in every <inertial>: the inertia of a welded
+    # body without them (a point mass, a thin rod) goes to the body it is welded to, which
+    # changes nothing of the dynamics. Children first, so that it climbs welded chains.
+    for b in reversed(range(1, len(bodies))):
+        body = bodies[b]
+        if not body.alive or body.joints or body.mass <= 0.0 or body.parent is None:
+            continue
+        if np.min(np.linalg.eigvalsh(0.5 * (body.inertia + body.inertia.T))) > _MINVAL:
+            continue
+        parent = bodies[body.parent]
+        folded = _moved(body.pose, body.mass, body.com, body.inertia)
+        parent.mass, parent.com, parent.inertia = _combined((parent.mass, parent.com, parent.inertia), folded)
+        body.mass, body.com, body.inertia = 0.0, np.zeros(3), np.zeros((3, 3))
     bad = [bodies[b].name for b in range(1, len(bodies)) if bodies[b].alive and bodies[b].joints and refused(b)]
     if bad:
         raise ValueError(
@@ -828,7 +841,9 @@ def to_mjcf(robot) -> str:
         f'  <option gravity="{_nums(robot.gravity)}"/>',
         "  <worldbody>",
     ]
-    tool_link = robot.tool_link
+    # The tool as to_urdf writes it (a tree without a named tool has none).
+    tool_element = root.find(f"{_RD}tool")
+    tool_link = tool_element.get("link") if tool_element is not None else None
     tool = np.asarray(robot.tool, dtype=float)
 
     def write(b: int, depth: int) -> None:

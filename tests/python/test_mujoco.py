@@ -91,8 +91,9 @@ def random_states(model, count: int, seed: int):
         yield qpos, rng.uniform(-2, 2, model.nv), rng.uniform(-3, 3, model.nv), rng.uniform(-1, 1, model.nv)
 
 
-def check_agrees(model, robot, count: int = 3, seed: int = 0, rtol: float = RTOL) -> None:
-    """Poses, H, the bias forces, inverse and forward dynamics of MuJoCo and robodyn."""
+def check_agrees(model, robot, count: int = 3, seed: int = 0, rtol: float = RTOL, from_mujoco: bool = True) -> None:
+    """Poses, H, the bias forces, inverse and forward dynamics of MuJoCo and robodyn (q =
+    qpos, v = qvel for a robot that did not come from MuJoCo: `from_mujoco=False`)."""
     flags = int(model.opt.disableflags)
     model.opt.disableflags = flags | RIGID_ONLY
     try:
@@ -101,7 +102,7 @@ def check_agrees(model, robot, count: int = 3, seed: int = 0, rtol: float = RTOL
         index = [robot.link_names.index(n) for n in names[1:]]
         extent = max(1.0, float(model.stat.extent))
         for qpos, qvel, qacc, unit_tau in random_states(model, count, seed):
-            q, v = robot.from_mujoco_state(qpos, qvel)
+            q, v = robot.from_mujoco_state(qpos, qvel) if from_mujoco else (qpos, qvel)
             data.qpos[:], data.qvel[:] = qpos, qvel
             mujoco.mj_kinematics(model, data)
             poses = robot.link_poses(q)[index]
@@ -423,3 +424,170 @@ def test_wheel_models_load_and_agree_or_are_refused(path):
     robot = load(model)
     assert robot.n == model.nv
     check_agrees(model, robot, count=2 if model.nv > 20 else 3, seed=6)
+
+
+# --------------------------------------------------------------------------------------
+# to_mjcf: robodyn's robots in MuJoCo
+
+
+def _robots_dir() -> str | None:
+    probe = "ur_description/urdf/ur5_robot.urdf"
+    candidates = [os.environ.get("ROBODYN_URDF_DIR", "")]
+    for p in (sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]):
+        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
+    return next((c for c in candidates if c and os.path.isfile(os.path.join(c, probe))), None)
+
+
+ROBOTS_DIR = _robots_dir()
+ARMS = {
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+    "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+}
+
+
+def compile_mjcf(xml: str):
+    return mujoco.MjModel.from_xml_string(xml)
+
+
+@pytest.mark.skipif(ROBOTS_DIR is None, reason="needs example-robot-data's URDFs")
+@pytest.mark.parametrize("arm", sorted(ARMS))
+def test_urdf_arms_in_mujoco_agree_with_robodyn(arm):
+    robot = Robot.from_urdf(os.path.join(ROBOTS_DIR, ARMS[arm]))
+    model = compile_mjcf(robot.to_mjcf())
+    assert [model.joint(j).name for j in range(model.njnt)] == robot.joint_names
+    assert all(int(t) in (HINGE, SLIDE) for t in model.jnt_type)
+    check_agrees(model, robot, count=4, seed=7, from_mujoco=False)
+    # the tool is a site (the Panda with its fingers is a tree without a tool)
+    data = mujoco.MjData(model)
+    q = np.random.default_rng(8).uniform(-1, 1, robot.n)
+    data.qpos[:] = q
+    mujoco.mj_kinematics(model, data)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tool")
+    assert (site >= 0) == (arm != "panda")
+    if site >= 0:
+        T = robot.forward_kinematics(q)
+        assert_close(data.site_xpos[site], T[:3, 3], what="tool position")
+        assert_close(data.site_xmat[site].reshape(3, 3), T[:3, :3], what="tool orientation")
+    # and back: the model MuJoCo compiled loads to the same dynamics
+    back = load(model)
+    assert_close(back.mass_matrix(q), robot.mass_matrix(q), what="H after the round trip")
+    assert_close(back.gravity_torques(q), robot.gravity_torques(q), what="G after the round trip")
+
+
+def test_to_mjcf_writes_the_joint_parameters_and_merges_massless_bodies(features):
+    """MuJoCo -> robodyn -> MJCF -> MuJoCo gives MuJoCo's model back: the same dynamics, and
+    the joints' armature, damping, frictionloss, range and actuator force range; the massless
+    frames between the joints of one body become one body with several joints again."""
+    model, robot = features
+    again = compile_mjcf(robot.to_mjcf())
+    assert again.nv == model.nv
+    names = [again.body(b).name for b in range(again.nbody)]
+    assert set(body_names(model)) <= set(names)
+    # the three joints of "base" are one body's again
+    assert again.body_jntnum[names.index("base")] == 3
+    np.testing.assert_allclose(again.dof_armature, robot.armature, rtol=1e-15)
+    np.testing.assert_allclose(again.dof_frictionloss, model.dof_frictionloss, rtol=1e-15)
+    damping = np.array(model.dof_damping)
+    damping[3] += 25.0 * 0.02  # the elbow actuator's gear² · damping
+    np.testing.assert_allclose(again.dof_damping, damping, rtol=1e-15)
+    np.testing.assert_array_equal(again.jnt_limited, model.jnt_limited)
+    limited = np.asarray(model.jnt_limited) == 1
+    np.testing.assert_allclose(again.jnt_range[limited], model.jnt_range[limited], rtol=1e-15)
+    np.testing.assert_allclose(again.jnt_actfrcrange[[0, 3]], [[-30, 30], [-20, 20]])
+    np.testing.assert_allclose(again.opt.gravity, model.opt.gravity)
+    flags = int(model.opt.disableflags)
+    try:
+        model.opt.disableflags = flags | RIGID_ONLY
+        again.opt.disableflags |= RIGID_ONLY
+        d1, d2 = mujoco.MjData(model), mujoco.MjData(again)
+        for qpos, qvel, _, _ in random_states(model, 4, seed=9):
+            # the original's qpos0 (refs) are folded into the new model's frames
+            for d in (d1, d2):
+                d.qpos[:], d.qvel[:] = qpos, qvel
+                mujoco.mj_forward(model if d is d1 else again, d)
+            assert_close(full_mass_matrix(again, d2), full_mass_matrix(model, d1), what="mass matrix")
+            assert_close(d2.qfrc_bias, d1.qfrc_bias, what="qfrc_bias")
+            index = [names.index(n) for n in body_names(model)]
+            assert_close(d2.xpos[index], d1.xpos, what="body positions")
+    finally:
+        model.opt.disableflags = flags
+
+
+def test_to_mjcf_refuses_what_mujoco_would(tmp_path):
+    with pytest.raises(ValueError, match="robot: expected physically consistent inertias"):
+        robodyn.models.puma560().to_mjcf()
+    # a point mass on a moving body: no rotational inertia
+    with pytest.raises(ValueError, match="expected moving bodies with mass and rotational inertia"):
+        robodyn.models.two_link().to_mjcf()
+    urdf = """<robot name="m"><link name="base"/>
+      <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1"/></inertial></link>
+      <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1"/></inertial></link>
+      <joint name="j" type="revolute"><parent link="base"/><child link="a"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="k" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
+        <mimic joint="j"/></joint></robot>"""
+    with pytest.raises(ValueError, match="mimic joints 'k'"):
+        Robot.from_urdf_string(urdf, mimic=True).to_mjcf()
+    with pytest.raises(ValueError, match="robot: expected a robodyn.Robot"):
+        robodyn.mujoco.to_mjcf("robot")
+
+
+# --------------------------------------------------------------------------------------
+# The step Jacobians against mjd_transitionFD
+
+
+def _plain_motor_moment(model, data) -> np.ndarray:
+    """∂qfrc_actuator/∂ctrl (nv × nu) of plain motors: qfrc_actuator at unit controls."""
+    flags = int(model.opt.disableflags)
+    model.opt.disableflags = flags & ~_flag("mjDSBL_ACTUATION")
+    moment = np.zeros((model.nv, model.nu))
+    saved = data.ctrl.copy()
+    for k in range(model.nu):
+        data.ctrl[:] = 0.0
+        data.ctrl[k] = 1e-3
+        mujoco.mj_forward(model, data)
+        moment[:, k] = data.qfrc_actuator / 1e-3
+    data.ctrl[:] = saved
+    model.opt.disableflags = flags
+    return moment
+
+
+STEP_MODELS = ["features", "acrobot", "cartpole", "reacher", "cheetah", "walker"]
+
+
+@pytest.mark.parametrize("name", STEP_MODELS)
+def test_step_derivatives_are_mujocos_euler_step(name, features):
+    """MuJoCo's Euler is semi-implicit (qvel⁺ = qvel + dt·qacc, qpos⁺ = qpos + dt·qvel⁺), as
+    robodyn's "euler" is; damping (implicit in MuJoCo's Euler), springs, constraints and
+    contacts are disabled. ∂x⁺/∂τ is compared through the actuators: B_mujoco = B_d · ∂τ/∂ctrl."""
+    if name == "features":
+        model = mujoco.MjModel.from_xml_string(FEATURES)
+    else:
+        path = os.path.join(SITE, "dm_control", "suite", f"{name}.xml")
+        if not os.path.isfile(path):
+            pytest.skip("needs dm_control's suite")
+        model = _compile(path)
+    robot = load(model)
+    model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
+    model.opt.disableflags |= RIGID_ONLY & ~_flag("mjDSBL_ACTUATION")
+    data = mujoco.MjData(model)
+    dt = float(model.opt.timestep)
+    nv = model.nv
+    for qpos, qvel, _, unit in random_states(model, 2, seed=10):
+        data.qpos[:], data.qvel[:], data.ctrl[:] = qpos, qvel, 0.0
+        mujoco.mj_forward(model, data)
+        tau = np.max(np.abs(full_mass_matrix(model, data))) * unit
+        data.qfrc_applied[:] = tau
+        A = np.zeros((2 * nv, 2 * nv))
+        B = np.zeros((2 * nv, model.nu))
+        mujoco.mjd_transitionFD(model, data, 1e-7, True, A, B, None, None)
+        Ad, Bd = robot.step_derivatives(qpos, qvel, tau, dt, "euler")
+        assert_close(Ad, A, rtol=1e-6, what="A")
+        if model.nu:
+            assert_close(Bd @ _plain_motor_moment(model, data), B, rtol=1e-6, what="B")
+        # the step itself
+        mujoco.mj_step(model, data)
+        qdd = robot.forward_dynamics(qpos, qvel, tau)
+        v1 = qvel + dt * qdd
+        assert_close(data.qvel, v1, what="qvel after a step")
+        assert_close(data.qpos, qpos + dt * v1, what="qpos after a step")
