@@ -1,5 +1,5 @@
-"""The ``robodyn`` command line: ``robodyn info MODEL``, ``robodyn demo``, ``robodyn demo identify`` and
-``robodyn --version``."""
+"""The ``robodyn`` command line: ``robodyn info MODEL``, ``robodyn demo`` (``--viewer``: then in the
+browser), ``robodyn demo identify`` and ``robodyn --version``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -163,6 +164,35 @@ def cmd_demo(args) -> int:
         demo_picture(puma, traj, res, path)
         _section("Picture")
         print(f"  The Puma 560 and its tracking error, saved to {path}")
+    if args.viewer:
+        return demo_viewer(puma, res, args.port)
+    return 0
+
+
+def _block() -> None:
+    """Waits until Ctrl-C."""
+    while True:
+        time.sleep(3600)
+
+
+def demo_viewer(puma, res, port) -> int:
+    """The computed-torque run played in the browser viewer, over and over, until Ctrl-C."""
+    from .viewer import Viewer
+
+    _section("Viewer")
+    try:
+        viewer = Viewer(puma, port=port, verbose=False, q=res.q[0])
+    except ImportError as e:
+        print(f"robodyn: error: {e}", file=sys.stderr)
+        return 1
+    with viewer:
+        viewer.show_path(puma.forward_kinematics(res.q)[:, :3, 3])
+        viewer.play(res, loop=True, wait=False)
+        print(f"  The Puma 560's run plays at {viewer.url} (open it in a web browser); Ctrl-C stops.", flush=True)
+        try:
+            _block()
+        except KeyboardInterrupt:
+            print("  stopped")
     return 0
 
 
@@ -181,6 +211,12 @@ def main(argv=None) -> int:
         metavar="PATH",
         help="where to save the picture (with matplotlib; default robodyn-demo.png in the temporary directory; 'none' for none)",
     )
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="then play the Puma 560's run in the browser viewer until Ctrl-C (needs viser: pip install 'robodyn[viewer]')",
+    )
+    p.add_argument("--port", type=int, default=None, help="the viewer's port (default 8080, or the next free one)")
     p.set_defaults(func=cmd_demo)
     demos = p.add_subparsers(dest="which", metavar="{identify}")
     d = demos.add_parser(

@@ -826,7 +826,7 @@ class Viewer:
         """Draws the wrench ``[f; m]`` (6, base-frame axes) at the origin of ``link`` (the
         tool link when None): the force as a red arrow of ``scale`` metres per newton, the
         moment as a blue arrow of ``scale`` metres per newton-metre (default: the arrow of
-        the larger of |f| and |m| a quarter of the robot's size). The arrows follow the link
+        the larger of ‖f‖ and ‖m‖ a quarter of the robot's size). The arrows follow the link
         as the robot moves. ``wrench=None`` removes the link's wrench. Returns the viser
         scene handle."""
         if link is None:

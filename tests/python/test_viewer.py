@@ -11,6 +11,7 @@ Chromium the screenshot tests skip; the URDF parsing and mesh lookup run without
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import socket
@@ -52,12 +53,25 @@ def robots_dir() -> str | None:
     return None
 
 
-needs_viser = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("viser") is None, reason="needs viser (pip install 'robodyn[viewer]')"
-)
-needs_browser = pytest.mark.skipif(
-    _chromium.find() is None or __import__("importlib").util.find_spec("PIL") is None,
-    reason="needs Chromium (apt-get install chromium) and Pillow",
+def optional(missing: bool, reason: str):
+    """Skips a test when ``missing``; with ROBODYN_REQUIRE_OPTIONAL=1 (the main run of
+    scripts/test.sh) the test fails instead."""
+    if missing and os.environ.get("ROBODYN_REQUIRE_OPTIONAL", "") not in ("", "0"):
+
+        def fail(test):
+            def failing(*args, **kwargs):
+                pytest.fail(f"{reason}, required when ROBODYN_REQUIRE_OPTIONAL is set", pytrace=False)
+
+            failing.__name__ = test.__name__
+            return failing
+
+        return fail
+    return pytest.mark.skipif(missing, reason=reason)
+
+
+needs_viser = optional(importlib.util.find_spec("viser") is None, "needs viser (pip install 'robodyn[viewer]')")
+needs_browser = optional(
+    _chromium.find() is None or importlib.util.find_spec("PIL") is None, "needs Chromium (apt-get install chromium) and Pillow"
 )
 
 
@@ -495,3 +509,29 @@ def test_a_played_simulation_moves_the_robot_in_the_browser(browser):
         assert v._gui_playback["slider"].value == pytest.approx(result.t[-1])
         after = shot(browser, "puma560_play_end", both(drawn, differs(during)))
         assert_robot_in_region(v, result.q[-1], after, coloured(after, viewer._LINK_COLOUR), at_least=1500)
+
+
+@needs_viser
+def test_demo_viewer_plays_the_puma_run_until_ctrl_c(monkeypatch, capsys):
+    from robodyn import cli
+
+    seen = {}
+    play = viewer.Viewer.play
+
+    def recording_play(self, result, *args, **kwargs):
+        seen["viewer"], seen["result"] = self, result
+        return play(self, result, *args, **kwargs)
+
+    def ctrl_c() -> None:
+        v = seen["viewer"]
+        assert v.playing and not v.closed
+        status, page = http_get(v.port, "/")
+        assert status == 200
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(viewer.Viewer, "play", recording_play)
+    monkeypatch.setattr(cli, "_block", ctrl_c)
+    assert cli.main(["demo", "--picture", "none", "--viewer", "--port", "0"]) == 0
+    out = capsys.readouterr().out
+    assert f"plays at {seen['viewer'].url}" in out and "Ctrl-C stops" in out
+    assert seen["viewer"].closed and len(seen["result"].t) == 2001
