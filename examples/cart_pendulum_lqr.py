@@ -1,4 +1,6 @@
-"""Balancing the cart-pendulum upright with LQR on the linearised dynamics.
+"""
+Balancing the cart-pendulum upright with LQR on the linearised dynamics
+=======================================================================
 
 The cart-pendulum ("Robotics, Chapter 4: Dynamic Analysis and Forces", Ex. 4.2) has the
 cart position x and the pendulum angle θ (θ = 0 hanging down, θ = π upright). Only the cart
@@ -47,3 +49,15 @@ if __name__ == "__main__":
     print("K =", np.array2string(K, precision=3))
     for t, (x, theta) in zip(result.t[::1000], result.q[::1000]):
         print(f"t = {t:4.1f} s   x = {x:+.4f} m   θ − π = {theta - np.pi:+.5f} rad")
+
+    # %%
+    # The closed loop over time: cart position and pendulum angle, their rates and the
+    # cart force (matplotlib).
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError:
+        plt = None
+    if plt is not None:
+        fig = result.plot(joint_names=["x (m)", "θ (rad)"])
+        fig.suptitle("Cart-pendulum balanced by LQR from θ = π − 0.3")
+        plt.show()

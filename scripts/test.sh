@@ -18,10 +18,15 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest pytest-timeout hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
-  "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy
+  "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy viser pycollada \
+  furo sphinx-gallery sphinx-mathjax-offline
 # JAX and PyTorch for robodyn.jax and robodyn.torch (PyPI's torch wheel brings the CUDA
 # libraries, several GB: not cached).
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-cache-dir jax torch
+# Headless Chromium for the browser tests of robodyn.viewer and of the documentation.
+if ! command -v chromium >/dev/null; then
+  apt-get update -qq && apt-get install -y -qq chromium >/dev/null
+fi
 
 step "Rust suite (default features, and the urdf-rs door swept over example-robot-data's URDFs)"
 ROBODYN_URDF_DIR="$(.venv/bin/python -c 'import os, sysconfig
@@ -68,13 +73,16 @@ rm -rf target/sdist
 .venv/bin/maturin sdist --out target/sdist >/dev/null
 .venv/bin/python scripts/check_sdist.py target/sdist/robodyn-*.tar.gz
 
-step "Python suite"
-# The JAX and PyTorch tests fail here, rather than skip, when their package is missing.
-ROBODYN_REQUIRE_OPTIONAL=1 .venv/bin/python -m pytest tests/python -q
-
-step "Documentation (Sphinx, warnings are errors; the Python suite runs the guide's code)"
-rm -rf target/docs
+step "Documentation (Sphinx, warnings are errors; the gallery runs examples/*.py)"
+# Built before the Python suite, which runs the guide's code and opens the built site
+# offline in headless Chromium (tests/python/test_docs_site.py).
+rm -rf target/docs docs/gallery
 .venv/bin/python -m sphinx -W --keep-going -q -b html docs target/docs
+
+step "Python suite"
+# The JAX, PyTorch, viewer and documentation-site tests fail here, rather than skip, when
+# their package (or Chromium, or the built site) is missing.
+ROBODYN_REQUIRE_OPTIONAL=1 .venv/bin/python -m pytest tests/python -q
 
 step "Python suite against the oldest numpy that pyproject.toml allows (a second venv)"
 # The Pinocchio and Toolbox cross-checks need a newer numpy themselves: without pin and

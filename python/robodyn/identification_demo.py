@@ -98,11 +98,20 @@ class Experiment:
         return "\n".join(lines)
 
     def picture(self, path: str) -> None:
-        """The true and predicted torques along the validation trajectory, saved to `path`
-        (matplotlib's Agg backend: no display needed)."""
+        """The true and predicted torques along the validation trajectory (`figure`), saved
+        to `path` (matplotlib's Agg backend: no display needed)."""
         import matplotlib
 
         matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = self.figure()
+        fig.savefig(path)
+        plt.close(fig)
+
+    def figure(self):
+        """The true and predicted torques along the validation trajectory, one axes per
+        joint: a new matplotlib figure."""
         import matplotlib.pyplot as plt
 
         n = self.robot.n
@@ -115,8 +124,7 @@ class Experiment:
         axes[-1].set_xlabel("t (s)")
         fig.suptitle("Puma 560: torques of the validation trajectory")
         fig.tight_layout()
-        fig.savefig(path)
-        plt.close(fig)
+        return fig
 
 
 def _vector(x: np.ndarray, digits: int = 4) -> str:

@@ -53,10 +53,6 @@ class Browser:
         os.close(to_child_r)
         os.close(from_child_w)
 
-        def child_fds() -> None:
-            os.dup2(high_r, 3)
-            os.dup2(high_w, 4)
-
         cmd = [
             binary,
             "--headless",
@@ -80,13 +76,15 @@ class Browser:
             "about:blank",
         ]
         self._log = open(os.path.join(self._profile.name, "stderr.log"), "wb")
+        # bash moves the pipe's ends to 3 and 4 and starts Chromium: no preexec_fn, so
+        # that the child is spawned without a fork of this (perhaps multithreaded) process.
+        remap = f'exec "$0" "$@" 3<&{high_r} 4>&{high_w} {high_r}<&- {high_w}>&-'
         self._proc = subprocess.Popen(
-            cmd,
+            [shutil.which("bash") or "/bin/bash", "-c", remap, *cmd],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=self._log,
-            preexec_fn=child_fds,
-            pass_fds=(3, 4, high_r, high_w),
+            pass_fds=(high_r, high_w),
         )
         os.close(high_r)
         os.close(high_w)
