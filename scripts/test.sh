@@ -19,7 +19,7 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "maturin>=1.9.4,<2" numpy pytest pytest-timeout hypothesis mypy pin example-robot-data "roboticstoolbox-python==1.5.0" \
   "dask[array,distributed]" joblib sympy matplotlib pillow sphinx scipy viser pycollada \
-  furo sphinx-gallery sphinx-mathjax-offline
+  furo sphinx-gallery sphinx-mathjax-offline mujoco gymnasium dm_control
 # JAX and PyTorch for robodyn.jax and robodyn.torch (PyPI's torch wheel brings the CUDA
 # libraries, several GB: not cached).
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-cache-dir jax torch

@@ -645,6 +645,26 @@ class Robot:
         """Shows the robot at `q` in a 3-D viewer in the web browser and returns the
         `robodyn.viewer.Viewer` (its address is `viewer.url`); the keyword arguments are the
         Viewer's. Needs viser (`pip install 'robodyn[viewer]'`)."""
+    @staticmethod
+    def from_mjcf(path: str | os.PathLike[str], strict: bool = False) -> Robot:
+        """A robot from an MJCF file compiled by MuJoCo (hinge and slide joints); see
+        `robodyn.mujoco`. What robodyn does not represent is listed in one
+        `robodyn.MujocoConversionWarning` (a ValueError with `strict=True`); free and ball
+        joints are a ValueError. Needs mujoco (`pip install 'robodyn[mujoco]'`)."""
+    @staticmethod
+    def from_mujoco(model: Any, strict: bool = False) -> Robot:
+        """A robot from a compiled `mujoco.MjModel` (hinge and slide joints): bodies as links,
+        q = qpos, v = qvel; see `robodyn.mujoco` and `from_mjcf`."""
+    def from_mujoco_state(self, qpos: npt.ArrayLike, qvel: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """(q, v) of MuJoCo's (qpos, qvel), (nq,) and (nv,) or batches (N, nq) and (N, nv), for a
+        robot loaded by `from_mujoco`/`from_mjcf` (a ValueError for any other robot)."""
+    def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """(qpos, qvel) of robodyn's (q, v): the inverse of `from_mujoco_state`."""
+    def to_mjcf(self) -> str:
+        """The robot as MJCF that MuJoCo compiles to the same kinematics and dynamics
+        (explicit inertials, hinge and slide joints with range, armature, damping,
+        frictionloss and actuatorfrcrange, gravity, the tool as a site); see
+        `robodyn.mujoco.to_mjcf`."""
     def _skeleton(
         self, q: npt.ArrayLike
     ) -> tuple[_FloatArray, _FloatArray, list[int | None], list[Literal["revolute", "prismatic"]], list[int | None]]:

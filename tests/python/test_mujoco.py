@@ -16,6 +16,7 @@ joints are refused with the documented ValueError.
 from __future__ import annotations
 
 import glob
+import importlib
 import os
 import sysconfig
 import warnings
@@ -23,7 +24,21 @@ import warnings
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
+# Skipped without mujoco; with ROBODYN_REQUIRE_OPTIONAL=1 (the main run of scripts/test.sh)
+# a missing mujoco, gymnasium or dm_control fails instead.
+REQUIRED = os.environ.get("ROBODYN_REQUIRE_OPTIONAL", "") not in ("", "0")
+
+
+def _require(module: str):
+    if REQUIRED:
+        try:
+            return importlib.import_module(module)
+        except ImportError as e:
+            pytest.fail(f"{module} is required when ROBODYN_REQUIRE_OPTIONAL is set: {e}", pytrace=False)
+    return pytest.importorskip(module)
+
+
+mujoco = _require("mujoco")
 
 import robodyn  # noqa: E402
 from robodyn import Robot  # noqa: E402
@@ -395,6 +410,9 @@ def _wheel_models() -> list[str]:
 
 
 WHEEL_MODELS = _wheel_models()
+if REQUIRED:
+    for _package in ("gymnasium", "dm_control"):
+        _require(_package)
 SITE = sysconfig.get_paths()["purelib"]
 
 
