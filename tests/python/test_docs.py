@@ -13,7 +13,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 # docs/gallery/ is generated from examples/*.py by the documentation build (sphinx-gallery).
 PAGES = sorted(p for p in DOCS.rglob("*.rst") if p.relative_to(DOCS).parts[0] != "gallery")
 # Pages that need an optional package are skipped without it.
-OPTIONAL = {"sympy", "matplotlib", "pinocchio", "roboticstoolbox", "PIL", "jax", "torch", "viser"}
+OPTIONAL = {"sympy", "matplotlib", "pinocchio", "roboticstoolbox", "PIL", "jax", "torch", "viser", "mujoco"}
 
 
 def code_blocks(text: str) -> list[tuple[int, str]]:
