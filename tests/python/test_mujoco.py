@@ -514,6 +514,9 @@ def test_to_mjcf_writes_the_joint_parameters_and_merges_massless_bodies(features
     np.testing.assert_allclose(again.jnt_range[limited], model.jnt_range[limited], rtol=1e-15)
     np.testing.assert_allclose(again.jnt_actfrcrange[[0, 3]], [[-30, 30], [-20, 20]])
     np.testing.assert_allclose(again.opt.gravity, model.opt.gravity)
+    back = load(again)  # and robodyn reads MuJoCo's joint force range as the effort limit
+    np.testing.assert_array_equal(back.effort_limits, robot.effort_limits)
+    np.testing.assert_allclose(back.armature, robot.armature, rtol=1e-15)
     flags = int(model.opt.disableflags)
     try:
         model.opt.disableflags = flags | RIGID_ONLY
