@@ -627,18 +627,28 @@ class Viewer:
         for s, (a, b) in enumerate(skel.segments):
             if only_links is not None and owners[s] not in only_links:
                 continue
-            h = float(np.linalg.norm(np.asarray(b) - np.asarray(a)))
-            node = server.scene.add_cylinder(f"/skeleton/link_{s:03d}", radius=r, height=max(h, 1e-9), color=_LINK_COLOUR, visible=h > 1e-9)
+            a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+            h = float(np.linalg.norm(b - a))
+            node = server.scene.add_cylinder(
+                f"/skeleton/link_{s:03d}", radius=r, height=max(h, 1e-9), color=_LINK_COLOUR, visible=h > 1e-9,
+                position=(a + b) / 2, wxyz=_z_onto(b - a),
+            )
             parts["segments"].append((s, node))
         sphere_links = [k for k in range(len(names)) if only_links is None or names[k] in only_links]
         for k in sphere_links:
-            parts["spheres"].append((k, server.scene.add_icosphere(f"/skeleton/frame_{k:03d}", radius=(1.6 if only_links is not None else 1.0) * r, color=_LINK_COLOUR)))
+            parts["spheres"].append((k, server.scene.add_icosphere(
+                f"/skeleton/frame_{k:03d}", radius=(1.6 if only_links is not None else 1.0) * r, color=_LINK_COLOUR,
+                position=skel.link_poses[k, :3, 3],
+            )))
         if only_links is None:
             for i, kind in enumerate(skel.kinds):
+                pose = {"position": skel.joint_poses[i, :3, 3], "wxyz": _z_onto(skel.axes[i])}
                 if kind == "prismatic":
-                    node = server.scene.add_box(f"/skeleton/joint_{i:03d}", color=_JOINT_COLOUR, dimensions=(2.6 * r, 2.6 * r, 0.12 * size), flat_shading=True)
+                    node = server.scene.add_box(
+                        f"/skeleton/joint_{i:03d}", color=_JOINT_COLOUR, dimensions=(2.6 * r, 2.6 * r, 0.12 * size), flat_shading=True, **pose
+                    )
                 else:
-                    node = server.scene.add_cylinder(f"/skeleton/joint_{i:03d}", radius=1.9 * r, height=0.12 * size, color=_JOINT_COLOUR)
+                    node = server.scene.add_cylinder(f"/skeleton/joint_{i:03d}", radius=1.9 * r, height=0.12 * size, color=_JOINT_COLOUR, **pose)
                 parts["axes"].append((i, node))
             base = np.asarray(getattr(self.robot, "base", np.eye(4)), dtype=float).reshape(4, 4)
             server.scene.add_cylinder(

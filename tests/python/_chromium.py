@@ -178,14 +178,22 @@ class Browser:
                 f.write(data)
         return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
 
-    def wait_for(self, ready, timeout: float | None = None, every: float = 0.5, path=None) -> np.ndarray:
-        """Screenshots every ``every`` seconds until ``ready(image)`` holds; returns that
-        image (the last one, after ``timeout`` seconds, if it never does)."""
+    def wait_for(self, ready, timeout: float | None = None, every: float = 0.5, path=None, stable: bool = True) -> np.ndarray:
+        """Screenshots every ``every`` seconds until ``ready(image)`` holds (and, with
+        ``stable``, the page looks the same as on the screenshot before: a scene that is
+        still arriving is not taken for the final one); returns that image (the last one,
+        after ``timeout`` seconds, if it never does)."""
         deadline = time.monotonic() + (timeout or self.timeout)
+        previous = None
         while True:
             image = self.screenshot(path)
-            if ready(image) or time.monotonic() > deadline:
+            if ready(image):
+                same = previous is not None and (np.abs(image.astype(int) - previous.astype(int)) > 8).mean() < 1e-4
+                if not stable or same:
+                    return image
+            if time.monotonic() > deadline:
                 return image
+            previous = image
             time.sleep(every)
 
     def close(self) -> None:

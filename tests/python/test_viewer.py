@@ -81,10 +81,10 @@ def browser():
         yield b
 
 
-def shot(browser, name: str, ready, timeout: float = 90.0) -> np.ndarray:
-    """The page once ``ready(image)`` holds (a busy machine decodes meshes slowly), saved
-    as target/viewer/<name>.png."""
-    image = browser.wait_for(ready, timeout=timeout, path=SHOTS / f"{name}.png")
+def shot(browser, name: str, ready, timeout: float = 90.0, stable: bool = True) -> np.ndarray:
+    """The page once ``ready(image)`` holds (a busy machine decodes meshes slowly) and, with
+    ``stable``, has stopped changing; saved as target/viewer/<name>.png."""
+    image = browser.wait_for(ready, timeout=timeout, path=SHOTS / f"{name}.png", stable=stable)
     assert ready(image), f"the page never showed what was expected; see {SHOTS / (name + '.png')}"
     return image
 
@@ -497,17 +497,21 @@ def test_a_played_simulation_moves_the_robot_in_the_browser(browser):
     with start(robot, q=q0) as v:
         browser.goto(v.url)
         before = shot(browser, "puma560_play_start", drawn)
-        shown = v._shown
-        v.play(result, speed=0.15, wait=False)  # about seven seconds
+        # In the background, slowed down and over and over: the page changes while it plays.
+        v.play(result, speed=0.2, loop=True, wait=False)
         assert v.playing
-        during = shot(browser, "puma560_play_during", both(drawn, differs(before)), timeout=5.0)
-        assert v.playing, "the frame should change while the run plays"
-        assert v.wait(timeout=30)
+        during = shot(browser, "puma560_play_during", both(drawn, differs(before)), timeout=30.0, stable=False)
+        assert v.playing
+        v.pause()
+        assert not v.playing
+        # Once through in real time: the call returns at the end, the last sample shown.
+        shown = v._shown
+        v.play(result, speed=1.0)
         assert not v.playing
         assert 10 <= v._shown - shown <= len(result.t) + 1  # real time: fewer frames than samples
         assert np.allclose(v.q, result.q[-1])
         assert v._gui_playback["slider"].value == pytest.approx(result.t[-1])
-        after = shot(browser, "puma560_play_end", both(drawn, differs(during)))
+        after = shot(browser, "puma560_play_end", both(drawn, differs(before)))
         assert_robot_in_region(v, result.q[-1], after, coloured(after, viewer._LINK_COLOUR), at_least=1500)
 
 
