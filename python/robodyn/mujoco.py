@@ -393,9 +393,9 @@ def _effort_limits(mujoco, model) -> np.ndarray:
                 limit[j] = hi
     motors: dict[int, list[int]] = {}
     for a in range(model.nu):
-        j = _actuator_joint(mujoco, model, a)
-        if j is not None:
-            motors.setdefault(j, []).append(a)
+        driven = _actuator_joint(mujoco, model, a)
+        if driven is not None:
+            motors.setdefault(driven, []).append(a)
     for j, acts in motors.items():
         if len(acts) != 1:
             continue
@@ -687,13 +687,18 @@ def to_mjcf(robot) -> str:
             "robot: expected physically consistent inertias (MuJoCo refuses others), got: " + "; ".join(findings)
         )
     root = ET.fromstring(robot.to_urdf())
-    links = {l.get("name"): l for l in root.findall("link")}
+    def link_of(joint, role: str) -> str:
+        element = joint.find(role)
+        assert element is not None, "to_urdf writes <parent> and <child> on every joint"
+        return str(element.get("link"))
+
+    links = {str(l.get("name")): l for l in root.findall("link")}
     joints = root.findall("joint")
     child_joints: dict[str, list] = {name: [] for name in links}
     is_child = set()
     for j in joints:
-        child_joints[j.find("parent").get("link")].append(j)
-        is_child.add(j.find("child").get("link"))
+        child_joints[link_of(j, "parent")].append(j)
+        is_child.add(link_of(j, "child"))
     root_link = next(name for name in links if name not in is_child)
 
     def link_inertia(name: str):
@@ -760,7 +765,7 @@ def to_mjcf(robot) -> str:
             bodies[parent].children.append(index)
         for j in child_joints[name]:
             movable = j.get("type") != "fixed"
-            add(j.find("child").get("link"), index, _urdf_origin(j), j if movable else None)
+            add(link_of(j, "child"), index, _urdf_origin(j), j if movable else None)
         return index
 
     add(root_link, None, np.eye(4), None)
@@ -802,6 +807,7 @@ def to_mjcf(robot) -> str:
         kid.joints = merged + kid.joints
         kid.pose = body.pose @ Y
         kid.parent = body.parent
+        assert body.parent is not None, "only moving bodies merge, and the root does not move"
         siblings = bodies[body.parent].children
         siblings[siblings.index(b)] = k
         body.alive = False
