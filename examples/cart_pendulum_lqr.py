@@ -50,7 +50,6 @@ if __name__ == "__main__":
     for t, (x, theta) in zip(result.t[::1000], result.q[::1000]):
         print(f"t = {t:4.1f} s   x = {x:+.4f} m   θ − π = {theta - np.pi:+.5f} rad")
 
-    # %%
     # The closed loop over time: cart position and pendulum angle, their rates and the
     # cart force (matplotlib).
     try:
@@ -60,4 +59,5 @@ if __name__ == "__main__":
     if plt is not None:
         fig = result.plot(joint_names=["x (m)", "θ (rad)"])
         fig.suptitle("Cart-pendulum balanced by LQR from θ = π − 0.3")
+        fig.tight_layout()
         plt.show()

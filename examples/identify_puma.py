@@ -6,7 +6,7 @@ The arm is driven along an excitation trajectory (a finite Fourier series optimi
 condition number of the base regressor, Swevers et al. 1997) by computed-torque control in
 simulation; the "measured" torques get Gaussian noise; the base parameters (Gautier 1990)
 are estimated by weighted least squares and compared with the true ones, and the estimate
-predicts the torques along a second, validation trajectory.
+predicts the torques along a second, validation trajectory. Run it as::
 
     python examples/identify_puma.py [--quick] [--seed S] [--noise F] [--picture PATH]
 
@@ -31,7 +31,6 @@ if __name__ == "__main__":
     exp = identification_demo.run(quick=args.quick, seed=args.seed, noise=args.noise)
     print(exp.report())
 
-    # %%
     # The torques of the validation trajectory, from inverse dynamics with the true
     # parameters and predicted by the identified base parameters (matplotlib):
     try:
