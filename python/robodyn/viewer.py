@@ -310,9 +310,9 @@ def _resolve_mesh(filename: str, base_dir: str | None, package_dirs: list[str]) 
     return None
 
 
-def _load_mesh_glb(path: str, rgba: tuple | None) -> bytes:
+def _load_mesh_glb(path: str, rgba: tuple | None) -> tuple[bytes, np.ndarray]:
     """The mesh file as a GLB document, recoloured with the URDF colour if one is given
-    (or if the file has no colours of its own)."""
+    (or if the file has no colours of its own), and its bounds (2, 3) in its own frame."""
     import trimesh
 
     scene = trimesh.load(path, force="scene")
@@ -324,7 +324,7 @@ def _load_mesh_glb(path: str, rgba: tuple | None) -> bytes:
             colour = rgba if rgba is not None else tuple(c / 255 for c in _DEFAULT_VISUAL_COLOUR) + (1.0,)
             c255 = np.clip(np.round(np.asarray(colour) * 255), 0, 255).astype(np.uint8)
             geom.visual = trimesh.visual.ColorVisuals(geom, face_colors=np.tile(c255, (len(geom.faces), 1)))
-    return scene.export(file_type="glb")
+    return scene.export(file_type="glb"), np.asarray(scene.bounds, dtype=float).reshape(2, 3)
 
 
 # --------------------------------------------------------------------------------------
@@ -468,9 +468,17 @@ class Viewer:
             skel = _skeleton(robot, q0)
             from .plot import _scale
 
-            size = _scale(skel)
-            self._size = size
             poses = np.asarray(robot.link_poses(q0), dtype=float).reshape(-1, 4, 4)
+            self._missing_meshes: list[str] = []
+            loaded, fallback_links, bounds = self._load_visuals(visuals, base_dir, dirs)
+            # The robot's extent: its kinematic points and its visuals' bounding spheres.
+            points = [poses[:, :3, 3], skel.points()]
+            for k, centre, radius in bounds:
+                c = poses[k, :3, :3] @ centre + poses[k, :3, 3]
+                points.append(np.array([c - radius, c + radius]))
+            points = np.vstack(points)
+            size = max(_scale(skel), float(np.max(np.ptp(points, axis=0))))
+            self._size = size
 
             # Link frames: every drawn part hangs from one of them.
             self._link_nodes = []
@@ -485,8 +493,7 @@ class Viewer:
                     wxyz=_wxyz(poses[k, :3, :3]),
                 )
                 self._link_nodes.append(node)
-            self._missing_meshes: list[str] = []
-            fallback_links = self._add_visuals(visuals, base_dir, dirs, size) if visuals else set()
+            self._add_visuals(loaded)
             self._skeleton_parts = None
             if draw_skeleton or fallback_links:
                 self._add_skeleton(skel, size, None if draw_skeleton else fallback_links)
@@ -521,7 +528,7 @@ class Viewer:
                 "/com", radius=0.025 * size, color=_COM_COLOUR, visible=com and self._masses is not None
             )
             self._add_gui(q0, frames, tool_frame, com)
-            self._camera(poses, skel)
+            self._camera(points)
             self.display(q0)
         except BaseException:
             self.close()
@@ -557,20 +564,15 @@ class Viewer:
             raise ValueError(f"{name}: expected finite numbers, got {q}")
         return q
 
-    def _add_visuals(self, visuals: list[_Visual], base_dir, dirs, size) -> set[str]:
-        """Adds the URDF geometry under the link frames; returns the links whose meshes
-        are missing."""
-        server = self._server
-        fallback: set[str] = set()
+    def _load_visuals(self, visuals: list[_Visual], base_dir, dirs):
+        """Finds and reads the meshes: ([(visual, GLB or None)], the links whose meshes are
+        missing (one MeshWarning per file), [(link index, centre in the link frame, radius)]
+        of the visuals' bounding spheres)."""
+        loaded, fallback, bounds = [], set(), []
         cache: dict = {}
-        counts: dict[str, int] = {}
         for v in visuals:
-            parent = self._link_nodes[self._link_index[v.link]].name
-            k = counts[v.link] = counts.get(v.link, -1) + 1
-            name = f"{parent}/visual_{k}"
-            pose = {"position": v.origin[:3, 3], "wxyz": _wxyz(v.origin[:3, :3])}
-            rgb = tuple(int(round(255 * c)) for c in v.rgba[:3]) if v.rgba is not None else _DEFAULT_VISUAL_COLOUR
-            opacity = float(v.rgba[3]) if v.rgba is not None and v.rgba[3] < 1 else None
+            k = self._link_index[v.link]
+            R, p = v.origin[:3, :3], v.origin[:3, 3]
             if v.kind == "mesh":
                 path = _resolve_mesh(v.filename, base_dir, dirs)
                 problem = None
@@ -596,7 +598,37 @@ class Viewer:
                         )
                     fallback.add(v.link)
                     continue
-                server.scene.add_glb(name, cache[(path, v.rgba)], scale=tuple(v.size), **pose)
+                glb, box = cache[(path, v.rgba)]
+                scaled = box * np.asarray(v.size, dtype=float)
+                lo, hi = scaled.min(axis=0), scaled.max(axis=0)
+                bounds.append((k, R @ ((lo + hi) / 2) + p, float(np.linalg.norm(hi - lo)) / 2))
+                loaded.append((v, glb))
+                continue
+            if v.kind == "box":
+                radius = float(np.linalg.norm(v.size)) / 2
+            elif v.kind == "cylinder":
+                radius = math.hypot(v.size[0], v.size[1] / 2)
+            elif v.kind == "capsule":
+                radius = v.size[0] + v.size[1] / 2
+            else:
+                radius = v.size[0]
+            bounds.append((k, p, radius))
+            loaded.append((v, None))
+        return loaded, fallback, bounds
+
+    def _add_visuals(self, loaded) -> None:
+        """Adds the URDF geometry under the link frames."""
+        server = self._server
+        counts: dict[str, int] = {}
+        for v, glb in loaded:
+            parent = self._link_nodes[self._link_index[v.link]].name
+            k = counts[v.link] = counts.get(v.link, -1) + 1
+            name = f"{parent}/visual_{k}"
+            pose = {"position": v.origin[:3, 3], "wxyz": _wxyz(v.origin[:3, :3])}
+            rgb = tuple(int(round(255 * c)) for c in v.rgba[:3]) if v.rgba is not None else _DEFAULT_VISUAL_COLOUR
+            opacity = float(v.rgba[3]) if v.rgba is not None and v.rgba[3] < 1 else None
+            if v.kind == "mesh":
+                server.scene.add_glb(name, glb, scale=tuple(v.size), **pose)
             elif v.kind == "box":
                 server.scene.add_box(name, color=rgb, dimensions=v.size, opacity=opacity, flat_shading=False, **pose)
             elif v.kind == "cylinder":
@@ -609,7 +641,6 @@ class Viewer:
                 for end, sign in (("a", 1), ("b", -1)):
                     p = v.origin[:3, :3] @ np.array([0, 0, sign * length / 2]) + v.origin[:3, 3]
                     server.scene.add_icosphere(f"{name}_{end}", radius=radius, color=rgb, opacity=opacity, position=p)
-        return fallback
 
     def _add_skeleton(self, skel, size: float, only_links: set[str] | None) -> None:
         """The kinematic chain: capsules, joint axes and a base disc. ``only_links``: draw
@@ -672,8 +703,8 @@ class Viewer:
             return None
         return masses, np.array(coms)
 
-    def _camera(self, poses, skel) -> None:
-        points = np.vstack([poses[:, :3, 3], skel.points()])
+    def _camera(self, points) -> None:
+        """The initial camera: from the front right and above, the robot's extent in view."""
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2
         radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.05)
