@@ -473,9 +473,8 @@ class Viewer:
             loaded, fallback_links, bounds = self._load_visuals(visuals, base_dir, dirs)
             # The robot's extent: its kinematic points and its visuals' bounding spheres.
             points = [poses[:, :3, 3], skel.points()]
-            for k, centre, radius in bounds:
-                c = poses[k, :3, :3] @ centre + poses[k, :3, 3]
-                points.append(np.array([c - radius, c + radius]))
+            for k, corners in bounds:
+                points.append(corners @ poses[k, :3, :3].T + poses[k, :3, 3])
             points = np.vstack(points)
             size = max(_scale(skel), float(np.max(np.ptp(points, axis=0))))
             self._size = size
@@ -566,8 +565,8 @@ class Viewer:
 
     def _load_visuals(self, visuals: list[_Visual], base_dir, dirs):
         """Finds and reads the meshes: ([(visual, GLB or None)], the links whose meshes are
-        missing (one MeshWarning per file), [(link index, centre in the link frame, radius)]
-        of the visuals' bounding spheres)."""
+        missing (one MeshWarning per file), [(link index, the corners of the visual's
+        bounding box in the link frame (8, 3))])."""
         loaded, fallback, bounds = [], set(), []
         cache: dict = {}
         for v in visuals:
@@ -599,21 +598,19 @@ class Viewer:
                     fallback.add(v.link)
                     continue
                 glb, box = cache[(path, v.rgba)]
-                scaled = box * np.asarray(v.size, dtype=float)
-                lo, hi = scaled.min(axis=0), scaled.max(axis=0)
-                bounds.append((k, R @ ((lo + hi) / 2) + p, float(np.linalg.norm(hi - lo)) / 2))
-                loaded.append((v, glb))
-                continue
-            if v.kind == "box":
-                radius = float(np.linalg.norm(v.size)) / 2
-            elif v.kind == "cylinder":
-                radius = math.hypot(v.size[0], v.size[1] / 2)
-            elif v.kind == "capsule":
-                radius = v.size[0] + v.size[1] / 2
+                lo, hi = box * np.asarray(v.size, dtype=float)
             else:
-                radius = v.size[0]
-            bounds.append((k, p, radius))
-            loaded.append((v, None))
+                if v.kind == "box":
+                    half = np.asarray(v.size, dtype=float) / 2
+                elif v.kind in ("cylinder", "capsule"):
+                    r, length = v.size
+                    half = np.array([r, r, length / 2 + (r if v.kind == "capsule" else 0.0)])
+                else:
+                    half = np.full(3, v.size[0])
+                lo, hi, glb = -half, half, None
+            corners = np.array([[(lo, hi)[i >> 2 & 1][0], (lo, hi)[i >> 1 & 1][1], (lo, hi)[i & 1][2]] for i in range(8)])
+            bounds.append((k, corners @ R.T + p))
+            loaded.append((v, glb))
         return loaded, fallback, bounds
 
     def _add_visuals(self, loaded) -> None:
@@ -712,7 +709,7 @@ class Viewer:
         direction /= np.linalg.norm(direction)
         cam = self._server.initial_camera
         cam.look_at = tuple(centre)
-        cam.position = tuple(centre + 2.4 * radius * direction)
+        cam.position = tuple(centre + 2.1 * radius * direction)
         cam.up = (0.0, 0.0, 1.0)
 
     def _add_gui(self, q0, frames: bool, tool_frame: bool, com: bool) -> None:
