@@ -634,18 +634,24 @@ impl<'py> States<'py> {
     where
         F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
     {
-        self.check(
-            output,
-            run_batched(
-                py,
-                robot,
-                cached,
-                self.rows,
-                out_shape,
-                self.out.as_ref(),
-                f,
-            ),
-        )
+        let out = self.fill(py, robot, cached, out_shape, f);
+        self.check(output, out)
+    }
+
+    /// [`run_batched`] over these states' rows, into `out=` when given; unchecked.
+    fn fill<F>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        cached: &std::sync::Mutex<Workspace>,
+        out_shape: &[usize],
+        f: F,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
+    {
+        let dest = self.out.as_ref();
+        run_batched(py, robot, cached, self.rows, out_shape, dest, f)
     }
 
     /// [`States::run`] for a filler whose every output value comes from a core function that
@@ -665,15 +671,7 @@ impl<'py> States<'py> {
     where
         F: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
     {
-        let out = run_batched(
-            py,
-            robot,
-            cached,
-            self.rows,
-            out_shape,
-            self.out.as_ref(),
-            f,
-        );
+        let out = self.fill(py, robot, cached, out_shape, f);
         if robot.mimic_joints().is_empty() {
             out
         } else {

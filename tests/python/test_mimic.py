@@ -232,16 +232,13 @@ def test_to_urdf_writes_the_mimic_joints_back(panda):
 
 
 def test_multiplier_offset_and_chains_from_urdf_text():
-    xml = """<robot name="r"><link name="base"/>
-      <link name="a"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-      <link name="b"><inertial><origin xyz="0.4 0 0"/><mass value="2"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
-      <link name="c"><inertial><origin xyz="0.3 0 0"/><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-      <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-      <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="1 0 0"/><axis xyz="0 1 0"/>
-        <limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j1" multiplier="-2" offset="0.3"/></joint>
-      <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.8 0 0"/><axis xyz="0 1 0"/>
-        <limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j2" multiplier="0.5" offset="-0.1"/></joint>
-    </robot>"""
+    # CHAIN with j3 following j2 as well: a chain of mimics
+    last = '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>\n</robot>'
+    assert CHAIN.endswith(last)
+    xml = CHAIN[: -len(last)] + (
+        '<limit lower="-3" upper="3" effort="1" velocity="1"/>'
+        '<mimic joint="j2" multiplier="0.5" offset="-0.1"/></joint>\n</robot>'
+    )
     full = robodyn.Robot.from_urdf_string(xml)
     coupled = robodyn.Robot.from_urdf_string(xml, mimic=True)
     assert coupled.n == 1 and list(coupled.joint_names) == ["j1"]
