@@ -266,6 +266,26 @@ def evaluate(op: Op, xs, values: bool = True, which=None) -> list[np.ndarray]:
     return [np.asarray(o).reshape(lead + t) for o, t in zip(out, tails)]
 
 
+def cotangents(op: Op, which, xs, grads) -> list[np.ndarray]:
+    """Σₒ P[o, i]ᵀ ȳₒ for every input i with which[i] true: the vector-Jacobian products
+    for the output cotangents `grads` (float64, (batch..., *tailₒ)), in numpy, the batch
+    folded into one (plain loops, no BLAS threads)."""
+    lead = xs[0].shape[:-1]
+    rows = math.prod(lead)
+    partials = dict(zip(op.partial_keys(which), evaluate(op, xs, values=False, which=which)))
+    out = []
+    for i in range(len(op.args)):
+        if not which[i]:
+            continue
+        g = np.zeros((rows, op.n))
+        for o, tail in enumerate(op.out_tails()):
+            m = math.prod(tail)
+            p = partials[o, i].reshape(rows, m, op.n)
+            g += np.einsum("bm,bmn->bn", np.asarray(grads[o]).reshape(rows, m), p)
+        out.append(g.reshape(lead + (op.n,)))
+    return out
+
+
 # --------------------------------------------------------------------------------------
 # arguments
 

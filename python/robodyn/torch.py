@@ -29,6 +29,12 @@ and ``step(robot, q, qd, tau, dt, method="rk4")`` → (q', q̇').
   the whole ``vmap``), so ``torch.func.vmap``, ``grad`` and ``vjp`` compose.
 - ``torch.compile``: the functions are opaque to the compiler (``torch.compiler.disable``):
   a compiled model breaks its graph around them and runs them eagerly, with the same result.
+- Threads: the backward pass contracts the derivative matrices in numpy, not in torch's
+  thread pool. PyTorch's OpenMP threads spin for a while after any parallel operation of
+  torch's own (a ``sum`` of a large tensor, a matrix product) and then compete with
+  robodyn's kernels for the same cores (measured: a 3× slower backward of the mass matrix
+  on 2 cores); ``OMP_WAIT_POLICY=PASSIVE`` in the environment (or
+  ``torch.set_num_threads(1)``) avoids that in programs that alternate the two.
 - Memory: a contiguous float64 CPU tensor is read in place (``tensor.numpy()`` shares its
   memory) and the results are wrapped without a copy (``torch.from_numpy``).
 - dtypes and devices: the kernels compute in float64; a tensor of another floating dtype
@@ -122,26 +128,41 @@ class _Apply(_torch.autograd.Function):
         which = tuple(bool(w) for w in ctx.needs_input_grad[1:])
         if not any(which):
             return (None,) * (1 + len(xs))
-        keys = op.partial_keys(which)
-        partials = dict(zip(keys, _Partials.apply(op, which, *xs)))
-        lead = xs[0].shape[:-1]
-        out = [None]
-        for i, x in enumerate(xs):
-            if not which[i]:
-                out.append(None)
-                continue
-            g = _torch.zeros_like(x)
-            for o, (y_bar, tail) in enumerate(zip(grads, op.out_tails())):
-                if y_bar is None:
-                    continue
-                p = partials[o, i].reshape(*lead, math.prod(tail), op.n)
-                g = g + _torch.matmul(y_bar.reshape(*lead, 1, math.prod(tail)), p)[..., 0, :]
-            out.append(g)
-        return tuple(out)
+        cot = iter(_Cotangents.apply(op, which, len(xs), *xs, *grads))
+        return (None,) + tuple(next(cot) if w else None for w in which)
 
     @staticmethod
     def vmap(info, in_dims, op, *xs):
         out = _Apply.apply(op, *_to_front(info, in_dims[1:], xs))
+        return out, (0,) * len(out)
+
+
+class _Cotangents(_torch.autograd.Function):
+    """The vector-Jacobian products Σₒ ∂yₒ/∂xᵢᵀ ȳₒ of an operation at the inputs, computed
+    in numpy (differentiable once). Torch's own batched matrix products would wake its
+    thread pool, whose spinning threads slow the kernels' threads on the same cores."""
+
+    @staticmethod
+    def forward(op, which, k, *args):
+        xs, grads = args[:k], args[k:]
+        out = _ops.cotangents(op, which, [_numpy(x) for x in xs], [_numpy(g) for g in grads])
+        return _tensors(out, xs[0].dtype)
+
+    @staticmethod
+    def setup_context(ctx, inputs, output):
+        ctx.op = inputs[0]
+
+    @staticmethod
+    def backward(ctx, *grads):
+        _second_order(ctx.op)
+
+    @staticmethod
+    def jvp(ctx, *tangents):
+        _second_order(ctx.op)
+
+    @staticmethod
+    def vmap(info, in_dims, op, which, k, *args):
+        out = _Cotangents.apply(op, which, k, *_to_front(info, in_dims[3:], args))
         return out, (0,) * len(out)
 
 
