@@ -54,21 +54,22 @@ JAX's default float. Arrays on a device other than the CPU are a ValueError: the
 run on the host.
 
 **Why a callback, and what an XLA primitive would save.** The kernels are called through
-``jax.pure_callback`` (``vmap_method="broadcast_all"``): a host callback that XLA calls
-with the input buffers, which numpy reads without a copy. A ``jax.ffi`` custom call would
-be a real XLA primitive: the compiled kernels called from XLA's own thread with the
-buffers, without the Python interpreter — no GIL taken, no numpy arrays wrapped, no Python
-frames per call. robodyn does not export FFI handlers yet (they would live in the compiled
-extension, as PyCapsules), so this module uses the callback, whose cost is a fixed
-overhead per call, not per state: on a 2-core AMD EPYC host, jitted Puma 560 inverse
-dynamics takes about 13 μs for one state against the kernel's 1.3 μs from numpy (the
-~12 μs difference is the callback: what ``jax.ffi`` would save, most of the cost of a
-single-state call), and 0.35 ms for 1,000 states against 0.33 ms (the same ~15 μs: 5 %).
-Batch the states (leading dimensions or ``vmap``) and the overhead vanishes.
+``jax.pure_callback`` (``vmap_method="broadcast_all"``): XLA calls back into Python with
+the input buffers (stacked into one array: every input of a callback is one more host
+transfer), numpy reads them and the batched kernels run. A ``jax.ffi`` custom call would be
+a real XLA primitive: the compiled kernels called from XLA's own thread with its buffers,
+with no Python on the way (no GIL, no arrays wrapped, no interpreter frames). That needs
+FFI handlers exported from the compiled extension as PyCapsules, which robodyn's bindings
+do not have yet, so this module uses the callback. Its cost is fixed per call, not per
+state; measured on a 2-core AMD EPYC host: with jax 0.10, about 45 μs a call (a jitted
+Panda mass matrix takes 61 μs for one state against 0.5 μs for the numpy call, and
+0.24 ms for 1,000 states against 0.10 ms); with jax 0.6, about 275 μs. ``jax.ffi`` would
+save most of the single-state time and that constant in a batch; batch the states (leading
+dimensions or ``vmap``) and it fades.
 
 Errors: a wrong shape, dtype, link name, frame, ``dt`` or method raises ValueError at trace
 time naming the argument; a non-finite state is found by the kernel at run time (under
-``jit``, JAX re-raises the kernel's ValueError from the callback). Needs the ``jax`` extra
+``jit``, as a ValueError from the callback that carries the kernel's message). Needs the ``jax`` extra
 (``pip install 'robodyn[jax]'``).
 """
 
