@@ -2,7 +2,7 @@
 //! `MechanismState` plus results.
 
 use crate::model::Robot;
-use crate::spatial::{ArticulatedInertia, Force, Inertia, Motion, Pose, Vec3};
+use crate::spatial::{ArticulatedInertia, Force, Inertia, Mat3, Motion, Pose, Vec3};
 use nalgebra::{DMatrix, DVector};
 
 /// Buffers for every algorithm, sized for one robot. Build it once with
@@ -37,6 +37,16 @@ pub struct Workspace {
     /// Mass and first moment of mass (Σ m·c, base frame) of each joint's subtree.
     pub(crate) subtree_mass: Vec<f64>,
     pub(crate) subtree_moment: Vec<Vec3>,
+    /// Each subtree's rotational inertia about the base origin (base axes), and the rates
+    /// of its first moment and of that inertia (the centroidal algorithms).
+    pub(crate) subtree_inertia: Vec<Mat3>,
+    pub(crate) subtree_moment_rate: Vec<Vec3>,
+    pub(crate) subtree_inertia_rate: Vec<Mat3>,
+    /// The centre-of-mass Jacobian (3×n), the centroidal momentum matrix A_g and its rate
+    /// Ȧ_g (6×n); sized by their first use.
+    pub com_jacobian: DMatrix<f64>,
+    pub centroidal: DMatrix<f64>,
+    pub centroidal_dot: DMatrix<f64>,
     /// ⁰Sᵢ: each joint's motion subspace in the base frame (regressor).
     pub(crate) s_world: Vec<Motion>,
     /// ⁰Mₗ for every link frame.
@@ -89,6 +99,12 @@ impl Workspace {
             c: vec![Motion::ZERO; n],
             subtree_mass: vec![0.0; n],
             subtree_moment: vec![Vec3::zeros(); n],
+            subtree_inertia: vec![Mat3::zeros(); n],
+            subtree_moment_rate: vec![Vec3::zeros(); n],
+            subtree_inertia_rate: vec![Mat3::zeros(); n],
+            com_jacobian: DMatrix::zeros(0, 0),
+            centroidal: DMatrix::zeros(0, 0),
+            centroidal_dot: DMatrix::zeros(0, 0),
             s_world: vec![Motion::ZERO; n],
             o_m_l: vec![Pose::IDENTITY; l],
             tau: DVector::zeros(n),

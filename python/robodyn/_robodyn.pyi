@@ -375,6 +375,33 @@ class Robot:
         """The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, shape (n, 6, n), base frame
         ((N, n, 6, n) for a batch).
         """
+    def center_of_mass(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
+        """The centre of mass c (3,) of the bodies the joints carry, in the base frame (links
+        fixed to the base never move and are left out, as Pinocchio's `centerOfMass` leaves
+        out its world's inertia); (N, 3) for a batch. A robot whose joints carry no mass is a
+        ValueError.
+        """
+    def com_jacobian(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
+        """J_c = ∂c/∂q, the Jacobian of the centre of mass (3×n, base frame): ċ = J_c q̇
+        (Pinocchio's `jacobianCenterOfMass`); (N, 3, n) for a batch.
+        """
+    def centroidal_momentum_matrix(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
+        """The centroidal momentum matrix A_g (6×n, Orin, Goswami & Lee 2013): h_g = A_g q̇ is
+        the momentum of the robot, rows [linear; angular about the centre of mass], base axes
+        (Pinocchio's `ccrba`); (N, 6, n) for a batch.
+        """
+    def centroidal_momentum(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, out: _FloatArray | None = None
+    ) -> _FloatArray:
+        """The centroidal momentum h_g = A_g q̇ (6,): [linear; angular about the centre of
+        mass], base axes (Pinocchio's `computeCentroidalMomentum`); (N, 6) for a batch.
+        """
+    def centroidal_momentum_matrix_dot(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, out: _FloatArray | None = None
+    ) -> _FloatArray:
+        """Ȧ_g (6×n), the time derivative of the centroidal momentum matrix along q̇
+        (Pinocchio's `dccrba`): ḣ_g = A_g q̈ + Ȧ_g q̇; (N, 6, n) for a batch.
+        """
     def jacobian_dot(
         self,
         q: npt.ArrayLike,

@@ -4,6 +4,7 @@
 
 mod arrays;
 mod cartesian;
+mod centroidal;
 mod derivatives;
 mod dh;
 mod identification;

@@ -235,19 +235,11 @@ impl Robot {
         link: Option<&str>,
     ) -> Result<DMatrix<f64>> {
         let l = link.map(|name| self.link_index("link", name)).transpose()?;
-        let mut ws = Workspace::new(self);
-        let j = jacobian(self, &mut ws, q, l, frame)?.clone();
-        check_output("jacobian", j.as_slice(), &[("q", q)])?;
-        Ok(j)
+        Ok(jacobian(self, &mut Workspace::new(self), q, l, frame)?.clone())
     }
 
     /// The centre-of-mass Jacobians [J_P⁽ⁱ⁾; J_O⁽ⁱ⁾] of every body, in the base frame.
     pub fn com_jacobians(&self, q: &[f64]) -> Result<Vec<DMatrix<f64>>> {
-        let mut ws = Workspace::new(self);
-        let all = com_jacobians(self, &mut ws, q)?;
-        for j in &all {
-            check_output("com_jacobians", j.as_slice(), &[("q", q)])?;
-        }
-        Ok(all)
+        com_jacobians(self, &mut Workspace::new(self), q)
     }
 }

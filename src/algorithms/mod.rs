@@ -5,6 +5,7 @@
 
 pub mod aba;
 pub mod aba_derivatives;
+pub mod centroidal;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;

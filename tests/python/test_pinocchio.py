@@ -219,6 +219,20 @@ class PinRef:
     def aba(self, q, qd, tau):
         return self.back(pin.aba(self.model, self.data, self.q(q), self.v(qd), self.v(tau)))
 
+    def center_of_mass(self, q):
+        return np.array(pin.centerOfMass(self.model, self.data, self.q(q)))
+
+    def com_jacobian(self, q):
+        return np.asarray(pin.jacobianCenterOfMass(self.model, self.data, self.q(q)))[:, self.iv]
+
+    def centroidal(self, q, qd):
+        """(A_g, h_g, Ȧ_g): rows [linear; angular about the centre of mass], world axes."""
+        qq, v = self.q(q), self.v(qd)
+        ag = np.array(pin.ccrba(self.model, self.data, qq, v))[:, self.iv]
+        hg = pin.computeCentroidalMomentum(self.model, self.data, qq, v)
+        dag = np.array(pin.dccrba(self.model, self.data, qq, v))[:, self.iv]
+        return ag, np.concatenate([hg.linear, hg.angular]), dag
+
     def frame_id(self, link: str) -> int:
         fid = self.model.getFrameId(link, pin.FrameType.BODY)
         assert fid < self.model.nframes, f"link {link!r} has no BODY frame in Pinocchio's model"
@@ -437,6 +451,30 @@ def test_forward_dynamics(case):
             ref.aba(Q[i], QD[i], TAU[i]),
             f"{name}: forward_dynamics vs pin.aba, state {i}",
         )
+
+
+def test_centre_of_mass_and_centroidal_momentum(case):
+    name, robot, ref, Q, QD, *_ = case
+    for i in range(0, N_STATES, 5):
+        q, qd = Q[i], QD[i]
+        assert_close(robot.center_of_mass(q), ref.center_of_mass(q), f"{name}: center_of_mass vs pin.centerOfMass, state {i}")
+        assert_close(robot.com_jacobian(q), ref.com_jacobian(q), f"{name}: com_jacobian vs pin.jacobianCenterOfMass, state {i}")
+        ag, hg, dag = ref.centroidal(q, qd)
+        assert_close(robot.centroidal_momentum_matrix(q), ag, f"{name}: centroidal_momentum_matrix vs pin.ccrba, state {i}")
+        assert_close(robot.centroidal_momentum(q, qd), hg, f"{name}: centroidal_momentum vs pin.computeCentroidalMomentum, state {i}")
+        assert_close(robot.centroidal_momentum_matrix_dot(q, qd), dag, f"{name}: centroidal_momentum_matrix_dot vs pin.dccrba, state {i}")
+    # Batches row by row.
+    rows = slice(0, 9)
+    for method, args in (
+        ("center_of_mass", (Q[rows],)),
+        ("com_jacobian", (Q[rows],)),
+        ("centroidal_momentum_matrix", (Q[rows],)),
+        ("centroidal_momentum", (Q[rows], QD[rows])),
+        ("centroidal_momentum_matrix_dot", (Q[rows], QD[rows])),
+    ):
+        batch = getattr(robot, method)(*args)
+        for k in range(9):
+            assert np.array_equal(batch[k], getattr(robot, method)(*(a[k] for a in args))), f"{name}: {method} row {k}"
 
 
 def test_coriolis(case):
