@@ -19,8 +19,14 @@ first call of a new ``jax.jit`` (tracing and compilation included) is reported a
 ADAM pins ``jax<=0.6.0``; run this in a venv of its own with ADAM, JAX and PyTorch, and
 robodyn importable (for a development tree, a ``.pth`` file naming ``python/``)::
 
-    python benches/autodiff_compare.py                          # everything, markdown table
+    OMP_WAIT_POLICY=PASSIVE python benches/autodiff_compare.py   # everything, markdown table
     python benches/autodiff_compare.py --states 1,1000 --robots panda --libs robodyn-jax,adam-jax
+
+jaxsim (0.9, which installs beside ADAM with jax 0.6) is not compared: it reads a URDF
+through rod, which converts it to SDF with Gazebo's ``gz sdf`` executable, not on PyPI.
+
+``OMP_WAIT_POLICY=PASSIVE`` keeps PyTorch's OpenMP threads from spinning on the cores that
+robodyn's kernels use after each of torch's parallel operations (see robodyn.torch).
 
 A benchmark, not a test: it prints a table and asserts nothing about time.
 """
@@ -178,12 +184,13 @@ def adam_torch(robot, urdf, function, grad):
     def f(*x):
         rows = x[0].shape[0]
         eye = torch.eye(4, dtype=torch.float64).expand(rows, 4, 4)
-        M = kd.mass_matrix(eye, x[0])[:, 6:, 6:]
+        # (ADAM squeezes a batch of one: the batch dimension put back.)
+        M = kd.mass_matrix(eye, x[0]).reshape(rows, 6 + robot.n, 6 + robot.n)[:, 6:, 6:]
         if function == "mass_matrix":
             out = M
         else:
             q, qd, qdd = x
-            h = kd.bias_force(eye, q, torch.zeros(rows, 6, dtype=torch.float64), qd)[:, 6:]
+            h = kd.bias_force(eye, q, torch.zeros(rows, 6, dtype=torch.float64), qd).reshape(rows, -1)[:, 6:]
             out = (M @ qdd[..., None])[..., 0] + h
         if grad:
             out.sum().backward()
