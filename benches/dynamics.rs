@@ -188,11 +188,51 @@ fn benches(c: &mut Criterion) {
         c.bench_function(&format!("gravity/{name}"), |b| {
             b.iter(|| black_box(rnea::gravity_torques(&robot, &mut ws, &s.q[next()]).unwrap()[0]))
         });
+        centroidal_benches(c, &name, &robot, &s);
         batch_benches(c, &name, &robot, &s);
         regressor_benches(c, &name, &robot, &s);
         derivative_benches(c, &name, &robot, &s);
         task_space_benches(c, &name, &robot, &s);
     }
+}
+
+/// `center_of_mass/<robot>`, `com_jacobian/<robot>`, `centroidal_map/<robot>` (A_g, as
+/// Pinocchio's `ccrba`) and `centroidal_map_dot/<robot>` (Ȧ_g, as `dccrba`).
+fn centroidal_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) {
+    use robodyn::algorithms::centroidal;
+    let mut ws = Workspace::new(robot);
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % 64;
+        k
+    };
+    c.bench_function(&format!("center_of_mass/{name}"), |b| {
+        b.iter(|| {
+            black_box(
+                centroidal::center_of_mass(robot, &mut ws, &s.q[next()])
+                    .unwrap()
+                    .x,
+            )
+        })
+    });
+    c.bench_function(&format!("com_jacobian/{name}"), |b| {
+        b.iter(|| {
+            black_box(centroidal::com_jacobian(robot, &mut ws, &s.q[next()]).unwrap()[(0, 0)])
+        })
+    });
+    c.bench_function(&format!("centroidal_map/{name}"), |b| {
+        b.iter(|| {
+            let a = centroidal::centroidal_momentum_matrix(robot, &mut ws, &s.q[next()]).unwrap();
+            black_box(a[(0, 0)])
+        })
+    });
+    c.bench_function(&format!("centroidal_map_dot/{name}"), |b| {
+        b.iter(|| {
+            let i = next();
+            let a = centroidal::centroidal_momentum_matrix_dot(robot, &mut ws, &s.q[i], &s.qd[i]);
+            black_box(a.unwrap()[(0, 0)])
+        })
+    });
 }
 
 /// `tool_acceleration/<robot>`: [a; α] of the tool point by one recursive pass;

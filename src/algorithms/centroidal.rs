@@ -28,27 +28,32 @@ use crate::spatial::{Mat3, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, Vector3};
 
-/// The subtree sums (Mⱼ, hⱼ, Kⱼ) of every joint from the joint poses in `ws`, and the total
-/// (M, h) of the robot.
-fn subtree_sums(robot: &Robot, ws: &mut Workspace) -> (f64, Vec3) {
+/// The subtree sums (Mⱼ, hⱼ, and with `rotational` Kⱼ) of every joint from the joint poses
+/// in `ws`, and the total (M, h) of the robot.
+fn subtree_sums(robot: &Robot, ws: &mut Workspace, rotational: bool) -> (f64, Vec3) {
     let n = robot.n();
     for (i, joint) in robot.joints.iter().enumerate() {
         let m = &ws.o_m_i[i];
         let mass = joint.inertia.mass;
         let c = m.act_point(&joint.com);
-        let about_com = m.rot * joint.inertia_at_com * m.rot.transpose();
         ws.subtree_mass[i] = mass;
         ws.subtree_moment[i] = c * mass;
-        ws.subtree_inertia[i] = about_com + parallel_axis(mass, &c);
+        if rotational {
+            let about_com = m.rot * joint.inertia_at_com * m.rot.transpose();
+            ws.subtree_inertia[i] = about_com + parallel_axis(mass, &c);
+        }
     }
     let (mut total, mut moment) = (0.0, Vec3::zeros());
     for i in (0..n).rev() {
         match robot.joints[i].parent {
             Some(p) => {
                 ws.subtree_mass[p] += ws.subtree_mass[i];
-                let (h, k) = (ws.subtree_moment[i], ws.subtree_inertia[i]);
+                let h = ws.subtree_moment[i];
                 ws.subtree_moment[p] += h;
-                ws.subtree_inertia[p] += k;
+                if rotational {
+                    let k = ws.subtree_inertia[i];
+                    ws.subtree_inertia[p] += k;
+                }
             }
             None => {
                 total += ws.subtree_mass[i];
@@ -93,7 +98,7 @@ pub fn center_of_mass(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Ve
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
-    let (total, h) = subtree_sums(robot, ws);
+    let (total, h) = subtree_sums(robot, ws, false);
     let c = h / massive(total)?;
     check_output("center_of_mass", c.as_slice(), &[("q", q)])?;
     Ok(c)
@@ -109,7 +114,7 @@ pub fn com_jacobian<'w>(
     let n = robot.n();
     check_vector("q", q, n)?;
     joint_poses_unchecked(robot, ws, q);
-    let (total, _) = subtree_sums(robot, ws);
+    let (total, _) = subtree_sums(robot, ws, false);
     let total = massive(total)?;
     sized(&mut ws.com_jacobian, 3, n);
     for (j, joint) in robot.joints.iter().enumerate() {
@@ -136,7 +141,7 @@ pub fn centroidal_momentum_matrix<'w>(
     let n = robot.n();
     check_vector("q", q, n)?;
     joint_poses_unchecked(robot, ws, q);
-    let (total, h) = subtree_sums(robot, ws);
+    let (total, h) = subtree_sums(robot, ws, true);
     let c = h / massive(total)?;
     sized(&mut ws.centroidal, 6, n);
     for (j, joint) in robot.joints.iter().enumerate() {
@@ -174,7 +179,7 @@ pub fn centroidal_momentum_matrix_dot<'w>(
     check_vector("qd", qd, n)?;
     joint_poses_unchecked(robot, ws, q);
     base_velocities_unchecked(robot, ws, qd);
-    let (total, h) = subtree_sums(robot, ws);
+    let (total, h) = subtree_sums(robot, ws, true);
     let total = massive(total)?;
     // The rates ḣⱼ and K̇ⱼ, summed as hⱼ and Kⱼ are.
     for (i, joint) in robot.joints.iter().enumerate() {
