@@ -14,6 +14,8 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 PAGES = sorted(p for p in DOCS.rglob("*.rst") if p.relative_to(DOCS).parts[0] != "gallery")
 # Pages that need an optional package are skipped without it.
 OPTIONAL = {"sympy", "matplotlib", "pinocchio", "roboticstoolbox", "PIL", "jax", "torch", "viser", "mujoco"}
+# Of those, the ones whose pages fail instead under ROBODYN_REQUIRE_OPTIONAL=1 (scripts/test.sh).
+REQUIRED_WITH_ENV = {"jax", "torch"}
 
 
 def code_blocks(text: str) -> list[tuple[int, str]]:
@@ -61,6 +63,8 @@ def test_page_runs(page, tmp_path, monkeypatch):
             missing = e if isinstance(e, ModuleNotFoundError) else e.__cause__
             name = getattr(missing, "name", None)
             if isinstance(missing, ModuleNotFoundError) and name and name.split(".")[0] in OPTIONAL:
+                if name.split(".")[0] in REQUIRED_WITH_ENV and os.environ.get("ROBODYN_REQUIRE_OPTIONAL", "") not in ("", "0"):
+                    pytest.fail(f"needs {name}, which is required when ROBODYN_REQUIRE_OPTIONAL is set", pytrace=False)
                 pytest.skip(f"needs {name}")
             raise
     try:

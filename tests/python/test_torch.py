@@ -18,6 +18,9 @@ from torch.autograd import gradcheck  # noqa: E402
 import robodyn  # noqa: E402
 import robodyn.torch as rt  # noqa: E402
 
+# torch's forward-mode decompositions still script themselves with torch.jit.
+pytestmark = pytest.mark.filterwarnings("ignore:`torch.jit.script` is deprecated:FutureWarning")
+
 
 @pytest.fixture(scope="module", params=ROBOTS)
 def robot(request):
