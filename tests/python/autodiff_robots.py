@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import importlib
 import os
-import sys
-import sysconfig
 
 import numpy as np
 import pytest
+
+import robot_data
 
 import robodyn
 
@@ -36,21 +36,7 @@ def require(module: str):
 
 
 def _robots_dir() -> str | None:
-    candidates = [os.environ.get("ROBODYN_URDF_DIR", "")]
-    try:
-        from example_robot_data.utils import getModelPath  # example-robot-data-loaders
-
-        candidates.append(getModelPath(PANDA_URDF))
-    except Exception:
-        pass
-    for p in list(sys.path) + [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]:
-        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
-    candidates.append(os.path.join(sys.prefix, "share", "example-robot-data", "robots"))
-    for c in candidates:
-        if c and os.path.isfile(os.path.join(c, PANDA_URDF)):
-            return c
-    return None
-
+    return robot_data.robots_dir(PANDA_URDF)
 
 def panda_urdf() -> robodyn.Robot:
     root = _robots_dir()

@@ -24,6 +24,8 @@ import warnings
 import numpy as np
 import pytest
 
+import robot_data
+
 # Skipped without mujoco; with ROBODYN_REQUIRE_OPTIONAL=1 (the main run of scripts/test.sh)
 # a missing mujoco, gymnasium or dm_control fails instead.
 REQUIRED = os.environ.get("ROBODYN_REQUIRE_OPTIONAL", "") not in ("", "0")
@@ -449,12 +451,7 @@ def test_wheel_models_load_and_agree_or_are_refused(path):
 
 
 def _robots_dir() -> str | None:
-    probe = "ur_description/urdf/ur5_robot.urdf"
-    candidates = [os.environ.get("ROBODYN_URDF_DIR", "")]
-    for p in (sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]):
-        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
-    return next((c for c in candidates if c and os.path.isfile(os.path.join(c, probe))), None)
-
+    return robot_data.robots_dir("ur_description/urdf/ur5_robot.urdf")
 
 ROBOTS_DIR = _robots_dir()
 ARMS = {

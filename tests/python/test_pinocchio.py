@@ -23,13 +23,13 @@ from __future__ import annotations
 import functools
 import math
 import os
-import sys
-import sysconfig
 import xml.etree.ElementTree as ET
 import zlib
 
 import numpy as np
 import pytest
+
+import robot_data
 
 pin = pytest.importorskip("pinocchio")
 
@@ -68,27 +68,7 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
 def _robots_dir() -> str | None:
-    probe = ROBOTS["ur5"]
-    candidates = []
-    env = os.environ.get("ROBODYN_URDF_DIR")
-    if env:
-        candidates.append(env)
-    try:
-        from example_robot_data.utils import getModelPath  # PyPI example-robot-data-loaders
-
-        candidates.append(getModelPath(probe))
-    except Exception:  # no module, or it cannot find its data: fall back to the paths
-        pass
-    roots = list(sys.path) + [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]
-    for p in roots:
-        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
-        candidates.append(os.path.join(p, "..", "..", "..", "share", "example-robot-data", "robots"))
-    candidates.append(os.path.join(sys.prefix, "share", "example-robot-data", "robots"))
-    for c in candidates:
-        if os.path.isfile(os.path.join(c, probe)):
-            return os.path.normpath(c)
-    return None
-
+    return robot_data.robots_dir(ROBOTS["ur5"])
 
 ROBOTS_DIR = _robots_dir()
 if ROBOTS_DIR is None:

@@ -16,12 +16,13 @@ import math
 import os
 import socket
 import sys
-import sysconfig
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+import robot_data
 
 import robodyn
 from robodyn import control, models, trajectory, viewer
@@ -35,23 +36,7 @@ PANDA_URDF = "panda_description/urdf/panda.urdf"
 
 
 def robots_dir() -> str | None:
-    """example-robot-data's robots/ directory (PyPI example-robot-data installs it under
-    cmeel.prefix), as tests/python/test_pinocchio.py finds it."""
-    candidates = [os.environ.get("ROBODYN_URDF_DIR", "")]
-    try:
-        from example_robot_data.utils import getModelPath
-
-        candidates.append(getModelPath(PANDA_URDF))
-    except Exception:
-        pass
-    for p in list(sys.path) + [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]:
-        candidates.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
-    candidates.append(os.path.join(sys.prefix, "share", "example-robot-data", "robots"))
-    for c in candidates:
-        if c and os.path.isfile(os.path.join(c, PANDA_URDF)):
-            return os.path.normpath(c)
-    return None
-
+    return robot_data.robots_dir(PANDA_URDF)
 
 def optional(missing: bool, reason: str):
     """Skips a test when ``missing``; with ROBODYN_REQUIRE_OPTIONAL=1 (the main run of
