@@ -93,13 +93,26 @@ fn unit_motion(kind: JointKind, z: &Vec3, p: &Vec3) -> (Vec3, Vec3) {
     }
 }
 
-/// The centre of mass c (base frame) of the bodies the joints carry at `q`.
-pub fn center_of_mass(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
+/// The checks and the passes every algorithm here starts with: the joint poses at `q` and
+/// the subtree sums (with the rotational inertias when `rotational`); returns the total mass
+/// (an error for none) and the first moment h.
+fn poses_and_sums(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    rotational: bool,
+) -> Result<(f64, Vec3)> {
     check_workspace(robot, ws)?;
     check_vector("q", q, robot.n())?;
     joint_poses_unchecked(robot, ws, q);
-    let (total, h) = subtree_sums(robot, ws, false);
-    let c = h / massive(total)?;
+    let (total, h) = subtree_sums(robot, ws, rotational);
+    Ok((massive(total)?, h))
+}
+
+/// The centre of mass c (base frame) of the bodies the joints carry at `q`.
+pub fn center_of_mass(robot: &Robot, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
+    let (total, h) = poses_and_sums(robot, ws, q, false)?;
+    let c = h / total;
     check_output("center_of_mass", c.as_slice(), &[("q", q)])?;
     Ok(c)
 }
@@ -110,12 +123,8 @@ pub fn com_jacobian<'w>(
     ws: &'w mut Workspace,
     q: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
-    check_workspace(robot, ws)?;
     let n = robot.n();
-    check_vector("q", q, n)?;
-    joint_poses_unchecked(robot, ws, q);
-    let (total, _) = subtree_sums(robot, ws, false);
-    let total = massive(total)?;
+    let (total, _) = poses_and_sums(robot, ws, q, false)?;
     sized(&mut ws.com_jacobian, 3, n);
     for (j, joint) in robot.joints.iter().enumerate() {
         let m = &ws.o_m_i[j];
@@ -137,12 +146,9 @@ pub fn centroidal_momentum_matrix<'w>(
     ws: &'w mut Workspace,
     q: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
-    check_workspace(robot, ws)?;
     let n = robot.n();
-    check_vector("q", q, n)?;
-    joint_poses_unchecked(robot, ws, q);
-    let (total, h) = subtree_sums(robot, ws, true);
-    let c = h / massive(total)?;
+    let (total, h) = poses_and_sums(robot, ws, q, true)?;
+    let c = h / total;
     sized(&mut ws.centroidal, 6, n);
     for (j, joint) in robot.joints.iter().enumerate() {
         let m = &ws.o_m_i[j];
@@ -173,14 +179,10 @@ pub fn centroidal_momentum_matrix_dot<'w>(
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
-    check_workspace(robot, ws)?;
     let n = robot.n();
-    check_vector("q", q, n)?;
+    let (total, h) = poses_and_sums(robot, ws, q, true)?;
     check_vector("qd", qd, n)?;
-    joint_poses_unchecked(robot, ws, q);
     base_velocities_unchecked(robot, ws, qd);
-    let (total, h) = subtree_sums(robot, ws, true);
-    let total = massive(total)?;
     // The rates ḣⱼ and K̇ⱼ, summed as hⱼ and Kⱼ are.
     for (i, joint) in robot.joints.iter().enumerate() {
         let m = &ws.o_m_i[i];
