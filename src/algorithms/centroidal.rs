@@ -4,7 +4,7 @@
 //! is left out, as Pinocchio leaves out the inertia attached to its world). With body i of
 //! mass mᵢ, centre of mass cᵢ and rotational inertia Īᵢ about cᵢ (base axes), the subtree of
 //! joint j has mass Mⱼ = Σ mᵢ, first moment hⱼ = Σ mᵢcᵢ and rotational inertia about the base
-//! origin Kⱼ = Σ (Īᵢ + mᵢ[cᵢ]×ᵀ[cᵢ]×), each summed from the leaves to the root in one pass.
+//! origin Kⱼ = Σ (Īᵢ + mᵢ\[cᵢ\]×ᵀ\[cᵢ\]×), each summed from the leaves to the root in one pass.
 //!
 //! - Centre of mass c = h/M over every body; its Jacobian J_c (3×n) has column j
 //!   zⱼ × (hⱼ − Mⱼpⱼ)/M for a revolute joint (axis zⱼ through pⱼ), Mⱼzⱼ/M for a prismatic one.
@@ -15,7 +15,7 @@
 //!   column j is [p; L_O − c × p]. h_g = A_g q̇ (Orin, Goswami & Lee 2013, eq. 8; the
 //!   composite-inertia form of Pinocchio's `ccrba`).
 //! - Ȧ_g (Pinocchio's `dccrba`) differentiates each column along the motion: with each body's
-//!   angular velocity ωᵢ and ċᵢ = ȯᵢ + ωᵢ × (cᵢ − oᵢ), ḣⱼ = Σ mᵢċᵢ, K̇ⱼ = Σ ([ωᵢ]×Īᵢ − Īᵢ[ωᵢ]× +
+//!   angular velocity ωᵢ and ċᵢ = ȯᵢ + ωᵢ × (cᵢ − oᵢ), ḣⱼ = Σ mᵢċᵢ, K̇ⱼ = Σ (\[ωᵢ\]×Īᵢ − Īᵢ\[ωᵢ\]× +
 //!   mᵢ(2cᵢ·ċᵢ 1 − ċᵢcᵢᵀ − cᵢċᵢᵀ)), żⱼ = ωⱼ × zⱼ and ṗⱼ = ȯⱼ, so that
 //!   ḣ_g = A_g q̈ + Ȧ_g q̇.
 
@@ -64,7 +64,7 @@ fn subtree_sums(robot: &Robot, ws: &mut Workspace, rotational: bool) -> (f64, Ve
     (total, moment)
 }
 
-/// m[c]×ᵀ[c]× = m((c·c)1 − ccᵀ): the inertia about the origin of a point mass m at c.
+/// m\[c\]×ᵀ\[c\]× = m((c·c)1 − ccᵀ): the inertia about the origin of a point mass m at c.
 #[inline]
 fn parallel_axis(m: f64, c: &Vec3) -> Mat3 {
     (Mat3::identity() * c.dot(c) - c * c.transpose()) * m
