@@ -57,6 +57,7 @@ mod dh;
 mod dispatch;
 mod display;
 mod error;
+pub mod floating;
 pub mod lagrangian;
 mod lanes;
 mod model;
@@ -78,6 +79,7 @@ pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
 pub use dispatch::{cpu_path, CpuPath};
+pub use floating::FloatingRobot;
 pub use error::{check_finite, check_output, overflow_error, Error, Result};
 #[cfg(feature = "serde")]
 pub use model::SERDE_FORMAT;

@@ -73,6 +73,11 @@ pub struct Workspace {
     pub(crate) factor: DMatrix<f64>,
     /// Scratch and results of the derivative algorithms (sized on first use).
     pub derivatives: crate::algorithms::rnea_derivatives::Derivatives,
+    /// n + 6 zeros (the velocity of a floating robot at rest), and its mass matrix and bias
+    /// forces for forward dynamics (sized on first use).
+    pub(crate) zeros_nv: Vec<f64>,
+    pub(crate) floating_h: DMatrix<f64>,
+    pub(crate) floating_b: DVector<f64>,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -118,6 +123,9 @@ impl Workspace {
             jt_scratch: DMatrix::zeros(n, 6),
             factor: DMatrix::zeros(0, 0),
             derivatives: Default::default(),
+            zeros_nv: vec![0.0; n + 6],
+            floating_h: DMatrix::zeros(0, 0),
+            floating_b: DVector::zeros(0),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),

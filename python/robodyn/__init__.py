@@ -13,6 +13,7 @@ takes q, qd, qdd or tau also takes a batch (N, n) and returns (N, ...).
 
 from ._robodyn import (
     DHLink,
+    FloatingRobot,
     IKResult,
     PhysicalConsistencyWarning,
     Robot,
@@ -39,6 +40,7 @@ viewer._attach()
 
 __all__ = [
     "Robot",
+    "FloatingRobot",
     "DHLink",
     "SimulationResult",
     "IKResult",

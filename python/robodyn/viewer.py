@@ -1151,6 +1151,8 @@ def _attach() -> None:
     @functools.wraps(load_file)
     def from_urdf(path, *args, **kwargs):
         robot = load_file(path, *args, **kwargs)
+        if not isinstance(robot, Robot):  # a FloatingRobot
+            return robot
         try:
             _record_source(robot, os.path.abspath(os.fspath(path)), None)
         except TypeError:
@@ -1160,7 +1162,7 @@ def _attach() -> None:
     @functools.wraps(load_text)
     def from_urdf_string(xml, *args, **kwargs):
         robot = load_text(xml, *args, **kwargs)
-        if isinstance(xml, str):
+        if isinstance(xml, str) and isinstance(robot, Robot):
             _record_source(robot, None, xml)
         return robot
 

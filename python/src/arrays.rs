@@ -562,6 +562,22 @@ impl<'py> States<'py> {
         })
     }
 
+    /// Reads every `(name, value, width)` as rows of its own width (q of nq values beside v
+    /// of nv, for a floating robot); they must agree on the batch size.
+    pub fn read_widths(args: &[(&'static str, &Bound<'py, PyAny>, usize)]) -> PyResult<Self> {
+        let inputs = args
+            .iter()
+            .map(|&(name, obj, width)| Ok((name, input(name, obj, width)?)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let named: Vec<(&str, &Input)> = inputs.iter().map(|(n, i)| (*n, i)).collect();
+        let rows = common_rows(&named)?;
+        Ok(Self {
+            inputs,
+            rows,
+            out: None,
+        })
+    }
+
     /// The `out=` argument of the call (see [`out_arg`]): the result is written into it
     /// (its shape is checked when the call knows the result's) and it is returned. It may
     /// not share memory with an input, which the kernels read while they write it.
@@ -585,6 +601,11 @@ impl<'py> States<'py> {
         }
         self.out = Some(out);
         Ok(self)
+    }
+
+    /// The rows of every argument, in the order they were read.
+    pub fn all_views(&self) -> Vec<Rows<'_>> {
+        self.inputs.iter().map(|(_, i)| i.rows_view()).collect()
     }
 
     /// The rows of the first `K` arguments, in the order they were read.

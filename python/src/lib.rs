@@ -7,6 +7,7 @@ mod cartesian;
 mod centroidal;
 mod derivatives;
 mod dh;
+mod floating;
 mod identification;
 mod inverse_kinematics;
 mod lock_joints;
@@ -72,5 +73,6 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     urdf::register(m)?;
     inverse_kinematics::register(m)?;
     cartesian::register(m)?;
+    floating::register(m)?;
     Ok(())
 }

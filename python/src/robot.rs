@@ -61,6 +61,16 @@ impl PyRobot {
         }
     }
 
+    /// This robot as a Python object: itself, or on a free joint (a `FloatingRobot`).
+    pub(crate) fn floating_if(self, py: Python<'_>, floating_base: bool) -> PyResult<Py<PyAny>> {
+        if floating_base {
+            let fb = super::floating::PyFloatingRobot::from_tree(py, &self)?;
+            Ok(Py::new(py, fb)?.into_any())
+        } else {
+            Ok(Py::new(py, self)?.into_any())
+        }
+    }
+
     pub(crate) fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
         link.map(|name| self.inner.link_index("link", name))
             .transpose()
@@ -95,8 +105,9 @@ impl PyRobot {
     /// the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
     /// Inertias that are not physically consistent load with a `PhysicalConsistencyWarning`
     /// naming the link, as from a URDF file; `strict=True` makes them a ValueError.
+    /// `floating_base=True` returns a `FloatingRobot`: the base frame on a free joint.
     #[staticmethod]
-    #[pyo3(signature = (links, convention = "standard", gravity = None, base = None, tool = None, name = "robot", strict = false))]
+    #[pyo3(signature = (links, convention = "standard", gravity = None, base = None, tool = None, name = "robot", strict = false, floating_base = false))]
     #[allow(clippy::too_many_arguments)]
     fn from_dh(
         py: Python<'_>,
@@ -107,7 +118,8 @@ impl PyRobot {
         tool: Option<&Bound<'_, PyAny>>,
         name: &str,
         strict: bool,
-    ) -> PyResult<Self> {
+        floating_base: bool,
+    ) -> PyResult<Py<PyAny>> {
         let conv = DhConvention::parse(convention).map_err(to_py_err)?;
         let rows: Vec<robodyn::DHLink> = links.iter().map(|l| l.inner.clone()).collect();
         let (mut robot, findings) =
@@ -123,7 +135,7 @@ impl PyRobot {
         if let Some(t) = pose_arg("tool", tool)? {
             robot = robot.with_tool(t, None).map_err(to_py_err)?;
         }
-        Ok(PyRobot::wrap(robot))
+        PyRobot::wrap(robot).floating_if(py, floating_base)
     }
 
     /// Number of joints (degrees of freedom).

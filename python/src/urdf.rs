@@ -56,38 +56,41 @@ impl PyRobot {
     /// limits) are the other joints only; poses, Jacobians, inverse and forward dynamics, H,
     /// C, gravity, energies and simulation work in them (forward dynamics by CRBA and
     /// Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
-    /// mimic joints as independent joints.
+    /// mimic joints as independent joints. `floating_base=True` returns a `FloatingRobot`:
+    /// the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`).
     #[staticmethod]
-    #[pyo3(signature = (path, tip = None, mimic = false, strict = false))]
+    #[pyo3(signature = (path, tip = None, mimic = false, strict = false, floating_base = false))]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
         tip: Option<&str>,
         mimic: bool,
         strict: bool,
-    ) -> PyResult<Self> {
+        floating_base: bool,
+    ) -> PyResult<Py<PyAny>> {
         let options = options(tip, mimic, strict)?;
         let (robot, findings) = py
             .detach(|| Robot::from_urdf_with(&path, &options))
             .map_err(to_py_err)?;
         warn_findings(py, &findings)?;
-        Ok(PyRobot::wrap(robot))
+        PyRobot::wrap(robot).floating_if(py, floating_base)
     }
 
     /// A robot from URDF text; see `from_urdf`.
     #[staticmethod]
-    #[pyo3(signature = (xml, tip = None, mimic = false, strict = false))]
+    #[pyo3(signature = (xml, tip = None, mimic = false, strict = false, floating_base = false))]
     fn from_urdf_string(
         py: Python<'_>,
         xml: &str,
         tip: Option<&str>,
         mimic: bool,
         strict: bool,
-    ) -> PyResult<Self> {
+        floating_base: bool,
+    ) -> PyResult<Py<PyAny>> {
         let options = options(tip, mimic, strict)?;
         let (robot, findings) = Robot::from_urdf_string_with(xml, &options).map_err(to_py_err)?;
         warn_findings(py, &findings)?;
-        Ok(PyRobot::wrap(robot))
+        PyRobot::wrap(robot).floating_if(py, floating_base)
     }
 
     /// The mimic joints of a robot loaded with `mimic=True`, one tuple (joint, mimicked,

@@ -73,23 +73,51 @@ pub(crate) fn rnea_forward<T: Real>(
     a: &mut [MotionT<T>],
     f: &mut [ForceT<T>],
 ) {
+    rnea_forward_from(robot, li_m_i, qd, qdd, Root::Fixed(gravity), v, a, f);
+}
+
+/// What the root joints are mounted on: the fixed base (accelerating at −g, the gravity
+/// field as a base acceleration), or a moving body of velocity v₀ and acceleration a₀ (its
+/// own frame, a₀ with −g already in it): a floating base.
+#[derive(Clone, Copy)]
+pub(crate) enum Root<'a, T> {
+    Fixed(&'a Vec3),
+    Moving(&'a MotionT<T>, &'a MotionT<T>),
+}
+
+/// [`rnea_forward`] with the root joints mounted on `root`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_forward_from<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    qdd: &[T],
+    root: Root<'_, T>,
+    v: &mut [MotionT<T>],
+    a: &mut [MotionT<T>],
+    f: &mut [ForceT<T>],
+) {
     let n = robot.n();
     let (li_m_i, qd, qdd) = (&li_m_i[..n], &qd[..n], &qdd[..n]);
     let (v, a, f) = (&mut v[..n], &mut a[..n], &mut f[..n]);
-    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(gravity));
+    let a0 = match root {
+        Root::Fixed(gravity) => MotionT::new(Vector3::zeros(), -lift::<T>(gravity)),
+        Root::Moving(_, a0) => *a0,
+    };
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = &li_m_i[i];
         let vj = joint.subspace_times(qd[i]);
         let aj = joint.subspace_times(qdd[i]);
-        let (vi, ai) = match joint.parent {
-            Some(p) => {
-                let vi = li.inv_act_motion_shaped(joint.rotation, &v[p]) + vj;
-                let ai = li.inv_act_motion_shaped(joint.rotation, &a[p])
-                    + aj
-                    + joint.cross_s(&vi, qd[i]);
-                (vi, ai)
-            }
-            None => (vj, li.inv_act_motion_shaped(joint.rotation, &a0) + aj),
+        let moving = |vp: &MotionT<T>, ap: &MotionT<T>| {
+            let vi = li.inv_act_motion_shaped(joint.rotation, vp) + vj;
+            let ai = li.inv_act_motion_shaped(joint.rotation, ap) + aj + joint.cross_s(&vi, qd[i]);
+            (vi, ai)
+        };
+        let (vi, ai) = match (joint.parent, root) {
+            (Some(p), _) => moving(&v[p], &a[p]),
+            (None, Root::Moving(v0, _)) => moving(v0, &a0),
+            (None, Root::Fixed(_)) => (vj, li.inv_act_motion_shaped(joint.rotation, &a0) + aj),
         };
         let inertia = &joint.inertia;
         let iv = inertia.mul_motion_of(&vi);

@@ -1,0 +1,360 @@
+//! The `FloatingRobot` class: a robot on a free joint.
+
+use super::arrays::{write_pose, States};
+use super::robot::PyRobot;
+use super::to_py_err;
+use numpy::{PyArray1, PyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use robodyn::{FloatingRobot, JacobianFrame, Robot, Workspace};
+use std::sync::{Arc, Mutex};
+
+/// A robot on a floating base: a tree of joints mounted on a free joint `root_joint`
+/// between the world and its root link (legged robots, humanoids, drones).
+///
+/// q has nq = n + 7 values [x, y, z, qx, qy, qz, qw, q₁…qₙ]: the base position and unit
+/// quaternion (scalar last) in the world, then the joints; velocities, accelerations and
+/// forces have nv = n + 6 values [v; ω; q̇₁…q̇ₙ], the base twist in the base frame (linear
+/// first): Pinocchio's `JointModelFreeFlyer` conventions. Build one with
+/// `Robot.from_urdf(path, floating_base=True)` or `FloatingRobot(robot)`. Every method
+/// takes one state or a batch ((N, nq) and (N, nv) arrays).
+#[pyclass(frozen, name = "FloatingRobot", module = "robodyn")]
+pub struct PyFloatingRobot {
+    pub(crate) inner: Arc<FloatingRobot>,
+    pub(crate) tree: Py<PyRobot>,
+    ws: Mutex<Workspace>,
+}
+
+impl PyFloatingRobot {
+    pub(crate) fn wrap(py: Python<'_>, tree: &PyRobot, robot: FloatingRobot) -> PyResult<Self> {
+        let ws = Mutex::new(robot.workspace());
+        let tree = Py::new(py, tree.derived(robot.fixed_base().clone()))?;
+        Ok(PyFloatingRobot { inner: Arc::new(robot), tree, ws })
+    }
+
+    pub(crate) fn from_tree(py: Python<'_>, tree: &PyRobot) -> PyResult<Self> {
+        let robot = FloatingRobot::new(tree.inner.as_ref().clone()).map_err(to_py_err)?;
+        Self::wrap(py, tree, robot)
+    }
+
+    fn fixed(&self) -> &Robot {
+        self.inner.fixed_base()
+    }
+
+    fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
+        link.map(|name| self.fixed().link_index("link", name))
+            .transpose()
+            .map_err(to_py_err)
+    }
+
+    /// Runs `f(ws, rows, out)` for each state of the arguments (name, value, width).
+    fn run<'py, F>(
+        &self,
+        py: Python<'py>,
+        args: &[(&'static str, &Bound<'py, PyAny>, usize)],
+        output: &str,
+        shape: &[usize],
+        f: F,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
+    {
+        let states = States::read_widths(args)?;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        states.run(py, self.fixed(), &self.ws, output, shape, |ws, k, out| {
+            let mut rows: [&[f64]; 3] = [&[]; 3];
+            for (r, v) in rows.iter_mut().zip(&views) {
+                *r = v.row(k);
+            }
+            f(fb, ws, &rows[..views.len()], out)
+        })
+    }
+}
+
+fn frame_arg(frame: &str) -> PyResult<JacobianFrame> {
+    match frame {
+        "world" | "base" => Ok(JacobianFrame::Base),
+        "local" | "tool" => Ok(JacobianFrame::Tool),
+        other => Err(PyValueError::new_err(format!(
+            "frame: expected \"world\" (world axes, Pinocchio's LOCAL_WORLD_ALIGNED) or \"local\" (the frame's own axes), got {other:?}"
+        ))),
+    }
+}
+
+#[pymethods]
+impl PyFloatingRobot {
+    /// `robot` (a fixed-base `Robot`) on a free joint: its base frame becomes the floating
+    /// root body.
+    #[new]
+    fn new(py: Python<'_>, robot: PyRef<'_, PyRobot>) -> PyResult<Self> {
+        Self::from_tree(py, &robot)
+    }
+
+    /// The tree bolted to the world at its root body, as a `Robot`.
+    #[getter]
+    fn fixed_base(&self, py: Python<'_>) -> Py<PyRobot> {
+        self.tree.clone_ref(py)
+    }
+    /// Joints of the tree (without the free joint).
+    #[getter]
+    fn n(&self) -> usize {
+        self.inner.n()
+    }
+    /// Configuration coordinates: n + 7.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.inner.nq()
+    }
+    /// Velocity coordinates (degrees of freedom): n + 6.
+    #[getter]
+    fn nv(&self) -> usize {
+        self.inner.nv()
+    }
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+    /// "root_joint", then the tree's joints, in the order of q and v.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.inner.joint_names()
+    }
+    /// Link frame names, in the order of `link_poses`.
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.fixed().link_names()
+    }
+    /// Gravity in the world frame, m/s².
+    #[getter]
+    fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.fixed().gravity().as_slice())
+    }
+    /// Sum of all link masses, the base's included, kg.
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.inner.total_mass()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "FloatingRobot({:?}, nq={}, nv={}, links={})",
+            self.inner.name(),
+            self.inner.nq(),
+            self.inner.nv(),
+            self.fixed().links().len()
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyFloatingRobot>()
+            .map(|o| *o.get().inner == *self.inner)
+            .unwrap_or(false)
+    }
+
+    fn __hash__(&self) -> PyResult<isize> {
+        Err(pyo3::exceptions::PyTypeError::new_err("unhashable type: 'FloatingRobot'"))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Py<PyRobot>,))> {
+        let cls = py.get_type::<PyFloatingRobot>().into_any();
+        Ok((cls, (self.tree.clone_ref(py),)))
+    }
+
+    /// The same robot with another gravity vector (world frame).
+    fn with_gravity(&self, py: Python<'_>, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let tree = self.tree.bind(py).call_method1("with_gravity", (gravity,))?;
+        let tree: PyRef<'_, PyRobot> = tree.extract()?;
+        Self::from_tree(py, &tree)
+    }
+
+    /// q ⊕ v·dt: the base moved by its twist held for dt (M·exp(dt·v̂)), the joints by
+    /// q̇·dt; the quaternion stays of unit norm. Shape (nq,) or (N, nq).
+    #[pyo3(signature = (q, v, dt = 1.0))]
+    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q", q, nq), ("v", v, nv)], "integrate", &[nq], |fb, _, x, out| {
+            fb.integrate_into(x[0], x[1], dt, out)
+        })
+    }
+
+    /// The velocity v (nv) with q0 ⊕ v = q1: log(M₀⁻¹M₁) for the base, q1 − q0 for the joints.
+    fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q0", q0, nq), ("q1", q1, nq)], "difference", &[nv], |fb, _, x, out| {
+            fb.difference_into(x[0], x[1], out)
+        })
+    }
+
+    /// q0 ⊕ t·(q1 ⊖ q0): the geodesic from q0 (t = 0) to q1 (t = 1).
+    fn interpolate<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>, t: f64) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nq = self.inner.nq();
+        self.run(py, &[("q0", q0, nq), ("q1", q1, nq)], "interpolate", &[nq], |fb, _, x, out| {
+            out.copy_from_slice(&fb.interpolate(x[0], x[1], t)?);
+            Ok(())
+        })
+    }
+
+    /// The neutral configuration: the base at the world origin, unrotated, joints at 0.
+    fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.neutral())
+    }
+
+    /// A random configuration: the base uniform in [−1, 1]³ m with a uniformly random
+    /// orientation, each joint uniform within its limits ([−π, π] or [−1, 1] m where it has
+    /// none). `seed` (an int) makes it repeatable.
+    #[pyo3(signature = (seed = None))]
+    fn random_configuration<'py>(&self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.random_configuration(seed))
+    }
+
+    /// q with its quaternion scaled to unit norm.
+    fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nq = self.inner.nq();
+        let states = States::read_widths(&[("q", q, nq)])?;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        states.run(py, self.fixed(), &self.ws, "normalize", &[nq], |_, k, out| {
+            out.copy_from_slice(&fb.normalize(views[0].row(k))?);
+            Ok(())
+        })
+    }
+
+    /// The 4×4 pose of the tool (or of the named link) in the world.
+    #[pyo3(signature = (q, link = None))]
+    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, link: Option<&str>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        self.run(py, &[("q", q, self.inner.nq())], "forward_kinematics", &[4, 4], |fb, ws, x, out| {
+            write_pose(&fb.frame_pose(ws, x[0], l)?, out);
+            Ok(())
+        })
+    }
+
+    /// The world pose of every link frame, shape (links, 4, 4).
+    fn link_poses<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nl = self.fixed().links().len();
+        self.run(py, &[("q", q, self.inner.nq())], "link_poses", &[nl, 4, 4], |fb, ws, x, out| {
+            for (i, p) in fb.link_poses(ws, x[0])?.iter().enumerate() {
+                write_pose(p, &mut out[16 * i..16 * (i + 1)]);
+            }
+            Ok(())
+        })
+    }
+
+    /// The 6 × nv Jacobian, rows [v; ω], of the tool (or the named link's origin):
+    /// `frame="world"` in world axes (Pinocchio's LOCAL_WORLD_ALIGNED), `"local"` in the
+    /// frame's own axes (LOCAL).
+    #[pyo3(signature = (q, frame = "world", link = None))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, link: Option<&str>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let fr = frame_arg(frame)?;
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        let nv = self.inner.nv();
+        self.run(py, &[("q", q, self.inner.nq())], "jacobian", &[6, nv], |fb, ws, x, out| {
+            fb.jacobian_into(ws, x[0], l, fr, out)
+        })
+    }
+
+    /// τ (nv) by Newton–Euler: the base wrench [f; n] (base frame), then the joint torques,
+    /// that give the acceleration `a` (nv) at (q, v).
+    fn inverse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q", q, nq), ("v", v, nv), ("a", a, nv)], "inverse_dynamics", &[nv], |fb, ws, x, out| {
+            fb.rnea_into(ws, x[0], x[1], x[2], out)
+        })
+    }
+
+    /// C(q, v)v + G(q), nv values.
+    fn bias_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q", q, nq), ("v", v, nv)], "bias_torques", &[nv], |fb, ws, x, out| {
+            fb.bias_forces_into(ws, x[0], x[1], out)
+        })
+    }
+
+    /// G(q), nv values: the first six the base wrench that holds the robot up.
+    fn gravity_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nv = self.inner.nv();
+        self.run(py, &[("q", q, self.inner.nq())], "gravity_torques", &[nv], |fb, ws, x, out| {
+            fb.gravity_into(ws, x[0], out)
+        })
+    }
+
+    /// H(q), nv × nv, by CRBA.
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nv = self.inner.nv();
+        self.run(py, &[("q", q, self.inner.nq())], "mass_matrix", &[nv, nv], |fb, ws, x, out| {
+            fb.crba_into(ws, x[0], out)
+        })
+    }
+
+    /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
+    /// for an unactuated base).
+    fn forward_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)], "forward_dynamics", &[nv], |fb, ws, x, out| {
+            fb.forward_dynamics_into(ws, x[0], x[1], x[2], out)
+        })
+    }
+
+    /// The kinetic energy ½vᵀH(q)v, J.
+    fn kinetic_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let batched = States::read_widths(&[("q", q, nq)])?.rows.is_some();
+        let out = self.run(py, &[("q", q, nq), ("v", v, nv)], "kinetic_energy", &[], |fb, ws, x, out| {
+            out[0] = fb.kinetic_energy(ws, x[0], x[1])?;
+            Ok(())
+        })?;
+        PyRobot::scalar_or_array(py, out, batched)
+    }
+
+    /// The potential energy −m g·c of gravity, J.
+    fn potential_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let nq = self.inner.nq();
+        let batched = States::read_widths(&[("q", q, nq)])?.rows.is_some();
+        let out = self.run(py, &[("q", q, nq)], "potential_energy", &[], |fb, ws, x, out| {
+            out[0] = fb.potential_energy(ws, x[0])?;
+            Ok(())
+        })?;
+        PyRobot::scalar_or_array(py, out, batched)
+    }
+
+    /// The centre of mass (3,), world frame.
+    fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.run(py, &[("q", q, self.inner.nq())], "center_of_mass", &[3], |fb, ws, x, out| {
+            out.copy_from_slice(fb.center_of_mass(ws, x[0])?.as_slice());
+            Ok(())
+        })
+    }
+
+    /// J_c = ∂c/∂q, 3 × nv, world frame.
+    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nv = self.inner.nv();
+        self.run(py, &[("q", q, self.inner.nq())], "com_jacobian", &[3, nv], |fb, ws, x, out| {
+            fb.com_jacobian_into(ws, x[0], out)
+        })
+    }
+
+    /// A_g (6 × nv): h_g = A_g v, rows [linear; angular about the centre of mass], world
+    /// axes (Pinocchio's `ccrba`).
+    fn centroidal_momentum_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nv = self.inner.nv();
+        self.run(py, &[("q", q, self.inner.nq())], "centroidal_momentum_matrix", &[6, nv], |fb, ws, x, out| {
+            fb.centroidal_map_into(ws, x[0], out).map(|_| ())
+        })
+    }
+
+    /// h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass].
+    fn centroidal_momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(py, &[("q", q, nq), ("v", v, nv)], "centroidal_momentum", &[6], |fb, ws, x, out| {
+            fb.centroidal_momentum_into(ws, x[0], x[1], out)
+        })
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFloatingRobot>()
+}

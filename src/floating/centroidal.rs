@@ -1,0 +1,153 @@
+//! The centre of mass and the centroidal momentum of a floating robot (Orin, Goswami & Lee
+//! 2013): c, J_c = ∂c/∂q (3 × nv), and the centroidal momentum matrix A_g (6 × nv) with
+//! h_g = A_g v = [l; k_G], the linear momentum and the angular momentum about the centre of
+//! mass, both in world axes (Pinocchio's `ccrba`).
+//!
+//! With the composite inertias of the CRBA, the columns of A_g are the momenta of the base
+//! block and of the subtree columns Fᵢ of H, moved from the base origin to the centre of
+//! mass (k_G = k₀ − c × l) and rotated into the world: A_g = R_b·[l; k₀ − c × l].
+
+use super::crba::unit_twist;
+use super::free_joint::{self, NQ, NV};
+use super::FloatingRobot;
+use crate::algorithms::forward_kinematics::joint_poses;
+use crate::error::{check_output, Error, Result};
+use crate::spatial::{skew, Force, Vec3};
+use crate::workspace::Workspace;
+
+impl FloatingRobot {
+    /// The total mass, or an error for a massless robot.
+    fn mass_for_com(&self) -> Result<f64> {
+        let m = self.total_mass();
+        if m > 0.0 {
+            Ok(m)
+        } else {
+            Err(Error::invalid("robot", "bodies with mass for a centre of mass", format!("a total mass of {m} kg")))
+        }
+    }
+
+    /// The centre of mass in the base frame, from the joint poses already in `ws`.
+    fn com_in_base(&self, ws: &Workspace, total: f64) -> Vec3 {
+        let mut h = self.base_inertia.h;
+        for (joint, pose) in self.tree.joints.iter().zip(&ws.o_m_i) {
+            h += pose.act_point(&joint.com) * joint.inertia.mass;
+        }
+        h / total
+    }
+
+    /// The centre of mass c (world frame).
+    pub fn center_of_mass(&self, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
+        self.check_state(ws, q, &[])?;
+        let total = self.mass_for_com()?;
+        joint_poses(&self.tree, ws, &q[NQ..])?;
+        let c = free_joint::pose(q).act_point(&self.com_in_base(ws, total));
+        check_output("center_of_mass", c.as_slice(), &[("q", q)])?;
+        Ok(c)
+    }
+
+    /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame).
+    pub fn centroidal_map_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<Vec3> {
+        self.check_state(ws, q, &[])?;
+        let nv = self.nv();
+        super::configuration::check_room(out, 6 * nv)?;
+        let total = self.mass_for_com()?;
+        let ic0 = self.composite_passes(ws, &q[NQ..]);
+        let c = ic0.h / total;
+        let rb = free_joint::pose(q).rot;
+        let mut put = |col: usize, f: &Force| {
+            let l = rb * f.lin;
+            let k = rb * (f.ang - c.cross(&f.lin));
+            for r in 0..3 {
+                out[r * nv + col] = l[r];
+                out[(3 + r) * nv + col] = k[r];
+            }
+        };
+        for k in 0..NV {
+            put(k, &ic0.mul_motion(&unit_twist(k)));
+        }
+        for i in 0..self.n() {
+            put(NV + i, &self.subtree_momentum(ws, i));
+        }
+        check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
+        Ok(free_joint::pose(q).act_point(&c))
+    }
+
+    /// J_c = ∂c/∂q (3 × nv, world frame, row-major into `out`): the linear rows of A_g
+    /// divided by the total mass.
+    pub fn com_jacobian_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[])?;
+        let nv = self.nv();
+        super::configuration::check_room(out, 3 * nv)?;
+        let total = self.mass_for_com()?;
+        joint_poses(&self.tree, ws, &q[NQ..])?;
+        let c = self.com_in_base(ws, total);
+        let rb = free_joint::pose(q).rot;
+        // The base: ċ = R_b(v + ω × c).
+        let lin = rb * -skew(&c);
+        for r in 0..3 {
+            for k in 0..3 {
+                out[r * nv + k] = rb[(r, k)];
+                out[r * nv + 3 + k] = lin[(r, k)];
+            }
+        }
+        // The joints: the tree's centre-of-mass Jacobian of its moving bodies, weighed by
+        // their share of the mass.
+        if self.n() > 0 {
+            let tree_mass: f64 = self.tree.joints.iter().map(|j| j.inertia.mass).sum();
+            if tree_mass > 0.0 {
+                let jc = crate::algorithms::centroidal::com_jacobian(&self.tree, ws, &q[NQ..])?;
+                let share = tree_mass / total;
+                for i in 0..self.n() {
+                    let col = rb * jc.fixed_view::<3, 1>(0, i) * share;
+                    for r in 0..3 {
+                        out[r * nv + NV + i] = col[r];
+                    }
+                }
+            } else {
+                for r in 0..3 {
+                    out[r * nv + NV..(r + 1) * nv].fill(0.0);
+                }
+            }
+        }
+        check_output("com_jacobian", out, &[("q", q)])
+    }
+
+    /// h_g = A_g v (6 values, [l; k_G], world axes) into `out`.
+    pub fn centroidal_momentum_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[("v", v)])?;
+        super::configuration::check_room(out, 6)?;
+        let nv = self.nv();
+        let mut a = vec![0.0; 6 * nv];
+        self.centroidal_map_into(ws, q, &mut a)?;
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = a[r * nv..(r + 1) * nv].iter().zip(v).map(|(x, y)| x * y).sum();
+        }
+        check_output("centroidal_momentum", out, &[("q", q), ("v", v)])
+    }
+
+    /// The kinetic energy ½vᵀH(q)v.
+    pub fn kinetic_energy(&self, ws: &mut Workspace, q: &[f64], v: &[f64]) -> Result<f64> {
+        self.check_state(ws, q, &[("v", v)])?;
+        let nv = self.nv();
+        let mut h = vec![0.0; nv * nv];
+        self.crba_into(ws, q, &mut h)?;
+        let mut k = 0.0;
+        for r in 0..nv {
+            let hv: f64 = h[r * nv..(r + 1) * nv].iter().zip(v).map(|(x, y)| x * y).sum();
+            k += 0.5 * v[r] * hv;
+        }
+        check_output("kinetic_energy", &[k], &[("q", q), ("v", v)])?;
+        Ok(k)
+    }
+
+    /// The potential energy −m g·c of gravity (zero at the world origin).
+    pub fn potential_energy(&self, ws: &mut Workspace, q: &[f64]) -> Result<f64> {
+        self.check_state(ws, q, &[])?;
+        let total = self.total_mass();
+        if total == 0.0 {
+            return Ok(0.0);
+        }
+        let c = self.center_of_mass(ws, q)?;
+        Ok(-total * self.tree.gravity.dot(&c))
+    }
+}

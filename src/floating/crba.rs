@@ -1,0 +1,96 @@
+//! The mass matrix of a floating robot by the composite-rigid-body algorithm (Featherstone
+//! 2008, §9.2; Carpentier & Mansard 2018).
+//!
+//!   H = [I^c₀  F ᵀ;  F  H_tree],  Fᵢ = ⁰Xᵢ* I^cᵢ Sᵢ,
+//!
+//! I^c₀ the composite inertia of the whole robot in the base frame (the root body and every
+//! subtree moved to it), the column Fᵢ the momentum that joint i at unit rate gives its
+//! subtree, in the base frame ([linear; angular] rows in the free joint's order), and
+//! H_tree the fixed-base CRBA of the tree.
+
+use super::free_joint::{NQ, NV};
+use super::FloatingRobot;
+use crate::algorithms::crba::crba_passes;
+use crate::algorithms::rnea::world_poses_from_local;
+use crate::error::Result;
+use crate::spatial::{Force, Inertia, Motion};
+use crate::workspace::Workspace;
+
+/// The twist of unit k of the free joint's velocity ([v; ω] order).
+#[inline]
+pub(crate) fn unit_twist(k: usize) -> Motion {
+    let mut e = [0.0; 6];
+    e[k] = 1.0;
+    super::free_joint::motion(&e)
+}
+
+/// A force's six values in the free joint's order [f; n].
+#[inline]
+pub(crate) fn force_values(f: &Force) -> [f64; 6] {
+    [f.lin.x, f.lin.y, f.lin.z, f.ang.x, f.ang.y, f.ang.z]
+}
+
+impl FloatingRobot {
+    /// The composite inertias of the tree (`ws.ic`, joint frames), the joint poses in the
+    /// base frame (`ws.o_m_i`), the tree's mass matrix and I^c₀, the whole robot's composite
+    /// inertia in the base frame, which it returns.
+    pub(crate) fn composite_passes(&self, ws: &mut Workspace, qj: &[f64]) -> Inertia {
+        let tree = &self.tree;
+        ws.size_mass_matrix();
+        crba_passes(tree, ws, qj);
+        world_poses_from_local(tree, ws);
+        let mut ic0 = self.base_inertia;
+        for (i, joint) in tree.joints.iter().enumerate() {
+            if joint.parent.is_none() {
+                ic0 += ws.li_m_i[i].act_inertia(&ws.ic[i]);
+            }
+        }
+        ic0
+    }
+
+    /// Fᵢ = ⁰Xᵢ* I^cᵢ Sᵢ after [`FloatingRobot::composite_passes`]: the momentum about the
+    /// base origin, base axes, of joint i's subtree moving at unit rate.
+    #[inline]
+    pub(crate) fn subtree_momentum(&self, ws: &Workspace, i: usize) -> Force {
+        let joint = &self.tree.joints[i];
+        let f = ws.ic[i].mul_subspace(joint);
+        ws.o_m_i[i].act_force(&f)
+    }
+
+    /// H(q) (nv × nv, symmetric) into `out`.
+    pub fn crba_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[])?;
+        let nv = self.nv();
+        super::configuration::check_room(out, nv * nv)?;
+        let ic0 = self.composite_passes(ws, &q[NQ..]);
+        for k in 0..NV {
+            let col = force_values(&ic0.mul_motion(&unit_twist(k)));
+            for (r, x) in col.into_iter().enumerate() {
+                out[r * nv + k] = x;
+            }
+        }
+        for i in 0..self.n() {
+            let col = force_values(&self.subtree_momentum(ws, i));
+            for (r, x) in col.into_iter().enumerate() {
+                out[r * nv + NV + i] = x;
+                out[(NV + i) * nv + r] = x;
+            }
+        }
+        let h = &ws.mass_matrix;
+        for i in 0..self.n() {
+            for j in 0..self.n() {
+                out[(NV + i) * nv + NV + j] = h[(i, j)];
+            }
+        }
+        crate::error::check_output("mass_matrix", out, &[("q", q)])
+    }
+
+    /// H(q), nv × nv.
+    pub fn mass_matrix(&self, q: &[f64]) -> Result<nalgebra::DMatrix<f64>> {
+        let mut ws = self.workspace();
+        let nv = self.nv();
+        let mut out = vec![0.0; nv * nv];
+        self.crba_into(&mut ws, q, &mut out)?;
+        Ok(nalgebra::DMatrix::from_row_slice(nv, nv, &out))
+    }
+}

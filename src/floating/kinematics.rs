@@ -1,0 +1,89 @@
+//! Link poses and frame Jacobians of a floating robot: the fixed-base results carried into
+//! the world by the base pose M_b = (R_b, p_b), and the free joint's columns.
+//!
+//! A point at r in the base frame moves with ẋ = R_b(v_b + ω_b × r) + R_b J_v q̇ and turns
+//! with R_b(ω_b + J_ω q̇), so the Jacobian in world axes is
+//!   J = [R_b  −R_b[r]ₓ  R_b J_v;  0  R_b  R_b J_ω]
+//! (Pinocchio's `LOCAL_WORLD_ALIGNED`), and in the frame's own axes (`LOCAL`) each half is
+//! premultiplied by Rᵀ, R = R_b R_l the frame's orientation in the world.
+
+use super::free_joint::{self, NQ, NV};
+use super::FloatingRobot;
+use crate::algorithms::{forward_kinematics, jacobian};
+use crate::error::Result;
+use crate::spatial::{skew, Pose};
+use crate::workspace::Workspace;
+use crate::JacobianFrame;
+
+impl FloatingRobot {
+    /// The pose of the tool (`link = None`) or of link `link` in the world.
+    pub fn frame_pose(&self, ws: &mut Workspace, q: &[f64], link: Option<usize>) -> Result<Pose> {
+        self.check_state(ws, q, &[])?;
+        let local = forward_kinematics::frame_pose(&self.tree, ws, &q[NQ..], link)?;
+        Ok(free_joint::pose(q) * local)
+    }
+
+    /// The pose of every link frame in the world, in the order of the link names.
+    pub fn link_poses<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w [Pose]> {
+        self.check_state(ws, q, &[])?;
+        let base = free_joint::pose(q);
+        forward_kinematics::link_poses(&self.tree, ws, &q[NQ..])?;
+        for p in ws.o_m_l.iter_mut() {
+            *p = base * *p;
+        }
+        Ok(&ws.o_m_l)
+    }
+
+    /// The 6 × nv Jacobian, rows [v; ω], of the tool (`link = None`) or of link `link` at
+    /// its origin: `JacobianFrame::Base` in world axes, `JacobianFrame::Tool` in the frame's
+    /// own axes. `out` is row-major.
+    pub fn jacobian_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        link: Option<usize>,
+        frame: JacobianFrame,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_state(ws, q, &[])?;
+        super::configuration::check_room(out, 6 * self.nv())?;
+        let (nv, n) = (self.nv(), self.n());
+        let qj = &q[NQ..];
+        let local = forward_kinematics::frame_pose(&self.tree, ws, qj, link)?;
+        let jt = jacobian::jacobian(&self.tree, ws, qj, link, JacobianFrame::Base)?;
+        let rb = free_joint::pose(q).rot;
+        // Rows are rotated by `rot`: R_b for world axes, R_lᵀ for the frame's own.
+        let (rot, base_rot) = match frame {
+            JacobianFrame::Base => (rb, rb),
+            JacobianFrame::Tool => (local.rot.transpose(), local.rot.transpose()),
+        };
+        let lin = base_rot * -skew(&local.trans);
+        let mut put = |r: usize, c: usize, x: f64| out[r * nv + c] = x;
+        for i in 0..3 {
+            for k in 0..3 {
+                put(i, k, base_rot[(i, k)]);
+                put(i, 3 + k, lin[(i, k)]);
+                put(3 + i, k, 0.0);
+                put(3 + i, 3 + k, base_rot[(i, k)]);
+            }
+        }
+        for c in 0..n {
+            let v = rot * jt.fixed_view::<3, 1>(0, c);
+            let w = rot * jt.fixed_view::<3, 1>(3, c);
+            for i in 0..3 {
+                put(i, NV + c, v[i]);
+                put(3 + i, NV + c, w[i]);
+            }
+        }
+        crate::error::check_output("jacobian", out, &[("q", q)])
+    }
+
+    /// The Jacobian of [`FloatingRobot::jacobian_into`], 6 × nv.
+    pub fn jacobian(&self, q: &[f64], link: Option<&str>, frame: JacobianFrame) -> Result<nalgebra::DMatrix<f64>> {
+        let link = link.map(|l| self.tree.link_index("link", l)).transpose()?;
+        let mut ws = self.workspace();
+        let mut out = vec![0.0; 6 * self.nv()];
+        self.jacobian_into(&mut ws, q, link, frame, &mut out)?;
+        Ok(nalgebra::DMatrix::from_row_slice(6, self.nv(), &out))
+    }
+}

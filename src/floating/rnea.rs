@@ -1,0 +1,81 @@
+//! Inverse dynamics of a floating robot by Newton–Euler (Featherstone 2008, §9.2 and
+//! §5.3): the RNEA with the root body moving.
+//!
+//! The root body has velocity v₀ = v_b and acceleration a₀ = a_b − ⁰g (its twist rate, with
+//! gravity as an acceleration of the world, expressed in the base frame). The forward pass
+//! runs from it through the tree; the backward pass leaves on the root body
+//!   f₀ = I₀a₀ + v₀ ×* I₀v₀ + Σ_roots ⁰Xᵢ* fᵢ,
+//! the wrench the free joint must transmit: τ = [f₀; τ_tree]. An unactuated base holds
+//! the motion only if f₀ = 0 (the Newton–Euler equations of the whole robot).
+
+use super::free_joint::{self, NQ, NV};
+use super::FloatingRobot;
+use crate::algorithms::rnea::{local_poses_unchecked, rnea_backward, rnea_forward_from, Root};
+use crate::error::{all_finite, overflow_error, Result};
+use crate::spatial::{Force, Motion, Vec3};
+use crate::workspace::Workspace;
+
+impl FloatingRobot {
+    /// τ (nv values) = RNEA(q, v, v̇) into `out`: the base wrench [f; n] in the base frame,
+    /// then the joint torques.
+    pub fn rnea_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[("v", v), ("a", a)])?;
+        super::configuration::check_room(out, self.nv())?;
+        self.rnea_unchecked(ws, q, v, a, &self.tree.gravity, out);
+        if !all_finite(out) {
+            return Err(overflow_error("inverse_dynamics", &[("q", q), ("v", v), ("a", a)]));
+        }
+        Ok(())
+    }
+
+    /// The RNEA without checks, with `gravity` (world frame) in place of the robot's.
+    pub(crate) fn rnea_unchecked(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]) {
+        let tree = &self.tree;
+        let base = free_joint::pose(q);
+        local_poses_unchecked(tree, ws, &q[NQ..]);
+        let v0 = free_joint::motion(&v[..NV]);
+        let g = base.rot.transpose() * gravity;
+        let a0 = free_joint::motion(&a[..NV]) + Motion::new(Vec3::zeros(), -g);
+        let (qd, qdd) = (&v[NV..], &a[NV..]);
+        rnea_forward_from(tree, &ws.li_m_i, qd, qdd, Root::Moving(&v0, &a0), &mut ws.v, &mut ws.a, &mut ws.f);
+        rnea_backward(tree, &ws.li_m_i, qdd, &mut ws.f, ws.tau.as_mut_slice());
+        let i0 = &self.base_inertia;
+        let mut f0: Force = i0.mul_motion(&a0) + v0.cross_force(&i0.mul_motion(&v0));
+        for (i, joint) in tree.joints.iter().enumerate() {
+            if joint.parent.is_none() {
+                f0 += ws.li_m_i[i].act_force(&ws.f[i]);
+            }
+        }
+        free_joint::write_force(&f0, &mut out[..NV]);
+        out[NV..].copy_from_slice(ws.tau.as_slice());
+    }
+
+    /// τ = RNEA(q, v, v̇): the generalized forces (nv) that give the acceleration v̇.
+    pub fn inverse_dynamics(&self, q: &[f64], v: &[f64], a: &[f64]) -> Result<Vec<f64>> {
+        let mut ws = self.workspace();
+        let mut out = vec![0.0; self.nv()];
+        self.rnea_into(&mut ws, q, v, a, &mut out)?;
+        Ok(out)
+    }
+
+    /// The bias forces C(q, v)v + G(q) (nv): the RNEA at v̇ = 0.
+    pub fn bias_forces_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[("v", v)])?;
+        super::configuration::check_room(out, self.nv())?;
+        let zeros = std::mem::take(&mut ws.zeros_nv);
+        self.rnea_unchecked(ws, q, v, &zeros, &self.tree.gravity, out);
+        ws.zeros_nv = zeros;
+        crate::error::check_output("bias_forces", out, &[("q", q), ("v", v)])
+    }
+
+    /// G(q) (nv): the generalized gravity forces, the RNEA at rest; the first six are the
+    /// base wrench that holds the whole robot up.
+    pub fn gravity_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_state(ws, q, &[])?;
+        super::configuration::check_room(out, self.nv())?;
+        let zeros = std::mem::take(&mut ws.zeros_nv);
+        self.rnea_unchecked(ws, q, &zeros, &zeros, &self.tree.gravity, out);
+        ws.zeros_nv = zeros;
+        crate::error::check_output("gravity_torques", out, &[("q", q)])
+    }
+}

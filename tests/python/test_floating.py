@@ -1,0 +1,322 @@
+"""Floating-base robots against Pinocchio's free-flyer models, and the identities of
+floating-base dynamics.
+
+Every URDF of example-robot-data that Pinocchio loads with ``JointModelFreeFlyer()`` is
+loaded by robodyn with ``floating_base=True`` and compared at random configurations with
+random base orientations, to 1e-9 relative: RNEA, CRBA, forward dynamics, gravity, the link
+poses and frame Jacobians (``LOCAL_WORLD_ALIGNED`` and ``LOCAL``), the centre of mass and
+its Jacobian, A_g and h_g, ``integrate`` and ``difference``. The coordinates follow
+Pinocchio's: q = [x y z qx qy qz qw, joints], v = [v; ω (base frame), joints]; the tree's
+joints are mapped by name (Pinocchio's URDF parser orders siblings by name) and a
+continuous joint, one angle in robodyn, is (cos θ, sin θ) in Pinocchio.
+"""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+import pickle
+import warnings
+import xml.etree.ElementTree as ET
+import zlib
+
+import numpy as np
+import pytest
+
+import robodyn
+import robot_data
+from robodyn import FloatingRobot, Robot, models
+
+pin = pytest.importorskip("pinocchio")
+
+RTOL = 1e-9
+ROBOTS_DIR = robot_data.robots_dir()
+
+
+def assert_close(actual, expected, what, rtol=RTOL):
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    assert actual.shape == expected.shape, f"{what}: shape {actual.shape}, expected {expected.shape}"
+    scale = max(float(np.max(np.abs(expected), initial=0.0)), 1e-300)
+    err = np.abs(actual - expected)
+    bad = err > rtol * scale + rtol * np.abs(expected)
+    assert not np.any(bad) and np.all(np.isfinite(actual)), (
+        f"{what}: {int(bad.sum())} of {err.size} entries differ, worst |diff| {err.max():.3e} "
+        f"at scale {scale:.3e}\ngot\n{actual}\nexpected\n{expected}"
+    )
+
+
+def _urdf_files():
+    if ROBOTS_DIR is None:
+        return []
+    return sorted(os.path.relpath(p, ROBOTS_DIR) for p in glob.glob(os.path.join(ROBOTS_DIR, "**", "*.urdf"), recursive=True))
+
+
+URDFS = _urdf_files()
+
+
+class FreeFlyerRef:
+    """Pinocchio's free-flyer model, seen in robodyn's coordinates."""
+
+    def __init__(self, model, joint_names):
+        self.model, self.data = model, model.createData()
+        m = model
+        assert m.names[1] == "root_joint" and m.nqs[1] == 7 and m.nvs[1] == 6
+        iq, nq, iv = [], [], []
+        for name in joint_names[1:]:
+            jid = m.getJointId(name)
+            assert jid < m.njoints and m.nvs[jid] == 1, f"{name}: not a one-DoF joint of Pinocchio's model"
+            iq.append(m.idx_qs[jid])
+            nq.append(m.nqs[jid])
+            iv.append(m.idx_vs[jid])
+        self.iq, self.nq = np.array(iq, dtype=int), np.array(nq, dtype=int)
+        self.iv = np.concatenate([np.arange(6), np.array(iv, dtype=int)])
+        assert sorted(self.iv) == list(range(m.nv))
+        self.continuous = self.nq == 2
+
+    def q(self, x):
+        x = np.asarray(x, float)
+        q = np.zeros(self.model.nq)
+        q[:7] = x[:7]
+        t = x[7:]
+        one = ~self.continuous
+        q[self.iq[one]] = t[one]
+        q[self.iq[self.continuous]] = np.cos(t[self.continuous])
+        q[self.iq[self.continuous] + 1] = np.sin(t[self.continuous])
+        return q
+
+    def v(self, x):
+        v = np.empty(self.model.nv)
+        v[self.iv] = x
+        return v
+
+    def back(self, y):
+        return np.asarray(y)[..., self.iv]
+
+    def mat(self, M):
+        M = np.asarray(M)
+        return M[np.ix_(self.iv, self.iv)]
+
+
+def sample_states(robot: FloatingRobot, seed: int, count: int = 4):
+    """Configurations with random base poses, joints within their limits (or in [-π, π]);
+    normal velocities, accelerations and forces."""
+    rng = np.random.default_rng(seed)
+    nq, nv = robot.nq, robot.nv
+    lo, hi = robot.fixed_base.qlim
+    usable = (np.abs(lo) < 1e3) & (np.abs(hi) < 1e3) & (lo < hi)  # iris: ±1e16
+    lo, hi = np.where(usable, lo, -math.pi), np.where(usable, hi, math.pi)
+    Q = np.empty((count, nq))
+    for k in range(count):
+        quat = rng.standard_normal(4)
+        Q[k, :3] = rng.uniform(-1, 1, 3)
+        Q[k, 3:7] = quat / np.linalg.norm(quat)
+        Q[k, 7:] = rng.uniform(lo, hi)
+    return Q, rng.standard_normal((count, nv)), rng.standard_normal((count, nv)), rng.standard_normal((count, nv))
+
+
+def load_pair(rel):
+    path = os.path.join(ROBOTS_DIR, rel)
+    try:
+        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    except Exception as e:  # not a URDF Pinocchio loads
+        pytest.skip(f"Pinocchio does not load {rel}: {e}")
+    if any(model.nvs[j] != 1 for j in range(2, model.njoints)):
+        pytest.skip(f"{rel}: joints of more than one degree of freedom inside the tree")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", robodyn.PhysicalConsistencyWarning)
+        robot = Robot.from_urdf(path, floating_base=True)
+    return robot, FreeFlyerRef(model, robot.joint_names)
+
+
+@pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
+@pytest.mark.parametrize("rel", URDFS)
+def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
+    robot, ref = load_pair(rel)
+    m, d = ref.model, ref.data
+    assert isinstance(robot, FloatingRobot)
+    assert robot.nq == m.nq - int(ref.continuous.sum()) and robot.nv == m.nv
+    assert robot.joint_names[0] == "root_joint"
+    Q, V, A, TAU = sample_states(robot, zlib.crc32(rel.encode()))
+    links = robot.link_names
+    frames = {link: m.getFrameId(link, pin.FrameType.BODY) for link in links}
+    frames = {k: f for k, f in frames.items() if f < m.nframes}
+    for q, v, a, tau in zip(Q, V, A, TAU):
+        qp, vp, ap, taup = ref.q(q), ref.v(v), ref.v(a), ref.v(tau)
+        assert_close(robot.inverse_dynamics(q, v, a), ref.back(pin.rnea(m, d, qp, vp, ap)), f"{rel} rnea")
+        M = np.array(pin.crba(m, d, qp))
+        M = np.triu(M) + np.triu(M, 1).T
+        assert_close(robot.mass_matrix(q), ref.mat(M), f"{rel} crba")
+        assert_close(robot.gravity_torques(q), ref.back(pin.computeGeneralizedGravity(m, d, qp)), f"{rel} gravity")
+        assert_close(robot.bias_torques(q, v), ref.back(pin.nonLinearEffects(m, d, qp, vp)), f"{rel} bias")
+        H = robot.mass_matrix(q)
+        if np.linalg.eigvalsh(H)[0] > 1e-9 * np.abs(H).max():
+            assert_close(robot.forward_dynamics(q, v, tau), ref.back(pin.aba(m, d, qp, vp, taup)), f"{rel} aba", rtol=1e-8)
+        else:  # bodies without mass or inertia (romeo's): refused, not garbage
+            with pytest.raises(ValueError, match="mass matrix"):
+                robot.forward_dynamics(q, v, tau)
+        pin.framesForwardKinematics(m, d, qp)
+        poses = robot.link_poses(q)
+        for i, link in enumerate(links):
+            if link in frames:
+                assert_close(poses[i], d.oMf[frames[link]].homogeneous, f"{rel} pose of {link}")
+        for link in list(frames)[:: max(1, len(frames) // 6)]:
+            for frame, rf in (("world", pin.LOCAL_WORLD_ALIGNED), ("local", pin.LOCAL)):
+                J = pin.computeFrameJacobian(m, d, qp, frames[link], rf)
+                assert_close(robot.jacobian(q, frame=frame, link=link), ref.back(J), f"{rel} {frame} Jacobian of {link}")
+        assert_close(robot.center_of_mass(q), pin.centerOfMass(m, d, qp), f"{rel} com")
+        assert_close(robot.com_jacobian(q), ref.back(pin.jacobianCenterOfMass(m, d, qp)), f"{rel} com Jacobian")
+        ag = np.array(pin.ccrba(m, d, qp, vp))
+        assert_close(robot.centroidal_momentum_matrix(q), ref.back(ag), f"{rel} A_g")
+        hg = pin.computeCentroidalMomentum(m, d, qp, vp)
+        assert_close(robot.centroidal_momentum(q, v), np.r_[hg.linear, hg.angular], f"{rel} h_g")
+        # integrate and difference on the base and the joints (continuous joints compared
+        # where Pinocchio's wrapped difference equals robodyn's plain one: small steps)
+        step = 0.3 * v
+        q1 = robot.integrate(q, step)
+        assert_close(ref.q(q1), pin.integrate(m, qp, ref.v(step)), f"{rel} integrate")
+        assert_close(robot.difference(q, q1), step, f"{rel} difference of integrate", rtol=1e-8)
+        assert_close(robot.difference(q, q1), ref.back(pin.difference(m, qp, ref.q(q1))), f"{rel} difference", rtol=1e-8)
+    # batches give each row's answer
+    assert_close(robot.inverse_dynamics(Q, V, A), np.array([robot.inverse_dynamics(*s) for s in zip(Q, V, A)]), f"{rel} batch")
+    assert_close(robot.mass_matrix(Q), np.array([robot.mass_matrix(q) for q in Q]), f"{rel} batch crba")
+
+
+# --------------------------------------------------------------------------------------
+# identities on floating trees built here
+
+
+def floating(robot: Robot) -> FloatingRobot:
+    return FloatingRobot(robot)
+
+
+# Trees with a massive root body (a massless base on a revolute joint would have a
+# singular mass matrix: the base could turn against the first body at no cost).
+TREES = {
+    "solo12": "solo_description/robots/solo12.urdf",
+    "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
+    "talos": "talos_data/robots/talos_reduced.urdf",
+}
+
+
+def tree(name):
+    if ROBOTS_DIR is None:
+        pytest.skip("example-robot-data's URDFs not found")
+    return Robot.from_urdf(os.path.join(ROBOTS_DIR, TREES[name]), floating_base=True)
+
+
+@pytest.mark.parametrize("name", list(TREES))
+def test_crba_columns_are_rnea_at_unit_accelerations(name):
+    r = tree(name)
+    Q, V, _, _ = sample_states(r, 1)
+    for q in Q:
+        H = r.mass_matrix(q)
+        g = r.gravity_torques(q)
+        cols = np.array([r.inverse_dynamics(q, np.zeros(r.nv), e) - g for e in np.eye(r.nv)]).T
+        assert_close(H, cols, f"{name} H")
+        assert_close(H, H.T, f"{name} symmetry", rtol=0)
+        assert np.all(np.linalg.eigvalsh(H) > 0)
+
+
+@pytest.mark.parametrize("name", list(TREES))
+def test_forward_dynamics_inverts_inverse_dynamics_and_energy_is_half_vHv(name):
+    r = tree(name)
+    Q, V, A, _ = sample_states(r, 2)
+    for q, v, a in zip(Q, V, A):
+        tau = r.inverse_dynamics(q, v, a)
+        assert_close(r.forward_dynamics(q, v, tau), a, f"{name} FD(ID)", rtol=1e-8)
+        assert math.isclose(r.kinetic_energy(q, v), 0.5 * v @ r.mass_matrix(q) @ v, rel_tol=1e-12)
+
+
+def _rk4(r, q, v, dt, steps):
+    """The unactuated robot integrated on its configuration space (RK4 in the tangent)."""
+    zero = np.zeros(r.nv)
+    for _ in range(steps):
+        k1v = r.forward_dynamics(q, v, zero)
+        k1q = v
+        q2 = r.integrate(q, k1q, dt / 2)
+        v2 = v + dt / 2 * k1v
+        k2v, k2q = r.forward_dynamics(q2, v2, zero), v2
+        q3 = r.integrate(q, k2q, dt / 2)
+        v3 = v + dt / 2 * k2v
+        k3v, k3q = r.forward_dynamics(q3, v3, zero), v3
+        q4 = r.integrate(q, k3q, dt)
+        v4 = v + dt * k3v
+        k4v, k4q = r.forward_dynamics(q4, v4, zero), v4
+        q = r.integrate(q, (k1q + 2 * k2q + 2 * k3q + k4q) / 6, dt)
+        v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return q, v
+
+
+def test_a_free_floating_robot_in_zero_gravity_conserves_momentum_and_energy():
+    r = tree("solo12").with_gravity([0, 0, 0])
+    q = r.random_configuration(seed=5)
+    v = np.random.default_rng(5).standard_normal(r.nv)
+    # A world-frame momentum: the linear part conserved with any gravity-free motion, the
+    # angular part about the (moving) centre of mass too.
+    h0, e0 = r.centroidal_momentum(q, v), r.kinetic_energy(q, v)
+    q1, v1 = _rk4(r, q, v, 1e-3, 300)
+    assert_close(r.centroidal_momentum(q1, v1), h0, "momentum", rtol=1e-7)
+    assert math.isclose(r.kinetic_energy(q1, v1), e0, rel_tol=1e-7)
+    assert abs(np.linalg.norm(q1[3:7]) - 1) < 1e-12
+
+
+def test_in_free_fall_the_centre_of_mass_follows_a_parabola():
+    r = tree("solo12")
+    q = r.random_configuration(seed=6)
+    v = np.random.default_rng(6).standard_normal(r.nv)
+    c0 = r.center_of_mass(q)
+    cd0 = r.com_jacobian(q) @ v
+    t = 0.3
+    q1, _ = _rk4(r, q, v, 5e-4, 600)
+    expect = c0 + cd0 * t + 0.5 * np.array(r.gravity) * t * t
+    assert_close(r.center_of_mass(q1), expect, "com", rtol=1e-7)
+
+
+def test_configuration_space_operations():
+    r = floating(models.puma560())
+    q0 = r.random_configuration(seed=3)
+    q1 = r.random_configuration(seed=4)
+    assert np.array_equal(q0, r.random_configuration(seed=3))
+    assert abs(np.linalg.norm(q0[3:7]) - 1) < 1e-15
+    d = r.difference(q0, q1)
+    assert np.abs(r.difference(q1, r.integrate(q0, d))).max() < 1e-9
+    assert_close(r.interpolate(q0, q1, 0.0), q0, "interpolate at 0")
+    mid = r.interpolate(q0, q1, 0.5)
+    assert_close(r.difference(q0, mid), 0.5 * d, "half way", rtol=1e-8)
+    assert_close(r.neutral(), np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(r.n)], "neutral", rtol=0)
+    qn = q0.copy()
+    qn[3:7] *= 3.0
+    assert_close(r.normalize(qn), q0, "normalize")
+    # batches
+    Q = np.array([q0, q1])
+    assert r.integrate(Q, np.zeros((2, r.nv))).shape == (2, r.nq)
+
+
+def test_bad_input_names_the_argument():
+    r = floating(models.puma560())
+    q = r.neutral()
+    bad = q.copy()
+    bad[6] = 1.1
+    with pytest.raises(ValueError, match=r"q: .*unit quaternion.*root_joint"):
+        r.mass_matrix(bad)
+    with pytest.raises(ValueError, match=r"q: expected shape \(13,\)"):
+        r.mass_matrix(np.zeros(12))
+    with pytest.raises(ValueError, match=r"v: expected shape \(12,\)"):
+        r.inverse_dynamics(q, np.zeros(13), np.zeros(12))
+    with pytest.raises(ValueError, match="frame"):
+        r.jacobian(q, frame="base_link")
+    nan = q.copy()
+    nan[8] = np.nan
+    with pytest.raises(ValueError, match="q"):
+        r.gravity_torques(nan)
+
+
+def test_pickle_and_equality():
+    r = floating(models.puma560())
+    s = pickle.loads(pickle.dumps(r))
+    assert s == r and s is not r
+    assert s != floating(models.stanford())
+    q = r.random_configuration(seed=1)
+    assert_close(s.mass_matrix(q), r.mass_matrix(q), "pickled H", rtol=0)
+    assert repr(r).startswith("FloatingRobot(")
