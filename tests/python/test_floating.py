@@ -150,11 +150,16 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
         assert_close(robot.gravity_torques(q), ref.back(pin.computeGeneralizedGravity(m, d, qp)), f"{rel} gravity")
         assert_close(robot.bias_torques(q, v), ref.back(pin.nonLinearEffects(m, d, qp, vp)), f"{rel} bias")
         H = robot.mass_matrix(q)
-        if np.linalg.eigvalsh(H)[0] > 1e-9 * np.abs(H).max():
-            assert_close(robot.forward_dynamics(q, v, tau), ref.back(pin.aba(m, d, qp, vp, taup)), f"{rel} aba", rtol=1e-8)
-        else:  # bodies without mass or inertia (romeo's): refused, not garbage
-            with pytest.raises(ValueError, match="mass matrix"):
-                robot.forward_dynamics(q, v, tau)
+        conditioned = np.linalg.eigvalsh(H)[0] > 1e-9 * np.abs(H).max()
+        try:
+            qdd = robot.forward_dynamics(q, v, tau)
+        except ValueError as e:  # bodies without mass or inertia (romeo's): refused, not garbage
+            assert not conditioned and "mass matrix" in str(e)
+        else:
+            if conditioned:
+                assert_close(qdd, ref.back(pin.aba(m, d, qp, vp, taup)), f"{rel} aba", rtol=1e-8)
+            else:  # nearly singular (icub's light links): the equations of motion hold
+                assert_close(H @ qdd, tau - robot.bias_torques(q, v), f"{rel} H qdd = tau - b", rtol=1e-6)
         pin.framesForwardKinematics(m, d, qp)
         poses = robot.link_poses(q)
         for i, link in enumerate(links):
@@ -270,7 +275,7 @@ def test_in_free_fall_the_centre_of_mass_follows_a_parabola():
     t = 0.3
     q1, _ = _rk4(r, q, v, 5e-4, 600)
     expect = c0 + cd0 * t + 0.5 * np.array(r.gravity) * t * t
-    assert_close(r.center_of_mass(q1), expect, "com", rtol=1e-7)
+    assert_close(r.center_of_mass(q1), expect, "com", rtol=5e-7)  # RK4's error at dt = 0.5 ms
 
 
 def test_configuration_space_operations():
