@@ -53,7 +53,12 @@ URDFS = {
     "kinova": "kinova_description/robots/kinova.urdf",
     "allegro_right_hand": "allegro_hand_description/urdf/allegro_right_hand.urdf",
     "anymal": "anymal_b_simple_description/robots/anymal.urdf",
+    # on a free joint (Pinocchio: JointModelFreeFlyer; robodyn: floating_base=True)
+    "solo12": "solo_description/robots/solo12.urdf",
+    "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
+    "talos": "talos_data/robots/talos_reduced.urdf",
 }
+FLOATING = {"solo12", "anymal_c", "talos"}
 
 # our algorithm name -> the name the Pinocchio C++ timings binary prints
 CPP_NAMES = {
@@ -68,13 +73,18 @@ CPP_NAMES = {
     "rnea_derivatives": "rnea_derivatives",  # computeRNEADerivatives
     "aba_derivatives": "aba_derivatives",  # computeABADerivatives
     "minverse": "minverse",  # computeMinverse
+    "center_of_mass": "center_of_mass",  # centerOfMass
+    "com_jacobian": "com_jacobian",  # jacobianCenterOfMass
+    "centroidal_map": "centroidal_map",  # ccrba (A_g and h_g)
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
 RUST_ALGORITHMS += ["regressor"]
 RUST_ALGORITHMS += ["rnea_derivatives", "aba_derivatives", "minverse"]
+RUST_ALGORITHMS += ["center_of_mass", "com_jacobian", "centroidal_map"]
 RUST_BATCHED = ["rnea", "crba", "aba", "gravity", "jacobian"]  # `<algorithm>_batch/<robot>`: time per state
 RUST_BATCHED += ["regressor"]
 RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]
+RUST_BATCHED += ["center_of_mass", "com_jacobian", "centroidal_map"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
 
@@ -187,7 +197,8 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
     for robot in robots:
         urdf = os.path.join(urdf_dir, URDFS[robot])
         model_bin = models / f"{robot}.bin"
-        out = subprocess.run([sys.executable, str(export_py), urdf, str(model_bin)], capture_output=True, text=True)
+        flags = ["--free-flyer"] if robot in FLOATING else []
+        out = subprocess.run([sys.executable, str(export_py), urdf, str(model_bin), *flags], capture_output=True, text=True)
         if out.returncode != 0:
             skipped.append(f"Pinocchio C++ {robot}: export_model.py failed: {out.stderr.strip()[-300:]}")
             continue
@@ -414,6 +425,9 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
     if robodyn is not None and pin is not None and urdf_dir is not None:
         rounds, repeat = (2, 3) if args.quick else (5, 7)
         for robot in robots:
+            if robot in FLOATING:
+                skipped.append(f"Python: {robot} (floating base) is compared in Rust and C++ only.")
+                continue
             urdf = os.path.join(urdf_dir, URDFS[robot])
             try:
                 rb = robodyn.Robot.from_urdf(urdf)

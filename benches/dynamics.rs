@@ -8,6 +8,9 @@
 //! `<algorithm>_batch/<robot>` (rnea, crba, aba, gravity, jacobian) time 60 states on one thread through
 //! `robodyn::batch`. `regressor/<robot>` and `regressor_batch/<robot>` time
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
+//! The floating-base robots solo12, anymal_c and talos (talos_reduced on a free joint) have
+//! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
+//! batched.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::rngs::StdRng;
@@ -416,9 +419,110 @@ fn derivative_benches(c: &mut Criterion, name: &str, robot: &Robot, s: &States) 
     });
 }
 
+/// Floating-base robots of example-robot-data (the root link on a free joint): solo12,
+/// anymal_c and talos (talos_reduced). One call (`<algorithm>/<robot>`) and batches of 60
+/// on one thread (`<algorithm>_batch/<robot>`) of rnea, crba, aba, gravity, center_of_mass,
+/// com_jacobian and centroidal_map; random base poses and joint states.
+fn floating_benches(c: &mut Criterion) {
+    use robodyn::FloatingRobot;
+    let Ok(dir) = std::env::var("ROBODYN_URDF_DIR") else {
+        return;
+    };
+    const FLOATING: [(&str, &str); 3] = [
+        ("solo12", "solo_description/robots/solo12.urdf"),
+        ("anymal_c", "anymal_c_simple_description/urdf/anymal.urdf"),
+        ("talos", "talos_data/robots/talos_reduced.urdf"),
+    ];
+    const BATCH: usize = 60;
+    for (name, path) in FLOATING {
+        let robot = match FloatingRobot::from_urdf(format!("{dir}/{path}")) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("skipping {name}: {e}");
+                continue;
+            }
+        };
+        let (nq, nv) = (robot.nq(), robot.nv());
+        let mut r = StdRng::seed_from_u64(7);
+        let q: Vec<f64> = (0..BATCH)
+            .flat_map(|k| robot.random_configuration(Some(k as u64)))
+            .collect();
+        let mut draw = || -> Vec<f64> { (0..BATCH * nv).map(|_| r.random_range(-2.0..2.0)).collect() };
+        let (v, a) = (draw(), draw());
+        let mut tau = vec![0.0; BATCH * nv];
+        robot.inverse_dynamics_batch(&q, &v, &a, &mut tau).unwrap();
+        let mut ws = robot.workspace();
+        let mut out = vec![0.0; 6 * nv.max(6) * nv];
+        let mut k = 0usize;
+        let mut next = || {
+            k = (k + 1) % BATCH;
+            k
+        };
+        let row = |x: &[f64], w: usize, k: usize| x[k * w..(k + 1) * w].to_vec();
+        let (qs, vs, as_, ts): (Vec<_>, Vec<_>, Vec<_>, Vec<_>) = (
+            (0..BATCH).map(|k| row(&q, nq, k)).collect(),
+            (0..BATCH).map(|k| row(&v, nv, k)).collect(),
+            (0..BATCH).map(|k| row(&a, nv, k)).collect(),
+            (0..BATCH).map(|k| row(&tau, nv, k)).collect(),
+        );
+        c.bench_function(&format!("rnea/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                robot.rnea_into(&mut ws, &qs[i], &vs[i], &as_[i], &mut out[..nv]).unwrap();
+                black_box(out[0])
+            })
+        });
+        c.bench_function(&format!("crba/{name}"), |b| {
+            b.iter(|| {
+                robot.crba_into(&mut ws, &qs[next()], &mut out[..nv * nv]).unwrap();
+                black_box(out[0])
+            })
+        });
+        c.bench_function(&format!("aba/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                robot.aba_into(&mut ws, &qs[i], &vs[i], &ts[i], &mut out[..nv]).unwrap();
+                black_box(out[0])
+            })
+        });
+        c.bench_function(&format!("gravity/{name}"), |b| {
+            b.iter(|| {
+                robot.gravity_into(&mut ws, &qs[next()], &mut out[..nv]).unwrap();
+                black_box(out[0])
+            })
+        });
+        c.bench_function(&format!("center_of_mass/{name}"), |b| {
+            b.iter(|| black_box(robot.center_of_mass(&mut ws, &qs[next()]).unwrap()))
+        });
+        c.bench_function(&format!("com_jacobian/{name}"), |b| {
+            b.iter(|| {
+                robot.com_jacobian_into(&mut ws, &qs[next()], &mut out[..3 * nv]).unwrap();
+                black_box(out[0])
+            })
+        });
+        c.bench_function(&format!("centroidal_map/{name}"), |b| {
+            b.iter(|| black_box(robot.centroidal_map_into(&mut ws, &qs[next()], &mut out[..6 * nv]).unwrap()))
+        });
+        let mut big = vec![0.0; BATCH * nv * nv.max(6)];
+        let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
+            let mut g = c.benchmark_group(format!("{algorithm}_batch"));
+            g.throughput(Throughput::Elements(BATCH as u64));
+            g.bench_function(name, |b| b.iter(&mut *f));
+            g.finish();
+        };
+        bench("rnea", &mut || robot.inverse_dynamics_batch(&q, &v, &a, &mut big[..BATCH * nv]).unwrap());
+        bench("crba", &mut || robot.mass_matrix_batch(&q, &mut big[..BATCH * nv * nv]).unwrap());
+        bench("aba", &mut || robot.forward_dynamics_batch(&q, &v, &tau, &mut big[..BATCH * nv]).unwrap());
+        bench("gravity", &mut || robot.gravity_batch(&q, &mut big[..BATCH * nv]).unwrap());
+        bench("center_of_mass", &mut || robot.center_of_mass_batch(&q, &mut big[..BATCH * 3]).unwrap());
+        bench("com_jacobian", &mut || robot.com_jacobian_batch(&q, &mut big[..BATCH * 3 * nv]).unwrap());
+        bench("centroidal_map", &mut || robot.centroidal_map_batch(&q, &mut big[..BATCH * 6 * nv]).unwrap());
+    }
+}
+
 criterion_group! {
     name = dynamics;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(1)).sample_size(30);
-    targets = benches
+    targets = benches, floating_benches
 }
 criterion_main!(dynamics);

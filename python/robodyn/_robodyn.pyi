@@ -22,6 +22,7 @@ __all__ = [
     "__version__",
     "cpu_features",
     "Robot",
+    "FloatingRobot",
     "DHLink",
     "PhysicalConsistencyWarning",
     "_two_link",
@@ -158,6 +159,99 @@ class DHLink:
         """A hash consistent with ==."""
 
 @final
+@final
+class FloatingRobot:
+    """A robot on a floating base: a tree of joints mounted on a free joint `root_joint`
+    between the world and its root link (legged robots, humanoids, drones).
+
+    q has nq = n + 7 values [x, y, z, qx, qy, qz, qw, q₁…qₙ]: the base position and unit
+    quaternion (scalar last) in the world, then the joints; velocities, accelerations and
+    forces have nv = n + 6 values [v; ω; q̇₁…q̇ₙ], the base twist in the base frame (linear
+    first): Pinocchio's `JointModelFreeFlyer` conventions. Build one with
+    `Robot.from_urdf(path, floating_base=True)` or `FloatingRobot(robot)`. Every method
+    takes one state or a batch ((N, nq) and (N, nv) arrays).
+    """
+
+    def __new__(cls, robot: Robot) -> FloatingRobot: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[Robot]]: ...
+    @property
+    def fixed_base(self) -> Robot:
+        """The tree bolted to the world at its root body, as a `Robot`."""
+    @property
+    def n(self) -> int:
+        """Joints of the tree (without the free joint)."""
+    @property
+    def nq(self) -> int:
+        """Configuration coordinates: n + 7."""
+    @property
+    def nv(self) -> int:
+        """Velocity coordinates (degrees of freedom): n + 6."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def joint_names(self) -> list[str]:
+        """"root_joint", then the tree's joints, in the order of q and v."""
+    @property
+    def link_names(self) -> list[str]:
+        """Link frame names, in the order of `link_poses`."""
+    @property
+    def gravity(self) -> _FloatArray:
+        """Gravity in the world frame, m/s²."""
+    @property
+    def total_mass(self) -> float:
+        """Sum of all link masses, the base's included, kg."""
+    def with_gravity(self, gravity: npt.ArrayLike) -> FloatingRobot:
+        """The same robot with another gravity vector (world frame)."""
+    def integrate(self, q: npt.ArrayLike, v: npt.ArrayLike, dt: float = 1.0) -> _FloatArray:
+        """q ⊕ v·dt: the base moved by its twist held for dt (M·exp(dt·v̂)), the joints by
+        q̇·dt; the quaternion stays of unit norm. Shape (nq,) or (N, nq)."""
+    def difference(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> _FloatArray:
+        """The velocity v (nv) with q0 ⊕ v = q1: log(M₀⁻¹M₁) for the base, q1 − q0 for the joints."""
+    def interpolate(self, q0: npt.ArrayLike, q1: npt.ArrayLike, t: float) -> _FloatArray:
+        """q0 ⊕ t·(q1 ⊖ q0): the geodesic from q0 (t = 0) to q1 (t = 1)."""
+    def neutral(self) -> _FloatArray:
+        """The neutral configuration: the base at the world origin, unrotated, joints at 0."""
+    def random_configuration(self, seed: int | None = None) -> _FloatArray:
+        """A random configuration: the base uniform in [−1, 1]³ m with a uniformly random
+        orientation, each joint uniform within its limits ([−π, π] or [−1, 1] m where it has
+        none). `seed` (an int) makes it repeatable."""
+    def normalize(self, q: npt.ArrayLike) -> _FloatArray:
+        """q with its quaternion scaled to unit norm."""
+    def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None) -> _FloatArray:
+        """The 4×4 pose of the tool (or of the named link) in the world."""
+    def link_poses(self, q: npt.ArrayLike) -> _FloatArray:
+        """The world pose of every link frame, shape (links, 4, 4)."""
+    def jacobian(self, q: npt.ArrayLike, frame: _JacobianFrame = "world", link: str | None = None) -> _FloatArray:
+        """The 6 × nv Jacobian, rows [v; ω], of the tool (or the named link's origin):
+        `frame="world"` in world axes (Pinocchio's LOCAL_WORLD_ALIGNED), `"local"` in the
+        frame's own axes (LOCAL)."""
+    def inverse_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> _FloatArray:
+        """τ (nv) by Newton–Euler: the base wrench [f; n] (base frame), then the joint torques,
+        that give the acceleration `a` (nv) at (q, v)."""
+    def bias_torques(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
+        """C(q, v)v + G(q), nv values."""
+    def gravity_torques(self, q: npt.ArrayLike) -> _FloatArray:
+        """G(q), nv values: the first six the base wrench that holds the robot up."""
+    def mass_matrix(self, q: npt.ArrayLike) -> _FloatArray:
+        """H(q), nv × nv, by CRBA."""
+    def forward_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike) -> _FloatArray:
+        """The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
+        for an unactuated base)."""
+    def kinetic_energy(self, q: npt.ArrayLike, v: npt.ArrayLike) -> Any:
+        """The kinetic energy ½vᵀH(q)v, J."""
+    def potential_energy(self, q: npt.ArrayLike) -> Any:
+        """The potential energy −m g·c of gravity, J."""
+    def center_of_mass(self, q: npt.ArrayLike) -> _FloatArray:
+        """The centre of mass (3,), world frame."""
+    def com_jacobian(self, q: npt.ArrayLike) -> _FloatArray:
+        """J_c = ∂c/∂q, 3 × nv, world frame."""
+    def centroidal_momentum_matrix(self, q: npt.ArrayLike) -> _FloatArray:
+        """A_g (6 × nv): h_g = A_g v, rows [linear; angular about the centre of mass], world
+        axes (Pinocchio's `ccrba`)."""
+    def centroidal_momentum(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
+        """h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass]."""
+
 class Robot:
     """A robot manipulator model: immutable, cheap to share between threads.
 
@@ -169,6 +263,7 @@ class Robot:
     instead of a new one (it may not share memory with an input).
     """
 
+    @overload
     @staticmethod
     def from_dh(
         links: Sequence[DHLink],
@@ -178,16 +273,36 @@ class Robot:
         tool: npt.ArrayLike | None = None,
         name: str = "robot",
         strict: bool = False,
+        floating_base: Literal[False] = False,
     ) -> Robot:
         """A serial robot from a DH table: a list of `DHLink`. `convention` is "standard"
         (Aᵢ = Rz(θ)Tz(d)Tx(a)Rx(α)) or "modified" (Craig: Rx(α)Tx(a)Rz(θ)Tz(d)); `gravity` in
         the base frame (default (0, 0, −9.81)); `base` and `tool` are 4×4 transforms.
         Inertias that are not physically consistent load with a `PhysicalConsistencyWarning`
         naming the link, as from a URDF file; `strict=True` makes them a ValueError.
+        `floating_base=True` returns a `FloatingRobot`: the base frame on a free joint.
         """
+    @overload
+    @staticmethod
+    def from_dh(
+        links: Sequence[DHLink],
+        convention: _Convention = "standard",
+        gravity: npt.ArrayLike | None = None,
+        base: npt.ArrayLike | None = None,
+        tool: npt.ArrayLike | None = None,
+        name: str = "robot",
+        strict: bool = False,
+        *,
+        floating_base: Literal[True],
+    ) -> FloatingRobot: ...
+    @overload
     @staticmethod
     def from_urdf(
-        path: str | os.PathLike[str], tip: str | None = None, mimic: bool = False, strict: bool = False
+        path: str | os.PathLike[str],
+        tip: str | None = None,
+        mimic: bool = False,
+        strict: bool = False,
+        floating_base: Literal[False] = False,
     ) -> Robot:
         """A robot from a URDF file (fixed base). `tip` names the tool link. By default:
         the single leaf of the link tree; for a serial chain that ends in several fixed frames
@@ -200,11 +315,30 @@ class Robot:
         limits) are the other joints only; poses, Jacobians, inverse and forward dynamics, H,
         C, gravity, energies and simulation work in them (forward dynamics by CRBA and
         Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
-        mimic joints as independent joints.
+        mimic joints as independent joints. `floating_base=True` returns a `FloatingRobot`:
+        the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`).
         """
+    @overload
     @staticmethod
-    def from_urdf_string(xml: str, tip: str | None = None, mimic: bool = False, strict: bool = False) -> Robot:
+    def from_urdf(
+        path: str | os.PathLike[str],
+        tip: str | None = None,
+        mimic: bool = False,
+        strict: bool = False,
+        *,
+        floating_base: Literal[True],
+    ) -> FloatingRobot: ...
+    @overload
+    @staticmethod
+    def from_urdf_string(
+        xml: str, tip: str | None = None, mimic: bool = False, strict: bool = False, floating_base: Literal[False] = False
+    ) -> Robot:
         """A robot from URDF text; see `from_urdf`."""
+    @overload
+    @staticmethod
+    def from_urdf_string(
+        xml: str, tip: str | None = None, mimic: bool = False, strict: bool = False, *, floating_base: Literal[True]
+    ) -> FloatingRobot: ...
     def link(self, name: str) -> dict[str, Any]:
         """The link named `name` as a dict: "name", "mass" (kg), "com" (centre of mass in the
         link frame, (3,)), "inertia" (about the centre of mass, link axes, (3, 3)), "joint" (the

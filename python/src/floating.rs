@@ -4,7 +4,6 @@ use super::arrays::{write_pose, States};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use robodyn::{FloatingRobot, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
@@ -69,16 +68,6 @@ impl PyFloatingRobot {
             }
             f(fb, ws, &rows[..views.len()], out)
         })
-    }
-}
-
-fn frame_arg(frame: &str) -> PyResult<JacobianFrame> {
-    match frame {
-        "world" | "base" => Ok(JacobianFrame::Base),
-        "local" | "tool" => Ok(JacobianFrame::Tool),
-        other => Err(PyValueError::new_err(format!(
-            "frame: expected \"world\" (world axes, Pinocchio's LOCAL_WORLD_ALIGNED) or \"local\" (the frame's own axes), got {other:?}"
-        ))),
     }
 }
 
@@ -248,7 +237,7 @@ impl PyFloatingRobot {
     /// frame's own axes (LOCAL).
     #[pyo3(signature = (q, frame = "world", link = None))]
     fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, link: Option<&str>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let fr = frame_arg(frame)?;
+        let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         self.fixed().target_link(l).map_err(to_py_err)?;
         let nv = self.inner.nv();

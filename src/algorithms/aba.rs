@@ -36,22 +36,55 @@ pub(crate) fn aba_of<T: Real>(
     uu: &mut [T],
     qdd: &mut [T],
 ) -> std::result::Result<(), (usize, T)> {
+    aba_inward(robot, li_m_i, qd, tau, None, v, c, ia, pa, u, d_inv, uu)?;
+    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    aba_outward(robot, li_m_i, &a0, c, u, d_inv, uu, a, qdd);
+    Ok(())
+}
+
+/// What the inward passes leave on a moving root body: the sums of the articulated
+/// inertias and bias forces its root joints' subtrees put on it (its frame).
+pub(crate) struct RootLoad<'a, T> {
+    pub v0: &'a MotionT<T>,
+    pub ia: ArticulatedInertiaT<T>,
+    pub pa: ForceT<T>,
+}
+
+/// ABA passes 1 and 2 (out: velocities and bias terms; in: articulated inertias). The
+/// root joints are mounted on the fixed base (`root` None) or on a moving body, whose
+/// velocity `root.v0` is given and which receives their subtrees' load.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn aba_inward<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    tau: &[T],
+    mut root: Option<&mut RootLoad<'_, T>>,
+    v: &mut [MotionT<T>],
+    c: &mut [MotionT<T>],
+    ia: &mut [ArticulatedInertiaT<T>],
+    pa: &mut [ForceT<T>],
+    u: &mut [ForceT<T>],
+    d_inv: &mut [T],
+    uu: &mut [T],
+) -> std::result::Result<(), (usize, T)> {
     let n = robot.n();
     let (li_m_i, qd, tau) = (&li_m_i[..n], &qd[..n], &tau[..n]);
-    let (v, a, c, ia, pa, u) = (
+    let (v, c, ia, pa, u) = (
         &mut v[..n],
-        &mut a[..n],
         &mut c[..n],
         &mut ia[..n],
         &mut pa[..n],
         &mut u[..n],
     );
-    let (d_inv, uu, qdd) = (&mut d_inv[..n], &mut uu[..n], &mut qdd[..n]);
+    let (d_inv, uu) = (&mut d_inv[..n], &mut uu[..n]);
     for (i, joint) in robot.joints.iter().enumerate() {
         let vj = joint.subspace_times(qd[i]);
-        let vi = match joint.parent {
-            Some(p) => li_m_i[i].inv_act_motion_shaped(joint.rotation, &v[p]) + vj,
-            None => vj,
+        let vi = match (joint.parent, &root) {
+            (Some(p), _) => li_m_i[i].inv_act_motion_shaped(joint.rotation, &v[p]) + vj,
+            (None, Some(r)) => li_m_i[i].inv_act_motion_shaped(joint.rotation, r.v0) + vj,
+            (None, None) => vj,
         };
         c[i] = joint.cross_s(&vi, qd[i]);
         let inertia = &joint.inertia;
@@ -79,29 +112,58 @@ pub(crate) fn aba_of<T: Real>(
         u[i] = ui;
         d_inv[i] = di;
         uu[i] = uui;
-        if let Some(p) = joint.parent {
-            let mut iai = ia[i];
-            iai.sub_outer(&ui, di);
-            let pai = pa[i] + iai.mul_motion(&c[i]) + ui * (uui * di);
-            let li = &li_m_i[i];
-            let ia_p = iai.transformed_by_shaped(li, joint.rotation);
-            let pa_p = li.act_force_shaped(joint.rotation, &pai);
-            ia[p] += ia_p;
-            pa[p] += pa_p;
+        if joint.parent.is_none() && root.is_none() {
+            continue;
+        }
+        let mut iai = ia[i];
+        iai.sub_outer(&ui, di);
+        let pai = pa[i] + iai.mul_motion(&c[i]) + ui * (uui * di);
+        let li = &li_m_i[i];
+        let ia_p = iai.transformed_by_shaped(li, joint.rotation);
+        let pa_p = li.act_force_shaped(joint.rotation, &pai);
+        match (joint.parent, root.as_deref_mut()) {
+            (Some(p), _) => {
+                ia[p] += ia_p;
+                pa[p] += pa_p;
+            }
+            (None, Some(r)) => {
+                r.ia += ia_p;
+                r.pa += pa_p;
+            }
+            (None, None) => {}
         }
     }
-    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    Ok(())
+}
+
+/// ABA pass 3 (out): a'ᵢ = ⁱXλ a_λ + cᵢ from the root's acceleration `a0` (−g for the
+/// fixed base), q̈ᵢ = (uᵢ − Uᵢᵀa'ᵢ)/Dᵢ, aᵢ = a'ᵢ + Sᵢq̈ᵢ.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn aba_outward<T: Real>(
+    robot: &Robot,
+    li_m_i: &[PoseT<T>],
+    a0: &MotionT<T>,
+    c: &[MotionT<T>],
+    u: &[ForceT<T>],
+    d_inv: &[T],
+    uu: &[T],
+    a: &mut [MotionT<T>],
+    qdd: &mut [T],
+) {
+    let n = robot.n();
+    let (li_m_i, c, u, d_inv, uu) = (&li_m_i[..n], &c[..n], &u[..n], &d_inv[..n], &uu[..n]);
+    let (a, qdd) = (&mut a[..n], &mut qdd[..n]);
     for (i, joint) in robot.joints.iter().enumerate() {
         let ap = match joint.parent {
             Some(p) => a[p],
-            None => a0,
+            None => *a0,
         };
         let ai = li_m_i[i].inv_act_motion_shaped(joint.rotation, &ap) + c[i];
         let qddi = (uu[i] - ai.dot(&u[i])) * d_inv[i];
         qdd[i] = qddi;
         a[i] = ai + joint.subspace_times(qddi);
     }
-    Ok(())
 }
 
 dispatched! {

@@ -1,5 +1,6 @@
-//! Forward dynamics of a floating robot: v̇ = H(q)⁻¹(τ − C(q, v)v − G(q)), from the
-//! floating CRBA and RNEA and a Cholesky factorisation of H (Featherstone 2008, §6.1).
+//! Forward dynamics of a floating robot: v̇ = H(q)⁻¹(τ − C(q, v)v − G(q)), by the
+//! floating ABA, or from the floating CRBA and RNEA and a Cholesky factorisation of H
+//! (Featherstone 2008, §6.1).
 //! With τ₀ = 0 (an unactuated base) the base accelerates freely under the joint torques
 //! and gravity.
 
@@ -9,8 +10,9 @@ use crate::workspace::Workspace;
 use nalgebra::{DMatrix, DVector};
 
 impl FloatingRobot {
-    /// v̇ (nv values) into `out`.
-    pub fn forward_dynamics_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+    /// v̇ (nv values) into `out`, by CRBA, RNEA and Cholesky (O(n³); the floating ABA of
+    /// [`FloatingRobot::aba_into`] is O(n)).
+    pub fn forward_dynamics_cholesky_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
         let nv = self.nv();
         super::configuration::check_room(out, nv)?;
@@ -43,7 +45,12 @@ impl FloatingRobot {
         check_output("forward_dynamics", out, &[("q", q), ("v", v), ("tau", tau)])
     }
 
-    /// v̇ = FD(q, v, τ), nv values.
+    /// v̇ = FD(q, v, τ) (nv values) by the floating-base ABA, into `out`.
+    pub fn forward_dynamics_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+        self.aba_into(ws, q, v, tau, out)
+    }
+
+    /// v̇ = FD(q, v, τ), nv values, by the floating-base ABA.
     pub fn forward_dynamics(&self, q: &[f64], v: &[f64], tau: &[f64]) -> Result<Vec<f64>> {
         let mut ws = self.workspace();
         let mut out = vec![0.0; self.nv()];

@@ -30,6 +30,8 @@
 //! ```
 
 pub mod free_joint;
+pub mod aba;
+pub mod batch;
 pub mod centroidal;
 pub mod configuration;
 pub mod crba;

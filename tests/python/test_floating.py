@@ -207,7 +207,9 @@ TREES = {
 def tree(name):
     if ROBOTS_DIR is None:
         pytest.skip("example-robot-data's URDFs not found")
-    return Robot.from_urdf(os.path.join(ROBOTS_DIR, TREES[name]), floating_base=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", robodyn.PhysicalConsistencyWarning)  # anymal's cameras
+        return Robot.from_urdf(os.path.join(ROBOTS_DIR, TREES[name]), floating_base=True)
 
 
 @pytest.mark.parametrize("name", list(TREES))

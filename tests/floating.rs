@@ -1,0 +1,140 @@
+//! Floating-base dynamics: identities between the algorithms on a branched tree with a
+//! massive root body (Pinocchio's free-flyer models are compared in the Python tests).
+
+use robodyn::{FloatingRobot, JacobianFrame, Robot};
+
+/// A trunk with two legs (hip revolute about x, knee about y, a prismatic foot), one leg
+/// rotated, and a fixed sensor on the trunk.
+const URDF: &str = r#"<robot name="biped">
+  <link name="trunk"><inertial><origin xyz="0.01 -0.02 0.03" rpy="0.1 0.2 0.3"/><mass value="6"/>
+    <inertia ixx="0.3" ixy="0.01" ixz="0.02" iyy="0.4" iyz="-0.01" izz="0.2"/></inertial></link>
+  <link name="imu"><inertial><mass value="0.2"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <joint name="imu_joint" type="fixed"><parent link="trunk"/><child link="imu"/><origin xyz="0 0 0.1"/></joint>
+  <link name="l_thigh"><inertial><origin xyz="0 0 -0.15"/><mass value="1.5"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.003"/></inertial></link>
+  <link name="l_shank"><inertial><origin xyz="0 0.01 -0.12"/><mass value="0.8"/><inertia ixx="0.01" ixy="0.001" ixz="0" iyy="0.011" iyz="0" izz="0.002"/></inertial></link>
+  <link name="l_foot"><inertial><mass value="0.3"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+  <joint name="l_hip" type="revolute"><parent link="trunk"/><child link="l_thigh"/><origin xyz="0 0.1 -0.05"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="50" velocity="10"/></joint>
+  <joint name="l_knee" type="revolute"><parent link="l_thigh"/><child link="l_shank"/><origin xyz="0 0 -0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="0" effort="50" velocity="10"/></joint>
+  <joint name="l_ankle" type="prismatic"><parent link="l_shank"/><child link="l_foot"/><origin xyz="0 0 -0.25"/><axis xyz="0 0 1"/><limit lower="-0.05" upper="0.05" effort="50" velocity="1"/></joint>
+  <link name="r_thigh"><inertial><origin xyz="0 0 -0.15"/><mass value="1.5"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.003"/></inertial></link>
+  <link name="r_shank"><inertial><origin xyz="0 -0.01 -0.12"/><mass value="0.8"/><inertia ixx="0.01" ixy="0" ixz="0.001" iyy="0.011" iyz="0" izz="0.002"/></inertial></link>
+  <joint name="r_hip" type="revolute"><parent link="trunk"/><child link="r_thigh"/><origin xyz="0 -0.1 -0.05" rpy="0.2 0 0.3"/><axis xyz="0.6 0 0.8"/><limit lower="-1" upper="1" effort="50" velocity="10"/></joint>
+  <joint name="r_knee" type="continuous"><parent link="r_thigh"/><child link="r_shank"/><origin xyz="0 0 -0.3"/><axis xyz="0 1 0"/></joint>
+</robot>"#;
+
+fn biped() -> FloatingRobot {
+    FloatingRobot::new(Robot::from_urdf_string(URDF, None).unwrap()).unwrap()
+}
+
+/// Deterministic states: a random base pose and joint angles, velocities and accelerations.
+fn states(robot: &FloatingRobot, count: u64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let nv = robot.nv();
+    (0..count)
+        .map(|k| {
+            let q = robot.random_configuration(Some(k + 11));
+            let wave = |s: f64| (0..nv).map(|i| (s * (i as f64 + 1.3)).sin() * 1.7).collect::<Vec<_>>();
+            (q, wave(0.7 + k as f64), wave(1.9 + k as f64))
+        })
+        .collect()
+}
+
+fn close(a: &[f64], b: &[f64], tol: f64, what: &str) {
+    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!((x - y).abs() <= tol * scale, "{what}[{i}]: {x} vs {y}");
+    }
+}
+
+#[test]
+fn aba_agrees_with_cholesky_and_inverts_rnea() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let nv = robot.nv();
+    for (q, v, a) in states(&robot, 6) {
+        let tau = robot.inverse_dynamics(&q, &v, &a).unwrap();
+        let (mut aba, mut chol) = (vec![0.0; nv], vec![0.0; nv]);
+        robot.aba_into(&mut ws, &q, &v, &tau, &mut aba).unwrap();
+        robot.forward_dynamics_cholesky_into(&mut ws, &q, &v, &tau, &mut chol).unwrap();
+        close(&aba, &a, 1e-10, "ABA(RNEA)");
+        close(&chol, &a, 1e-10, "Cholesky(RNEA)");
+    }
+}
+
+#[test]
+fn mass_matrix_columns_are_rnea_at_unit_accelerations() {
+    let robot = biped();
+    let nv = robot.nv();
+    let zero = vec![0.0; nv];
+    for (q, _, _) in states(&robot, 4) {
+        let h = robot.mass_matrix(&q).unwrap();
+        let g = robot.inverse_dynamics(&q, &zero, &zero).unwrap();
+        for k in 0..nv {
+            let mut e = zero.clone();
+            e[k] = 1.0;
+            let tau = robot.inverse_dynamics(&q, &zero, &e).unwrap();
+            let col: Vec<f64> = tau.iter().zip(&g).map(|(t, g)| t - g).collect();
+            close(h.column(k).as_slice(), &col, 1e-12, "H column");
+        }
+        assert!(h.clone().cholesky().is_some());
+    }
+}
+
+#[test]
+fn kinetic_energy_is_the_sum_over_bodies_and_gravity_balances_the_weight() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let nv = robot.nv();
+    for (q, v, _) in states(&robot, 3) {
+        let h = robot.mass_matrix(&q).unwrap();
+        let vv = nalgebra::DVector::from_column_slice(&v);
+        let k = robot.kinetic_energy(&mut ws, &q, &v).unwrap();
+        assert!((k - 0.5 * vv.dot(&(&h * &vv))).abs() < 1e-12 * k.abs().max(1.0));
+        // At rest the base carries the whole weight: f₀ = −m·(R_bᵀg), in the base frame.
+        let mut g = vec![0.0; nv];
+        robot.gravity_into(&mut ws, &q, &mut g).unwrap();
+        let frame = robot.frame_pose(&mut ws, &q, Some(0)).unwrap();
+        let weight = frame.rot.transpose() * robot.fixed_base().gravity() * -robot.total_mass();
+        close(&g[..3], weight.as_slice(), 1e-12, "base force");
+    }
+}
+
+#[test]
+fn the_jacobian_maps_the_velocity_to_the_frames_twist() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let (nv, dt) = (robot.nv(), 1e-6);
+    let foot = robot.fixed_base().link_index("link", "l_foot").unwrap();
+    for (q, v, _) in states(&robot, 3) {
+        let mut j = vec![0.0; 6 * nv];
+        robot.jacobian_into(&mut ws, &q, Some(foot), JacobianFrame::Base, &mut j).unwrap();
+        let p0 = robot.frame_pose(&mut ws, &q, Some(foot)).unwrap();
+        let (qp, qm) = (robot.integrate(&q, &v, dt).unwrap(), robot.integrate(&q, &v, -dt).unwrap());
+        let (pp, pm) = (
+            robot.frame_pose(&mut ws, &qp, Some(foot)).unwrap(),
+            robot.frame_pose(&mut ws, &qm, Some(foot)).unwrap(),
+        );
+        let lin = (pp.trans - pm.trans) / (2.0 * dt);
+        let rdot = (pp.rot - pm.rot) / (2.0 * dt);
+        let w = rdot * p0.rot.transpose();
+        let ang = [w[(2, 1)], w[(0, 2)], w[(1, 0)]];
+        let jv: Vec<f64> = (0..6).map(|r| (0..nv).map(|c| j[r * nv + c] * v[c]).sum()).collect();
+        close(&jv[..3], lin.as_slice(), 1e-7, "linear velocity");
+        close(&jv[3..], &ang, 1e-7, "angular velocity");
+    }
+}
+
+#[test]
+fn configurations_and_bad_input() {
+    let robot = biped();
+    let q = robot.random_configuration(Some(3));
+    let q1 = robot.random_configuration(Some(4));
+    let d = robot.difference(&q, &q1).unwrap();
+    let back = robot.integrate(&q, &d, 1.0).unwrap();
+    close(&robot.difference(&q1, &back).unwrap(), &vec![0.0; robot.nv()], 1e-12, "q ⊕ (q1 ⊖ q)");
+    let mut bad = q.clone();
+    bad[6] += 0.01;
+    let e = robot.mass_matrix(&bad).unwrap_err().to_string();
+    assert!(e.contains("root_joint") && e.contains("unit quaternion"), "{e}");
+    let e = robot.inverse_dynamics(&q, &[0.0; 3], &[0.0; 3]).unwrap_err().to_string();
+    assert!(e.starts_with("v:"), "{e}");
+}
