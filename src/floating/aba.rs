@@ -13,7 +13,10 @@ use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::aba::{aba_inward, aba_outward, RootLoad};
 use crate::algorithms::rnea::local_poses_unchecked;
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Error, Result};
+use crate::model::Robot;
+use crate::scalar::Real;
 use crate::spatial::{ArticulatedInertia, Force, Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::{Matrix6, Vector6};
@@ -22,6 +25,40 @@ use nalgebra::{Matrix6, Vector6};
 #[inline]
 fn six(ang: &Vec3, lin: &Vec3) -> Vector6<f64> {
     Vector6::new(ang.x, ang.y, ang.z, lin.x, lin.y, lin.z)
+}
+
+dispatched! {
+    /// ABA passes 1 and 2 of the tree on the root body moving at `v0[0]`, adding its
+    /// subtrees' load to `load_ia[0]`, `load_pa[0]` (local poses in `ws`); a failing pivot
+    /// as (joint, Dᵢ).
+    fn inward(
+        tree: &Robot,
+        ws: &mut Workspace,
+        qd: &[f64],
+        tau: &[f64],
+        v0: &[Motion],
+        load_ia: &mut [ArticulatedInertia],
+        load_pa: &mut [Force],
+    ) -> std::result::Result<(), (usize, f64)> {
+        let Workspace { li_m_i, v, c, ia, pa, u, d_inv, uu, .. } = ws;
+        view!(li_m_i, qd, tau, v, c, ia, pa, u, d_inv, uu, v0, load_ia, load_pa);
+        let mut root = RootLoad { v0: &v0[0], ia: load_ia[0], pa: load_pa[0] };
+        let result = aba_inward(tree, li_m_i, qd, tau, Some(&mut root), v, c, ia, pa, u, d_inv, uu);
+        load_ia[0] = root.ia;
+        load_pa[0] = root.pa;
+        result.map_err(|(i, d)| (i, d.lane(0)))
+    }
+}
+
+dispatched! {
+    /// ABA pass 3 of the tree from the root's acceleration `a0[0]` (gravity-shifted); fills
+    /// `ws.qdd`.
+    fn outward(tree: &Robot, ws: &mut Workspace, a0: &[Motion]) {
+        let Workspace { li_m_i, c, u, d_inv, uu, a, qdd, .. } = ws;
+        let qdd = qdd.as_mut_slice();
+        view!(li_m_i, c, u, d_inv, uu, a, qdd, a0);
+        aba_outward(tree, li_m_i, &a0[0], c, u, d_inv, uu, a, qdd);
+    }
 }
 
 impl FloatingRobot {
@@ -34,17 +71,14 @@ impl FloatingRobot {
         local_poses_unchecked(tree, ws, &q[NQ..]);
         let v0 = free_joint::motion(&v[..NV]);
         let i0 = &self.base_inertia;
-        let mut root = RootLoad {
-            v0: &v0,
-            ia: ArticulatedInertia::from(i0),
-            pa: v0.cross_force(&i0.mul_motion(&v0)),
-        };
-        let (qd, tau_j) = (&v[NV..], &tau[NV..]);
-        let Workspace { li_m_i, v: vel, c, ia, pa, u, d_inv, uu, .. } = ws;
-        aba_inward(tree, li_m_i, qd, tau_j, Some(&mut root), vel, c, ia, pa, u, d_inv, uu)
-            .map_err(|(i, d)| Error::SingularMassMatrix {
+        let mut load_ia = [ArticulatedInertia::from(i0)];
+        let mut load_pa = [v0.cross_force(&i0.mul_motion(&v0))];
+        inward(tree, ws, &v[NV..], &tau[NV..], &[v0], &mut load_ia, &mut load_pa).map_err(|(i, d)| {
+            Error::SingularMassMatrix {
                 detail: format!("joint {:?} has articulated inertia {d:.3e} about its axis", tree.joints[i].name),
-            })?;
+            }
+        })?;
+        let root = RootLoad { v0: &v0, ia: load_ia[0], pa: load_pa[0] };
         // I^A₀ as a 6 × 6 matrix in [angular; linear] order, column k its product with unit k.
         let mut m = Matrix6::zeros();
         for k in 0..6 {
@@ -63,7 +97,7 @@ impl FloatingRobot {
         };
         let x = chol.solve(&rhs);
         let a0 = Motion::new(Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]));
-        aba_outward(tree, &ws.li_m_i, &a0, &ws.c, &ws.u, &ws.d_inv, &ws.uu, &mut ws.a, ws.qdd.as_mut_slice());
+        outward(tree, ws, &[a0]);
         let g = base.rot.transpose() * tree.gravity;
         let lin = a0.lin + g;
         out[..3].copy_from_slice(lin.as_slice());

@@ -51,7 +51,7 @@ impl FloatingRobot {
         let nv = self.nv();
         super::configuration::check_room(out, 6 * nv)?;
         let total = self.mass_for_com()?;
-        let ic0 = self.composite_passes(ws, &q[NQ..]);
+        let ic0 = self.composite_passes(ws, &q[NQ..], false);
         let c = ic0.h / total;
         let rb = free_joint::pose(q).rot;
         let mut put = |col: usize, f: &Force| {

@@ -11,6 +11,9 @@
 use super::free_joint::{NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::crba::crba_passes;
+use crate::algorithms::rnea::local_poses_of;
+use crate::dispatch::{dispatched, view};
+use crate::model::Robot;
 use crate::algorithms::rnea::world_poses_from_local;
 use crate::error::Result;
 use crate::spatial::{Force, Inertia, Motion};
@@ -30,14 +33,38 @@ pub(crate) fn force_values(f: &Force) -> [f64; 6] {
     [f.lin.x, f.lin.y, f.lin.z, f.ang.x, f.ang.y, f.ang.z]
 }
 
+dispatched! {
+    /// The composite inertias I^cᵢ of the tree's subtrees in their joint frames
+    /// (`ws.ic`), with the local poses, from q (no mass matrix).
+    fn composite_inertias(tree: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let Workspace { li_m_i, sin_q, cos_q, ic, .. } = ws;
+        view!(q, li_m_i, sin_q, cos_q, ic);
+        local_poses_of(tree, q, sin_q, cos_q, li_m_i);
+        for (i, joint) in tree.joints.iter().enumerate() {
+            ic[i] = crate::spatial::InertiaT::lift(&joint.inertia);
+        }
+        for i in (0..tree.n()).rev() {
+            let joint = &tree.joints[i];
+            if let Some(p) = joint.parent {
+                let moved = li_m_i[i].act_inertia_shaped(joint.rotation, &ic[i]);
+                ic[p] += moved;
+            }
+        }
+    }
+}
+
 impl FloatingRobot {
     /// The composite inertias of the tree (`ws.ic`, joint frames), the joint poses in the
-    /// base frame (`ws.o_m_i`), the tree's mass matrix and I^c₀, the whole robot's composite
+    /// base frame (`ws.o_m_i`), the tree's mass matrix (`with_tree_matrix`) and I^c₀, the whole robot's composite
     /// inertia in the base frame, which it returns.
-    pub(crate) fn composite_passes(&self, ws: &mut Workspace, qj: &[f64]) -> Inertia {
+    pub(crate) fn composite_passes(&self, ws: &mut Workspace, qj: &[f64], with_tree_matrix: bool) -> Inertia {
         let tree = &self.tree;
-        ws.size_mass_matrix();
-        crba_passes(tree, ws, qj);
+        if with_tree_matrix {
+            ws.size_mass_matrix();
+            crba_passes(tree, ws, qj);
+        } else {
+            composite_inertias(tree, ws, qj);
+        }
         world_poses_from_local(tree, ws);
         let mut ic0 = self.base_inertia;
         for (i, joint) in tree.joints.iter().enumerate() {
@@ -62,7 +89,7 @@ impl FloatingRobot {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, nv * nv)?;
-        let ic0 = self.composite_passes(ws, &q[NQ..]);
+        let ic0 = self.composite_passes(ws, &q[NQ..], true);
         for k in 0..NV {
             let col = force_values(&ic0.mul_motion(&unit_twist(k)));
             for (r, x) in col.into_iter().enumerate() {

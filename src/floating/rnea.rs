@@ -11,9 +11,20 @@
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::rnea::{local_poses_unchecked, rnea_backward, rnea_forward_from, Root};
+use crate::dispatch::dispatched;
 use crate::error::{all_finite, overflow_error, Result};
+use crate::model::Robot;
 use crate::spatial::{Force, Motion, Vec3};
 use crate::workspace::Workspace;
+
+dispatched! {
+    /// The RNEA passes of the tree on the root body moving at v₀, a₀ (local poses in `ws`).
+    /// Unfused, as the fixed-base RNEA (its passes are latency-bound chains).
+    fn rnea_passes(tree: &Robot, ws: &mut Workspace, qd: &[f64], qdd: &[f64], v0: &Motion, a0: &Motion) {
+        rnea_forward_from(tree, &ws.li_m_i, qd, qdd, Root::Moving(v0, a0), &mut ws.v, &mut ws.a, &mut ws.f);
+        rnea_backward(tree, &ws.li_m_i, qdd, &mut ws.f, ws.tau.as_mut_slice());
+    }
+}
 
 impl FloatingRobot {
     /// τ (nv values) = RNEA(q, v, v̇) into `out`: the base wrench [f; n] in the base frame,
@@ -36,9 +47,7 @@ impl FloatingRobot {
         let v0 = free_joint::motion(&v[..NV]);
         let g = base.rot.transpose() * gravity;
         let a0 = free_joint::motion(&a[..NV]) + Motion::new(Vec3::zeros(), -g);
-        let (qd, qdd) = (&v[NV..], &a[NV..]);
-        rnea_forward_from(tree, &ws.li_m_i, qd, qdd, Root::Moving(&v0, &a0), &mut ws.v, &mut ws.a, &mut ws.f);
-        rnea_backward(tree, &ws.li_m_i, qdd, &mut ws.f, ws.tau.as_mut_slice());
+        rnea_passes(tree, ws, &v[NV..], &a[NV..], &v0, &a0);
         let i0 = &self.base_inertia;
         let mut f0: Force = i0.mul_motion(&a0) + v0.cross_force(&i0.mul_motion(&v0));
         for (i, joint) in tree.joints.iter().enumerate() {
