@@ -52,6 +52,7 @@
 
 pub mod algorithms;
 pub mod batch;
+pub mod contact;
 pub mod control;
 mod dh;
 mod dispatch;

@@ -24,6 +24,7 @@ from ._robodyn import (
     set_num_threads,
 )
 from . import control, lagrangian, models, sizing, trajectory
+from .contact import Contact
 from . import identification
 from . import plot
 from . import mujoco
@@ -41,6 +42,7 @@ viewer._attach()
 __all__ = [
     "Robot",
     "FloatingRobot",
+    "Contact",
     "DHLink",
     "SimulationResult",
     "IKResult",

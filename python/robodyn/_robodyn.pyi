@@ -174,7 +174,12 @@ class FloatingRobot:
 
     def __new__(cls, robot: Robot) -> FloatingRobot: ...
     def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
     def __reduce__(self) -> tuple[Any, tuple[Robot]]: ...
+    def from_mujoco_state(self, qpos: npt.ArrayLike, qvel: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """(q, v) of MuJoCo's (qpos, qvel), for a robot loaded from MuJoCo (see robodyn.mujoco)."""
+    def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """(qpos, qvel) of robodyn's (q, v), for a robot loaded from MuJoCo (see robodyn.mujoco)."""
     @property
     def fixed_base(self) -> Robot:
         """The tree bolted to the world at its root body, as a `Robot`."""
@@ -251,6 +256,40 @@ class FloatingRobot:
         axes (Pinocchio's `ccrba`)."""
     def centroidal_momentum(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
         """h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass]."""
+
+    def contact_jacobian(self, q: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
+        """J_c (m × nv): the contacts' velocity rows, world axes at each contact point,
+        linear before angular, in contact order (a loop closure: relative to `other`)."""
+    def contact_acceleration_bias(self, q: npt.ArrayLike, v: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
+        """γ = J̇_c v (m,): the contacts' classical acceleration at zero q̈ (world axes)."""
+    def constrained_dynamics(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        contacts: Sequence[Any],
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(q̈, forces) of the constrained equations of motion H q̈ + b = τ + J_cᵀ f,
+        J_c q̈ = −γ − k_p e − k_d J_c v (`baumgarte` = (k_p, k_d), zero by default):
+        `forces` (m,) are what the environment exerts on the robot, in contact
+        order, world axes. `damping` μ ≥ 0 regularises a redundant or singular
+        contact set ((Λ⁻¹ + μ1) f = …); at 0 a singular one gets least-norm forces."""
+    def impulse_dynamics(
+        self, q: npt.ArrayLike, v_minus: npt.ArrayLike, contacts: Sequence[Any], restitution: float = 0.0, damping: float = 0.0
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(v⁺, impulses): the velocity just after an impact on `contacts` and the
+        impulses that make it, J_c v⁺ = −e·J_c v⁻ (e = `restitution` in [0, 1])."""
+    def inverse_dynamics_with_contacts(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, qdd: npt.ArrayLike, contacts: Sequence[Any], actuated: npt.ArrayLike | None = None
+    ) -> tuple[_FloatArray, _FloatArray, Any]:
+        """(τ, forces, residual): whole-body inverse dynamics. The unactuated
+        coordinates (`actuated`, a boolean mask of nv; by default a floating base's
+        six are unactuated, every joint of a fixed base actuated) exert nothing: the
+        least-norm contact forces carry them, τ = RNEA(q, v, q̈) − J_cᵀ f. `residual`
+        is zero when q̈ agrees with the contacts (J_c q̈ + γ = 0) and the forces can
+        carry the unactuated coordinates; else it measures by how much they fail."""
 
 class Robot:
     """A robot manipulator model: immutable, cheap to share between threads.
@@ -821,6 +860,39 @@ class Robot:
         robot loaded by `from_mujoco`/`from_mjcf` (a ValueError for any other robot)."""
     def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """(qpos, qvel) of robodyn's (q, v): the inverse of `from_mujoco_state`."""
+    def contact_jacobian(self, q: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
+        """J_c (m × nv): the contacts' velocity rows, world axes at each contact point,
+        linear before angular, in contact order (a loop closure: relative to `other`)."""
+    def contact_acceleration_bias(self, q: npt.ArrayLike, v: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
+        """γ = J̇_c v (m,): the contacts' classical acceleration at zero q̈ (world axes)."""
+    def constrained_dynamics(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        contacts: Sequence[Any],
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(q̈, forces) of the constrained equations of motion H q̈ + b = τ + J_cᵀ f,
+        J_c q̈ = −γ − k_p e − k_d J_c v (`baumgarte` = (k_p, k_d), zero by default):
+        `forces` (m,) are what the environment exerts on the robot, in contact
+        order, world axes. `damping` μ ≥ 0 regularises a redundant or singular
+        contact set ((Λ⁻¹ + μ1) f = …); at 0 a singular one gets least-norm forces."""
+    def impulse_dynamics(
+        self, q: npt.ArrayLike, v_minus: npt.ArrayLike, contacts: Sequence[Any], restitution: float = 0.0, damping: float = 0.0
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(v⁺, impulses): the velocity just after an impact on `contacts` and the
+        impulses that make it, J_c v⁺ = −e·J_c v⁻ (e = `restitution` in [0, 1])."""
+    def inverse_dynamics_with_contacts(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, qdd: npt.ArrayLike, contacts: Sequence[Any], actuated: npt.ArrayLike | None = None
+    ) -> tuple[_FloatArray, _FloatArray, Any]:
+        """(τ, forces, residual): whole-body inverse dynamics. The unactuated
+        coordinates (`actuated`, a boolean mask of nv; by default a floating base's
+        six are unactuated, every joint of a fixed base actuated) exert nothing: the
+        least-norm contact forces carry them, τ = RNEA(q, v, q̈) − J_cᵀ f. `residual`
+        is zero when q̈ agrees with the contacts (J_c q̈ + γ = 0) and the forces can
+        carry the unactuated coordinates; else it measures by how much they fail."""
     def to_mjcf(self) -> str:
         """The robot as MJCF that MuJoCo compiles to the same kinematics and dynamics
         (explicit inertials, hinge and slide joints with range, armature, damping,

@@ -32,11 +32,16 @@ ValueError with ``strict=True``): equality constraints, tendons, actuators that 
 plain joint torque sources (activation dynamics, gains and biases of servos, transmissions
 through tendons or sites), contacts (geoms that collide, explicit pairs), joint springs,
 nonlinear damping, gravity compensation, fluid forces, mocap bodies, flex bodies, plugins.
-Free and ball joints need a floating-base joint layer that robodyn does not have yet:
-a model with them is always a ValueError naming them.
+A free joint on a child of the world body (the root of a walking or flying model: Ant,
+Humanoid, quadrupeds) makes the robot a :class:`robodyn.FloatingRobot` whose root link is
+that body; bodies fixed to the world beside it are left out (listed in the warning).
+Ball joints, and free joints elsewhere, are not loaded yet: a model with them is a
+ValueError naming them.
 
-State. robodyn's coordinates are MuJoCo's, in qpos/qvel order: q = qpos, v = qvel (for
-hinge and slide joints, the only ones loaded now). ``robot.from_mujoco_state(qpos, qvel)``
+State. robodyn's coordinates are MuJoCo's, in qpos/qvel order: q = qpos, v = qvel for
+hinge and slide joints. A free joint's differ: MuJoCo's qpos holds [x, y, z, qw, qx, qy,
+qz] (scalar first) and its qvel [ṗ in world axes, ω in body axes]; robodyn's (Pinocchio's)
+q holds [x, y, z, qx, qy, qz, qw] and v [Rᵀṗ, ω], both in body axes. ``robot.from_mujoco_state(qpos, qvel)``
 and ``robot.mujoco_state(q, v)`` convert (batches (N, nq) too) and check the shapes; they
 work on robots made by ``from_mujoco``/``from_mjcf`` (and on equal robots: copies and
 pickles), which this module remembers, and refuse any other robot with a ValueError.
@@ -201,6 +206,9 @@ class _MujocoCoordinates:
     nq: int
     nv: int
     joints: tuple[str, ...]
+    # The model's root body moves on a free joint (qpos [x y z qw qx qy qz], qvel [ṗ in
+    # world axes, ω in body axes]): the robot is a FloatingRobot.
+    floating: bool = False
 
 
 _REGISTRY: dict[Any, _MujocoCoordinates] = {}
@@ -249,13 +257,21 @@ def _check_batches(a: np.ndarray, b: np.ndarray, na: str, nb: str) -> None:
 def from_mujoco_state(robot, qpos, qvel) -> tuple[np.ndarray, np.ndarray]:
     """(q, v): robodyn's coordinates of MuJoCo's state (qpos, qvel) of the model the robot was
     loaded from; (nq,) and (nv,), or batches (N, nq) and (N, nv). For hinge and slide joints
-    (the only ones loaded now) q = qpos and v = qvel. A robot that did not come from MuJoCo
-    is a ValueError."""
+    q = qpos and v = qvel; a free joint's quaternion moves its scalar last and its linear
+    velocity into the body's axes (v = Rᵀṗ). A robot that did not come from MuJoCo is a
+    ValueError."""
     c = _coordinates_of(robot)
     qpos = _state_rows("qpos", qpos, c.nq, "MuJoCo's nq")
     qvel = _state_rows("qvel", qvel, c.nv, "MuJoCo's nv")
     _check_batches(qpos, qvel, "qpos", "qvel")
-    return qpos, qvel
+    if not c.floating:
+        return qpos, qvel
+    q = np.concatenate([qpos[..., :3], qpos[..., 4:7], qpos[..., 3:4], qpos[..., 7:]], axis=-1)
+    norm = np.linalg.norm(q[..., 3:7], axis=-1, keepdims=True)
+    R = _rotations_xyzw(q[..., 3:7] / norm)
+    v = qvel.copy()
+    v[..., :3] = np.einsum("...ji,...j->...i", R, qvel[..., :3])  # Rᵀ ṗ: the body's axes
+    return q, v
 
 
 def mujoco_state(robot, q, v) -> tuple[np.ndarray, np.ndarray]:
@@ -265,7 +281,26 @@ def mujoco_state(robot, q, v) -> tuple[np.ndarray, np.ndarray]:
     q = _state_rows("q", q, c.nq, "the robot's coordinates")
     v = _state_rows("v", v, c.nv, "the robot's velocities")
     _check_batches(q, v, "q", "v")
-    return q, v
+    if not c.floating:
+        return q, v
+    qpos = np.concatenate([q[..., :3], q[..., 6:7], q[..., 3:6], q[..., 7:]], axis=-1)
+    R = _rotations_xyzw(q[..., 3:7] / np.linalg.norm(q[..., 3:7], axis=-1, keepdims=True))
+    qvel = v.copy()
+    qvel[..., :3] = np.einsum("...ij,...j->...i", R, v[..., :3])  # R v: world axes
+    return qpos, qvel
+
+
+def _rotations_xyzw(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4) in (x, y, z, w) order."""
+    x, y, z, w = (quat[..., k] for k in range(4))
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=-2,
+    )
 
 
 # --------------------------------------------------------------------------------------
@@ -295,12 +330,36 @@ def _unique(base: str, used: set[str]) -> str:
     return name
 
 
+def _free_root(mujoco, model) -> int | None:
+    """The body on the model's one free joint, when that joint can be the floating base: the
+    only joint of a child of the world, with no other moving tree beside it; else None."""
+    free = int(mujoco.mjtJoint.mjJNT_FREE)
+    frees = [j for j in range(model.njnt) if int(model.jnt_type[j]) == free]
+    if len(frees) != 1:
+        return None
+    b = int(model.jnt_bodyid[frees[0]])
+    if int(model.body_parentid[b]) != 0 or int(model.body_jntnum[b]) != 1:
+        return None
+    for other in range(1, model.nbody):
+        if other != b and _root_child(model, other) != b and int(model.body_jntnum[other]) > 0:
+            return None  # a second moving tree on the world
+    return b
+
+
+def _root_child(model, b: int) -> int:
+    """The child of the world whose subtree holds body b."""
+    while int(model.body_parentid[b]) != 0:
+        b = int(model.body_parentid[b])
+    return b
+
+
 def _refused_joints(mujoco, model, joint_names: list[str]) -> list[str]:
     kinds = {int(mujoco.mjtJoint.mjJNT_FREE): "free", int(mujoco.mjtJoint.mjJNT_BALL): "ball"}
+    root = _free_root(mujoco, model)
     return [
         f"{joint_names[j]!r} ({kinds[int(t)]})"
         for j, t in enumerate(np.asarray(model.jnt_type).ravel())
-        if int(t) in kinds
+        if int(t) in kinds and not (root is not None and int(model.jnt_bodyid[j]) == root)
     ]
 
 
@@ -415,8 +474,10 @@ def _effort_limits(mujoco, model) -> np.ndarray:
     return limit
 
 
-def _urdf_from_model(mujoco, model, body_names, joint_names) -> tuple[str, list[str]]:
-    """URDF text of the model for robodyn's loader, and the joint names in qpos order."""
+def _urdf_from_model(mujoco, model, body_names, joint_names, root: int | None = None) -> tuple[str, list[str]]:
+    """URDF text of the model for robodyn's loader, and the joint names in qpos order. With
+    `root` (the body on the free joint) the URDF's root link is that body, and the bodies
+    outside its subtree (fixed to the world) are left out."""
     hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
     gravity = np.array(model.opt.gravity, dtype=float)
     if int(model.opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY):
@@ -451,8 +512,13 @@ def _urdf_from_model(mujoco, model, body_names, joint_names) -> tuple[str, list[
             f'iyy="{_num(I[1, 1])}" iyz="{_num(I[1, 2])}" izz="{_num(I[2, 2])}"/></inertial>'
         )
 
-    links.append(f'  <link name="{_xml_attr(body_names[0])}">{inertial(0) if model.body_mass[0] > 0 else ""}</link>')
+    if root is None:
+        links.append(f'  <link name="{_xml_attr(body_names[0])}">{inertial(0) if model.body_mass[0] > 0 else ""}</link>')
+    else:
+        links.append(f'  <link name="{_xml_attr(body_names[root])}">{inertial(root)}</link>')
     for b in range(1, model.nbody):
+        if root is not None and (b == root or _root_child(model, b) != root):
+            continue
         name = body_names[b]
         parent = body_names[int(model.body_parentid[b])]
         links.append(f'  <link name="{_xml_attr(name)}">{inertial(b)}</link>')
@@ -534,9 +600,10 @@ def _model_name(mujoco, model) -> str:
 
 def from_mujoco(model, strict: bool = False):
     """The robot of a compiled MuJoCo model (``mujoco.MjModel``) made of hinge and slide
-    joints; see the module's documentation for the mapping. What robodyn cannot represent is
-    listed in one :class:`MujocoConversionWarning`, or refused with a ValueError when
-    ``strict=True``; free and ball joints are always a ValueError (not supported yet)."""
+    joints, on a free joint when its root body has one (then a ``FloatingRobot``); see the
+    module's documentation for the mapping. What robodyn cannot represent is listed in one
+    :class:`MujocoConversionWarning`, or refused with a ValueError when ``strict=True``;
+    ball joints are always a ValueError (not supported yet)."""
     mujoco = _mujoco()
     from ._robodyn import Robot
 
@@ -547,10 +614,21 @@ def from_mujoco(model, strict: bool = False):
     refused = _refused_joints(mujoco, model, joint_names)
     if refused:
         raise ValueError(
-            f"model: expected hinge and slide joints only, got free/ball joint(s) {', '.join(refused)}: "
-            "free and ball joints are not supported yet (they need a floating-base joint layer)"
+            f"model: expected hinge and slide joints (and one free joint on a child of the world), got "
+            f"free/ball joint(s) {', '.join(refused)}: ball joints, and free joints other than one floating "
+            "base, are not supported yet"
         )
+    root = _free_root(mujoco, model)
     unsupported = _unsupported(mujoco, model, body_names, joint_names)
+    if root is not None:
+        d = int(model.jnt_dofadr[int(model.body_jntadr[root])])
+        if np.any(np.asarray(model.dof_armature[d : d + 6]) != 0) or np.any(np.asarray(model.dof_damping[d : d + 6]) != 0):
+            unsupported.append(f"armature or damping on the free joint of body {body_names[root]!r}")
+        static = [body_names[b] for b in range(1, model.nbody) if _root_child(model, b) != root]
+        if static:
+            unsupported.append(
+                f"bodies fixed to the world beside the floating body ({', '.join(repr(n) for n in static[:6])})"
+            )
     if unsupported and strict:
         raise ValueError(
             "model: expected only what robodyn represents (strict=True), got: " + "; ".join(unsupported)
@@ -563,11 +641,12 @@ def from_mujoco(model, strict: bool = False):
             ),
             stacklevel=3,
         )
-    text, order = _urdf_from_model(mujoco, model, body_names, joint_names)
-    robot = Robot.from_urdf_string(text, strict=strict)
-    if list(robot.joint_names) != order:  # pragma: no cover - guards the order argument above
+    text, order = _urdf_from_model(mujoco, model, body_names, joint_names, root)
+    robot = Robot.from_urdf_string(text, strict=strict, floating_base=root is not None)
+    names = list(robot.joint_names)[1:] if root is not None else list(robot.joint_names)
+    if names != order:  # pragma: no cover - guards the order argument above
         raise RuntimeError(f"joint order {robot.joint_names} differs from MuJoCo's {order}")
-    _register(robot, _MujocoCoordinates(int(model.nq), int(model.nv), tuple(order)))
+    _register(robot, _MujocoCoordinates(int(model.nq), int(model.nv), tuple(order), root is not None))
     return robot
 
 
@@ -939,4 +1018,8 @@ def _attach() -> None:
     Robot.from_mujoco = staticmethod(robot_from_mujoco)
     Robot.from_mujoco_state = robot_from_mujoco_state
     Robot.mujoco_state = robot_mujoco_state
+    from ._robodyn import FloatingRobot
+
+    FloatingRobot.from_mujoco_state = robot_from_mujoco_state
+    FloatingRobot.mujoco_state = robot_mujoco_state
     Robot.to_mjcf = robot_to_mjcf

@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex};
 pub struct PyFloatingRobot {
     pub(crate) inner: Arc<FloatingRobot>,
     pub(crate) tree: Py<PyRobot>,
-    ws: Mutex<Workspace>,
+    pub(crate) ws: Mutex<Workspace>,
 }
 
 impl PyFloatingRobot {
@@ -142,8 +142,14 @@ impl PyFloatingRobot {
             .unwrap_or(false)
     }
 
-    fn __hash__(&self) -> PyResult<isize> {
-        Err(pyo3::exceptions::PyTypeError::new_err("unhashable type: 'FloatingRobot'"))
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        "floating".hash(&mut h);
+        self.inner.name().hash(&mut h);
+        self.inner.joint_names().hash(&mut h);
+        self.fixed().link_names().hash(&mut h);
+        h.finish()
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Py<PyRobot>,))> {

@@ -4,6 +4,7 @@
 
 mod arrays;
 mod cartesian;
+mod contact;
 mod centroidal;
 mod derivatives;
 mod dh;

@@ -15,7 +15,7 @@ use crate::error::{check_vector, Result};
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::Real;
-use crate::spatial::{InertiaT, PoseT};
+use crate::spatial::{ForceT, InertiaT, PoseT};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
 
@@ -67,6 +67,23 @@ pub(crate) fn crba_of<T: Real>(
     ic: &mut [InertiaT<T>],
     h: &mut [T],
 ) {
+    crba_with_root(robot, q, li_m_i, sin_q, cos_q, ic, h, None);
+}
+
+/// [`crba_of`], also leaving in `root_forces[i]` (when given) each column's force Fᵢ carried
+/// past its branch's root joint into the base frame (the base rows of a floating base's H).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn crba_with_root<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    ic: &mut [InertiaT<T>],
+    h: &mut [T],
+    mut root_forces: Option<&mut [ForceT<T>]>,
+) {
     let n = robot.n();
     local_poses_of(robot, q, sin_q, cos_q, li_m_i);
     let (li_m_i, ic, h) = (&li_m_i[..n], &mut ic[..n], &mut h[..n * n]);
@@ -104,6 +121,9 @@ pub(crate) fn crba_of<T: Real>(
                 // (checked on the line above), whose length is n.
                 unsafe { set_one(h, n, j, i, hji) };
             }
+            if let Some(rf) = root_forces.as_deref_mut() {
+                rf[i] = li_m_i[j].act_force_shaped(joints[j].rotation, &f);
+            }
             continue;
         }
         let other = &joints[k];
@@ -132,6 +152,11 @@ pub(crate) fn crba_of<T: Real>(
             let x = joints[j].s_dot_pair(&fg);
             // SAFETY: as above: j and k index `joints` (checked), i < n, h is n × n.
             unsafe { set_pair(h, n, j, [i, k], x) };
+        }
+        if let Some(rf) = root_forces.as_deref_mut() {
+            let [a, b] = li_m_i[j].act_forces_shaped(joints[j].rotation, &fg);
+            rf[i] = a;
+            rf[k] = b;
         }
         i = k;
     }

@@ -297,6 +297,23 @@ pub(crate) fn gravity_of<T: Real>(
     subtree_moment: &mut [Vector3<T>],
     tau: &mut [T],
 ) {
+    gravity_in(robot, &robot.gravity, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+}
+
+/// [`gravity_of`] with the gravity vector `g` (base frame) in place of the robot's.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gravity_in<T: Real>(
+    robot: &Robot,
+    g: &Vec3,
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    tau: &mut [T],
+) {
     let n = robot.n();
     joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
     let (o_m_i, tau) = (&o_m_i[..n], &mut tau[..n]);
@@ -308,7 +325,6 @@ pub(crate) fn gravity_of<T: Real>(
         subtree_mass[i] = m;
         subtree_moment[i] = ops::scale(&c, T::splat(m));
     }
-    let g = &robot.gravity;
     for i in (0..n).rev() {
         let joint = &robot.joints[i];
         let (m, mc) = (subtree_mass[i], subtree_moment[i]);

@@ -79,34 +79,32 @@ impl FloatingRobot {
         let nv = self.nv();
         super::configuration::check_room(out, 3 * nv)?;
         let total = self.mass_for_com()?;
-        joint_poses(&self.tree, ws, &q[NQ..])?;
-        let c = self.com_in_base(ws, total);
+        let tree_mass: f64 = self.tree.joints.iter().map(|j| j.inertia.mass).sum();
         let rb = free_joint::pose(q).rot;
+        // The joints: the tree's centre-of-mass Jacobian of its moving bodies (which places
+        // the joints, ws.o_m_i), weighed by their share of the mass.
+        if tree_mass > 0.0 {
+            let jc = crate::algorithms::centroidal::com_jacobian(&self.tree, ws, &q[NQ..])?;
+            let share = tree_mass / total;
+            for i in 0..self.n() {
+                let col = rb * jc.fixed_view::<3, 1>(0, i) * share;
+                for r in 0..3 {
+                    out[r * nv + NV + i] = col[r];
+                }
+            }
+        } else {
+            joint_poses(&self.tree, ws, &q[NQ..])?;
+            for r in 0..3 {
+                out[r * nv + NV..(r + 1) * nv].fill(0.0);
+            }
+        }
+        let c = self.com_in_base(ws, total);
         // The base: ċ = R_b(v + ω × c).
         let lin = rb * -skew(&c);
         for r in 0..3 {
             for k in 0..3 {
                 out[r * nv + k] = rb[(r, k)];
                 out[r * nv + 3 + k] = lin[(r, k)];
-            }
-        }
-        // The joints: the tree's centre-of-mass Jacobian of its moving bodies, weighed by
-        // their share of the mass.
-        if self.n() > 0 {
-            let tree_mass: f64 = self.tree.joints.iter().map(|j| j.inertia.mass).sum();
-            if tree_mass > 0.0 {
-                let jc = crate::algorithms::centroidal::com_jacobian(&self.tree, ws, &q[NQ..])?;
-                let share = tree_mass / total;
-                for i in 0..self.n() {
-                    let col = rb * jc.fixed_view::<3, 1>(0, i) * share;
-                    for r in 0..3 {
-                        out[r * nv + NV + i] = col[r];
-                    }
-                }
-            } else {
-                for r in 0..3 {
-                    out[r * nv + NV..(r + 1) * nv].fill(0.0);
-                }
             }
         }
         check_output("com_jacobian", out, &[("q", q)])

@@ -10,7 +10,7 @@
 
 use super::free_joint::{NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::crba::crba_passes;
+use crate::algorithms::crba::crba_with_root;
 use crate::algorithms::rnea::local_poses_of;
 use crate::dispatch::{dispatched, view};
 use crate::model::Robot;
@@ -34,6 +34,17 @@ pub(crate) fn force_values(f: &Force) -> [f64; 6] {
 }
 
 dispatched! {
+    /// The tree's CRBA (`ws.mass_matrix`, `ws.ic`, the local poses), with each column's
+    /// force carried into the base frame in `ws.f`.
+    fn crba_and_base_rows(tree: &Robot, ws: &mut Workspace, q: &[f64]) {
+        let Workspace { li_m_i, sin_q, cos_q, ic, f, mass_matrix, .. } = ws;
+        let h = mass_matrix.as_mut_slice();
+        view!(q, li_m_i, sin_q, cos_q, ic, h, f);
+        crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, Some(f));
+    }
+}
+
+dispatched! {
     /// The composite inertias I^cᵢ of the tree's subtrees in their joint frames
     /// (`ws.ic`), with the local poses, from q (no mass matrix).
     fn composite_inertias(tree: &Robot, ws: &mut Workspace, q: &[f64]) {
@@ -54,18 +65,19 @@ dispatched! {
 }
 
 impl FloatingRobot {
-    /// The composite inertias of the tree (`ws.ic`, joint frames), the joint poses in the
-    /// base frame (`ws.o_m_i`), the tree's mass matrix (`with_tree_matrix`) and I^c₀, the whole robot's composite
-    /// inertia in the base frame, which it returns.
+    /// The composite inertias of the tree (`ws.ic`, joint frames) and I^c₀, the whole
+    /// robot's composite inertia in the base frame, which it returns; with
+    /// `with_tree_matrix` the tree's mass matrix and the base rows Fᵢ (`ws.f`), else the
+    /// joint poses in the base frame (`ws.o_m_i`, for [`FloatingRobot::subtree_momentum`]).
     pub(crate) fn composite_passes(&self, ws: &mut Workspace, qj: &[f64], with_tree_matrix: bool) -> Inertia {
         let tree = &self.tree;
         if with_tree_matrix {
             ws.size_mass_matrix();
-            crba_passes(tree, ws, qj);
+            crba_and_base_rows(tree, ws, qj);
         } else {
             composite_inertias(tree, ws, qj);
+            world_poses_from_local(tree, ws);
         }
-        world_poses_from_local(tree, ws);
         let mut ic0 = self.base_inertia;
         for (i, joint) in tree.joints.iter().enumerate() {
             if joint.parent.is_none() {
@@ -97,7 +109,7 @@ impl FloatingRobot {
             }
         }
         for i in 0..self.n() {
-            let col = force_values(&self.subtree_momentum(ws, i));
+            let col = force_values(&ws.f[i]);
             for (r, x) in col.into_iter().enumerate() {
                 out[r * nv + NV + i] = x;
                 out[(NV + i) * nv + r] = x;

@@ -10,12 +10,22 @@
 
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::rnea::{local_poses_unchecked, rnea_backward, rnea_forward_from, Root};
-use crate::dispatch::dispatched;
+use crate::algorithms::rnea::{gravity_in, local_poses_unchecked, rnea_backward, rnea_forward_from, Root};
+use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, overflow_error, Result};
 use crate::model::Robot;
 use crate::spatial::{Force, Motion, Vec3};
 use crate::workspace::Workspace;
+
+dispatched! {
+    /// The fixed-base G of the tree under gravity `g` (base frame), with the subtree sums.
+    fn tree_gravity(tree: &Robot, ws: &mut Workspace, q: &[f64], g: &Vec3) {
+        let Workspace { o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau, .. } = ws;
+        let tau = tau.as_mut_slice();
+        view!(q, o_m_i, sin_q, cos_q, subtree_moment, tau);
+        gravity_in(tree, g, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+    }
+}
 
 dispatched! {
     /// The RNEA passes of the tree on the root body moving at v₀, a₀ (local poses in `ws`).
@@ -78,13 +88,26 @@ impl FloatingRobot {
     }
 
     /// G(q) (nv): the generalized gravity forces, the RNEA at rest; the first six are the
-    /// base wrench that holds the whole robot up.
+    /// base wrench that holds the whole robot up. At rest the base is a fixed base: the
+    /// joints carry the fixed-base G of the tree under gravity in the base frame,
+    /// g_b = R_bᵀg (subtree masses and first moments, as the fixed-base G), and the base
+    /// the whole weight, f = −m g_b, n = −(m c) × g_b about its origin.
     pub fn gravity_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;
         super::configuration::check_room(out, self.nv())?;
-        let zeros = std::mem::take(&mut ws.zeros_nv);
-        self.rnea_unchecked(ws, q, &zeros, &zeros, &self.tree.gravity, out);
-        ws.zeros_nv = zeros;
+        let tree = &self.tree;
+        let g = free_joint::pose(q).rot.transpose() * tree.gravity;
+        tree_gravity(tree, ws, &q[NQ..], &g);
+        let (mut mass, mut moment) = (self.base_inertia.mass, self.base_inertia.h);
+        for (i, joint) in tree.joints.iter().enumerate() {
+            if joint.parent.is_none() {
+                mass += ws.subtree_mass[i];
+                moment += ws.subtree_moment[i];
+            }
+        }
+        let f = Force::new(-moment.cross(&g), -g * mass);
+        free_joint::write_force(&f, &mut out[..NV]);
+        out[NV..].copy_from_slice(ws.tau.as_slice());
         crate::error::check_output("gravity_torques", out, &[("q", q)])
     }
 }

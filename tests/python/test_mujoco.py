@@ -143,6 +143,58 @@ def check_agrees(model, robot, count: int = 3, seed: int = 0, rtol: float = RTOL
         model.opt.disableflags = flags
 
 
+def check_agrees_floating(model, robot, count: int = 2, seed: int = 0, rtol: float = RTOL) -> None:
+    """check_agrees for a model on a free joint (a FloatingRobot). MuJoCo's qvel holds the
+    root's ṗ in world axes, robodyn's v its Rᵀṗ: v = T·qvel with T = diag(Rᵀ, 1), so that
+    M = TᵀHT, qfrc = Tᵀτ, and v̇ = T·qacc + Ṫ·qvel, Ṫ·qvel = [−ω × Rᵀṗ; 0]."""
+    flags = int(model.opt.disableflags)
+    model.opt.disableflags = flags | RIGID_ONLY
+    try:
+        data = mujoco.MjData(model)
+        names = body_names(model)
+        bodies = [b for b in range(1, model.nbody) if names[b] in robot.link_names]
+        index = [robot.link_names.index(names[b]) for b in bodies]
+        extent = max(1.0, float(model.stat.extent))
+        rng = np.random.default_rng(seed)
+        for qpos, qvel, qacc, unit_tau in random_states(model, count, seed):
+            quat = rng.standard_normal(4)
+            j0 = int(model.body_jntadr[bodies[0]])
+            a = int(model.jnt_qposadr[j0])
+            qpos[a : a + 3] = rng.uniform(-1, 1, 3)
+            qpos[a + 3 : a + 7] = quat / np.linalg.norm(quat)
+            q, v = robot.from_mujoco_state(qpos, qvel)
+            back = robot.mujoco_state(q, v)
+            assert_close(back[0], qpos, 1e-14, "qpos round trip")
+            assert_close(back[1], qvel, 1e-14, "qvel round trip")
+            R = robot.forward_kinematics(q, link=names[bodies[0]])[:3, :3]
+            T = np.eye(model.nv)
+            T[:3, :3] = R.T
+            drift = np.zeros(model.nv)
+            drift[:3] = -np.cross(v[3:6], v[:3])
+            data.qpos[:], data.qvel[:] = qpos, qvel
+            mujoco.mj_kinematics(model, data)
+            poses = robot.link_poses(q)[index]
+            assert_close(poses[:, :3, 3] / extent, data.xpos[bodies] / extent, rtol, "body positions")
+            assert_close(poses[:, :3, :3], data.xmat[bodies].reshape(-1, 3, 3), rtol, "body orientations")
+            data.qfrc_applied[:] = 0.0
+            mujoco.mj_forward(model, data)
+            M = full_mass_matrix(model, data)
+            H = robot.mass_matrix(q)
+            assert_close(T.T @ H @ T, M, rtol, "mass matrix")
+            assert_close(T.T @ (robot.bias_torques(q, v) + H @ drift), data.qfrc_bias, rtol, "qfrc_bias")
+            data.qacc[:] = qacc
+            mujoco.mj_inverse(model, data)
+            tau = robot.inverse_dynamics(q, v, T @ qacc + drift)
+            assert_close(T.T @ tau, data.qfrc_inverse, rtol, "mj_inverse")
+            applied = np.max(np.abs(M)) * unit_tau
+            data.qfrc_applied[:] = applied
+            mujoco.mj_forward(model, data)
+            vdot = robot.forward_dynamics(q, v, np.linalg.solve(T.T, applied))
+            assert_close(np.linalg.solve(T, vdot - drift), data.qacc, 1e3 * rtol, "qacc")
+    finally:
+        model.opt.disableflags = flags
+
+
 def load(model, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MujocoConversionWarning)
@@ -341,13 +393,33 @@ def test_equalities_tendons_springs_and_servos_are_listed():
     assert "'plain'" not in message
 
 
-@pytest.mark.parametrize("kind", ["free", "ball"])
-def test_free_and_ball_joints_are_refused_by_name(kind):
-    xml = f"""<mujoco><worldbody><body name="torso"><joint name="root" type="{kind}"/>
+def test_ball_joints_and_free_joints_off_the_root_are_refused_by_name():
+    ball = """<mujoco><worldbody><body name="torso"><joint name="root" type="ball"/>
               <geom size="0.1"/><body name="leg"><joint name="knee"/><geom size="0.1"/></body>
               </body></worldbody></mujoco>"""
-    with pytest.raises(ValueError, match=rf"'root' \({kind}\).*not supported yet"):
-        Robot.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    with pytest.raises(ValueError, match=r"'root' \(ball\).*not supported yet"):
+        Robot.from_mujoco(mujoco.MjModel.from_xml_string(ball))
+    deep = """<mujoco><worldbody><body name="torso"><joint name="hinge"/><geom size="0.1"/>
+              <body name="leg"><freejoint name="loose"/><geom size="0.1"/></body>
+              </body></worldbody></mujoco>"""
+    with pytest.raises(ValueError, match=r"'loose' \(free\).*not supported yet"):
+        Robot.from_mujoco(mujoco.MjModel.from_xml_string(deep))
+
+
+def test_a_free_root_body_loads_as_a_floating_robot():
+    xml = """<mujoco><option gravity="0 0 -9.81"/><worldbody><geom type="plane" size="5 5 0.1"/>
+              <body name="torso" pos="0 0 1"><freejoint name="root"/><geom size="0.1" mass="2"/>
+              <body name="leg" pos="0.1 0 -0.1"><joint name="knee" axis="0 1 0"/>
+              <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.03"/></body>
+              </body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    robot = load(model)
+    assert isinstance(robot, robodyn.FloatingRobot)
+    assert robot.joint_names == ["root_joint", "knee"] and robot.link_names[0] == "torso"
+    check_agrees_floating(model, robot, count=3)
+    # MuJoCo's quaternion leads with its scalar, robodyn's ends with it
+    q, v = robot.from_mujoco_state(model.qpos0, np.zeros(model.nv))
+    np.testing.assert_array_equal(q[3:7], [0, 0, 0, 1])
 
 
 def test_bad_arguments_name_themselves(tmp_path):
@@ -434,6 +506,14 @@ def test_wheel_models_load_and_agree_or_are_refused(path):
     if model is None:
         pytest.skip("MuJoCo does not compile this file on its own (a fragment, a schema, missing meshes)")
     free_or_ball = [j for j in range(model.njnt) if int(model.jnt_type[j]) in FREE_OR_BALL]
+    from robodyn.mujoco import _free_root
+
+    root = _free_root(mujoco, model)
+    if root is not None and len(free_or_ball) == 1:
+        robot = load(model)
+        assert isinstance(robot, robodyn.FloatingRobot) and robot.nv == model.nv and robot.nq == model.nq
+        check_agrees_floating(model, robot, count=2, seed=6)
+        return
     if free_or_ball:
         name = model.joint(free_or_ball[0]).name
         with pytest.raises(ValueError, match="free/ball joint.*not supported yet") as e:

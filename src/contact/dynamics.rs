@@ -1,0 +1,254 @@
+//! Constrained forward dynamics, impulses and inverse dynamics with contacts, by the
+//! operational-space form of the KKT system (see the module docs).
+//!
+//!   H q̈ + b = τ + J_cᵀ f,   J_c q̈ = −γ − k_p e − k_d J_c v   (Baumgarte 1972)
+//!
+//! With H = LLᵀ, q̈₀ = H⁻¹(τ − b) (the unconstrained acceleration), Y = L⁻¹J_cᵀ and
+//! Λ⁻¹ = YᵀY: (Λ⁻¹ + μ1) f = −γ − k_p e − k_d J_c v − J_c q̈₀ and q̈ = q̈₀ + H⁻¹J_cᵀ f.
+//! μ (`damping`) regularises a redundant or singular contact set (four feet and a loop,
+//! an arm at a singularity); with μ = 0 a singular Λ⁻¹ gets the least-norm forces of its
+//! pseudo-inverse (the contact-space directions the robot cannot move carry no force).
+
+use super::kinematics::{contact_drift_into, contact_error_into, contact_jacobian_into};
+use super::{rows_of, Contact, Multibody};
+use crate::error::{check_finite, check_output, Error, Result};
+use crate::workspace::Workspace;
+use nalgebra::{DMatrix, DVector};
+
+/// The solution of the constrained equations of motion: q̈ (nv) and the contact forces
+/// (m, in contact order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactSolve {
+    pub qdd: Vec<f64>,
+    pub forces: Vec<f64>,
+}
+
+/// Reusable scratch for the contact algorithms (sized at first use for one robot and one
+/// number of constraint rows).
+#[derive(Debug, Clone, Default)]
+pub struct ConstrainedDynamics {
+    h: DMatrix<f64>,
+    jc: DMatrix<f64>,
+    scratch: Vec<f64>,
+    rows: Vec<f64>,
+    gamma: DVector<f64>,
+    err: DVector<f64>,
+    b: DVector<f64>,
+}
+
+/// Solves the symmetric positive semi-definite system (G + μ1) x = r: by Cholesky where it
+/// succeeds and is well conditioned, else by the pseudo-inverse of its eigendecomposition
+/// (least-norm x, eigenvalues below 10⁻¹²·max discarded).
+fn solve_psd(g: &DMatrix<f64>, mu: f64, r: &DVector<f64>) -> DVector<f64> {
+    let m = g.nrows();
+    let mut a = g.clone();
+    for i in 0..m {
+        a[(i, i)] += mu;
+    }
+    let scale = a.diagonal().amax().max(f64::MIN_POSITIVE);
+    if let Some(chol) = a.clone().cholesky() {
+        let l = chol.l_dirty();
+        let dmin = (0..m).map(|i| l[(i, i)] * l[(i, i)]).fold(f64::INFINITY, f64::min);
+        if dmin > 1e-10 * scale {
+            return chol.solve(r);
+        }
+    }
+    let eig = a.symmetric_eigen();
+    let tol = 1e-12 * eig.eigenvalues.amax().max(f64::MIN_POSITIVE);
+    let qt_r = eig.eigenvectors.transpose() * r;
+    let scaled = DVector::from_iterator(m, qt_r.iter().zip(eig.eigenvalues.iter()).map(|(x, l)| if *l > tol { x / l } else { 0.0 }));
+    &eig.eigenvectors * scaled
+}
+
+impl ConstrainedDynamics {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// H, its Cholesky factor (in `self.h`), J_c (`self.jc`, m × nv) and the bias b.
+    fn prepare<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact]) -> Result<usize> {
+        let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
+        if self.h.shape() != (nv, nv) {
+            self.h = DMatrix::zeros(nv, nv);
+        }
+        if self.jc.shape() != (m, nv) {
+            self.jc = DMatrix::zeros(m, nv);
+        }
+        self.scratch.resize(6 * nv, 0.0);
+        self.rows.resize(m * nv, 0.0);
+        self.gamma = DVector::zeros(m);
+        self.err = DVector::zeros(m);
+        self.b = DVector::zeros(nv);
+        robot.mass_matrix_into(ws, q, self.h.as_mut_slice())?;
+        contact_jacobian_into(robot, ws, q, contacts, &mut self.scratch, &mut self.rows)?;
+        self.jc = DMatrix::from_row_slice(m, nv, &self.rows);
+        let zeros = vec![0.0; nv];
+        robot.rnea_into(ws, q, v, &zeros, &robot.tree().gravity(), self.b.as_mut_slice());
+        Ok(m)
+    }
+
+    /// The Cholesky factor of H (an error naming H if it has none).
+    fn factor(&self) -> Result<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>> {
+        self.h.clone().cholesky().ok_or_else(|| Error::SingularMassMatrix {
+            detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string(),
+        })
+    }
+
+    /// Constrained forward dynamics: q̈ and the contact forces at (q, v) under τ, the
+    /// contacts' accelerations held to −k_p e − k_d ė (`baumgarte` = (k_p, k_d) ≥ 0).
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        contacts: &[Contact],
+        baumgarte: (f64, f64),
+        damping: f64,
+    ) -> Result<ContactSolve> {
+        robot.check(ws, q, &[("v", v), ("tau", tau)])?;
+        check_gains(baumgarte, damping)?;
+        let m = self.prepare(robot, ws, q, v, contacts)?;
+        contact_drift_into(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
+        let (kp, kd) = baumgarte;
+        if kp != 0.0 {
+            contact_error_into(robot, ws, q, contacts, self.err.as_mut_slice())?;
+        }
+        let chol = self.factor()?;
+        let vv = DVector::from_column_slice(v);
+        let rhs_free = DVector::from_column_slice(tau) - &self.b;
+        let qdd0 = chol.solve(&rhs_free);
+        let mut f = DVector::zeros(m);
+        let mut qdd = qdd0.clone();
+        if m > 0 {
+            let mut y = self.jc.transpose();
+            chol.l_dirty().solve_lower_triangular_mut(&mut y);
+            // L's strict upper triangle holds garbage in l_dirty: the solve reads the lower one.
+            let g = y.transpose() * &y;
+            let ev = &self.jc * &vv;
+            let r = -(&self.gamma) - &self.err * kp - ev * kd - &self.jc * &qdd0;
+            f = solve_psd(&g, damping, &r);
+            qdd += chol.solve(&(self.jc.transpose() * &f));
+        }
+        let out = ContactSolve { qdd: qdd.as_slice().to_vec(), forces: f.as_slice().to_vec() };
+        check_output("constrained_dynamics", &out.qdd, &[("q", q), ("v", v), ("tau", tau)])?;
+        check_output("constrained_dynamics", &out.forces, &[("q", q), ("v", v), ("tau", tau)])?;
+        Ok(out)
+    }
+
+    /// An impact: the velocity v⁺ just after it and the contact impulses, with
+    /// J_c v⁺ = −e·J_c v⁻ (`restitution` e in [0, 1]): H(v⁺ − v⁻) = J_cᵀ λ.
+    pub fn impulse<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v_minus: &[f64],
+        contacts: &[Contact],
+        restitution: f64,
+        damping: f64,
+    ) -> Result<ContactSolve> {
+        robot.check(ws, q, &[("v_minus", v_minus)])?;
+        check_finite("restitution", &[restitution])?;
+        if !(0.0..=1.0).contains(&restitution) {
+            return Err(Error::invalid("restitution", "a coefficient in [0, 1]", restitution));
+        }
+        check_gains((0.0, 0.0), damping)?;
+        let m = self.prepare(robot, ws, q, v_minus, contacts)?;
+        let chol = self.factor()?;
+        let vm = DVector::from_column_slice(v_minus);
+        let mut lambda = DVector::zeros(m);
+        let mut vp = vm.clone();
+        if m > 0 {
+            let mut y = self.jc.transpose();
+            chol.l_dirty().solve_lower_triangular_mut(&mut y);
+            let g = y.transpose() * &y;
+            let r = -(&self.jc * &vm) * (1.0 + restitution);
+            lambda = solve_psd(&g, damping, &r);
+            vp += chol.solve(&(self.jc.transpose() * &lambda));
+        }
+        let out = ContactSolve { qdd: vp.as_slice().to_vec(), forces: lambda.as_slice().to_vec() };
+        check_output("impulse_dynamics", &out.qdd, &[("q", q), ("v_minus", v_minus)])?;
+        Ok(out)
+    }
+
+    /// Whole-body inverse dynamics: τ and the contact forces that give q̈ with the joints
+    /// `unactuated` (v indices; the floating base's six by default) exerting nothing. The
+    /// forces are the least-norm solution of J_{c,U}ᵀ f = τ_id,U (U the unactuated rows),
+    /// τ = τ_id − J_cᵀ f. Returns also the residual ‖τ_U‖ + ‖J_c q̈ + γ‖ (zero when q̈ is
+    /// consistent with the contacts and the forces can carry the unactuated joints).
+    #[allow(clippy::too_many_arguments)]
+    pub fn inverse<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        qdd: &[f64],
+        contacts: &[Contact],
+        unactuated: &[usize],
+    ) -> Result<(Vec<f64>, Vec<f64>, f64)> {
+        robot.check(ws, q, &[("v", v), ("qdd", qdd)])?;
+        let nv = robot.nv();
+        if let Some(&bad) = unactuated.iter().find(|&&i| i >= nv) {
+            return Err(Error::invalid("actuated", format!("velocity indices below {nv}"), bad));
+        }
+        let m = self.prepare(robot, ws, q, v, contacts)?;
+        contact_drift_into(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
+        let mut tau = vec![0.0; nv];
+        robot.rnea_into(ws, q, v, qdd, &robot.tree().gravity(), &mut tau);
+        let mut f = DVector::zeros(m);
+        if m > 0 && !unactuated.is_empty() {
+            // min ‖f‖ subject to A f = τ_U, A = (J_cᵀ)_U (|U| × m): f = Aᵀ (A Aᵀ)⁺ τ_U.
+            let a = DMatrix::from_fn(unactuated.len(), m, |r, c| self.jc[(c, unactuated[r])]);
+            let tu = DVector::from_iterator(unactuated.len(), unactuated.iter().map(|&i| tau[i]));
+            let w = solve_psd(&(&a * a.transpose()), 0.0, &tu);
+            f = a.transpose() * w;
+        }
+        let jtf = self.jc.transpose() * &f;
+        for (t, x) in tau.iter_mut().zip(jtf.iter()) {
+            *t -= x;
+        }
+        let acc = &self.jc * DVector::from_column_slice(qdd) + &self.gamma;
+        let carried: f64 = unactuated.iter().map(|&i| tau[i] * tau[i]).sum::<f64>().sqrt();
+        let residual = carried + acc.norm();
+        for &i in unactuated {
+            tau[i] = 0.0;
+        }
+        check_output("inverse_dynamics_with_contacts", &tau, &[("q", q), ("v", v), ("qdd", qdd)])?;
+        Ok((tau, f.as_slice().to_vec(), residual))
+    }
+
+    /// J_c (m × nv, row-major) of `contacts` at q.
+    pub fn jacobian<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact]) -> Result<Vec<f64>> {
+        robot.check(ws, q, &[])?;
+        let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
+        self.scratch.resize(6 * nv, 0.0);
+        let mut out = vec![0.0; m * nv];
+        contact_jacobian_into(robot, ws, q, contacts, &mut self.scratch, &mut out)?;
+        Ok(out)
+    }
+
+    /// γ = J̇_c v (m values): the contacts' classical acceleration at q̈ = 0.
+    pub fn drift<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact]) -> Result<Vec<f64>> {
+        robot.check(ws, q, &[("v", v)])?;
+        let m = rows_of(robot.tree(), contacts)?;
+        let mut out = vec![0.0; m];
+        contact_drift_into(robot, ws, q, v, contacts, &mut out);
+        Ok(out)
+    }
+}
+
+fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {
+    check_finite("baumgarte", &[kp, kd])?;
+    if kp < 0.0 || kd < 0.0 {
+        return Err(Error::invalid("baumgarte", "gains (kp, kd) ≥ 0", format!("({kp}, {kd})")));
+    }
+    check_finite("damping", &[damping])?;
+    if damping < 0.0 {
+        return Err(Error::invalid("damping", "a damping μ ≥ 0", damping));
+    }
+    Ok(())
+}

@@ -1,0 +1,155 @@
+//! The contact Jacobian J_c, the drift γ = J̇_c v and the Baumgarte position error of a set
+//! of contacts.
+
+use super::{Contact, ContactKind, Multibody};
+use crate::algorithms::inverse_kinematics::rotation_log;
+use crate::algorithms::rnea::{local_poses_unchecked, rnea_forward_from, world_poses_from_local, Root};
+use crate::error::Result;
+use crate::spatial::{skew, Motion, Pose, Vec3};
+use crate::workspace::Workspace;
+
+/// The world pose of the frame `placement` of link `link`.
+fn frame_pose<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], link: usize, placement: &Pose) -> Result<Pose> {
+    Ok(robot.link_pose(ws, q, link)? * *placement)
+}
+
+/// The 6 × nv world Jacobian of the frame `placement` of `link`, at its origin, into `out`
+/// (row-major), `sign` times.
+fn frame_jacobian<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    link: usize,
+    placement: &Pose,
+    scratch: &mut [f64],
+) -> Result<Pose> {
+    let nv = robot.nv();
+    robot.link_jacobian_into(ws, q, link, scratch)?;
+    let origin = robot.link_pose(ws, q, link)?;
+    let pose = origin * *placement;
+    // v_p = v_o + ω × (p − o): the linear rows less [d]ₓ times the angular ones.
+    let d = skew(&(pose.trans - origin.trans));
+    for c in 0..nv {
+        let w = Vec3::new(scratch[3 * nv + c], scratch[4 * nv + c], scratch[5 * nv + c]);
+        let shift = d * w;
+        for r in 0..3 {
+            scratch[r * nv + c] -= shift[r];
+        }
+    }
+    Ok(pose)
+}
+
+/// J_c (m × nv, row-major) of `contacts` into `out`; `scratch` holds 6·nv values.
+pub fn contact_jacobian_into<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    contacts: &[Contact],
+    scratch: &mut [f64],
+    out: &mut [f64],
+) -> Result<()> {
+    let nv = robot.nv();
+    let mut row = 0;
+    for c in contacts {
+        let rows = c.kind.rows();
+        frame_jacobian(robot, ws, q, c.link, &c.placement, scratch)?;
+        out[row * nv..(row + rows) * nv].copy_from_slice(&scratch[..rows * nv]);
+        if let Some(other) = c.other {
+            let placement = c.other_placement.unwrap_or(Pose::IDENTITY);
+            frame_jacobian(robot, ws, q, other, &placement, scratch)?;
+            for (o, s) in out[row * nv..(row + rows) * nv].iter_mut().zip(&scratch[..rows * nv]) {
+                *o -= s;
+            }
+        }
+        row += rows;
+    }
+    Ok(())
+}
+
+/// The bodies' velocities and accelerations at q̈ = 0 without gravity (`ws.v`, `ws.a`,
+/// joint frames) and the joint poses in the tree's base frame (`ws.o_m_i`).
+fn velocity_product_motions<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64]) -> Option<Motion> {
+    let tree = robot.tree();
+    let (qj, vj) = (robot.joint_part(q), robot.joint_velocity(v));
+    local_poses_unchecked(tree, ws, qj);
+    let zeros = std::mem::take(&mut ws.zeros_nv);
+    let base = robot.base_twist(v);
+    let zero_g = Vec3::zeros();
+    let root = match &base {
+        Some(v0) => Root::Moving(v0, &Motion::ZERO),
+        None => Root::Fixed(&zero_g),
+    };
+    rnea_forward_from(tree, &ws.li_m_i, vj, &zeros, root, &mut ws.v, &mut ws.a, &mut ws.f);
+    ws.zeros_nv = zeros;
+    world_poses_from_local(tree, ws);
+    base
+}
+
+/// The classical acceleration (linear, angular; world axes) at q̈ = 0 of the frame
+/// `placement` of `link`, after [`velocity_product_motions`].
+fn frame_drift<R: Multibody>(robot: &R, ws: &Workspace, q: &[f64], base: &Option<Motion>, link: usize, placement: &Pose) -> (Vec3, Vec3) {
+    let tree = robot.tree();
+    let l = &tree.links()[link];
+    let local = l.placement * *placement;
+    let r = local.trans;
+    let base_pose = robot.base_pose(q);
+    let (v, a, rot) = match l.joint {
+        Some(i) => (ws.v[i], ws.a[i], base_pose.rot * ws.o_m_i[i].rot),
+        None => match base {
+            Some(v0) => (*v0, Motion::ZERO, base_pose.rot),
+            None => return (Vec3::zeros(), Vec3::zeros()),
+        },
+    };
+    // v_p = v + ω × r, a_p = a + α × r + ω × v_p (the body's frame).
+    let vp = v.lin + v.ang.cross(&r);
+    let ap = a.lin + a.ang.cross(&r) + v.ang.cross(&vp);
+    (rot * ap, rot * a.ang)
+}
+
+/// γ = J̇_c v (m values) of `contacts` into `out`.
+pub fn contact_drift_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact], out: &mut [f64]) {
+    let base = velocity_product_motions(robot, ws, q, v);
+    let mut row = 0;
+    for c in contacts {
+        let (mut lin, mut ang) = frame_drift(robot, ws, q, &base, c.link, &c.placement);
+        if let Some(other) = c.other {
+            let placement = c.other_placement.unwrap_or(Pose::IDENTITY);
+            let (l2, a2) = frame_drift(robot, ws, q, &base, other, &placement);
+            lin -= l2;
+            ang -= a2;
+        }
+        out[row..row + 3].copy_from_slice(lin.as_slice());
+        if c.kind == ContactKind::Frame {
+            out[row + 3..row + 6].copy_from_slice(ang.as_slice());
+        }
+        row += c.kind.rows();
+    }
+}
+
+/// The position error e (m values) of `contacts` for Baumgarte stabilisation: the frame's
+/// offset from its target (the other link's frame, or `other_placement` in the world, or
+/// none: zero), [p − p*; log(R R*ᵀ)] in world axes.
+pub fn contact_error_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact], out: &mut [f64]) -> Result<()> {
+    let mut row = 0;
+    for c in contacts {
+        let rows = c.kind.rows();
+        let target = match (c.other, c.other_placement) {
+            (Some(other), p) => Some(frame_pose(robot, ws, q, other, &p.unwrap_or(Pose::IDENTITY))?),
+            (None, Some(p)) => Some(p),
+            (None, None) => None,
+        };
+        match target {
+            None => out[row..row + rows].fill(0.0),
+            Some(t) => {
+                let pose = frame_pose(robot, ws, q, c.link, &c.placement)?;
+                out[row..row + 3].copy_from_slice((pose.trans - t.trans).as_slice());
+                if c.kind == ContactKind::Frame {
+                    let w = rotation_log(&(pose.rot * t.rot.transpose()));
+                    out[row + 3..row + 6].copy_from_slice(w.as_slice());
+                }
+            }
+        }
+        row += rows;
+    }
+    Ok(())
+}
