@@ -159,7 +159,6 @@ class DHLink:
         """A hash consistent with ==."""
 
 @final
-@final
 class FloatingRobot:
     """A robot on a floating base: a tree of joints mounted on a free joint `root_joint`
     between the world and its root link (legged robots, humanoids, drones).
@@ -172,10 +171,15 @@ class FloatingRobot:
     takes one state or a batch ((N, nq) and (N, nv) arrays).
     """
 
-    def __new__(cls, robot: Robot) -> FloatingRobot: ...
-    def __eq__(self, other: object) -> bool: ...
-    def __hash__(self) -> int: ...
-    def __reduce__(self) -> tuple[Any, tuple[Robot]]: ...
+    def __new__(cls, robot: Robot) -> FloatingRobot:
+        """`robot` (a fixed-base `Robot`) on a free joint: its base frame becomes the floating
+        root body."""
+    def __eq__(self, value: object, /) -> bool:
+        """Floating robots are equal when their trees are."""
+    def __hash__(self) -> int:
+        """A hash consistent with ==."""
+    def __reduce__(self) -> tuple[Any, tuple[Robot]]:
+        """Pickles as its tree (`fixed_base`)."""
     def from_mujoco_state(self, qpos: npt.ArrayLike, qvel: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """(q, v) of MuJoCo's (qpos, qvel), for a robot loaded from MuJoCo (see robodyn.mujoco)."""
     def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
@@ -193,7 +197,8 @@ class FloatingRobot:
     def nv(self) -> int:
         """Velocity coordinates (degrees of freedom): n + 6."""
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The robot's name."""
     @property
     def joint_names(self) -> list[str]:
         """"root_joint", then the tree's joints, in the order of q and v."""
@@ -291,6 +296,7 @@ class FloatingRobot:
         is zero when q̈ agrees with the contacts (J_c q̈ + γ = 0) and the forces can
         carry the unactuated coordinates; else it measures by how much they fail."""
 
+@final
 class Robot:
     """A robot manipulator model: immutable, cheap to share between threads.
 

@@ -100,6 +100,7 @@ impl PyFloatingRobot {
     fn nv(&self) -> usize {
         self.inner.nv()
     }
+    /// The robot's name.
     #[getter]
     fn name(&self) -> String {
         self.inner.name().to_string()
@@ -135,6 +136,7 @@ impl PyFloatingRobot {
         )
     }
 
+    /// Floating robots are equal when their trees are.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<PyFloatingRobot>()
@@ -142,6 +144,7 @@ impl PyFloatingRobot {
             .unwrap_or(false)
     }
 
+    /// A hash consistent with ==.
     fn __hash__(&self) -> u64 {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -152,6 +155,7 @@ impl PyFloatingRobot {
         h.finish()
     }
 
+    /// Pickles as its tree (`fixed_base`).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Py<PyRobot>,))> {
         let cls = py.get_type::<PyFloatingRobot>().into_any();
         Ok((cls, (self.tree.clone_ref(py),)))

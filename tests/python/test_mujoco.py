@@ -156,12 +156,20 @@ def check_agrees_floating(model, robot, count: int = 2, seed: int = 0, rtol: flo
         index = [robot.link_names.index(names[b]) for b in bodies]
         extent = max(1.0, float(model.stat.extent))
         rng = np.random.default_rng(seed)
-        for qpos, qvel, qacc, unit_tau in random_states(model, count, seed):
-            quat = rng.standard_normal(4)
-            j0 = int(model.body_jntadr[bodies[0]])
-            a = int(model.jnt_qposadr[j0])
-            qpos[a : a + 3] = rng.uniform(-1, 1, 3)
-            qpos[a + 3 : a + 7] = quat / np.linalg.norm(quat)
+        free = int(mujoco.mjtJoint.mjJNT_FREE)
+        for _ in range(count):
+            qpos = np.zeros(model.nq)
+            for j in range(model.njnt):
+                a = int(model.jnt_qposadr[j])
+                if int(model.jnt_type[j]) == free:
+                    quat = rng.standard_normal(4)
+                    qpos[a : a + 3] = rng.uniform(-1, 1, 3)
+                    qpos[a + 3 : a + 7] = quat / np.linalg.norm(quat)
+                elif bool(model.jnt_limited[j]):
+                    qpos[a] = rng.uniform(*model.jnt_range[j])
+                else:
+                    qpos[a] = rng.uniform(-1.0, 1.0) if int(model.jnt_type[j]) == SLIDE else rng.uniform(-np.pi, np.pi)
+            qvel, qacc, unit_tau = (rng.uniform(-s_, s_, model.nv) for s_ in (2.0, 3.0, 1.0))
             q, v = robot.from_mujoco_state(qpos, qvel)
             back = robot.mujoco_state(q, v)
             assert_close(back[0], qpos, 1e-14, "qpos round trip")
@@ -399,11 +407,11 @@ def test_ball_joints_and_free_joints_off_the_root_are_refused_by_name():
               </body></worldbody></mujoco>"""
     with pytest.raises(ValueError, match=r"'root' \(ball\).*not supported yet"):
         Robot.from_mujoco(mujoco.MjModel.from_xml_string(ball))
-    deep = """<mujoco><worldbody><body name="torso"><joint name="hinge"/><geom size="0.1"/>
-              <body name="leg"><freejoint name="loose"/><geom size="0.1"/></body>
-              </body></worldbody></mujoco>"""
-    with pytest.raises(ValueError, match=r"'loose' \(free\).*not supported yet"):
-        Robot.from_mujoco(mujoco.MjModel.from_xml_string(deep))
+    two = """<mujoco><worldbody><body name="torso"><freejoint name="root"/><geom size="0.1"/></body>
+              <body name="ball"><freejoint name="loose"/><geom size="0.1"/></body>
+              </worldbody></mujoco>"""
+    with pytest.raises(ValueError, match=r"'root' \(free\), 'loose' \(free\).*not supported yet"):
+        Robot.from_mujoco(mujoco.MjModel.from_xml_string(two))
 
 
 def test_a_free_root_body_loads_as_a_floating_robot():
