@@ -59,6 +59,11 @@ URDFS = {
     "talos": "talos_data/robots/talos_reduced.urdf",
 }
 FLOATING = {"solo12", "anymal_c", "talos"}
+# contacts of the constrained-dynamics timings (as benches/dynamics.rs sets them)
+CONTACTS = {
+    "solo12": ["3D:FL_FOOT", "3D:FR_FOOT", "3D:HL_FOOT", "3D:HR_FOOT"],
+    "talos": ["6D:leg_left_6_link", "6D:leg_right_6_link"],
+}
 
 # our algorithm name -> the name the Pinocchio C++ timings binary prints
 CPP_NAMES = {
@@ -76,15 +81,19 @@ CPP_NAMES = {
     "center_of_mass": "center_of_mass",  # centerOfMass
     "com_jacobian": "com_jacobian",  # jacobianCenterOfMass
     "centroidal_map": "centroidal_map",  # ccrba (A_g and h_g)
+    "constrained_dynamics": "constrained_dynamics",  # constraintDynamics, proximal mu = 0, 1 iteration
+    "impulse_dynamics": "impulse_dynamics",  # impulseDynamics, likewise
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
 RUST_ALGORITHMS += ["regressor"]
 RUST_ALGORITHMS += ["rnea_derivatives", "aba_derivatives", "minverse"]
 RUST_ALGORITHMS += ["center_of_mass", "com_jacobian", "centroidal_map"]
+RUST_ALGORITHMS += ["constrained_dynamics", "impulse_dynamics"]
 RUST_BATCHED = ["rnea", "crba", "aba", "gravity", "jacobian"]  # `<algorithm>_batch/<robot>`: time per state
 RUST_BATCHED += ["regressor"]
 RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]
 RUST_BATCHED += ["center_of_mass", "com_jacobian", "centroidal_map"]
+RUST_BATCHED += ["constrained_dynamics"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
 
@@ -203,7 +212,9 @@ def cpp_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str
             skipped.append(f"Pinocchio C++ {robot}: export_model.py failed: {out.stderr.strip()[-300:]}")
             continue
         note(f"Pinocchio C++ timings: {robot}")
-        out = subprocess.run([str(binary), str(model_bin), str(args.cpp_calls)], capture_output=True, text=True)
+        out = subprocess.run(
+            [str(binary), str(model_bin), str(args.cpp_calls), *CONTACTS.get(robot, [])], capture_output=True, text=True
+        )
         if out.returncode != 0:
             skipped.append(f"Pinocchio C++ {robot}: timings binary failed: {out.stderr.strip()[-300:]}")
             continue

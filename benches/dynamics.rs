@@ -10,7 +10,8 @@
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 //! The floating-base robots solo12, anymal_c and talos (talos_reduced on a free joint) have
 //! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
-//! batched.
+//! batched, and `constrained_dynamics`, `impulse_dynamics` (one call) and
+//! `constrained_dynamics_batch` on solo12's four feet (points) and talos's soles (frames).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::rngs::StdRng;
@@ -517,6 +518,38 @@ fn floating_benches(c: &mut Criterion) {
         bench("center_of_mass", &mut || robot.center_of_mass_batch(&q, &mut big[..BATCH * 3]).unwrap());
         bench("com_jacobian", &mut || robot.com_jacobian_batch(&q, &mut big[..BATCH * 3 * nv]).unwrap());
         bench("centroidal_map", &mut || robot.centroidal_map_batch(&q, &mut big[..BATCH * 6 * nv]).unwrap());
+        // Contacts: Solo-12 on its four feet (points), Talos on its soles (frames).
+        use robodyn::contact::{constrained_dynamics_batch, ConstrainedDynamics, Contact, ContactKind};
+        let (feet, kind): (&[&str], ContactKind) = match name {
+            "solo12" => (&["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], ContactKind::Point),
+            "talos" => (&["leg_left_6_link", "leg_right_6_link"], ContactKind::Frame),
+            _ => continue,
+        };
+        let contacts: Vec<Contact> = feet
+            .iter()
+            .map(|f| Contact::new(robot.fixed_base().link_index("link", f).unwrap(), kind, Pose::IDENTITY))
+            .collect();
+        let m = contacts.len() * if kind == ContactKind::Point { 3 } else { 6 };
+        let mut solver = ConstrainedDynamics::new();
+        c.bench_function(&format!("constrained_dynamics/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(solver.forward(&robot, &mut ws, &qs[i], &vs[i], &ts[i], &contacts, (0.0, 0.0), 0.0).unwrap())
+            })
+        });
+        c.bench_function(&format!("impulse_dynamics/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(solver.impulse(&robot, &mut ws, &qs[i], &vs[i], &contacts, 0.0, 0.0).unwrap())
+            })
+        });
+        let mut joined = vec![0.0; BATCH * (nv + m)];
+        let mut g = c.benchmark_group("constrained_dynamics_batch");
+        g.throughput(Throughput::Elements(BATCH as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| constrained_dynamics_batch(&robot, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0, &mut joined).unwrap())
+        });
+        g.finish();
     }
 }
 

@@ -80,7 +80,7 @@ impl ConstrainedDynamics {
         self.err = DVector::zeros(m);
         self.b = DVector::zeros(nv);
         robot.mass_matrix_into(ws, q, self.h.as_mut_slice())?;
-        contact_jacobian_into(robot, ws, q, contacts, &mut self.scratch, &mut self.rows)?;
+        contact_jacobian_into(robot, ws, q, contacts, &mut self.rows);
         self.jc = DMatrix::from_row_slice(m, nv, &self.rows);
         let zeros = vec![0.0; nv];
         robot.rnea_into(ws, q, v, &zeros, &robot.tree().gravity(), self.b.as_mut_slice());
@@ -227,7 +227,7 @@ impl ConstrainedDynamics {
         let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
         self.scratch.resize(6 * nv, 0.0);
         let mut out = vec![0.0; m * nv];
-        contact_jacobian_into(robot, ws, q, contacts, &mut self.scratch, &mut out)?;
+        contact_jacobian_into(robot, ws, q, contacts, &mut out);
         Ok(out)
     }
 
@@ -251,4 +251,40 @@ fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {
         return Err(Error::invalid("damping", "a damping μ ≥ 0", damping));
     }
     Ok(())
+}
+
+/// Constrained forward dynamics for N states (rows of q, v, τ), in parallel over rows
+/// ([`crate::batch::run_rows`]): `out` holds N rows of [q̈ (nv) | forces (m)].
+#[allow(clippy::too_many_arguments)]
+pub fn constrained_dynamics_batch<R: Multibody + Sync>(
+    robot: &R,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    contacts: &[Contact],
+    baumgarte: (f64, f64),
+    damping: f64,
+    out: &mut [f64],
+) -> Result<()> {
+    let (nq, nv) = (robot.nq(), robot.nv());
+    let m = rows_of(robot.tree(), contacts)?;
+    let rows = if nq == 0 { 0 } else { q.len() / nq };
+    for (name, x, w) in [("q", q, nq), ("v", v, nv), ("tau", tau, nv), ("out", &*out, nv + m)] {
+        if x.len() != rows * w {
+            return Err(Error::shape(name, format!("{} values ({rows} rows of {w})", rows * w), format!("{} values", x.len())));
+        }
+    }
+    let work = |ws: &mut Workspace, k: usize, o: &mut [f64]| {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<ConstrainedDynamics> = std::cell::RefCell::new(ConstrainedDynamics::new());
+        }
+        let s = SCRATCH.with(|c| {
+            c.borrow_mut().forward(robot, ws, &q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv], contacts, baumgarte, damping)
+        })?;
+        o[..nv].copy_from_slice(&s.qdd);
+        o[nv..].copy_from_slice(&s.forces);
+        Ok(())
+    };
+    crate::batch::run_rows(robot.tree(), rows, nv + m, out, &work)
+        .map_err(|(k, e)| Error::invalid("batch", format!("row {k} to succeed"), e.to_string()))
 }

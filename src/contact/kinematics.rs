@@ -3,7 +3,9 @@
 
 use super::{Contact, ContactKind, Multibody};
 use crate::algorithms::inverse_kinematics::rotation_log;
+use crate::algorithms::forward_kinematics::{joint_poses_unchecked, link_pose_from_joints};
 use crate::algorithms::rnea::{local_poses_unchecked, rnea_forward_from, world_poses_from_local, Root};
+use crate::model::JointKind;
 use crate::error::Result;
 use crate::spatial::{skew, Motion, Pose, Vec3};
 use crate::workspace::Workspace;
@@ -13,57 +15,75 @@ fn frame_pose<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], link: usiz
     Ok(robot.link_pose(ws, q, link)? * *placement)
 }
 
-/// The 6 × nv world Jacobian of the frame `placement` of `link`, at its origin, into `out`
-/// (row-major), `sign` times.
-fn frame_jacobian<R: Multibody>(
+/// Adds `sign` × the 6 × nv world Jacobian (row-major, [v; ω]) of the point of frame
+/// `placement` of `link` to the first `rows` rows of `out`, from the joint poses in
+/// `ws.o_m_i` (tree base frame) and the base pose: a revolute joint with axis z through o
+/// moves the point p at z × (p − o), a prismatic one along z; a floating base at
+/// [R_b  −R_b[p]ₓ; 0  R_b] (p in the base frame).
+#[allow(clippy::too_many_arguments)]
+fn add_frame_jacobian<R: Multibody>(
     robot: &R,
-    ws: &mut Workspace,
-    q: &[f64],
+    ws: &Workspace,
+    base: &Pose,
     link: usize,
     placement: &Pose,
-    scratch: &mut [f64],
-) -> Result<Pose> {
-    let nv = robot.nv();
-    robot.link_jacobian_into(ws, q, link, scratch)?;
-    let origin = robot.link_pose(ws, q, link)?;
-    let pose = origin * *placement;
-    // v_p = v_o + ω × (p − o): the linear rows less [d]ₓ times the angular ones.
-    let d = skew(&(pose.trans - origin.trans));
-    for c in 0..nv {
-        let w = Vec3::new(scratch[3 * nv + c], scratch[4 * nv + c], scratch[5 * nv + c]);
-        let shift = d * w;
+    rows: usize,
+    sign: f64,
+    out: &mut [f64],
+) {
+    let (tree, nv) = (robot.tree(), robot.nv());
+    let offset = nv - tree.n();
+    let l = &tree.links()[link];
+    let local = link_pose_from_joints(tree, ws, link) * (*placement);
+    let p = local.trans;
+    let mut put = |r: usize, c: usize, x: f64| out[r * nv + c] += sign * x;
+    if offset > 0 {
+        let lin = base.rot * -skew(&p);
         for r in 0..3 {
-            scratch[r * nv + c] -= shift[r];
+            for k in 0..3 {
+                put(r, k, base.rot[(r, k)]);
+                put(r, 3 + k, lin[(r, k)]);
+                if rows == 6 {
+                    put(3 + r, 3 + k, base.rot[(r, k)]);
+                }
+            }
         }
     }
-    Ok(pose)
+    for j in tree.supporting_joints(l.joint) {
+        let joint = &tree.joints()[j];
+        let pose = &ws.o_m_i[j];
+        let z = joint.axis_in(pose);
+        let (v, w) = match joint.kind {
+            JointKind::Revolute => (z.cross(&(p - pose.trans)), z),
+            _ => (z, Vec3::zeros()),
+        };
+        let (v, w) = (base.rot * v, base.rot * w);
+        for r in 0..3 {
+            put(r, offset + j, v[r]);
+            if rows == 6 {
+                put(3 + r, offset + j, w[r]);
+            }
+        }
+    }
 }
 
-/// J_c (m × nv, row-major) of `contacts` into `out`; `scratch` holds 6·nv values.
-pub fn contact_jacobian_into<R: Multibody>(
-    robot: &R,
-    ws: &mut Workspace,
-    q: &[f64],
-    contacts: &[Contact],
-    scratch: &mut [f64],
-    out: &mut [f64],
-) -> Result<()> {
+/// J_c (m × nv, row-major) of `contacts` into `out`, from one pass of joint poses.
+pub fn contact_jacobian_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact], out: &mut [f64]) {
     let nv = robot.nv();
+    joint_poses_unchecked(robot.tree(), ws, robot.joint_part(q));
+    let base = robot.base_pose(q);
+    out.fill(0.0);
     let mut row = 0;
     for c in contacts {
         let rows = c.kind.rows();
-        frame_jacobian(robot, ws, q, c.link, &c.placement, scratch)?;
-        out[row * nv..(row + rows) * nv].copy_from_slice(&scratch[..rows * nv]);
+        let block = &mut out[row * nv..(row + rows) * nv];
+        add_frame_jacobian(robot, ws, &base, c.link, &c.placement, rows, 1.0, block);
         if let Some(other) = c.other {
             let placement = c.other_placement.unwrap_or(Pose::IDENTITY);
-            frame_jacobian(robot, ws, q, other, &placement, scratch)?;
-            for (o, s) in out[row * nv..(row + rows) * nv].iter_mut().zip(&scratch[..rows * nv]) {
-                *o -= s;
-            }
+            add_frame_jacobian(robot, ws, &base, other, &placement, rows, -1.0, block);
         }
         row += rows;
     }
-    Ok(())
 }
 
 /// The bodies' velocities and accelerations at q̈ = 0 without gravity (`ws.v`, `ws.a`,

@@ -18,7 +18,7 @@
 mod dynamics;
 mod kinematics;
 
-pub use dynamics::{ConstrainedDynamics, ContactSolve};
+pub use dynamics::{constrained_dynamics_batch, ConstrainedDynamics, ContactSolve};
 
 use crate::error::{Error, Result};
 use crate::floating::FloatingRobot;
