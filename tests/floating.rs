@@ -138,3 +138,38 @@ fn configurations_and_bad_input() {
     let e = robot.inverse_dynamics(&q, &[0.0; 3], &[0.0; 3]).unwrap_err().to_string();
     assert!(e.starts_with("v:"), "{e}");
 }
+
+#[test]
+fn constrained_dynamics_satisfies_the_equations_of_motion_and_the_contacts() {
+    use robodyn::contact::{ConstrainedDynamics, Contact, ContactKind};
+    use robodyn::Pose;
+    let robot = biped();
+    let tree = robot.fixed_base();
+    let contacts = vec![
+        Contact::new(tree.link_index("link", "l_foot").unwrap(), ContactKind::Point, Pose::translation(0.0, 0.0, -0.02)),
+        Contact::new(tree.link_index("link", "r_shank").unwrap(), ContactKind::Frame, Pose::translation(0.0, 0.0, -0.25)),
+    ];
+    let (nv, m) = (robot.nv(), 9);
+    let mut ws = robot.workspace();
+    let mut cd = ConstrainedDynamics::new();
+    for (q, v, tau) in states(&robot, 3) {
+        let s = cd.forward(&robot, &mut ws, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0).unwrap();
+        let j = nalgebra::DMatrix::from_row_slice(m, nv, &cd.jacobian(&robot, &mut ws, &q, &contacts).unwrap());
+        let gamma = nalgebra::DVector::from_vec(cd.drift(&robot, &mut ws, &q, &v, &contacts).unwrap());
+        let h = robot.mass_matrix(&q).unwrap();
+        let zero = vec![0.0; nv];
+        let b = nalgebra::DVector::from_vec(robot.inverse_dynamics(&q, &v, &zero).unwrap());
+        let (qdd, f) = (nalgebra::DVector::from_vec(s.qdd), nalgebra::DVector::from_vec(s.forces));
+        let residual = &h * &qdd + &b - nalgebra::DVector::from_column_slice(&tau) - j.transpose() * &f;
+        assert!(residual.amax() < 1e-9 * (1.0 + tau.iter().fold(0.0f64, |a, x| a.max(x.abs()))), "{residual}");
+        assert!((&j * &qdd + &gamma).amax() < 1e-9 * (1.0 + qdd.amax()));
+        // an impact stops the contacts
+        let hit = cd.impulse(&robot, &mut ws, &q, &v, &contacts, 0.0, 0.0).unwrap();
+        assert!((&j * nalgebra::DVector::from_vec(hit.qdd)).amax() < 1e-10 * (1.0 + v.iter().fold(0.0f64, |a, x| a.max(x.abs()))));
+    }
+    // a contact on a link that does not exist is refused, naming it
+    let bad = vec![Contact::new(99, ContactKind::Point, Pose::IDENTITY)];
+    let (q, v, tau) = states(&robot, 1).remove(0);
+    let e = cd.forward(&robot, &mut ws, &q, &v, &tau, &bad, (0.0, 0.0), 0.0).unwrap_err().to_string();
+    assert!(e.contains("contacts[0]"), "{e}");
+}

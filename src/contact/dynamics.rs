@@ -9,8 +9,8 @@
 //! an arm at a singularity); with μ = 0 a singular Λ⁻¹ gets the least-norm forces of its
 //! pseudo-inverse (the contact-space directions the robot cannot move carry no force).
 
-use super::kinematics::{contact_drift_into, contact_error_into, contact_jacobian_into};
-use super::{rows_of, Contact, Multibody};
+use super::kinematics::{contact_drift_after_bias, contact_drift_into, contact_error_into, contact_jacobian_into};
+use super::{dense, rows_of, Contact, Multibody};
 use crate::error::{check_finite, check_output, Error, Result};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, DVector};
@@ -34,30 +34,44 @@ pub struct ConstrainedDynamics {
     gamma: DVector<f64>,
     err: DVector<f64>,
     b: DVector<f64>,
+    y: Vec<f64>,
+    g: Vec<f64>,
+    work: Vec<f64>,
+    parents: Vec<usize>,
 }
 
-/// Solves the symmetric positive semi-definite system (G + μ1) x = r: by Cholesky where it
-/// succeeds and is well conditioned, else by the pseudo-inverse of its eigendecomposition
-/// (least-norm x, eigenvalues below 10⁻¹²·max discarded).
-fn solve_psd(g: &DMatrix<f64>, mu: f64, r: &DVector<f64>) -> DVector<f64> {
-    let m = g.nrows();
-    let mut a = g.clone();
+/// Solves the symmetric positive semi-definite system (G + μ1) x = r (m × m,
+/// column-major) in place of r: by Cholesky where it succeeds and is well conditioned, else
+/// by the pseudo-inverse of its eigendecomposition (least-norm x, eigenvalues below
+/// 10⁻¹²·max discarded). `work` is scratch.
+fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Vec<f64>) {
+    work.clear();
+    work.extend_from_slice(&g[..m * m]);
+    let mut scale = 0.0f64;
+    for i in 0..m {
+        work[i * m + i] += mu;
+        scale = scale.max(work[i * m + i]);
+    }
+    if dense::cholesky_in_place(work, m) && dense::pivot_ratio(work, m, scale) > 1e-10 {
+        dense::solve_factored(work, m, r);
+        return;
+    }
+    let mut a = DMatrix::from_column_slice(m, m, &g[..m * m]);
     for i in 0..m {
         a[(i, i)] += mu;
     }
-    let scale = a.diagonal().amax().max(f64::MIN_POSITIVE);
-    if let Some(chol) = a.clone().cholesky() {
-        let l = chol.l_dirty();
-        let dmin = (0..m).map(|i| l[(i, i)] * l[(i, i)]).fold(f64::INFINITY, f64::min);
-        if dmin > 1e-10 * scale {
-            return chol.solve(r);
-        }
-    }
     let eig = a.symmetric_eigen();
     let tol = 1e-12 * eig.eigenvalues.amax().max(f64::MIN_POSITIVE);
-    let qt_r = eig.eigenvectors.transpose() * r;
+    let qt_r = eig.eigenvectors.transpose() * DVector::from_column_slice(r);
     let scaled = DVector::from_iterator(m, qt_r.iter().zip(eig.eigenvalues.iter()).map(|(x, l)| if *l > tol { x / l } else { 0.0 }));
-    &eig.eigenvectors * scaled
+    r.copy_from_slice((&eig.eigenvectors * scaled).as_slice());
+}
+
+/// [`solve_psd_in_place`] on matrices.
+fn solve_psd(g: &DMatrix<f64>, mu: f64, r: &DVector<f64>) -> DVector<f64> {
+    let mut x = r.clone();
+    solve_psd_in_place(g.as_slice(), g.nrows(), mu, x.as_mut_slice(), &mut Vec::new());
+    x
 }
 
 impl ConstrainedDynamics {
@@ -65,33 +79,66 @@ impl ConstrainedDynamics {
         Self::default()
     }
 
-    /// H, its Cholesky factor (in `self.h`), J_c (`self.jc`, m × nv) and the bias b.
+    /// H (`self.h`), J_c (`self.rows`, m × nv row-major) and the bias b.
     fn prepare<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact]) -> Result<usize> {
+        self.prepare_with(robot, ws, q, Some(v), contacts)
+    }
+
+    /// [`Self::prepare`], the bias b only when `v` is given.
+    fn prepare_with<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: Option<&[f64]>, contacts: &[Contact]) -> Result<usize> {
         let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
         if self.h.shape() != (nv, nv) {
             self.h = DMatrix::zeros(nv, nv);
         }
-        if self.jc.shape() != (m, nv) {
-            self.jc = DMatrix::zeros(m, nv);
-        }
         self.scratch.resize(6 * nv, 0.0);
         self.rows.resize(m * nv, 0.0);
-        self.gamma = DVector::zeros(m);
-        self.err = DVector::zeros(m);
-        self.b = DVector::zeros(nv);
+        if self.gamma.len() != m {
+            self.gamma = DVector::zeros(m);
+            self.err = DVector::zeros(m);
+        }
+        self.err.fill(0.0);
+        if self.b.len() != nv {
+            self.b = DVector::zeros(nv);
+        }
         robot.mass_matrix_into(ws, q, self.h.as_mut_slice())?;
         contact_jacobian_into(robot, ws, q, contacts, &mut self.rows);
-        self.jc = DMatrix::from_row_slice(m, nv, &self.rows);
-        let zeros = vec![0.0; nv];
-        robot.rnea_into(ws, q, v, &zeros, &robot.tree().gravity(), self.b.as_mut_slice());
+        if let Some(v) = v {
+            let zeros = std::mem::take(&mut ws.zeros_nv);
+            robot.rnea_into(ws, q, v, &zeros[..nv], &robot.tree().gravity(), self.b.as_mut_slice());
+            ws.zeros_nv = zeros;
+        }
         Ok(m)
     }
 
     /// The Cholesky factor of H (an error naming H if it has none).
+    #[allow(dead_code)]
     fn factor(&self) -> Result<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>> {
         self.h.clone().cholesky().ok_or_else(|| Error::SingularMassMatrix {
             detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string(),
         })
+    }
+
+    /// The tree factorisation H = LᵀL in `self.h`, Y = L⁻ᵀJᵀ (`self.y`, nv rows of m) and
+    /// Λ⁻¹ = YᵀY (`self.g`), after [`Self::prepare`].
+    fn schur<R: Multibody>(&mut self, robot: &R, m: usize) -> Result<()> {
+        let nv = robot.nv();
+        robot.velocity_parents_into(&mut self.parents);
+        let parents = &self.parents;
+        let l = self.h.as_mut_slice();
+        let scale = (0..nv).map(|i| l[i * nv + i]).fold(0.0, f64::max);
+        if !dense::ltl_in_place(l, nv, parents) || dense::ltl_pivot_ratio(l, nv, scale) < 1e-14 {
+            return Err(singular_h());
+        }
+        self.y.resize(nv * m, 0.0);
+        for (c, row) in self.rows.chunks_exact(nv).enumerate() {
+            for (i, x) in row.iter().enumerate() {
+                self.y[i * m + c] = *x;
+            }
+        }
+        dense::ltl_solve_transposed_rows(l, nv, parents, &mut self.y, m);
+        self.g.resize(m * m, 0.0);
+        dense::gram_rows(&self.y, nv, m, &mut self.g);
+        Ok(())
     }
 
     /// Constrained forward dynamics: q̈ and the contact forces at (q, v) under τ, the
@@ -111,27 +158,33 @@ impl ConstrainedDynamics {
         robot.check(ws, q, &[("v", v), ("tau", tau)])?;
         check_gains(baumgarte, damping)?;
         let m = self.prepare(robot, ws, q, v, contacts)?;
-        contact_drift_into(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
+        contact_drift_after_bias(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
         let (kp, kd) = baumgarte;
         if kp != 0.0 {
             contact_error_into(robot, ws, q, contacts, self.err.as_mut_slice())?;
         }
-        let chol = self.factor()?;
-        let vv = DVector::from_column_slice(v);
-        let rhs_free = DVector::from_column_slice(tau) - &self.b;
-        let qdd0 = chol.solve(&rhs_free);
+        let nv = robot.nv();
+        self.schur(robot, m)?;
+        let (l, parents) = (self.h.as_slice(), &self.parents);
+        // z = L⁻ᵀ(τ − b): q̈₀ = L⁻¹z, and J q̈₀ = Yᵀz.
+        let mut qdd = DVector::from_column_slice(tau);
+        qdd -= &self.b;
+        dense::ltl_solve_transposed(l, nv, parents, qdd.as_mut_slice());
         let mut f = DVector::zeros(m);
-        let mut qdd = qdd0.clone();
         if m > 0 {
-            let mut y = self.jc.transpose();
-            chol.l_dirty().solve_lower_triangular_mut(&mut y);
-            // L's strict upper triangle holds garbage in l_dirty: the solve reads the lower one.
-            let g = y.transpose() * &y;
-            let ev = &self.jc * &vv;
-            let r = -(&self.gamma) - &self.err * kp - ev * kd - &self.jc * &qdd0;
-            f = solve_psd(&g, damping, &r);
-            qdd += chol.solve(&(self.jc.transpose() * &f));
+            let jt = nalgebra::DMatrixView::from_slice(&self.rows, nv, m); // Jᵀ
+            let vv = nalgebra::DVectorView::from_slice(v, nv);
+            let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv); // Yᵀ
+            // r = −γ − k_p e − k_d J v − Yᵀz
+            f.copy_from(&self.gamma);
+            f.axpy(-kp, &self.err, -1.0);
+            f.gemv_tr(-kd, &jt, &vv, 1.0);
+            f.gemv(-1.0, &yt, &qdd, 1.0);
+            solve_psd_in_place(&self.g, m, damping, f.as_mut_slice(), &mut self.work);
+            // q̈ = L⁻¹(z + Y f)
+            qdd.gemv_tr(1.0, &yt, &f, 1.0);
         }
+        dense::ltl_solve_lower(l, nv, parents, qdd.as_mut_slice());
         let out = ContactSolve { qdd: qdd.as_slice().to_vec(), forces: f.as_slice().to_vec() };
         check_output("constrained_dynamics", &out.qdd, &[("q", q), ("v", v), ("tau", tau)])?;
         check_output("constrained_dynamics", &out.forces, &[("q", q), ("v", v), ("tau", tau)])?;
@@ -156,18 +209,22 @@ impl ConstrainedDynamics {
             return Err(Error::invalid("restitution", "a coefficient in [0, 1]", restitution));
         }
         check_gains((0.0, 0.0), damping)?;
-        let m = self.prepare(robot, ws, q, v_minus, contacts)?;
-        let chol = self.factor()?;
-        let vm = DVector::from_column_slice(v_minus);
+        let m = self.prepare_with(robot, ws, q, None, contacts)?;
+        let nv = robot.nv();
+        self.schur(robot, m)?;
+        let (l, parents) = (self.h.as_slice(), &self.parents);
+        let mut vp = DVector::from_column_slice(v_minus);
         let mut lambda = DVector::zeros(m);
-        let mut vp = vm.clone();
         if m > 0 {
-            let mut y = self.jc.transpose();
-            chol.l_dirty().solve_lower_triangular_mut(&mut y);
-            let g = y.transpose() * &y;
-            let r = -(&self.jc * &vm) * (1.0 + restitution);
-            lambda = solve_psd(&g, damping, &r);
-            vp += chol.solve(&(self.jc.transpose() * &lambda));
+            // (Λ⁻¹ + μ1) λ = −(1 + e) J v⁻; v⁺ = v⁻ + L⁻¹(Y λ)
+            let jt = nalgebra::DMatrixView::from_slice(&self.rows, nv, m);
+            let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv);
+            lambda.gemv_tr(-(1.0 + restitution), &jt, &vp, 0.0);
+            solve_psd_in_place(&self.g, m, damping, lambda.as_mut_slice(), &mut self.work);
+            let mut dv = DVector::zeros(nv);
+            dv.gemv_tr(1.0, &yt, &lambda, 0.0);
+            dense::ltl_solve_lower(l, nv, parents, dv.as_mut_slice());
+            vp += dv;
         }
         let out = ContactSolve { qdd: vp.as_slice().to_vec(), forces: lambda.as_slice().to_vec() };
         check_output("impulse_dynamics", &out.qdd, &[("q", q), ("v_minus", v_minus)])?;
@@ -196,7 +253,8 @@ impl ConstrainedDynamics {
             return Err(Error::invalid("actuated", format!("velocity indices below {nv}"), bad));
         }
         let m = self.prepare(robot, ws, q, v, contacts)?;
-        contact_drift_into(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
+        self.jc = DMatrix::from_row_slice(m, nv, &self.rows);
+        contact_drift_after_bias(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
         let mut tau = vec![0.0; nv];
         robot.rnea_into(ws, q, v, qdd, &robot.tree().gravity(), &mut tau);
         let mut f = DVector::zeros(m);
@@ -239,6 +297,10 @@ impl ConstrainedDynamics {
         contact_drift_into(robot, ws, q, v, contacts, &mut out);
         Ok(out)
     }
+}
+
+fn singular_h() -> Error {
+    Error::SingularMassMatrix { detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string() }
 }
 
 fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {

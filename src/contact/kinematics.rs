@@ -106,19 +106,27 @@ fn velocity_product_motions<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f6
 }
 
 /// The classical acceleration (linear, angular; world axes) at q̈ = 0 of the frame
-/// `placement` of `link`, after [`velocity_product_motions`].
-fn frame_drift<R: Multibody>(robot: &R, ws: &Workspace, q: &[f64], base: &Option<Motion>, link: usize, placement: &Pose) -> (Vec3, Vec3) {
+/// `placement` of `link`, after [`velocity_product_motions`] (`root_acc` zero) or after
+/// the RNEA's forward pass with gravity as a base acceleration (`root_acc` = the base's
+/// (0, −g) in its frame; the result then lacks the uniform −g, which the caller adds back).
+#[allow(clippy::too_many_arguments)]
+fn frame_drift<R: Multibody>(
+    robot: &R,
+    ws: &Workspace,
+    base_pose: &Pose,
+    base: &Option<Motion>,
+    root_acc: &Motion,
+    link: usize,
+    placement: &Pose,
+) -> (Vec3, Vec3) {
     let tree = robot.tree();
     let l = &tree.links()[link];
     let local = l.placement * *placement;
     let r = local.trans;
-    let base_pose = robot.base_pose(q);
-    let (v, a, rot) = match l.joint {
-        Some(i) => (ws.v[i], ws.a[i], base_pose.rot * ws.o_m_i[i].rot),
-        None => match base {
-            Some(v0) => (*v0, Motion::ZERO, base_pose.rot),
-            None => return (Vec3::zeros(), Vec3::zeros()),
-        },
+    let (v, a, rot) = match (l.joint, base) {
+        (Some(i), _) => (ws.v[i], ws.a[i], base_pose.rot * ws.o_m_i[i].rot),
+        (None, Some(v0)) => (*v0, *root_acc, base_pose.rot),
+        (None, None) => (Motion::ZERO, *root_acc, base_pose.rot),
     };
     // v_p = v + ω × r, a_p = a + α × r + ω × v_p (the body's frame).
     let vp = v.lin + v.ang.cross(&r);
@@ -129,14 +137,41 @@ fn frame_drift<R: Multibody>(robot: &R, ws: &Workspace, q: &[f64], base: &Option
 /// γ = J̇_c v (m values) of `contacts` into `out`.
 pub fn contact_drift_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact], out: &mut [f64]) {
     let base = velocity_product_motions(robot, ws, q, v);
+    drifts(robot, ws, q, &base, &Motion::ZERO, &Vec3::zeros(), contacts, out);
+}
+
+/// γ = J̇_c v of `contacts` after the bias RNEA at (q, v) (`ws.v`, `ws.a` with gravity as a
+/// base acceleration) and the joint poses (`ws.o_m_i`): the velocity products are those of
+/// the bias pass, and the gravity it adds to every acceleration is taken back out.
+pub fn contact_drift_after_bias<R: Multibody>(robot: &R, ws: &Workspace, q: &[f64], v: &[f64], contacts: &[Contact], out: &mut [f64]) {
+    let base_pose = robot.base_pose(q);
+    let g = robot.tree().gravity();
+    let root_acc = Motion::new(Vec3::zeros(), -(base_pose.rot.transpose() * g));
+    drifts(robot, ws, q, &robot.base_twist(v), &root_acc, &g, contacts, out);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drifts<R: Multibody>(
+    robot: &R,
+    ws: &Workspace,
+    q: &[f64],
+    base: &Option<Motion>,
+    root_acc: &Motion,
+    gravity: &Vec3,
+    contacts: &[Contact],
+    out: &mut [f64],
+) {
+    let base_pose = robot.base_pose(q);
     let mut row = 0;
     for c in contacts {
-        let (mut lin, mut ang) = frame_drift(robot, ws, q, &base, c.link, &c.placement);
+        let (mut lin, mut ang) = frame_drift(robot, ws, &base_pose, base, root_acc, c.link, &c.placement);
         if let Some(other) = c.other {
             let placement = c.other_placement.unwrap_or(Pose::IDENTITY);
-            let (l2, a2) = frame_drift(robot, ws, q, &base, other, &placement);
+            let (l2, a2) = frame_drift(robot, ws, &base_pose, base, root_acc, other, &placement);
             lin -= l2;
             ang -= a2;
+        } else {
+            lin += gravity;
         }
         out[row..row + 3].copy_from_slice(lin.as_slice());
         if c.kind == ContactKind::Frame {

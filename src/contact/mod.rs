@@ -15,6 +15,7 @@
 //! §8.3; Carpentier & Mansard 2018): with H = LLᵀ, Y = L⁻¹J_cᵀ and the contact-space
 //! inverse inertia Λ⁻¹ = J_c H⁻¹ J_cᵀ = YᵀY (m × m), never the (nv + m)² KKT matrix.
 
+mod dense;
 mod dynamics;
 mod kinematics;
 
@@ -90,6 +91,18 @@ pub trait Multibody {
     /// The joint coordinates of the tree within q and v.
     fn joint_part<'a>(&self, q: &'a [f64]) -> &'a [f64];
     fn joint_velocity<'a>(&self, v: &'a [f64]) -> &'a [f64];
+    /// For each velocity coordinate, the coordinate whose body carries it (`usize::MAX` for
+    /// none): the sparsity of H, for its tree factorisation.
+    fn velocity_parents_into(&self, out: &mut Vec<usize>) {
+        let tree = self.tree();
+        let offset = self.nv() - tree.n();
+        out.clear();
+        out.extend((0..offset).map(|k| k.checked_sub(1).unwrap_or(usize::MAX)));
+        out.extend(tree.joints().iter().map(|j| match j.parent {
+            Some(p) => offset + p,
+            None => offset.checked_sub(1).unwrap_or(usize::MAX),
+        }));
+    }
     /// The floating base's twist in its frame (None for a fixed base).
     fn base_twist(&self, v: &[f64]) -> Option<crate::spatial::Motion>;
     /// The world pose of link `link` (checked state).
@@ -196,22 +209,43 @@ impl Multibody for FloatingRobot {
 /// known, placements rigid transforms); errors name the contact.
 pub fn rows_of(robot: &Robot, contacts: &[Contact]) -> Result<usize> {
     let links = robot.links().len();
+    let rigid = |p: &Pose| {
+        p.rot.iter().chain(p.trans.iter()).all(|x| x.is_finite())
+            && (p.rot.transpose() * p.rot - crate::spatial::Mat3::identity()).amax() < 1e-9
+            && p.rot.determinant() > 0.0
+    };
     let mut m = 0;
     for (k, c) in contacts.iter().enumerate() {
-        let name = format!("contacts[{k}]");
-        for l in std::iter::once(c.link).chain(c.other) {
-            if l >= links {
-                return Err(Error::invalid(&name, format!("a link index below {links}"), l));
-            }
-        }
-        crate::model::builder::check_pose(&format!("{name} placement"), &c.placement)?;
-        if let Some(p) = &c.other_placement {
-            crate::model::builder::check_pose(&format!("{name} other_placement"), p)?;
-        }
-        if c.other == Some(c.link) && c.other_placement.map_or(true, |p| p == c.placement) {
-            return Err(Error::invalid(&name, "two different frames for a loop closure", "the same frame twice"));
+        let fine = c.link < links
+            && c.other.map_or(true, |o| o < links)
+            && rigid(&c.placement)
+            && c.other_placement.as_ref().map_or(true, rigid)
+            && !(c.other == Some(c.link) && c.other_placement.map_or(true, |p| p == c.placement));
+        if !fine {
+            return Err(contact_error(robot, k, c));
         }
         m += c.kind.rows();
     }
     Ok(m)
+}
+
+/// What is wrong with contact k (the slow path of [`rows_of`]).
+#[cold]
+fn contact_error(robot: &Robot, k: usize, c: &Contact) -> Error {
+    let links = robot.links().len();
+    let name = format!("contacts[{k}]");
+    for l in std::iter::once(c.link).chain(c.other) {
+        if l >= links {
+            return Error::invalid(&name, format!("a link index below {links}"), l);
+        }
+    }
+    if let Err(e) = crate::model::builder::check_pose(&format!("{name} placement"), &c.placement) {
+        return e;
+    }
+    if let Some(p) = &c.other_placement {
+        if let Err(e) = crate::model::builder::check_pose(&format!("{name} other_placement"), p) {
+            return e;
+        }
+    }
+    Error::invalid(&name, "two different frames for a loop closure", "the same frame twice")
 }
