@@ -23,6 +23,7 @@ __all__ = [
     "cpu_features",
     "Robot",
     "FloatingRobot",
+    "FloatingSimulationResult",
     "DHLink",
     "PhysicalConsistencyWarning",
     "_two_link",
@@ -159,6 +160,26 @@ class DHLink:
         """A hash consistent with ==."""
 
 @final
+class FloatingSimulationResult:
+    """The record of `FloatingRobot.simulate`: one row per step, t = 0 included."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """Times, s, shape (steps + 1,)."""
+    @property
+    def q(self) -> _FloatArray:
+        """Configurations, shape (steps + 1, nq)."""
+    @property
+    def v(self) -> _FloatArray:
+        """Velocities, shape (steps + 1, nv)."""
+    @property
+    def tau(self) -> _FloatArray:
+        """Generalized forces applied, shape (steps + 1, nv)."""
+    @property
+    def forces(self) -> _FloatArray:
+        """Contact forces, shape (steps + 1, m) (m = 0 without contacts)."""
+
+@final
 class FloatingRobot:
     """A robot on a floating base: a tree of joints mounted on a free joint `root_joint`
     between the world and its root link (legged robots, humanoids, drones).
@@ -262,6 +283,25 @@ class FloatingRobot:
     def centroidal_momentum(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
         """h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass]."""
 
+    def simulate(
+        self,
+        q0: npt.ArrayLike,
+        v0: npt.ArrayLike,
+        t_final: float,
+        dt: float = 1e-3,
+        torque: npt.ArrayLike | Callable[[float, _FloatArray, _FloatArray], npt.ArrayLike] | None = None,
+        method: Literal["rk4", "euler", "semi_implicit_euler"] = "rk4",
+        contacts: Sequence[Any] | None = None,
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
+    ) -> FloatingSimulationResult:
+        """Simulates from (q0, v0) for `t_final` s in steps of `dt` on the configuration space
+        (q ⊕ v·dt: the quaternion stays of unit norm). `torque`: None (zero), an array (nv,)
+        held constant, or a callable (t, q, v) -> (nv,) (the first six act on the base).
+        `method`: "rk4" (default) or "euler" (semi-implicit). With `contacts` (a list of
+        robodyn.Contact) the accelerations are the constrained dynamics with Baumgarte
+        gains `baumgarte` = (kp, kd) and `damping`; their forces are recorded. Bad gains, a
+        singular contact set or a massless body are a ValueError before the first step."""
     def contact_jacobian(self, q: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
         """J_c (m × nv): the contacts' velocity rows, world axes at each contact point,
         linear before angular, in contact order (a loop closure: relative to `other`)."""

@@ -3,7 +3,7 @@
 use super::arrays::{write_pose, States};
 use super::robot::PyRobot;
 use super::to_py_err;
-use numpy::{PyArray1, PyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use robodyn::{FloatingRobot, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
@@ -355,5 +355,106 @@ impl PyFloatingRobot {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyFloatingRobot>()
+    m.add_class::<PyFloatingRobot>()?;
+    m.add_class::<PyFloatingSimulationResult>()
+}
+
+/// The record of `FloatingRobot.simulate`: one row per step, t = 0 included.
+#[pyclass(frozen, name = "FloatingSimulationResult", module = "robodyn")]
+pub struct PyFloatingSimulationResult {
+    /// Times, s, shape (steps + 1,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// Configurations, shape (steps + 1, nq).
+    #[pyo3(get)]
+    q: Py<PyAny>,
+    /// Velocities, shape (steps + 1, nv).
+    #[pyo3(get)]
+    v: Py<PyAny>,
+    /// Generalized forces applied, shape (steps + 1, nv).
+    #[pyo3(get)]
+    tau: Py<PyAny>,
+    /// Contact forces, shape (steps + 1, m) (m = 0 without contacts).
+    #[pyo3(get)]
+    forces: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyFloatingRobot {
+    /// Simulates from (q0, v0) for `t_final` s in steps of `dt` on the configuration space
+    /// (q ⊕ v·dt: the quaternion stays of unit norm). `torque`: None (zero), an array (nv,)
+    /// held constant, or a callable (t, q, v) -> (nv,) (the first six act on the base).
+    /// `method`: "rk4" (default) or "euler" (semi-implicit). With `contacts` (a list of
+    /// robodyn.Contact) the accelerations are the constrained dynamics with Baumgarte
+    /// gains `baumgarte` = (kp, kd) and `damping`; their forces are recorded. Bad gains, a
+    /// singular contact set or a massless body are a ValueError before the first step.
+    #[pyo3(signature = (q0, v0, t_final, dt = 1e-3, torque = None, method = "rk4", contacts = None, baumgarte = None, damping = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        &self,
+        py: Python<'_>,
+        q0: &Bound<'_, PyAny>,
+        v0: &Bound<'_, PyAny>,
+        t_final: f64,
+        dt: f64,
+        torque: Option<&Bound<'_, PyAny>>,
+        method: &str,
+        contacts: Option<&Bound<'_, PyAny>>,
+        baumgarte: Option<(f64, f64)>,
+        damping: f64,
+    ) -> PyResult<PyFloatingSimulationResult> {
+        use robodyn::floating::simulate::{FloatingIntegrator, Held};
+        let fb = &*self.inner;
+        let (nq, nv) = (fb.nq(), fb.nv());
+        let q0 = super::arrays::vector_arg("q0", q0, nq)?;
+        let v0 = super::arrays::vector_arg("v0", v0, nv)?;
+        let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
+        let contacts = match contacts.filter(|c| !c.is_none()) {
+            Some(c) => super::contact::contacts_arg(self.fixed(), c)?,
+            None => Vec::new(),
+        };
+        let held = Held { contacts: &contacts, baumgarte: baumgarte.unwrap_or((0.0, 0.0)), damping };
+        let torque = torque.filter(|t| !t.is_none());
+        let constant = match torque {
+            Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, nv)?),
+            _ => None,
+        };
+        let mut failure: Option<PyErr> = None;
+        let mut source = |t: f64, q: &[f64], v: &[f64], out: &mut [f64]| -> robodyn::Result<()> {
+            match (torque, &constant) {
+                (None, _) => out.fill(0.0),
+                (Some(_), Some(c)) => out.copy_from_slice(c),
+                (Some(f), None) => {
+                    let got = f
+                        .call1((t, PyArray1::from_slice(py, q), PyArray1::from_slice(py, v)))
+                        .and_then(|r| super::arrays::vector_arg("torque", &r, nv));
+                    match got {
+                        Ok(x) => out.copy_from_slice(&x),
+                        Err(e) => {
+                            failure = Some(e);
+                            return Err(robodyn::Error::invalid("torque", "a callable that returns nv values", "an exception"));
+                        }
+                    }
+                }
+            }
+            Ok(())
+        };
+        let result = fb.simulate(&q0, &v0, t_final, dt, method, &held, &mut source);
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let r = result.map_err(to_py_err)?;
+        let rows = r.t.len();
+        let m = if rows == 0 { 0 } else { r.forces.len() / rows };
+        let shaped = |data: Vec<f64>, width: usize| -> PyResult<Py<PyAny>> {
+            Ok(PyArray1::from_vec(py, data).reshape([rows, width])?.into_any().unbind())
+        };
+        Ok(PyFloatingSimulationResult {
+            t: PyArray1::from_vec(py, r.t).into_any().unbind(),
+            q: shaped(r.q, nq)?,
+            v: shaped(r.v, nv)?,
+            tau: shaped(r.tau, nv)?,
+            forces: shaped(r.forces, m)?,
+        })
+    }
 }

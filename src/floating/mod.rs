@@ -38,6 +38,7 @@ pub mod crba;
 pub mod forward_dynamics;
 pub mod kinematics;
 pub mod rnea;
+pub mod simulate;
 
 use crate::error::{check_vector, Error, Result};
 use crate::model::Robot;

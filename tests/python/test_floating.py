@@ -327,3 +327,49 @@ def test_pickle_and_equality():
     q = r.random_configuration(seed=1)
     assert_close(s.mass_matrix(q), r.mass_matrix(q), "pickled H", rtol=0)
     assert repr(r).startswith("FloatingRobot(")
+
+
+def test_simulate_conserves_momentum_and_energy_floating_in_zero_gravity():
+    r = tree("solo12").with_gravity([0, 0, 0])
+    q = r.random_configuration(seed=7)
+    v = np.random.default_rng(7).standard_normal(r.nv)
+    res = r.simulate(q, v, 0.3, dt=1e-3)
+    assert res.q.shape == (301, r.nq) and res.v.shape == (301, r.nv) and res.forces.shape == (301, 0)
+    h0, e0 = r.centroidal_momentum(q, v), r.kinetic_energy(q, v)
+    assert_close(r.centroidal_momentum(res.q[-1], res.v[-1]), h0, "momentum", rtol=1e-7)
+    assert math.isclose(r.kinetic_energy(res.q[-1], res.v[-1]), e0, rel_tol=1e-7)
+    assert np.abs(np.linalg.norm(res.q[:, 3:7], axis=1) - 1).max() < 1e-12
+    # the same steps as by hand (forward dynamics and integrate)
+    q1, v1 = _rk4(r, q, v, 1e-3, 300)
+    assert_close(res.q[-1], q1, "q", rtol=1e-12)
+    assert_close(res.v[-1], v1, "v", rtol=1e-12)
+    euler = r.simulate(q, v, 0.01, dt=1e-3, method="euler")
+    assert euler.t.shape == (11,)
+
+
+def test_simulate_with_contacts_holds_the_feet_while_the_body_sways():
+    r = tree("solo12")
+    feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+    q = r.neutral()
+    q[2] = 0.25
+    q[7:] = np.tile([0.0, 0.8, -1.6], 4)
+    P = [r.forward_kinematics(q, link=f) for f in feet]
+    held = [robodyn.Contact(f, other_placement=p) for f, p in zip(feet, P)]
+
+    def torque(t, q, v):
+        hold, _, _ = r.inverse_dynamics_with_contacts(q, v, np.zeros(r.nv), held)
+        hold[6:] += 0.3 * np.sin(2 * np.pi * t) * np.tile([1.0, 0.5, -0.5], 4) - 0.5 * v[6:]
+        return hold
+
+    res = r.simulate(q, np.zeros(r.nv), 1.0, dt=1e-3, torque=torque, contacts=held, baumgarte=(400, 40))
+    drift = max(np.abs(r.forward_kinematics(qk, link=f)[:3, 3] - p[:3, 3]).max() for qk in res.q[::50] for f, p in zip(feet, P))
+    assert drift < 1e-6
+    assert np.abs(res.q[:, 7:] - q[7:]).max() > 1e-2
+    assert res.forces.shape == (1001, 12)
+    assert np.isclose(res.forces[0].reshape(4, 3)[:, 2].sum(), 9.81 * r.total_mass, rtol=1e-6)
+    with pytest.raises(ValueError, match="baumgarte"):
+        r.simulate(q, np.zeros(r.nv), 0.1, contacts=held, baumgarte=(-1, 0))
+    with pytest.raises(ValueError, match="method"):
+        r.simulate(q, np.zeros(r.nv), 0.1, method="leapfrog")
+    with pytest.raises(ZeroDivisionError):
+        r.simulate(q, np.zeros(r.nv), 0.1, torque=lambda t, q, v: 1 / 0)
