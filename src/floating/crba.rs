@@ -102,24 +102,30 @@ impl FloatingRobot {
         let nv = self.nv();
         super::configuration::check_room(out, nv * nv)?;
         let ic0 = self.composite_passes(ws, &q[NQ..], true);
-        for k in 0..NV {
-            let col = force_values(&ic0.mul_motion(&unit_twist(k)));
-            for (r, x) in col.into_iter().enumerate() {
-                out[r * nv + k] = x;
+        // The base block, I^c₀ in the free joint's order: [m·1  −[h]ₓ; [h]ₓ  I_o].
+        let (m, h, io) = (ic0.mass, ic0.h, ic0.io);
+        let hx = crate::spatial::skew(&h);
+        for r in 0..3 {
+            for k in 0..3 {
+                out[r * nv + k] = if r == k { m } else { 0.0 };
+                out[r * nv + 3 + k] = -hx[(r, k)];
+                out[(3 + r) * nv + k] = hx[(r, k)];
+                // I_o's upper triangle is authoritative (it is read that way elsewhere).
+                out[(3 + r) * nv + 3 + k] = if r <= k { io[(r, k)] } else { io[(k, r)] };
             }
         }
+        // The base rows Fᵢ, and their transposes.
         for i in 0..self.n() {
             let col = force_values(&ws.f[i]);
             for (r, x) in col.into_iter().enumerate() {
                 out[r * nv + NV + i] = x;
-                out[(NV + i) * nv + r] = x;
             }
+            out[(NV + i) * nv..(NV + i) * nv + NV].copy_from_slice(&col);
         }
-        let h = &ws.mass_matrix;
-        for i in 0..self.n() {
-            for j in 0..self.n() {
-                out[(NV + i) * nv + NV + j] = h[(i, j)];
-            }
+        // The tree's block, row by row (H is symmetric: a column is a row).
+        let (n, h) = (self.n(), ws.mass_matrix.as_slice());
+        for i in 0..n {
+            out[(NV + i) * nv + NV..(NV + i + 1) * nv].copy_from_slice(&h[i * n..(i + 1) * n]);
         }
         crate::error::check_output("mass_matrix", out, &[("q", q)])
     }
