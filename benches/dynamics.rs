@@ -448,7 +448,8 @@ fn floating_benches(c: &mut Criterion) {
         let q: Vec<f64> = (0..BATCH)
             .flat_map(|k| robot.random_configuration(Some(k as u64)))
             .collect();
-        let mut draw = || -> Vec<f64> { (0..BATCH * nv).map(|_| r.random_range(-2.0..2.0)).collect() };
+        let mut draw =
+            || -> Vec<f64> { (0..BATCH * nv).map(|_| r.random_range(-2.0..2.0)).collect() };
         let (v, a) = (draw(), draw());
         let mut tau = vec![0.0; BATCH * nv];
         robot.inverse_dynamics_batch(&q, &v, &a, &mut tau).unwrap();
@@ -469,26 +470,34 @@ fn floating_benches(c: &mut Criterion) {
         c.bench_function(&format!("rnea/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                robot.rnea_into(&mut ws, &qs[i], &vs[i], &as_[i], &mut out[..nv]).unwrap();
+                robot
+                    .rnea_into(&mut ws, &qs[i], &vs[i], &as_[i], &mut out[..nv])
+                    .unwrap();
                 black_box(out[0])
             })
         });
         c.bench_function(&format!("crba/{name}"), |b| {
             b.iter(|| {
-                robot.crba_into(&mut ws, &qs[next()], &mut out[..nv * nv]).unwrap();
+                robot
+                    .crba_into(&mut ws, &qs[next()], &mut out[..nv * nv])
+                    .unwrap();
                 black_box(out[0])
             })
         });
         c.bench_function(&format!("aba/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                robot.aba_into(&mut ws, &qs[i], &vs[i], &ts[i], &mut out[..nv]).unwrap();
+                robot
+                    .aba_into(&mut ws, &qs[i], &vs[i], &ts[i], &mut out[..nv])
+                    .unwrap();
                 black_box(out[0])
             })
         });
         c.bench_function(&format!("gravity/{name}"), |b| {
             b.iter(|| {
-                robot.gravity_into(&mut ws, &qs[next()], &mut out[..nv]).unwrap();
+                robot
+                    .gravity_into(&mut ws, &qs[next()], &mut out[..nv])
+                    .unwrap();
                 black_box(out[0])
             })
         });
@@ -497,12 +506,20 @@ fn floating_benches(c: &mut Criterion) {
         });
         c.bench_function(&format!("com_jacobian/{name}"), |b| {
             b.iter(|| {
-                robot.com_jacobian_into(&mut ws, &qs[next()], &mut out[..3 * nv]).unwrap();
+                robot
+                    .com_jacobian_into(&mut ws, &qs[next()], &mut out[..3 * nv])
+                    .unwrap();
                 black_box(out[0])
             })
         });
         c.bench_function(&format!("centroidal_map/{name}"), |b| {
-            b.iter(|| black_box(robot.centroidal_map_into(&mut ws, &qs[next()], &mut out[..6 * nv]).unwrap()))
+            b.iter(|| {
+                black_box(
+                    robot
+                        .centroidal_map_into(&mut ws, &qs[next()], &mut out[..6 * nv])
+                        .unwrap(),
+                )
+            })
         });
         let mut big = vec![0.0; BATCH * nv * nv.max(6)];
         let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
@@ -511,43 +528,109 @@ fn floating_benches(c: &mut Criterion) {
             g.bench_function(name, |b| b.iter(&mut *f));
             g.finish();
         };
-        bench("rnea", &mut || robot.inverse_dynamics_batch(&q, &v, &a, &mut big[..BATCH * nv]).unwrap());
-        bench("crba", &mut || robot.mass_matrix_batch(&q, &mut big[..BATCH * nv * nv]).unwrap());
-        bench("aba", &mut || robot.forward_dynamics_batch(&q, &v, &tau, &mut big[..BATCH * nv]).unwrap());
-        bench("gravity", &mut || robot.gravity_batch(&q, &mut big[..BATCH * nv]).unwrap());
-        bench("center_of_mass", &mut || robot.center_of_mass_batch(&q, &mut big[..BATCH * 3]).unwrap());
-        bench("com_jacobian", &mut || robot.com_jacobian_batch(&q, &mut big[..BATCH * 3 * nv]).unwrap());
-        bench("centroidal_map", &mut || robot.centroidal_map_batch(&q, &mut big[..BATCH * 6 * nv]).unwrap());
+        bench("rnea", &mut || {
+            robot
+                .inverse_dynamics_batch(&q, &v, &a, &mut big[..BATCH * nv])
+                .unwrap()
+        });
+        bench("crba", &mut || {
+            robot
+                .mass_matrix_batch(&q, &mut big[..BATCH * nv * nv])
+                .unwrap()
+        });
+        bench("aba", &mut || {
+            robot
+                .forward_dynamics_batch(&q, &v, &tau, &mut big[..BATCH * nv])
+                .unwrap()
+        });
+        bench("gravity", &mut || {
+            robot.gravity_batch(&q, &mut big[..BATCH * nv]).unwrap()
+        });
+        bench("center_of_mass", &mut || {
+            robot
+                .center_of_mass_batch(&q, &mut big[..BATCH * 3])
+                .unwrap()
+        });
+        bench("com_jacobian", &mut || {
+            robot
+                .com_jacobian_batch(&q, &mut big[..BATCH * 3 * nv])
+                .unwrap()
+        });
+        bench("centroidal_map", &mut || {
+            robot
+                .centroidal_map_batch(&q, &mut big[..BATCH * 6 * nv])
+                .unwrap()
+        });
         // Contacts: Solo-12 on its four feet (points), Talos on its soles (frames).
-        use robodyn::contact::{constrained_dynamics_batch, ConstrainedDynamics, Contact, ContactKind};
+        use robodyn::contact::{
+            constrained_dynamics_batch, ConstrainedDynamics, Contact, ContactKind,
+        };
         let (feet, kind): (&[&str], ContactKind) = match name {
-            "solo12" => (&["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], ContactKind::Point),
+            "solo12" => (
+                &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+                ContactKind::Point,
+            ),
             "talos" => (&["leg_left_6_link", "leg_right_6_link"], ContactKind::Frame),
             _ => continue,
         };
         let contacts: Vec<Contact> = feet
             .iter()
-            .map(|f| Contact::new(robot.fixed_base().link_index("link", f).unwrap(), kind, Pose::IDENTITY))
+            .map(|f| {
+                Contact::new(
+                    robot.fixed_base().link_index("link", f).unwrap(),
+                    kind,
+                    Pose::IDENTITY,
+                )
+            })
             .collect();
         let m = contacts.len() * if kind == ContactKind::Point { 3 } else { 6 };
         let mut solver = ConstrainedDynamics::new();
         c.bench_function(&format!("constrained_dynamics/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                black_box(solver.forward(&robot, &mut ws, &qs[i], &vs[i], &ts[i], &contacts, (0.0, 0.0), 0.0).unwrap())
+                black_box(
+                    solver
+                        .forward(
+                            &robot,
+                            &mut ws,
+                            &qs[i],
+                            &vs[i],
+                            &ts[i],
+                            &contacts,
+                            (0.0, 0.0),
+                            0.0,
+                        )
+                        .unwrap(),
+                )
             })
         });
         c.bench_function(&format!("impulse_dynamics/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                black_box(solver.impulse(&robot, &mut ws, &qs[i], &vs[i], &contacts, 0.0, 0.0).unwrap())
+                black_box(
+                    solver
+                        .impulse(&robot, &mut ws, &qs[i], &vs[i], &contacts, 0.0, 0.0)
+                        .unwrap(),
+                )
             })
         });
         let mut joined = vec![0.0; BATCH * (nv + m)];
         let mut g = c.benchmark_group("constrained_dynamics_batch");
         g.throughput(Throughput::Elements(BATCH as u64));
         g.bench_function(name, |b| {
-            b.iter(|| constrained_dynamics_batch(&robot, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0, &mut joined).unwrap())
+            b.iter(|| {
+                constrained_dynamics_batch(
+                    &robot,
+                    &q,
+                    &v,
+                    &tau,
+                    &contacts,
+                    (0.0, 0.0),
+                    0.0,
+                    &mut joined,
+                )
+                .unwrap()
+            })
         });
         g.finish();
     }

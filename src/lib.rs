@@ -80,8 +80,8 @@ pub use algorithms::forward_dynamics::ForwardDynamicsMethod;
 pub use algorithms::jacobian::JacobianFrame;
 pub use dh::{DHLink, DhConvention};
 pub use dispatch::{cpu_path, CpuPath};
-pub use floating::FloatingRobot;
 pub use error::{check_finite, check_output, overflow_error, Error, Result};
+pub use floating::FloatingRobot;
 #[cfg(feature = "serde")]
 pub use model::SERDE_FORMAT;
 pub use model::{

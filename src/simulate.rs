@@ -180,6 +180,31 @@ impl TryFrom<SimulationTables> for Simulation {
 }
 
 impl Simulation {
+    /// A record from its tables (n values per sample in each; `steps` integrator steps), as
+    /// a simulation other than [`simulate`] makes it (with contacts:
+    /// [`crate::contact::simulate`]). Tables of another length are an error.
+    pub fn from_samples(
+        n: usize,
+        t: Vec<f64>,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        qdd: Vec<f64>,
+        tau: Vec<f64>,
+        steps: usize,
+    ) -> Result<Self> {
+        let rows = t.len().checked_mul(n);
+        for (name, table) in [("q", &q), ("qd", &qd), ("qdd", &qdd), ("tau", &tau)] {
+            if rows != Some(table.len()) {
+                return Err(Error::invalid(
+                    name,
+                    format!("{} × {} values (one row per sample)", t.len(), n),
+                    format!("{} values", table.len()),
+                ));
+            }
+        }
+        Ok(Simulation { n, t, q, qd, qdd, tau, steps })
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()

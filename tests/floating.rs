@@ -32,7 +32,11 @@ fn states(robot: &FloatingRobot, count: u64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64
     (0..count)
         .map(|k| {
             let q = robot.random_configuration(Some(k + 11));
-            let wave = |s: f64| (0..nv).map(|i| (s * (i as f64 + 1.3)).sin() * 1.7).collect::<Vec<_>>();
+            let wave = |s: f64| {
+                (0..nv)
+                    .map(|i| (s * (i as f64 + 1.3)).sin() * 1.7)
+                    .collect::<Vec<_>>()
+            };
             (q, wave(0.7 + k as f64), wave(1.9 + k as f64))
         })
         .collect()
@@ -54,7 +58,9 @@ fn aba_agrees_with_cholesky_and_inverts_rnea() {
         let tau = robot.inverse_dynamics(&q, &v, &a).unwrap();
         let (mut aba, mut chol) = (vec![0.0; nv], vec![0.0; nv]);
         robot.aba_into(&mut ws, &q, &v, &tau, &mut aba).unwrap();
-        robot.forward_dynamics_cholesky_into(&mut ws, &q, &v, &tau, &mut chol).unwrap();
+        robot
+            .forward_dynamics_cholesky_into(&mut ws, &q, &v, &tau, &mut chol)
+            .unwrap();
         close(&aba, &a, 1e-10, "ABA(RNEA)");
         close(&chol, &a, 1e-10, "Cholesky(RNEA)");
     }
@@ -106,9 +112,14 @@ fn the_jacobian_maps_the_velocity_to_the_frames_twist() {
     let foot = robot.fixed_base().link_index("link", "l_foot").unwrap();
     for (q, v, _) in states(&robot, 3) {
         let mut j = vec![0.0; 6 * nv];
-        robot.jacobian_into(&mut ws, &q, Some(foot), JacobianFrame::Base, &mut j).unwrap();
+        robot
+            .jacobian_into(&mut ws, &q, Some(foot), JacobianFrame::Base, &mut j)
+            .unwrap();
         let p0 = robot.frame_pose(&mut ws, &q, Some(foot)).unwrap();
-        let (qp, qm) = (robot.integrate(&q, &v, dt).unwrap(), robot.integrate(&q, &v, -dt).unwrap());
+        let (qp, qm) = (
+            robot.integrate(&q, &v, dt).unwrap(),
+            robot.integrate(&q, &v, -dt).unwrap(),
+        );
         let (pp, pm) = (
             robot.frame_pose(&mut ws, &qp, Some(foot)).unwrap(),
             robot.frame_pose(&mut ws, &qm, Some(foot)).unwrap(),
@@ -117,7 +128,9 @@ fn the_jacobian_maps_the_velocity_to_the_frames_twist() {
         let rdot = (pp.rot - pm.rot) / (2.0 * dt);
         let w = rdot * p0.rot.transpose();
         let ang = [w[(2, 1)], w[(0, 2)], w[(1, 0)]];
-        let jv: Vec<f64> = (0..6).map(|r| (0..nv).map(|c| j[r * nv + c] * v[c]).sum()).collect();
+        let jv: Vec<f64> = (0..6)
+            .map(|r| (0..nv).map(|c| j[r * nv + c] * v[c]).sum())
+            .collect();
         close(&jv[..3], lin.as_slice(), 1e-7, "linear velocity");
         close(&jv[3..], &ang, 1e-7, "angular velocity");
     }
@@ -130,12 +143,23 @@ fn configurations_and_bad_input() {
     let q1 = robot.random_configuration(Some(4));
     let d = robot.difference(&q, &q1).unwrap();
     let back = robot.integrate(&q, &d, 1.0).unwrap();
-    close(&robot.difference(&q1, &back).unwrap(), &vec![0.0; robot.nv()], 1e-12, "q ⊕ (q1 ⊖ q)");
+    close(
+        &robot.difference(&q1, &back).unwrap(),
+        &vec![0.0; robot.nv()],
+        1e-12,
+        "q ⊕ (q1 ⊖ q)",
+    );
     let mut bad = q.clone();
     bad[6] += 0.01;
     let e = robot.mass_matrix(&bad).unwrap_err().to_string();
-    assert!(e.contains("root_joint") && e.contains("unit quaternion"), "{e}");
-    let e = robot.inverse_dynamics(&q, &[0.0; 3], &[0.0; 3]).unwrap_err().to_string();
+    assert!(
+        e.contains("root_joint") && e.contains("unit quaternion"),
+        "{e}"
+    );
+    let e = robot
+        .inverse_dynamics(&q, &[0.0; 3], &[0.0; 3])
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("v:"), "{e}");
 }
 
@@ -146,30 +170,60 @@ fn constrained_dynamics_satisfies_the_equations_of_motion_and_the_contacts() {
     let robot = biped();
     let tree = robot.fixed_base();
     let contacts = vec![
-        Contact::new(tree.link_index("link", "l_foot").unwrap(), ContactKind::Point, Pose::translation(0.0, 0.0, -0.02)),
-        Contact::new(tree.link_index("link", "r_shank").unwrap(), ContactKind::Frame, Pose::translation(0.0, 0.0, -0.25)),
+        Contact::new(
+            tree.link_index("link", "l_foot").unwrap(),
+            ContactKind::Point,
+            Pose::translation(0.0, 0.0, -0.02),
+        ),
+        Contact::new(
+            tree.link_index("link", "r_shank").unwrap(),
+            ContactKind::Frame,
+            Pose::translation(0.0, 0.0, -0.25),
+        ),
     ];
     let (nv, m) = (robot.nv(), 9);
     let mut ws = robot.workspace();
     let mut cd = ConstrainedDynamics::new();
     for (q, v, tau) in states(&robot, 3) {
-        let s = cd.forward(&robot, &mut ws, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0).unwrap();
-        let j = nalgebra::DMatrix::from_row_slice(m, nv, &cd.jacobian(&robot, &mut ws, &q, &contacts).unwrap());
-        let gamma = nalgebra::DVector::from_vec(cd.drift(&robot, &mut ws, &q, &v, &contacts).unwrap());
+        let s = cd
+            .forward(&robot, &mut ws, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0)
+            .unwrap();
+        let j = nalgebra::DMatrix::from_row_slice(
+            m,
+            nv,
+            &cd.jacobian(&robot, &mut ws, &q, &contacts).unwrap(),
+        );
+        let gamma =
+            nalgebra::DVector::from_vec(cd.drift(&robot, &mut ws, &q, &v, &contacts).unwrap());
         let h = robot.mass_matrix(&q).unwrap();
         let zero = vec![0.0; nv];
         let b = nalgebra::DVector::from_vec(robot.inverse_dynamics(&q, &v, &zero).unwrap());
-        let (qdd, f) = (nalgebra::DVector::from_vec(s.qdd), nalgebra::DVector::from_vec(s.forces));
-        let residual = &h * &qdd + &b - nalgebra::DVector::from_column_slice(&tau) - j.transpose() * &f;
-        assert!(residual.amax() < 1e-9 * (1.0 + tau.iter().fold(0.0f64, |a, x| a.max(x.abs()))), "{residual}");
+        let (qdd, f) = (
+            nalgebra::DVector::from_vec(s.qdd),
+            nalgebra::DVector::from_vec(s.forces),
+        );
+        let residual =
+            &h * &qdd + &b - nalgebra::DVector::from_column_slice(&tau) - j.transpose() * &f;
+        assert!(
+            residual.amax() < 1e-9 * (1.0 + tau.iter().fold(0.0f64, |a, x| a.max(x.abs()))),
+            "{residual}"
+        );
         assert!((&j * &qdd + &gamma).amax() < 1e-9 * (1.0 + qdd.amax()));
         // an impact stops the contacts
-        let hit = cd.impulse(&robot, &mut ws, &q, &v, &contacts, 0.0, 0.0).unwrap();
-        assert!((&j * nalgebra::DVector::from_vec(hit.qdd)).amax() < 1e-10 * (1.0 + v.iter().fold(0.0f64, |a, x| a.max(x.abs()))));
+        let hit = cd
+            .impulse(&robot, &mut ws, &q, &v, &contacts, 0.0, 0.0)
+            .unwrap();
+        assert!(
+            (&j * nalgebra::DVector::from_vec(hit.qdd)).amax()
+                < 1e-10 * (1.0 + v.iter().fold(0.0f64, |a, x| a.max(x.abs())))
+        );
     }
     // a contact on a link that does not exist is refused, naming it
     let bad = vec![Contact::new(99, ContactKind::Point, Pose::IDENTITY)];
     let (q, v, tau) = states(&robot, 1).remove(0);
-    let e = cd.forward(&robot, &mut ws, &q, &v, &tau, &bad, (0.0, 0.0), 0.0).unwrap_err().to_string();
+    let e = cd
+        .forward(&robot, &mut ws, &q, &v, &tau, &bad, (0.0, 0.0), 0.0)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("contacts[0]"), "{e}");
 }

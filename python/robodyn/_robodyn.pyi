@@ -963,6 +963,9 @@ class Robot:
         progress: bool | Callable[[float], object] | None = None,
         friction_velocity: float = 0.01,
         store_every: int = 1,
+        contacts: Sequence[Any] | None = None,
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
     ) -> SimulationResult:
         """Integrates the forward dynamics from (q0, qd0) for `t_final` seconds and returns the
         motion sampled every `dt` (every `store_every`-th sample kept, and the last).
@@ -973,6 +976,11 @@ class Robot:
         `friction=True` applies joint friction, its Coulomb term regularised as
         Tc·tanh(q̇/friction_velocity). `progress`: True shows a bar of simulated time, a
         callable is called with the fraction done.
+        `contacts` (a list of robodyn.Contact:
+        held points, welded frames, closed loops) makes the accelerations the constrained
+        dynamics, with Baumgarte gains `baumgarte` = (kp, kd) and `damping`: then `method`
+        is "euler" or "rk4", `torque` None, an array (n,) or a callable, without friction,
+        progress or store_every.
         """
     def __reduce__(self) -> tuple[Callable[[str, int, bytes], Robot], tuple[str, int, bytes]]:
         """Pickling and copying: the robot as what it was built from (its builder input or DH

@@ -24,21 +24,45 @@ pub(crate) fn contacts_arg(robot: &Robot, contacts: &Bound<'_, PyAny>) -> PyResu
         let name = format!("contacts[{k}]");
         let attr = |a: &str| {
             item.getattr(a).map_err(|_| {
-                PyValueError::new_err(format!("{name}: expected a robodyn.Contact, got {}", item.get_type().name().map(|n| n.to_string()).unwrap_or_default()))
+                PyValueError::new_err(format!(
+                    "{name}: expected a robodyn.Contact, got {}",
+                    item.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
             })
         };
         let link_of = |v: Bound<'_, PyAny>, what: &str| -> PyResult<usize> {
-            let s: String = v.extract().map_err(|_| PyValueError::new_err(format!("{name}: {what} must be a link name")))?;
-            robot.link_index(&format!("{name}.{what}"), &s).map_err(to_py_err)
+            let s: String = v.extract().map_err(|_| {
+                PyValueError::new_err(format!("{name}: {what} must be a link name"))
+            })?;
+            robot
+                .link_index(&format!("{name}.{what}"), &s)
+                .map_err(to_py_err)
         };
         let link = link_of(attr("link")?, "link")?;
         let kind: String = attr("kind")?.extract()?;
         let kind = ContactKind::parse(&format!("{name}.kind"), &kind).map_err(to_py_err)?;
-        let placement = pose_arg(&format!("{name}.placement"), Some(&attr("placement")?))?.unwrap_or(robodyn::Pose::IDENTITY);
+        let placement = pose_arg(&format!("{name}.placement"), Some(&attr("placement")?))?
+            .unwrap_or(robodyn::Pose::IDENTITY);
         let other = attr("other")?;
-        let other = if other.is_none() { None } else { Some(link_of(other, "other")?) };
-        let other_placement = pose_arg(&format!("{name}.other_placement"), Some(&attr("other_placement")?))?;
-        out.push(Contact { link, kind, placement, other, other_placement });
+        let other = if other.is_none() {
+            None
+        } else {
+            Some(link_of(other, "other")?)
+        };
+        let other_placement = pose_arg(
+            &format!("{name}.other_placement"),
+            Some(&attr("other_placement")?),
+        )?;
+        out.push(Contact {
+            link,
+            kind,
+            placement,
+            other,
+            other_placement,
+        });
     }
     rows_of(robot, &out).map_err(to_py_err)?;
     Ok(out)
@@ -49,10 +73,26 @@ fn pair(v: Option<(f64, f64)>) -> (f64, f64) {
 }
 
 /// Splits rows [a | b] of an (…, wa + wb) array into two arrays.
-fn split<'py>(py: Python<'py>, joined: Bound<'py, PyArrayDyn<f64>>, wa: usize) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+fn split<'py>(
+    py: Python<'py>,
+    joined: Bound<'py, PyArrayDyn<f64>>,
+    wa: usize,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let _ = py;
-    let a = joined.call_method1("__getitem__", ((pyo3::types::PyEllipsis::get(py), pyo3::types::PySlice::new(py, 0, wa as isize, 1)),))?;
-    let b = joined.call_method1("__getitem__", ((pyo3::types::PyEllipsis::get(py), pyo3::types::PySlice::new(py, wa as isize, isize::MAX, 1)),))?;
+    let a = joined.call_method1(
+        "__getitem__",
+        ((
+            pyo3::types::PyEllipsis::get(py),
+            pyo3::types::PySlice::new(py, 0, wa as isize, 1),
+        ),),
+    )?;
+    let b = joined.call_method1(
+        "__getitem__",
+        ((
+            pyo3::types::PyEllipsis::get(py),
+            pyo3::types::PySlice::new(py, wa as isize, isize::MAX, 1),
+        ),),
+    )?;
     Ok((a.call_method0("copy")?, b.call_method0("copy")?))
 }
 
@@ -67,30 +107,66 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
         (self.robot.nq(), self.robot.nv())
     }
 
-    pub fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    pub fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        contacts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let cs = contacts_arg(self.robot.tree(), contacts)?;
         let m = rows_of(self.robot.tree(), &cs).map_err(to_py_err)?;
         let (nq, nv) = self.widths();
         let states = States::read_widths(&[("q", q, nq)])?;
         let views = states.all_views();
         let r = self.robot;
-        states.run(py, r.tree(), self.ws, "contact_jacobian", &[m, nv], |ws, k, out| {
-            out.copy_from_slice(&ConstrainedDynamics::new().jacobian(r, ws, views[0].row(k), &cs)?);
-            Ok(())
-        })
+        states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "contact_jacobian",
+            &[m, nv],
+            |ws, k, out| {
+                out.copy_from_slice(&ConstrainedDynamics::new().jacobian(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    &cs,
+                )?);
+                Ok(())
+            },
+        )
     }
 
-    pub fn drift<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    pub fn drift<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        contacts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let cs = contacts_arg(self.robot.tree(), contacts)?;
         let m = rows_of(self.robot.tree(), &cs).map_err(to_py_err)?;
         let (nq, nv) = self.widths();
         let states = States::read_widths(&[("q", q, nq), ("v", v, nv)])?;
         let views = states.all_views();
         let r = self.robot;
-        states.run(py, r.tree(), self.ws, "contact_acceleration_bias", &[m], |ws, k, out| {
-            out.copy_from_slice(&ConstrainedDynamics::new().drift(r, ws, views[0].row(k), views[1].row(k), &cs)?);
-            Ok(())
-        })
+        states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "contact_acceleration_bias",
+            &[m],
+            |ws, k, out| {
+                out.copy_from_slice(&ConstrainedDynamics::new().drift(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    &cs,
+                )?);
+                Ok(())
+            },
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -110,12 +186,28 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
         let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
         let views = states.all_views();
         let (r, gains) = (self.robot, pair(baumgarte));
-        let joined = states.run(py, r.tree(), self.ws, "constrained_dynamics", &[nv + m], |ws, k, out| {
-            let s = ConstrainedDynamics::new().forward(r, ws, views[0].row(k), views[1].row(k), views[2].row(k), &cs, gains, damping)?;
-            out[..nv].copy_from_slice(&s.qdd);
-            out[nv..].copy_from_slice(&s.forces);
-            Ok(())
-        })?;
+        let joined = states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "constrained_dynamics",
+            &[nv + m],
+            |ws, k, out| {
+                let s = ConstrainedDynamics::new().forward(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    views[2].row(k),
+                    &cs,
+                    gains,
+                    damping,
+                )?;
+                out[..nv].copy_from_slice(&s.qdd);
+                out[nv..].copy_from_slice(&s.forces);
+                Ok(())
+            },
+        )?;
         split(py, joined, nv)
     }
 
@@ -134,12 +226,27 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
         let states = States::read_widths(&[("q", q, nq), ("v_minus", v_minus, nv)])?;
         let views = states.all_views();
         let r = self.robot;
-        let joined = states.run(py, r.tree(), self.ws, "impulse_dynamics", &[nv + m], |ws, k, out| {
-            let s = ConstrainedDynamics::new().impulse(r, ws, views[0].row(k), views[1].row(k), &cs, restitution, damping)?;
-            out[..nv].copy_from_slice(&s.qdd);
-            out[nv..].copy_from_slice(&s.forces);
-            Ok(())
-        })?;
+        let joined = states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "impulse_dynamics",
+            &[nv + m],
+            |ws, k, out| {
+                let s = ConstrainedDynamics::new().impulse(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    &cs,
+                    restitution,
+                    damping,
+                )?;
+                out[..nv].copy_from_slice(&s.qdd);
+                out[nv..].copy_from_slice(&s.forces);
+                Ok(())
+            },
+        )?;
         split(py, joined, nv)
     }
 
@@ -159,13 +266,28 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
         let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("qdd", qdd, nv)])?;
         let views = states.all_views();
         let r = self.robot;
-        let joined = states.run(py, r.tree(), self.ws, "inverse_dynamics_with_contacts", &[nv + m + 1], |ws, k, out| {
-            let (tau, f, res) = ConstrainedDynamics::new().inverse(r, ws, views[0].row(k), views[1].row(k), views[2].row(k), &cs, &unactuated)?;
-            out[..nv].copy_from_slice(&tau);
-            out[nv..nv + m].copy_from_slice(&f);
-            out[nv + m] = res;
-            Ok(())
-        })?;
+        let joined = states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "inverse_dynamics_with_contacts",
+            &[nv + m + 1],
+            |ws, k, out| {
+                let (tau, f, res) = ConstrainedDynamics::new().inverse(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    views[2].row(k),
+                    &cs,
+                    &unactuated,
+                )?;
+                out[..nv].copy_from_slice(&tau);
+                out[nv..nv + m].copy_from_slice(&f);
+                out[nv + m] = res;
+                Ok(())
+            },
+        )?;
         let (tau, rest) = split(py, joined, nv)?;
         let rest = rest.cast_into::<PyArrayDyn<f64>>()?;
         let (f, res) = split(py, rest, m)?;
@@ -175,17 +297,31 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
 }
 
 /// The unactuated velocity indices of `actuated` (a boolean mask of nv, or None: `default`).
-fn unactuated(actuated: Option<&Bound<'_, PyAny>>, nv: usize, default: Vec<usize>) -> PyResult<Vec<usize>> {
+fn unactuated(
+    actuated: Option<&Bound<'_, PyAny>>,
+    nv: usize,
+    default: Vec<usize>,
+) -> PyResult<Vec<usize>> {
     let Some(a) = actuated.filter(|a| !a.is_none()) else {
         return Ok(default);
     };
-    let mask: Vec<bool> = a
-        .extract()
-        .map_err(|_| PyValueError::new_err(format!("actuated: expected {nv} booleans (one per velocity coordinate)")))?;
+    let mask: Vec<bool> = a.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "actuated: expected {nv} booleans (one per velocity coordinate)"
+        ))
+    })?;
     if mask.len() != nv {
-        return Err(PyValueError::new_err(format!("actuated: expected {nv} booleans (one per velocity coordinate), got {}", mask.len())));
+        return Err(PyValueError::new_err(format!(
+            "actuated: expected {nv} booleans (one per velocity coordinate), got {}",
+            mask.len()
+        )));
     }
-    Ok(mask.iter().enumerate().filter(|(_, &a)| !a).map(|(i, _)| i).collect())
+    Ok(mask
+        .iter()
+        .enumerate()
+        .filter(|(_, &a)| !a)
+        .map(|(i, _)| i)
+        .collect())
 }
 
 macro_rules! contact_methods {
@@ -194,15 +330,34 @@ macro_rules! contact_methods {
         impl $class {
             /// J_c (m × nv): the contacts' velocity rows, world axes at each contact point,
             /// linear before angular, in contact order (a loop closure: relative to `other`).
-            fn contact_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            fn contact_jacobian<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
                 let $robot = self;
-                Contacts { robot: $robot.multibody(), ws: $robot.workspace() }.jacobian(py, q, contacts)
+                Contacts {
+                    robot: $robot.multibody(),
+                    ws: $robot.workspace(),
+                }
+                .jacobian(py, q, contacts)
             }
 
             /// γ = J̇_c v (m,): the contacts' classical acceleration at zero q̈ (world axes).
-            fn contact_acceleration_bias<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+            fn contact_acceleration_bias<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                v: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
                 let $robot = self;
-                Contacts { robot: $robot.multibody(), ws: $robot.workspace() }.drift(py, q, v, contacts)
+                Contacts {
+                    robot: $robot.multibody(),
+                    ws: $robot.workspace(),
+                }
+                .drift(py, q, v, contacts)
             }
 
             /// (q̈, forces) of the constrained equations of motion H q̈ + b = τ + J_cᵀ f,
@@ -212,17 +367,42 @@ macro_rules! contact_methods {
             /// contact set ((Λ⁻¹ + μ1) f = …); at 0 a singular one gets least-norm forces.
             #[pyo3(signature = (q, v, tau, contacts, baumgarte = None, damping = 0.0))]
             #[allow(clippy::too_many_arguments)]
-            fn constrained_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>, baumgarte: Option<(f64, f64)>, damping: f64) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+            fn constrained_dynamics<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                v: &Bound<'py, PyAny>,
+                tau: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+                baumgarte: Option<(f64, f64)>,
+                damping: f64,
+            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
                 let $robot = self;
-                Contacts { robot: $robot.multibody(), ws: $robot.workspace() }.forward(py, q, v, tau, contacts, baumgarte, damping)
+                Contacts {
+                    robot: $robot.multibody(),
+                    ws: $robot.workspace(),
+                }
+                .forward(py, q, v, tau, contacts, baumgarte, damping)
             }
 
             /// (v⁺, impulses): the velocity just after an impact on `contacts` and the
             /// impulses that make it, J_c v⁺ = −e·J_c v⁻ (e = `restitution` in [0, 1]).
             #[pyo3(signature = (q, v_minus, contacts, restitution = 0.0, damping = 0.0))]
-            fn impulse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v_minus: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>, restitution: f64, damping: f64) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+            fn impulse_dynamics<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                v_minus: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+                restitution: f64,
+                damping: f64,
+            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
                 let $robot = self;
-                Contacts { robot: $robot.multibody(), ws: $robot.workspace() }.impulse(py, q, v_minus, contacts, restitution, damping)
+                Contacts {
+                    robot: $robot.multibody(),
+                    ws: $robot.workspace(),
+                }
+                .impulse(py, q, v_minus, contacts, restitution, damping)
             }
 
             /// (τ, forces, residual): whole-body inverse dynamics. The unactuated
@@ -232,11 +412,23 @@ macro_rules! contact_methods {
             /// is zero when q̈ agrees with the contacts (J_c q̈ + γ = 0) and the forces can
             /// carry the unactuated coordinates; else it measures by how much they fail.
             #[pyo3(signature = (q, v, qdd, contacts, actuated = None))]
-            fn inverse_dynamics_with_contacts<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, qdd: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>, actuated: Option<&Bound<'py, PyAny>>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+            fn inverse_dynamics_with_contacts<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                v: &Bound<'py, PyAny>,
+                qdd: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+                actuated: Option<&Bound<'py, PyAny>>,
+            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
                 let $robot = self;
                 let mb = $robot.multibody();
                 let u = unactuated(actuated, mb.nv(), $default_unactuated)?;
-                Contacts { robot: mb, ws: $robot.workspace() }.inverse(py, q, v, qdd, contacts, u)
+                Contacts {
+                    robot: mb,
+                    ws: $robot.workspace(),
+                }
+                .inverse(py, q, v, qdd, contacts, u)
             }
         }
     };
@@ -261,4 +453,70 @@ impl PyFloatingRobot {
     fn workspace(&self) -> &Mutex<Workspace> {
         &self.ws
     }
+}
+
+/// `Robot.simulate` with contacts: the fixed-step integrators of robodyn::contact::simulate.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_held(
+    py: Python<'_>,
+    robot: &PyRobot,
+    q0: &Bound<'_, PyAny>,
+    qd0: &Bound<'_, PyAny>,
+    t_final: f64,
+    dt: f64,
+    torque: Option<&Bound<'_, PyAny>>,
+    method: &str,
+    contacts: &Bound<'_, PyAny>,
+    baumgarte: Option<(f64, f64)>,
+    damping: f64,
+) -> PyResult<super::simulation::PySimulationResult> {
+    use robodyn::contact::simulate::{simulate, FloatingIntegrator, Held};
+    let r = &*robot.inner;
+    let n = r.n();
+    let q0 = super::arrays::vector_arg("q0", q0, n)?;
+    let qd0 = super::arrays::vector_arg("qd0", qd0, n)?;
+    let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
+    let cs = contacts_arg(r, contacts)?;
+    let held = Held { contacts: &cs, baumgarte: pair(baumgarte), damping };
+    let torque = torque.filter(|t| !t.is_none());
+    let controller = |t: &Bound<'_, PyAny>| {
+        t.cast::<super::simulation::PyComputedTorque>().is_ok()
+            || t.cast::<super::simulation::PyPdGravity>().is_ok()
+            || t.cast::<super::cartesian::PyOperationalSpace>().is_ok()
+    };
+    if torque.is_some_and(controller) {
+        return Err(PyValueError::new_err("torque: with contacts, expected None, an array (n,) or a callable τ(t, q, qd), got a controller"));
+    }
+    let constant = match torque {
+        Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, n)?),
+        _ => None,
+    };
+    let mut failure: Option<PyErr> = None;
+    let mut source = |t: f64, q: &[f64], v: &[f64], out: &mut [f64]| -> robodyn::Result<()> {
+        match (torque, &constant) {
+            (None, _) => out.fill(0.0),
+            (Some(_), Some(c)) => out.copy_from_slice(c),
+            (Some(f), None) => {
+                let got = f
+                    .call1((t, numpy::PyArray1::from_slice(py, q), numpy::PyArray1::from_slice(py, v)))
+                    .and_then(|x| super::arrays::vector_arg("torque", &x, n));
+                match got {
+                    Ok(x) => out.copy_from_slice(&x),
+                    Err(e) => {
+                        failure = Some(e);
+                        return Err(robodyn::Error::invalid("torque", "a callable that returns n values", "an exception"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    };
+    let result = simulate(r, &q0, &qd0, t_final, dt, method, &held, &mut source);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let s = result.map_err(to_py_err)?;
+    let steps = s.t.len().saturating_sub(1);
+    let sim = robodyn::simulate::Simulation::from_samples(n, s.t, s.q, s.v, s.a, s.tau, steps).map_err(to_py_err)?;
+    Ok(super::simulation::PySimulationResult::from_simulation(sim))
 }

@@ -28,7 +28,11 @@ impl PyFloatingRobot {
     pub(crate) fn wrap(py: Python<'_>, tree: &PyRobot, robot: FloatingRobot) -> PyResult<Self> {
         let ws = Mutex::new(robot.workspace());
         let tree = Py::new(py, tree.derived(robot.fixed_base().clone()))?;
-        Ok(PyFloatingRobot { inner: Arc::new(robot), tree, ws })
+        Ok(PyFloatingRobot {
+            inner: Arc::new(robot),
+            tree,
+            ws,
+        })
     }
 
     pub(crate) fn from_tree(py: Python<'_>, tree: &PyRobot) -> PyResult<Self> {
@@ -163,7 +167,10 @@ impl PyFloatingRobot {
 
     /// The same robot with another gravity vector (world frame).
     fn with_gravity(&self, py: Python<'_>, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let tree = self.tree.bind(py).call_method1("with_gravity", (gravity,))?;
+        let tree = self
+            .tree
+            .bind(py)
+            .call_method1("with_gravity", (gravity,))?;
         let tree: PyRef<'_, PyRobot> = tree.extract()?;
         Self::from_tree(py, &tree)
     }
@@ -171,28 +178,59 @@ impl PyFloatingRobot {
     /// q ⊕ v·dt: the base moved by its twist held for dt (M·exp(dt·v̂)), the joints by
     /// q̇·dt; the quaternion stays of unit norm. Shape (nq,) or (N, nq).
     #[pyo3(signature = (q, v, dt = 1.0))]
-    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q", q, nq), ("v", v, nv)], "integrate", &[nq], |fb, _, x, out| {
-            fb.integrate_into(x[0], x[1], dt, out)
-        })
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "integrate",
+            &[nq],
+            |fb, _, x, out| fb.integrate_into(x[0], x[1], dt, out),
+        )
     }
 
     /// The velocity v (nv) with q0 ⊕ v = q1: log(M₀⁻¹M₁) for the base, q1 − q0 for the joints.
-    fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn difference<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q0", q0, nq), ("q1", q1, nq)], "difference", &[nv], |fb, _, x, out| {
-            fb.difference_into(x[0], x[1], out)
-        })
+        self.run(
+            py,
+            &[("q0", q0, nq), ("q1", q1, nq)],
+            "difference",
+            &[nv],
+            |fb, _, x, out| fb.difference_into(x[0], x[1], out),
+        )
     }
 
     /// q0 ⊕ t·(q1 ⊖ q0): the geodesic from q0 (t = 0) to q1 (t = 1).
-    fn interpolate<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>, t: f64) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn interpolate<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+        t: f64,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nq = self.inner.nq();
-        self.run(py, &[("q0", q0, nq), ("q1", q1, nq)], "interpolate", &[nq], |fb, _, x, out| {
-            out.copy_from_slice(&fb.interpolate(x[0], x[1], t)?);
-            Ok(())
-        })
+        self.run(
+            py,
+            &[("q0", q0, nq), ("q1", q1, nq)],
+            "interpolate",
+            &[nq],
+            |fb, _, x, out| {
+                out.copy_from_slice(&fb.interpolate(x[0], x[1], t)?);
+                Ok(())
+            },
+        )
     }
 
     /// The neutral configuration: the base at the world origin, unrotated, joints at 0.
@@ -204,153 +242,300 @@ impl PyFloatingRobot {
     /// orientation, each joint uniform within its limits ([−π, π] or [−1, 1] m where it has
     /// none). `seed` (an int) makes it repeatable.
     #[pyo3(signature = (seed = None))]
-    fn random_configuration<'py>(&self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
+    fn random_configuration<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.random_configuration(seed))
     }
 
     /// q with its quaternion scaled to unit norm.
-    fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn normalize<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nq = self.inner.nq();
         let states = States::read_widths(&[("q", q, nq)])?;
         let views = states.all_views();
         let fb = &*self.inner;
-        states.run(py, self.fixed(), &self.ws, "normalize", &[nq], |_, k, out| {
-            out.copy_from_slice(&fb.normalize(views[0].row(k))?);
-            Ok(())
-        })
+        states.run(
+            py,
+            self.fixed(),
+            &self.ws,
+            "normalize",
+            &[nq],
+            |_, k, out| {
+                out.copy_from_slice(&fb.normalize(views[0].row(k))?);
+                Ok(())
+            },
+        )
     }
 
     /// The 4×4 pose of the tool (or of the named link) in the world.
     #[pyo3(signature = (q, link = None))]
-    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, link: Option<&str>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn forward_kinematics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let l = self.link_arg(link)?;
         self.fixed().target_link(l).map_err(to_py_err)?;
-        self.run(py, &[("q", q, self.inner.nq())], "forward_kinematics", &[4, 4], |fb, ws, x, out| {
-            write_pose(&fb.frame_pose(ws, x[0], l)?, out);
-            Ok(())
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "forward_kinematics",
+            &[4, 4],
+            |fb, ws, x, out| {
+                write_pose(&fb.frame_pose(ws, x[0], l)?, out);
+                Ok(())
+            },
+        )
     }
 
     /// The world pose of every link frame, shape (links, 4, 4).
-    fn link_poses<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nl = self.fixed().links().len();
-        self.run(py, &[("q", q, self.inner.nq())], "link_poses", &[nl, 4, 4], |fb, ws, x, out| {
-            for (i, p) in fb.link_poses(ws, x[0])?.iter().enumerate() {
-                write_pose(p, &mut out[16 * i..16 * (i + 1)]);
-            }
-            Ok(())
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "link_poses",
+            &[nl, 4, 4],
+            |fb, ws, x, out| {
+                for (i, p) in fb.link_poses(ws, x[0])?.iter().enumerate() {
+                    write_pose(p, &mut out[16 * i..16 * (i + 1)]);
+                }
+                Ok(())
+            },
+        )
     }
 
     /// The 6 × nv Jacobian, rows [v; ω], of the tool (or the named link's origin):
     /// `frame="world"` in world axes (Pinocchio's LOCAL_WORLD_ALIGNED), `"local"` in the
     /// frame's own axes (LOCAL).
     #[pyo3(signature = (q, frame = "world", link = None))]
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, link: Option<&str>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         self.fixed().target_link(l).map_err(to_py_err)?;
         let nv = self.inner.nv();
-        self.run(py, &[("q", q, self.inner.nq())], "jacobian", &[6, nv], |fb, ws, x, out| {
-            fb.jacobian_into(ws, x[0], l, fr, out)
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "jacobian",
+            &[6, nv],
+            |fb, ws, x, out| fb.jacobian_into(ws, x[0], l, fr, out),
+        )
     }
 
     /// τ (nv) by Newton–Euler: the base wrench [f; n] (base frame), then the joint torques,
     /// that give the acceleration `a` (nv) at (q, v).
-    fn inverse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q", q, nq), ("v", v, nv), ("a", a, nv)], "inverse_dynamics", &[nv], |fb, ws, x, out| {
-            fb.rnea_into(ws, x[0], x[1], x[2], out)
-        })
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+            "inverse_dynamics",
+            &[nv],
+            |fb, ws, x, out| fb.rnea_into(ws, x[0], x[1], x[2], out),
+        )
     }
 
     /// C(q, v)v + G(q), nv values.
-    fn bias_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn bias_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q", q, nq), ("v", v, nv)], "bias_torques", &[nv], |fb, ws, x, out| {
-            fb.bias_forces_into(ws, x[0], x[1], out)
-        })
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "bias_torques",
+            &[nv],
+            |fb, ws, x, out| fb.bias_forces_into(ws, x[0], x[1], out),
+        )
     }
 
     /// G(q), nv values: the first six the base wrench that holds the robot up.
-    fn gravity_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn gravity_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(py, &[("q", q, self.inner.nq())], "gravity_torques", &[nv], |fb, ws, x, out| {
-            fb.gravity_into(ws, x[0], out)
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "gravity_torques",
+            &[nv],
+            |fb, ws, x, out| fb.gravity_into(ws, x[0], out),
+        )
     }
 
     /// H(q), nv × nv, by CRBA.
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(py, &[("q", q, self.inner.nq())], "mass_matrix", &[nv, nv], |fb, ws, x, out| {
-            fb.crba_into(ws, x[0], out)
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "mass_matrix",
+            &[nv, nv],
+            |fb, ws, x, out| fb.crba_into(ws, x[0], out),
+        )
     }
 
     /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
     /// for an unactuated base).
-    fn forward_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)], "forward_dynamics", &[nv], |fb, ws, x, out| {
-            fb.forward_dynamics_into(ws, x[0], x[1], x[2], out)
-        })
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+            "forward_dynamics",
+            &[nv],
+            |fb, ws, x, out| fb.forward_dynamics_into(ws, x[0], x[1], x[2], out),
+        )
     }
 
     /// The kinetic energy ½vᵀH(q)v, J.
-    fn kinetic_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn kinetic_energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
         let batched = States::read_widths(&[("q", q, nq)])?.rows.is_some();
-        let out = self.run(py, &[("q", q, nq), ("v", v, nv)], "kinetic_energy", &[], |fb, ws, x, out| {
-            out[0] = fb.kinetic_energy(ws, x[0], x[1])?;
-            Ok(())
-        })?;
+        let out = self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "kinetic_energy",
+            &[],
+            |fb, ws, x, out| {
+                out[0] = fb.kinetic_energy(ws, x[0], x[1])?;
+                Ok(())
+            },
+        )?;
         PyRobot::scalar_or_array(py, out, batched)
     }
 
     /// The potential energy −m g·c of gravity, J.
-    fn potential_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn potential_energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let nq = self.inner.nq();
         let batched = States::read_widths(&[("q", q, nq)])?.rows.is_some();
-        let out = self.run(py, &[("q", q, nq)], "potential_energy", &[], |fb, ws, x, out| {
-            out[0] = fb.potential_energy(ws, x[0])?;
-            Ok(())
-        })?;
+        let out = self.run(
+            py,
+            &[("q", q, nq)],
+            "potential_energy",
+            &[],
+            |fb, ws, x, out| {
+                out[0] = fb.potential_energy(ws, x[0])?;
+                Ok(())
+            },
+        )?;
         PyRobot::scalar_or_array(py, out, batched)
     }
 
     /// The centre of mass (3,), world frame.
-    fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        self.run(py, &[("q", q, self.inner.nq())], "center_of_mass", &[3], |fb, ws, x, out| {
-            out.copy_from_slice(fb.center_of_mass(ws, x[0])?.as_slice());
-            Ok(())
-        })
+    fn center_of_mass<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "center_of_mass",
+            &[3],
+            |fb, ws, x, out| {
+                out.copy_from_slice(fb.center_of_mass(ws, x[0])?.as_slice());
+                Ok(())
+            },
+        )
     }
 
     /// J_c = ∂c/∂q, 3 × nv, world frame.
-    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(py, &[("q", q, self.inner.nq())], "com_jacobian", &[3, nv], |fb, ws, x, out| {
-            fb.com_jacobian_into(ws, x[0], out)
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "com_jacobian",
+            &[3, nv],
+            |fb, ws, x, out| fb.com_jacobian_into(ws, x[0], out),
+        )
     }
 
     /// A_g (6 × nv): h_g = A_g v, rows [linear; angular about the centre of mass], world
     /// axes (Pinocchio's `ccrba`).
-    fn centroidal_momentum_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn centroidal_momentum_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(py, &[("q", q, self.inner.nq())], "centroidal_momentum_matrix", &[6, nv], |fb, ws, x, out| {
-            fb.centroidal_map_into(ws, x[0], out).map(|_| ())
-        })
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "centroidal_momentum_matrix",
+            &[6, nv],
+            |fb, ws, x, out| fb.centroidal_map_into(ws, x[0], out).map(|_| ()),
+        )
     }
 
     /// h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass].
-    fn centroidal_momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn centroidal_momentum<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(py, &[("q", q, nq), ("v", v, nv)], "centroidal_momentum", &[6], |fb, ws, x, out| {
-            fb.centroidal_momentum_into(ws, x[0], x[1], out)
-        })
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "centroidal_momentum",
+            &[6],
+            |fb, ws, x, out| fb.centroidal_momentum_into(ws, x[0], x[1], out),
+        )
     }
 }
 
@@ -413,7 +598,11 @@ impl PyFloatingRobot {
             Some(c) => super::contact::contacts_arg(self.fixed(), c)?,
             None => Vec::new(),
         };
-        let held = Held { contacts: &contacts, baumgarte: baumgarte.unwrap_or((0.0, 0.0)), damping };
+        let held = Held {
+            contacts: &contacts,
+            baumgarte: baumgarte.unwrap_or((0.0, 0.0)),
+            damping,
+        };
         let torque = torque.filter(|t| !t.is_none());
         let constant = match torque {
             Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, nv)?),
@@ -432,7 +621,11 @@ impl PyFloatingRobot {
                         Ok(x) => out.copy_from_slice(&x),
                         Err(e) => {
                             failure = Some(e);
-                            return Err(robodyn::Error::invalid("torque", "a callable that returns nv values", "an exception"));
+                            return Err(robodyn::Error::invalid(
+                                "torque",
+                                "a callable that returns nv values",
+                                "an exception",
+                            ));
                         }
                     }
                 }
@@ -447,7 +640,10 @@ impl PyFloatingRobot {
         let rows = r.t.len();
         let m = if rows == 0 { 0 } else { r.forces.len() / rows };
         let shaped = |data: Vec<f64>, width: usize| -> PyResult<Py<PyAny>> {
-            Ok(PyArray1::from_vec(py, data).reshape([rows, width])?.into_any().unbind())
+            Ok(PyArray1::from_vec(py, data)
+                .reshape([rows, width])?
+                .into_any()
+                .unbind())
         };
         Ok(PyFloatingSimulationResult {
             t: PyArray1::from_vec(py, r.t).into_any().unbind(),

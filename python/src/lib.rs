@@ -4,8 +4,8 @@
 
 mod arrays;
 mod cartesian;
-mod contact;
 mod centroidal;
+mod contact;
 mod derivatives;
 mod dh;
 mod floating;

@@ -735,8 +735,12 @@ impl PyRobot {
     /// `method`: "euler" (semi-implicit), "rk4" or "dopri5" (adaptive, `rtol`, `atol`).
     /// `friction=True` applies joint friction, its Coulomb term regularised as
     /// Tc·tanh(q̇/friction_velocity). `progress`: True shows a bar of simulated time, a
-    /// callable is called with the fraction done.
-    #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None, friction_velocity = 0.01, store_every = 1))]
+    /// callable is called with the fraction done. `contacts` (a list of robodyn.Contact:
+    /// held points, welded frames, closed loops) makes the accelerations the constrained
+    /// dynamics, with Baumgarte gains `baumgarte` = (kp, kd) and `damping`: then `method`
+    /// is "euler" or "rk4", `torque` None, an array (n,) or a callable, without friction,
+    /// progress or store_every.
+    #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None, friction_velocity = 0.01, store_every = 1, contacts = None, baumgarte = None, damping = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -753,7 +757,18 @@ impl PyRobot {
         progress: Option<&Bound<'_, PyAny>>,
         friction_velocity: f64,
         store_every: usize,
+        contacts: Option<&Bound<'_, PyAny>>,
+        baumgarte: Option<(f64, f64)>,
+        damping: f64,
     ) -> PyResult<super::simulation::PySimulationResult> {
+        if let Some(c) = contacts.filter(|c| !c.is_none()) {
+            if friction || store_every != 1 || progress.is_some_and(|p| !p.is_none()) {
+                return Err(PyValueError::new_err(
+                    "contacts: a simulation with contacts takes no friction, progress or store_every (yet)",
+                ));
+            }
+            return super::contact::simulate_held(py, self, q0, qd0, t_final, dt, torque, method, c, baumgarte, damping);
+        }
         let args = super::simulation::SimulateArgs {
             dt,
             torque,

@@ -297,7 +297,17 @@ pub(crate) fn gravity_of<T: Real>(
     subtree_moment: &mut [Vector3<T>],
     tau: &mut [T],
 ) {
-    gravity_in(robot, &robot.gravity, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+    gravity_in(
+        robot,
+        &robot.gravity,
+        q,
+        o_m_i,
+        sin_q,
+        cos_q,
+        subtree_mass,
+        subtree_moment,
+        tau,
+    );
 }
 
 /// [`gravity_of`] with the gravity vector `g` (base frame) in place of the robot's.

@@ -35,7 +35,10 @@ pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
 
 /// The smallest pivot ratio min Lᵢᵢ² / max Aᵢᵢ of a factor (its conditioning, roughly).
 pub(crate) fn pivot_ratio(l: &[f64], n: usize, scale: f64) -> f64 {
-    (0..n).map(|i| l[i * n + i] * l[i * n + i]).fold(f64::INFINITY, f64::min) / scale.max(f64::MIN_POSITIVE)
+    (0..n)
+        .map(|i| l[i * n + i] * l[i * n + i])
+        .fold(f64::INFINITY, f64::min)
+        / scale.max(f64::MIN_POSITIVE)
 }
 
 /// Solves L X = B in place for the `cols` columns of B (n rows each, column-major).
@@ -90,13 +93,22 @@ pub(crate) fn ltl_in_place(h: &mut [f64], n: usize, parent: &[usize]) -> bool {
 
 /// The smallest pivot ratio min Lᵢᵢ² / scale of a row-major factor.
 pub(crate) fn ltl_pivot_ratio(l: &[f64], n: usize, scale: f64) -> f64 {
-    (0..n).map(|i| l[i * n + i] * l[i * n + i]).fold(f64::INFINITY, f64::min) / scale.max(f64::MIN_POSITIVE)
+    (0..n)
+        .map(|i| l[i * n + i] * l[i * n + i])
+        .fold(f64::INFINITY, f64::min)
+        / scale.max(f64::MIN_POSITIVE)
 }
 
 /// Solves Lᵀ Y = B in place for B of `m` columns stored row-major (n rows of m), L from
 /// [`ltl_in_place`]: from the leaves to the root, each row divided by its pivot and
 /// taken from its ancestors' rows.
-pub(crate) fn ltl_solve_transposed_rows(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+pub(crate) fn ltl_solve_transposed_rows(
+    l: &[f64],
+    n: usize,
+    parent: &[usize],
+    y: &mut [f64],
+    m: usize,
+) {
     const NONE: usize = usize::MAX;
     for i in (0..n).rev() {
         let inv = 1.0 / l[i * n + i];
@@ -153,7 +165,6 @@ pub(crate) fn ltl_solve_lower(l: &[f64], n: usize, parent: &[usize], x: &mut [f6
     }
 }
 
-
 /// G = YᵀY (m × m, full) of Y stored row-major (n rows of m), as a sum of the rows' outer
 /// products.
 pub(crate) fn gram_rows(y: &[f64], n: usize, m: usize, g: &mut [f64]) {
@@ -178,7 +189,11 @@ pub(crate) fn gram_rows(y: &[f64], n: usize, m: usize, g: &mut [f64]) {
 pub(crate) fn solve_upper_transposed(l: &[f64], n: usize, x: &mut [f64]) {
     for k in (0..n).rev() {
         let col = &l[k * n..(k + 1) * n];
-        let s: f64 = col[k + 1..].iter().zip(&x[k + 1..]).map(|(a, b)| a * b).sum();
+        let s: f64 = col[k + 1..]
+            .iter()
+            .zip(&x[k + 1..])
+            .map(|(a, b)| a * b)
+            .sum();
         x[k] = (x[k] - s) / col[k];
     }
 }
@@ -188,7 +203,6 @@ pub(crate) fn solve_factored(l: &[f64], n: usize, x: &mut [f64]) {
     solve_lower(l, n, x, 1);
     solve_upper_transposed(l, n, x);
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -204,7 +218,11 @@ mod tests {
         let rhs: Vec<f64> = (0..n).map(|i| i as f64 - 2.0).collect();
         let mut x = rhs.clone();
         solve_factored(&l, n, &mut x);
-        let expect = a.clone().cholesky().unwrap().solve(&nalgebra::DVector::from_vec(rhs));
+        let expect = a
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::DVector::from_vec(rhs));
         for i in 0..n {
             assert!((x[i] - expect[i]).abs() < 1e-12);
         }
@@ -219,18 +237,32 @@ mod tests {
             }
             a == b
         };
-        let h = nalgebra::DMatrix::<f64>::from_fn(4, 4, |i, j| if i == j { 4.0 + i as f64 } else if anc(i, j) { 0.5 + 0.1 * (i + j) as f64 } else { 0.0 });
+        let h = nalgebra::DMatrix::<f64>::from_fn(4, 4, |i, j| {
+            if i == j {
+                4.0 + i as f64
+            } else if anc(i, j) {
+                0.5 + 0.1 * (i + j) as f64
+            } else {
+                0.0
+            }
+        });
         let mut l = h.as_slice().to_vec();
         assert!(ltl_in_place(&mut l, 4, &parent));
         let mut x = vec![1.0, -2.0, 0.5, 3.0];
         ltl_solve(&l, 4, &parent, &mut x);
-        let expect = h.clone().cholesky().unwrap().solve(&nalgebra::DVector::from_vec(vec![1.0, -2.0, 0.5, 3.0]));
+        let expect = h
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::DVector::from_vec(vec![1.0, -2.0, 0.5, 3.0]));
         for i in 0..4 {
             assert!((x[i] - expect[i]).abs() < 1e-12, "{x:?} {expect}");
         }
         // Lᵀ Y = B by rows: YᵀY = Bᵀ H⁻¹ B
         let b = nalgebra::DMatrix::<f64>::from_fn(4, 2, |i, j| (i + 2 * j) as f64 - 1.5);
-        let mut y: Vec<f64> = (0..4).flat_map(|i| (0..2).map(move |j| (i + 2 * j) as f64 - 1.5)).collect();
+        let mut y: Vec<f64> = (0..4)
+            .flat_map(|i| (0..2).map(move |j| (i + 2 * j) as f64 - 1.5))
+            .collect();
         ltl_solve_transposed_rows(&l, 4, &parent, &mut y, 2);
         let mut g = vec![0.0; 4];
         gram_rows(&y, 4, 2, &mut g);

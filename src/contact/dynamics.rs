@@ -9,7 +9,9 @@
 //! an arm at a singularity); with μ = 0 a singular Λ⁻¹ gets the least-norm forces of its
 //! pseudo-inverse (the contact-space directions the robot cannot move carry no force).
 
-use super::kinematics::{contact_drift_after_bias, contact_drift_into, contact_error_into, contact_jacobian_into};
+use super::kinematics::{
+    contact_drift_after_bias, contact_drift_into, contact_error_into, contact_jacobian_into,
+};
 use super::{dense, rows_of, Contact, Multibody};
 use crate::error::{check_finite, check_output, Error, Result};
 use crate::workspace::Workspace;
@@ -63,14 +65,25 @@ fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Ve
     let eig = a.symmetric_eigen();
     let tol = 1e-12 * eig.eigenvalues.amax().max(f64::MIN_POSITIVE);
     let qt_r = eig.eigenvectors.transpose() * DVector::from_column_slice(r);
-    let scaled = DVector::from_iterator(m, qt_r.iter().zip(eig.eigenvalues.iter()).map(|(x, l)| if *l > tol { x / l } else { 0.0 }));
+    let scaled = DVector::from_iterator(
+        m,
+        qt_r.iter()
+            .zip(eig.eigenvalues.iter())
+            .map(|(x, l)| if *l > tol { x / l } else { 0.0 }),
+    );
     r.copy_from_slice((&eig.eigenvectors * scaled).as_slice());
 }
 
 /// [`solve_psd_in_place`] on matrices.
 fn solve_psd(g: &DMatrix<f64>, mu: f64, r: &DVector<f64>) -> DVector<f64> {
     let mut x = r.clone();
-    solve_psd_in_place(g.as_slice(), g.nrows(), mu, x.as_mut_slice(), &mut Vec::new());
+    solve_psd_in_place(
+        g.as_slice(),
+        g.nrows(),
+        mu,
+        x.as_mut_slice(),
+        &mut Vec::new(),
+    );
     x
 }
 
@@ -80,12 +93,26 @@ impl ConstrainedDynamics {
     }
 
     /// H (`self.h`), J_c (`self.rows`, m × nv row-major) and the bias b.
-    fn prepare<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact]) -> Result<usize> {
+    fn prepare<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        contacts: &[Contact],
+    ) -> Result<usize> {
         self.prepare_with(robot, ws, q, Some(v), contacts)
     }
 
     /// [`Self::prepare`], the bias b only when `v` is given.
-    fn prepare_with<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: Option<&[f64]>, contacts: &[Contact]) -> Result<usize> {
+    fn prepare_with<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: Option<&[f64]>,
+        contacts: &[Contact],
+    ) -> Result<usize> {
         let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
         if self.h.shape() != (nv, nv) {
             self.h = DMatrix::zeros(nv, nv);
@@ -104,7 +131,14 @@ impl ConstrainedDynamics {
         contact_jacobian_into(robot, ws, q, contacts, &mut self.rows);
         if let Some(v) = v {
             let zeros = std::mem::take(&mut ws.zeros_nv);
-            robot.rnea_into(ws, q, v, &zeros[..nv], &robot.tree().gravity(), self.b.as_mut_slice());
+            robot.rnea_into(
+                ws,
+                q,
+                v,
+                &zeros[..nv],
+                &robot.tree().gravity(),
+                self.b.as_mut_slice(),
+            );
             ws.zeros_nv = zeros;
         }
         Ok(m)
@@ -113,9 +147,13 @@ impl ConstrainedDynamics {
     /// The Cholesky factor of H (an error naming H if it has none).
     #[allow(dead_code)]
     fn factor(&self) -> Result<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>> {
-        self.h.clone().cholesky().ok_or_else(|| Error::SingularMassMatrix {
-            detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string(),
-        })
+        self.h
+            .clone()
+            .cholesky()
+            .ok_or_else(|| Error::SingularMassMatrix {
+                detail: "its Cholesky factorisation failed (a body without mass or inertia?)"
+                    .to_string(),
+            })
     }
 
     /// The tree factorisation H = LᵀL in `self.h`, Y = L⁻ᵀJᵀ (`self.y`, nv rows of m) and
@@ -175,7 +213,7 @@ impl ConstrainedDynamics {
             let jt = nalgebra::DMatrixView::from_slice(&self.rows, nv, m); // Jᵀ
             let vv = nalgebra::DVectorView::from_slice(v, nv);
             let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv); // Yᵀ
-            // r = −γ − k_p e − k_d J v − Yᵀz
+                                                                        // r = −γ − k_p e − k_d J v − Yᵀz
             f.copy_from(&self.gamma);
             f.axpy(-kp, &self.err, -1.0);
             f.gemv_tr(-kd, &jt, &vv, 1.0);
@@ -185,9 +223,20 @@ impl ConstrainedDynamics {
             qdd.gemv_tr(1.0, &yt, &f, 1.0);
         }
         dense::ltl_solve_lower(l, nv, parents, qdd.as_mut_slice());
-        let out = ContactSolve { qdd: qdd.as_slice().to_vec(), forces: f.as_slice().to_vec() };
-        check_output("constrained_dynamics", &out.qdd, &[("q", q), ("v", v), ("tau", tau)])?;
-        check_output("constrained_dynamics", &out.forces, &[("q", q), ("v", v), ("tau", tau)])?;
+        let out = ContactSolve {
+            qdd: qdd.as_slice().to_vec(),
+            forces: f.as_slice().to_vec(),
+        };
+        check_output(
+            "constrained_dynamics",
+            &out.qdd,
+            &[("q", q), ("v", v), ("tau", tau)],
+        )?;
+        check_output(
+            "constrained_dynamics",
+            &out.forces,
+            &[("q", q), ("v", v), ("tau", tau)],
+        )?;
         Ok(out)
     }
 
@@ -206,7 +255,11 @@ impl ConstrainedDynamics {
         robot.check(ws, q, &[("v_minus", v_minus)])?;
         check_finite("restitution", &[restitution])?;
         if !(0.0..=1.0).contains(&restitution) {
-            return Err(Error::invalid("restitution", "a coefficient in [0, 1]", restitution));
+            return Err(Error::invalid(
+                "restitution",
+                "a coefficient in [0, 1]",
+                restitution,
+            ));
         }
         check_gains((0.0, 0.0), damping)?;
         let m = self.prepare_with(robot, ws, q, None, contacts)?;
@@ -226,8 +279,15 @@ impl ConstrainedDynamics {
             dense::ltl_solve_lower(l, nv, parents, dv.as_mut_slice());
             vp += dv;
         }
-        let out = ContactSolve { qdd: vp.as_slice().to_vec(), forces: lambda.as_slice().to_vec() };
-        check_output("impulse_dynamics", &out.qdd, &[("q", q), ("v_minus", v_minus)])?;
+        let out = ContactSolve {
+            qdd: vp.as_slice().to_vec(),
+            forces: lambda.as_slice().to_vec(),
+        };
+        check_output(
+            "impulse_dynamics",
+            &out.qdd,
+            &[("q", q), ("v_minus", v_minus)],
+        )?;
         Ok(out)
     }
 
@@ -250,7 +310,11 @@ impl ConstrainedDynamics {
         robot.check(ws, q, &[("v", v), ("qdd", qdd)])?;
         let nv = robot.nv();
         if let Some(&bad) = unactuated.iter().find(|&&i| i >= nv) {
-            return Err(Error::invalid("actuated", format!("velocity indices below {nv}"), bad));
+            return Err(Error::invalid(
+                "actuated",
+                format!("velocity indices below {nv}"),
+                bad,
+            ));
         }
         let m = self.prepare(robot, ws, q, v, contacts)?;
         self.jc = DMatrix::from_row_slice(m, nv, &self.rows);
@@ -270,17 +334,31 @@ impl ConstrainedDynamics {
             *t -= x;
         }
         let acc = &self.jc * DVector::from_column_slice(qdd) + &self.gamma;
-        let carried: f64 = unactuated.iter().map(|&i| tau[i] * tau[i]).sum::<f64>().sqrt();
+        let carried: f64 = unactuated
+            .iter()
+            .map(|&i| tau[i] * tau[i])
+            .sum::<f64>()
+            .sqrt();
         let residual = carried + acc.norm();
         for &i in unactuated {
             tau[i] = 0.0;
         }
-        check_output("inverse_dynamics_with_contacts", &tau, &[("q", q), ("v", v), ("qdd", qdd)])?;
+        check_output(
+            "inverse_dynamics_with_contacts",
+            &tau,
+            &[("q", q), ("v", v), ("qdd", qdd)],
+        )?;
         Ok((tau, f.as_slice().to_vec(), residual))
     }
 
     /// J_c (m × nv, row-major) of `contacts` at q.
-    pub fn jacobian<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact]) -> Result<Vec<f64>> {
+    pub fn jacobian<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        contacts: &[Contact],
+    ) -> Result<Vec<f64>> {
         robot.check(ws, q, &[])?;
         let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
         self.scratch.resize(6 * nv, 0.0);
@@ -290,7 +368,14 @@ impl ConstrainedDynamics {
     }
 
     /// γ = J̇_c v (m values): the contacts' classical acceleration at q̈ = 0.
-    pub fn drift<R: Multibody>(&mut self, robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact]) -> Result<Vec<f64>> {
+    pub fn drift<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        contacts: &[Contact],
+    ) -> Result<Vec<f64>> {
         robot.check(ws, q, &[("v", v)])?;
         let m = rows_of(robot.tree(), contacts)?;
         let mut out = vec![0.0; m];
@@ -300,13 +385,19 @@ impl ConstrainedDynamics {
 }
 
 fn singular_h() -> Error {
-    Error::SingularMassMatrix { detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string() }
+    Error::SingularMassMatrix {
+        detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string(),
+    }
 }
 
 fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {
     check_finite("baumgarte", &[kp, kd])?;
     if kp < 0.0 || kd < 0.0 {
-        return Err(Error::invalid("baumgarte", "gains (kp, kd) ≥ 0", format!("({kp}, {kd})")));
+        return Err(Error::invalid(
+            "baumgarte",
+            "gains (kp, kd) ≥ 0",
+            format!("({kp}, {kd})"),
+        ));
     }
     check_finite("damping", &[damping])?;
     if damping < 0.0 {
@@ -331,9 +422,18 @@ pub fn constrained_dynamics_batch<R: Multibody + Sync>(
     let (nq, nv) = (robot.nq(), robot.nv());
     let m = rows_of(robot.tree(), contacts)?;
     let rows = if nq == 0 { 0 } else { q.len() / nq };
-    for (name, x, w) in [("q", q, nq), ("v", v, nv), ("tau", tau, nv), ("out", &*out, nv + m)] {
+    for (name, x, w) in [
+        ("q", q, nq),
+        ("v", v, nv),
+        ("tau", tau, nv),
+        ("out", &*out, nv + m),
+    ] {
         if x.len() != rows * w {
-            return Err(Error::shape(name, format!("{} values ({rows} rows of {w})", rows * w), format!("{} values", x.len())));
+            return Err(Error::shape(
+                name,
+                format!("{} values ({rows} rows of {w})", rows * w),
+                format!("{} values", x.len()),
+            ));
         }
     }
     let work = |ws: &mut Workspace, k: usize, o: &mut [f64]| {
@@ -341,7 +441,16 @@ pub fn constrained_dynamics_batch<R: Multibody + Sync>(
             static SCRATCH: std::cell::RefCell<ConstrainedDynamics> = std::cell::RefCell::new(ConstrainedDynamics::new());
         }
         let s = SCRATCH.with(|c| {
-            c.borrow_mut().forward(robot, ws, &q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv], contacts, baumgarte, damping)
+            c.borrow_mut().forward(
+                robot,
+                ws,
+                &q[k * nq..][..nq],
+                &v[k * nv..][..nv],
+                &tau[k * nv..][..nv],
+                contacts,
+                baumgarte,
+                damping,
+            )
         })?;
         o[..nv].copy_from_slice(&s.qdd);
         o[nv..].copy_from_slice(&s.forces);

@@ -2,16 +2,24 @@
 //! of contacts.
 
 use super::{Contact, ContactKind, Multibody};
-use crate::algorithms::inverse_kinematics::rotation_log;
 use crate::algorithms::forward_kinematics::{joint_poses_unchecked, link_pose_from_joints};
-use crate::algorithms::rnea::{local_poses_unchecked, rnea_forward_from, world_poses_from_local, Root};
-use crate::model::JointKind;
+use crate::algorithms::inverse_kinematics::rotation_log;
+use crate::algorithms::rnea::{
+    local_poses_unchecked, rnea_forward_from, world_poses_from_local, Root,
+};
 use crate::error::Result;
+use crate::model::JointKind;
 use crate::spatial::{skew, Motion, Pose, Vec3};
 use crate::workspace::Workspace;
 
 /// The world pose of the frame `placement` of link `link`.
-fn frame_pose<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], link: usize, placement: &Pose) -> Result<Pose> {
+fn frame_pose<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    link: usize,
+    placement: &Pose,
+) -> Result<Pose> {
     Ok(robot.link_pose(ws, q, link)? * *placement)
 }
 
@@ -68,7 +76,13 @@ fn add_frame_jacobian<R: Multibody>(
 }
 
 /// J_c (m × nv, row-major) of `contacts` into `out`, from one pass of joint poses.
-pub fn contact_jacobian_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact], out: &mut [f64]) {
+pub fn contact_jacobian_into<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    contacts: &[Contact],
+    out: &mut [f64],
+) {
     let nv = robot.nv();
     joint_poses_unchecked(robot.tree(), ws, robot.joint_part(q));
     let base = robot.base_pose(q);
@@ -88,7 +102,12 @@ pub fn contact_jacobian_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f
 
 /// The bodies' velocities and accelerations at q̈ = 0 without gravity (`ws.v`, `ws.a`,
 /// joint frames) and the joint poses in the tree's base frame (`ws.o_m_i`).
-fn velocity_product_motions<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64]) -> Option<Motion> {
+fn velocity_product_motions<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    v: &[f64],
+) -> Option<Motion> {
     let tree = robot.tree();
     let (qj, vj) = (robot.joint_part(q), robot.joint_velocity(v));
     local_poses_unchecked(tree, ws, qj);
@@ -99,7 +118,9 @@ fn velocity_product_motions<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f6
         Some(v0) => Root::Moving(v0, &Motion::ZERO),
         None => Root::Fixed(&zero_g),
     };
-    rnea_forward_from(tree, &ws.li_m_i, vj, &zeros, root, &mut ws.v, &mut ws.a, &mut ws.f);
+    rnea_forward_from(
+        tree, &ws.li_m_i, vj, &zeros, root, &mut ws.v, &mut ws.a, &mut ws.f,
+    );
     ws.zeros_nv = zeros;
     world_poses_from_local(tree, ws);
     base
@@ -135,19 +156,51 @@ fn frame_drift<R: Multibody>(
 }
 
 /// γ = J̇_c v (m values) of `contacts` into `out`.
-pub fn contact_drift_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], v: &[f64], contacts: &[Contact], out: &mut [f64]) {
+pub fn contact_drift_into<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    v: &[f64],
+    contacts: &[Contact],
+    out: &mut [f64],
+) {
     let base = velocity_product_motions(robot, ws, q, v);
-    drifts(robot, ws, q, &base, &Motion::ZERO, &Vec3::zeros(), contacts, out);
+    drifts(
+        robot,
+        ws,
+        q,
+        &base,
+        &Motion::ZERO,
+        &Vec3::zeros(),
+        contacts,
+        out,
+    );
 }
 
 /// γ = J̇_c v of `contacts` after the bias RNEA at (q, v) (`ws.v`, `ws.a` with gravity as a
 /// base acceleration) and the joint poses (`ws.o_m_i`): the velocity products are those of
 /// the bias pass, and the gravity it adds to every acceleration is taken back out.
-pub fn contact_drift_after_bias<R: Multibody>(robot: &R, ws: &Workspace, q: &[f64], v: &[f64], contacts: &[Contact], out: &mut [f64]) {
+pub fn contact_drift_after_bias<R: Multibody>(
+    robot: &R,
+    ws: &Workspace,
+    q: &[f64],
+    v: &[f64],
+    contacts: &[Contact],
+    out: &mut [f64],
+) {
     let base_pose = robot.base_pose(q);
     let g = robot.tree().gravity();
     let root_acc = Motion::new(Vec3::zeros(), -(base_pose.rot.transpose() * g));
-    drifts(robot, ws, q, &robot.base_twist(v), &root_acc, &g, contacts, out);
+    drifts(
+        robot,
+        ws,
+        q,
+        &robot.base_twist(v),
+        &root_acc,
+        &g,
+        contacts,
+        out,
+    );
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -164,7 +217,8 @@ fn drifts<R: Multibody>(
     let base_pose = robot.base_pose(q);
     let mut row = 0;
     for c in contacts {
-        let (mut lin, mut ang) = frame_drift(robot, ws, &base_pose, base, root_acc, c.link, &c.placement);
+        let (mut lin, mut ang) =
+            frame_drift(robot, ws, &base_pose, base, root_acc, c.link, &c.placement);
         if let Some(other) = c.other {
             let placement = c.other_placement.unwrap_or(Pose::IDENTITY);
             let (l2, a2) = frame_drift(robot, ws, &base_pose, base, root_acc, other, &placement);
@@ -184,12 +238,24 @@ fn drifts<R: Multibody>(
 /// The position error e (m values) of `contacts` for Baumgarte stabilisation: the frame's
 /// offset from its target (the other link's frame, or `other_placement` in the world, or
 /// none: zero), [p − p*; log(R R*ᵀ)] in world axes.
-pub fn contact_error_into<R: Multibody>(robot: &R, ws: &mut Workspace, q: &[f64], contacts: &[Contact], out: &mut [f64]) -> Result<()> {
+pub fn contact_error_into<R: Multibody>(
+    robot: &R,
+    ws: &mut Workspace,
+    q: &[f64],
+    contacts: &[Contact],
+    out: &mut [f64],
+) -> Result<()> {
     let mut row = 0;
     for c in contacts {
         let rows = c.kind.rows();
         let target = match (c.other, c.other_placement) {
-            (Some(other), p) => Some(frame_pose(robot, ws, q, other, &p.unwrap_or(Pose::IDENTITY))?),
+            (Some(other), p) => Some(frame_pose(
+                robot,
+                ws,
+                q,
+                other,
+                &p.unwrap_or(Pose::IDENTITY),
+            )?),
             (None, Some(p)) => Some(p),
             (None, None) => None,
         };

@@ -18,6 +18,7 @@
 mod dense;
 mod dynamics;
 mod kinematics;
+pub mod simulate;
 
 pub use dynamics::{constrained_dynamics_batch, ConstrainedDynamics, ContactSolve};
 
@@ -41,7 +42,11 @@ impl ContactKind {
         match s {
             "point" | "3d" => Ok(ContactKind::Point),
             "frame" | "6d" | "weld" => Ok(ContactKind::Frame),
-            other => Err(Error::invalid(argument, "\"point\" or \"frame\"", format!("{other:?}"))),
+            other => Err(Error::invalid(
+                argument,
+                "\"point\" or \"frame\"",
+                format!("{other:?}"),
+            )),
         }
     }
     /// Its number of constraint rows.
@@ -68,7 +73,13 @@ pub struct Contact {
 impl Contact {
     /// A point or frame contact of `link` at `placement` (its frame in the link frame).
     pub fn new(link: usize, kind: ContactKind, placement: Pose) -> Self {
-        Contact { link, kind, placement, other: None, other_placement: None }
+        Contact {
+            link,
+            kind,
+            placement,
+            other: None,
+            other_placement: None,
+        }
     }
 }
 
@@ -85,7 +96,15 @@ pub trait Multibody {
     /// H(q), nv × nv (row-major), into `out`.
     fn mass_matrix_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()>;
     /// τ = RNEA(q, v, a) with `gravity` in place of the robot's, without checks.
-    fn rnea_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]);
+    fn rnea_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vec3,
+        out: &mut [f64],
+    );
     /// The world pose of the base frame of the tree (the floating body, or the fixed base).
     fn base_pose(&self, q: &[f64]) -> Pose;
     /// The joint coordinates of the tree within q and v.
@@ -103,12 +122,29 @@ pub trait Multibody {
             None => offset.checked_sub(1).unwrap_or(usize::MAX),
         }));
     }
+    /// q ⊕ v·dt into `out` (nq values): the free joint's exponential map and q + q̇·dt.
+    fn integrate_into(&self, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) -> Result<()>;
+    /// The unconstrained forward dynamics (ABA) into `out`.
+    fn free_acceleration_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()>;
     /// The floating base's twist in its frame (None for a fixed base).
     fn base_twist(&self, v: &[f64]) -> Option<crate::spatial::Motion>;
     /// The world pose of link `link` (checked state).
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose>;
     /// The 6 × nv Jacobian (row-major, rows [v; ω], world axes) of link `link`'s origin.
-    fn link_jacobian_into(&self, ws: &mut Workspace, q: &[f64], link: usize, out: &mut [f64]) -> Result<()>;
+    fn link_jacobian_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        link: usize,
+        out: &mut [f64],
+    ) -> Result<()>;
 }
 
 impl Multibody for Robot {
@@ -134,7 +170,15 @@ impl Multibody for Robot {
         out.copy_from_slice(h.as_slice());
         Ok(())
     }
-    fn rnea_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]) {
+    fn rnea_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vec3,
+        out: &mut [f64],
+    ) {
         crate::algorithms::rnea::local_poses_unchecked(self, ws, q);
         crate::algorithms::rnea::rnea_passes(self, ws, v, a, gravity, None);
         out.copy_from_slice(ws.tau.as_slice());
@@ -151,12 +195,41 @@ impl Multibody for Robot {
     fn base_twist(&self, _v: &[f64]) -> Option<crate::spatial::Motion> {
         None
     }
+    fn integrate_into(&self, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
+        for ((o, x), dx) in out.iter_mut().zip(q).zip(v) {
+            *o = x + dx * dt;
+        }
+        crate::error::check_output("integrate", out, &[("q", q), ("v", v)])
+    }
+    fn free_acceleration_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        out.copy_from_slice(crate::algorithms::aba::aba(self, ws, q, v, tau)?.as_slice());
+        Ok(())
+    }
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         crate::algorithms::forward_kinematics::frame_pose(self, ws, q, Some(link))
     }
-    fn link_jacobian_into(&self, ws: &mut Workspace, q: &[f64], link: usize, out: &mut [f64]) -> Result<()> {
+    fn link_jacobian_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        link: usize,
+        out: &mut [f64],
+    ) -> Result<()> {
         let n = self.n();
-        let j = crate::algorithms::jacobian::jacobian(self, ws, q, Some(link), crate::JacobianFrame::Base)?;
+        let j = crate::algorithms::jacobian::jacobian(
+            self,
+            ws,
+            q,
+            Some(link),
+            crate::JacobianFrame::Base,
+        )?;
         for r in 0..6 {
             for c in 0..n {
                 out[r * n + c] = j[(r, c)];
@@ -182,7 +255,15 @@ impl Multibody for FloatingRobot {
     fn mass_matrix_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.crba_into(ws, q, out)
     }
-    fn rnea_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]) {
+    fn rnea_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vec3,
+        out: &mut [f64],
+    ) {
         self.rnea_unchecked(ws, q, v, a, gravity, out);
     }
     fn base_pose(&self, q: &[f64]) -> Pose {
@@ -197,10 +278,29 @@ impl Multibody for FloatingRobot {
     fn base_twist(&self, v: &[f64]) -> Option<crate::spatial::Motion> {
         Some(crate::floating::free_joint::motion(&v[..6]))
     }
+    fn integrate_into(&self, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
+        FloatingRobot::integrate_into(self, q, v, dt, out)
+    }
+    fn free_acceleration_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.aba_into(ws, q, v, tau, out)
+    }
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         self.frame_pose(ws, q, Some(link))
     }
-    fn link_jacobian_into(&self, ws: &mut Workspace, q: &[f64], link: usize, out: &mut [f64]) -> Result<()> {
+    fn link_jacobian_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        link: usize,
+        out: &mut [f64],
+    ) -> Result<()> {
         self.jacobian_into(ws, q, Some(link), crate::JacobianFrame::Base, out)
     }
 }
@@ -247,5 +347,9 @@ fn contact_error(robot: &Robot, k: usize, c: &Contact) -> Error {
             return e;
         }
     }
-    Error::invalid(&name, "two different frames for a loop closure", "the same frame twice")
+    Error::invalid(
+        &name,
+        "two different frames for a loop closure",
+        "the same frame twice",
+    )
 }

@@ -63,7 +63,14 @@ dispatched! {
 
 impl FloatingRobot {
     /// v̇ (nv values) by the floating-base ABA into `out`.
-    pub fn aba_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn aba_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
         super::configuration::check_room(out, self.nv())?;
         let tree = &self.tree;
@@ -73,12 +80,26 @@ impl FloatingRobot {
         let i0 = &self.base_inertia;
         let mut load_ia = [ArticulatedInertia::from(i0)];
         let mut load_pa = [v0.cross_force(&i0.mul_motion(&v0))];
-        inward(tree, ws, &v[NV..], &tau[NV..], &[v0], &mut load_ia, &mut load_pa).map_err(|(i, d)| {
-            Error::SingularMassMatrix {
-                detail: format!("joint {:?} has articulated inertia {d:.3e} about its axis", tree.joints[i].name),
-            }
+        inward(
+            tree,
+            ws,
+            &v[NV..],
+            &tau[NV..],
+            &[v0],
+            &mut load_ia,
+            &mut load_pa,
+        )
+        .map_err(|(i, d)| Error::SingularMassMatrix {
+            detail: format!(
+                "joint {:?} has articulated inertia {d:.3e} about its axis",
+                tree.joints[i].name
+            ),
         })?;
-        let root = RootLoad { v0: &v0, ia: load_ia[0], pa: load_pa[0] };
+        let root = RootLoad {
+            v0: &v0,
+            ia: load_ia[0],
+            pa: load_pa[0],
+        };
         // I^A₀ as a 6 × 6 matrix in [angular; linear] order, column k its product with unit k.
         let mut m = Matrix6::zeros();
         for k in 0..6 {
@@ -88,7 +109,10 @@ impl FloatingRobot {
             let f = root.ia.mul_motion(&unit);
             m.set_column(k, &six(&f.ang, &f.lin));
         }
-        let tau0 = Force::new(Vec3::new(tau[3], tau[4], tau[5]), Vec3::new(tau[0], tau[1], tau[2]));
+        let tau0 = Force::new(
+            Vec3::new(tau[3], tau[4], tau[5]),
+            Vec3::new(tau[0], tau[1], tau[2]),
+        );
         let rhs = six(&(tau0.ang - root.pa.ang), &(tau0.lin - root.pa.lin));
         let Some(chol) = nalgebra::linalg::Cholesky::new(m) else {
             return Err(Error::SingularMassMatrix {

@@ -14,7 +14,11 @@ fn rows_of(argument: &str, x: &[f64], width: usize, rows: Option<usize>) -> Resu
             Some(r) => format!("{} values ({r} rows of {width})", r * width),
             None => format!("rows of {width} values"),
         };
-        return Err(Error::shape(argument, expected, format!("{} values", x.len())));
+        return Err(Error::shape(
+            argument,
+            expected,
+            format!("{} values", x.len()),
+        ));
     }
     Ok(got)
 }
@@ -26,7 +30,13 @@ fn row_error((k, e): RowError) -> Error {
 impl FloatingRobot {
     /// Runs `f(ws, k, out_row)` over the rows of the inputs `(name, data, width)`, the
     /// first being q; `out` holds `per` values per row.
-    fn batch<F>(&self, inputs: &[(&str, &[f64], usize)], per: usize, out: &mut [f64], f: &F) -> Result<()>
+    fn batch<F>(
+        &self,
+        inputs: &[(&str, &[f64], usize)],
+        per: usize,
+        out: &mut [f64],
+        f: &F,
+    ) -> Result<()>
     where
         F: Fn(&mut crate::Workspace, usize, &mut [f64]) -> Result<()> + Sync,
     {
@@ -39,31 +49,69 @@ impl FloatingRobot {
     }
 
     /// τ for N states (`out`: N × nv).
-    pub fn inverse_dynamics_batch(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn inverse_dynamics_batch(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq), ("v", v, nv), ("a", a, nv)], nv, out, &|ws, k, o| {
-            self.rnea_into(ws, &q[k * nq..][..nq], &v[k * nv..][..nv], &a[k * nv..][..nv], o)
-        })
+        self.batch(
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+            nv,
+            out,
+            &|ws, k, o| {
+                self.rnea_into(
+                    ws,
+                    &q[k * nq..][..nq],
+                    &v[k * nv..][..nv],
+                    &a[k * nv..][..nv],
+                    o,
+                )
+            },
+        )
     }
 
     /// H for N states (`out`: N × nv × nv).
     pub fn mass_matrix_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], nv * nv, out, &|ws, k, o| self.crba_into(ws, &q[k * nq..][..nq], o))
+        self.batch(&[("q", q, nq)], nv * nv, out, &|ws, k, o| {
+            self.crba_into(ws, &q[k * nq..][..nq], o)
+        })
     }
 
     /// v̇ by ABA for N states (`out`: N × nv).
-    pub fn forward_dynamics_batch(&self, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn forward_dynamics_batch(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)], nv, out, &|ws, k, o| {
-            self.aba_into(ws, &q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv], o)
-        })
+        self.batch(
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+            nv,
+            out,
+            &|ws, k, o| {
+                self.aba_into(
+                    ws,
+                    &q[k * nq..][..nq],
+                    &v[k * nv..][..nv],
+                    &tau[k * nv..][..nv],
+                    o,
+                )
+            },
+        )
     }
 
     /// G for N states (`out`: N × nv).
     pub fn gravity_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], nv, out, &|ws, k, o| self.gravity_into(ws, &q[k * nq..][..nq], o))
+        self.batch(&[("q", q, nq)], nv, out, &|ws, k, o| {
+            self.gravity_into(ws, &q[k * nq..][..nq], o)
+        })
     }
 
     /// The centre of mass for N states (`out`: N × 3).
@@ -78,14 +126,17 @@ impl FloatingRobot {
     /// J_c for N states (`out`: N × 3 × nv).
     pub fn com_jacobian_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], 3 * nv, out, &|ws, k, o| self.com_jacobian_into(ws, &q[k * nq..][..nq], o))
+        self.batch(&[("q", q, nq)], 3 * nv, out, &|ws, k, o| {
+            self.com_jacobian_into(ws, &q[k * nq..][..nq], o)
+        })
     }
 
     /// A_g for N states (`out`: N × 6 × nv).
     pub fn centroidal_map_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());
         self.batch(&[("q", q, nq)], 6 * nv, out, &|ws, k, o| {
-            self.centroidal_map_into(ws, &q[k * nq..][..nq], o).map(|_| ())
+            self.centroidal_map_into(ws, &q[k * nq..][..nq], o)
+                .map(|_| ())
         })
     }
 }

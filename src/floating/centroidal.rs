@@ -22,7 +22,11 @@ impl FloatingRobot {
         if m > 0.0 {
             Ok(m)
         } else {
-            Err(Error::invalid("robot", "bodies with mass for a centre of mass", format!("a total mass of {m} kg")))
+            Err(Error::invalid(
+                "robot",
+                "bodies with mass for a centre of mass",
+                format!("a total mass of {m} kg"),
+            ))
         }
     }
 
@@ -46,7 +50,12 @@ impl FloatingRobot {
     }
 
     /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame).
-    pub fn centroidal_map_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<Vec3> {
+    pub fn centroidal_map_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> Result<Vec3> {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, 6 * nv)?;
@@ -111,14 +120,24 @@ impl FloatingRobot {
     }
 
     /// h_g = A_g v (6 values, [l; k_G], world axes) into `out`.
-    pub fn centroidal_momentum_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn centroidal_momentum_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_state(ws, q, &[("v", v)])?;
         super::configuration::check_room(out, 6)?;
         let nv = self.nv();
         let mut a = vec![0.0; 6 * nv];
         self.centroidal_map_into(ws, q, &mut a)?;
         for (r, o) in out.iter_mut().enumerate() {
-            *o = a[r * nv..(r + 1) * nv].iter().zip(v).map(|(x, y)| x * y).sum();
+            *o = a[r * nv..(r + 1) * nv]
+                .iter()
+                .zip(v)
+                .map(|(x, y)| x * y)
+                .sum();
         }
         check_output("centroidal_momentum", out, &[("q", q), ("v", v)])
     }
@@ -131,7 +150,11 @@ impl FloatingRobot {
         self.crba_into(ws, q, &mut h)?;
         let mut k = 0.0;
         for r in 0..nv {
-            let hv: f64 = h[r * nv..(r + 1) * nv].iter().zip(v).map(|(x, y)| x * y).sum();
+            let hv: f64 = h[r * nv..(r + 1) * nv]
+                .iter()
+                .zip(v)
+                .map(|(x, y)| x * y)
+                .sum();
             k += 0.5 * v[r] * hv;
         }
         check_output("kinetic_energy", &[k], &[("q", q), ("v", v)])?;

@@ -41,7 +41,11 @@ pub(crate) fn check_room(out: &[f64], len: usize) -> Result<()> {
     if out.len() == len {
         Ok(())
     } else {
-        Err(Error::shape("out", format!("room for {len} values"), format!("{} values", out.len())))
+        Err(Error::shape(
+            "out",
+            format!("room for {len} values"),
+            format!("{} values", out.len()),
+        ))
     }
 }
 

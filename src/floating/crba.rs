@@ -12,10 +12,10 @@ use super::free_joint::{NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::crba::crba_with_root;
 use crate::algorithms::rnea::local_poses_of;
-use crate::dispatch::{dispatched, view};
-use crate::model::Robot;
 use crate::algorithms::rnea::world_poses_from_local;
+use crate::dispatch::{dispatched, view};
 use crate::error::Result;
+use crate::model::Robot;
 use crate::spatial::{Force, Inertia, Motion};
 use crate::workspace::Workspace;
 
@@ -69,7 +69,12 @@ impl FloatingRobot {
     /// robot's composite inertia in the base frame, which it returns; with
     /// `with_tree_matrix` the tree's mass matrix and the base rows Fᵢ (`ws.f`), else the
     /// joint poses in the base frame (`ws.o_m_i`, for [`FloatingRobot::subtree_momentum`]).
-    pub(crate) fn composite_passes(&self, ws: &mut Workspace, qj: &[f64], with_tree_matrix: bool) -> Inertia {
+    pub(crate) fn composite_passes(
+        &self,
+        ws: &mut Workspace,
+        qj: &[f64],
+        with_tree_matrix: bool,
+    ) -> Inertia {
         let tree = &self.tree;
         if with_tree_matrix {
             ws.size_mass_matrix();

@@ -12,7 +12,14 @@ use nalgebra::{DMatrix, DVector};
 impl FloatingRobot {
     /// v̇ (nv values) into `out`, by CRBA, RNEA and Cholesky (O(n³); the floating ABA of
     /// [`FloatingRobot::aba_into`] is O(n)).
-    pub fn forward_dynamics_cholesky_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn forward_dynamics_cholesky_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
         let nv = self.nv();
         super::configuration::check_room(out, nv)?;
@@ -35,7 +42,8 @@ impl FloatingRobot {
         let Some(chol) = nalgebra::linalg::Cholesky::new(h) else {
             ws.floating_b = b;
             return Err(Error::SingularMassMatrix {
-                detail: "its Cholesky factorisation failed (a body without mass or inertia?)".to_string(),
+                detail: "its Cholesky factorisation failed (a body without mass or inertia?)"
+                    .to_string(),
             });
         };
         chol.solve_mut(&mut b);
@@ -46,7 +54,14 @@ impl FloatingRobot {
     }
 
     /// v̇ = FD(q, v, τ) (nv values) by the floating-base ABA, into `out`.
-    pub fn forward_dynamics_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], tau: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn forward_dynamics_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.aba_into(ws, q, v, tau, out)
     }
 

@@ -79,7 +79,12 @@ impl FloatingRobot {
     }
 
     /// The Jacobian of [`FloatingRobot::jacobian_into`], 6 × nv.
-    pub fn jacobian(&self, q: &[f64], link: Option<&str>, frame: JacobianFrame) -> Result<nalgebra::DMatrix<f64>> {
+    pub fn jacobian(
+        &self,
+        q: &[f64],
+        link: Option<&str>,
+        frame: JacobianFrame,
+    ) -> Result<nalgebra::DMatrix<f64>> {
         let link = link.map(|l| self.tree.link_index("link", l)).transpose()?;
         let mut ws = self.workspace();
         let mut out = vec![0.0; 6 * self.nv()];

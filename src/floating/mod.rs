@@ -29,13 +29,13 @@
 //! assert!(g[0].abs() < 1e-12 && g[1].abs() < 1e-12);
 //! ```
 
-pub mod free_joint;
 pub mod aba;
 pub mod batch;
 pub mod centroidal;
 pub mod configuration;
 pub mod crba;
 pub mod forward_dynamics;
+pub mod free_joint;
 pub mod kinematics;
 pub mod rnea;
 pub mod simulate;
@@ -66,7 +66,13 @@ impl FloatingRobot {
             return Err(Error::invalid(
                 "robot",
                 "a robot without enforced mimic joints on a floating base",
-                format!("mimic joints {:?}", tree.mimic_joints().iter().map(|m| &m.joint).collect::<Vec<_>>()),
+                format!(
+                    "mimic joints {:?}",
+                    tree.mimic_joints()
+                        .iter()
+                        .map(|m| &m.joint)
+                        .collect::<Vec<_>>()
+                ),
             ));
         }
         let mut base_inertia = Inertia::ZERO;
@@ -127,7 +133,12 @@ impl FloatingRobot {
 
     /// That `ws` fits, `q` has nq finite values with a unit quaternion, and each of `rest`
     /// has nv finite values.
-    pub(crate) fn check_state(&self, ws: &Workspace, q: &[f64], rest: &[(&str, &[f64])]) -> Result<()> {
+    pub(crate) fn check_state(
+        &self,
+        ws: &Workspace,
+        q: &[f64],
+        rest: &[(&str, &[f64])],
+    ) -> Result<()> {
         crate::algorithms::check_workspace(&self.tree, ws)?;
         check_vector("q", q, self.nq())?;
         free_joint::check_unit("q", ROOT_JOINT, q)?;

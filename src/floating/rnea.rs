@@ -10,7 +10,9 @@
 
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::rnea::{gravity_in, local_poses_unchecked, rnea_backward, rnea_forward_from, Root};
+use crate::algorithms::rnea::{
+    gravity_in, local_poses_unchecked, rnea_backward, rnea_forward_from, Root,
+};
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, overflow_error, Result};
 use crate::model::Robot;
@@ -39,18 +41,36 @@ dispatched! {
 impl FloatingRobot {
     /// τ (nv values) = RNEA(q, v, v̇) into `out`: the base wrench [f; n] in the base frame,
     /// then the joint torques.
-    pub fn rnea_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn rnea_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_state(ws, q, &[("v", v), ("a", a)])?;
         super::configuration::check_room(out, self.nv())?;
         self.rnea_unchecked(ws, q, v, a, &self.tree.gravity, out);
         if !all_finite(out) {
-            return Err(overflow_error("inverse_dynamics", &[("q", q), ("v", v), ("a", a)]));
+            return Err(overflow_error(
+                "inverse_dynamics",
+                &[("q", q), ("v", v), ("a", a)],
+            ));
         }
         Ok(())
     }
 
     /// The RNEA without checks, with `gravity` (world frame) in place of the robot's.
-    pub(crate) fn rnea_unchecked(&self, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]) {
+    pub(crate) fn rnea_unchecked(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        gravity: &Vec3,
+        out: &mut [f64],
+    ) {
         let tree = &self.tree;
         let base = free_joint::pose(q);
         local_poses_unchecked(tree, ws, &q[NQ..]);
@@ -78,7 +98,13 @@ impl FloatingRobot {
     }
 
     /// The bias forces C(q, v)v + G(q) (nv): the RNEA at v̇ = 0.
-    pub fn bias_forces_into(&self, ws: &mut Workspace, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+    pub fn bias_forces_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.check_state(ws, q, &[("v", v)])?;
         super::configuration::check_room(out, self.nv())?;
         let zeros = std::mem::take(&mut ws.zeros_nv);

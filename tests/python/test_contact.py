@@ -313,3 +313,21 @@ def test_contacts_are_checked_and_named():
     Q = np.zeros((4, 6))
     qdd, f = robot.constrained_dynamics(Q, Q, Q, [Contact("link6")])
     assert qdd.shape == (4, 6) and f.shape == (4, 3)
+
+
+def test_simulating_the_four_bar_keeps_the_loop_closed():
+    robot = four_bar()
+    loop = [Contact("coupler_tip", other="rocker_tip")]
+    q = closed_configuration(robot, loop, np.array([1.2, -1.7, 2.0]))
+    J = robot.contact_jacobian(q, loop)
+    v = null_space_velocity(J, np.array([2.0, -1.0, 0.5]))
+    res = robot.simulate(q, v, 1.0, dt=1e-3, torque=np.array([0.3, 0.0, 0.0]), contacts=loop, baumgarte=(100.0, 20.0))
+    gap = [np.abs(robot.forward_kinematics(qk, link="coupler_tip")[:3, 3] - robot.forward_kinematics(qk, link="rocker_tip")[:3, 3]).max() for qk in res.q[::25]]
+    assert max(gap) < 1e-6
+    assert np.ptp(res.q[:, 0]) > 0.5  # the crank turned
+    assert res.qdd.shape == res.q.shape
+    # with contacts the integrators are the fixed-step ones, and controllers are refused
+    with pytest.raises(ValueError, match="method"):
+        robot.simulate(q, v, 0.1, contacts=loop, method="dopri5")
+    with pytest.raises(ValueError, match="friction"):
+        robot.simulate(q, v, 0.1, contacts=loop, friction=True)
