@@ -3,7 +3,7 @@
 //!
 //! A point at r in the base frame moves with ẋ = R_b(v_b + ω_b × r) + R_b J_v q̇ and turns
 //! with R_b(ω_b + J_ω q̇), so the Jacobian in world axes is
-//!   J = [R_b  −R_b[r]ₓ  R_b J_v;  0  R_b  R_b J_ω]
+//!   J = [R_b  −R_b\[r\]ₓ  R_b J_v;  0  R_b  R_b J_ω]
 //! (Pinocchio's `LOCAL_WORLD_ALIGNED`), and in the frame's own axes (`LOCAL`) each half is
 //! premultiplied by Rᵀ, R = R_b R_l the frame's orientation in the world.
 
