@@ -1,6 +1,6 @@
 """
 Solo-12 standing on its four feet: the forces on the feet as its body sways
-==========================================================================
+===========================================================================
 
 The quadruped of example-robot-data stands on a floating base with its four feet held by
 point contacts. Each step, whole-body inverse dynamics (``inverse_dynamics_with_contacts``)

@@ -50,16 +50,61 @@ impl FloatingRobot {
     }
 
     /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame).
-    pub fn centroidal_map_into(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        out: &mut [f64],
-    ) -> Result<Vec3> {
+    ///
+    /// The tree's own A_g (the fixed-base centroidal map: subtree masses, first moments and
+    /// rotational inertias about the base origin, summed once) gives the joint columns,
+    /// moved from the tree's centre of mass c_t to the whole robot's c (k ← k + (c_t − c) × l);
+    /// the base columns are the whole robot's inertia (those sums and the base body's)
+    /// times the base's unit twists. Both are rotated into the world.
+    pub fn centroidal_map_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<Vec3> {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, 6 * nv)?;
         let total = self.mass_for_com()?;
+        let tree = &self.tree;
+        let tree_mass: f64 = tree.joints.iter().map(|j| j.inertia.mass).sum();
+        if tree_mass <= 0.0 {
+            return self.centroidal_map_by_composites(ws, q, out, total);
+        }
+        crate::algorithms::centroidal::centroidal_momentum_matrix(tree, ws, &q[NQ..])?;
+        let ag = &ws.centroidal;
+        let mut whole = self.base_inertia;
+        for (i, joint) in tree.joints.iter().enumerate() {
+            if joint.parent.is_none() {
+                whole.mass += ws.subtree_mass[i];
+                whole.h += ws.subtree_moment[i];
+                whole.io += ws.subtree_inertia[i];
+            }
+        }
+        let c = whole.h / total;
+        let c_tree = (whole.h - self.base_inertia.h) / tree_mass;
+        let shift = c_tree - c;
+        let rb = free_joint::pose(q).rot;
+        for j in 0..self.n() {
+            let l = Vec3::new(ag[(0, j)], ag[(1, j)], ag[(2, j)]);
+            let k = Vec3::new(ag[(3, j)], ag[(4, j)], ag[(5, j)]) + shift.cross(&l);
+            let (l, k) = (rb * l, rb * k);
+            for r in 0..3 {
+                out[r * nv + NV + j] = l[r];
+                out[(3 + r) * nv + NV + j] = k[r];
+            }
+        }
+        for k in 0..NV {
+            let f = whole.mul_motion(&unit_twist(k));
+            let (l, kc) = (rb * f.lin, rb * (f.ang - c.cross(&f.lin)));
+            for r in 0..3 {
+                out[r * nv + k] = l[r];
+                out[(3 + r) * nv + k] = kc[r];
+            }
+        }
+        check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
+        Ok(free_joint::pose(q).act_point(&c))
+    }
+
+    /// [`FloatingRobot::centroidal_map_into`] from the composite inertias (for a tree whose
+    /// joints move no mass).
+    fn centroidal_map_by_composites(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64], total: f64) -> Result<Vec3> {
+        let nv = self.nv();
         let ic0 = self.composite_passes(ws, &q[NQ..], false);
         let c = ic0.h / total;
         let rb = free_joint::pose(q).rot;
