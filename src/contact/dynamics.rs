@@ -31,7 +31,6 @@ pub struct ContactSolve {
 pub struct ConstrainedDynamics {
     h: DMatrix<f64>,
     jc: DMatrix<f64>,
-    scratch: Vec<f64>,
     rows: Vec<f64>,
     gamma: DVector<f64>,
     err: DVector<f64>,
@@ -117,7 +116,6 @@ impl ConstrainedDynamics {
         if self.h.shape() != (nv, nv) {
             self.h = DMatrix::zeros(nv, nv);
         }
-        self.scratch.resize(6 * nv, 0.0);
         self.rows.resize(m * nv, 0.0);
         if self.gamma.len() != m {
             self.gamma = DVector::zeros(m);
@@ -144,17 +142,6 @@ impl ConstrainedDynamics {
         Ok(m)
     }
 
-    /// The Cholesky factor of H (an error naming H if it has none).
-    #[allow(dead_code)]
-    fn factor(&self) -> Result<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>> {
-        self.h
-            .clone()
-            .cholesky()
-            .ok_or_else(|| Error::SingularMassMatrix {
-                detail: "its Cholesky factorisation failed (a body without mass or inertia?)"
-                    .to_string(),
-            })
-    }
 
     /// The tree factorisation H = LᵀL in `self.h`, Y = L⁻ᵀJᵀ (`self.y`, nv rows of m) and
     /// Λ⁻¹ = YᵀY (`self.g`), after [`Self::prepare`].
@@ -361,7 +348,6 @@ impl ConstrainedDynamics {
     ) -> Result<Vec<f64>> {
         robot.check(ws, q, &[])?;
         let (nv, m) = (robot.nv(), rows_of(robot.tree(), contacts)?);
-        self.scratch.resize(6 * nv, 0.0);
         let mut out = vec![0.0; m * nv];
         contact_jacobian_into(robot, ws, q, contacts, &mut out);
         Ok(out)

@@ -137,14 +137,6 @@ pub trait Multibody {
     fn base_twist(&self, v: &[f64]) -> Option<crate::spatial::Motion>;
     /// The world pose of link `link` (checked state).
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose>;
-    /// The 6 × nv Jacobian (row-major, rows [v; ω], world axes) of link `link`'s origin.
-    fn link_jacobian_into(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        link: usize,
-        out: &mut [f64],
-    ) -> Result<()>;
 }
 
 impl Multibody for Robot {
@@ -215,28 +207,6 @@ impl Multibody for Robot {
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         crate::algorithms::forward_kinematics::frame_pose(self, ws, q, Some(link))
     }
-    fn link_jacobian_into(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        link: usize,
-        out: &mut [f64],
-    ) -> Result<()> {
-        let n = self.n();
-        let j = crate::algorithms::jacobian::jacobian(
-            self,
-            ws,
-            q,
-            Some(link),
-            crate::JacobianFrame::Base,
-        )?;
-        for r in 0..6 {
-            for c in 0..n {
-                out[r * n + c] = j[(r, c)];
-            }
-        }
-        Ok(())
-    }
 }
 
 impl Multibody for FloatingRobot {
@@ -293,15 +263,6 @@ impl Multibody for FloatingRobot {
     }
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         self.frame_pose(ws, q, Some(link))
-    }
-    fn link_jacobian_into(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        link: usize,
-        out: &mut [f64],
-    ) -> Result<()> {
-        self.jacobian_into(ws, q, Some(link), crate::JacobianFrame::Base, out)
     }
 }
 

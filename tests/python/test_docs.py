@@ -52,6 +52,14 @@ def test_page_runs(page, tmp_path, monkeypatch):
     blocks = code_blocks(page.read_text(encoding="utf-8"))
     if not blocks:
         pytest.skip("no code on this page")
+    # Pages that load example-robot-data's URDFs (they look for them as users would:
+    # ROBODYN_URDF_DIR or the package's install prefix) need the data installed.
+    if any("ROBODYN_URDF_DIR" in code for _, code in blocks):
+        import robot_data
+
+        if robot_data.robots_dir() is None:
+            pytest.skip("needs example-robot-data's URDFs (pip install example-robot-data)")
+        monkeypatch.setenv("ROBODYN_URDF_DIR", robot_data.robots_dir())
     monkeypatch.chdir(tmp_path)
     os.environ.setdefault("MPLBACKEND", "Agg")
     namespace: dict = {"__name__": "__docs__"}
