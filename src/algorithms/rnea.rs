@@ -109,15 +109,25 @@ pub(crate) fn rnea_forward_from<T: Real>(
         let li = &li_m_i[i];
         let vj = joint.subspace_times(qd[i]);
         let aj = joint.subspace_times(qdd[i]);
-        let moving = |vp: &MotionT<T>, ap: &MotionT<T>| {
-            let vi = li.inv_act_motion_shaped(joint.rotation, vp) + vj;
-            let ai = li.inv_act_motion_shaped(joint.rotation, ap) + aj + joint.cross_s(&vi, qd[i]);
-            (vi, ai)
-        };
-        let (vi, ai) = match (joint.parent, root) {
-            (Some(p), _) => moving(&v[p], &a[p]),
-            (None, Root::Moving(v0, _)) => moving(v0, &a0),
-            (None, Root::Fixed(_)) => (vj, li.inv_act_motion_shaped(joint.rotation, &a0) + aj),
+        let (vi, ai) = match joint.parent {
+            Some(p) => {
+                let vi = li.inv_act_motion_shaped(joint.rotation, &v[p]) + vj;
+                let ai = li.inv_act_motion_shaped(joint.rotation, &a[p])
+                    + aj
+                    + joint.cross_s(&vi, qd[i]);
+                (vi, ai)
+            }
+            None => match root {
+                Root::Fixed(_) => (vj, li.inv_act_motion_shaped(joint.rotation, &a0) + aj),
+                // A root joint on a moving body: as on a parent, from its v₀ and a₀.
+                Root::Moving(v0, _) => {
+                    let vi = li.inv_act_motion_shaped(joint.rotation, v0) + vj;
+                    let ai = li.inv_act_motion_shaped(joint.rotation, &a0)
+                        + aj
+                        + joint.cross_s(&vi, qd[i]);
+                    (vi, ai)
+                }
+            },
         };
         let inertia = &joint.inertia;
         let iv = inertia.mul_motion_of(&vi);
