@@ -202,7 +202,15 @@ impl Simulation {
                 ));
             }
         }
-        Ok(Simulation { n, t, q, qd, qdd, tau, steps })
+        Ok(Simulation {
+            n,
+            t,
+            q,
+            qd,
+            qdd,
+            tau,
+            steps,
+        })
     }
 
     /// Number of samples.

@@ -477,7 +477,11 @@ pub(crate) fn simulate_held(
     let qd0 = super::arrays::vector_arg("qd0", qd0, n)?;
     let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
     let cs = contacts_arg(r, contacts)?;
-    let held = Held { contacts: &cs, baumgarte: pair(baumgarte), damping };
+    let held = Held {
+        contacts: &cs,
+        baumgarte: pair(baumgarte),
+        damping,
+    };
     let torque = torque.filter(|t| !t.is_none());
     let controller = |t: &Bound<'_, PyAny>| {
         t.cast::<super::simulation::PyComputedTorque>().is_ok()
@@ -498,13 +502,21 @@ pub(crate) fn simulate_held(
             (Some(_), Some(c)) => out.copy_from_slice(c),
             (Some(f), None) => {
                 let got = f
-                    .call1((t, numpy::PyArray1::from_slice(py, q), numpy::PyArray1::from_slice(py, v)))
+                    .call1((
+                        t,
+                        numpy::PyArray1::from_slice(py, q),
+                        numpy::PyArray1::from_slice(py, v),
+                    ))
                     .and_then(|x| super::arrays::vector_arg("torque", &x, n));
                 match got {
                     Ok(x) => out.copy_from_slice(&x),
                     Err(e) => {
                         failure = Some(e);
-                        return Err(robodyn::Error::invalid("torque", "a callable that returns n values", "an exception"));
+                        return Err(robodyn::Error::invalid(
+                            "torque",
+                            "a callable that returns n values",
+                            "an exception",
+                        ));
                     }
                 }
             }
@@ -517,6 +529,7 @@ pub(crate) fn simulate_held(
     }
     let s = result.map_err(to_py_err)?;
     let steps = s.t.len().saturating_sub(1);
-    let sim = robodyn::simulate::Simulation::from_samples(n, s.t, s.q, s.v, s.a, s.tau, steps).map_err(to_py_err)?;
+    let sim = robodyn::simulate::Simulation::from_samples(n, s.t, s.q, s.v, s.a, s.tau, steps)
+        .map_err(to_py_err)?;
     Ok(super::simulation::PySimulationResult::from_simulation(sim))
 }

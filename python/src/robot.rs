@@ -767,7 +767,9 @@ impl PyRobot {
                     "contacts: a simulation with contacts takes no friction, progress or store_every (yet)",
                 ));
             }
-            return super::contact::simulate_held(py, self, q0, qd0, t_final, dt, torque, method, c, baumgarte, damping);
+            return super::contact::simulate_held(
+                py, self, q0, qd0, t_final, dt, torque, method, c, baumgarte, damping,
+            );
         }
         let args = super::simulation::SimulateArgs {
             dt,

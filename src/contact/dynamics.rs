@@ -142,7 +142,6 @@ impl ConstrainedDynamics {
         Ok(m)
     }
 
-
     /// The tree factorisation H = LᵀL in `self.h`, Y = L⁻ᵀJᵀ (`self.y`, nv rows of m) and
     /// Λ⁻¹ = YᵀY (`self.g`), after [`Self::prepare`].
     fn schur<R: Multibody>(&mut self, robot: &R, m: usize) -> Result<()> {

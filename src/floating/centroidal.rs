@@ -56,7 +56,12 @@ impl FloatingRobot {
     /// moved from the tree's centre of mass c_t to the whole robot's c (k ← k + (c_t − c) × l);
     /// the base columns are the whole robot's inertia (those sums and the base body's)
     /// times the base's unit twists. Both are rotated into the world.
-    pub fn centroidal_map_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<Vec3> {
+    pub fn centroidal_map_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> Result<Vec3> {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, 6 * nv)?;
@@ -103,7 +108,13 @@ impl FloatingRobot {
 
     /// [`FloatingRobot::centroidal_map_into`] from the composite inertias (for a tree whose
     /// joints move no mass).
-    fn centroidal_map_by_composites(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64], total: f64) -> Result<Vec3> {
+    fn centroidal_map_by_composites(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        out: &mut [f64],
+        total: f64,
+    ) -> Result<Vec3> {
         let nv = self.nv();
         let ic0 = self.composite_passes(ws, &q[NQ..], false);
         let c = ic0.h / total;
