@@ -78,6 +78,8 @@ pub struct Workspace {
     pub(crate) zeros_nv: Vec<f64>,
     pub(crate) floating_h: DMatrix<f64>,
     pub(crate) floating_b: DVector<f64>,
+    /// Scratch of the floating robot's energy and centroidal momentum (H or A_g).
+    pub(crate) floating_scratch: Vec<f64>,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -126,6 +128,7 @@ impl Workspace {
             zeros_nv: vec![0.0; n + 6],
             floating_h: DMatrix::zeros(0, 0),
             floating_b: DVector::zeros(0),
+            floating_scratch: Vec::new(),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),

@@ -455,44 +455,35 @@ impl PyFloatingRobot {
     }
 }
 
-/// `Robot.simulate` with contacts: the fixed-step integrators of robodyn::contact::simulate.
+/// Runs robodyn::contact::simulate on `robot` from (q0, v0) (nq and nv values), the
+/// torque None (zero), an array (nv,) or a callable (t, q, v) -> (nv,), with `contacts`
+/// held by `baumgarte` and `damping`. A Python exception raised by the callable reaches
+/// the caller unchanged.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn simulate_held(
+pub(crate) fn simulate_multibody<R: Multibody>(
     py: Python<'_>,
-    robot: &PyRobot,
-    q0: &Bound<'_, PyAny>,
-    qd0: &Bound<'_, PyAny>,
+    robot: &R,
+    q0: &[f64],
+    v0: &[f64],
     t_final: f64,
     dt: f64,
     torque: Option<&Bound<'_, PyAny>>,
     method: &str,
-    contacts: &Bound<'_, PyAny>,
+    contacts: &[Contact],
     baumgarte: Option<(f64, f64)>,
     damping: f64,
-) -> PyResult<super::simulation::PySimulationResult> {
+) -> PyResult<robodyn::contact::simulate::FloatingSimulation> {
     use robodyn::contact::simulate::{simulate, FloatingIntegrator, Held};
-    let r = &*robot.inner;
-    let n = r.n();
-    let q0 = super::arrays::vector_arg("q0", q0, n)?;
-    let qd0 = super::arrays::vector_arg("qd0", qd0, n)?;
+    let nv = robot.nv();
     let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
-    let cs = contacts_arg(r, contacts)?;
     let held = Held {
-        contacts: &cs,
+        contacts,
         baumgarte: pair(baumgarte),
         damping,
     };
     let torque = torque.filter(|t| !t.is_none());
-    let controller = |t: &Bound<'_, PyAny>| {
-        t.cast::<super::simulation::PyComputedTorque>().is_ok()
-            || t.cast::<super::simulation::PyPdGravity>().is_ok()
-            || t.cast::<super::cartesian::PyOperationalSpace>().is_ok()
-    };
-    if torque.is_some_and(controller) {
-        return Err(PyValueError::new_err("torque: with contacts, expected None, an array (n,) or a callable τ(t, q, qd), got a controller"));
-    }
     let constant = match torque {
-        Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, n)?),
+        Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, nv)?),
         _ => None,
     };
     let mut failure: Option<PyErr> = None;
@@ -507,14 +498,14 @@ pub(crate) fn simulate_held(
                         numpy::PyArray1::from_slice(py, q),
                         numpy::PyArray1::from_slice(py, v),
                     ))
-                    .and_then(|x| super::arrays::vector_arg("torque", &x, n));
+                    .and_then(|x| super::arrays::vector_arg("torque", &x, nv));
                 match got {
                     Ok(x) => out.copy_from_slice(&x),
                     Err(e) => {
                         failure = Some(e);
                         return Err(robodyn::Error::invalid(
                             "torque",
-                            "a callable that returns n values",
+                            "a callable that returns nv values",
                             "an exception",
                         ));
                     }
@@ -523,11 +514,44 @@ pub(crate) fn simulate_held(
         }
         Ok(())
     };
-    let result = simulate(r, &q0, &qd0, t_final, dt, method, &held, &mut source);
-    if let Some(e) = failure {
-        return Err(e);
+    let result = simulate(robot, q0, v0, t_final, dt, method, &held, &mut source);
+    match failure {
+        Some(e) => Err(e),
+        None => result.map_err(to_py_err),
     }
-    let s = result.map_err(to_py_err)?;
+}
+
+/// `Robot.simulate` with contacts: [`simulate_multibody`], recorded as a SimulationResult.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_held(
+    py: Python<'_>,
+    robot: &PyRobot,
+    q0: &Bound<'_, PyAny>,
+    qd0: &Bound<'_, PyAny>,
+    t_final: f64,
+    dt: f64,
+    torque: Option<&Bound<'_, PyAny>>,
+    method: &str,
+    contacts: &Bound<'_, PyAny>,
+    baumgarte: Option<(f64, f64)>,
+    damping: f64,
+) -> PyResult<super::simulation::PySimulationResult> {
+    let r = &*robot.inner;
+    let n = r.n();
+    let q0 = super::arrays::vector_arg("q0", q0, n)?;
+    let qd0 = super::arrays::vector_arg("qd0", qd0, n)?;
+    let cs = contacts_arg(r, contacts)?;
+    let controller = |t: &Bound<'_, PyAny>| {
+        t.cast::<super::simulation::PyComputedTorque>().is_ok()
+            || t.cast::<super::simulation::PyPdGravity>().is_ok()
+            || t.cast::<super::cartesian::PyOperationalSpace>().is_ok()
+    };
+    if torque.is_some_and(controller) {
+        return Err(PyValueError::new_err("torque: with contacts, expected None, an array (n,) or a callable τ(t, q, qd), got a controller"));
+    }
+    let s = simulate_multibody(
+        py, r, &q0, &qd0, t_final, dt, torque, method, &cs, baumgarte, damping,
+    )?;
     let steps = s.t.len().saturating_sub(1);
     let sim = robodyn::simulate::Simulation::from_samples(n, s.t, s.q, s.v, s.a, s.tau, steps)
         .map_err(to_py_err)?;

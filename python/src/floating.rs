@@ -588,55 +588,17 @@ impl PyFloatingRobot {
         baumgarte: Option<(f64, f64)>,
         damping: f64,
     ) -> PyResult<PyFloatingSimulationResult> {
-        use robodyn::floating::simulate::{FloatingIntegrator, Held};
         let fb = &*self.inner;
         let (nq, nv) = (fb.nq(), fb.nv());
         let q0 = super::arrays::vector_arg("q0", q0, nq)?;
         let v0 = super::arrays::vector_arg("v0", v0, nv)?;
-        let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
         let contacts = match contacts.filter(|c| !c.is_none()) {
             Some(c) => super::contact::contacts_arg(self.fixed(), c)?,
             None => Vec::new(),
         };
-        let held = Held {
-            contacts: &contacts,
-            baumgarte: baumgarte.unwrap_or((0.0, 0.0)),
-            damping,
-        };
-        let torque = torque.filter(|t| !t.is_none());
-        let constant = match torque {
-            Some(t) if !t.is_callable() => Some(super::arrays::vector_arg("torque", t, nv)?),
-            _ => None,
-        };
-        let mut failure: Option<PyErr> = None;
-        let mut source = |t: f64, q: &[f64], v: &[f64], out: &mut [f64]| -> robodyn::Result<()> {
-            match (torque, &constant) {
-                (None, _) => out.fill(0.0),
-                (Some(_), Some(c)) => out.copy_from_slice(c),
-                (Some(f), None) => {
-                    let got = f
-                        .call1((t, PyArray1::from_slice(py, q), PyArray1::from_slice(py, v)))
-                        .and_then(|r| super::arrays::vector_arg("torque", &r, nv));
-                    match got {
-                        Ok(x) => out.copy_from_slice(&x),
-                        Err(e) => {
-                            failure = Some(e);
-                            return Err(robodyn::Error::invalid(
-                                "torque",
-                                "a callable that returns nv values",
-                                "an exception",
-                            ));
-                        }
-                    }
-                }
-            }
-            Ok(())
-        };
-        let result = fb.simulate(&q0, &v0, t_final, dt, method, &held, &mut source);
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        let r = result.map_err(to_py_err)?;
+        let r = super::contact::simulate_multibody(
+            py, fb, &q0, &v0, t_final, dt, torque, method, &contacts, baumgarte, damping,
+        )?;
         let rows = r.t.len();
         let m = if rows == 0 { 0 } else { r.forces.len() / rows };
         let shaped = |data: Vec<f64>, width: usize| -> PyResult<Py<PyAny>> {

@@ -186,8 +186,12 @@ impl FloatingRobot {
         self.check_state(ws, q, &[("v", v)])?;
         super::configuration::check_room(out, 6)?;
         let nv = self.nv();
-        let mut a = vec![0.0; 6 * nv];
-        self.centroidal_map_into(ws, q, &mut a)?;
+        let mut a = std::mem::take(&mut ws.floating_scratch);
+        a.resize(6 * nv, 0.0);
+        let mapped = self.centroidal_map_into(ws, q, &mut a);
+        ws.floating_scratch = a;
+        mapped?;
+        let a = &ws.floating_scratch;
         for (r, o) in out.iter_mut().enumerate() {
             *o = a[r * nv..(r + 1) * nv]
                 .iter()
@@ -202,8 +206,12 @@ impl FloatingRobot {
     pub fn kinetic_energy(&self, ws: &mut Workspace, q: &[f64], v: &[f64]) -> Result<f64> {
         self.check_state(ws, q, &[("v", v)])?;
         let nv = self.nv();
-        let mut h = vec![0.0; nv * nv];
-        self.crba_into(ws, q, &mut h)?;
+        let mut h = std::mem::take(&mut ws.floating_scratch);
+        h.resize(nv * nv, 0.0);
+        let filled = self.crba_into(ws, q, &mut h);
+        ws.floating_scratch = h;
+        filled?;
+        let h = &ws.floating_scratch;
         let mut k = 0.0;
         for r in 0..nv {
             let hv: f64 = h[r * nv..(r + 1) * nv]
