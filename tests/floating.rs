@@ -227,3 +227,75 @@ fn constrained_dynamics_satisfies_the_equations_of_motion_and_the_contacts() {
         .to_string();
     assert!(e.contains("contacts[0]"), "{e}");
 }
+
+/// Central differences of `f` along q ⊕ ε eₖ (tangent) or x + ε eₖ, column by column.
+fn central_columns(
+    nv: usize,
+    step: impl Fn(usize, f64) -> Vec<f64>,
+    h: f64,
+) -> nalgebra::DMatrix<f64> {
+    let mut m = nalgebra::DMatrix::zeros(nv, nv);
+    for k in 0..nv {
+        let (p, n) = (step(k, h), step(k, -h));
+        for i in 0..nv {
+            m[(i, k)] = (p[i] - n[i]) / (2.0 * h);
+        }
+    }
+    m
+}
+
+fn unit(nv: usize, k: usize, e: f64) -> Vec<f64> {
+    let mut x = vec![0.0; nv];
+    x[k] = e;
+    x
+}
+
+fn plus(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + y).collect()
+}
+
+#[test]
+fn the_dynamics_derivatives_agree_with_differences_in_the_tangent_space() {
+    let robot = biped();
+    let nv = robot.nv();
+    for (q, v, a) in states(&robot, 4) {
+        let (dq, dv) = robot.inverse_dynamics_derivatives(&q, &v, &a).unwrap();
+        let id = |q: &[f64], v: &[f64]| robot.inverse_dynamics(q, v, &a).unwrap();
+        let fq = central_columns(
+            nv,
+            |k, e| id(&robot.integrate(&q, &unit(nv, k, e), 1.0).unwrap(), &v),
+            1e-6,
+        );
+        let fv = central_columns(nv, |k, e| id(&q, &plus(&v, &unit(nv, k, e))), 1e-6);
+        close(dq.as_slice(), fq.as_slice(), 1e-7, "dtau_dq");
+        close(dv.as_slice(), fv.as_slice(), 1e-7, "dtau_dv");
+
+        let tau = robot.inverse_dynamics(&q, &v, &a).unwrap();
+        let (aq, av, minv) = robot.forward_dynamics_derivatives(&q, &v, &tau).unwrap();
+        let fd = |q: &[f64], v: &[f64], t: &[f64]| robot.forward_dynamics(q, v, t).unwrap();
+        let fq = central_columns(
+            nv,
+            |k, e| {
+                fd(
+                    &robot.integrate(&q, &unit(nv, k, e), 1.0).unwrap(),
+                    &v,
+                    &tau,
+                )
+            },
+            1e-6,
+        );
+        let fv = central_columns(nv, |k, e| fd(&q, &plus(&v, &unit(nv, k, e)), &tau), 1e-6);
+        let ft = central_columns(nv, |k, e| fd(&q, &v, &plus(&tau, &unit(nv, k, e))), 1e-6);
+        close(aq.as_slice(), fq.as_slice(), 1e-6, "dqdd_dq");
+        close(av.as_slice(), fv.as_slice(), 1e-6, "dqdd_dv");
+        close(minv.as_slice(), ft.as_slice(), 1e-6, "minv");
+        // H⁻¹ H = 1.
+        let h = robot.mass_matrix(&q).unwrap();
+        close(
+            (minv * h).as_slice(),
+            nalgebra::DMatrix::<f64>::identity(nv, nv).as_slice(),
+            1e-10,
+            "minv h",
+        );
+    }
+}

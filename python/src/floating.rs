@@ -1,6 +1,6 @@
 //! The `FloatingRobot` class: a robot on a free joint.
 
-use super::arrays::{write_pose, States};
+use super::arrays::{split_parts, write_pose, States};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
@@ -406,6 +406,73 @@ impl PyFloatingRobot {
             &[nv, nv],
             |fb, ws, x, out| fb.crba_into(ws, x[0], out),
         )
+    }
+
+    /// (∂τ/∂q, ∂τ/∂v) of inverse dynamics, each (nv, nv) ((N, nv, nv) for a batch), the
+    /// derivative in q taken in the tangent space: column k is d/dε τ(q ⊕ ε eₖ, v, a), with
+    /// ⊕ `integrate` (Pinocchio's `computeRNEADerivatives`). ∂τ/∂a is `mass_matrix(q)`.
+    fn inverse_dynamics_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("a", a, nv)])?;
+        let rows = states.rows;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        let out = states.run(
+            py,
+            self.fixed(),
+            &self.ws,
+            "inverse_dynamics_derivatives",
+            &[2 * nv * nv],
+            |ws, k, out| {
+                let (dq, dv) = out.split_at_mut(nv * nv);
+                fb.rnea_derivatives_into(
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    views[2].row(k),
+                    dq,
+                    dv,
+                )
+            },
+        )?;
+        split_parts(py, out, rows, &[&[nv, nv], &[nv, nv]])
+    }
+
+    /// (∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of forward dynamics, each (nv, nv) ((N, nv, nv) for a
+    /// batch), q in the tangent space as in `inverse_dynamics_derivatives`:
+    /// ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ = FD(q, v, τ) (Pinocchio's `computeABADerivatives`).
+    fn forward_dynamics_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
+        let rows = states.rows;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        let out = states.run(
+            py,
+            self.fixed(),
+            &self.ws,
+            "forward_dynamics_derivatives",
+            &[3 * nv * nv],
+            |ws, k, out| {
+                let (dq, rest) = out.split_at_mut(nv * nv);
+                let (dv, minv) = rest.split_at_mut(nv * nv);
+                let x = [views[0].row(k), views[1].row(k), views[2].row(k)];
+                fb.aba_derivatives_into(ws, x[0], x[1], x[2], dq, dv, minv)
+            },
+        )?;
+        split_parts(py, out, rows, &[&[nv, nv], &[nv, nv], &[nv, nv]])
     }
 
     /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six

@@ -192,7 +192,7 @@ impl<T: Real> Default for InertiaRateT<T> {
 impl<T: Real> InertiaRateT<T> {
     /// Ẏ of one body of inertia `i` moving with `v`, with h = Iv.
     #[inline(always)]
-    fn of(i: &InertiaT<T>, v: &MotionT<T>, h: &ForceT<T>) -> Self {
+    pub(crate) fn of(i: &InertiaT<T>, v: &MotionT<T>, h: &ForceT<T>) -> Self {
         let (w, u, c) = (&v.ang, &v.lin, &i.h);
         // M = [ω]ₓI_o column by column; [ω]ₓI_o − I_o[ω]ₓ = M + Mᵀ (I_o is symmetric).
         let m0 = w.cross(&i.io.column(0).into_owned());
@@ -232,13 +232,13 @@ impl<T: Real> InertiaRateT<T> {
 
     /// Ẏx.
     #[inline(always)]
-    fn mul(&self, x: &MotionT<T>) -> ForceT<T> {
+    pub(crate) fn mul(&self, x: &MotionT<T>) -> ForceT<T> {
         ForceT::new(self.a * x.ang, x.ang.cross(&self.hu) * T::splat(2.0))
     }
 
     /// Ẏᵀx (read as a force: its linear part is zero).
     #[inline(always)]
-    fn tr_mul(&self, x: &MotionT<T>) -> ForceT<T> {
+    pub(crate) fn tr_mul(&self, x: &MotionT<T>) -> ForceT<T> {
         ForceT::new(
             self.a.tr_mul(&x.ang) + self.hu.cross(&x.lin) * T::splat(2.0),
             Vector3::zeros(),
@@ -374,11 +374,14 @@ pub(crate) fn backward_of<T: Real>(
 /// The forward pass (joint poses ⁰Mᵢ, Sᵢ, vᵢ, aᵢ, δvᵢ, δaᵢ, Iᵢ, Ẏᵢ, fᵢ) and the backward pass
 /// ([`backward_of`]) of the module documentation for any scalar (f64 for one state,
 /// [`F64x4`] for four, and their [`Fused`](crate::scalar::Fused) views in the FMA copies).
+/// `root` is empty for a fixed base (v₀ = 0, a₀ = −g) or holds the root body's velocity
+/// and gravity-shifted acceleration [v₀, a₀] (a floating base, base frame).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn passes_of<T: Real>(
     robot: &Robot,
     [q, qd, qdd]: [&[T]; 3],
+    root: &[MotionT<T>],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
     cos_q: &mut [T],
@@ -389,11 +392,17 @@ fn passes_of<T: Real>(
     [dq, dqd]: [&mut [T]; 2],
     friction: bool,
 ) {
-    let a0 = MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity));
+    let (v0, a0) = match root {
+        [v0, a0] => (*v0, *a0),
+        _ => (
+            MotionT::ZERO,
+            MotionT::new(Vector3::zeros(), -lift::<T>(&robot.gravity)),
+        ),
+    };
     joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
         let (vp, ap) = match robot.joints[i].parent {
             Some(p) => (v[p], a[p]),
-            None => (MotionT::ZERO, a0),
+            None => (v0, a0),
         };
         let b = body_step(&robot.joints[i], oi, &vp, &ap, qd[i], qdd[i]);
         da[i] = ap.cross_motion(&b.s) + vp.cross_motion(&b.dv);
@@ -500,6 +509,7 @@ dispatched! {
         passes_of(
             robot,
             [arith::of(&q[..]), arith::of(&qd[..]), arith::of(&qdd[..])],
+            &[],
             arith::of(&mut o_m_i[..]),
             arith::of(&mut sin_q[..]),
             arith::of(&mut cos_q[..]),
@@ -518,13 +528,15 @@ dispatched! {
 
 dispatched! {
     /// The recursion of the module documentation into `ws.derivatives` (no input checks):
-    /// fills ⁰Mᵢ, ∂τ/∂q and ∂τ/∂q̇ and returns nothing.
+    /// fills ⁰Mᵢ, ∂τ/∂q and ∂τ/∂q̇ and returns nothing. `root` as in `passes_of` (empty
+    /// for a fixed base).
     pub(crate) fn rnea_derivatives_passes(
         robot: &Robot,
         ws: &mut Workspace,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
+        root: &[Motion],
         f_tip: Option<&[f64; 6]>,
         friction: bool,
     ) {
@@ -540,6 +552,7 @@ dispatched! {
         passes_of(
             robot,
             [arith::of(q), arith::of(qd), arith::of(qdd)],
+            arith::of(root),
             arith::of(&mut o_m_i[..]),
             arith::of(&mut sin_q[..]),
             arith::of(&mut cos_q[..]),
@@ -632,7 +645,7 @@ pub fn rnea_derivatives<'w>(
         check_finite("f_tip", w)?;
         robot.target_link(None)?;
     }
-    rnea_derivatives_passes(robot, ws, q, qd, qdd, f_tip, friction);
+    rnea_derivatives_passes(robot, ws, q, qd, qdd, &[], f_tip, friction);
     let d = &ws.derivatives;
     let f = f_tip.map_or(&[][..], |w| &w[..]);
     let inputs = [("q", q), ("qd", qd), ("qdd", qdd), ("f_tip", f)];

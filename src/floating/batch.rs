@@ -139,4 +139,47 @@ impl FloatingRobot {
                 .map(|_| ())
         })
     }
+
+    /// (∂τ/∂q, ∂τ/∂v) for N states (`out`: N × 2 × nv × nv, each matrix row-major).
+    pub fn inverse_dynamics_derivatives_batch(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let (nq, nv) = (self.nq(), self.nv());
+        self.batch(
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+            2 * nv * nv,
+            out,
+            &|ws, k, o| {
+                let (dq, dv) = o.split_at_mut(nv * nv);
+                let (q, v, a) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &a[k * nv..][..nv]);
+                self.rnea_derivatives_into(ws, q, v, a, dq, dv)
+            },
+        )
+    }
+
+    /// (∂v̇/∂q, ∂v̇/∂v, H⁻¹) for N states (`out`: N × 3 × nv × nv, each row-major).
+    pub fn forward_dynamics_derivatives_batch(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let (nq, nv) = (self.nq(), self.nv());
+        self.batch(
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+            3 * nv * nv,
+            out,
+            &|ws, k, o| {
+                let (dq, rest) = o.split_at_mut(nv * nv);
+                let (dv, minv) = rest.split_at_mut(nv * nv);
+                let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
+                self.aba_derivatives_into(ws, q, v, t, dq, dv, minv)
+            },
+        )
+    }
 }

@@ -34,6 +34,7 @@ pub mod batch;
 pub mod centroidal;
 pub mod configuration;
 pub mod crba;
+pub mod derivatives;
 pub mod forward_dynamics;
 pub mod free_joint;
 pub mod kinematics;

@@ -187,6 +187,35 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
     assert_close(robot.mass_matrix(Q), np.array([robot.mass_matrix(q) for q in Q]), f"{rel} batch crba")
 
 
+@pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
+@pytest.mark.parametrize("rel", URDFS)
+def test_floating_derivatives_agree_with_pinocchio(rel):
+    """∂τ/∂q, ∂τ/∂v (q in the tangent space) against ``computeRNEADerivatives``, and
+    ∂v̇/∂q, ∂v̇/∂v, H⁻¹ against ``computeABADerivatives`` where H is well conditioned."""
+    robot, ref = load_pair(rel)
+    m, d = ref.model, ref.data
+    Q, V, A, TAU = sample_states(robot, zlib.crc32(rel.encode()) + 1, count=2)
+    for q, v, a, tau in zip(Q, V, A, TAU):
+        qp, vp, ap, taup = ref.q(q), ref.v(v), ref.v(a), ref.v(tau)
+        dq, dv = robot.inverse_dynamics_derivatives(q, v, a)
+        rq, rv, _ = pin.computeRNEADerivatives(m, d, qp, vp, ap)
+        assert_close(dq, ref.mat(rq), f"{rel} dtau_dq")
+        assert_close(dv, ref.mat(rv), f"{rel} dtau_dv")
+        H = robot.mass_matrix(q)
+        if np.linalg.eigvalsh(H)[0] > 1e-6 * np.abs(H).max():
+            fq, fv, minv = robot.forward_dynamics_derivatives(q, v, tau)
+            pq, pv, pm = pin.computeABADerivatives(m, d, qp, vp, taup)
+            pm = np.triu(pm) + np.triu(pm, 1).T
+            assert_close(fq, ref.mat(pq), f"{rel} dqdd_dq", rtol=1e-7)
+            assert_close(fv, ref.mat(pv), f"{rel} dqdd_dv", rtol=1e-7)
+            assert_close(minv, ref.mat(pm), f"{rel} minv", rtol=1e-7)
+    # a batch gives each row's matrices
+    batch = robot.inverse_dynamics_derivatives(Q, V, A)
+    for k, state in enumerate(zip(Q, V, A)):
+        for got, one in zip(batch, robot.inverse_dynamics_derivatives(*state)):
+            assert np.array_equal(got[k], one)
+
+
 # --------------------------------------------------------------------------------------
 # identities on floating trees built here
 

@@ -1,0 +1,224 @@
+//! Analytical derivatives of a floating robot's inverse and forward dynamics: ∂τ/∂q, ∂τ/∂v
+//! of τ = RNEA(q, v, v̇) and ∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ of v̇ = ABA(q, v, τ), all nv × nv, the
+//! derivative in q taken in the tangent space: column k of ∂τ/∂q is d/dε τ(q ⊕ ε eₖ, v, v̇)
+//! at ε = 0, with q ⊕ δ the free joint's M·exp(δ) (Pinocchio's convention, so that the
+//! matrices compare with `computeRNEADerivatives` and `computeABADerivatives`).
+//!
+//! The recursion is the fixed-base one of Carpentier & Mansard (RSS 2018; see
+//! [`crate::algorithms::rnea_derivatives`]) run in the base frame with the root body
+//! moving at v₀, a₀ = v̇₀ − ⁰g, plus the free joint's six axes Sₖ = eₖ (unit twists of the
+//! base frame, parent the world, at rest and accelerating by −⁰g). Moving along any of
+//! them turns the whole robot, the other five axes included, so each acts as an ancestor
+//! of every joint and of the others:
+//!
+//!   δaₖ = (−⁰g) × Sₖ,  ∂τᵢ/∂qₖ = (I^cᵢSᵢ)ᵀ δaₖ,
+//!
+//! with I^c₀ (the whole robot's composite inertia) for a free row i. Its velocity enters
+//! the base's acceleration without a bias term (a body-frame twist's rate is the body's
+//! spatial acceleration), so the axes do not commute in the velocity-product terms: for
+//! every body m, ∂fₘ/∂vₖ = Iₘ(v₀ × Sₖ) + ẎₘSₖ, and
+//!
+//!   ∂τᵢ/∂vₖ = (I^cᵢSᵢ)ᵀ(v₀ × Sₖ) + (Ẏ^cᵢᵀSᵢ)ᵀSₖ.
+//!
+//! The rows of the free joint over a joint j of the tree are Sₖᵀ of the fixed-base
+//! column terms (Sⱼ ×* Fⱼ + I^cⱼδaⱼ + Ẏ^cⱼδvⱼ and I^cⱼ2δvⱼ + Ẏ^cⱼSⱼ). Forward dynamics
+//! follows from ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ = ABA(q, v, τ) and ∂v̇/∂τ = H⁻¹.
+
+use super::configuration::check_room;
+use super::crba::{force_values, unit_twist};
+use super::free_joint::{self, NQ, NV};
+use super::FloatingRobot;
+use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, InertiaRate};
+use crate::error::{check_output, Error, Result};
+use crate::spatial::{Motion, Vec3};
+use crate::workspace::Workspace;
+use nalgebra::DMatrix;
+
+impl FloatingRobot {
+    /// (∂τ/∂q, ∂τ/∂v) of τ = RNEA(q, v, a), each nv × nv row-major into `dtau_dq` and
+    /// `dtau_dv` (entry (i, j) = ∂τᵢ/∂xⱼ, q in the tangent space; see the module docs).
+    /// ∂τ/∂a is H(q) ([`FloatingRobot::crba_into`]).
+    pub fn rnea_derivatives_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dtau_dq: &mut [f64],
+        dtau_dv: &mut [f64],
+    ) -> Result<()> {
+        self.check_state(ws, q, &[("v", v), ("a", a)])?;
+        let nv = self.nv();
+        check_room(dtau_dq, nv * nv)?;
+        check_room(dtau_dv, nv * nv)?;
+        self.rnea_derivatives_unchecked(ws, q, v, a, dtau_dq, dtau_dv);
+        let inputs = [("q", q), ("v", v), ("a", a)];
+        check_output("inverse_dynamics_derivatives", dtau_dq, &inputs)?;
+        check_output("inverse_dynamics_derivatives", dtau_dv, &inputs)
+    }
+
+    /// The recursion of the module docs, without checks.
+    fn rnea_derivatives_unchecked(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: &mut [f64],
+        dv: &mut [f64],
+    ) {
+        let tree = &self.tree;
+        let (n, nv) = (tree.n(), self.nv());
+        let g = free_joint::pose(q).rot.transpose() * tree.gravity;
+        let world = Motion::new(Vec3::zeros(), -g);
+        let v0 = free_joint::motion(&v[..NV]);
+        let a0 = free_joint::motion(&a[..NV]) + world;
+        let root = [v0, a0];
+        rnea_derivatives_passes(tree, ws, &q[NQ..], &v[NV..], &a[NV..], &root, None, false);
+        let d = &ws.derivatives;
+        // The whole robot's composite inertia and inertia rate, the root body's included.
+        let i0 = self.base_inertia;
+        let mut ic0 = i0;
+        let mut dy0 = InertiaRate::of(&i0, &v0, &i0.mul_motion(&v0));
+        for (i, joint) in tree.joints.iter().enumerate() {
+            if joint.parent.is_none() {
+                ic0 += d.ic[i];
+                dy0 += d.dy[i];
+            }
+        }
+        let s: [Motion; NV] = std::array::from_fn(unit_twist);
+        let da: [Motion; NV] = std::array::from_fn(|k| world.cross_motion(&s[k]));
+        let w: [Motion; NV] = std::array::from_fn(|k| v0.cross_motion(&s[k]));
+        // The free joint's block.
+        for k in 0..NV {
+            let p = ic0.mul_motion(&s[k]);
+            let qv = dy0.tr_mul(&s[k]);
+            for l in 0..NV {
+                dq[k * nv + l] = da[l].dot(&p);
+                dv[k * nv + l] = w[l].dot(&p) + s[l].dot(&qv);
+            }
+        }
+        for i in 0..n {
+            let (si, ic, dy) = (d.s[i], d.ic[i], d.dy[i]);
+            // Row i over the free joint's columns.
+            let p = ic.mul_motion(&si);
+            let qv = dy.tr_mul(&si);
+            let row = (NV + i) * nv;
+            for k in 0..NV {
+                dq[row + k] = da[k].dot(&p);
+                dv[row + k] = w[k].dot(&p) + s[k].dot(&qv);
+            }
+            // The free joint's rows over column i.
+            let wq = si.cross_force(&d.f[i]) + ic.mul_motion(&d.da[i]) + dy.mul(&d.dv[i]);
+            let wv = ic.mul_motion(&d.dv[i]) * 2.0 + dy.mul(&si);
+            let (wq, wv) = (force_values(&wq), force_values(&wv));
+            for k in 0..NV {
+                dq[k * nv + NV + i] = wq[k];
+                dv[k * nv + NV + i] = wv[k];
+            }
+            // The tree's block.
+            for j in 0..n {
+                dq[row + NV + j] = d.dtau_dq[(i, j)];
+                dv[row + NV + j] = d.dtau_dqd[(i, j)];
+            }
+        }
+    }
+
+    /// (∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of v̇ = ABA(q, v, τ), each nv × nv row-major into
+    /// `dqdd_dq`, `dqdd_dv` and `minv`: ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ (module docs).
+    #[allow(clippy::too_many_arguments)]
+    pub fn aba_derivatives_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        dqdd_dq: &mut [f64],
+        dqdd_dv: &mut [f64],
+        minv: &mut [f64],
+    ) -> Result<()> {
+        let nv = self.nv();
+        check_room(dqdd_dq, nv * nv)?;
+        check_room(dqdd_dv, nv * nv)?;
+        check_room(minv, nv * nv)?;
+        let mut acc = std::mem::take(&mut ws.floating_scratch);
+        acc.resize(nv, 0.0);
+        let solved = self.aba_into(ws, q, v, tau, &mut acc);
+        if solved.is_ok() {
+            self.rnea_derivatives_unchecked(ws, q, v, &acc, dqdd_dq, dqdd_dv);
+        }
+        ws.floating_scratch = acc;
+        solved?;
+        // H = LLᵀ (H from the CRBA, symmetric: its row-major fill is its column-major one).
+        let mut h = std::mem::take(&mut ws.floating_h);
+        if h.shape() != (nv, nv) {
+            h = DMatrix::zeros(nv, nv);
+        }
+        self.crba_into(ws, q, h.as_mut_slice())?;
+        let Some(chol) = nalgebra::linalg::Cholesky::new(h) else {
+            return Err(Error::SingularMassMatrix {
+                detail: "its Cholesky factorisation failed (a body without mass or inertia?)"
+                    .to_string(),
+            });
+        };
+        let mut t = std::mem::take(&mut ws.floating_t);
+        if t.shape() != (nv, nv) {
+            t = DMatrix::zeros(nv, nv);
+        }
+        // −H⁻¹ ∂τ/∂x, written back row-major.
+        for out in [&mut *dqdd_dq, &mut *dqdd_dv] {
+            for r in 0..nv {
+                for c in 0..nv {
+                    t[(r, c)] = -out[r * nv + c];
+                }
+            }
+            chol.solve_mut(&mut t);
+            for r in 0..nv {
+                for c in 0..nv {
+                    out[r * nv + c] = t[(r, c)];
+                }
+            }
+        }
+        t.fill_with_identity();
+        chol.solve_mut(&mut t);
+        minv.copy_from_slice(t.as_slice());
+        ws.floating_t = t;
+        ws.floating_h = chol.unpack();
+        let inputs = [("q", q), ("v", v), ("tau", tau)];
+        for m in [&*dqdd_dq, &*dqdd_dv, &*minv] {
+            check_output("forward_dynamics_derivatives", m, &inputs)?;
+        }
+        Ok(())
+    }
+
+    /// (∂τ/∂q, ∂τ/∂v), nv × nv each; see [`FloatingRobot::rnea_derivatives_into`].
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let nv = self.nv();
+        let (mut dq, mut dv) = (vec![0.0; nv * nv], vec![0.0; nv * nv]);
+        self.rnea_derivatives_into(&mut self.workspace(), q, v, a, &mut dq, &mut dv)?;
+        Ok((
+            DMatrix::from_row_slice(nv, nv, &dq),
+            DMatrix::from_row_slice(nv, nv, &dv),
+        ))
+    }
+
+    /// (∂v̇/∂q, ∂v̇/∂v, H⁻¹), nv × nv each; see [`FloatingRobot::aba_derivatives_into`].
+    pub fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+        let nv = self.nv();
+        let mut m = [vec![0.0; nv * nv], vec![0.0; nv * nv], vec![0.0; nv * nv]];
+        let [a, b, c] = &mut m;
+        self.aba_derivatives_into(&mut self.workspace(), q, v, tau, a, b, c)?;
+        let [a, b, c] = m.map(|x| DMatrix::from_row_slice(nv, nv, &x));
+        Ok((a, b, c))
+    }
+}
