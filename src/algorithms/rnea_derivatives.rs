@@ -530,6 +530,7 @@ dispatched! {
     /// The recursion of the module documentation into `ws.derivatives` (no input checks):
     /// fills ⁰Mᵢ, ∂τ/∂q and ∂τ/∂q̇ and returns nothing. `root` as in `passes_of` (empty
     /// for a fixed base).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn rnea_derivatives_passes(
         robot: &Robot,
         ws: &mut Workspace,
