@@ -7,6 +7,17 @@ An operation maps inputs x₀ … xₖ₋₁, each (batch..., n), to outputs y�
 that the tangent of yₒ is Σᵢ P[o, i] · δxᵢ and the cotangent of xᵢ is Σₒ P[o, i]ᵀ · ȳₒ
 (contractions over the last axis, and over the output axes); the frameworks write these
 two linear maps in their own operations.
+
+On a floating robot (:class:`robodyn.FloatingRobot`) q has nq = n + 7 entries and the
+velocities nv = n + 6: the partials in q are taken in the ambient coordinates of q, as the
+kernels' tangent-space derivatives (d/dε f(q ⊕ ε eₖ), Pinocchio's convention) composed with
+the map of a change dq to the tangent, δ = T(q) dq: δ_lin = Rᵀ dp for the base position and
+δ_ω = 2 Im(q̄ ⊗ dq) for its unit quaternion q (both in the base frame), the identity on the
+joints. The functions are f(normalize(q)), the base quaternion divided by its norm before
+the kernels see it (so a quaternion that drifts off the unit sphere under an optimiser's
+steps still works; one of norm 1 to within 1e-14 is used as given, so that the values are
+the numpy methods' bitwise), and these are exactly their derivatives: a change along the quaternion
+itself (its norm) has none, and the others are divided by its norm.
 """
 
 from __future__ import annotations
@@ -25,21 +36,73 @@ def _without_gravity(robot):
     return robot.with_gravity(np.zeros(3))
 
 
-def _repeat_states(q: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(N·n, n) rows: every state of q repeated n times, and the unit vectors e₀ … eₙ₋₁
-    beside them (state b's k-th copy in row b·n + k)."""
-    q = q.reshape(-1, n)
-    return np.repeat(q, n, axis=0), np.tile(np.eye(n), (q.shape[0], 1))
+def is_floating(robot) -> bool:
+    from . import FloatingRobot
+
+    return isinstance(robot, FloatingRobot)
+
+
+def dims(robot) -> tuple[int, int]:
+    """(nq, nv): the widths of q and of the velocities."""
+    return (robot.nq, robot.nv) if is_floating(robot) else (robot.n, robot.n)
+
+
+def tangent_map(q: np.ndarray) -> np.ndarray:
+    """T(q), (batch..., nv, nq): the change of a floating robot's tangent coordinates δ for
+    a change dq of q (module docs)."""
+    lead, nq = q.shape[:-1], q.shape[-1]
+    nv = nq - 1
+    T = np.zeros(lead + (nv, nq))
+    x, y, z, w = (q[..., k] for k in range(3, 7))
+    # R(q)ᵀ, rows = R's columns.
+    R = np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+    T[..., :3, :3] = np.swapaxes(R, -1, -2)
+    # δω = 2 (w u − s v − v × u) for dq = (u, s), q = (v, w).
+    zero = np.zeros_like(w)
+    cross = np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
+    )
+    T[..., 3:6, 3:6] = 2.0 * (w[..., None, None] * np.eye(3) - cross)
+    T[..., 3:6, 6] = -2.0 * np.stack([x, y, z], -1)
+    T[..., 6:, 7:] = np.eye(nv - 6)
+    return T
+
+
+def ambient(robot, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """A partial in q, (batch..., *tail, nv) in the tangent, as (batch..., *tail, nq): p·T(q)
+    for a floating robot, p itself otherwise."""
+    if not is_floating(robot):
+        return p
+    T = tangent_map(q)
+    lead = q.shape[:-1]
+    tail = p.shape[len(lead) : -1]
+    flat = p.reshape(lead + (-1, p.shape[-1]))
+    return np.matmul(flat, T).reshape(lead + tail + (q.shape[-1],))
+
+
+def _repeat_states(q: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray]:
+    """(N·nv, nq) rows: every state of q repeated nv times, and the unit vectors e₀ … eₙᵥ₋₁
+    beside them (state b's k-th copy in row b·nv + k)."""
+    q = q.reshape(-1, q.shape[-1])
+    return np.repeat(q, nv, axis=0), np.tile(np.eye(nv), (q.shape[0], 1))
 
 
 def mass_matrix_partials(robot, q: np.ndarray) -> np.ndarray:
-    """∂H/∂q, (batch..., n, n, n) with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ: column k of H is RNEA at
-    q̇ = 0, q̈ = eₖ without gravity, differentiated by the inverse-dynamics derivatives."""
-    n = robot.n
-    rows, units = _repeat_states(q, n)
-    dq, _ = _without_gravity(robot).inverse_dynamics_derivatives(rows, np.zeros_like(rows), units)
-    # dq[b·n + k, i, j] = ∂(H eₖ)ᵢ/∂qⱼ
-    return dq.reshape(q.shape[:-1] + (n, n, n)).swapaxes(-3, -2)
+    """∂H/∂q, (batch..., nv, nv, nq) with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ: column k of H is RNEA
+    at q̇ = 0, q̈ = eₖ without gravity, differentiated by the inverse-dynamics derivatives."""
+    nq, nv = dims(robot)
+    rows, units = _repeat_states(q, nv)
+    dq, _ = _without_gravity(robot).inverse_dynamics_derivatives(rows, np.zeros_like(units), units)
+    # dq[b·nv + k, i, j] = ∂(H eₖ)ᵢ/∂qⱼ
+    dq = dq.reshape(q.shape[:-1] + (nv, nv, nv)).swapaxes(-3, -2)
+    return ambient(robot, q, dq)
 
 
 def jacobian_partials(robot, q: np.ndarray, frame: str, link: str | None) -> np.ndarray:
@@ -49,6 +112,37 @@ def jacobian_partials(robot, q: np.ndarray, frame: str, link: str | None) -> np.
     rows, units = _repeat_states(q, n)
     jd = robot.jacobian_dot(rows, units, frame=frame, link=link)  # (N·n, 6, n), row b·n + k
     return np.moveaxis(jd.reshape(q.shape[:-1] + (n, 6, n)), -3, -1)
+
+
+def floating_jacobian_partials(robot, q: np.ndarray, frame: str, link: str | None) -> np.ndarray:
+    """∂J/∂q of a floating robot's frame Jacobian, (batch..., 6, nv, nq), from the world
+    Jacobian J (rows [v; ω] at the frame's point p, world axes) alone. As spatial twists
+    about the world origin the columns are Sⱼ = (ωⱼ, vⱼ − ωⱼ × p); moving along
+    coordinate k turns Sⱼ by Sₖ × Sⱼ when k is an ancestor of j (the free joint's six axes
+    turn every axis, their own included), and moves p by the linear part of column k. On
+    one path to the frame an ancestor comes first in the velocity order, and the columns of
+    joints off that path are zero, so "k before j" is the ancestry that matters. The local
+    Jacobian is Rᵀ J, and ∂Rᵀ/∂qₖ = −Rᵀ[ωₖ]ₓ."""
+    nv = robot.nv
+    J = robot.jacobian(q, frame="world", link=link)
+    p = robot.forward_kinematics(q, link=link)[..., :3, 3]
+    w = np.swapaxes(J[..., 3:, :], -1, -2)  # (batch..., nv, 3)
+    lin = np.swapaxes(J[..., :3, :], -1, -2)
+    v0 = lin - np.cross(w, p[..., None, :])
+    turns = np.triu(np.ones((nv, nv), dtype=bool), 1)
+    turns[:6, :6] = True
+    mask = turns[..., None]  # (k, j, 1)
+    wk, wj = w[..., :, None, :], w[..., None, :, :]
+    dw = np.where(mask, np.cross(wk, wj), 0.0)  # (batch..., k, j, 3)
+    dv0 = np.where(mask, np.cross(wk, v0[..., None, :, :]) + np.cross(v0[..., :, None, :], wj), 0.0)
+    dlin = dv0 + np.cross(dw, p[..., None, None, :]) + np.cross(wj, lin[..., :, None, :])
+    if frame == "local":
+        R = robot.forward_kinematics(q, link=link)[..., :3, :3]
+        Rt = np.swapaxes(R, -1, -2)[..., None, None, :, :]
+        dw = (Rt @ (dw - np.cross(wk, wj))[..., None])[..., 0]
+        dlin = (Rt @ (dlin - np.cross(wk, lin[..., None, :, :]))[..., None])[..., 0]
+    out = np.concatenate([dlin, dw], axis=-1)  # (batch..., k, j, 6)
+    return ambient(robot, q, np.moveaxis(out, (-3, -2, -1), (-1, -2, -3)))
 
 
 def pose_partials(T: np.ndarray, J: np.ndarray) -> np.ndarray:
@@ -84,14 +178,16 @@ def step_values(robot, q, qd, tau, dt: float, method: str) -> tuple[np.ndarray, 
 
 class Op:
     """One of the functions with its robot and options. Hashable, equal for equal robots
-    and options (JAX reuses what it compiled for equal callbacks)."""
+    and options (JAX reuses what it compiled for equal callbacks). ``n`` is the width of the
+    velocities (nv), ``widths`` that of each input (q has nq)."""
 
     name = ""
     args: tuple[str, ...] = ()
 
     def __init__(self, robot, **options):
         self.robot = robot
-        self.n = robot.n
+        self.nq, self.n = dims(robot)
+        self.widths = tuple(self.nq if a == "q" else self.n for a in self.args)
         self.options = options
         self._key = (type(self), robot, tuple(sorted(options.items())))
 
@@ -122,7 +218,7 @@ class Op:
 
     def partial_tails(self, which) -> list[tuple[int, ...]]:
         tails = self.out_tails()
-        return [tails[o] + (self.n,) for o, _ in self.partial_keys(which)]
+        return [tails[o] + (self.widths[i],) for o, i in self.partial_keys(which)]
 
 
 class InverseDynamics(Op):
@@ -137,7 +233,8 @@ class InverseDynamics(Op):
     def partials(self, which, q, qd, qdd):
         p = {}
         if which[0] or which[1]:
-            p[0, 0], p[0, 1] = self.robot.inverse_dynamics_derivatives(q, qd, qdd)
+            dq, p[0, 1] = self.robot.inverse_dynamics_derivatives(q, qd, qdd)
+            p[0, 0] = ambient(self.robot, q, dq)
         if which[2]:
             p[0, 2] = self.robot.mass_matrix(q)
         return p
@@ -153,9 +250,9 @@ class ForwardDynamics(Op):
         return (self.robot.forward_dynamics(q, qd, tau),)
 
     def partials(self, which, q, qd, tau):
-        if which[0] or which[1]:
+        if which[0] or which[1] or is_floating(self.robot):
             dq, dqd, minv = self.robot.forward_dynamics_derivatives(q, qd, tau)
-            return {(0, 0): dq, (0, 1): dqd, (0, 2): minv}
+            return {(0, 0): ambient(self.robot, q, dq), (0, 1): dqd, (0, 2): minv}
         return {(0, 2): self.robot.mass_matrix_inverse(q)}
 
 
@@ -182,8 +279,8 @@ class GravityTorques(Op):
         return (self.robot.gravity_torques(q),)
 
     def partials(self, which, q):
-        zero = np.zeros_like(q)
-        return {(0, 0): self.robot.inverse_dynamics_derivatives(q, zero, zero)[0]}
+        zero = np.zeros(q.shape[:-1] + (self.n,))
+        return {(0, 0): ambient(self.robot, q, self.robot.inverse_dynamics_derivatives(q, zero, zero)[0])}
 
 
 class BiasTorques(Op):
@@ -196,8 +293,8 @@ class BiasTorques(Op):
         return (self.robot.bias_torques(q, qd),)
 
     def partials(self, which, q, qd):
-        dq, dqd = self.robot.inverse_dynamics_derivatives(q, qd, np.zeros_like(q))
-        return {(0, 0): dq, (0, 1): dqd}
+        dq, dqd = self.robot.inverse_dynamics_derivatives(q, qd, np.zeros_like(qd))
+        return {(0, 0): ambient(self.robot, q, dq), (0, 1): dqd}
 
 
 class ForwardKinematics(Op):
@@ -211,8 +308,9 @@ class ForwardKinematics(Op):
 
     def partials(self, which, q):
         T = self.robot.forward_kinematics(q, link=self.options["link"])
-        J = self.robot.jacobian(q, frame="base", link=self.options["link"])
-        return {(0, 0): pose_partials(T, J)}
+        frame = "world" if is_floating(self.robot) else "base"
+        J = self.robot.jacobian(q, frame=frame, link=self.options["link"])
+        return {(0, 0): ambient(self.robot, q, pose_partials(T, J))}
 
 
 class Jacobian(Op):
@@ -225,7 +323,8 @@ class Jacobian(Op):
         return (self.robot.jacobian(q, frame=self.options["frame"], link=self.options["link"]),)
 
     def partials(self, which, q):
-        return {(0, 0): jacobian_partials(self.robot, q, self.options["frame"], self.options["link"])}
+        partials = floating_jacobian_partials if is_floating(self.robot) else jacobian_partials
+        return {(0, 0): partials(self.robot, q, self.options["frame"], self.options["link"])}
 
 
 class Step(Op):
@@ -252,16 +351,30 @@ def evaluate(op: Op, xs, values: bool = True, which=None) -> list[np.ndarray]:
     lead = xs[0].shape[:-1]
     if lead:
         rows = math.prod(lead)
-        xs = [np.ascontiguousarray(x).reshape(rows, op.n) for x in xs]
+        xs = [np.ascontiguousarray(x).reshape(rows, x.shape[-1]) for x in xs]
     else:
         xs = [np.ascontiguousarray(x) for x in xs]
+    norm = None
+    if is_floating(op.robot):  # f(normalize(q)): the kernels take unit quaternions
+        q = np.array(xs[0])
+        norm = np.linalg.norm(q[..., 3:7], axis=-1, keepdims=True)
+        if not np.all(norm > 1e-6):
+            raise ValueError(f"q: expected a base quaternion q[3:7] of nonzero norm, got norm {float(norm.min()):.3e}")
+        # unit to rounding: used as given, so that values equal the methods' bitwise
+        q[..., 3:7] /= np.where(np.abs(norm - 1.0) > 1e-14, norm, 1.0)
+        xs = [q] + list(xs[1:])
     out, tails = [], []
     if values:
         out += list(op.values(*xs))
         tails += list(op.out_tails())
     if which is not None and any(which):
         p = op.partials(which, *xs)
-        out += [p[key] for key in op.partial_keys(which)]
+        for key in op.partial_keys(which):
+            if norm is not None and key[1] == 0:  # d(q/|q|) = (1 − q̂q̂ᵀ) dq / |q|
+                p[key] = np.array(p[key])
+                scale = norm.reshape(norm.shape[:-1] + (1,) * (p[key].ndim - norm.ndim + 1))
+                p[key][..., 3:7] /= scale
+            out.append(p[key])
         tails += op.partial_tails(which)
     return [np.asarray(o).reshape(lead + t) for o, t in zip(out, tails)]
 
@@ -277,12 +390,13 @@ def cotangents(op: Op, which, xs, grads) -> list[np.ndarray]:
     for i in range(len(op.args)):
         if not which[i]:
             continue
-        g = np.zeros((rows, op.n))
+        w = op.widths[i]
+        g = np.zeros((rows, w))
         for o, tail in enumerate(op.out_tails()):
             m = math.prod(tail)
-            p = partials[o, i].reshape(rows, m, op.n)
+            p = partials[o, i].reshape(rows, m, w)
             g += np.einsum("bm,bmn->bn", np.asarray(grads[o]).reshape(rows, m), p)
-        out.append(g.reshape(lead + (op.n,)))
+        out.append(g.reshape(lead + (w,)))
     return out
 
 
@@ -290,19 +404,34 @@ def cotangents(op: Op, which, xs, grads) -> list[np.ndarray]:
 # arguments
 
 
-def check_robot(robot) -> None:
-    from . import Robot
+def check_robot(robot, step: bool = False) -> None:
+    from . import FloatingRobot, Robot
 
-    if not isinstance(robot, Robot):
-        raise TypeError(f"robot: expected a robodyn.Robot, got {type(robot).__name__}")
+    if step and isinstance(robot, FloatingRobot):
+        raise NotImplementedError(
+            "step: a floating robot's step (q ⊕ dt·v on the configuration space) has no "
+            "derivative rule yet; differentiate forward_dynamics and integrate in the tangent"
+        )
+    if not isinstance(robot, (Robot, FloatingRobot)):
+        raise TypeError(f"robot: expected a robodyn.Robot or robodyn.FloatingRobot, got {type(robot).__name__}")
 
 
-def check_link(robot, link, frame: str = "base") -> None:
+def default_frame(robot, frame: str | None) -> str:
+    """The Jacobian's frame: "base" for a fixed-base robot, "world" for a floating one."""
+    if frame is None:
+        return "world" if is_floating(robot) else "base"
+    return frame
+
+
+def check_link(robot, link, frame: str | None = None) -> None:
+    frame = default_frame(robot, frame)
     if link is not None and not isinstance(link, str):
         raise ValueError(f"link: expected a link name (str) or None, got {type(link).__name__}")
     if not isinstance(frame, str):
-        raise ValueError(f'frame: expected "base" or "tool", got {type(frame).__name__}')
-    robot.jacobian(np.zeros(robot.n), frame=frame, link=link)  # an unknown link or frame fails now
+        expected = '"world" or "local"' if is_floating(robot) else '"base" or "tool"'
+        raise ValueError(f"frame: expected {expected}, got {type(frame).__name__}")
+    q = robot.neutral() if is_floating(robot) else np.zeros(robot.n)
+    robot.jacobian(q, frame=frame, link=link)  # an unknown link or frame fails now
 
 
 def check_step(dt, method: str) -> tuple[float, str]:

@@ -266,6 +266,18 @@ class FloatingRobot:
         """G(q), nv values: the first six the base wrench that holds the robot up."""
     def mass_matrix(self, q: npt.ArrayLike) -> _FloatArray:
         """H(q), nv × nv, by CRBA."""
+    def inverse_dynamics_derivatives(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(∂τ/∂q, ∂τ/∂v) of inverse dynamics, each (nv, nv) ((N, nv, nv) for a batch), the
+        derivative in q taken in the tangent space: column k is d/dε τ(q ⊕ ε eₖ, v, a), with
+        ⊕ `integrate` (Pinocchio's `computeRNEADerivatives`). ∂τ/∂a is `mass_matrix(q)`."""
+    def forward_dynamics_derivatives(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """(∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of forward dynamics, each (nv, nv) ((N, nv, nv) for a
+        batch), q in the tangent space as in `inverse_dynamics_derivatives`:
+        ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ = FD(q, v, τ) (Pinocchio's `computeABADerivatives`)."""
     def forward_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike) -> _FloatArray:
         """The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
         for an unactuated base)."""

@@ -106,8 +106,8 @@ __all__ = [
 
 
 class _Host:
-    """The callable that XLA calls with the inputs stacked into one array of shape
-    (batch..., k, n) (every input of a pure callback costs a transfer of its own): the batch
+    """The callable that XLA calls with the inputs joined into one array of shape
+    (batch..., Σ widths) (every input of a pure callback costs a transfer of its own): the batch
     dimensions (``vmap``'s among them) fold into one batched call of the kernels; outputs
     cast to `dtype`. Equal for equal arguments."""
 
@@ -123,7 +123,7 @@ class _Host:
 
     def __call__(self, stacked):
         stacked = np.asarray(stacked, dtype=np.float64)
-        xs = list(np.moveaxis(stacked, -2, 0))
+        xs = np.split(stacked, np.cumsum(self.op.widths)[:-1], axis=-1)
         outs = _ops.evaluate(self.op, xs, values=True, which=self.which)
         return tuple(o.astype(self.dtype, copy=False) for o in outs)
 
@@ -132,7 +132,7 @@ def _callback(op: _ops.Op, which, xs):
     lead, dtype = xs[0].shape[:-1], xs[0].dtype
     tails = list(op.out_tails()) + (op.partial_tails(which) if which is not None else [])
     specs = tuple(_jax.ShapeDtypeStruct(lead + t, dtype) for t in tails)
-    stacked = _jnp.stack(xs, axis=-2)
+    stacked = _jnp.concatenate(xs, axis=-1)
     return _jax.pure_callback(_Host(op, which, dtype), specs, stacked, vmap_method="broadcast_all")
 
 
@@ -170,7 +170,7 @@ def _apply_jvp(op: _ops.Op, primals, tangents):
         t = _jnp.zeros_like(y)
         for i, dx in enumerate(tangents):
             if which[i]:
-                p = partials[o, i].reshape(lead + (math.prod(tail), op.n))
+                p = partials[o, i].reshape(lead + (math.prod(tail), op.widths[i]))
                 t = t + _jnp.matmul(p, dx[..., None])[..., 0].reshape(y.shape)
         dy.append(t)
     return outs, tuple(dy)
@@ -195,8 +195,8 @@ def _platform(x) -> str:
 
 def _inputs(op: _ops.Op, arrays) -> list:
     """The arrays as one floating dtype and one shape (batch..., n), on the CPU."""
-    n, xs = op.n, []
-    for name, a in zip(op.args, arrays):
+    xs = []
+    for name, a, n in zip(op.args, arrays, op.widths):
         platform = _platform(a)
         if platform != "cpu":
             raise ValueError(
@@ -215,7 +215,7 @@ def _inputs(op: _ops.Op, arrays) -> list:
         lead = np.broadcast_shapes(*(x.shape[:-1] for x in xs))
     except ValueError:
         raise _ops.broadcast_error(op.args, (x.shape for x in xs)) from None
-    return [_jnp.broadcast_to(x.astype(dtype), lead + (n,)) for x in xs]
+    return [_jnp.broadcast_to(x.astype(dtype), lead + x.shape[-1:]) for x in xs]
 
 
 def _run(op: _ops.Op, *arrays):
@@ -272,11 +272,14 @@ def forward_kinematics(robot, q, link: str | None = None):
     return _run(_ops.ForwardKinematics(robot, link=link), q)[0]
 
 
-def jacobian(robot, q, frame: str = "base", link: str | None = None):
+def jacobian(robot, q, frame: str | None = None, link: str | None = None):
     """The geometric Jacobian (rows [v; ω]) of the tool (or of ``link``'s origin), ``frame``
-    "base" or "tool": (..., n) in, (..., 6, n) out. Derivative: ∂J/∂qₖ = J̇(q, eₖ) by
-    ``jacobian_dot``. See :meth:`robodyn.Robot.jacobian`."""
+    "base" (the default) or "tool" for a ``Robot``, "world" (the default) or "local" for a
+    ``FloatingRobot``: (..., nq) in, (..., 6, nv) out. Derivative: ∂J/∂qₖ = J̇(q, eₖ) by
+    ``jacobian_dot``; on a floating robot from the world Jacobian's columns as twists
+    (``_autodiff.floating_jacobian_partials``). See :meth:`robodyn.Robot.jacobian`."""
     _ops.check_robot(robot)
+    frame = _ops.default_frame(robot, frame)
     _ops.check_link(robot, link, frame)
     return _run(_ops.Jacobian(robot, frame=frame, link=link), q)[0]
 
@@ -287,7 +290,7 @@ def step(robot, q, qd, tau, dt: float, method: str = "rk4"):
     or "rk4" (classic Runge–Kutta on x = [q; q̇]), as :meth:`robodyn.Robot.simulate` steps.
     Returns (q', q̇'), each (..., n). ``dt`` is a Python number (static under ``jit``).
     Derivatives: :meth:`robodyn.Robot.step_derivatives` of the same step."""
-    _ops.check_robot(robot)
+    _ops.check_robot(robot, step=True)
     if isinstance(dt, _jax.core.Tracer):
         raise ValueError("dt: expected a Python number (static, not traced), got a traced value")
     dt, method = _ops.check_step(dt, method)

@@ -117,7 +117,7 @@ class _Apply(_torch.autograd.Function):
             t = xs[0].new_zeros(*lead, *tail)
             for i, dx in enumerate(dxs):
                 if dx is not None:
-                    p = partials[o, i].reshape(*lead, math.prod(tail), op.n)
+                    p = partials[o, i].reshape(*lead, math.prod(tail), op.widths[i])
                     t = t + _torch.matmul(p, dx[..., None])[..., 0].reshape(t.shape)
             out.append(t)
         return tuple(out)
@@ -201,8 +201,8 @@ class _Partials(_torch.autograd.Function):
 def _inputs(op: _ops.Op, arrays) -> list[_torch.Tensor]:
     """The arrays as tensors of one floating dtype and one shape (batch..., n) on the CPU
     (broadcasting by ``expand``, which autograd differentiates)."""
-    n, xs = op.n, []
-    for name, a in zip(op.args, arrays):
+    xs = []
+    for name, a, n in zip(op.args, arrays, op.widths):
         if isinstance(a, _torch.Tensor):
             if a.device.type != "cpu":
                 raise ValueError(
@@ -225,7 +225,7 @@ def _inputs(op: _ops.Op, arrays) -> list[_torch.Tensor]:
         lead = _torch.broadcast_shapes(*(x.shape[:-1] for x in xs))
     except RuntimeError:
         raise _ops.broadcast_error(op.args, (x.shape for x in xs)) from None
-    return [x.to(dtype).expand(*lead, n) for x in xs]
+    return [x.to(dtype).expand(*lead, x.shape[-1]) for x in xs]
 
 
 @_torch.compiler.disable
@@ -279,11 +279,14 @@ def forward_kinematics(robot, q, link: str | None = None) -> _torch.Tensor:
     return _run(_ops.ForwardKinematics(robot, link=link), q)[0]
 
 
-def jacobian(robot, q, frame: str = "base", link: str | None = None) -> _torch.Tensor:
+def jacobian(robot, q, frame: str | None = None, link: str | None = None) -> _torch.Tensor:
     """The geometric Jacobian (rows [v; ω]) of the tool (or of ``link``'s origin), ``frame``
-    "base" or "tool": (..., n) in, (..., 6, n) out. Gradient: ∂J/∂qₖ = J̇(q, eₖ) by
-    ``jacobian_dot``. See :meth:`robodyn.Robot.jacobian`."""
+    "base" (the default) or "tool" for a ``Robot``, "world" (the default) or "local" for a
+    ``FloatingRobot``: (..., nq) in, (..., 6, nv) out. Gradient: ∂J/∂qₖ = J̇(q, eₖ) by
+    ``jacobian_dot``; on a floating robot from the world Jacobian's columns as twists. See
+    :meth:`robodyn.Robot.jacobian`."""
     _ops.check_robot(robot)
+    frame = _ops.default_frame(robot, frame)
     _ops.check_link(robot, link, frame)
     return _run(_ops.Jacobian(robot, frame=frame, link=link), q)[0]
 
@@ -294,7 +297,7 @@ def step(robot, q, qd, tau, dt: float, method: str = "rk4") -> tuple[_torch.Tens
     or "rk4" (classic Runge–Kutta on x = [q; q̇]), as :meth:`robodyn.Robot.simulate` steps.
     Returns (q', q̇'), each (..., n); ``dt`` is a number. Gradients:
     :meth:`robodyn.Robot.step_derivatives` of the same step."""
-    _ops.check_robot(robot)
+    _ops.check_robot(robot, step=True)
     if isinstance(dt, _torch.Tensor):
         if dt.numel() != 1 or dt.requires_grad:
             raise ValueError(f"dt: expected a number (not differentiated), got a tensor of shape {tuple(dt.shape)}")

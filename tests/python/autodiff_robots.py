@@ -69,13 +69,16 @@ def _body(rng, name: str) -> str:
     )
 
 
-def random_tree(seed: int = 7) -> robodyn.Robot:
+def random_tree(seed: int = 7, massive_base: bool = False) -> robodyn.Robot:
     """base → j1 (revolute) → a → j2 (prismatic) → b → j3 (revolute) → tool; a → j4
-    (revolute) → c → j5 (prismatic) → d: a branch, general axes, random placements."""
+    (revolute) → c → j5 (prismatic) → d: a branch, general axes, random placements. With
+    `massive_base` the base is a body too (to float it: a massless base on a revolute
+    joint would turn against its first body at no cost)."""
     rng = np.random.default_rng(seed)
     joints = [("j1", "revolute", "base", "a"), ("j2", "prismatic", "a", "b"), ("j3", "revolute", "b", "tool"),
               ("j4", "revolute", "a", "c"), ("j5", "prismatic", "c", "d")]
-    links = ['<link name="base"/>'] + [_body(rng, name) for name in ("a", "b", "tool", "c", "d")]
+    base = _body(np.random.default_rng(seed + 1), "base") if massive_base else '<link name="base"/>'
+    links = [base] + [_body(rng, name) for name in ("a", "b", "tool", "c", "d")]
     xml = ['<robot name="random_tree">', *links]
     for name, kind, parent, child in joints:
         xyz = " ".join(f"{x:.4f}" for x in rng.uniform(-0.3, 0.3, 3))
@@ -103,3 +106,49 @@ def states(robot: robodyn.Robot, shape=(), seed: int = 0, scale: float = 1.0) ->
     """Three arrays (q, q̇, q̈ or τ) of shape shape + (n,)."""
     rng = np.random.default_rng(seed)
     return rng.uniform(-scale, scale, (3, *shape, robot.n))
+
+
+FLOATING = ["solo12", "floating_tree"]
+SOLO_URDF = os.path.join("solo_description", "robots", "solo12.urdf")
+
+
+def floating_robot(name: str) -> robodyn.FloatingRobot:
+    """Solo-12 from example-robot-data, or the random tree with a massive base, floating."""
+    if name == "floating_tree":
+        return robodyn.FloatingRobot(random_tree(massive_base=True))
+    root = _robots_dir()
+    if root is None:
+        message = "example-robot-data's URDFs not found (pip install example-robot-data, or set ROBODYN_URDF_DIR)"
+        if required():
+            pytest.fail(message, pytrace=False)
+        pytest.skip(message)
+    return robodyn.Robot.from_urdf(os.path.join(root, SOLO_URDF), floating_base=True)
+
+
+def floating_states(robot: robodyn.FloatingRobot, shape=(), seed: int = 0) -> list[np.ndarray]:
+    """q (shape + (nq,), a random base pose with a unit quaternion) and two arrays of
+    shape + (nv,)."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.0, 1.0, (*shape, robot.nq))
+    quat = rng.standard_normal((*shape, 4))
+    q[..., 3:7] = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    return [q, *rng.uniform(-1.0, 1.0, (2, *shape, robot.nv))]
+
+
+def tangent_directions(q: np.ndarray) -> np.ndarray:
+    """E (nq, nv): column k is d/dε (q ⊕ ε eₖ) at ε = 0, so that a JVP along it is column k
+    of the kernels' tangent-space derivative (dp = R δ_lin, dquat = ½ quat ⊗ (δ_ω, 0))."""
+    nq = q.shape[-1]
+    E = np.zeros((nq, nq - 1))
+    x, y, z, w = q[3:7]
+    R = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+    E[:3, :3] = R
+    vx = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    E[3:6, 3:6] = 0.5 * (w * np.eye(3) + vx)
+    E[6, 3:6] = -0.5 * np.array([x, y, z])
+    E[7:, 6:] = np.eye(nq - 7)
+    return E

@@ -131,8 +131,8 @@ def test_the_vmap_of_a_gradient_is_one_batched_call(monkeypatch):
         return jnp.sum(rj.inverse_dynamics(robot, q, qd, qdd) ** 2) + jnp.sum(rj.mass_matrix(robot, q))
 
     grads = jax.jit(jax.vmap(jax.grad(cost, argnums=(0, 1, 2))))(Q, QD, QDD)
-    # One call for each function, with the 50 states (the inputs stacked into one array).
-    assert sorted(calls) == [(50, 1, 7), (50, 3, 7)]
+    # One call for each function, with the 50 states (the inputs joined into one array).
+    assert sorted(calls) == [(50, 7), (50, 21)]
     dq, dqd = robot.inverse_dynamics_derivatives(Q, QD, QDD)
     tau = robot.inverse_dynamics(Q, QD, QDD)
     np.testing.assert_allclose(grads[2], 2 * np.einsum("bi,bij->bj", tau, robot.mass_matrix(Q)), rtol=1e-12)
@@ -241,3 +241,84 @@ def test_a_shooting_gradient_through_steps_matches_finite_differences():
 
     taus = jnp.asarray(np.random.default_rng(15).standard_normal((10, 2)))
     check_grads(jax.jit(rollout_cost), (taus,), order=1, modes=("fwd", "rev"))
+
+
+# --------------------------------------------------------------------------------------
+# floating robots: q of nq entries (the base quaternion normalised inside), v of nv
+
+from autodiff_robots import FLOATING, floating_robot, floating_states, tangent_directions  # noqa: E402
+
+FLOATING_CASES = {
+    "inverse_dynamics": (3, lambda r, *x: rj.inverse_dynamics(r, *x), lambda r, *x: r.inverse_dynamics(*x)),
+    "forward_dynamics": (3, lambda r, *x: rj.forward_dynamics(r, *x), lambda r, *x: r.forward_dynamics(*x)),
+    "mass_matrix": (1, lambda r, q: rj.mass_matrix(r, q), lambda r, q: r.mass_matrix(q)),
+    "gravity_torques": (1, lambda r, q: rj.gravity_torques(r, q), lambda r, q: r.gravity_torques(q)),
+    "bias_torques": (2, lambda r, *x: rj.bias_torques(r, *x), lambda r, *x: r.bias_torques(*x)),
+    "forward_kinematics_link": (
+        1,
+        lambda r, q: rj.forward_kinematics(r, q, link=r.link_names[-1]),
+        lambda r, q: r.forward_kinematics(q, link=r.link_names[-1]),
+    ),
+    "jacobian_world": (
+        1,
+        lambda r, q: rj.jacobian(r, q, link=r.link_names[-1]),
+        lambda r, q: r.jacobian(q, frame="world", link=r.link_names[-1]),
+    ),
+    "jacobian_local": (
+        1,
+        lambda r, q: rj.jacobian(r, q, frame="local", link=r.link_names[3]),
+        lambda r, q: r.jacobian(q, frame="local", link=r.link_names[3]),
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=FLOATING)
+def floating(request):
+    return floating_robot(request.param)
+
+
+@pytest.mark.parametrize("case", FLOATING_CASES)
+def test_floating_derivatives_pass_check_grads_in_both_modes(floating, case):
+    k, f, _ = FLOATING_CASES[case]
+    x = tuple(jnp.asarray(a) for a in floating_states(floating, seed=len(case))[:k])
+    check_grads(lambda *a: f(floating, *a), x, order=1, modes=("fwd", "rev"), eps=1e-6)
+
+
+@pytest.mark.parametrize("case", FLOATING_CASES)
+def test_floating_values_under_jit_and_vmap_are_robodyns_bitwise(floating, case):
+    k, f, ref = FLOATING_CASES[case]
+    x = floating_states(floating, seed=3)[:k]
+    X = floating_states(floating, (5,), seed=4)[:k]
+    g = jax.jit(lambda *a: f(floating, *a))
+    assert np.array_equal(g(*x), ref(floating, *x))
+    assert np.array_equal(jax.vmap(g)(*X), ref(floating, *X))
+    # a quaternion off the unit sphere is normalised: the value is f(normalize(q))
+    off = [x[0].copy(), *x[1:]]
+    off[0][3:7] *= 1.7
+    np.testing.assert_allclose(g(*off), ref(floating, *x), rtol=1e-12, atol=1e-12)
+
+
+def test_floating_jvps_along_the_tangent_are_robodyns_derivative_matrices(floating):
+    q, v, a = (jnp.asarray(s) for s in floating_states(floating, seed=9))
+    E = tangent_directions(np.asarray(q))
+    dq, dv = floating.inverse_dynamics_derivatives(q, v, a)
+    jq, jv, ja = jax.jacfwd(lambda *s: rj.inverse_dynamics(floating, *s), argnums=(0, 1, 2))(q, v, a)
+    np.testing.assert_allclose(jq @ E, dq, rtol=1e-12, atol=1e-12 * np.abs(dq).max())
+    np.testing.assert_allclose(jv, dv, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(ja, floating.mass_matrix(q), rtol=1e-14, atol=1e-14)
+    # no derivative along the quaternion itself (its norm)
+    radial = np.zeros(floating.nq)
+    radial[3:7] = q[3:7]
+    np.testing.assert_allclose(jq @ radial, 0.0, atol=1e-12 * np.abs(dq).max())
+    tau = floating.inverse_dynamics(q, v, a)
+    fq, fv, minv = floating.forward_dynamics_derivatives(q, v, tau)
+    rq, rv, rt = jax.jacrev(lambda *s: rj.forward_dynamics(floating, *s), argnums=(0, 1, 2))(q, v, tau)
+    np.testing.assert_allclose(rq @ E, fq, rtol=1e-10, atol=1e-10 * np.abs(fq).max())
+    np.testing.assert_allclose(rv, fv, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(rt, minv, rtol=1e-14, atol=1e-14)
+
+
+def test_a_floating_step_is_not_differentiable_yet(floating):
+    q, v, tau = floating_states(floating, seed=1)
+    with pytest.raises(NotImplementedError, match="floating"):
+        rj.step(floating, q, v, tau, 0.01)

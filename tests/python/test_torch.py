@@ -211,3 +211,65 @@ def test_a_gradient_reaches_a_network_before_the_dynamics():
         value.backward()
         opt.step()
     assert loss().item() < 0.5 * first.item()
+
+
+# --------------------------------------------------------------------------------------
+# floating robots: q of nq entries (the base quaternion normalised inside), v of nv
+
+from autodiff_robots import FLOATING, floating_robot, floating_states, tangent_directions  # noqa: E402
+
+FLOATING_CASES = {
+    "inverse_dynamics": (3, lambda r, *x: rt.inverse_dynamics(r, *x), lambda r, *x: r.inverse_dynamics(*x)),
+    "forward_dynamics": (3, lambda r, *x: rt.forward_dynamics(r, *x), lambda r, *x: r.forward_dynamics(*x)),
+    "mass_matrix": (1, lambda r, q: rt.mass_matrix(r, q), lambda r, q: r.mass_matrix(q)),
+    "gravity_torques": (1, lambda r, q: rt.gravity_torques(r, q), lambda r, q: r.gravity_torques(q)),
+    "bias_torques": (2, lambda r, *x: rt.bias_torques(r, *x), lambda r, *x: r.bias_torques(*x)),
+    "forward_kinematics_link": (
+        1,
+        lambda r, q: rt.forward_kinematics(r, q, link=r.link_names[-1]),
+        lambda r, q: r.forward_kinematics(q, link=r.link_names[-1]),
+    ),
+    "jacobian_world": (
+        1,
+        lambda r, q: rt.jacobian(r, q, link=r.link_names[-1]),
+        lambda r, q: r.jacobian(q, frame="world", link=r.link_names[-1]),
+    ),
+    "jacobian_local": (
+        1,
+        lambda r, q: rt.jacobian(r, q, frame="local", link=r.link_names[3]),
+        lambda r, q: r.jacobian(q, frame="local", link=r.link_names[3]),
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=FLOATING)
+def floating(request):
+    return floating_robot(request.param)
+
+
+@pytest.mark.parametrize("case", FLOATING_CASES)
+def test_floating_gradcheck_backward_and_forward_mode(floating, case):
+    k, f, _ = FLOATING_CASES[case]
+    x = tuple(torch.tensor(a, requires_grad=True) for a in floating_states(floating, (2,), seed=len(case))[:k])
+    assert gradcheck(lambda *a: f(floating, *a), x, check_forward_ad=True, check_batched_grad=False, atol=1e-5)
+
+
+@pytest.mark.parametrize("case", FLOATING_CASES)
+def test_floating_values_and_vmap_are_robodyns_bitwise(floating, case):
+    k, f, ref = FLOATING_CASES[case]
+    x, X = floating_states(floating, seed=3)[:k], floating_states(floating, (5,), seed=4)[:k]
+    t = lambda a: tuple(torch.from_numpy(b) for b in a)  # noqa: E731
+    assert np.array_equal(f(floating, *t(x)).numpy(), ref(floating, *x))
+    assert np.array_equal(torch.func.vmap(lambda *a: f(floating, *a))(*t(X)).numpy(), ref(floating, *X))
+
+
+def test_floating_backward_is_robodyns_tangent_derivative(floating):
+    q, v, a = (torch.tensor(s, requires_grad=True) for s in floating_states(floating, seed=9))
+    E = tangent_directions(q.detach().numpy())
+    dq, dv = floating.inverse_dynamics_derivatives(q.detach().numpy(), v.detach().numpy(), a.detach().numpy())
+    w = torch.from_numpy(np.random.default_rng(2).standard_normal(floating.nv))
+    gq, gv = torch.autograd.grad(rt.inverse_dynamics(floating, q, v, a) @ w, (q, v))
+    np.testing.assert_allclose(gq.numpy() @ E, w.numpy() @ dq, rtol=1e-12, atol=1e-12 * np.abs(dq).max())
+    np.testing.assert_allclose(gv.numpy(), w.numpy() @ dv, rtol=1e-13, atol=1e-13)
+    with pytest.raises(NotImplementedError, match="floating"):
+        rt.step(floating, q, v, a, 0.01)
