@@ -299,3 +299,90 @@ fn the_dynamics_derivatives_agree_with_differences_in_the_tangent_space() {
         );
     }
 }
+
+/// One step of the simulator's integrators (src/contact/simulate.rs), by hand.
+fn step(
+    robot: &FloatingRobot,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    dt: f64,
+    rk4: bool,
+) -> (Vec<f64>, Vec<f64>) {
+    let fd = |q: &[f64], v: &[f64]| robot.forward_dynamics(q, v, tau).unwrap();
+    let a = fd(q, v);
+    if !rk4 {
+        let v1: Vec<f64> = v.iter().zip(&a).map(|(x, y)| x + dt * y).collect();
+        return (robot.integrate(q, &v1, dt).unwrap(), v1);
+    }
+    let (mut kv, mut acc, mut last_v, mut last_a) = (v.to_vec(), a.clone(), v.to_vec(), a);
+    for (w, h) in [(2.0, 0.5 * dt), (2.0, 0.5 * dt), (1.0, dt)] {
+        let qs = robot.integrate(q, &last_v, h).unwrap();
+        let vs: Vec<f64> = v.iter().zip(&last_a).map(|(x, y)| x + h * y).collect();
+        let a = fd(&qs, &vs);
+        for i in 0..v.len() {
+            kv[i] += w * vs[i];
+            acc[i] += w * a[i];
+        }
+        (last_v, last_a) = (vs, a);
+    }
+    let kv: Vec<f64> = kv.iter().map(|x| x / 6.0).collect();
+    let v1: Vec<f64> = v.iter().zip(&acc).map(|(x, y)| x + dt / 6.0 * y).collect();
+    (robot.integrate(q, &kv, dt).unwrap(), v1)
+}
+
+#[test]
+fn step_derivatives_agree_with_differences_on_the_manifold() {
+    use robodyn::algorithms::linearize::StepMethod;
+    let robot = biped();
+    let nv = robot.nv();
+    let dt = 0.02;
+    for (q, v, tau) in states(&robot, 2) {
+        for (method, rk4) in [
+            (StepMethod::SemiImplicitEuler, false),
+            (StepMethod::Rk4, true),
+        ] {
+            let (a, b) = robot.step_derivatives(&q, &v, &tau, dt, method).unwrap();
+            let (q1, _) = step(&robot, &q, &v, &tau, dt, rk4);
+            // [δq'; v'] for a perturbed input, δq' in the tangent at q'.
+            let read = |(qe, ve): (Vec<f64>, Vec<f64>)| {
+                let mut out = robot.difference(&q1, &qe).unwrap();
+                out.extend(ve);
+                out
+            };
+            let h = 1e-6;
+            for k in 0..nv {
+                let col = |sign: f64, which: usize| {
+                    let e = unit(nv, k, sign * h);
+                    match which {
+                        0 => read(step(
+                            &robot,
+                            &robot.integrate(&q, &e, 1.0).unwrap(),
+                            &v,
+                            &tau,
+                            dt,
+                            rk4,
+                        )),
+                        1 => read(step(&robot, &q, &plus(&v, &e), &tau, dt, rk4)),
+                        _ => read(step(&robot, &q, &v, &plus(&tau, &e), dt, rk4)),
+                    }
+                };
+                for which in 0..3 {
+                    let (p, m) = (col(1.0, which), col(-1.0, which));
+                    for i in 0..2 * nv {
+                        let fd = (p[i] - m[i]) / (2.0 * h);
+                        let got = match which {
+                            0 => a[(i, k)],
+                            1 => a[(i, nv + k)],
+                            _ => b[(i, k)],
+                        };
+                        assert!(
+                            (got - fd).abs() < 2e-6 * (1.0 + fd.abs()),
+                            "{rk4} input {which} col {k} row {i}: {got} vs {fd}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

@@ -75,6 +75,39 @@ def tangent_map(q: np.ndarray) -> np.ndarray:
     return T
 
 
+def tangent_to_ambient(q: np.ndarray) -> np.ndarray:
+    """E(q), (batch..., nq, nv): the change dq of q for a change δ of its tangent
+    coordinates, d/dε (q ⊕ εδ) = E δ: dp = R δ_lin, d(quat) = ½ quat ⊗ (δ_ω, 0)."""
+    E = np.swapaxes(tangent_map(q), -1, -2).copy()  # R in the position block, 1 on the joints
+    x, y, z, w = (q[..., k] for k in range(3, 7))
+    zero = np.zeros_like(w)
+    cross = np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
+    )
+    E[..., 3:7, 3:6] = 0.0
+    E[..., 3:6, 3:6] = 0.5 * (w[..., None, None] * np.eye(3) + cross)
+    E[..., 6, 3:6] = -0.5 * np.stack([x, y, z], -1)
+    return E
+
+
+def floating_step_values(robot, q, v, tau, dt: float, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """One step of a floating robot's integrator, written as its ``simulate`` computes it
+    (src/contact/simulate.rs: each RK4 stage in the tangent space at q)."""
+    fd = robot.forward_dynamics
+    if method == "euler":  # v' = v + h v̇, q' = q ⊕ h v'
+        v1 = v + dt * fd(q, v, tau)
+        return robot.integrate(q, v1, dt), v1
+    a = fd(q, v, tau)
+    kv, acc, last_v, last_a = v, a, v, a
+    for weight, h in ((2.0, 0.5 * dt), (2.0, 0.5 * dt), (1.0, dt)):
+        qs = robot.integrate(q, last_v, h)
+        vs = v + h * last_a
+        a = fd(qs, vs, tau)
+        kv, acc = kv + weight * vs, acc + weight * a
+        last_v, last_a = vs, a
+    return robot.integrate(q, kv / 6.0, dt), v + dt / 6.0 * acc
+
+
 def ambient(robot, q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """A partial in q, (batch..., *tail, nv) in the tangent, as (batch..., *tail, nq): p·T(q)
     for a floating robot, p itself otherwise."""
@@ -331,16 +364,36 @@ class Step(Op):
     name, args = "step", ("q", "qd", "tau")
 
     def out_tails(self):
-        return ((self.n,), (self.n,))
+        return ((self.nq,), (self.n,))
 
     def values(self, q, qd, tau):
-        return step_values(self.robot, q, qd, tau, self.options["dt"], self.options["method"])
+        values = floating_step_values if is_floating(self.robot) else step_values
+        return values(self.robot, q, qd, tau, self.options["dt"], self.options["method"])
 
     def partials(self, which, q, qd, tau):
         A, B = self.robot.step_derivatives(q, qd, tau, self.options["dt"], method=self.options["method"])
+        if is_floating(self.robot):
+            return self._floating_partials(which, q, qd, tau, A, B)
         n = self.n
         blocks = {0: A[..., :, :n], 1: A[..., :, n:], 2: B}
         return {(o, i): blocks[i][..., o * n : (o + 1) * n, :] for i in range(3) if which[i] for o in range(2)}
+
+    def _floating_partials(self, which, q, qd, tau, A, B):
+        """The tangent-space (A, B) in ambient coordinates: rows of q' through E(q'),
+        columns of q through T(q)."""
+        nv = self.n
+        q1, _ = self.values(q, qd, tau)
+        E = tangent_to_ambient(q1)
+        blocks = {0: A[..., :, :nv], 1: A[..., :, nv:], 2: B}
+        p = {}
+        for i in range(3):
+            if not which[i]:
+                continue
+            top, bottom = blocks[i][..., :nv, :], blocks[i][..., nv:, :]
+            p[0, i], p[1, i] = np.matmul(E, top), bottom
+            if i == 0:
+                p[0, i], p[1, i] = ambient(self.robot, q, p[0, i]), ambient(self.robot, q, p[1, i])
+        return p
 
 
 def evaluate(op: Op, xs, values: bool = True, which=None) -> list[np.ndarray]:
@@ -404,14 +457,9 @@ def cotangents(op: Op, which, xs, grads) -> list[np.ndarray]:
 # arguments
 
 
-def check_robot(robot, step: bool = False) -> None:
+def check_robot(robot) -> None:
     from . import FloatingRobot, Robot
 
-    if step and isinstance(robot, FloatingRobot):
-        raise NotImplementedError(
-            "step: a floating robot's step (q ⊕ dt·v on the configuration space) has no "
-            "derivative rule yet; differentiate forward_dynamics and integrate in the tangent"
-        )
     if not isinstance(robot, (Robot, FloatingRobot)):
         raise TypeError(f"robot: expected a robodyn.Robot or robodyn.FloatingRobot, got {type(robot).__name__}")
 

@@ -278,6 +278,13 @@ class FloatingRobot:
         """(∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of forward dynamics, each (nv, nv) ((N, nv, nv) for a
         batch), q in the tangent space as in `inverse_dynamics_derivatives`:
         ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ = FD(q, v, τ) (Pinocchio's `computeABADerivatives`)."""
+    def step_derivatives(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike, dt: float, method: Literal["euler", "rk4"] = "rk4"
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A, B) of one step of length `dt` of `simulate`'s integrator ("euler": semi-implicit,
+        or "rk4") from (q, v) under `tau` held over the step: δx' = A δx + B δτ, A (2nv, 2nv)
+        and B (2nv, nv) ((N, ...) for a batch), x = (q, v) with δq in the tangent spaces
+        (at q for the columns, at q' for the rows; Pinocchio's `dIntegrate` convention)."""
     def forward_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike) -> _FloatArray:
         """The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
         for an unactuated base)."""

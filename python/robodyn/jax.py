@@ -290,7 +290,7 @@ def step(robot, q, qd, tau, dt: float, method: str = "rk4"):
     or "rk4" (classic Runge–Kutta on x = [q; q̇]), as :meth:`robodyn.Robot.simulate` steps.
     Returns (q', q̇'), each (..., n). ``dt`` is a Python number (static under ``jit``).
     Derivatives: :meth:`robodyn.Robot.step_derivatives` of the same step."""
-    _ops.check_robot(robot, step=True)
+    _ops.check_robot(robot)
     if isinstance(dt, _jax.core.Tracer):
         raise ValueError("dt: expected a Python number (static, not traced), got a traced value")
     dt, method = _ops.check_step(dt, method)

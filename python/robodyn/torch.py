@@ -297,7 +297,7 @@ def step(robot, q, qd, tau, dt: float, method: str = "rk4") -> tuple[_torch.Tens
     or "rk4" (classic Runge–Kutta on x = [q; q̇]), as :meth:`robodyn.Robot.simulate` steps.
     Returns (q', q̇'), each (..., n); ``dt`` is a number. Gradients:
     :meth:`robodyn.Robot.step_derivatives` of the same step."""
-    _ops.check_robot(robot, step=True)
+    _ops.check_robot(robot)
     if isinstance(dt, _torch.Tensor):
         if dt.numel() != 1 or dt.requires_grad:
             raise ValueError(f"dt: expected a number (not differentiated), got a tensor of shape {tuple(dt.shape)}")

@@ -475,6 +475,41 @@ impl PyFloatingRobot {
         split_parts(py, out, rows, &[&[nv, nv], &[nv, nv], &[nv, nv]])
     }
 
+    /// (A, B) of one step of length `dt` of `simulate`'s integrator ("euler": semi-implicit,
+    /// or "rk4") from (q, v) under `tau` held over the step: δx' = A δx + B δτ, A (2nv, 2nv)
+    /// and B (2nv, nv) ((N, ...) for a batch), x = (q, v) with δq in the tangent spaces
+    /// (at q for the columns, at q' for the rows; Pinocchio's `dIntegrate` convention).
+    #[pyo3(signature = (q, v, tau, dt, method = "rk4"))]
+    fn step_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        dt: f64,
+        method: &str,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let m = robodyn::algorithms::linearize::StepMethod::parse(method).map_err(to_py_err)?;
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
+        let rows = states.rows;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        let out = states.run(
+            py,
+            self.fixed(),
+            &self.ws,
+            "step_derivatives",
+            &[6 * nv * nv],
+            |ws, k, out| {
+                let (a, b) = out.split_at_mut(4 * nv * nv);
+                let x = [views[0].row(k), views[1].row(k), views[2].row(k)];
+                fb.step_derivatives_into(ws, x[0], x[1], x[2], dt, m, a, b)
+            },
+        )?;
+        split_parts(py, out, rows, &[&[2 * nv, 2 * nv], &[2 * nv, nv]])
+    }
+
     /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
     /// for an unactuated base).
     fn forward_dynamics<'py>(

@@ -212,3 +212,103 @@ mod tests {
         assert!(e.contains("root_joint") && e.contains("q"), "{e}");
     }
 }
+
+/// The Jacobians of q' = q ⊕ u (u = [ρ; φ], a twist held for unit time) in the tangent
+/// spaces, δq' = J_q δq + J_u δu (Pinocchio's `dIntegrate`): J_q = Ad(exp û)⁻¹ and J_u the
+/// right Jacobian of SE(3), J_r(u) = J_l(−u), with J_l = [[J, Q(ρ, φ)], [0, J]] in
+/// [linear; angular] order, J the left Jacobian of SO(3) and Q the coupling of Barfoot &
+/// Furgale (2014), eq. 102.
+pub fn integrate_jacobians(u: &[f64]) -> (nalgebra::Matrix6<f64>, nalgebra::Matrix6<f64>) {
+    let rho = Vec3::new(u[0], u[1], u[2]);
+    let phi = Vec3::new(u[3], u[4], u[5]);
+    let theta = phi.norm();
+    let (a, b) = v_coefficients(theta);
+    let px = skew(&phi);
+    // exp(û) = (R, t), R = exp([φ]ₓ), t = J_l(φ) ρ.
+    let jl = Mat3::identity() + a * px + b * px * px;
+    let r = *exp_quaternion(&phi).to_rotation_matrix().matrix();
+    let t = jl * rho;
+    let mut jq = nalgebra::Matrix6::zeros();
+    let rt = r.transpose();
+    jq.fixed_view_mut::<3, 3>(0, 0).copy_from(&rt);
+    jq.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-rt * skew(&t)));
+    jq.fixed_view_mut::<3, 3>(3, 3).copy_from(&rt);
+    // J_r(u) = J_l(−u): the SO(3) block J_l(−φ) and Q(−ρ, −φ).
+    let jr = Mat3::identity() - a * px + b * px * px;
+    let (c1, c2, c3) = if theta < 0.05 {
+        let t2 = theta * theta;
+        (
+            1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0,
+            1.0 / 24.0 - t2 / 720.0 + t2 * t2 / 40320.0,
+            1.0 / 120.0 - t2 / 2520.0 + t2 * t2 / 120960.0,
+        )
+    } else {
+        let (s, c) = theta.sin_cos();
+        let t2 = theta * theta;
+        (
+            (theta - s) / (t2 * theta),
+            (t2 + 2.0 * c - 2.0) / (2.0 * t2 * t2),
+            (2.0 * theta - 3.0 * s + theta * c) / (2.0 * t2 * t2 * theta),
+        )
+    };
+    let (p, r_) = (-px, -skew(&rho));
+    let q = 0.5 * r_
+        + c1 * (p * r_ + r_ * p + p * r_ * p)
+        + c2 * (p * p * r_ + r_ * p * p - 3.0 * p * r_ * p)
+        + c3 * (p * r_ * p * p + p * p * r_ * p);
+    let mut ju = nalgebra::Matrix6::zeros();
+    ju.fixed_view_mut::<3, 3>(0, 0).copy_from(&jr);
+    ju.fixed_view_mut::<3, 3>(0, 3).copy_from(&q);
+    ju.fixed_view_mut::<3, 3>(3, 3).copy_from(&jr);
+    (jq, ju)
+}
+
+#[cfg(test)]
+mod integrate_jacobian_tests {
+    use super::*;
+
+    /// δ of q ⊕ u against central differences: difference(q', q ⊕ ε eₖ ⊕ u) and
+    /// difference(q', q ⊕ (u + ε eₖ)), for small, moderate and large rotations.
+    #[test]
+    fn integrate_jacobians_agree_with_differences() {
+        let q = {
+            let mut q = [0.3, -0.2, 0.5, 0.1, -0.4, 0.3, 0.8];
+            normalize(&mut q);
+            q
+        };
+        for scale in [1e-4, 0.03, 0.7, 2.5] {
+            let u: Vec<f64> = [0.4, -0.3, 0.2, 0.5, 0.9, -0.6]
+                .iter()
+                .map(|x| x * scale)
+                .collect();
+            let (jq, ju) = integrate_jacobians(&u);
+            let mut q1 = [0.0; NQ];
+            integrate(&q, &u, 1.0, &mut q1);
+            let h = 1e-6;
+            for k in 0..NV {
+                let mut e = [0.0; NV];
+                let (mut dq, mut du) = ([0.0; NV], [0.0; NV]);
+                for sign in [1.0, -1.0] {
+                    e[k] = sign * h;
+                    let (mut qe, mut a, mut d) = ([0.0; NQ], [0.0; NQ], [0.0; NV]);
+                    integrate(&q, &e, 1.0, &mut qe);
+                    integrate(&qe, &u, 1.0, &mut a);
+                    difference(&q1, &a, &mut d);
+                    for i in 0..NV {
+                        dq[i] += sign * d[i] / (2.0 * h);
+                    }
+                    let ue: Vec<f64> = u.iter().zip(&e).map(|(x, y)| x + y).collect();
+                    integrate(&q, &ue, 1.0, &mut a);
+                    difference(&q1, &a, &mut d);
+                    for i in 0..NV {
+                        du[i] += sign * d[i] / (2.0 * h);
+                    }
+                }
+                for i in 0..NV {
+                    assert!((jq[(i, k)] - dq[i]).abs() < 1e-8, "J_q {scale} ({i}, {k})");
+                    assert!((ju[(i, k)] - du[i]).abs() < 1e-8, "J_u {scale} ({i}, {k})");
+                }
+            }
+        }
+    }
+}

@@ -40,6 +40,7 @@ pub mod free_joint;
 pub mod kinematics;
 pub mod rnea;
 pub mod simulate;
+pub mod step_derivatives;
 
 use crate::error::{check_vector, Error, Result};
 use crate::model::Robot;

@@ -247,6 +247,7 @@ def test_a_shooting_gradient_through_steps_matches_finite_differences():
 # floating robots: q of nq entries (the base quaternion normalised inside), v of nv
 
 from autodiff_robots import FLOATING, floating_robot, floating_states, tangent_directions  # noqa: E402
+from robodyn import _autodiff as _ops  # noqa: E402
 
 FLOATING_CASES = {
     "inverse_dynamics": (3, lambda r, *x: rj.inverse_dynamics(r, *x), lambda r, *x: r.inverse_dynamics(*x)),
@@ -268,6 +269,11 @@ FLOATING_CASES = {
         1,
         lambda r, q: rj.jacobian(r, q, frame="local", link=r.link_names[3]),
         lambda r, q: r.jacobian(q, frame="local", link=r.link_names[3]),
+    ),
+    "step_rk4": (
+        3,
+        lambda r, *x: jnp.concatenate(rj.step(r, *x, 0.01), axis=-1),
+        lambda r, *x: np.concatenate(_ops.floating_step_values(r, *x, 0.01, "rk4"), axis=-1),
     ),
 }
 
@@ -318,7 +324,23 @@ def test_floating_jvps_along_the_tangent_are_robodyns_derivative_matrices(floati
     np.testing.assert_allclose(rt, minv, rtol=1e-14, atol=1e-14)
 
 
-def test_a_floating_step_is_not_differentiable_yet(floating):
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_a_floating_step_is_the_simulators_and_its_jacobians_are_step_derivatives(floating, method):
     q, v, tau = floating_states(floating, seed=1)
-    with pytest.raises(NotImplementedError, match="floating"):
-        rj.step(floating, q, v, tau, 0.01)
+    q1, v1 = jax.jit(lambda *a: rj.step(floating, *a, 0.01, method=method))(q, v, tau)
+    sim = floating.simulate(q, v, 0.01, dt=0.01, torque=tau, method=method)
+    assert np.array_equal(q1, sim.q[-1]) and np.array_equal(v1, sim.v[-1])
+    check_grads(lambda *a: rj.step(floating, *a, 0.01, method=method), (q, v, tau), order=1, modes=("fwd", "rev"), eps=1e-6)
+    # along tangent directions at q, read in the tangent at q', the JVPs are (A, B)
+    A, B = floating.step_derivatives(q, v, tau, 0.01, method=method)
+    nv = floating.nv
+    E, E1 = tangent_directions(q), tangent_directions(np.asarray(q1))
+    (q_q, q_v, q_t), (v_q, _, v_t) = jax.jacfwd(lambda *a: rj.step(floating, *a, 0.01, method=method), argnums=(0, 1, 2))(
+        q, v, tau
+    )
+    back = np.linalg.pinv(E1)  # E1 has full column rank: its left inverse reads the tangent
+    np.testing.assert_allclose(back @ q_q @ E, A[:nv, :nv], atol=1e-11)
+    np.testing.assert_allclose(back @ q_v, A[:nv, nv:], atol=1e-11)
+    np.testing.assert_allclose(back @ q_t, B[:nv], atol=1e-11)
+    np.testing.assert_allclose(v_q @ E, A[nv:, :nv], atol=1e-10 * np.abs(A).max())
+    np.testing.assert_allclose(v_t, B[nv:], atol=1e-12)

@@ -217,6 +217,7 @@ def test_a_gradient_reaches_a_network_before_the_dynamics():
 # floating robots: q of nq entries (the base quaternion normalised inside), v of nv
 
 from autodiff_robots import FLOATING, floating_robot, floating_states, tangent_directions  # noqa: E402
+from robodyn import _autodiff as _ops  # noqa: E402
 
 FLOATING_CASES = {
     "inverse_dynamics": (3, lambda r, *x: rt.inverse_dynamics(r, *x), lambda r, *x: r.inverse_dynamics(*x)),
@@ -238,6 +239,16 @@ FLOATING_CASES = {
         1,
         lambda r, q: rt.jacobian(r, q, frame="local", link=r.link_names[3]),
         lambda r, q: r.jacobian(q, frame="local", link=r.link_names[3]),
+    ),
+    "step_euler": (
+        3,
+        lambda r, *x: torch.cat(rt.step(r, *x, 0.01, method="euler"), dim=-1),
+        lambda r, *x: np.concatenate(_ops.floating_step_values(r, *x, 0.01, "euler"), axis=-1),
+    ),
+    "step_rk4": (
+        3,
+        lambda r, *x: torch.cat(rt.step(r, *x, 0.01), dim=-1),
+        lambda r, *x: np.concatenate(_ops.floating_step_values(r, *x, 0.01, "rk4"), axis=-1),
     ),
 }
 
@@ -271,5 +282,7 @@ def test_floating_backward_is_robodyns_tangent_derivative(floating):
     gq, gv = torch.autograd.grad(rt.inverse_dynamics(floating, q, v, a) @ w, (q, v))
     np.testing.assert_allclose(gq.numpy() @ E, w.numpy() @ dq, rtol=1e-12, atol=1e-12 * np.abs(dq).max())
     np.testing.assert_allclose(gv.numpy(), w.numpy() @ dv, rtol=1e-13, atol=1e-13)
-    with pytest.raises(NotImplementedError, match="floating"):
-        rt.step(floating, q, v, a, 0.01)
+    # a step's gradient: the simulator's step, through step_derivatives
+    q1, v1 = rt.step(floating, q, v, a, 0.01, method="euler")
+    sim = floating.simulate(q.detach().numpy(), v.detach().numpy(), 0.01, dt=0.01, torque=a.detach().numpy(), method="euler")
+    assert np.array_equal(q1.detach().numpy(), sim.q[-1]) and np.array_equal(v1.detach().numpy(), sim.v[-1])
