@@ -42,6 +42,14 @@ def is_floating(robot) -> bool:
     return isinstance(robot, FloatingRobot)
 
 
+@functools.lru_cache(maxsize=None)
+def ffi_key(robot) -> int:
+    """The robot's key in the registry of the compiled XLA handler (robodyn.jax)."""
+    from . import _robodyn
+
+    return _robodyn._ffi_register(robot)
+
+
 def dims(robot) -> tuple[int, int]:
     """(nq, nv): the widths of q and of the velocities."""
     return (robot.nq, robot.nv) if is_floating(robot) else (robot.n, robot.n)

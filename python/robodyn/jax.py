@@ -53,23 +53,25 @@ cast back to that dtype (the promoted dtype of the inputs); integer inputs are t
 JAX's default float. Arrays on a device other than the CPU are a ValueError: the kernels
 run on the host.
 
-**Why a callback, and what an XLA primitive would save.** The kernels are called through
-``jax.pure_callback`` (``vmap_method="broadcast_all"``): XLA calls back into Python with
-the input buffers (stacked into one array: every input of a callback is one more host
-transfer), numpy reads them and the batched kernels run. A ``jax.ffi`` custom call would be
-a real XLA primitive: the compiled kernels called from XLA's own thread with its buffers,
-with no Python on the way (no GIL, no arrays wrapped, no interpreter frames). That needs
-FFI handlers exported from the compiled extension as PyCapsules, which robodyn's bindings
-do not have yet, so this module uses the callback. Its cost is fixed per call, not per
-state; measured on a 2-core AMD EPYC host: with jax 0.10, about 45 μs a call (a jitted
-Panda mass matrix takes 61 μs for one state against 0.5 μs for the numpy call, and
-0.24 ms for 1,000 states against 0.10 ms); with jax 0.6, about 275 μs. ``jax.ffi`` would
-save most of the single-state time and that constant in a batch; batch the states (leading
-dimensions or ``vmap``) and it fades.
+**An XLA custom call for the values, a callback for the derivatives.** The values of
+``inverse_dynamics``, ``forward_dynamics``, ``mass_matrix``, ``gravity_torques``,
+``bias_torques``, ``forward_kinematics`` and ``jacobian`` (float64) are a ``jax.ffi`` custom
+call: an XLA FFI handler compiled into robodyn's extension (``python/src/ffi.rs``) that XLA
+calls from its own thread with its buffers, which the kernels read and write in place, with
+no Python, no GIL and no copies on the way. The derivative matrices (under ``grad``,
+``jvp``, ...), ``step``, and inputs of another dtype still go through ``jax.pure_callback``
+(``vmap_method="broadcast_all"``): XLA calls back into Python with the inputs joined into
+one array and numpy composes the matrices from the batched kernels. Measured on a 2-core
+AMD EPYC host with jax 0.10 (``jax.jit`` of the Panda's inverse dynamics; fastest of 200
+calls): one state 14 μs by the custom call against 72 μs by the callback (the numpy method:
+1 μs; the rest is JAX's own dispatch), 1,000 states 0.15 ms against 0.26 ms. The callback
+costs about 60 μs a call, fixed, not per state; with jax 0.6 about 275 μs.
+``ROBODYN_JAX_FFI=0`` selects the callback for the values too.
 
 Errors: a wrong shape, dtype, link name, frame, ``dt`` or method raises ValueError at trace
 time naming the argument; a non-finite state is found by the kernel at run time (under
-``jit``, as a ValueError from the callback that carries the kernel's message). Needs the ``jax`` extra
+``jit``, as a ``jax.errors.JaxRuntimeError`` (INVALID_ARGUMENT) from the custom call, or a
+ValueError from the callback, either carrying the kernel's message). Needs the ``jax`` extra
 (``pip install 'robodyn[jax]'``).
 """
 
@@ -140,8 +142,81 @@ def _callback(op: _ops.Op, which, xs):
 # the JAX side: a JVP rule, linear in the tangents, over the derivative matrices
 
 
+# --------------------------------------------------------------------------------------
+# the values as an XLA custom call (jax.ffi): robodyn's handler, called by XLA itself
+
+_FFI_TARGET = "robodyn_value"
+_FFI_OPS = {
+    "inverse_dynamics": 0,
+    "forward_dynamics": 1,
+    "mass_matrix": 2,
+    "gravity_torques": 3,
+    "bias_torques": 4,
+    "forward_kinematics": 5,
+    "jacobian": 6,
+}
+_ffi_state: dict[str, bool] = {}
+
+
+def _ffi_available() -> bool:
+    """Registers robodyn's handler with XLA once; False where this JAX has no ``jax.ffi``
+    or ``ROBODYN_JAX_FFI=0`` asks for the callback."""
+    import os
+
+    if os.environ.get("ROBODYN_JAX_FFI", "1") == "0":
+        return False
+    if "ready" not in _ffi_state:
+        ready = False
+        ffi = getattr(_jax, "ffi", None)
+        if ffi is not None and hasattr(ffi, "ffi_call") and hasattr(ffi, "pycapsule"):
+            import ctypes
+
+            from . import _robodyn
+
+            handler = ctypes.cast(_robodyn._ffi_value_handler(), ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_void_p))
+            _ffi_state["handler"] = handler  # kept alive with the capsule
+            ffi.register_ffi_target(_FFI_TARGET, ffi.pycapsule(handler), platform="cpu")
+            ready = True
+        _ffi_state["ready"] = ready
+    return _ffi_state["ready"]
+
+
+def _unit_base(q):
+    """A floating robot's q with its base quaternion normalised where it is off unit norm
+    by more than rounding (the rule of robodyn._autodiff.evaluate)."""
+    norm = _jnp.linalg.norm(q[..., 3:7], axis=-1, keepdims=True)
+    scale = _jnp.where(_jnp.abs(norm - 1.0) > 1e-14, norm, 1.0)
+    return q.at[..., 3:7].set(q[..., 3:7] / scale)
+
+
+def _custom_call(op: _ops.Op, xs):
+    """The value of `op` by robodyn's XLA handler: the inputs' buffers read in place, the
+    batched kernels run by XLA's thread without Python; ``vmap`` folds into the batch."""
+    robot = op.robot
+    if _ops.is_floating(robot):
+        xs = (_unit_base(xs[0]),) + tuple(xs[1:])
+    link = op.options.get("link")
+    frame = op.options.get("frame") or ""
+    lead = xs[0].shape[:-1]
+    call = _jax.ffi.ffi_call(
+        _FFI_TARGET,
+        _jax.ShapeDtypeStruct(lead + op.out_tails()[0], _jnp.float64),
+        vmap_method="broadcast_all",
+    )
+    out = call(
+        *xs,
+        robot=np.int64(_ops.ffi_key(robot)),
+        op=np.int64(_FFI_OPS[op.name]),
+        link=np.int64(-1 if link is None else robot.link_names.index(link)),
+        frame=np.int64(1 if frame in ("tool", "local") else 0),
+    )
+    return (out,)
+
+
 @functools.partial(_jax.custom_jvp, nondiff_argnums=(0,))
 def _apply(op: _ops.Op, *xs):
+    if op.name in _FFI_OPS and xs[0].dtype == _jnp.float64 and _ffi_available():
+        return _custom_call(op, xs)
     return _callback(op, None, xs)
 
 

@@ -8,6 +8,7 @@ mod centroidal;
 mod contact;
 mod derivatives;
 mod dh;
+mod ffi;
 mod floating;
 mod identification;
 mod inverse_kinematics;
@@ -60,6 +61,27 @@ fn cpu_features() -> &'static str {
     robodyn::cpu_path().as_str()
 }
 
+/// The registry key of `robot` (a Robot or FloatingRobot) for robodyn.jax's XLA custom
+/// calls, which find the robot by it (registered on first use, kept for the process).
+#[pyfunction]
+fn _ffi_register(robot: &Bound<'_, PyAny>) -> PyResult<usize> {
+    if let Ok(r) = robot.cast::<robot::PyRobot>() {
+        return Ok(ffi::register_fixed(&r.get().inner));
+    }
+    if let Ok(r) = robot.cast::<floating::PyFloatingRobot>() {
+        return Ok(ffi::register_floating(&r.get().inner));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(
+        "robot: expected a robodyn.Robot or robodyn.FloatingRobot",
+    ))
+}
+
+/// The address of the XLA FFI handler of robodyn.jax's values (for jax.ffi.pycapsule).
+#[pyfunction]
+fn _ffi_value_handler() -> usize {
+    ffi::value_handler_address()
+}
+
 #[pymodule]
 fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -69,6 +91,8 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(pickle::_restore, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(_ffi_register, m)?)?;
+    m.add_function(wrap_pyfunction!(_ffi_value_handler, m)?)?;
     robot::register_models(m)?;
     simulation::register(m)?;
     urdf::register(m)?;

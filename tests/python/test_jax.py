@@ -344,3 +344,32 @@ def test_a_floating_step_is_the_simulators_and_its_jacobians_are_step_derivative
     np.testing.assert_allclose(back @ q_t, B[:nv], atol=1e-11)
     np.testing.assert_allclose(v_q @ E, A[nv:, :nv], atol=1e-10 * np.abs(A).max())
     np.testing.assert_allclose(v_t, B[nv:], atol=1e-12)
+
+
+def test_values_are_a_custom_call_with_the_callbacks_values(monkeypatch):
+    """The values run through robodyn's XLA handler (no Python callback), equal bitwise to
+    the callback's (ROBODYN_JAX_FFI=0) and to the numpy methods'; a bad state is the
+    kernel's error."""
+    robot = robodyn.models.puma560()
+    calls = []
+    host = rj._Host.__call__
+    monkeypatch.setattr(rj._Host, "__call__", lambda self, x: calls.append(x.shape) or host(self, x))
+    Q, QD, QDD = states(robot, (7,), seed=21)
+    fns = [
+        lambda: rj.inverse_dynamics(robot, Q, QD, QDD),
+        lambda: rj.mass_matrix(robot, Q[0]),
+        lambda: rj.jacobian(robot, Q, frame="tool", link=robot.link_names[3]),
+        lambda: rj.forward_kinematics(robot, Q[2], link=robot.link_names[2]),
+    ]
+    via_ffi = [np.asarray(jax.jit(f)()) for f in fns]
+    assert calls == []
+    monkeypatch.setenv("ROBODYN_JAX_FFI", "0")
+    via_callback = [np.asarray(jax.jit(lambda f=f: f())()) for f in fns]  # new traces
+    assert len(calls) == len(fns)
+    for a, b in zip(via_ffi, via_callback):
+        assert np.array_equal(a, b)
+    monkeypatch.delenv("ROBODYN_JAX_FFI")
+    bad = np.array(Q[0])
+    bad[2] = np.nan
+    with pytest.raises(Exception, match="q: expected finite numbers"):
+        jax.jit(lambda q: rj.gravity_torques(robot, q))(bad).block_until_ready()
