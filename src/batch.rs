@@ -45,7 +45,7 @@ pub use derivatives::{
     forward_dynamics_derivatives_batch, forward_dynamics_derivatives_rows,
     inverse_dynamics_derivatives_batch, inverse_dynamics_derivatives_rows,
     inverse_dynamics_derivatives_wrench_rows, linearize_batch, linearize_rows,
-    mass_matrix_inverse_batch, mass_matrix_inverse_rows,
+    mass_matrix_derivatives_rows, mass_matrix_inverse_batch, mass_matrix_inverse_rows,
 };
 
 /// A row's error, with the row it came from.

@@ -387,3 +387,53 @@ fn payload_limit_saturates_a_joint() {
     assert!((tau.amax() - 100.0).abs() < 1e-9, "{tau}");
     assert!(robot.max_payload(&q, &[1.0, 1.0]).is_err());
 }
+
+#[test]
+fn mass_matrix_derivatives_are_the_inverse_dynamics_derivatives_of_its_columns() {
+    use robodyn::algorithms::mass_matrix_derivatives::mass_matrix_derivatives_into;
+    use robodyn::algorithms::rnea_derivatives::rnea_derivatives;
+    // A serial arm and a tree with a prismatic joint.
+    let tree = robodyn::Robot::from_urdf_string(
+        r#"<robot name="t"><link name="b"/>
+        <link name="a"><inertial><origin xyz="0.1 0 0.05"/><mass value="2"/><inertia ixx="0.1" ixy="0.01" ixz="0" iyy="0.2" iyz="0" izz="0.15"/></inertial></link>
+        <link name="c"><inertial><origin xyz="0 0.1 0"/><mass value="1"/><inertia ixx="0.05" ixy="0" ixz="0.01" iyy="0.04" iyz="0" izz="0.03"/></inertial></link>
+        <link name="d"><inertial><origin xyz="0 0 0.1"/><mass value="0.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>
+        <link name="e"><inertial><origin xyz="0.05 0 0"/><mass value="0.7"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.02"/></inertial></link>
+        <joint name="j1" type="revolute"><parent link="b"/><child link="a"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+        <joint name="j2" type="prismatic"><parent link="a"/><child link="c"/><origin xyz="0.2 0 0" rpy="0.3 0 0"/><axis xyz="0.6 0.8 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="j3" type="revolute"><parent link="c"/><child link="d"/><origin xyz="0 0.3 0"/><axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+        <joint name="j4" type="revolute"><parent link="a"/><child link="e"/><origin xyz="0 0 0.2" rpy="0 0.4 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+        </robot>"#,
+        None,
+    )
+    .unwrap();
+    for robot in [robodyn::models::puma560(), tree] {
+        let n = robot.n();
+        let free = robot.clone().with_gravity([0.0; 3]).unwrap();
+        let mut ws = Workspace::new(&robot);
+        let mut dh = vec![0.0; n * n * n];
+        for seed in 0..3 {
+            let q: Vec<f64> = (0..n)
+                .map(|i| ((i + 7 * seed) as f64 * 0.77).sin())
+                .collect();
+            mass_matrix_derivatives_into(&robot, &mut ws, &q, &mut dh).unwrap();
+            let mut wf = Workspace::new(&free);
+            for k in 0..n {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                let (dq, _) =
+                    rnea_derivatives(&free, &mut wf, &q, &vec![0.0; n], &e, None, false).unwrap();
+                for i in 0..n {
+                    for j in 0..n {
+                        let got = dh[(i * n + k) * n + j];
+                        assert!(
+                            (got - dq[(i, j)]).abs() < 1e-12,
+                            "dH[{i},{k},{j}] {got} vs {}",
+                            dq[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

@@ -137,7 +137,11 @@ def _repeat_states(q: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray]:
 
 def mass_matrix_partials(robot, q: np.ndarray) -> np.ndarray:
     """∂H/∂q, (batch..., nv, nv, nq) with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ: column k of H is RNEA
-    at q̇ = 0, q̈ = eₖ without gravity, differentiated by the inverse-dynamics derivatives."""
+    at q̇ = 0, q̈ = eₖ without gravity, differentiated by the inverse-dynamics derivatives
+    (``Robot.mass_matrix_derivatives``, all columns in one pass; column by column for
+    floating robots and robots with mimic joints)."""
+    if not is_floating(robot) and not robot.mimic_joints:
+        return robot.mass_matrix_derivatives(q)
     nq, nv = dims(robot)
     rows, units = _repeat_states(q, nv)
     dq, _ = _without_gravity(robot).inverse_dynamics_derivatives(rows, np.zeros_like(units), units)

@@ -45,6 +45,9 @@ __all__ = [
     "set_num_threads",
     "get_num_threads",
     "_restore",
+    "_ffi_register",
+    "_ffi_value_handler",
+    "_ffi_partials_handler",
 ]
 
 # pyo3 renders tuple defaults as `...` in __text_signature__, so the stub writes `= ...` for
@@ -791,6 +794,10 @@ class Robot:
         (Carpentier & Mansard 2018). Coulomb friction's derivative is taken as zero, also
         at q̇ = 0; viscous friction adds B to the diagonal of ∂τ/∂q̇.
         """
+    def mass_matrix_derivatives(self, q: npt.ArrayLike) -> _FloatArray:
+        """∂H/∂q, (n, n, n) ((N, n, n, n) for a batch) with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ: the
+        inverse-dynamics derivative recursion at rest, all columns of H from one set of
+        composite inertias. Not for robots with enforced mimic joints."""
     def mass_matrix_inverse(self, q: npt.ArrayLike, out: _FloatArray | None = None) -> _FloatArray:
         """H(q)⁻¹ (n×n, symmetric, or (N, n, n) for a batch), computed directly by the
         articulated-body recursion (Carpentier 2018), not by inverting H. Raises ValueError
@@ -1159,6 +1166,13 @@ def set_num_threads(n: int) -> None:
     Overrides the environment variable ROBODYN_NUM_THREADS.
     """
 
+def _ffi_register(robot: Robot | FloatingRobot) -> int:
+    """The registry key of `robot` (a Robot or FloatingRobot) for robodyn.jax's XLA custom
+    calls, which find the robot by it (registered on first use, kept for the process)."""
+def _ffi_value_handler() -> int:
+    """The address of the XLA FFI handler of robodyn.jax's values (for jax.ffi.pycapsule)."""
+def _ffi_partials_handler() -> int:
+    """The address of the XLA FFI handler of robodyn.jax's values with their partials."""
 def get_num_threads() -> int:
     """The number of threads the next batched call will use: set_num_threads, else the
     environment variable ROBODYN_NUM_THREADS (read at first use), else the number of cores.

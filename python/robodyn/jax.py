@@ -155,7 +155,10 @@ _FFI_OPS = {
     "forward_kinematics": 5,
     "jacobian": 6,
 }
-_ffi_state: dict[str, bool] = {}
+_FFI_PARTIALS_TARGET = "robodyn_partials"
+# the operations whose partials the handler computes (fixed-base robots without mimic joints)
+_FFI_PARTIALS = ("inverse_dynamics", "forward_dynamics", "mass_matrix", "gravity_torques", "bias_torques")
+_ffi_state: dict = {}
 
 
 def _ffi_available() -> bool:
@@ -173,9 +176,11 @@ def _ffi_available() -> bool:
 
             from . import _robodyn
 
-            handler = ctypes.cast(_robodyn._ffi_value_handler(), ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_void_p))
-            _ffi_state["handler"] = handler  # kept alive with the capsule
-            ffi.register_ffi_target(_FFI_TARGET, ffi.pycapsule(handler), platform="cpu")
+            kind = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_void_p)
+            for name, address in ((_FFI_TARGET, _robodyn._ffi_value_handler()), (_FFI_PARTIALS_TARGET, _robodyn._ffi_partials_handler())):
+                handler = ctypes.cast(address, kind)
+                _ffi_state[name] = handler  # kept alive with the capsule
+                ffi.register_ffi_target(name, ffi.pycapsule(handler), platform="cpu")
             ready = True
         _ffi_state["ready"] = ready
     return _ffi_state["ready"]
@@ -213,6 +218,29 @@ def _custom_call(op: _ops.Op, xs):
     return (out,)
 
 
+def _custom_call_partials(op: _ops.Op, which, xs):
+    """The values and the partials that `which` asks for, by robodyn's XLA handler (in the
+    order of ``op.partial_keys``), for a fixed-base robot."""
+    lead = xs[0].shape[:-1]
+    tails = list(op.out_tails()) + op.partial_tails(which)
+    specs = [_jax.ShapeDtypeStruct(lead + t, _jnp.float64) for t in tails]
+    call = _jax.ffi.ffi_call(_FFI_PARTIALS_TARGET, specs, vmap_method="broadcast_all")
+    mask = sum(1 << i for i, w in enumerate(which) if w)
+    out = call(*xs, robot=np.int64(_ops.ffi_key(op.robot)), op=np.int64(_FFI_OPS[op.name]), which=np.int64(mask))
+    return tuple(out)
+
+
+def _partials_by_custom_call(op: _ops.Op, xs) -> bool:
+    robot = op.robot
+    return (
+        op.name in _FFI_PARTIALS
+        and not _ops.is_floating(robot)
+        and not robot.mimic_joints
+        and xs[0].dtype == _jnp.float64
+        and _ffi_available()
+    )
+
+
 @functools.partial(_jax.custom_jvp, nondiff_argnums=(0,))
 def _apply(op: _ops.Op, *xs):
     if op.name in _FFI_OPS and xs[0].dtype == _jnp.float64 and _ffi_available():
@@ -223,6 +251,8 @@ def _apply(op: _ops.Op, *xs):
 @functools.partial(_jax.custom_jvp, nondiff_argnums=(0, 1))
 def _linearization(op: _ops.Op, which, *xs):
     """The values and the partials at the primal point (differentiable once)."""
+    if _partials_by_custom_call(op, xs):
+        return _custom_call_partials(op, which, xs)
     return _callback(op, which, xs)
 
 

@@ -9,10 +9,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use robodyn::algorithms::linearize::{linearize, step_derivatives, StepMethod};
+use robodyn::algorithms::mass_matrix_derivatives::mass_matrix_derivatives_into;
 use robodyn::algorithms::{aba_derivatives, minverse, rnea_derivatives};
 use robodyn::batch::{
     forward_dynamics_derivatives_rows, inverse_dynamics_derivatives_rows,
-    inverse_dynamics_derivatives_wrench_rows, linearize_rows, mass_matrix_inverse_rows,
+    inverse_dynamics_derivatives_wrench_rows, linearize_rows, mass_matrix_derivatives_rows,
+    mass_matrix_inverse_rows,
 };
 use robodyn::Robot;
 
@@ -139,6 +141,29 @@ impl PyRobot {
                 Ok(())
             },
             |start, m, out| mass_matrix_inverse_rows(r, qv.stretch(start, m), out),
+        )
+    }
+
+    /// ∂H/∂q, (n, n, n) ((N, n, n, n) for a batch) with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ: the
+    /// inverse-dynamics derivative recursion at rest, all columns of H from one set of
+    /// composite inertias. Not for robots with enforced mimic joints.
+    fn mass_matrix_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let r: &Robot = &self.inner;
+        let n = r.n();
+        let states = States::read(n, &[("q", q)])?;
+        let [qv] = states.views();
+        states.run_rows(
+            py,
+            r,
+            &self.ws,
+            "mass_matrix_derivatives",
+            &[n, n, n],
+            |ws, k, out| mass_matrix_derivatives_into(r, ws, qv.row(k), out),
+            |start, m, out| mass_matrix_derivatives_rows(r, qv.stretch(start, m), out),
         )
     }
 

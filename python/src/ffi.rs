@@ -13,9 +13,11 @@
 //! process, as XLA keeps what it compiled.
 
 use robodyn::algorithms::{aba, crba, forward_kinematics, jacobian, rnea};
+use robodyn::algorithms::{aba_derivatives, mass_matrix_derivatives, minverse, rnea_derivatives};
 use robodyn::batch::{
-    forward_dynamics_rows, gravity_torques_rows, inverse_dynamics_rows, jacobian_rows,
-    mass_matrix_rows, run_rows,
+    forward_dynamics_derivatives_rows, forward_dynamics_rows, gravity_torques_rows,
+    inverse_dynamics_derivatives_rows, inverse_dynamics_rows, jacobian_rows,
+    mass_matrix_derivatives_rows, mass_matrix_inverse_rows, mass_matrix_rows, run_rows,
 };
 use robodyn::{FloatingRobot, JacobianFrame, Robot, Workspace};
 use std::ffi::{c_char, c_void, CString};
@@ -171,6 +173,11 @@ pub(crate) fn register_floating(robot: &Arc<FloatingRobot>) -> usize {
 /// The address of the value handler, for `jax.ffi.pycapsule`.
 pub(crate) fn value_handler_address() -> usize {
     robodyn_value as *const () as usize
+}
+
+/// The address of the handler of the values with their partial derivatives.
+pub(crate) fn partials_handler_address() -> usize {
+    robodyn_partials as *const () as usize
 }
 
 /// An input or output buffer as a slice, with its leading (batch) dimensions.
@@ -357,29 +364,238 @@ unsafe fn execute(frame: &CallFrame) -> Result<(), String> {
     run(&model, op, l, f, &inputs, batch, out).map_err(|e| e.to_string())
 }
 
+/// The values with their partials for a fixed-base robot: `outs` the value, then the
+/// partials of the inputs in `which`, each n×n (∂H/∂q: n×n×n) a row, row-major.
+fn run_partials(
+    r: &Robot,
+    cached: &Mutex<Workspace>,
+    op: i64,
+    which: [bool; 3],
+    x: &[&[f64]],
+    batch: Option<usize>,
+    outs: &mut [&mut [f64]],
+) -> robodyn::Result<()> {
+    let n = r.n();
+    let nn = n * n;
+    let rows_error = |(k, e): robodyn::batch::RowError| {
+        robodyn::Error::invalid("batch", format!("row {k} to succeed"), e.to_string())
+    };
+    let rows = batch.unwrap_or(1);
+    let zeros = vec![0.0; rows * n];
+    // The inputs of the inverse-dynamics derivatives: (q, q̇, q̈) of ID, bias and gravity.
+    let id_inputs: [&[f64]; 3] = match op {
+        0 => [x[0], x[1], x[2]],
+        3 => [x[0], &zeros, &zeros],
+        _ => [x[0], x.get(1).copied().unwrap_or(&zeros), &zeros],
+    };
+    let mut ws_guard = cached.try_lock();
+    let mut fresh;
+    let ws: &mut Workspace = match ws_guard.as_deref_mut() {
+        Ok(ws) => ws,
+        Err(_) => {
+            fresh = Workspace::new(r);
+            &mut fresh
+        }
+    };
+    let (value, parts) = outs.split_first_mut().expect("a value result");
+    // The value, as robodyn.jax's value path computes it.
+    match (op, batch) {
+        (0, None) => value.copy_from_slice(rnea::rnea(r, ws, x[0], x[1], x[2], None)?.as_slice()),
+        (1, None) => value.copy_from_slice(aba::aba(r, ws, x[0], x[1], x[2])?.as_slice()),
+        (2, None) => value.copy_from_slice(crba::crba(r, ws, x[0])?.as_slice()),
+        (3, None) => value.copy_from_slice(rnea::gravity_torques(r, ws, x[0])?.as_slice()),
+        (4, None) => value.copy_from_slice(rnea::bias_torques(r, ws, x[0], x[1])?.as_slice()),
+        (0, Some(_)) => inverse_dynamics_rows(r, x[0], x[1], x[2], value).map_err(rows_error)?,
+        (1, Some(_)) => forward_dynamics_rows(r, x[0], x[1], x[2], value).map_err(rows_error)?,
+        (2, Some(_)) => mass_matrix_rows(r, x[0], value).map_err(rows_error)?,
+        (3, Some(_)) => gravity_torques_rows(r, x[0], value).map_err(rows_error)?,
+        (_, Some(m)) => run_rows(r, m, n, value, &|ws, k, o| {
+            let (q, qd) = (&x[0][k * n..(k + 1) * n], &x[1][k * n..(k + 1) * n]);
+            o.copy_from_slice(rnea::bias_torques(r, ws, q, qd)?.as_slice());
+            Ok(())
+        })
+        .map_err(rows_error)?,
+        _ => return Err(robodyn::Error::invalid("op", "0 to 4", op)),
+    }
+    let mut parts = parts.iter_mut();
+    let mut next = || parts.next().map(|p| &mut **p);
+    // Scatters the rows of a kernel's output (`per` values a row, `width` of them the
+    // part at `offset`) into a result.
+    let scatter = |src: &[f64], per: usize, offset: usize, width: usize, dst: &mut [f64]| {
+        for (d, s) in dst.chunks_mut(width).zip(src.chunks(per)) {
+            d.copy_from_slice(&s[offset..offset + width]);
+        }
+    };
+    match op {
+        0 | 3 | 4 => {
+            let count = if op == 3 { 1 } else { 2 };
+            if which[0] || (count == 2 && which[1]) {
+                let mut both = vec![0.0; rows * 2 * nn];
+                match batch {
+                    None => {
+                        let (a, b) = rnea_derivatives::rnea_derivatives(
+                            r,
+                            ws,
+                            id_inputs[0],
+                            id_inputs[1],
+                            id_inputs[2],
+                            None,
+                            false,
+                        )?;
+                        write_matrix(a, &mut both[..nn]);
+                        write_matrix(b, &mut both[nn..]);
+                    }
+                    Some(_) => inverse_dynamics_derivatives_rows(
+                        r,
+                        id_inputs[0],
+                        id_inputs[1],
+                        id_inputs[2],
+                        false,
+                        &mut both,
+                    )
+                    .map_err(rows_error)?,
+                }
+                for (i, wanted) in which.iter().take(count).enumerate() {
+                    if *wanted {
+                        scatter(
+                            &both,
+                            2 * nn,
+                            i * nn,
+                            nn,
+                            next().expect("a result per partial"),
+                        );
+                    }
+                }
+            }
+            if op == 0 && which[2] {
+                let h = next().expect("a result per partial");
+                match batch {
+                    None => h.copy_from_slice(crba::crba(r, ws, x[0])?.as_slice()),
+                    Some(_) => mass_matrix_rows(r, x[0], h).map_err(rows_error)?,
+                }
+            }
+        }
+        1 => {
+            if which[0] || which[1] {
+                let mut all = vec![0.0; rows * 3 * nn];
+                match batch {
+                    None => {
+                        let (a, b, c) =
+                            aba_derivatives::aba_derivatives(r, ws, x[0], x[1], x[2], false)?;
+                        write_matrix(a, &mut all[..nn]);
+                        write_matrix(b, &mut all[nn..2 * nn]);
+                        write_matrix(c, &mut all[2 * nn..]);
+                    }
+                    Some(_) => {
+                        forward_dynamics_derivatives_rows(r, x[0], x[1], x[2], false, &mut all)
+                            .map_err(rows_error)?
+                    }
+                }
+                for (i, wanted) in which.iter().enumerate() {
+                    if *wanted {
+                        scatter(
+                            &all,
+                            3 * nn,
+                            i * nn,
+                            nn,
+                            next().expect("a result per partial"),
+                        );
+                    }
+                }
+            } else if which[2] {
+                let minv = next().expect("a result per partial");
+                match batch {
+                    None => {
+                        minv.copy_from_slice(minverse::mass_matrix_inverse(r, ws, x[0])?.as_slice())
+                    }
+                    Some(_) => mass_matrix_inverse_rows(r, x[0], minv).map_err(rows_error)?,
+                }
+            }
+        }
+        _ => {
+            let dh = next().expect("a result per partial");
+            match batch {
+                None => mass_matrix_derivatives::mass_matrix_derivatives_into(r, ws, x[0], dh)?,
+                Some(_) => mass_matrix_derivatives_rows(r, x[0], dh).map_err(rows_error)?,
+            }
+        }
+    }
+    Ok(())
+}
+
+unsafe fn execute_partials(frame: &CallFrame) -> Result<(), String> {
+    let key = attribute(&frame.attrs, "robot")? as usize;
+    let op = attribute(&frame.attrs, "op")?;
+    let mask = attribute(&frame.attrs, "which")?;
+    let which = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
+    let model = REGISTRY
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .get(key)
+        .cloned()
+        .ok_or_else(|| format!("robot {key} is not registered"))?;
+    let Model::Fixed(r, cached) = &*model else {
+        return Err("the partials custom call serves fixed-base robots".into());
+    };
+    let mut inputs = Vec::with_capacity(frame.args.size as usize);
+    let mut batch = None;
+    for i in 0..frame.args.size as usize {
+        let v = view(*frame.args.items.add(i), "argument")?;
+        if i == 0 {
+            batch = v.batch;
+        }
+        inputs.push(std::slice::from_raw_parts(v.data as *const f64, v.len));
+    }
+    let mut outs = Vec::with_capacity(frame.rets.size as usize);
+    for i in 0..frame.rets.size as usize {
+        let o = view(*frame.rets.items.add(i), "result")?;
+        outs.push(std::slice::from_raw_parts_mut(o.data, o.len));
+    }
+    run_partials(r, cached, op, which, &inputs, batch, &mut outs).map_err(|e| e.to_string())
+}
+
 /// The value handler (XLA_FFI_Handler): answers the metadata query, and at the execute
 /// stage runs the value; an error (or a panic) becomes an XLA error with its message.
 unsafe extern "C" fn robodyn_value(frame: *mut CallFrame) -> *mut c_void {
+    handle(frame, execute)
+}
+
+/// The handler of a value with its partial derivatives (the linearization of
+/// `robodyn.jax`'s JVP rules): results the value, then ∂y/∂xᵢ for the inputs i of the
+/// attribute `which` (a bit mask), in input order.
+unsafe extern "C" fn robodyn_partials(frame: *mut CallFrame) -> *mut c_void {
+    handle(frame, execute_partials)
+}
+
+unsafe fn handle(
+    frame: *mut CallFrame,
+    body: unsafe fn(&CallFrame) -> Result<(), String>,
+) -> *mut c_void {
     let frame = &*frame;
-    let api = &*frame.api;
     let ext = frame.extension_start;
     if !ext.is_null() && (*ext).kind == EXTENSION_METADATA {
         let md = &mut *(*(ext as *mut MetadataExtension)).metadata;
-        // The handler uses only layouts of API major version 0 that every minor version
-        // keeps: it speaks the runtime's own version.
+        // The handler uses only layouts of API version 0.1 that later minor versions keep:
+        // it speaks the runtime's own version where the query says which (some runtimes
+        // ask with no API in the frame), else 0.1.
+        let (major, minor) = match frame.api.as_ref() {
+            Some(api) => (api.api_version.major, api.api_version.minor),
+            None => (0, 1),
+        };
         md.api_version = ApiVersion {
             struct_size: std::mem::size_of::<ApiVersion>(),
             extension_start: std::ptr::null_mut(),
-            major: api.api_version.major,
-            minor: api.api_version.minor,
+            major,
+            minor,
         };
         md.traits = 0;
         return std::ptr::null_mut();
     }
+    let api = &*frame.api;
     if frame.stage != STAGE_EXECUTE {
         return std::ptr::null_mut();
     }
-    let result = std::panic::catch_unwind(|| execute(frame))
+    let result = std::panic::catch_unwind(|| body(frame))
         .unwrap_or_else(|_| Err("robodyn: a kernel panicked".to_string()));
     match result {
         Ok(()) => std::ptr::null_mut(),

@@ -82,6 +82,12 @@ fn _ffi_value_handler() -> usize {
     ffi::value_handler_address()
 }
 
+/// The address of the XLA FFI handler of robodyn.jax's values with their partials.
+#[pyfunction]
+fn _ffi_partials_handler() -> usize {
+    ffi::partials_handler_address()
+}
+
 #[pymodule]
 fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -93,6 +99,7 @@ fn _robodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(_ffi_register, m)?)?;
     m.add_function(wrap_pyfunction!(_ffi_value_handler, m)?)?;
+    m.add_function(wrap_pyfunction!(_ffi_partials_handler, m)?)?;
     robot::register_models(m)?;
     simulation::register(m)?;
     urdf::register(m)?;

@@ -16,6 +16,7 @@ pub mod jacobian;
 pub mod jacobian_dot;
 pub mod linearize;
 pub mod manipulability;
+pub mod mass_matrix_derivatives;
 pub mod minverse;
 pub mod regressor;
 pub mod rnea;

@@ -713,3 +713,35 @@ mod tests {
         }
     }
 }
+
+/// ∂H/∂q ([`crate::algorithms::mass_matrix_derivatives`]) for the rows of the row-major
+/// array `q` (rows of n) into `out` (n³ values a row, entry (i, k, j) = ∂Hᵢₖ/∂qⱼ), in
+/// parallel over rows.
+///
+/// ```
+/// use robodyn::{batch, models};
+/// let arm = models::puma560();
+/// let n = arm.n();
+/// let q: Vec<f64> = (0..3 * n).map(|i| (i as f64 * 0.3).sin()).collect();
+/// let mut out = vec![0.0; 3 * n * n * n];
+/// batch::mass_matrix_derivatives_rows(&arm, &q, &mut out).unwrap();
+/// assert_eq!(&out[n * n * n..2 * n * n * n], &arm.mass_matrix_derivatives(&q[n..2 * n]).unwrap()[..]);
+/// ```
+pub fn mass_matrix_derivatives_rows(
+    robot: &Robot,
+    q: &[f64],
+    out: &mut [f64],
+) -> std::result::Result<(), RowError> {
+    let n = robot.n();
+    let inputs = [("q", q)];
+    let arrays = RowArrays::new("mass_matrix_derivatives", &inputs, n);
+    let rows = arrays.rows(out, n * n * n)?;
+    super::run_rows(robot, rows, n * n * n, out, &|ws, k, o| {
+        crate::algorithms::mass_matrix_derivatives::mass_matrix_derivatives_into(
+            robot,
+            ws,
+            row(q, n, k),
+            o,
+        )
+    })
+}

@@ -120,7 +120,21 @@ def test_jacobians_are_robodyns_derivative_matrices(robot):
     np.testing.assert_allclose(jb, B, rtol=1e-14, atol=1e-14)
 
 
-def test_the_vmap_of_a_gradient_is_one_batched_call(monkeypatch):
+def test_the_vmap_of_a_gradient_is_one_batched_custom_call():
+    robot = robodyn.models.panda()
+    Q, QD, QDD = states(robot, (50,), seed=9)
+
+    def cost(q, qd, qdd):
+        return jnp.sum(rj.inverse_dynamics(robot, q, qd, qdd) ** 2) + jnp.sum(rj.mass_matrix(robot, q))
+
+    hlo = jax.jit(jax.vmap(jax.grad(cost, argnums=(0, 1, 2)))).lower(Q, QD, QDD).as_text()
+    # One custom call of robodyn's partials handler for each function, on the 50 states.
+    assert hlo.count('custom_call_target="robodyn_partials"') + hlo.count("@robodyn_partials") == 2, hlo
+    assert "tensor<50x7xf64>" in hlo and "pure_callback" not in hlo
+
+
+def test_the_vmap_of_a_gradient_is_one_batched_callback(monkeypatch):
+    monkeypatch.setenv("ROBODYN_JAX_FFI", "0")
     robot = robodyn.models.panda()
     calls = []
     host = rj._Host.__call__
@@ -140,11 +154,15 @@ def test_the_vmap_of_a_gradient_is_one_batched_call(monkeypatch):
     np.testing.assert_allclose(grads[1], want_qd, rtol=1e-12, atol=1e-10)
 
 
-def test_only_the_derivatives_the_tangents_need_are_computed(monkeypatch):
+@pytest.mark.parametrize("ffi", ["1", "0"])
+def test_only_the_derivatives_the_tangents_need_are_computed(monkeypatch, ffi):
+    monkeypatch.setenv("ROBODYN_JAX_FFI", ffi)
     robot = robodyn.models.puma560()
     seen = []
     host = rj._Host.__call__
     monkeypatch.setattr(rj._Host, "__call__", lambda self, x: seen.append(self.which) or host(self, x))
+    calls = rj._custom_call_partials
+    monkeypatch.setattr(rj, "_custom_call_partials", lambda op, which, xs: seen.append(which) or calls(op, which, xs))
     q, qd, qdd = states(robot, seed=10)
     jax.grad(lambda a: jnp.sum(rj.inverse_dynamics(robot, q, qd, a)))(qdd)
     jax.grad(lambda a: jnp.sum(rj.forward_dynamics(robot, q, qd, a)))(qdd)

@@ -1,0 +1,134 @@
+//! The derivative of the joint-space inertia matrix, ∂H/∂q (n × n × n), by one pass of
+//! composite inertias and the inverse-dynamics derivative recursion at rest.
+//!
+//! Column k of H is the RNEA at q̇ = 0, q̈ = eₖ without gravity, H eₖ = τ(q, 0, eₖ), so its
+//! derivative is the recursion of [`super::rnea_derivatives`] (Carpentier & Mansard, RSS
+//! 2018) at that point. At rest every velocity vanishes, and with it δvⱼ and the inertia
+//! rates Ẏ; the accelerations are aᵢ = Sₖ for the bodies of k's subtree and 0 elsewhere. In
+//! the base frame, with Sᵢ the joint axes, I^cᵢ the composite inertias and j ⪯ i read "j is
+//! i or an ancestor of i":
+//!
+//!   δaⱼ = Sₖ × Sⱼ if k ≺ j (a strict ancestor), else 0;
+//!   Fᵢ = I^cᵢ Sₖ if k ⪯ i,  I^cₖ Sₖ if i ≺ k,  else 0   (the composite force);
+//!   ∂Hᵢₖ/∂qⱼ = (I^cᵢSᵢ)ᵀ δaⱼ                     (j ⪯ i),
+//!   ∂Hⱼₖ/∂qᵢ = Sⱼᵀ (Sᵢ ×* Fᵢ + I^cᵢ δaᵢ)          (j ≺ i),
+//!
+//! and the entries of joints on different branches are zero. The poses, axes and
+//! composites are computed once for all k: O(n²d) for depth d, against n passes of the
+//! derivative recursion (each with its poses, velocities and inertia rates) for the columns
+//! one by one. The motor inertias of H are constant and have no derivative.
+
+use super::check_workspace;
+use super::forward_kinematics::joint_poses_then;
+use crate::error::{check_output, check_vector, Error, Result};
+use crate::model::Robot;
+use crate::spatial::Motion;
+use crate::workspace::Workspace;
+
+/// ∂H/∂q into `out` (n³ values, entry (i, k, j) = ∂Hᵢₖ/∂qⱼ at (i·n + k)·n + j), by the
+/// recursion of the module documentation.
+///
+/// ```
+/// use robodyn::{models, Workspace, algorithms::mass_matrix_derivatives::mass_matrix_derivatives_into};
+/// let puma = models::puma560();
+/// let (n, q) = (puma.n(), [0.1, -0.4, 0.3, 0.2, -0.1, 0.5]);
+/// let mut ws = Workspace::new(&puma);
+/// let mut dh = vec![0.0; n * n * n];
+/// mass_matrix_derivatives_into(&puma, &mut ws, &q, &mut dh).unwrap();
+/// // ∂H₀₀/∂q₁ against a central difference of the CRBA.
+/// let h = |x: f64| { let mut p = q; p[1] += x; puma.mass_matrix(&p).unwrap()[(0, 0)] };
+/// let fd = (h(1e-6) - h(-1e-6)) / 2e-6;
+/// assert!((dh[1] - fd).abs() < 1e-7);
+/// ```
+pub fn mass_matrix_derivatives_into(
+    robot: &Robot,
+    ws: &mut Workspace,
+    q: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    if robot.coupled().is_some() {
+        return Err(Error::invalid(
+            "robot",
+            "a robot without enforced mimic joints",
+            "mimic joints",
+        ));
+    }
+    check_workspace(robot, ws)?;
+    let n = robot.n();
+    check_vector("q", q, n)?;
+    if out.len() != n * n * n {
+        return Err(Error::shape(
+            "out",
+            format!("{} values (n³)", n * n * n),
+            format!("{} values", out.len()),
+        ));
+    }
+    let Workspace {
+        o_m_i,
+        sin_q,
+        cos_q,
+        derivatives: d,
+        ..
+    } = ws;
+    d.ensure(n);
+    let (s, ic, end, p, da) = (&mut d.s, &mut d.ic, &mut d.end, &mut d.h, &mut d.dv);
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
+        let joint = &robot.joints[i];
+        s[i] = joint.subspace_in(oi);
+        ic[i] = joint.inertia_in(oi);
+        end[i] = i + 1;
+    });
+    for i in (0..n).rev() {
+        if let Some(p) = robot.joints[i].parent {
+            let c = ic[i];
+            ic[p] += c;
+            end[p] = end[p].max(end[i]);
+        }
+    }
+    // P = I^c S per joint; δa (one per joint) is the scratch of the current column k.
+    for i in 0..n {
+        p[i] = ic[i].mul_motion(&s[i]);
+    }
+    out.fill(0.0);
+    for k in 0..n {
+        let sk = s[k];
+        let below = |i: usize| k <= i && i < end[k];
+        for j in 0..n {
+            da[j] = if k < j && j < end[k] {
+                sk.cross_motion(&s[j])
+            } else {
+                Motion::ZERO
+            };
+        }
+        for i in 0..n {
+            let force = if below(i) {
+                ic[i].mul_motion(&sk)
+            } else if i < k && k < end[i] {
+                ic[k].mul_motion(&sk)
+            } else {
+                continue;
+            };
+            let entry = |r: usize, j: usize| (r * n + k) * n + j;
+            out[entry(i, i)] = da[i].dot(&p[i]);
+            let w = s[i].cross_force(&force) + ic[i].mul_motion(&da[i]);
+            for run in robot.ancestor_runs(i) {
+                for j in run {
+                    out[entry(i, j)] = da[j].dot(&p[i]);
+                    out[entry(j, i)] = s[j].dot(&w);
+                }
+            }
+        }
+    }
+    check_output("mass_matrix_derivatives", out, &[("q", q)])
+}
+
+impl Robot {
+    /// ∂H/∂q, n × n × n with entry (i, k, j) = ∂Hᵢₖ/∂qⱼ (row-major); see
+    /// [`mass_matrix_derivatives_into`].
+    pub fn mass_matrix_derivatives(&self, q: &[f64]) -> Result<Vec<f64>> {
+        let n = self.n();
+        let mut out = vec![0.0; n * n * n];
+        mass_matrix_derivatives_into(self, &mut Workspace::new(self), q, &mut out)?;
+        Ok(out)
+    }
+}
