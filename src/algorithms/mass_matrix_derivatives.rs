@@ -20,9 +20,12 @@
 
 use super::check_workspace;
 use super::forward_kinematics::joint_poses_then;
+use super::rnea_derivatives::Derivatives;
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::model::Robot;
-use crate::spatial::Motion;
+use crate::scalar::Real;
+use crate::spatial::{ForceT, InertiaT, MotionT, PoseT};
 use crate::workspace::Workspace;
 
 /// ∂H/∂q into `out` (n³ values, entry (i, k, j) = ∂Hᵢₖ/∂qⱼ at (i·n + k)·n + j), by the
@@ -63,15 +66,42 @@ pub fn mass_matrix_derivatives_into(
             format!("{} values", out.len()),
         ));
     }
-    let Workspace {
-        o_m_i,
-        sin_q,
-        cos_q,
-        derivatives: d,
-        ..
-    } = ws;
-    d.ensure(n);
-    let (s, ic, end, p, da) = (&mut d.s, &mut d.ic, &mut d.end, &mut d.h, &mut d.dv);
+    ws.derivatives.ensure(n);
+    mass_matrix_derivatives_passes(robot, ws, q, out);
+    check_output("mass_matrix_derivatives", out, &[("q", q)])
+}
+
+dispatched! {
+    /// The passes of the module documentation into `out` (no checks).
+    fn mass_matrix_derivatives_passes(robot: &Robot, ws: &mut Workspace, q: &[f64], out: &mut [f64]) {
+        let Workspace { o_m_i, sin_q, cos_q, derivatives: d, .. } = ws;
+        let Derivatives { s, ic, end, h, dv, .. } = d;
+        view!(q, o_m_i, sin_q, cos_q, out);
+        passes_of(robot, q, o_m_i, sin_q, cos_q, arith::of(&mut s[..]), arith::of(&mut ic[..]), end, arith::of(&mut h[..]), arith::of(&mut dv[..]), out);
+    }
+}
+
+/// The passes for any scalar. By the symmetry of H, column k's pass fills only the rows of
+/// k's subtree (rows i ≥ k in depth-first order) and mirrors them: ∂Hₖᵢ/∂q = ∂Hᵢₖ/∂q. For
+/// i in the subtree of k, Fᵢ = I^cᵢSₖ and δaᵢ = Sₖ × Sᵢ (0 for i = k); the row entries are
+/// those of the j strictly between k and i on the path, the column entries those of the j
+/// from k to the parent of i.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn passes_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    s: &mut [MotionT<T>],
+    ic: &mut [InertiaT<T>],
+    end: &mut [usize],
+    p: &mut [ForceT<T>],
+    da: &mut [MotionT<T>],
+    out: &mut [T],
+) {
+    let n = robot.n();
     joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
         let joint = &robot.joints[i];
         s[i] = joint.subspace_in(oi);
@@ -79,47 +109,42 @@ pub fn mass_matrix_derivatives_into(
         end[i] = i + 1;
     });
     for i in (0..n).rev() {
-        if let Some(p) = robot.joints[i].parent {
+        if let Some(parent) = robot.joints[i].parent {
             let c = ic[i];
-            ic[p] += c;
-            end[p] = end[p].max(end[i]);
+            ic[parent] += c;
+            end[parent] = end[parent].max(end[i]);
         }
     }
-    // P = I^c S per joint; δa (one per joint) is the scratch of the current column k.
     for i in 0..n {
         p[i] = ic[i].mul_motion(&s[i]);
     }
-    out.fill(0.0);
+    out[..n * n * n].fill(T::ZERO);
+    let entry = |r: usize, c: usize, j: usize| (r * n + c) * n + j;
     for k in 0..n {
         let sk = s[k];
-        let below = |i: usize| k <= i && i < end[k];
-        for j in 0..n {
-            da[j] = if k < j && j < end[k] {
-                sk.cross_motion(&s[j])
-            } else {
-                Motion::ZERO
-            };
+        da[k] = MotionT::ZERO;
+        for j in k + 1..end[k] {
+            da[j] = sk.cross_motion(&s[j]);
         }
-        for i in 0..n {
-            let force = if below(i) {
-                ic[i].mul_motion(&sk)
-            } else if i < k && k < end[i] {
-                ic[k].mul_motion(&sk)
-            } else {
-                continue;
-            };
-            let entry = |r: usize, j: usize| (r * n + k) * n + j;
-            out[entry(i, i)] = da[i].dot(&p[i]);
+        for i in k..end[k] {
+            let force = ic[i].mul_motion(&sk);
             let w = s[i].cross_force(&force) + ic[i].mul_motion(&da[i]);
-            for run in robot.ancestor_runs(i) {
-                for j in run {
-                    out[entry(i, j)] = da[j].dot(&p[i]);
-                    out[entry(j, i)] = s[j].dot(&w);
-                }
+            let mut j = robot.joints[i].parent;
+            while let Some(jj) = j.filter(|&jj| jj >= k) {
+                // row i over the joints strictly between k and i, column i over k … λ(i)
+                let x = da[jj].dot(&p[i]);
+                let y = s[jj].dot(&w);
+                out[entry(i, k, jj)] = x;
+                out[entry(k, i, jj)] = x;
+                out[entry(jj, k, i)] = y;
+                out[entry(k, jj, i)] = y;
+                j = robot.joints[jj].parent;
             }
+            let x = da[i].dot(&p[i]);
+            out[entry(i, k, i)] = x;
+            out[entry(k, i, i)] = x;
         }
     }
-    check_output("mass_matrix_derivatives", out, &[("q", q)])
 }
 
 impl Robot {
