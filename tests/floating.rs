@@ -386,3 +386,89 @@ fn step_derivatives_agree_with_differences_on_the_manifold() {
         }
     }
 }
+
+#[test]
+fn constrained_dynamics_derivatives_agree_with_differences() {
+    use robodyn::contact::{ConstrainedDynamics, Contact, ContactKind};
+    use robodyn::Pose;
+    let robot = biped();
+    let tree = robot.fixed_base();
+    let foot = tree.link_index("link", "l_foot").unwrap();
+    let shank = tree.link_index("link", "r_shank").unwrap();
+    let imu = tree.link_index("link", "imu").unwrap();
+    let sets = vec![
+        // a point foot and a welded shank, held where they are
+        vec![
+            Contact::new(foot, ContactKind::Point, Pose::translation(0.0, 0.0, -0.02)),
+            Contact::new(
+                shank,
+                ContactKind::Frame,
+                Pose::translation(0.0, 0.0, -0.25),
+            ),
+        ],
+        // a loop closing the two legs, and a point on the trunk's fixed sensor
+        vec![
+            Contact {
+                link: foot,
+                kind: ContactKind::Frame,
+                placement: Pose::translation(0.01, 0.0, 0.0),
+                other: Some(shank),
+                other_placement: Some(Pose::translation(0.0, 0.2, -0.1)),
+            },
+            Contact::new(imu, ContactKind::Point, Pose::translation(0.0, 0.05, 0.0)),
+        ],
+    ];
+    let nv = robot.nv();
+    let mut ws = robot.workspace();
+    let mut cd = ConstrainedDynamics::new();
+    for contacts in &sets {
+        for gains in [(0.0, 0.0), (30.0, 7.0)] {
+            for (q, v, tau) in states(&robot, 2) {
+                let (_, d) = cd
+                    .derivatives(&robot, &mut ws, &q, &v, &tau, contacts, gains, 0.0)
+                    .unwrap();
+                let mut solve = |q: &[f64], v: &[f64], t: &[f64]| {
+                    let s = cd
+                        .forward(&robot, &mut ws, q, v, t, contacts, gains, 0.0)
+                        .unwrap();
+                    let mut x = s.qdd;
+                    x.extend(s.forces);
+                    x
+                };
+                let h = 1e-6;
+                for k in 0..nv {
+                    let e = |s: f64| unit(nv, k, s * h);
+                    let cols = [
+                        (
+                            solve(&robot.integrate(&q, &e(1.0), 1.0).unwrap(), &v, &tau),
+                            solve(&robot.integrate(&q, &e(-1.0), 1.0).unwrap(), &v, &tau),
+                        ),
+                        (
+                            solve(&q, &plus(&v, &e(1.0)), &tau),
+                            solve(&q, &plus(&v, &e(-1.0)), &tau),
+                        ),
+                        (
+                            solve(&q, &v, &plus(&tau, &e(1.0))),
+                            solve(&q, &v, &plus(&tau, &e(-1.0))),
+                        ),
+                    ];
+                    let mats = [
+                        (&d.dqdd_dq, &d.df_dq),
+                        (&d.dqdd_dv, &d.df_dv),
+                        (&d.dqdd_dtau, &d.df_dtau),
+                    ];
+                    for (which, ((p, m), (da, df))) in cols.iter().zip(mats).enumerate() {
+                        for i in 0..p.len() {
+                            let fd = (p[i] - m[i]) / (2.0 * h);
+                            let got = if i < nv { da[(i, k)] } else { df[(i - nv, k)] };
+                            assert!(
+                                (got - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                                "gains {gains:?} input {which} column {k} entry {i}: {got} vs {fd}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -343,6 +343,20 @@ class FloatingRobot:
         `forces` (m,) are what the environment exerts on the robot, in contact
         order, world axes. `damping` μ ≥ 0 regularises a redundant or singular
         contact set ((Λ⁻¹ + μ1) f = …); at 0 a singular one gets least-norm forces."""
+    def constrained_dynamics_derivatives(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        contacts: Sequence[Any],
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+        """(∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ, ∂f/∂q, ∂f/∂v, ∂f/∂τ): the analytical derivatives of
+        `constrained_dynamics` (same arguments), q in the tangent space; each
+        (nv, nv) for q̈ and (m, nv) for the forces ((N, ...) for a batch).
+        Pinocchio's `computeConstraintDynamicsDerivatives`. Not for robots with
+        enforced mimic joints."""
     def impulse_dynamics(
         self, q: npt.ArrayLike, v_minus: npt.ArrayLike, contacts: Sequence[Any], restitution: float = 0.0, damping: float = 0.0
     ) -> tuple[_FloatArray, _FloatArray]:
@@ -951,6 +965,20 @@ class Robot:
         `forces` (m,) are what the environment exerts on the robot, in contact
         order, world axes. `damping` μ ≥ 0 regularises a redundant or singular
         contact set ((Λ⁻¹ + μ1) f = …); at 0 a singular one gets least-norm forces."""
+    def constrained_dynamics_derivatives(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        contacts: Sequence[Any],
+        baumgarte: tuple[float, float] | None = None,
+        damping: float = 0.0,
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+        """(∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ, ∂f/∂q, ∂f/∂v, ∂f/∂τ): the analytical derivatives of
+        `constrained_dynamics` (same arguments), q in the tangent space; each
+        (nv, nv) for q̈ and (m, nv) for the forces ((N, ...) for a batch).
+        Pinocchio's `computeConstraintDynamicsDerivatives`. Not for robots with
+        enforced mimic joints."""
     def impulse_dynamics(
         self, q: npt.ArrayLike, v_minus: npt.ArrayLike, contacts: Sequence[Any], restitution: float = 0.0, damping: float = 0.0
     ) -> tuple[_FloatArray, _FloatArray]:

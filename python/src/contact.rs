@@ -1,13 +1,14 @@
 //! Contacts on `Robot` and `FloatingRobot`: contact Jacobians and drifts, constrained and
 //! impulse dynamics, inverse dynamics with contacts.
 
-use super::arrays::{pose_arg, States};
+use super::arrays::{pose_arg, split_parts, write_matrix, States};
 use super::floating::PyFloatingRobot;
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::PyArrayDyn;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 use robodyn::contact::{rows_of, ConstrainedDynamics, Contact, ContactKind, Multibody};
 use robodyn::{Robot, Workspace};
 use std::sync::Mutex;
@@ -211,6 +212,75 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
         split(py, joined, nv)
     }
 
+    /// The derivatives of constrained forward dynamics, joined per state as
+    /// [∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ (nv × nv each), ∂f/∂q, ∂f/∂v, ∂f/∂τ (m × nv each)], row-major.
+    #[allow(clippy::too_many_arguments)]
+    pub fn derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        contacts: &Bound<'py, PyAny>,
+        baumgarte: Option<(f64, f64)>,
+        damping: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let cs = contacts_arg(self.robot.tree(), contacts)?;
+        let m = rows_of(self.robot.tree(), &cs).map_err(to_py_err)?;
+        let (nq, nv) = self.widths();
+        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
+        let rows = states.rows;
+        let views = states.all_views();
+        let (r, gains) = (self.robot, pair(baumgarte));
+        let per = 3 * nv * nv + 3 * m * nv;
+        let joined = states.run(
+            py,
+            r.tree(),
+            self.ws,
+            "constrained_dynamics_derivatives",
+            &[per],
+            |ws, k, out| {
+                let (_, d) = ConstrainedDynamics::new().derivatives(
+                    r,
+                    ws,
+                    views[0].row(k),
+                    views[1].row(k),
+                    views[2].row(k),
+                    &cs,
+                    gains,
+                    damping,
+                )?;
+                let mut at = 0;
+                for x in [
+                    &d.dqdd_dq,
+                    &d.dqdd_dv,
+                    &d.dqdd_dtau,
+                    &d.df_dq,
+                    &d.df_dv,
+                    &d.df_dtau,
+                ] {
+                    let len = x.len();
+                    write_matrix(x, &mut out[at..at + len]);
+                    at += len;
+                }
+                Ok(())
+            },
+        )?;
+        split_parts(
+            py,
+            joined,
+            rows,
+            &[
+                &[nv, nv],
+                &[nv, nv],
+                &[nv, nv],
+                &[m, nv],
+                &[m, nv],
+                &[m, nv],
+            ],
+        )
+    }
+
     pub fn impulse<'py>(
         &self,
         py: Python<'py>,
@@ -383,6 +453,31 @@ macro_rules! contact_methods {
                     ws: $robot.workspace(),
                 }
                 .forward(py, q, v, tau, contacts, baumgarte, damping)
+            }
+
+            /// (∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ, ∂f/∂q, ∂f/∂v, ∂f/∂τ): the analytical derivatives of
+            /// `constrained_dynamics` (same arguments), q in the tangent space; each
+            /// (nv, nv) for q̈ and (m, nv) for the forces ((N, ...) for a batch).
+            /// Pinocchio's `computeConstraintDynamicsDerivatives`. Not for robots with
+            /// enforced mimic joints.
+            #[pyo3(signature = (q, v, tau, contacts, baumgarte = None, damping = 0.0))]
+            #[allow(clippy::too_many_arguments)]
+            fn constrained_dynamics_derivatives<'py>(
+                &self,
+                py: Python<'py>,
+                q: &Bound<'py, PyAny>,
+                v: &Bound<'py, PyAny>,
+                tau: &Bound<'py, PyAny>,
+                contacts: &Bound<'py, PyAny>,
+                baumgarte: Option<(f64, f64)>,
+                damping: f64,
+            ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+                let $robot = self;
+                Contacts {
+                    robot: $robot.multibody(),
+                    ws: $robot.workspace(),
+                }
+                .derivatives(py, q, v, tau, contacts, baumgarte, damping)
             }
 
             /// (v⁺, impulses): the velocity just after an impact on `contacts` and the

@@ -337,6 +337,36 @@ impl ConstrainedDynamics {
         Ok((tau, f.as_slice().to_vec(), residual))
     }
 
+    /// J_c of the last solve (m × nv, row-major).
+    pub(super) fn jacobian_rows(&self) -> &[f64] {
+        &self.rows
+    }
+
+    /// Solves H a = r₁ + J_cᵀ f, J_c a = r₂ (Λ⁻¹ damped by μ) with the factorisation of the
+    /// last [`Self::forward`]: a into `r1`, f into `r2`.
+    pub(super) fn solve_columns<R: Multibody>(
+        &mut self,
+        robot: &R,
+        r1: &mut [f64],
+        r2: &mut [f64],
+        damping: f64,
+    ) {
+        let (nv, m) = (robot.nv(), r2.len());
+        let (l, parents) = (self.h.as_slice(), &self.parents);
+        dense::ltl_solve_transposed(l, nv, parents, r1);
+        if m > 0 {
+            let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv); // Yᵀ
+            let z = nalgebra::DVectorView::from_slice(r1, nv);
+            let mut f = nalgebra::DVectorViewMut::from_slice(r2, m);
+            f.gemv(-1.0, &yt, &z, 1.0);
+            solve_psd_in_place(&self.g, m, damping, r2, &mut self.work);
+            let f = nalgebra::DVectorView::from_slice(r2, m);
+            let mut a = nalgebra::DVectorViewMut::from_slice(r1, nv);
+            a.gemv_tr(1.0, &yt, &f, 1.0);
+        }
+        dense::ltl_solve_lower(l, nv, parents, r1);
+    }
+
     /// J_c (m × nv, row-major) of `contacts` at q.
     pub fn jacobian<R: Multibody>(
         &mut self,

@@ -16,10 +16,12 @@
 //! inverse inertia Λ⁻¹ = J_c H⁻¹ J_cᵀ = YᵀY (m × m), never the (nv + m)² KKT matrix.
 
 mod dense;
+mod derivatives;
 mod dynamics;
 mod kinematics;
 pub mod simulate;
 
+pub use derivatives::ConstrainedDerivatives;
 pub use dynamics::{constrained_dynamics_batch, ConstrainedDynamics, ContactSolve};
 
 use crate::error::{Error, Result};
@@ -137,6 +139,18 @@ pub trait Multibody {
     fn base_twist(&self, v: &[f64]) -> Option<crate::spatial::Motion>;
     /// The world pose of link `link` (checked state).
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose>;
+    /// ∂τ/∂q (tangent) and ∂τ/∂v of the RNEA at (q, v, a), nv × nv row-major each, leaving
+    /// the pass (twists, accelerations, axes in the tree's base frame) in `ws.derivatives`
+    /// and the joint poses in `ws.o_m_i`.
+    fn rnea_derivatives_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: &mut [f64],
+        dv: &mut [f64],
+    ) -> Result<()>;
 }
 
 impl Multibody for Robot {
@@ -207,6 +221,26 @@ impl Multibody for Robot {
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         crate::algorithms::forward_kinematics::frame_pose(self, ws, q, Some(link))
     }
+    fn rnea_derivatives_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: &mut [f64],
+        dv: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n();
+        let (x, y) =
+            crate::algorithms::rnea_derivatives::rnea_derivatives(self, ws, q, v, a, None, false)?;
+        for r in 0..n {
+            for c in 0..n {
+                dq[r * n + c] = x[(r, c)];
+                dv[r * n + c] = y[(r, c)];
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Multibody for FloatingRobot {
@@ -263,6 +297,17 @@ impl Multibody for FloatingRobot {
     }
     fn link_pose(&self, ws: &mut Workspace, q: &[f64], link: usize) -> Result<Pose> {
         self.frame_pose(ws, q, Some(link))
+    }
+    fn rnea_derivatives_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        dq: &mut [f64],
+        dv: &mut [f64],
+    ) -> Result<()> {
+        FloatingRobot::rnea_derivatives_into(self, ws, q, v, a, dq, dv)
     }
 }
 

@@ -105,6 +105,25 @@ class Mapped:
         return self.back(qdd), forces, self.back(vplus), np.array(d.impulse_c).copy()
 
 
+    def derivatives(self, robot, contacts, q, v, tau):
+        """computeConstraintDynamicsDerivatives at (q, v, τ), in robodyn's coordinates."""
+        m, d = self.model, self.data
+        poses = [robot.forward_kinematics(q, link=c.link) @ (c.placement if c.placement is not None else np.eye(4)) for c in contacts]
+        models = pin.StdVec_RigidConstraintModel()
+        for c, p in zip(contacts, poses):
+            models.append(self.constraint(robot, c, p))
+        datas = pin.StdVec_RigidConstraintData()
+        for cm in models:
+            datas.append(cm.createData())
+        pin.initConstraintDynamics(m, d, models, datas)
+        prox = pin.ProximalSettings(1e-14, 0.0, 1)
+        pin.constraintDynamics(m, d, self.q(q), self.v(v), self.v(tau), models, datas, prox)
+        pin.computeConstraintDynamicsDerivatives(m, d, models, datas, prox)
+        square = lambda x: np.asarray(x)[np.ix_(self.iv, self.iv)]  # noqa: E731
+        wide = lambda x: np.asarray(x)[:, self.iv]  # noqa: E731
+        return (square(d.ddq_dq), square(d.ddq_dv), square(d.ddq_dtau), wide(d.dlambda_dq), wide(d.dlambda_dv), wide(d.dlambda_dtau))
+
+
 def states(robot, seed, count=3):
     rng = np.random.default_rng(seed)
     for _ in range(count):
@@ -134,6 +153,30 @@ CASES = {
     "talos": ("talos_data/robots/talos_reduced.urdf", True, [Contact("leg_left_6_link", "frame"), Contact("leg_right_6_link", "frame")]),
     "ur5": ("ur_description/urdf/ur5_robot.urdf", False, [Contact("tool0", "frame", placement=np.array([[1, 0, 0, 0.02], [0, 0, -1, 0], [0, 1, 0, 0.05], [0, 0, 0, 1.0]]))]),
 }
+
+
+@needs_data
+@pytest.mark.parametrize("case", list(CASES))
+def test_constrained_dynamics_derivatives_agree_with_pinocchio(case):
+    """∂q̈/∂(q, v, τ) and ∂f/∂(q, v, τ) against computeConstraintDynamicsDerivatives (q in
+    the tangent space), and a batch row by row."""
+    rel, floating, contacts = CASES[case]
+    robot = load(rel, floating)
+    ref = Mapped(pin_model(rel, floating), robot)
+    names = ("dqdd_dq", "dqdd_dv", "dqdd_dtau", "df_dq", "df_dv", "df_dtau")
+    Q, V, T = [], [], []
+    for q, v, tau in states(robot, 7, count=2):
+        v = null_space_velocity(robot.contact_jacobian(q, contacts), v)
+        got = robot.constrained_dynamics_derivatives(q, v, tau, contacts)
+        want = ref.derivatives(robot, contacts, q, v, tau)
+        for name, a, b in zip(names, got, want):
+            # (a welded six-joint arm cannot move: its q̈ derivatives are rounding noise)
+            assert_close(a, b, f"{case} {name}", rtol=1e-7, scale=max(np.abs(b).max(), 1.0))
+        Q.append(q), V.append(v), T.append(tau)
+    batch = robot.constrained_dynamics_derivatives(np.array(Q), np.array(V), np.array(T), contacts)
+    for k in range(len(Q)):
+        for a, b in zip(batch, robot.constrained_dynamics_derivatives(Q[k], V[k], T[k], contacts)):
+            assert np.array_equal(a[k], b)
 
 
 @needs_data
