@@ -82,13 +82,14 @@ CPP_NAMES = {
     "com_jacobian": "com_jacobian",  # jacobianCenterOfMass
     "centroidal_map": "centroidal_map",  # ccrba (A_g and h_g)
     "constrained_dynamics": "constrained_dynamics",  # constraintDynamics, proximal mu = 0, 1 iteration
+    "constrained_dynamics_derivatives": "constrained_dynamics_derivatives",  # constraintDynamics + computeConstraintDynamicsDerivatives
     "impulse_dynamics": "impulse_dynamics",  # impulseDynamics, likewise
 }
 RUST_ALGORITHMS = ["rnea", "crba", "aba", "forward_kinematics", "jacobian", "gravity", "jacobian_dot"]
 RUST_ALGORITHMS += ["regressor"]
 RUST_ALGORITHMS += ["rnea_derivatives", "aba_derivatives", "minverse"]
 RUST_ALGORITHMS += ["center_of_mass", "com_jacobian", "centroidal_map"]
-RUST_ALGORITHMS += ["constrained_dynamics", "impulse_dynamics"]
+RUST_ALGORITHMS += ["constrained_dynamics", "impulse_dynamics", "constrained_dynamics_derivatives"]
 RUST_BATCHED = ["rnea", "crba", "aba", "gravity", "jacobian"]  # `<algorithm>_batch/<robot>`: time per state
 RUST_BATCHED += ["regressor"]
 RUST_BATCHED += ["rnea_derivatives", "aba_derivatives", "minverse"]

@@ -521,6 +521,35 @@ fn floating_benches(c: &mut Criterion) {
                 )
             })
         });
+        let mut mats = vec![0.0; 3 * nv * nv];
+        c.bench_function(&format!("rnea_derivatives/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                let (dq, rest) = mats.split_at_mut(nv * nv);
+                robot
+                    .rnea_derivatives_into(
+                        &mut ws,
+                        &qs[i],
+                        &vs[i],
+                        &as_[i],
+                        dq,
+                        &mut rest[..nv * nv],
+                    )
+                    .unwrap();
+                black_box(dq[0])
+            })
+        });
+        c.bench_function(&format!("aba_derivatives/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                let (dq, rest) = mats.split_at_mut(nv * nv);
+                let (dv, minv) = rest.split_at_mut(nv * nv);
+                robot
+                    .aba_derivatives_into(&mut ws, &qs[i], &vs[i], &ts[i], dq, dv, minv)
+                    .unwrap();
+                black_box(dq[0])
+            })
+        });
         let mut big = vec![0.0; BATCH * nv * nv.max(6)];
         let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
             let mut g = c.benchmark_group(format!("{algorithm}_batch"));
@@ -610,6 +639,25 @@ fn floating_benches(c: &mut Criterion) {
                 black_box(
                     solver
                         .impulse(&robot, &mut ws, &qs[i], &vs[i], &contacts, 0.0, 0.0)
+                        .unwrap(),
+                )
+            })
+        });
+        c.bench_function(&format!("constrained_dynamics_derivatives/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                black_box(
+                    solver
+                        .derivatives(
+                            &robot,
+                            &mut ws,
+                            &qs[i],
+                            &vs[i],
+                            &ts[i],
+                            &contacts,
+                            (0.0, 0.0),
+                            0.0,
+                        )
                         .unwrap(),
                 )
             })

@@ -54,6 +54,7 @@ pub mod algorithms;
 pub mod batch;
 pub mod contact;
 pub mod control;
+mod dense;
 mod dh;
 mod dispatch;
 mod display;

@@ -80,8 +80,6 @@ pub struct Workspace {
     pub(crate) floating_b: DVector<f64>,
     /// Scratch of the floating robot's energy and centroidal momentum (H or A_g).
     pub(crate) floating_scratch: Vec<f64>,
-    /// nv × nv scratch of the floating robot's forward-dynamics derivatives.
-    pub(crate) floating_t: DMatrix<f64>,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -131,7 +129,6 @@ impl Workspace {
             floating_h: DMatrix::zeros(0, 0),
             floating_b: DVector::zeros(0),
             floating_scratch: Vec::new(),
-            floating_t: DMatrix::zeros(0, 0),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),

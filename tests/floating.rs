@@ -472,3 +472,62 @@ fn constrained_dynamics_derivatives_agree_with_differences() {
         }
     }
 }
+
+#[test]
+fn contact_batches_give_each_rows_answer() {
+    use robodyn::contact::{
+        constrained_dynamics_derivatives_batch, impulse_dynamics_batch, ConstrainedDynamics,
+        Contact, ContactKind,
+    };
+    use robodyn::Pose;
+    let robot = biped();
+    let tree = robot.fixed_base();
+    let contacts = vec![
+        Contact::new(
+            tree.link_index("link", "l_foot").unwrap(),
+            ContactKind::Point,
+            Pose::IDENTITY,
+        ),
+        Contact::new(
+            tree.link_index("link", "r_shank").unwrap(),
+            ContactKind::Frame,
+            Pose::IDENTITY,
+        ),
+    ];
+    let (nq, nv, m) = (robot.nq(), robot.nv(), 9);
+    let all = states(&robot, 5);
+    let join = |f: &dyn Fn(&(Vec<f64>, Vec<f64>, Vec<f64>)) -> &Vec<f64>| -> Vec<f64> {
+        all.iter().flat_map(|s| f(s).clone()).collect()
+    };
+    let (q, v, t) = (join(&|s| &s.0), join(&|s| &s.1), join(&|s| &s.2));
+    let per = 3 * nv * nv + 3 * m * nv;
+    let mut d = vec![0.0; all.len() * per];
+    constrained_dynamics_derivatives_batch(&robot, &q, &v, &t, &contacts, (10.0, 2.0), 0.0, &mut d)
+        .unwrap();
+    let mut imp = vec![0.0; all.len() * (nv + m)];
+    impulse_dynamics_batch(&robot, &q, &v, &contacts, 0.2, 0.0, &mut imp).unwrap();
+    let mut ws = robot.workspace();
+    let mut cd = ConstrainedDynamics::new();
+    for (k, (qk, vk, tk)) in all.iter().enumerate() {
+        let (_, x) = cd
+            .derivatives(&robot, &mut ws, qk, vk, tk, &contacts, (10.0, 2.0), 0.0)
+            .unwrap();
+        let row = &d[k * per..(k + 1) * per];
+        assert_eq!(row[0], x.dqdd_dq[(0, 0)]);
+        assert_eq!(row[1], x.dqdd_dq[(0, 1)]);
+        assert_eq!(row[per - 1], x.df_dtau[(m - 1, nv - 1)]);
+        assert_eq!(row[3 * nv * nv + nv], x.df_dq[(1, 0)]);
+        let s = cd
+            .impulse(&robot, &mut ws, qk, vk, &contacts, 0.2, 0.0)
+            .unwrap();
+        assert_eq!(&imp[k * (nv + m)..k * (nv + m) + nv], &s.qdd[..]);
+        assert_eq!(&imp[k * (nv + m) + nv..(k + 1) * (nv + m)], &s.forces[..]);
+    }
+    // a wrong shape is an error naming the argument
+    let e = impulse_dynamics_batch(&robot, &q[..nq + 1], &v, &contacts, 0.0, 0.0, &mut imp)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("v_minus") || e.to_string().contains('q'),
+        "{e}"
+    );
+}

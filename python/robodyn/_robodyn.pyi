@@ -312,15 +312,19 @@ class FloatingRobot:
         t_final: float,
         dt: float = 1e-3,
         torque: npt.ArrayLike | Callable[[float, _FloatArray, _FloatArray], npt.ArrayLike] | None = None,
-        method: Literal["rk4", "euler", "semi_implicit_euler"] = "rk4",
+        method: Literal["rk4", "euler", "semi_implicit_euler", "dopri5"] = "rk4",
         contacts: Sequence[Any] | None = None,
         baumgarte: tuple[float, float] | None = None,
         damping: float = 0.0,
+        rtol: float = 1e-8,
+        atol: float = 1e-10,
     ) -> FloatingSimulationResult:
         """Simulates from (q0, v0) for `t_final` s in steps of `dt` on the configuration space
         (q ⊕ v·dt: the quaternion stays of unit norm). `torque`: None (zero), an array (nv,)
         held constant, or a callable (t, q, v) -> (nv,) (the first six act on the base).
-        `method`: "rk4" (default) or "euler" (semi-implicit). With `contacts` (a list of
+        `method`: "rk4" (default), "euler" (semi-implicit) or "dopri5" (Dormand–Prince 5(4),
+        its steps adapted to `rtol`, `atol` within each dt, each stage taken in the tangent
+        space at the step's start). With `contacts` (a list of
         robodyn.Contact) the accelerations are the constrained dynamics with Baumgarte
         gains `baumgarte` = (kp, kd) and `damping`; their forces are recorded. Bad gains, a
         singular contact set or a massless body are a ValueError before the first step."""

@@ -563,14 +563,14 @@ pub(crate) fn simulate_multibody<R: Multibody>(
     t_final: f64,
     dt: f64,
     torque: Option<&Bound<'_, PyAny>>,
-    method: &str,
+    (method, rtol, atol): (&str, f64, f64),
     contacts: &[Contact],
     baumgarte: Option<(f64, f64)>,
     damping: f64,
 ) -> PyResult<robodyn::contact::simulate::FloatingSimulation> {
     use robodyn::contact::simulate::{simulate, FloatingIntegrator, Held};
     let nv = robot.nv();
-    let method = FloatingIntegrator::parse(method).map_err(to_py_err)?;
+    let method = FloatingIntegrator::parse_with(method, rtol, atol).map_err(to_py_err)?;
     let held = Held {
         contacts,
         baumgarte: pair(baumgarte),
@@ -626,7 +626,7 @@ pub(crate) fn simulate_held(
     t_final: f64,
     dt: f64,
     torque: Option<&Bound<'_, PyAny>>,
-    method: &str,
+    method: (&str, f64, f64),
     contacts: &Bound<'_, PyAny>,
     baumgarte: Option<(f64, f64)>,
     damping: f64,

@@ -671,11 +671,13 @@ impl PyFloatingRobot {
     /// Simulates from (q0, v0) for `t_final` s in steps of `dt` on the configuration space
     /// (q ⊕ v·dt: the quaternion stays of unit norm). `torque`: None (zero), an array (nv,)
     /// held constant, or a callable (t, q, v) -> (nv,) (the first six act on the base).
-    /// `method`: "rk4" (default) or "euler" (semi-implicit). With `contacts` (a list of
+    /// `method`: "rk4" (default), "euler" (semi-implicit) or "dopri5" (Dormand–Prince 5(4),
+    /// its steps adapted to `rtol`, `atol` within each dt, each stage taken in the tangent
+    /// space at the step's start). With `contacts` (a list of
     /// robodyn.Contact) the accelerations are the constrained dynamics with Baumgarte
     /// gains `baumgarte` = (kp, kd) and `damping`; their forces are recorded. Bad gains, a
     /// singular contact set or a massless body are a ValueError before the first step.
-    #[pyo3(signature = (q0, v0, t_final, dt = 1e-3, torque = None, method = "rk4", contacts = None, baumgarte = None, damping = 0.0))]
+    #[pyo3(signature = (q0, v0, t_final, dt = 1e-3, torque = None, method = "rk4", contacts = None, baumgarte = None, damping = 0.0, rtol = 1e-8, atol = 1e-10))]
     #[allow(clippy::too_many_arguments)]
     fn simulate(
         &self,
@@ -689,6 +691,8 @@ impl PyFloatingRobot {
         contacts: Option<&Bound<'_, PyAny>>,
         baumgarte: Option<(f64, f64)>,
         damping: f64,
+        rtol: f64,
+        atol: f64,
     ) -> PyResult<PyFloatingSimulationResult> {
         let fb = &*self.inner;
         let (nq, nv) = (fb.nq(), fb.nv());
@@ -699,7 +703,17 @@ impl PyFloatingRobot {
             None => Vec::new(),
         };
         let r = super::contact::simulate_multibody(
-            py, fb, &q0, &v0, t_final, dt, torque, method, &contacts, baumgarte, damping,
+            py,
+            fb,
+            &q0,
+            &v0,
+            t_final,
+            dt,
+            torque,
+            (method, rtol, atol),
+            &contacts,
+            baumgarte,
+            damping,
         )?;
         let rows = r.t.len();
         let m = if rows == 0 { 0 } else { r.forces.len() / rows };

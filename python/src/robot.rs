@@ -738,8 +738,9 @@ impl PyRobot {
     /// callable is called with the fraction done. `contacts` (a list of robodyn.Contact:
     /// held points, welded frames, closed loops) makes the accelerations the constrained
     /// dynamics, with Baumgarte gains `baumgarte` = (kp, kd) and `damping`: then `method`
-    /// is "euler" or "rk4", `torque` None, an array (n,) or a callable, without friction,
-    /// progress or store_every.
+    /// is "euler", "rk4" or "dopri5" (each step taken on the configuration space),
+    /// `torque` None, an array (n,) or a callable, without friction, progress or
+    /// store_every.
     #[pyo3(signature = (q0, qd0, t_final, dt = 1e-3, torque = None, method = "rk4", rtol = 1e-8, atol = 1e-10, friction = false, progress = None, friction_velocity = 0.01, store_every = 1, contacts = None, baumgarte = None, damping = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn simulate(
@@ -768,7 +769,17 @@ impl PyRobot {
                 ));
             }
             return super::contact::simulate_held(
-                py, self, q0, qd0, t_final, dt, torque, method, c, baumgarte, damping,
+                py,
+                self,
+                q0,
+                qd0,
+                t_final,
+                dt,
+                torque,
+                (method, rtol, atol),
+                c,
+                baumgarte,
+                damping,
             );
         }
         let args = super::simulation::SimulateArgs {

@@ -312,43 +312,35 @@ impl ConstrainedDynamics {
             }
             row += rows;
         }
-        // Right-hand sides: r₁ = −(∂RNEA − ∂(Jᵀf)) or −∂RNEA/∂v or eⱼ, r₂ = −∂α… or −k_d J.
-        let mut out = ConstrainedDerivatives {
-            dqdd_dq: DMatrix::zeros(nv, nv),
-            dqdd_dv: DMatrix::zeros(nv, nv),
-            dqdd_dtau: DMatrix::zeros(nv, nv),
-            df_dq: DMatrix::zeros(m, nv),
-            df_dv: DMatrix::zeros(m, nv),
-            df_dtau: DMatrix::zeros(m, nv),
-        };
-        let mut r1 = vec![0.0; nv];
-        let mut r2 = vec![0.0; m];
-        for col in 0..nv {
-            for which in 0..3 {
-                for i in 0..nv {
-                    r1[i] = match which {
-                        0 => -(dq[i * nv + col] - jtf[i * nv + col]),
-                        1 => -dv[i * nv + col],
-                        _ => f64::from(u8::from(i == col)),
-                    };
-                }
-                for r in 0..m {
-                    r2[r] = match which {
-                        0 => -rq[r * nv + col],
-                        1 => -rv[r * nv + col] - kd * self.jacobian_rows()[r * nv + col],
-                        _ => 0.0,
-                    };
-                }
-                self.solve_columns(robot, &mut r1, &mut r2, damping);
-                let (a, f) = match which {
-                    0 => (&mut out.dqdd_dq, &mut out.df_dq),
-                    1 => (&mut out.dqdd_dv, &mut out.df_dv),
-                    _ => (&mut out.dqdd_dtau, &mut out.df_dtau),
-                };
-                a.set_column(col, &nalgebra::DVector::from_column_slice(&r1));
-                f.set_column(col, &nalgebra::DVector::from_column_slice(&r2));
+        // Right-hand sides, the columns δq, δv, δτ side by side (k = 3nv): r₁ = −(∂RNEA −
+        // ∂(Jᵀf)), −∂RNEA/∂v, 1 (nv rows of k); r₂ = −∂α…, −∂α/∂v − k_d J, 0 (k columns of m).
+        let k = 3 * nv;
+        let mut r1 = vec![0.0; nv * k];
+        let mut r2 = vec![0.0; m * k];
+        let jc = self.jacobian_rows();
+        for i in 0..nv {
+            let row = &mut r1[i * k..(i + 1) * k];
+            for c in 0..nv {
+                row[c] = -(dq[i * nv + c] - jtf[i * nv + c]);
+                row[nv + c] = -dv[i * nv + c];
+            }
+            row[2 * nv + i] = 1.0;
+        }
+        for c in 0..nv {
+            for r in 0..m {
+                r2[c * m + r] = -rq[r * nv + c];
+                r2[(nv + c) * m + r] = -rv[r * nv + c] - kd * jc[r * nv + c];
             }
         }
+        self.solve_many(robot, &mut r1, &mut r2, k, damping);
+        let out = ConstrainedDerivatives {
+            dqdd_dq: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + c]),
+            dqdd_dv: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + nv + c]),
+            dqdd_dtau: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + 2 * nv + c]),
+            df_dq: DMatrix::from_fn(m, nv, |r, c| r2[c * m + r]),
+            df_dv: DMatrix::from_fn(m, nv, |r, c| r2[(nv + c) * m + r]),
+            df_dtau: DMatrix::from_fn(m, nv, |r, c| r2[(2 * nv + c) * m + r]),
+        };
         let inputs = [("q", q), ("v", v), ("tau", tau)];
         for x in [
             &out.dqdd_dq,

@@ -12,7 +12,8 @@
 use super::kinematics::{
     contact_drift_after_bias, contact_drift_into, contact_error_into, contact_jacobian_into,
 };
-use super::{dense, rows_of, Contact, Multibody};
+use super::{rows_of, Contact, Multibody};
+use crate::dense;
 use crate::error::{check_finite, check_output, Error, Result};
 use crate::workspace::Workspace;
 use nalgebra::{DMatrix, DVector};
@@ -46,6 +47,15 @@ pub struct ConstrainedDynamics {
 /// by the pseudo-inverse of its eigendecomposition (least-norm x, eigenvalues below
 /// 10⁻¹²·max discarded). `work` is scratch.
 fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Vec<f64>) {
+    solve_psd_columns(g, m, mu, r, 1, work);
+}
+
+/// [`solve_psd_in_place`] for `k` right-hand sides at once (`r`: k columns of m, each
+/// contiguous), with one factorisation.
+fn solve_psd_columns(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work: &mut Vec<f64>) {
+    if m == 0 {
+        return;
+    }
     work.clear();
     work.extend_from_slice(&g[..m * m]);
     let mut scale = 0.0f64;
@@ -54,7 +64,9 @@ fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Ve
         scale = scale.max(work[i * m + i]);
     }
     if dense::cholesky_in_place(work, m) && dense::pivot_ratio(work, m, scale) > 1e-10 {
-        dense::solve_factored(work, m, r);
+        for col in r[..m * k].chunks_exact_mut(m) {
+            dense::solve_factored(work, m, col);
+        }
         return;
     }
     let mut a = DMatrix::from_column_slice(m, m, &g[..m * m]);
@@ -63,14 +75,16 @@ fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Ve
     }
     let eig = a.symmetric_eigen();
     let tol = 1e-12 * eig.eigenvalues.amax().max(f64::MIN_POSITIVE);
-    let qt_r = eig.eigenvectors.transpose() * DVector::from_column_slice(r);
-    let scaled = DVector::from_iterator(
-        m,
-        qt_r.iter()
-            .zip(eig.eigenvalues.iter())
-            .map(|(x, l)| if *l > tol { x / l } else { 0.0 }),
-    );
-    r.copy_from_slice((&eig.eigenvectors * scaled).as_slice());
+    for col in r[..m * k].chunks_exact_mut(m) {
+        let qt_r = eig.eigenvectors.transpose() * DVector::from_column_slice(col);
+        let scaled = DVector::from_iterator(
+            m,
+            qt_r.iter()
+                .zip(eig.eigenvalues.iter())
+                .map(|(x, l)| if *l > tol { x / l } else { 0.0 }),
+        );
+        col.copy_from_slice((&eig.eigenvectors * scaled).as_slice());
+    }
 }
 
 /// [`solve_psd_in_place`] on matrices.
@@ -342,29 +356,47 @@ impl ConstrainedDynamics {
         &self.rows
     }
 
-    /// Solves H a = r₁ + J_cᵀ f, J_c a = r₂ (Λ⁻¹ damped by μ) with the factorisation of the
-    /// last [`Self::forward`]: a into `r1`, f into `r2`.
-    pub(super) fn solve_columns<R: Multibody>(
+    /// Solves H a = r₁ + J_cᵀ f, J_c a = r₂ (Λ⁻¹ damped by μ) for `k` right-hand sides
+    /// with the factorisation of the last [`Self::forward`]: `r1` (nv rows of k,
+    /// row-major) becomes the a's, `r2` (k columns of m) the f's. With z = L⁻ᵀr₁:
+    /// (Λ⁻¹ + μ1) f = r₂ − Yᵀz and a = L⁻¹(z + Y f).
+    pub(super) fn solve_many<R: Multibody>(
         &mut self,
         robot: &R,
         r1: &mut [f64],
         r2: &mut [f64],
+        k: usize,
         damping: f64,
     ) {
-        let (nv, m) = (robot.nv(), r2.len());
+        let nv = robot.nv();
+        let m = if k == 0 { 0 } else { r2.len() / k };
         let (l, parents) = (self.h.as_slice(), &self.parents);
-        dense::ltl_solve_transposed(l, nv, parents, r1);
+        dense::ltl_solve_transposed_rows(l, nv, parents, r1, k);
         if m > 0 {
-            let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv); // Yᵀ
-            let z = nalgebra::DVectorView::from_slice(r1, nv);
-            let mut f = nalgebra::DVectorViewMut::from_slice(r2, m);
-            f.gemv(-1.0, &yt, &z, 1.0);
-            solve_psd_in_place(&self.g, m, damping, r2, &mut self.work);
-            let f = nalgebra::DVectorView::from_slice(r2, m);
-            let mut a = nalgebra::DVectorViewMut::from_slice(r1, nv);
-            a.gemv_tr(1.0, &yt, &f, 1.0);
+            let y = &self.y; // nv rows of m
+            for i in 0..nv {
+                let (yi, zi) = (&y[i * m..(i + 1) * m], &r1[i * k..(i + 1) * k]);
+                for (c, &z) in zi.iter().enumerate() {
+                    if z != 0.0 {
+                        for (x, ya) in r2[c * m..(c + 1) * m].iter_mut().zip(yi) {
+                            *x -= ya * z;
+                        }
+                    }
+                }
+            }
+            solve_psd_columns(&self.g, m, damping, r2, k, &mut self.work);
+            for i in 0..nv {
+                let yi = &y[i * m..(i + 1) * m];
+                for (c, z) in r1[i * k..(i + 1) * k].iter_mut().enumerate() {
+                    *z += yi
+                        .iter()
+                        .zip(&r2[c * m..(c + 1) * m])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
+                }
+            }
         }
-        dense::ltl_solve_lower(l, nv, parents, r1);
+        dense::ltl_solve_lower_rows(l, nv, parents, r1, k);
     }
 
     /// J_c (m × nv, row-major) of `contacts` at q.
@@ -421,8 +453,43 @@ fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {
     Ok(())
 }
 
-/// Constrained forward dynamics for N states (rows of q, v, τ), in parallel over rows
-/// ([`crate::batch::run_rows`]): `out` holds N rows of [q̈ (nv) | forces (m)].
+/// Runs `f(solver, ws, k, out_row)` over the rows of `inputs` (name, data, width; the first
+/// is q), in parallel over rows with one workspace and one solver per thread; `out` holds
+/// `per` values a row.
+fn contact_batch<R, F>(
+    robot: &R,
+    inputs: &[(&str, &[f64], usize)],
+    per: usize,
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
+where
+    R: Multibody + Sync,
+    F: Fn(&mut ConstrainedDynamics, &mut Workspace, usize, &mut [f64]) -> Result<()> + Sync,
+{
+    let nq = inputs[0].2;
+    let rows = if nq == 0 { 0 } else { inputs[0].1.len() / nq };
+    for (name, x, w) in inputs.iter().copied().chain([("out", &*out, per)]) {
+        if x.len() != rows * w {
+            return Err(Error::shape(
+                name,
+                format!("{} values ({rows} rows of {w})", rows * w),
+                format!("{} values", x.len()),
+            ));
+        }
+    }
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<ConstrainedDynamics> = std::cell::RefCell::new(ConstrainedDynamics::new());
+    }
+    let work = |ws: &mut Workspace, k: usize, o: &mut [f64]| {
+        SCRATCH.with(|c| f(&mut c.borrow_mut(), ws, k, o))
+    };
+    crate::batch::run_rows(robot.tree(), rows, per, out, &work)
+        .map_err(|(k, e)| Error::invalid("batch", format!("row {k} to succeed"), e.to_string()))
+}
+
+/// Constrained forward dynamics for N states (rows of q, v, τ, row-major) into `out`
+/// (N rows of q̈ then the m forces), in parallel over rows.
 #[allow(clippy::too_many_arguments)]
 pub fn constrained_dynamics_batch<R: Multibody + Sync>(
     robot: &R,
@@ -436,41 +503,82 @@ pub fn constrained_dynamics_batch<R: Multibody + Sync>(
 ) -> Result<()> {
     let (nq, nv) = (robot.nq(), robot.nv());
     let m = rows_of(robot.tree(), contacts)?;
-    let rows = if nq == 0 { 0 } else { q.len() / nq };
-    for (name, x, w) in [
-        ("q", q, nq),
-        ("v", v, nv),
-        ("tau", tau, nv),
-        ("out", &*out, nv + m),
-    ] {
-        if x.len() != rows * w {
-            return Err(Error::shape(
-                name,
-                format!("{} values ({rows} rows of {w})", rows * w),
-                format!("{} values", x.len()),
-            ));
-        }
-    }
-    let work = |ws: &mut Workspace, k: usize, o: &mut [f64]| {
-        thread_local! {
-            static SCRATCH: std::cell::RefCell<ConstrainedDynamics> = std::cell::RefCell::new(ConstrainedDynamics::new());
-        }
-        let s = SCRATCH.with(|c| {
-            c.borrow_mut().forward(
-                robot,
-                ws,
-                &q[k * nq..][..nq],
-                &v[k * nv..][..nv],
-                &tau[k * nv..][..nv],
-                contacts,
-                baumgarte,
-                damping,
-            )
-        })?;
+    let inputs = [("q", q, nq), ("v", v, nv), ("tau", tau, nv)];
+    contact_batch(robot, &inputs, nv + m, out, |solver, ws, k, o| {
+        let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
+        let s = solver.forward(robot, ws, q, v, t, contacts, baumgarte, damping)?;
         o[..nv].copy_from_slice(&s.qdd);
         o[nv..].copy_from_slice(&s.forces);
         Ok(())
-    };
-    crate::batch::run_rows(robot.tree(), rows, nv + m, out, &work)
-        .map_err(|(k, e)| Error::invalid("batch", format!("row {k} to succeed"), e.to_string()))
+    })
+}
+
+/// Impacts for N states (rows of q and v⁻) into `out` (N rows of v⁺ then the m impulses),
+/// in parallel over rows; see [`ConstrainedDynamics::impulse`].
+#[allow(clippy::too_many_arguments)]
+pub fn impulse_dynamics_batch<R: Multibody + Sync>(
+    robot: &R,
+    q: &[f64],
+    v_minus: &[f64],
+    contacts: &[Contact],
+    restitution: f64,
+    damping: f64,
+    out: &mut [f64],
+) -> Result<()> {
+    let (nq, nv) = (robot.nq(), robot.nv());
+    let m = rows_of(robot.tree(), contacts)?;
+    let inputs = [("q", q, nq), ("v_minus", v_minus, nv)];
+    contact_batch(robot, &inputs, nv + m, out, |solver, ws, k, o| {
+        let (q, v) = (&q[k * nq..][..nq], &v_minus[k * nv..][..nv]);
+        let s = solver.impulse(robot, ws, q, v, contacts, restitution, damping)?;
+        o[..nv].copy_from_slice(&s.qdd);
+        o[nv..].copy_from_slice(&s.forces);
+        Ok(())
+    })
+}
+
+/// The derivatives of constrained forward dynamics for N states into `out`: per row
+/// ∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ (nv × nv each), then ∂f/∂q, ∂f/∂v, ∂f/∂τ (m × nv each), all
+/// row-major, in parallel over rows; see [`ConstrainedDynamics::derivatives`].
+#[allow(clippy::too_many_arguments)]
+pub fn constrained_dynamics_derivatives_batch<R: Multibody + Sync>(
+    robot: &R,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    contacts: &[Contact],
+    baumgarte: (f64, f64),
+    damping: f64,
+    out: &mut [f64],
+) -> Result<()> {
+    let (nq, nv) = (robot.nq(), robot.nv());
+    let m = rows_of(robot.tree(), contacts)?;
+    let inputs = [("q", q, nq), ("v", v, nv), ("tau", tau, nv)];
+    contact_batch(
+        robot,
+        &inputs,
+        3 * nv * nv + 3 * m * nv,
+        out,
+        |solver, ws, k, o| {
+            let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
+            let (_, d) = solver.derivatives(robot, ws, q, v, t, contacts, baumgarte, damping)?;
+            let mut at = 0;
+            for x in [
+                &d.dqdd_dq,
+                &d.dqdd_dv,
+                &d.dqdd_dtau,
+                &d.df_dq,
+                &d.df_dv,
+                &d.df_dtau,
+            ] {
+                for r in 0..x.nrows() {
+                    for c in 0..x.ncols() {
+                        o[at + r * x.ncols() + c] = x[(r, c)];
+                    }
+                }
+                at += x.len();
+            }
+            Ok(())
+        },
+    )
 }

@@ -15,14 +15,16 @@
 //! §8.3; Carpentier & Mansard 2018): with H = LLᵀ, Y = L⁻¹J_cᵀ and the contact-space
 //! inverse inertia Λ⁻¹ = J_c H⁻¹ J_cᵀ = YᵀY (m × m), never the (nv + m)² KKT matrix.
 
-mod dense;
 mod derivatives;
 mod dynamics;
 mod kinematics;
 pub mod simulate;
 
 pub use derivatives::ConstrainedDerivatives;
-pub use dynamics::{constrained_dynamics_batch, ConstrainedDynamics, ContactSolve};
+pub use dynamics::{
+    constrained_dynamics_batch, constrained_dynamics_derivatives_batch, impulse_dynamics_batch,
+    ConstrainedDynamics, ContactSolve,
+};
 
 use crate::error::{Error, Result};
 use crate::floating::FloatingRobot;

@@ -12,26 +12,94 @@ use super::{rows_of, ConstrainedDynamics, Contact, Multibody};
 use crate::error::{check_finite, Error, Result};
 use crate::workspace::Workspace;
 
-/// The fixed-step integrators of [`simulate`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The integrators of [`simulate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FloatingIntegrator {
     Euler,
     Rk4,
+    /// Dormand–Prince 5(4) with error control (relative and absolute tolerances), its
+    /// steps adapted within each interval dt and ending on the samples.
+    Dopri5 {
+        rtol: f64,
+        atol: f64,
+    },
 }
 
 impl FloatingIntegrator {
+    /// "euler", "rk4" or "dopri5" (with the tolerances 1e-8 and 1e-10).
     pub fn parse(method: &str) -> Result<Self> {
+        Self::parse_with(method, 1e-8, 1e-10)
+    }
+
+    /// As [`Self::parse`], "dopri5" with the tolerances `rtol`, `atol` (positive).
+    pub fn parse_with(method: &str, rtol: f64, atol: f64) -> Result<Self> {
         match method {
             "euler" | "semi_implicit_euler" => Ok(FloatingIntegrator::Euler),
             "rk4" => Ok(FloatingIntegrator::Rk4),
+            "dopri5" => {
+                if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
+                    return Err(Error::invalid(
+                        "rtol",
+                        "positive finite tolerances rtol and atol",
+                        format!("rtol = {rtol}, atol = {atol}"),
+                    ));
+                }
+                Ok(FloatingIntegrator::Dopri5 { rtol, atol })
+            }
             other => Err(Error::invalid(
                 "method",
-                "\"euler\" or \"rk4\"",
+                "\"euler\", \"rk4\" or \"dopri5\"",
                 format!("{other:?}"),
             )),
         }
     }
 }
+
+/// The Dormand–Prince 5(4) tableau (Dormand & Prince 1980): nodes, stage coefficients,
+/// the fifth-order weights (those of the last stage, FSAL) and the error weights b − b*.
+const DP_C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const DP_A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const DP_E: [f64; 7] = [
+    35.0 / 384.0 - 5179.0 / 57600.0,
+    0.0,
+    500.0 / 1113.0 - 7571.0 / 16695.0,
+    125.0 / 192.0 - 393.0 / 640.0,
+    -2187.0 / 6784.0 + 92097.0 / 339200.0,
+    11.0 / 84.0 - 187.0 / 2100.0,
+    -1.0 / 40.0,
+];
+
+/// At most this many Dormand–Prince steps in one simulation.
+const DP_MAX_STEPS: usize = 10_000_000;
 
 /// What a simulation records at every step (rows of nq, nv, nv, nv and m).
 #[derive(Debug, Clone, Default)]
@@ -127,6 +195,7 @@ pub fn simulate<R: Multibody>(
     let mut kv = vec![0.0; nv];
     let mut scratch_f = vec![0.0; m];
     let (mut last_v, mut last_a) = (vec![0.0; nv], vec![0.0; nv]);
+    let mut dp = Dopri5Scratch::new(nq, nv, dt);
     for k in 0..=steps {
         let t = k as f64 * dt;
         torque(t, &q, &v, &mut tau)?;
@@ -197,7 +266,171 @@ pub fn simulate<R: Multibody>(
                     *x += dt / 6.0 * y;
                 }
             }
+            FloatingIntegrator::Dopri5 { rtol, atol } => {
+                let mut stage = |t: f64, q: &[f64], v: &[f64], a: &mut [f64]| -> Result<()> {
+                    torque(t, q, v, &mut tau)?;
+                    acceleration(
+                        robot,
+                        &mut ws,
+                        &mut solver,
+                        held,
+                        q,
+                        v,
+                        &tau,
+                        a,
+                        &mut scratch_f,
+                    )
+                };
+                let steps_taken = dopri5_interval(
+                    robot,
+                    &mut stage,
+                    t,
+                    dt,
+                    &mut q,
+                    &mut v,
+                    &a,
+                    &mut dp,
+                    (rtol, atol),
+                )?;
+                dp.taken += steps_taken;
+                if dp.taken > DP_MAX_STEPS {
+                    return Err(Error::invalid(
+                        "rtol",
+                        format!("a motion that {DP_MAX_STEPS} adaptive steps integrate"),
+                        format!("step {} at t = {t}", dp.taken),
+                    ));
+                }
+            }
         }
     }
     Ok(out)
+}
+
+/// The stages and the adapted step of the Dormand–Prince integrator.
+struct Dopri5Scratch {
+    kq: [Vec<f64>; 7],
+    kv: [Vec<f64>; 7],
+    dq: Vec<f64>,
+    qs: Vec<f64>,
+    vs: Vec<f64>,
+    q1: Vec<f64>,
+    v1: Vec<f64>,
+    h: f64,
+    taken: usize,
+}
+
+impl Dopri5Scratch {
+    fn new(nq: usize, nv: usize, dt: f64) -> Self {
+        let z = || vec![0.0; nv];
+        Dopri5Scratch {
+            kq: std::array::from_fn(|_| z()),
+            kv: std::array::from_fn(|_| z()),
+            dq: z(),
+            qs: vec![0.0; nq],
+            vs: z(),
+            q1: vec![0.0; nq],
+            v1: z(),
+            h: dt,
+            taken: 0,
+        }
+    }
+}
+
+/// Advances (q, v) from t to t + dt by Dormand–Prince steps, each in the tangent space at
+/// its start (q ⊕ h Σ aᵢⱼ kⱼ, as the RK4 steps), the step size adapted to keep the
+/// estimated error within `rtol`·|x| + `atol` per coordinate (RMS norm; the position part
+/// measured on the tangent) and cut to end on t + dt. `a0` is v̇ at (t, q, v); `stage`
+/// evaluates v̇. Returns the number of steps taken.
+#[allow(clippy::too_many_arguments)]
+fn dopri5_interval<R: Multibody>(
+    robot: &R,
+    stage: &mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
+    t: f64,
+    dt: f64,
+    q: &mut Vec<f64>,
+    v: &mut Vec<f64>,
+    a0: &[f64],
+    s: &mut Dopri5Scratch,
+    (rtol, atol): (f64, f64),
+) -> Result<usize> {
+    let nv = v.len();
+    let end = t + dt;
+    let mut now = t;
+    let mut taken = 0;
+    let mut first = a0.to_vec();
+    while end - now > 1e-12 * dt {
+        let h = s.h.min(end - now);
+        s.kq[0].copy_from_slice(v);
+        s.kv[0].copy_from_slice(&first);
+        for i in 1..7 {
+            for j in 0..nv {
+                let (mut dq, mut dv) = (0.0, 0.0);
+                for k in 0..i {
+                    dq += DP_A[i][k] * s.kq[k][j];
+                    dv += DP_A[i][k] * s.kv[k][j];
+                }
+                s.dq[j] = dq;
+                s.vs[j] = v[j] + h * dv;
+            }
+            robot.integrate_into(q, &s.dq, h, &mut s.qs)?;
+            stage(now + DP_C[i] * h, &s.qs, &s.vs, &mut s.kv[i])?;
+            s.kq[i].copy_from_slice(&s.vs);
+        }
+        // The fifth-order step is the last stage's point (FSAL); the error from b − b*.
+        s.q1.copy_from_slice(&s.qs);
+        s.v1.copy_from_slice(&s.vs);
+        let (mut sum, mut count) = (0.0, 0usize);
+        let joints = robot.joint_part(q);
+        let offset = nv - joints.len();
+        for j in 0..nv {
+            let (mut eq, mut ev) = (0.0, 0.0);
+            for k in 0..7 {
+                eq += DP_E[k] * s.kq[k][j];
+                ev += DP_E[k] * s.kv[k][j];
+            }
+            let size_q = if j >= offset {
+                joints[j - offset].abs()
+            } else {
+                1.0
+            };
+            let sq = atol + rtol * size_q;
+            let sv = atol + rtol * v[j].abs().max(s.v1[j].abs());
+            sum += (h * eq / sq).powi(2) + (h * ev / sv).powi(2);
+            count += 2;
+        }
+        let err = (sum / count.max(1) as f64).sqrt();
+        if !err.is_finite() {
+            return Err(Error::invalid(
+                "dt",
+                "a motion the adaptive steps can follow",
+                format!("a non-finite error estimate at t = {now}"),
+            ));
+        }
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        taken += 1;
+        if err <= 1.0 {
+            now += h;
+            std::mem::swap(q, &mut s.q1);
+            std::mem::swap(v, &mut s.v1);
+            first.copy_from_slice(&s.kv[6]);
+            // A step cut short to end on the sample keeps the size it was allowed.
+            if h == s.h || factor < 1.0 {
+                s.h = h * factor;
+            }
+        } else {
+            s.h = h * factor.min(1.0);
+        }
+        if s.h < 1e-14 * dt.max(1.0) {
+            return Err(Error::invalid(
+                "rtol",
+                "tolerances the adaptive steps can meet",
+                format!("a step below {:.1e} s at t = {now}", s.h),
+            ));
+        }
+    }
+    Ok(taken)
 }

@@ -141,54 +141,83 @@ impl FloatingRobot {
         check_room(dqdd_dq, nv * nv)?;
         check_room(dqdd_dv, nv * nv)?;
         check_room(minv, nv * nv)?;
-        let mut acc = std::mem::take(&mut ws.floating_scratch);
-        acc.resize(nv, 0.0);
-        let solved = self.aba_into(ws, q, v, tau, &mut acc);
-        if solved.is_ok() {
-            self.rnea_derivatives_unchecked(ws, q, v, &acc, dqdd_dq, dqdd_dv);
+        // v̇ in floating_b (step_derivatives reads it there).
+        let mut acc = std::mem::take(&mut ws.floating_b);
+        if acc.len() != nv {
+            acc = nalgebra::DVector::zeros(nv);
         }
-        ws.floating_scratch = acc;
+        let solved = self.aba_into(ws, q, v, tau, acc.as_mut_slice());
+        if solved.is_ok() {
+            self.rnea_derivatives_unchecked(ws, q, v, acc.as_slice(), dqdd_dq, dqdd_dv);
+        }
+        ws.floating_b = acc;
         solved?;
-        // H = LLᵀ (H from the CRBA, symmetric: its row-major fill is its column-major one).
+        // H = LᵀL by the tree's sparsity (H from the CRBA, row-major), then H⁻¹ [−∂τ/∂q,
+        // −∂τ/∂v, 1] by two sparse triangular solves on the rows of the three blocks at once
+        // (row operations of 3nv contiguous values): O(nv² d) for depth d.
         let mut h = std::mem::take(&mut ws.floating_h);
         if h.shape() != (nv, nv) {
             h = DMatrix::zeros(nv, nv);
         }
-        self.crba_into(ws, q, h.as_mut_slice())?;
-        let Some(chol) = nalgebra::linalg::Cholesky::new(h) else {
-            return Err(Error::SingularMassMatrix {
-                detail: "its Cholesky factorisation failed (a body without mass or inertia?)"
-                    .to_string(),
-            });
+        let mut rhs = std::mem::take(&mut ws.floating_scratch);
+        rhs.resize(3 * nv * nv, 0.0);
+        let l = h.as_mut_slice();
+        let factored = self.crba_into(ws, q, l).and_then(|()| {
+            let parents = self.velocity_parents();
+            if crate::dense::ltl_in_place(l, nv, &parents) {
+                Ok(parents)
+            } else {
+                Err(Error::SingularMassMatrix {
+                    detail: "its factorisation failed (a body without mass or inertia?)"
+                        .to_string(),
+                })
+            }
+        });
+        let parents = match factored {
+            Ok(p) => p,
+            Err(e) => {
+                (ws.floating_h, ws.floating_scratch) = (h, rhs);
+                return Err(e);
+            }
         };
-        let mut t = std::mem::take(&mut ws.floating_t);
-        if t.shape() != (nv, nv) {
-            t = DMatrix::zeros(nv, nv);
-        }
-        // −H⁻¹ ∂τ/∂x, written back row-major.
-        for out in [&mut *dqdd_dq, &mut *dqdd_dv] {
-            for r in 0..nv {
-                for c in 0..nv {
-                    t[(r, c)] = -out[r * nv + c];
-                }
+        let w = 3 * nv;
+        for r in 0..nv {
+            let row = &mut rhs[r * w..(r + 1) * w];
+            for c in 0..nv {
+                row[c] = -dqdd_dq[r * nv + c];
+                row[nv + c] = -dqdd_dv[r * nv + c];
+                row[2 * nv + c] = 0.0;
             }
-            chol.solve_mut(&mut t);
-            for r in 0..nv {
-                for c in 0..nv {
-                    out[r * nv + c] = t[(r, c)];
-                }
-            }
+            row[2 * nv + r] = 1.0;
         }
-        t.fill_with_identity();
-        chol.solve_mut(&mut t);
-        minv.copy_from_slice(t.as_slice());
-        ws.floating_t = t;
-        ws.floating_h = chol.unpack();
+        crate::dense::ltl_solve_transposed_rows(l, nv, &parents, &mut rhs, w);
+        crate::dense::ltl_solve_lower_rows(l, nv, &parents, &mut rhs, w);
+        for r in 0..nv {
+            let row = &rhs[r * w..(r + 1) * w];
+            dqdd_dq[r * nv..(r + 1) * nv].copy_from_slice(&row[..nv]);
+            dqdd_dv[r * nv..(r + 1) * nv].copy_from_slice(&row[nv..2 * nv]);
+            minv[r * nv..(r + 1) * nv].copy_from_slice(&row[2 * nv..]);
+        }
+        (ws.floating_h, ws.floating_scratch) = (h, rhs);
         let inputs = [("q", q), ("v", v), ("tau", tau)];
         for m in [&*dqdd_dq, &*dqdd_dv, &*minv] {
             check_output("forward_dynamics_derivatives", m, &inputs)?;
         }
         Ok(())
+    }
+
+    /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
+    /// the free joint's six in a chain, each root joint of the tree on the last of them.
+    pub(crate) fn velocity_parents(&self) -> Vec<usize> {
+        let tree = &self.tree;
+        (0..NV)
+            .map(|k| k.checked_sub(1).unwrap_or(usize::MAX))
+            .chain(
+                tree.joints
+                    .iter()
+                    .map(|j| j.parent.map_or(NV - 1, |p| NV + p)),
+            )
+            .collect()
     }
 
     /// (∂τ/∂q, ∂τ/∂v), nv × nv each; see [`FloatingRobot::rnea_derivatives_into`].

@@ -31,8 +31,8 @@ impl FloatingRobot {
         let mut m = [vec![0.0; nv * nv], vec![0.0; nv * nv], vec![0.0; nv * nv]];
         let [dq, dv, minv] = &mut m;
         self.aba_derivatives_into(ws, q, v, tau, dq, dv, minv)?;
-        // aba_derivatives_into leaves the acceleration in the floating scratch.
-        let a = ws.floating_scratch[..nv].to_vec();
+        // aba_derivatives_into leaves the acceleration in floating_b.
+        let a = ws.floating_b.as_slice().to_vec();
         let [fq, fv, minv] = m.map(|x| DMatrix::from_row_slice(nv, nv, &x));
         Ok(Stage { a, fq, fv, minv })
     }

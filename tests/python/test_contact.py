@@ -369,8 +369,15 @@ def test_simulating_the_four_bar_keeps_the_loop_closed():
     assert max(gap) < 1e-6
     assert np.ptp(res.q[:, 0]) > 0.5  # the crank turned
     assert res.qdd.shape == res.q.shape
-    # with contacts the integrators are the fixed-step ones, and controllers are refused
+    # Dormand–Prince, its steps adapted within each sample: the same motion, the loop closed
+    res5 = robot.simulate(q, v, 1.0, dt=1e-2, torque=np.array([0.3, 0.0, 0.0]), contacts=loop, baumgarte=(100.0, 20.0),
+                          method="dopri5", rtol=1e-10, atol=1e-12)
+    gap5 = [np.abs(robot.forward_kinematics(qk, link="coupler_tip")[:3, 3] - robot.forward_kinematics(qk, link="rocker_tip")[:3, 3]).max() for qk in res5.q]
+    assert max(gap5) < 1e-6
+    assert np.abs(res5.q[-1] - res.q[-1]).max() < 1e-6  # RK4 at 1 ms against DOPRI5
     with pytest.raises(ValueError, match="method"):
-        robot.simulate(q, v, 0.1, contacts=loop, method="dopri5")
+        robot.simulate(q, v, 0.1, contacts=loop, method="midpoint")
+    with pytest.raises(ValueError, match="rtol"):
+        robot.simulate(q, v, 0.1, contacts=loop, method="dopri5", rtol=-1.0)
     with pytest.raises(ValueError, match="friction"):
         robot.simulate(q, v, 0.1, contacts=loop, friction=True)

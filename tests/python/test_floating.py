@@ -297,6 +297,26 @@ def test_a_free_floating_robot_in_zero_gravity_conserves_momentum_and_energy():
     assert abs(np.linalg.norm(q1[3:7]) - 1) < 1e-12
 
 
+def test_dopri5_steps_agree_with_rk4_and_conserve_momentum_and_energy():
+    r = tree("solo12").with_gravity([0, 0, 0])
+    q = r.random_configuration(seed=5)
+    v = np.random.default_rng(5).standard_normal(r.nv)
+    h0, e0 = r.centroidal_momentum(q, v), r.kinetic_energy(q, v)
+    fine = r.simulate(q, v, 0.3, dt=1e-3, method="rk4")
+    adaptive = r.simulate(q, v, 0.3, dt=0.05, method="dopri5", rtol=1e-11, atol=1e-12)
+    assert adaptive.q.shape == (7, r.nq)
+    assert_close(adaptive.q[-1], fine.q[-1], "dopri5 q", rtol=1e-7)
+    assert_close(adaptive.v[-1], fine.v[-1], "dopri5 v", rtol=1e-7)
+    q1, v1 = adaptive.q[-1], adaptive.v[-1]
+    assert_close(r.centroidal_momentum(q1, v1), h0, "momentum", rtol=1e-9)
+    assert math.isclose(r.kinetic_energy(q1, v1), e0, rel_tol=1e-9)
+    # looser tolerances, fewer steps, a larger error
+    rough = r.simulate(q, v, 0.3, dt=0.05, method="dopri5", rtol=1e-4, atol=1e-6)
+    assert np.abs(rough.v[-1] - fine.v[-1]).max() > np.abs(adaptive.v[-1] - fine.v[-1]).max()
+    with pytest.raises(ValueError, match="rtol"):
+        r.simulate(q, v, 0.1, method="dopri5", atol=0.0)
+
+
 def test_in_free_fall_the_centre_of_mass_follows_a_parabola():
     r = tree("solo12")
     q = r.random_configuration(seed=6)

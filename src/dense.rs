@@ -1,7 +1,8 @@
-//! Small dense kernels of the contact solve, on column-major slices: the Cholesky
-//! factorisation A = LLᵀ in place, the triangular solves with L and Lᵀ, and the
-//! symmetric product YᵀY (the sizes are tens: plain loops over contiguous columns beat the
-//! general dynamic-size routines here).
+//! Small dense kernels of the floating-base and contact solves, on slices: the Cholesky
+//! factorisation A = LLᵀ in place, the tree factorisation H = LᵀL by the sparsity of the
+//! joint-space inertia (Featherstone 2008, §6.5), the triangular solves with L and Lᵀ, and
+//! the symmetric product YᵀY (the sizes are tens: plain loops over contiguous columns beat
+//! the general dynamic-size routines here).
 
 /// A = LLᵀ in place (n × n, column-major; the lower triangle becomes L, the strict upper
 /// triangle is left as it was). False when a pivot is not positive (A not positive definite).
@@ -126,6 +127,31 @@ pub(crate) fn ltl_solve_transposed_rows(
                 }
             }
             j = parent[j];
+        }
+    }
+}
+
+/// Solves L X = Y in place for Y of `m` columns stored row-major (n rows of m), L from
+/// [`ltl_in_place`]: from the root to the leaves, each row less its ancestors' rows, then
+/// divided by its pivot. With [`ltl_solve_transposed_rows`] first: X = H⁻¹B.
+pub(crate) fn ltl_solve_lower_rows(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+    const NONE: usize = usize::MAX;
+    for i in 0..n {
+        let (head, tail) = y.split_at_mut(i * m);
+        let row_i = &mut tail[..m];
+        let mut j = parent[i];
+        while j != NONE {
+            let lij = l[i * n + j];
+            if lij != 0.0 {
+                for (x, r) in row_i.iter_mut().zip(&head[j * m..(j + 1) * m]) {
+                    *x -= lij * r;
+                }
+            }
+            j = parent[j];
+        }
+        let inv = 1.0 / l[i * n + i];
+        for x in row_i.iter_mut() {
+            *x *= inv;
         }
     }
 }
