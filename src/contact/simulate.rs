@@ -337,7 +337,8 @@ impl Dopri5Scratch {
 }
 
 /// Advances (q, v) from t to t + dt by Dormand–Prince steps, each in the tangent space at
-/// its start (q ⊕ h Σ aᵢⱼ kⱼ, as the RK4 steps), the step size adapted to keep the
+/// its start (q ⊕ h Σ aᵢⱼ kⱼ, with the free joint's tangent rate J_r(δ)⁻¹v: the
+/// Runge–Kutta–Munthe-Kaas form, Munthe-Kaas 1998), the step size adapted to keep the
 /// estimated error within `rtol`·|x| + `atol` per coordinate (RMS norm; the position part
 /// measured on the tangent) and cut to end on t + dt. `a0` is v̇ at (t, q, v); `stage`
 /// evaluates v̇. Returns the number of steps taken.
@@ -358,6 +359,7 @@ fn dopri5_interval<R: Multibody>(
     let mut now = t;
     let mut taken = 0;
     let mut first = a0.to_vec();
+    let offset = nv - robot.joint_part(q).len();
     while end - now > 1e-12 * dt {
         let h = s.h.min(end - now);
         s.kq[0].copy_from_slice(v);
@@ -375,13 +377,22 @@ fn dopri5_interval<R: Multibody>(
             robot.integrate_into(q, &s.dq, h, &mut s.qs)?;
             stage(now + DP_C[i] * h, &s.qs, &s.vs, &mut s.kv[i])?;
             s.kq[i].copy_from_slice(&s.vs);
+            if offset > 0 {
+                // Munthe-Kaas: on q ⊕ δ the tangent moves at δ̇ = J_r(δ)⁻¹ v (the free
+                // joint's right Jacobian), so that the stages are of the method's order.
+                let delta: [f64; 6] = std::array::from_fn(|j| h * s.dq[j]);
+                let (_, jr) = crate::floating::free_joint::integrate_jacobians(&delta);
+                let rhs = nalgebra::Vector6::from_column_slice(&s.vs[..offset]);
+                if let Some(x) = jr.lu().solve(&rhs) {
+                    s.kq[i][..offset].copy_from_slice(x.as_slice());
+                }
+            }
         }
         // The fifth-order step is the last stage's point (FSAL); the error from b − b*.
         s.q1.copy_from_slice(&s.qs);
         s.v1.copy_from_slice(&s.vs);
         let (mut sum, mut count) = (0.0, 0usize);
         let joints = robot.joint_part(q);
-        let offset = nv - joints.len();
         for j in 0..nv {
             let (mut eq, mut ev) = (0.0, 0.0);
             for k in 0..7 {
