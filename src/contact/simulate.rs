@@ -55,48 +55,9 @@ impl FloatingIntegrator {
     }
 }
 
-/// The Dormand–Prince 5(4) tableau (Dormand & Prince 1980): nodes, stage coefficients,
-/// the fifth-order weights (those of the last stage, FSAL) and the error weights b − b*.
-const DP_C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
-const DP_A: [[f64; 6]; 7] = [
-    [0.0; 6],
-    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-        0.0,
-        0.0,
-    ],
-    [
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-        0.0,
-    ],
-    [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ],
-];
-const DP_E: [f64; 7] = [
-    35.0 / 384.0 - 5179.0 / 57600.0,
-    0.0,
-    500.0 / 1113.0 - 7571.0 / 16695.0,
-    125.0 / 192.0 - 393.0 / 640.0,
-    -2187.0 / 6784.0 + 92097.0 / 339200.0,
-    11.0 / 84.0 - 187.0 / 2100.0,
-    -1.0 / 40.0,
-];
+// The Dormand–Prince 5(4) tableau of `crate::simulate`: nodes, stage coefficients (the
+// last row the fifth-order weights, FSAL) and the error weights b₅ − b₄.
+use crate::simulate::{A as DP_A, C as DP_C, E as DP_E};
 
 /// At most this many Dormand–Prince steps in one simulation.
 const DP_MAX_STEPS: usize = 10_000_000;
