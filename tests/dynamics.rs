@@ -392,8 +392,11 @@ fn payload_limit_saturates_a_joint() {
 fn mass_matrix_derivatives_are_the_inverse_dynamics_derivatives_of_its_columns() {
     use robodyn::algorithms::mass_matrix_derivatives::mass_matrix_derivatives_into;
     use robodyn::algorithms::rnea_derivatives::rnea_derivatives;
-    // A serial arm and a tree with a prismatic joint.
-    let tree = robodyn::Robot::from_urdf_string(
+    // A serial arm and (with URDF support) a tree with a prismatic joint.
+    #[allow(unused_mut)]
+    let mut robots = vec![robodyn::models::puma560()];
+    #[cfg(feature = "urdf")]
+    robots.push(robodyn::Robot::from_urdf_string(
         r#"<robot name="t"><link name="b"/>
         <link name="a"><inertial><origin xyz="0.1 0 0.05"/><mass value="2"/><inertia ixx="0.1" ixy="0.01" ixz="0" iyy="0.2" iyz="0" izz="0.15"/></inertial></link>
         <link name="c"><inertial><origin xyz="0 0.1 0"/><mass value="1"/><inertia ixx="0.05" ixy="0" ixz="0.01" iyy="0.04" iyz="0" izz="0.03"/></inertial></link>
@@ -406,8 +409,8 @@ fn mass_matrix_derivatives_are_the_inverse_dynamics_derivatives_of_its_columns()
         </robot>"#,
         None,
     )
-    .unwrap();
-    for robot in [robodyn::models::puma560(), tree] {
+    .unwrap());
+    for robot in robots {
         let n = robot.n();
         let free = robot.clone().with_gravity([0.0; 3]).unwrap();
         let mut ws = Workspace::new(&robot);
