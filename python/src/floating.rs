@@ -3,7 +3,7 @@
 use super::arrays::{split_parts, write_pose, States};
 use super::robot::PyRobot;
 use super::to_py_err;
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use robodyn::{FloatingRobot, JacobianFrame, Robot, Workspace};
 use std::sync::{Arc, Mutex};
@@ -72,6 +72,28 @@ impl PyFloatingRobot {
             }
             f(fb, ws, &rows[..views.len()], out)
         })
+    }
+
+    /// [`Self::run`] for results of several matrices: each state's output is the parts
+    /// (shapes) one after the other, returned as a tuple of arrays (with the batch's N).
+    fn run_parts<'py, F>(
+        &self,
+        py: Python<'py>,
+        args: &[(&'static str, &Bound<'py, PyAny>, usize)],
+        output: &str,
+        parts: &[&[usize]],
+        f: F,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>>
+    where
+        F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
+    {
+        let per = parts
+            .iter()
+            .map(|p| p.iter().product::<usize>())
+            .sum::<usize>();
+        let out = self.run(py, args, output, &[per], f)?;
+        let rows = (out.ndim() == 2).then(|| out.shape()[0]);
+        split_parts(py, out, rows, parts)
     }
 }
 
@@ -419,29 +441,16 @@ impl PyFloatingRobot {
         a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("a", a, nv)])?;
-        let rows = states.rows;
-        let views = states.all_views();
-        let fb = &*self.inner;
-        let out = states.run(
+        self.run_parts(
             py,
-            self.fixed(),
-            &self.ws,
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
             "inverse_dynamics_derivatives",
-            &[2 * nv * nv],
-            |ws, k, out| {
+            &[&[nv, nv], &[nv, nv]],
+            |fb, ws, x, out| {
                 let (dq, dv) = out.split_at_mut(nv * nv);
-                fb.rnea_derivatives_into(
-                    ws,
-                    views[0].row(k),
-                    views[1].row(k),
-                    views[2].row(k),
-                    dq,
-                    dv,
-                )
+                fb.rnea_derivatives_into(ws, x[0], x[1], x[2], dq, dv)
             },
-        )?;
-        split_parts(py, out, rows, &[&[nv, nv], &[nv, nv]])
+        )
     }
 
     /// (∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of forward dynamics, each (nv, nv) ((N, nv, nv) for a
@@ -455,24 +464,17 @@ impl PyFloatingRobot {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
-        let rows = states.rows;
-        let views = states.all_views();
-        let fb = &*self.inner;
-        let out = states.run(
+        self.run_parts(
             py,
-            self.fixed(),
-            &self.ws,
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
             "forward_dynamics_derivatives",
-            &[3 * nv * nv],
-            |ws, k, out| {
+            &[&[nv, nv], &[nv, nv], &[nv, nv]],
+            |fb, ws, x, out| {
                 let (dq, rest) = out.split_at_mut(nv * nv);
                 let (dv, minv) = rest.split_at_mut(nv * nv);
-                let x = [views[0].row(k), views[1].row(k), views[2].row(k)];
                 fb.aba_derivatives_into(ws, x[0], x[1], x[2], dq, dv, minv)
             },
-        )?;
-        split_parts(py, out, rows, &[&[nv, nv], &[nv, nv], &[nv, nv]])
+        )
     }
 
     /// (A, B) of one step of length `dt` of `simulate`'s integrator ("euler": semi-implicit,
@@ -491,23 +493,16 @@ impl PyFloatingRobot {
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let m = robodyn::algorithms::linearize::StepMethod::parse(method).map_err(to_py_err)?;
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        let states = States::read_widths(&[("q", q, nq), ("v", v, nv), ("tau", tau, nv)])?;
-        let rows = states.rows;
-        let views = states.all_views();
-        let fb = &*self.inner;
-        let out = states.run(
+        self.run_parts(
             py,
-            self.fixed(),
-            &self.ws,
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
             "step_derivatives",
-            &[6 * nv * nv],
-            |ws, k, out| {
+            &[&[2 * nv, 2 * nv], &[2 * nv, nv]],
+            |fb, ws, x, out| {
                 let (a, b) = out.split_at_mut(4 * nv * nv);
-                let x = [views[0].row(k), views[1].row(k), views[2].row(k)];
                 fb.step_derivatives_into(ws, x[0], x[1], x[2], dt, m, a, b)
             },
-        )?;
-        split_parts(py, out, rows, &[&[2 * nv, 2 * nv], &[2 * nv, nv]])
+        )
     }
 
     /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
