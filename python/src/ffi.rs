@@ -139,35 +139,53 @@ enum Model {
 
 static REGISTRY: Mutex<Vec<Arc<Model>>> = Mutex::new(Vec::new());
 
-/// The registry key of a robot (registered on first use; equal robots object share one).
-pub(crate) fn register_fixed(robot: &Arc<Robot>) -> usize {
+/// The registry key of the robot that `is_it` recognises, registered by `make` on first
+/// use (the same robot object keeps its key).
+fn register(is_it: impl Fn(&Model) -> bool, make: impl FnOnce() -> Model) -> usize {
     let mut all = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(k) = all
-        .iter()
-        .position(|m| matches!(&**m, Model::Fixed(r, _) if Arc::ptr_eq(r, robot)))
-    {
+    if let Some(k) = all.iter().position(|m| is_it(m)) {
         return k;
     }
-    all.push(Arc::new(Model::Fixed(
-        robot.clone(),
-        Mutex::new(Workspace::new(robot)),
-    )));
+    all.push(Arc::new(make()));
     all.len() - 1
 }
 
+pub(crate) fn register_fixed(robot: &Arc<Robot>) -> usize {
+    register(
+        |m| matches!(m, Model::Fixed(r, _) if Arc::ptr_eq(r, robot)),
+        || Model::Fixed(robot.clone(), Mutex::new(Workspace::new(robot))),
+    )
+}
+
 pub(crate) fn register_floating(robot: &Arc<FloatingRobot>) -> usize {
-    let mut all = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(k) = all
-        .iter()
-        .position(|m| matches!(&**m, Model::Floating(r, _) if Arc::ptr_eq(r, robot)))
-    {
-        return k;
+    register(
+        |m| matches!(m, Model::Floating(r, _) if Arc::ptr_eq(r, robot)),
+        || Model::Floating(robot.clone(), Mutex::new(robot.workspace())),
+    )
+}
+
+/// The registered robot of a call (its `robot` attribute) and the call's input buffers
+/// with the first one's batch size.
+unsafe fn model_and_inputs(
+    frame: &CallFrame,
+) -> Result<(Arc<Model>, Vec<&[f64]>, Option<usize>), String> {
+    let key = attribute(&frame.attrs, "robot")? as usize;
+    let model = REGISTRY
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .get(key)
+        .cloned()
+        .ok_or_else(|| format!("robot {key} is not registered"))?;
+    let mut inputs = Vec::with_capacity(frame.args.size as usize);
+    let mut batch = None;
+    for i in 0..frame.args.size as usize {
+        let v = view(*frame.args.items.add(i), "argument")?;
+        if i == 0 {
+            batch = v.batch;
+        }
+        inputs.push(std::slice::from_raw_parts(v.data as *const f64, v.len));
     }
-    all.push(Arc::new(Model::Floating(
-        robot.clone(),
-        Mutex::new(robot.workspace()),
-    )));
-    all.len() - 1
+    Ok((model, inputs, batch))
 }
 
 /// The address of the value handler, for `jax.ffi.pycapsule`.
@@ -337,25 +355,10 @@ fn run(
 }
 
 unsafe fn execute(frame: &CallFrame) -> Result<(), String> {
-    let key = attribute(&frame.attrs, "robot")? as usize;
     let op = attribute(&frame.attrs, "op")?;
     let l = attribute(&frame.attrs, "link")?;
     let f = attribute(&frame.attrs, "frame")?;
-    let model = REGISTRY
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .get(key)
-        .cloned()
-        .ok_or_else(|| format!("robot {key} is not registered"))?;
-    let mut inputs = Vec::with_capacity(frame.args.size as usize);
-    let mut batch = None;
-    for i in 0..frame.args.size as usize {
-        let v = view(*frame.args.items.add(i), "argument")?;
-        if i == 0 {
-            batch = v.batch;
-        }
-        inputs.push(std::slice::from_raw_parts(v.data as *const f64, v.len));
-    }
+    let (model, inputs, batch) = model_and_inputs(frame)?;
     if frame.rets.size != 1 {
         return Err("expected one result".into());
     }
@@ -524,28 +527,13 @@ fn run_partials(
 }
 
 unsafe fn execute_partials(frame: &CallFrame) -> Result<(), String> {
-    let key = attribute(&frame.attrs, "robot")? as usize;
     let op = attribute(&frame.attrs, "op")?;
     let mask = attribute(&frame.attrs, "which")?;
     let which = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
-    let model = REGISTRY
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .get(key)
-        .cloned()
-        .ok_or_else(|| format!("robot {key} is not registered"))?;
+    let (model, inputs, batch) = model_and_inputs(frame)?;
     let Model::Fixed(r, cached) = &*model else {
         return Err("the partials custom call serves fixed-base robots".into());
     };
-    let mut inputs = Vec::with_capacity(frame.args.size as usize);
-    let mut batch = None;
-    for i in 0..frame.args.size as usize {
-        let v = view(*frame.args.items.add(i), "argument")?;
-        if i == 0 {
-            batch = v.batch;
-        }
-        inputs.push(std::slice::from_raw_parts(v.data as *const f64, v.len));
-    }
     let mut outs = Vec::with_capacity(frame.rets.size as usize);
     for i in 0..frame.rets.size as usize {
         let o = view(*frame.rets.items.add(i), "result")?;
