@@ -4,6 +4,9 @@
 //! the symmetric product YᵀY (the sizes are tens: plain loops over contiguous columns beat
 //! the general dynamic-size routines here).
 
+use crate::dispatch::{dispatched, view};
+use crate::scalar::Real;
+
 /// A = LLᵀ in place (n × n, column-major; the lower triangle becomes L, the strict upper
 /// triangle is left as it was). False when a pivot is not positive (A not positive definite).
 pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
@@ -102,7 +105,8 @@ pub(crate) fn ltl_pivot_ratio(l: &[f64], n: usize, scale: f64) -> f64 {
 
 /// Solves Lᵀ Y = B in place for B of `m` columns stored row-major (n rows of m), L from
 /// [`ltl_in_place`]: from the leaves to the root, each row divided by its pivot and
-/// taken from its ancestors' rows.
+/// taken from its ancestors' rows. The row operations are contiguous multiply-adds, so the
+/// AVX2 + FMA copy runs them four columns at a time with one rounding each.
 pub(crate) fn ltl_solve_transposed_rows(
     l: &[f64],
     n: usize,
@@ -110,9 +114,36 @@ pub(crate) fn ltl_solve_transposed_rows(
     y: &mut [f64],
     m: usize,
 ) {
+    solve_transposed_rows_dispatched(l, n, parent, y, m)
+}
+
+/// Solves L X = Y in place for Y of `m` columns stored row-major (n rows of m), L from
+/// [`ltl_in_place`]: from the root to the leaves, each row less its ancestors' rows, then
+/// divided by its pivot. With [`ltl_solve_transposed_rows`] first: X = H⁻¹B.
+pub(crate) fn ltl_solve_lower_rows(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+    solve_lower_rows_dispatched(l, n, parent, y, m)
+}
+
+dispatched! {
+    fn solve_transposed_rows_dispatched(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+        view!(l, y);
+        transposed_rows(l, n, parent, y, m);
+    }
+}
+
+dispatched! {
+    fn solve_lower_rows_dispatched(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+        view!(l, y);
+        lower_rows(l, n, parent, y, m);
+    }
+}
+
+/// The leaves-to-root sweep of [`ltl_solve_transposed_rows`], for either scalar of the copies.
+#[inline(always)]
+fn transposed_rows<T: Real>(l: &[T], n: usize, parent: &[usize], y: &mut [T], m: usize) {
     const NONE: usize = usize::MAX;
     for i in (0..n).rev() {
-        let inv = 1.0 / l[i * n + i];
+        let inv = T::ONE / l[i * n + i];
         let (head, tail) = y.split_at_mut(i * m);
         let row_i = &mut tail[..m];
         for x in row_i.iter_mut() {
@@ -120,36 +151,31 @@ pub(crate) fn ltl_solve_transposed_rows(
         }
         let mut j = parent[i];
         while j != NONE {
-            let lij = l[i * n + j];
-            if lij != 0.0 {
-                for (x, r) in head[j * m..(j + 1) * m].iter_mut().zip(row_i.iter()) {
-                    *x -= lij * r;
-                }
+            let minus_lij = -l[i * n + j];
+            for (x, &r) in head[j * m..(j + 1) * m].iter_mut().zip(row_i.iter()) {
+                *x = minus_lij.mul_add(r, *x);
             }
             j = parent[j];
         }
     }
 }
 
-/// Solves L X = Y in place for Y of `m` columns stored row-major (n rows of m), L from
-/// [`ltl_in_place`]: from the root to the leaves, each row less its ancestors' rows, then
-/// divided by its pivot. With [`ltl_solve_transposed_rows`] first: X = H⁻¹B.
-pub(crate) fn ltl_solve_lower_rows(l: &[f64], n: usize, parent: &[usize], y: &mut [f64], m: usize) {
+/// The root-to-leaves sweep of [`ltl_solve_lower_rows`], for either scalar of the copies.
+#[inline(always)]
+fn lower_rows<T: Real>(l: &[T], n: usize, parent: &[usize], y: &mut [T], m: usize) {
     const NONE: usize = usize::MAX;
     for i in 0..n {
         let (head, tail) = y.split_at_mut(i * m);
         let row_i = &mut tail[..m];
         let mut j = parent[i];
         while j != NONE {
-            let lij = l[i * n + j];
-            if lij != 0.0 {
-                for (x, r) in row_i.iter_mut().zip(&head[j * m..(j + 1) * m]) {
-                    *x -= lij * r;
-                }
+            let minus_lij = -l[i * n + j];
+            for (x, &r) in row_i.iter_mut().zip(&head[j * m..(j + 1) * m]) {
+                *x = minus_lij.mul_add(r, *x);
             }
             j = parent[j];
         }
-        let inv = 1.0 / l[i * n + i];
+        let inv = T::ONE / l[i * n + i];
         for x in row_i.iter_mut() {
             *x *= inv;
         }

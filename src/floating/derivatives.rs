@@ -141,31 +141,23 @@ impl FloatingRobot {
         check_room(dqdd_dq, nv * nv)?;
         check_room(dqdd_dv, nv * nv)?;
         check_room(minv, nv * nv)?;
-        // v̇ in floating_b (step_derivatives reads it there).
-        let mut acc = std::mem::take(&mut ws.floating_b);
-        if acc.len() != nv {
-            acc = nalgebra::DVector::zeros(nv);
-        }
-        let solved = self.aba_into(ws, q, v, tau, acc.as_mut_slice());
-        if solved.is_ok() {
-            self.rnea_derivatives_unchecked(ws, q, v, acc.as_slice(), dqdd_dq, dqdd_dv);
-        }
-        ws.floating_b = acc;
-        solved?;
-        // H = LᵀL by the tree's sparsity (H from the CRBA, row-major), then H⁻¹ [−∂τ/∂q,
-        // −∂τ/∂v, 1] by two sparse triangular solves on the rows of the three blocks at once
-        // (row operations of 3nv contiguous values): O(nv² d) for depth d.
+        self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
+        // H = LᵀL by the tree's sparsity (H from the CRBA, row-major); v̇ = H⁻¹(τ − b) with
+        // the bias b = RNEA(q, v, 0) (cheaper than a separate articulated-body pass, the
+        // factor being needed anyway), left in floating_b (step_derivatives reads it there).
         let mut h = std::mem::take(&mut ws.floating_h);
         if h.shape() != (nv, nv) {
             h = DMatrix::zeros(nv, nv);
         }
-        let mut rhs = std::mem::take(&mut ws.floating_scratch);
-        rhs.resize(3 * nv * nv, 0.0);
+        let mut acc = std::mem::take(&mut ws.floating_b);
+        if acc.len() != nv {
+            acc = nalgebra::DVector::zeros(nv);
+        }
         let l = h.as_mut_slice();
+        let parents = self.velocity_parents();
         let factored = self.crba_into(ws, q, l).and_then(|()| {
-            let parents = self.velocity_parents();
             if crate::dense::ltl_in_place(l, nv, &parents) {
-                Ok(parents)
+                Ok(())
             } else {
                 Err(Error::SingularMassMatrix {
                     detail: "its factorisation failed (a body without mass or inertia?)"
@@ -173,13 +165,31 @@ impl FloatingRobot {
                 })
             }
         });
-        let parents = match factored {
-            Ok(p) => p,
-            Err(e) => {
-                (ws.floating_h, ws.floating_scratch) = (h, rhs);
-                return Err(e);
-            }
-        };
+        if let Err(e) = factored {
+            (ws.floating_h, ws.floating_b) = (h, acc);
+            return Err(e);
+        }
+        let zeros = std::mem::take(&mut ws.zeros_nv);
+        let a = acc.as_mut_slice();
+        self.rnea_unchecked(ws, q, v, &zeros, &self.tree.gravity, a);
+        ws.zeros_nv = zeros;
+        for (x, t) in a.iter_mut().zip(tau) {
+            *x = t - *x;
+        }
+        crate::dense::ltl_solve_transposed(l, nv, &parents, a);
+        crate::dense::ltl_solve_lower(l, nv, &parents, a);
+        let inputs = [("q", q), ("v", v), ("tau", tau)];
+        if let Err(e) = check_output("forward_dynamics", a, &inputs) {
+            (ws.floating_h, ws.floating_b) = (h, acc);
+            return Err(e);
+        }
+        self.rnea_derivatives_unchecked(ws, q, v, acc.as_slice(), dqdd_dq, dqdd_dv);
+        ws.floating_b = acc;
+        // H⁻¹ [−∂τ/∂q, −∂τ/∂v, 1] by two sparse triangular solves on the rows of the three
+        // blocks at once (row operations of 3nv contiguous values): O(nv² d) for depth d.
+        let mut rhs = std::mem::take(&mut ws.floating_scratch);
+        rhs.resize(3 * nv * nv, 0.0);
+        let l = h.as_slice();
         let w = 3 * nv;
         for r in 0..nv {
             let row = &mut rhs[r * w..(r + 1) * w];
@@ -199,7 +209,6 @@ impl FloatingRobot {
             minv[r * nv..(r + 1) * nv].copy_from_slice(&row[2 * nv..]);
         }
         (ws.floating_h, ws.floating_scratch) = (h, rhs);
-        let inputs = [("q", q), ("v", v), ("tau", tau)];
         for m in [&*dqdd_dq, &*dqdd_dv, &*minv] {
             check_output("forward_dynamics_derivatives", m, &inputs)?;
         }
