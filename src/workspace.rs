@@ -80,6 +80,8 @@ pub struct Workspace {
     pub(crate) floating_b: DVector<f64>,
     /// Scratch of the floating robot's energy and centroidal momentum (H or A_g).
     pub(crate) floating_scratch: Vec<f64>,
+    /// The partial derivatives of a floating step (3 nv²).
+    pub(crate) floating_partials: Vec<f64>,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -129,6 +131,7 @@ impl Workspace {
             floating_h: DMatrix::zeros(0, 0),
             floating_b: DVector::zeros(0),
             floating_scratch: Vec::new(),
+            floating_partials: Vec::new(),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),

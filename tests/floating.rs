@@ -531,3 +531,53 @@ fn contact_batches_give_each_rows_answer() {
         "{e}"
     );
 }
+
+#[test]
+fn mass_matrix_inverse_inverts_the_crba() {
+    let robot = biped();
+    let nv = robot.nv();
+    for (q, _, _) in states(&robot, 3) {
+        let h = robot.mass_matrix(&q).unwrap();
+        let hinv = robot.mass_matrix_inverse(&q).unwrap();
+        let eye = nalgebra::DMatrix::<f64>::identity(nv, nv);
+        assert!((&h * &hinv - &eye).amax() < 1e-10);
+        assert!((&hinv - hinv.transpose()).amax() < 1e-10 * hinv.amax());
+    }
+}
+
+#[test]
+fn linearize_is_the_euler_steps_limit() {
+    // A_d(h) = 1 + hA + O(h²) for semi-implicit Euler: D(h) = (A_d(h) − 1)/h, and the
+    // extrapolation 2D(h/2) − D(h) = A + O(h²); B likewise (B_d(h)/h → [0; H⁻¹], the
+    // position rows of order h).
+    use robodyn::algorithms::linearize::StepMethod;
+    let robot = biped();
+    let nv = robot.nv();
+    let eye = nalgebra::DMatrix::<f64>::identity(2 * nv, 2 * nv);
+    for (q, v, tau) in states(&robot, 2) {
+        let (a, b) = robot.linearize(&q, &v, &tau).unwrap();
+        let h = 1e-4;
+        let d = |h: f64| {
+            let (ad, bd) = robot
+                .step_derivatives(&q, &v, &tau, h, StepMethod::SemiImplicitEuler)
+                .unwrap();
+            ((ad - &eye) / h, bd / h)
+        };
+        let ((a1, b1), (a2, b2)) = (d(h), d(h / 2.0));
+        let (ax, bx) = (&a2 * 2.0 - a1, &b2 * 2.0 - b1);
+        let scale = a.amax();
+        assert!(
+            (&ax - &a).amax() < 1e-6 * scale,
+            "A off by {}",
+            (&ax - &a).amax()
+        );
+        assert!(
+            (&bx - &b).amax() < 1e-6 * b.amax(),
+            "B off by {}",
+            (&bx - &b).amax()
+        );
+        // The base's own twist moves the tangent: the block −ad_v is not zero.
+        assert!(a.view((0, 0), (6, 6)).amax() > 1e-3);
+        assert_eq!(b.view((0, 0), (nv, nv)).amax(), 0.0);
+    }
+}

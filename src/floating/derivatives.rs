@@ -29,7 +29,7 @@ use super::crba::{force_values, unit_twist};
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, InertiaRate};
-use crate::error::{check_output, Error, Result};
+use crate::error::{check_output, Result};
 use crate::spatial::{Motion, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
@@ -155,16 +155,7 @@ impl FloatingRobot {
         }
         let l = h.as_mut_slice();
         let parents = self.velocity_parents();
-        let factored = self.crba_into(ws, q, l).and_then(|()| {
-            if crate::dense::ltl_in_place(l, nv, &parents) {
-                Ok(())
-            } else {
-                Err(Error::SingularMassMatrix {
-                    detail: "its factorisation failed (a body without mass or inertia?)"
-                        .to_string(),
-                })
-            }
-        });
+        let factored = self.factor_mass_matrix(ws, q, l, &parents);
         if let Err(e) = factored {
             (ws.floating_h, ws.floating_b) = (h, acc);
             return Err(e);

@@ -38,6 +38,8 @@ pub mod derivatives;
 pub mod forward_dynamics;
 pub mod free_joint;
 pub mod kinematics;
+pub mod linearize;
+pub mod minverse;
 pub mod rnea;
 pub mod simulate;
 pub mod step_derivatives;

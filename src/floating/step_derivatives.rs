@@ -86,6 +86,9 @@ impl FloatingRobot {
         let nv = self.nv();
         check_room(a_out, 4 * nv * nv)?;
         check_room(b_out, 2 * nv * nv)?;
+        if method == StepMethod::SemiImplicitEuler {
+            return self.euler_step_derivatives(ws, q, v, tau, dt, a_out, b_out);
+        }
         let cols = 3 * nv;
         let mut unit_q = DMatrix::zeros(nv, cols);
         let mut unit_v = DMatrix::zeros(nv, cols);
@@ -96,16 +99,7 @@ impl FloatingRobot {
         let s1 = self.stage(ws, q, v, tau)?;
         let da1 = self.stage_jacobian(&s1, &unit_q, &unit_v);
         let (dq1, dv1) = match method {
-            StepMethod::SemiImplicitEuler => {
-                // v' = v + h a, q' = q ⊕ h v'.
-                let dv1 = &unit_v + &da1 * dt;
-                let u: Vec<f64> = v
-                    .iter()
-                    .zip(&s1.a)
-                    .map(|(x, a)| dt * (x + dt * a))
-                    .collect();
-                (self.moved(&u, &(&dv1 * dt)), dv1)
-            }
+            StepMethod::SemiImplicitEuler => unreachable!("taken above"),
             StepMethod::Rk4 => {
                 let (mut kv, mut dkv) = (v.to_vec(), unit_v.clone());
                 let (mut acc, mut dacc) = (s1.a.clone(), da1.clone());
@@ -147,6 +141,93 @@ impl FloatingRobot {
         let inputs = [("q", q), ("v", v), ("tau", tau)];
         check_output("step_derivatives", a_out, &inputs)?;
         check_output("step_derivatives", b_out, &inputs)
+    }
+
+    /// The semi-implicit Euler step v' = v + h a, q' = q ⊕ h v' written straight into the
+    /// row-major blocks: δv' = [h F_q, 1 + h F_v, h H⁻¹] and δq' = J_q [1 0 0] + J_u h δv',
+    /// with J_q, J_u the identity but for the free joint's 6 × 6 blocks (no dense products).
+    #[allow(clippy::too_many_arguments)]
+    fn euler_step_derivatives(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        h: f64,
+        a_out: &mut [f64],
+        b_out: &mut [f64],
+    ) -> Result<()> {
+        let nv = self.nv();
+        let w = 2 * nv;
+        let mut parts = std::mem::take(&mut ws.floating_partials);
+        parts.resize(3 * nv * nv, 0.0);
+        let (fq, rest) = parts.split_at_mut(nv * nv);
+        let (fv, minv) = rest.split_at_mut(nv * nv);
+        let solved = self.aba_derivatives_into(ws, q, v, tau, fq, fv, minv);
+        if let Err(e) = solved {
+            ws.floating_partials = parts;
+            return Err(e);
+        }
+        let (fq, rest) = parts.split_at(nv * nv);
+        let (fv, minv) = rest.split_at(nv * nv);
+        // The velocity rows.
+        for r in 0..nv {
+            let row = &mut a_out[(nv + r) * w..(nv + r + 1) * w];
+            for c in 0..nv {
+                row[c] = h * fq[r * nv + c];
+                row[nv + c] = h * fv[r * nv + c];
+            }
+            row[nv + r] += 1.0;
+            for (x, m) in b_out[(nv + r) * nv..(nv + r + 1) * nv]
+                .iter_mut()
+                .zip(&minv[r * nv..(r + 1) * nv])
+            {
+                *x = h * m;
+            }
+        }
+        // u = h v' (floating_b holds the acceleration).
+        let acc = ws.floating_b.as_slice();
+        let u: [f64; NV] = std::array::from_fn(|k| h * (v[k] + h * acc[k]));
+        let (jq, ju) = free_joint::integrate_jacobians(&u);
+        let (top, bottom) = a_out.split_at_mut(nv * w);
+        let (b_top, b_bottom) = b_out.split_at_mut(nv * nv);
+        // The free joint's position rows: J_q on the δq columns, J_u h δv'.
+        for r in 0..NV {
+            let row = &mut top[r * w..(r + 1) * w];
+            let b_row = &mut b_top[r * nv..(r + 1) * nv];
+            row.fill(0.0);
+            b_row.fill(0.0);
+            for c in 0..NV {
+                row[c] = jq[(r, c)];
+            }
+            for s in 0..NV {
+                let k = h * ju[(r, s)];
+                for (x, d) in row.iter_mut().zip(&bottom[s * w..(s + 1) * w]) {
+                    *x += k * d;
+                }
+                for (x, d) in b_row.iter_mut().zip(&b_bottom[s * nv..(s + 1) * nv]) {
+                    *x += k * d;
+                }
+            }
+        }
+        // The joints' position rows: δq' = δq + h δv'.
+        for r in NV..nv {
+            let row = &mut top[r * w..(r + 1) * w];
+            for (x, d) in row.iter_mut().zip(&bottom[r * w..(r + 1) * w]) {
+                *x = h * d;
+            }
+            row[r] += 1.0;
+            for (x, d) in b_top[r * nv..(r + 1) * nv]
+                .iter_mut()
+                .zip(&b_bottom[r * nv..(r + 1) * nv])
+            {
+                *x = h * d;
+            }
+        }
+        ws.floating_partials = parts;
+        let inputs = [("q", q), ("v", v), ("tau", tau)];
+        check_output("step_derivatives", &a_out[..4 * nv * nv], &inputs)?;
+        check_output("step_derivatives", &b_out[..2 * nv * nv], &inputs)
     }
 
     /// (A, B) of one step; see [`FloatingRobot::step_derivatives_into`].
