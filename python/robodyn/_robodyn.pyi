@@ -288,6 +288,30 @@ class FloatingRobot:
         or "rk4") from (q, v) under `tau` held over the step: δx' = A δx + B δτ, A (2nv, 2nv)
         and B (2nv, nv) ((N, ...) for a batch), x = (q, v) with δq in the tangent spaces
         (at q for the columns, at q' for the rows; Pinocchio's `dIntegrate` convention)."""
+    def mass_matrix_inverse(self, q: npt.ArrayLike) -> _FloatArray:
+        """H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse)."""
+    def linearize(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A, B) of the continuous-time linearization δẋ = A δx + B δτ at (q, v, tau), x = (q,
+        v) with δq in the tangent space at q: A = [[−ad_v, 1], [∂v̇/∂q, ∂v̇/∂v]] (2nv, 2nv),
+        B = [[0], [H⁻¹]] (2nv, nv); −ad_v (the free joint's block, v its twist) is the
+        tangent carried by the base's own motion, so that one Euler step of length h has
+        A_d = 1 + hA + O(h²)."""
+    def static_torques(self, q: npt.ArrayLike, wrench: npt.ArrayLike, link: str | None = None) -> _FloatArray:
+        """τ = JᵀF (nv): the generalized forces with which the tool (or the named link) exerts
+        the wrench F = [f; m] (world axes, moment about the frame's origin; (6,) or (N, 6)
+        beside a batch) on its environment. The first six are the base wrench (base frame)."""
+    def lock_joints(self, names: str | Sequence[str], q: Mapping[str, float] | Sequence[float] | None = None) -> FloatingRobot:
+        """The same floating robot with joints of the tree locked (see `Robot.lock_joints`): `q`
+        None (zeros), a dict by joint name, or the locked joints' values in the order of
+        `names`. The free joint itself cannot be locked (`fixed_base` is the robot with the
+        base held)."""
+    def to_urdf(self) -> str:
+        """The tree as a URDF document (see `Robot.to_urdf`); `Robot.from_urdf_string(xml,
+        floating_base=True)` loads this robot back."""
+    def to_mjcf(self) -> str:
+        """MJCF with the root link on a free joint "root_joint" (see robodyn.mujoco.to_mjcf)."""
     def forward_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike) -> _FloatArray:
         """The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
         for an unactuated base)."""

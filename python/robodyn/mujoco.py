@@ -749,11 +749,18 @@ def to_mjcf(robot) -> str:
     a ValueError naming the links or joints. Velocity limits have no MuJoCo counterpart and
     are left out; asymmetric Coulomb friction is written as the mean level, with a
     :class:`MujocoConversionWarning`.
-    """
-    from ._robodyn import Robot
 
+    A :class:`robodyn.FloatingRobot` is written with its root link as a body on a
+    ``<freejoint name="root_joint"/>``, which ``Robot.from_mujoco`` loads back as the
+    floating base (convert states with ``mujoco_state`` / ``from_mujoco_state``).
+    """
+    from ._robodyn import FloatingRobot, Robot
+
+    floating = isinstance(robot, FloatingRobot)
+    if floating:
+        robot = robot.fixed_base
     if not isinstance(robot, Robot):
-        raise ValueError(f"robot: expected a robodyn.Robot, got {type(robot).__name__}")
+        raise ValueError(f"robot: expected a robodyn.Robot or FloatingRobot, got {type(robot).__name__}")
     if robot.mimic_joints:
         names = ", ".join(repr(m[0]) for m in robot.mimic_joints)
         raise ValueError(
@@ -848,6 +855,11 @@ def to_mjcf(robot) -> str:
         return index
 
     add(root_link, None, np.eye(4), None)
+    if floating and root_link == "world":
+        raise ValueError(
+            "robot: expected a floating robot whose root link is not named 'world' (MuJoCo's world "
+            "body cannot move), got one"
+        )
 
     # Merge massless moving bodies into the single moving body below them (through massless
     # welded frames), last first so that chains of them collapse into one body.
@@ -906,6 +918,8 @@ def to_mjcf(robot) -> str:
         parent.mass, parent.com, parent.inertia = _combined((parent.mass, parent.com, parent.inertia), folded)
         body.mass, body.com, body.inertia = 0.0, np.zeros(3), np.zeros((3, 3))
     bad = [bodies[b].name for b in range(1, len(bodies)) if bodies[b].alive and bodies[b].joints and refused(b)]
+    if floating and refused(0):
+        bad.insert(0, bodies[0].name)
     if bad:
         raise ValueError(
             "robot: expected moving bodies with mass and rotational inertia (MuJoCo refuses others: "
@@ -934,14 +948,19 @@ def to_mjcf(robot) -> str:
     def write(b: int, depth: int) -> None:
         body = bodies[b]
         pad = "  " * depth
-        if b == 0 and body.name == "world":
+        if b == 0 and body.name == "world" and not floating:
             inner = depth
+        elif b == 0 and floating:
+            # The root body floats on MuJoCo's free joint (qpos [x y z qw qx qy qz]).
+            out.append(f'{pad}<body name="{_xml_attr(body.name)}">')
+            out.append(f'{pad}  <freejoint name="root_joint"/>')
+            inner = depth + 1
         else:
             quat = _matrix_quat(body.pose[:3, :3])
             out.append(f'{pad}<body name="{_xml_attr(body.name)}" pos="{_nums(body.pose[:3, 3])}" quat="{_nums(quat)}">')
             inner = depth + 1
         ipad = "  " * inner
-        if b != 0:
+        if b != 0 or floating:
             for j in body.joints:
                 attrs = [
                     f'name="{_xml_attr(j["name"])}"',
@@ -1022,4 +1041,5 @@ def _attach() -> None:
 
     FloatingRobot.from_mujoco_state = robot_from_mujoco_state
     FloatingRobot.mujoco_state = robot_mujoco_state
+    FloatingRobot.to_mjcf = robot_to_mjcf
     Robot.to_mjcf = robot_to_mjcf

@@ -505,6 +505,106 @@ impl PyFloatingRobot {
         )
     }
 
+    /// H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse).
+    fn mass_matrix_inverse<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let nv = self.inner.nv();
+        self.run(
+            py,
+            &[("q", q, self.inner.nq())],
+            "mass_matrix_inverse",
+            &[nv, nv],
+            |fb, ws, x, out| fb.minverse_into(ws, x[0], out),
+        )
+    }
+
+    /// (A, B) of the continuous-time linearization δẋ = A δx + B δτ at (q, v, tau), x = (q,
+    /// v) with δq in the tangent space at q: A = [[−ad_v, 1], [∂v̇/∂q, ∂v̇/∂v]] (2nv, 2nv),
+    /// B = [[0], [H⁻¹]] (2nv, nv); −ad_v (the free joint's block, v its twist) is the
+    /// tangent carried by the base's own motion, so that one Euler step of length h has
+    /// A_d = 1 + hA + O(h²).
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run_parts(
+            py,
+            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+            "linearize",
+            &[&[2 * nv, 2 * nv], &[2 * nv, nv]],
+            |fb, ws, x, out| {
+                let (a, b) = out.split_at_mut(4 * nv * nv);
+                fb.linearize_into(ws, x[0], x[1], x[2], a, b)
+            },
+        )
+    }
+
+    /// τ = JᵀF (nv): the generalized forces with which the tool (or the named link) exerts
+    /// the wrench F = [f; m] (world axes, moment about the frame's origin; (6,) or (N, 6)
+    /// beside a batch) on its environment. The first six are the base wrench (base frame).
+    #[pyo3(signature = (q, wrench, link = None))]
+    fn static_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        wrench: &Bound<'py, PyAny>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(
+            py,
+            &[("q", q, nq), ("wrench", wrench, 6)],
+            "static_torques",
+            &[nv],
+            |fb, ws, x, out| {
+                let w: [f64; 6] = x[1].try_into().expect("six values");
+                fb.static_torques_into(ws, x[0], &w, l, out)
+            },
+        )
+    }
+
+    /// The same floating robot with joints of the tree locked (see `Robot.lock_joints`): `q`
+    /// None (zeros), a dict by joint name, or the locked joints' values in the order of
+    /// `names`. The free joint itself cannot be locked (`fixed_base` is the robot with the
+    /// base held).
+    #[pyo3(signature = (names, q = None))]
+    fn lock_joints(
+        &self,
+        py: Python<'_>,
+        names: &Bound<'_, PyAny>,
+        q: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let root = robodyn::floating::ROOT_JOINT;
+        let given: Vec<String> = if let Ok(s) = names.extract::<String>() {
+            vec![s]
+        } else {
+            names.extract().unwrap_or_default()
+        };
+        if given.iter().any(|n| n == root) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "names: expected joints of the tree, got {root:?} (the free joint; `fixed_base` is the robot with its base held)"
+            )));
+        }
+        let tree = self.tree.bind(py).borrow();
+        let locked = tree.lock_joints(names, q)?;
+        Self::from_tree(py, &locked)
+    }
+
+    /// The tree as a URDF document (see `Robot.to_urdf`); `Robot.from_urdf_string(xml,
+    /// floating_base=True)` loads this robot back.
+    fn to_urdf(&self) -> String {
+        self.fixed().to_urdf()
+    }
+
     /// The acceleration (nv) under the generalized forces `tau` (nv; zeros in the first six
     /// for an unactuated base).
     fn forward_dynamics<'py>(

@@ -99,7 +99,7 @@ impl PyRobot {
     /// with mimic joints, `names` are its coordinates, and the joints that follow a locked
     /// joint are locked with it at their coupled positions; the other couplings stay.
     #[pyo3(signature = (names, q = None))]
-    fn lock_joints(
+    pub(crate) fn lock_joints(
         &self,
         names: &Bound<'_, PyAny>,
         q: Option<&Bound<'_, PyAny>>,

@@ -34,6 +34,38 @@ impl FloatingRobot {
         Ok(&ws.o_m_l)
     }
 
+    /// τ = JᵀF (nv values) into `out`: the generalized forces with which the tool (or link
+    /// `link`) exerts the wrench F = [f; m] (world axes, moment about the frame's origin)
+    /// on its environment (the principle of virtual work, as the fixed base's
+    /// [`crate::algorithms::statics::static_torques`]); the first six are the wrench the
+    /// base must receive, in its own frame.
+    pub fn static_torques_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        wrench: &[f64; 6],
+        link: Option<usize>,
+        out: &mut [f64],
+    ) -> Result<()> {
+        crate::error::check_finite("wrench", wrench)?;
+        let nv = self.nv();
+        super::configuration::check_room(out, nv)?;
+        let mut j = std::mem::take(&mut ws.floating_scratch);
+        j.resize(6 * nv, 0.0);
+        let made = self.jacobian_into(ws, q, link, JacobianFrame::Base, &mut j);
+        if made.is_ok() {
+            out.fill(0.0);
+            for (row, &f) in j.chunks_exact(nv).zip(wrench) {
+                for (t, x) in out.iter_mut().zip(row) {
+                    *t += x * f;
+                }
+            }
+        }
+        ws.floating_scratch = j;
+        made?;
+        crate::error::check_output("static_torques", out, &[("q", q), ("wrench", wrench)])
+    }
+
     /// The 6 × nv Jacobian, rows [v; ω], of the tool (`link = None`) or of link `link` at
     /// its origin: `JacobianFrame::Base` in world axes, `JacobianFrame::Tool` in the frame's
     /// own axes. `out` is row-major.

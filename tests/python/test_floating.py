@@ -209,6 +209,7 @@ def test_floating_derivatives_agree_with_pinocchio(rel):
             assert_close(fq, ref.mat(pq), f"{rel} dqdd_dq", rtol=1e-7)
             assert_close(fv, ref.mat(pv), f"{rel} dqdd_dv", rtol=1e-7)
             assert_close(minv, ref.mat(pm), f"{rel} minv", rtol=1e-7)
+            assert_close(robot.mass_matrix_inverse(q), ref.mat(pm), f"{rel} mass_matrix_inverse", rtol=1e-7)
     # a batch gives each row's matrices
     batch = robot.inverse_dynamics_derivatives(Q, V, A)
     for k, state in enumerate(zip(Q, V, A)):
@@ -422,3 +423,72 @@ def test_simulate_with_contacts_holds_the_feet_while_the_body_sways():
         r.simulate(q, np.zeros(r.nv), 0.1, method="leapfrog")
     with pytest.raises(ZeroDivisionError):
         r.simulate(q, np.zeros(r.nv), 0.1, torque=lambda t, q, v: 1 / 0)
+
+
+# --------------------------------------------------------------------------------------
+# linearize, H⁻¹, static torques, locked joints and the URDF of a floating robot
+
+
+@pytest.mark.parametrize("name", ["solo12", "talos"])
+def test_linearize_is_forward_dynamics_derivatives_and_the_euler_steps_limit(name):
+    r = tree(name)
+    nv = r.nv
+    q, v, _, tau = (x[0] for x in sample_states(r, 5, count=1))
+    A, B = r.linearize(q, v, tau)
+    fq, fv, minv = r.forward_dynamics_derivatives(q, v, tau)
+    np.testing.assert_array_equal(A[nv:, :nv], fq)
+    np.testing.assert_array_equal(A[nv:, nv:], fv)
+    np.testing.assert_array_equal(B[nv:], minv)
+    np.testing.assert_array_equal(B[:nv], 0.0)
+    assert_close(r.mass_matrix_inverse(q) @ r.mass_matrix(q), np.eye(nv), "H⁻¹H", rtol=1e-9)
+    # A_d(h) = 1 + hA + O(h²) for the Euler step: extrapolated from h and h/2
+    h = 1e-4
+    d = [(r.step_derivatives(q, v, tau, s, "euler")[0] - np.eye(2 * nv)) / s for s in (h, h / 2)]
+    assert_close(2 * d[1] - d[0], A, "A from the Euler steps", rtol=1e-6)
+    # a batch gives each row's
+    Q, V, TAU = np.stack([q, q]), np.stack([v, 2 * v]), np.stack([tau, tau])
+    AB = r.linearize(Q, V, TAU)
+    np.testing.assert_array_equal(AB[0][1], r.linearize(q, 2 * v, tau)[0])
+
+
+def test_static_torques_are_jt_f_and_hand_the_wrench_to_the_base():
+    r = tree("solo12")
+    q = r.random_configuration(seed=3)
+    F = np.array([3.0, -2.0, 5.0, 0.4, -0.1, 0.2])
+    tau = r.static_torques(q, F, link="FL_FOOT")
+    np.testing.assert_allclose(tau, r.jacobian(q, link="FL_FOOT").T @ F, rtol=0, atol=1e-12)
+    # The base rows: the wrench moved to the base origin, in the base frame (virtual work).
+    Rb = r.link_poses(q)[0][:3, :3]
+    p_foot = r.forward_kinematics(q, link="FL_FOOT")[:3, 3]
+    f, m = F[:3], F[3:] + np.cross(p_foot - q[:3], F[:3])
+    np.testing.assert_allclose(tau[:6], np.concatenate([Rb.T @ f, Rb.T @ m]), rtol=0, atol=1e-12)
+    batch = r.static_torques(np.stack([q, q]), np.stack([F, 2 * F]), link="FL_FOOT")
+    np.testing.assert_allclose(batch[1], 2 * tau, rtol=1e-15, atol=1e-15)
+    with pytest.raises(ValueError, match="wrench"):
+        r.static_torques(q, np.full(6, np.nan), link="FL_FOOT")
+
+
+def test_locked_joints_and_the_urdf_keep_the_dynamics():
+    r = tree("solo12")
+    values = {"FL_KFE": 0.7, "HR_HFE": -0.4}
+    locked = r.lock_joints(list(values), values)
+    assert isinstance(locked, FloatingRobot) and locked.nv == r.nv - 2
+    free = [n for n in r.joint_names[1:] if n not in values]
+    assert locked.joint_names == ["root_joint"] + free
+    q = locked.random_configuration(seed=4)
+    mine = dict(zip(free, q[7:]))
+    full = np.concatenate([q[:7], [mine.get(n, values.get(n)) for n in r.joint_names[1:]]])
+    keep = list(range(6)) + [6 + k for k, n in enumerate(r.joint_names[1:]) if n not in values]
+    assert_close(locked.mass_matrix(q), r.mass_matrix(full)[np.ix_(keep, keep)], "H of the locked robot")
+    v = np.random.default_rng(2).normal(size=locked.nv)
+    vf = np.zeros(r.nv)
+    vf[keep] = v
+    assert_close(locked.bias_torques(q, v), r.bias_torques(full, vf)[keep], "bias of the locked robot")
+    with pytest.raises(ValueError, match="root_joint"):
+        r.lock_joints("root_joint")
+    back = Robot.from_urdf_string(r.to_urdf(), floating_base=True)
+    assert isinstance(back, FloatingRobot) and back.joint_names == r.joint_names
+    q = r.random_configuration(seed=5)
+    v, a = np.ones(r.nv), np.linspace(-1, 1, r.nv)
+    assert_close(back.mass_matrix(q), r.mass_matrix(q), "H after to_urdf")
+    assert_close(back.inverse_dynamics(q, v, a), r.inverse_dynamics(q, v, a), "ID after to_urdf")

@@ -554,6 +554,28 @@ def compile_mjcf(xml: str):
 
 
 @pytest.mark.skipif(ROBOTS_DIR is None, reason="needs example-robot-data's URDFs")
+@pytest.mark.parametrize("rel", ["solo_description/robots/solo12.urdf", "talos_data/robots/talos_reduced.urdf"])
+def test_a_floating_robot_in_mujoco_floats_on_a_free_joint_with_the_same_dynamics(rel):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", robodyn.PhysicalConsistencyWarning)
+        robot = Robot.from_urdf(os.path.join(ROBOTS_DIR, rel), floating_base=True)
+    model = compile_mjcf(robot.to_mjcf())
+    assert int(model.jnt_type[0]) == int(mujoco.mjtJoint.mjJNT_FREE) and model.joint(0).name == "root_joint"
+    assert (model.nq, model.nv) == (robot.nq, robot.nv)
+    back = load(model)
+    assert isinstance(back, robodyn.FloatingRobot) and back.joint_names == robot.joint_names
+    check_agrees_floating(model, back, count=2, seed=3)
+    # the same coordinates on both robodyn sides
+    rng = np.random.default_rng(4)
+    for _ in range(2):
+        q = robot.random_configuration(seed=int(rng.integers(1 << 30)))
+        v, a = rng.uniform(-1, 1, robot.nv), rng.uniform(-1, 1, robot.nv)
+        assert_close(back.mass_matrix(q), robot.mass_matrix(q), what="H after the round trip")
+        assert_close(back.inverse_dynamics(q, v, a), robot.inverse_dynamics(q, v, a), what="ID after the round trip")
+        assert_close(back.link_poses(q)[0], robot.link_poses(q)[0], what="the base pose")
+
+
+@pytest.mark.skipif(ROBOTS_DIR is None, reason="needs example-robot-data's URDFs")
 @pytest.mark.parametrize("arm", sorted(ARMS))
 def test_urdf_arms_in_mujoco_agree_with_robodyn(arm):
     robot = Robot.from_urdf(os.path.join(ROBOTS_DIR, ARMS[arm]))
