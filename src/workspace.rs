@@ -82,6 +82,8 @@ pub struct Workspace {
     pub(crate) floating_scratch: Vec<f64>,
     /// The partial derivatives of a floating step (3 nv²).
     pub(crate) floating_partials: Vec<f64>,
+    /// A floating state converted from other coordinates (nq + 2nv).
+    pub(crate) floating_state: Vec<f64>,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -132,6 +134,7 @@ impl Workspace {
             floating_b: DVector::zeros(0),
             floating_scratch: Vec::new(),
             floating_partials: Vec::new(),
+            floating_state: Vec::new(),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),

@@ -208,6 +208,15 @@ class FloatingRobot:
         """(q, v) of MuJoCo's (qpos, qvel), for a robot loaded from MuJoCo (see robodyn.mujoco)."""
     def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """(qpos, qvel) of robodyn's (q, v), for a robot loaded from MuJoCo (see robodyn.mujoco)."""
+    def mujoco_step_derivatives(
+        self, qpos: npt.ArrayLike, qvel: npt.ArrayLike, qfrc: npt.ArrayLike, dt: float
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A, B) of MuJoCo's semi-implicit Euler step of length `dt` (`mj_step` with
+        `opt.integrator` Euler, passive forces and constraints off) in MuJoCo's coordinates:
+        the analytical counterpart of `mujoco.mjd_transitionFD`. (qpos, qvel) is MuJoCo's
+        state (free joint first: [x y z qw qx qy qz, …], [ṗ world, ω body, …]) and `qfrc`
+        MuJoCo's generalized force (`qfrc_applied`) held over the step; A (2nv, 2nv) maps
+        [δqpos (as `mj_differentiatePos`); δqvel] to the next step's, B (2nv, nv) maps δqfrc."""
     @property
     def fixed_base(self) -> Robot:
         """The tree bolted to the world at its root body, as a `Robot`."""
@@ -974,6 +983,12 @@ class Robot:
         robot loaded by `from_mujoco`/`from_mjcf` (a ValueError for any other robot)."""
     def mujoco_state(self, q: npt.ArrayLike, v: npt.ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """(qpos, qvel) of robodyn's (q, v): the inverse of `from_mujoco_state`."""
+    def mujoco_step_derivatives(
+        self, qpos: npt.ArrayLike, qvel: npt.ArrayLike, qfrc: npt.ArrayLike, dt: float
+    ) -> tuple[_FloatArray, _FloatArray]:
+        """(A, B) of MuJoCo's semi-implicit Euler step in MuJoCo's coordinates (see
+        robodyn.mujoco.mujoco_step_derivatives): for hinges and slides
+        `step_derivatives(q, v, qfrc, dt, "euler")`."""
     def contact_jacobian(self, q: npt.ArrayLike, contacts: Sequence[Any]) -> _FloatArray:
         """J_c (m × nv): the contacts' velocity rows, world axes at each contact point,
         linear before angular, in contact order (a loop closure: relative to `other`)."""

@@ -74,6 +74,7 @@ __all__ = [
     "from_mujoco",
     "from_mujoco_state",
     "mujoco_state",
+    "mujoco_step_derivatives",
     "to_mjcf",
 ]
 
@@ -1000,6 +1001,31 @@ def to_mjcf(robot) -> str:
     return "\n".join(out)
 
 
+def mujoco_step_derivatives(robot, qpos, qvel, qfrc, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of MuJoCo's semi-implicit Euler step of length ``dt`` in MuJoCo's coordinates:
+    what ``mujoco.mjd_transitionFD`` approximates by finite differences, analytically, for
+    ``mj_step`` with ``opt.integrator`` Euler and passive forces, actuator dynamics and
+    constraints off (MuJoCo's Euler makes joint damping implicit; with damping, compare
+    without it). ``qfrc`` is MuJoCo's generalized force held over the step
+    (``qfrc_applied``, or the actuators' ``qfrc_actuator``: B through their gear is
+    ``B @ moment``). A (2nv, 2nv) maps [δqpos; δqvel], δqpos as ``mj_differentiatePos``
+    (a free joint's δp in world axes, its δθ in the body's), to the next step's; B (2nv, nv)
+    maps δqfrc. Batches of (N, nq), (N, nv) give (N, ...).
+
+    For hinge and slide joints MuJoCo's coordinates are robodyn's, and this is
+    ``step_derivatives(q, v, qfrc, dt, "euler")``; a free joint's differ (its linear
+    velocity in world axes, its rotation integrated on SO(3) apart from the position),
+    and :meth:`FloatingRobot.mujoco_step_derivatives` composes robodyn's forward-dynamics
+    derivatives with those maps (see the Rust docs of ``robodyn::floating::mujoco_step``).
+    """
+    from ._robodyn import FloatingRobot
+
+    if isinstance(robot, FloatingRobot):
+        return robot.mujoco_step_derivatives(qpos, qvel, qfrc, dt)
+    q, v = from_mujoco_state(robot, qpos, qvel)
+    return robot.step_derivatives(q, v, qfrc, dt, "euler")
+
+
 # --------------------------------------------------------------------------------------
 # Methods of Robot
 
@@ -1024,12 +1050,16 @@ def _attach() -> None:
     def robot_to_mjcf(self) -> str:
         return to_mjcf(self)
 
+    def robot_mujoco_step_derivatives(self, qpos, qvel, qfrc, dt):
+        return mujoco_step_derivatives(self, qpos, qvel, qfrc, dt)
+
     for method, function in (
         (robot_from_mjcf, from_mjcf),
         (robot_from_mujoco, from_mujoco),
         (robot_from_mujoco_state, from_mujoco_state),
         (robot_mujoco_state, mujoco_state),
         (robot_to_mjcf, to_mjcf),
+        (robot_mujoco_step_derivatives, mujoco_step_derivatives),
     ):
         method.__doc__ = function.__doc__
         method.__name__ = method.__qualname__ = function.__name__
@@ -1043,3 +1073,4 @@ def _attach() -> None:
     FloatingRobot.mujoco_state = robot_mujoco_state
     FloatingRobot.to_mjcf = robot_to_mjcf
     Robot.to_mjcf = robot_to_mjcf
+    Robot.mujoco_step_derivatives = robot_mujoco_step_derivatives

@@ -505,6 +505,33 @@ impl PyFloatingRobot {
         )
     }
 
+    /// (A, B) of MuJoCo's semi-implicit Euler step of length `dt` (`mj_step` with
+    /// `opt.integrator` Euler, passive forces and constraints off) in MuJoCo's coordinates:
+    /// the analytical counterpart of `mujoco.mjd_transitionFD`. (qpos, qvel) is MuJoCo's
+    /// state (free joint first: [x y z qw qx qy qz, …], [ṗ world, ω body, …]) and `qfrc`
+    /// MuJoCo's generalized force (`qfrc_applied`) held over the step; A (2nv, 2nv) maps
+    /// [δqpos (as `mj_differentiatePos`); δqvel] to the next step's, B (2nv, nv) maps δqfrc.
+    fn mujoco_step_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        qpos: &Bound<'py, PyAny>,
+        qvel: &Bound<'py, PyAny>,
+        qfrc: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run_parts(
+            py,
+            &[("qpos", qpos, nq), ("qvel", qvel, nv), ("qfrc", qfrc, nv)],
+            "mujoco_step_derivatives",
+            &[&[2 * nv, 2 * nv], &[2 * nv, nv]],
+            |fb, ws, x, out| {
+                let (a, b) = out.split_at_mut(4 * nv * nv);
+                fb.mujoco_step_derivatives_into(ws, x[0], x[1], x[2], dt, a, b)
+            },
+        )
+    }
+
     /// H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse).
     fn mass_matrix_inverse<'py>(
         &self,

@@ -40,6 +40,7 @@ pub mod free_joint;
 pub mod kinematics;
 pub mod linearize;
 pub mod minverse;
+pub mod mujoco_step;
 pub mod rnea;
 pub mod simulate;
 pub mod step_derivatives;

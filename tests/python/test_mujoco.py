@@ -719,3 +719,66 @@ def test_step_derivatives_are_mujocos_euler_step(name, features):
         v1 = qvel + dt * qdd
         assert_close(data.qvel, v1, what="qvel after a step")
         assert_close(data.qpos, qpos + dt * v1, what="qpos after a step")
+        # the MuJoCo-coordinates form is the same step for hinges and slides
+        Am, Bm = robodyn.mujoco.mujoco_step_derivatives(robot, qpos, qvel, tau, dt)
+        assert_close(Am, Ad, rtol=1e-14, what="mujoco_step_derivatives A")
+
+
+FREE_ROOT = """<mujoco><option gravity="0 0 -9.81" timestep="0.005"/><worldbody>
+  <body name="torso" pos="0 0 1"><freejoint name="root"/><geom type="box" size="0.1 0.2 0.3" mass="2"/>
+    <body name="leg" pos="0.1 0 -0.1"><joint name="hip" axis="0 1 0"/><joint name="twist" axis="0 0 1"/>
+      <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.03"/>
+      <body name="shin" pos="0 0 -0.3"><joint name="knee" type="slide" axis="1 0 0"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.02"/></body></body>
+  </body></worldbody>
+  <actuator><motor joint="hip" gear="3"/><motor joint="knee"/></actuator></mujoco>"""
+
+
+@pytest.mark.parametrize("name", ["free_root", "humanoid", "humanoid_CMU"])
+def test_mujoco_step_derivatives_are_mjd_transitionFD_on_a_free_root(name):
+    """A free joint's qvel holds the base's linear velocity in world axes and MuJoCo moves
+    it on R³ × SO(3): `mujoco_step_derivatives` works in those coordinates (δqpos as
+    mj_differentiatePos) and agrees with mjd_transitionFD (centred differences) to its
+    accuracy; B through the actuators' gear."""
+    if name == "free_root":
+        model = mujoco.MjModel.from_xml_string(FREE_ROOT)
+    else:
+        path = os.path.join(SITE, "dm_control", "suite", f"{name}.xml")
+        if not os.path.isfile(path):
+            pytest.skip("needs dm_control's suite")
+        model = _compile(path)
+    robot = load(model)
+    assert isinstance(robot, robodyn.FloatingRobot)
+    model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
+    model.opt.disableflags |= RIGID_ONLY & ~_flag("mjDSBL_ACTUATION")
+    data = mujoco.MjData(model)
+    dt, nv = float(model.opt.timestep), model.nv
+    rng = np.random.default_rng(11)
+    for _ in range(2):
+        qpos = model.qpos0.copy()
+        quat = rng.standard_normal(4)
+        qpos[3:7] = quat / np.linalg.norm(quat)
+        qpos[7:] += rng.uniform(-0.3, 0.3, model.nq - 7)
+        data.qpos[:], data.qvel[:], data.ctrl[:] = qpos, rng.uniform(-1.5, 1.5, nv), 0.0
+        mujoco.mj_forward(model, data)
+        qfrc = np.max(np.abs(full_mass_matrix(model, data))) * rng.uniform(-1, 1, nv)
+        data.qfrc_applied[:] = qfrc
+        A = np.zeros((2 * nv, 2 * nv))
+        B = np.zeros((2 * nv, model.nu))
+        mujoco.mjd_transitionFD(model, data, 1e-7, True, A, B, None, None)
+        Ad, Bd = robot.mujoco_step_derivatives(data.qpos, data.qvel, qfrc, dt)
+        assert_close(Ad, A, rtol=1e-6, what="A")
+        if model.nu:
+            assert_close(Bd @ _plain_motor_moment(model, data), B, rtol=1e-6, what="B")
+        # robodyn's own Euler step moves the base on SE(3) and its linear velocity in the
+        # base's axes: its Jacobians are other matrices
+        assert np.max(np.abs(robot.step_derivatives(*robot.from_mujoco_state(data.qpos, data.qvel),
+                                                    qfrc, dt, "euler")[0] - A)) > 1e-3
+    # a batch gives each row's, and the arguments are named
+    Q, V, F = (np.stack([x, x]) for x in (data.qpos, data.qvel, qfrc))
+    batch = robot.mujoco_step_derivatives(Q, V, F, dt)
+    np.testing.assert_array_equal(batch[0][1], Ad)
+    with pytest.raises(ValueError, match="qfrc"):
+        robot.mujoco_step_derivatives(data.qpos, data.qvel, np.zeros(nv + 1), dt)
+    with pytest.raises(ValueError, match="dt"):
+        robot.mujoco_step_derivatives(data.qpos, data.qvel, qfrc, -1.0)
