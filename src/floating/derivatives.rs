@@ -181,23 +181,25 @@ impl FloatingRobot {
         let mut rhs = std::mem::take(&mut ws.floating_scratch);
         rhs.resize(3 * nv * nv, 0.0);
         let l = h.as_slice();
-        let w = 3 * nv;
+        // H⁻¹ by the two tree solves on the identity's rows, then the products
+        // −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in column-major
+        // views, H⁻¹ symmetric).
+        minv[..nv * nv].fill(0.0);
         for r in 0..nv {
-            let row = &mut rhs[r * w..(r + 1) * w];
-            for c in 0..nv {
-                row[c] = -dqdd_dq[r * nv + c];
-                row[nv + c] = -dqdd_dv[r * nv + c];
-                row[2 * nv + c] = 0.0;
-            }
-            row[2 * nv + r] = 1.0;
+            minv[r * nv + r] = 1.0;
         }
-        crate::dense::ltl_solve_transposed_rows(l, nv, &parents, &mut rhs, w);
-        crate::dense::ltl_solve_lower_rows(l, nv, &parents, &mut rhs, w);
-        for r in 0..nv {
-            let row = &rhs[r * w..(r + 1) * w];
-            dqdd_dq[r * nv..(r + 1) * nv].copy_from_slice(&row[..nv]);
-            dqdd_dv[r * nv..(r + 1) * nv].copy_from_slice(&row[nv..2 * nv]);
-            minv[r * nv..(r + 1) * nv].copy_from_slice(&row[2 * nv..]);
+        crate::dense::ltl_solve_transposed_rows(l, nv, &parents, minv, nv);
+        crate::dense::ltl_solve_lower_rows(l, nv, &parents, minv, nv);
+        rhs[..nv * nv].copy_from_slice(&dqdd_dq[..nv * nv]);
+        rhs[nv * nv..2 * nv * nv].copy_from_slice(&dqdd_dv[..nv * nv]);
+        {
+            use nalgebra::{DMatrixView, DMatrixViewMut};
+            let m = DMatrixView::from_slice(&minv[..nv * nv], nv, nv);
+            for (d, out) in [(0, &mut *dqdd_dq), (nv * nv, &mut *dqdd_dv)] {
+                let dt = DMatrixView::from_slice(&rhs[d..d + nv * nv], nv, nv);
+                let mut x = DMatrixViewMut::from_slice(&mut out[..nv * nv], nv, nv);
+                x.gemm(-1.0, &dt, &m, 0.0);
+            }
         }
         (ws.floating_h, ws.floating_scratch) = (h, rhs);
         for m in [&*dqdd_dq, &*dqdd_dv, &*minv] {
