@@ -184,12 +184,7 @@ impl FloatingRobot {
         // H⁻¹ by the two tree solves on the identity's rows, then the products
         // −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in column-major
         // views, H⁻¹ symmetric).
-        minv[..nv * nv].fill(0.0);
-        for r in 0..nv {
-            minv[r * nv + r] = 1.0;
-        }
-        crate::dense::ltl_solve_transposed_rows(l, nv, &parents, minv, nv);
-        crate::dense::ltl_solve_lower_rows(l, nv, &parents, minv, nv);
+        crate::dense::ltl_inverse_rows(l, nv, &parents, minv);
         rhs[..nv * nv].copy_from_slice(&dqdd_dq[..nv * nv]);
         rhs[nv * nv..2 * nv * nv].copy_from_slice(&dqdd_dv[..nv * nv]);
         {

@@ -1,7 +1,7 @@
 //! H⁻¹(q) of a floating robot from the tree factorisation H = LᵀL (Featherstone 2008,
 //! §6.5): H from the CRBA, L with the sparsity of the tree (the free joint's six axes a
 //! chain carrying every root joint of the tree), then H⁻¹ = L⁻¹L⁻ᵀ by two sparse
-//! triangular solves on the rows of the identity, O(nv² d) for depth d.
+//! triangular solves on the rows of the identity ([`crate::dense::ltl_inverse_rows`]).
 
 use super::configuration::check_room;
 use super::FloatingRobot;
@@ -41,13 +41,7 @@ impl FloatingRobot {
         let factored = self.factor_mass_matrix(ws, q, h.as_mut_slice(), &parents);
         if factored.is_ok() {
             let l = h.as_slice();
-            let out = &mut out[..nv * nv];
-            out.fill(0.0);
-            for r in 0..nv {
-                out[r * nv + r] = 1.0;
-            }
-            crate::dense::ltl_solve_transposed_rows(l, nv, &parents, out, nv);
-            crate::dense::ltl_solve_lower_rows(l, nv, &parents, out, nv);
+            crate::dense::ltl_inverse_rows(l, nv, &parents, out);
         }
         ws.floating_h = h;
         factored?;
