@@ -393,5 +393,10 @@ mod tests {
         gram_rows(&y, 4, 2, &mut g);
         let expect = b.transpose() * h.clone().cholesky().unwrap().inverse() * &b;
         assert!((nalgebra::DMatrix::from_column_slice(2, 2, &g) - expect).amax() < 1e-12);
+        // H⁻¹ from the factor (the branches' subtrees [1, 3) and [3, 4))
+        let mut inv = vec![0.0; 16];
+        ltl_inverse_rows(&l, 4, &parent, &mut inv);
+        let expect = h.clone().cholesky().unwrap().inverse();
+        assert!((nalgebra::DMatrix::from_row_slice(4, 4, &inv) - expect).amax() < 1e-12);
     }
 }
