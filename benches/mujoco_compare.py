@@ -3,11 +3,13 @@
 
     python benches/mujoco_compare.py [--models acrobot cheetah ...] [--repeat 7] [--pinocchio]
 
-For each hinge/slide model (loaded with `Robot.from_mjcf`, MuJoCo's contacts, constraints,
-passive forces and actuators disabled, one thread on both sides, the same random state):
+For each model (loaded with `Robot.from_mujoco`, MuJoCo's contacts, constraints, passive
+forces and actuators disabled, one thread on both sides, the same random state):
 
-The models: dm_control's suite models made of hinges and slides, and two larger hinge-only
-walkers of dm_control's locomotion package (`LOCOMOTION`).
+The models: dm_control's suite models made of hinges and slides, its humanoid, quadruped
+(without the ball of its fetch task) and CMU humanoid on their free joints (`FLOATING`:
+robodyn's step Jacobians are then `mujoco_step_derivatives`, in MuJoCo's coordinates), and
+two larger hinge-only walkers of dm_control's locomotion package (`LOCOMOTION`).
 
 1. the Jacobians of one semi-implicit Euler step (dt = the model's timestep): robodyn's
    analytical `step_derivatives(q, v, tau, dt, "euler")` against `mujoco.mjd_transitionFD`
@@ -42,9 +44,12 @@ import warnings
 import numpy as np
 
 SUITE = ["acrobot", "pendulum", "cartpole", "reacher", "finger", "swimmer", "hopper", "cheetah", "walker"]
-# dm_control's humanoid, humanoid_CMU, quadruped, dog and fish have a free joint: they do
-# not load until robodyn has a floating-base joint layer.
-NO_FREE_JOINT_YET = ["humanoid", "humanoid_CMU", "quadruped", "dog", "fish"]
+# Models on a free joint (robodyn's FloatingRobot): their step Jacobians are
+# `mujoco_step_derivatives`, in MuJoCo's coordinates. The quadruped's file carries a ball
+# on a free joint of its own (for the fetch task): it is removed before compiling.
+FLOATING = ["humanoid", "quadruped", "humanoid_CMU"]
+# dm_control's dog has ball joints (not loaded yet) and fish's actuators are tendon servos.
+NOT_COMPARED = ["dog", "fish"]
 
 
 # Hinge-only models of dm_control's locomotion walkers (tendons and contacts left out), to
@@ -81,18 +86,33 @@ def fastest(fn, repeat: int) -> float:
     return min(t.repeat(repeat=repeat, number=number)) / number
 
 
-def bench_model(name: str, repeat: int, mujoco, robodyn) -> dict:
+def compile_model(name: str, mujoco):
+    """The compiled model (the quadruped without its ball)."""
     path = suite_path(name)
+    if name != "quadruped":
+        return mujoco.MjModel.from_xml_path(path)
+    spec = mujoco.MjSpec.from_file(path)
+    for body in list(spec.bodies):
+        if body.name == "ball":
+            spec.delete(body)
+    return spec.compile()
+
+
+def bench_model(name: str, repeat: int, mujoco, robodyn) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = mujoco.MjModel.from_xml_path(path)
-        robot = robodyn.Robot.from_mjcf(path)
+        model = compile_model(name, mujoco)
+        robot = robodyn.Robot.from_mujoco(model)
+    floating = isinstance(robot, robodyn.FloatingRobot)
     model.opt.disableflags |= rigid_only(mujoco)
     model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(3)
     nv, nu = model.nv, model.nu
-    qpos = rng.uniform(-0.5, 0.5, model.nq)
+    qpos = model.qpos0 + rng.uniform(-0.5, 0.5, model.nq)
+    if floating:
+        quat = rng.standard_normal(4)
+        qpos[3:7] = quat / np.linalg.norm(quat)
     qvel = rng.uniform(-1, 1, nv)
     qacc = rng.uniform(-1, 1, nv)
     ctrl = rng.uniform(-0.5, 0.5, nu)
@@ -114,11 +134,20 @@ def bench_model(name: str, repeat: int, mujoco, robodyn) -> dict:
     def mj_step_jacobians():
         mujoco.mjd_transitionFD(model, data, 1e-6, False, A, B, None, None)
 
-    def rd_step_jacobians():
-        robot.step_derivatives(q, v, tau, dt, "euler")
+    if floating:
+        # MuJoCo's coordinates (a free joint's linear velocity in world axes, its rotation
+        # stepped apart from its position): robodyn's own Euler step is another map.
+        qpos_now, qvel_now = data.qpos.copy(), data.qvel.copy()
+
+        def rd_step_jacobians():
+            return robot.mujoco_step_derivatives(qpos_now, qvel_now, tau, dt)
+    else:
+
+        def rd_step_jacobians():
+            return robot.step_derivatives(q, v, tau, dt, "euler")
 
     mj_step_jacobians()
-    Ad, _ = robot.step_derivatives(q, v, tau, dt, "euler")
+    Ad, _ = rd_step_jacobians()
     A2 = A[: 2 * nv, : 2 * nv]
     agreement = float(np.max(np.abs(Ad - A2)) / np.max(np.abs(A2)))
 
@@ -262,7 +291,7 @@ def pinocchio_sweep(mujoco, pin) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--models", nargs="*", default=SUITE + list(LOCOMOTION))
+    parser.add_argument("--models", nargs="*", default=SUITE + FLOATING + list(LOCOMOTION))
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--pinocchio", action="store_true", help="count Pinocchio's MJCF mismatches")
     args = parser.parse_args()
@@ -274,7 +303,7 @@ def main() -> None:
     rows = [bench_model(name, args.repeat, mujoco, robodyn) for name in args.models]
     print(f"robodyn {robodyn.__version__}, MuJoCo {mujoco.__version__}, one thread, fastest of {args.repeat}\n")
     print(table(rows))
-    print(f"\nNot loadable yet (free joints): {', '.join(NO_FREE_JOINT_YET)}.")
+    print(f"\nNot compared: {', '.join(NOT_COMPARED)} (ball joints; tendon servos).")
     if args.pinocchio:
         import pinocchio
 
