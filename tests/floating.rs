@@ -581,3 +581,62 @@ fn linearize_is_the_euler_steps_limit() {
         assert_eq!(b.view((0, 0), (nv, nv)).amax(), 0.0);
     }
 }
+
+#[test]
+fn jacobian_dot_is_the_derivative_of_the_jacobian_along_the_motion() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let (nv, h) = (robot.nv(), 1e-6);
+    let foot = robot.fixed_base().link_index("link", "r_shank").unwrap();
+    for (q, v, a) in states(&robot, 3) {
+        let (qp, qm) = (
+            robot.integrate(&q, &v, h).unwrap(),
+            robot.integrate(&q, &v, -h).unwrap(),
+        );
+        for frame in [JacobianFrame::Base, JacobianFrame::Tool] {
+            let mut jd = vec![0.0; 6 * nv];
+            robot
+                .jacobian_dot_into(&mut ws, &q, &v, Some(foot), frame, &mut jd)
+                .unwrap();
+            let jac = |ws: &mut robodyn::Workspace, x: &[f64]| {
+                let mut j = vec![0.0; 6 * nv];
+                robot
+                    .jacobian_into(ws, x, Some(foot), frame, &mut j)
+                    .unwrap();
+                j
+            };
+            let (jp, jm) = (jac(&mut ws, &qp), jac(&mut ws, &qm));
+            let fd: Vec<f64> = jp
+                .iter()
+                .zip(&jm)
+                .map(|(p, m)| (p - m) / (2.0 * h))
+                .collect();
+            close(&jd, &fd, 1e-7, &format!("J̇ ({frame:?})"));
+        }
+        // the frame's classical acceleration J a + J̇ v: d/dt (J v) along q ⊕ tv, v + ta
+        let mut acc = [0.0; 6];
+        robot
+            .tool_acceleration_into(&mut ws, &q, &v, &a, Some(foot), &mut acc)
+            .unwrap();
+        let twist = |ws: &mut robodyn::Workspace, x: &[f64], s: f64| {
+            let mut j = vec![0.0; 6 * nv];
+            robot
+                .jacobian_into(ws, x, Some(foot), JacobianFrame::Base, &mut j)
+                .unwrap();
+            (0..6)
+                .map(|r| {
+                    (0..nv)
+                        .map(|c| j[r * nv + c] * (v[c] + s * a[c]))
+                        .sum::<f64>()
+                })
+                .collect::<Vec<_>>()
+        };
+        let (tp, tm) = (twist(&mut ws, &qp, h), twist(&mut ws, &qm, -h));
+        let fd: Vec<f64> = tp
+            .iter()
+            .zip(&tm)
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect();
+        close(&acc, &fd, 1e-7, "tool acceleration");
+    }
+}

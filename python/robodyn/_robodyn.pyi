@@ -269,6 +269,18 @@ class FloatingRobot:
         """The 6 × nv Jacobian, rows [v; ω], of the tool (or the named link's origin):
         `frame="world"` in world axes (Pinocchio's LOCAL_WORLD_ALIGNED), `"local"` in the
         frame's own axes (LOCAL)."""
+    def jacobian_dot(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, frame: _JacobianFrame = "world", link: str | None = None
+    ) -> _FloatArray:
+        """J̇(q, v), 6 × nv, of the tool (or the named link's origin) along the velocity v:
+        `frame="world"` in world axes (Pinocchio's `getFrameJacobianTimeVariation` with
+        LOCAL_WORLD_ALIGNED), `"local"` in the frame's own axes (LOCAL). J̇v is the classical
+        acceleration of the point at v̇ = 0."""
+    def tool_acceleration(
+        self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike, link: str | None = None
+    ) -> _FloatArray:
+        """The classical acceleration [p̈; ω̇] (6, world axes) of the tool (or the named link's
+        origin): J a + J̇ v (Pinocchio's `getFrameClassicalAcceleration`, LOCAL_WORLD_ALIGNED)."""
     def inverse_dynamics(self, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike) -> _FloatArray:
         """τ (nv) by Newton–Euler: the base wrench [f; n] (base frame), then the joint torques,
         that give the acceleration `a` (nv) at (q, v)."""

@@ -362,6 +362,55 @@ impl PyFloatingRobot {
         )
     }
 
+    /// J̇(q, v), 6 × nv, of the tool (or the named link's origin) along the velocity v:
+    /// `frame="world"` in world axes (Pinocchio's `getFrameJacobianTimeVariation` with
+    /// LOCAL_WORLD_ALIGNED), `"local"` in the frame's own axes (LOCAL). J̇v is the classical
+    /// acceleration of the point at v̇ = 0.
+    #[pyo3(signature = (q, v, frame = "world", link = None))]
+    fn jacobian_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        frame: &str,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "jacobian_dot",
+            &[6, nv],
+            |fb, ws, x, out| fb.jacobian_dot_into(ws, x[0], x[1], l, fr, out),
+        )
+    }
+
+    /// The classical acceleration [p̈; ω̇] (6, world axes) of the tool (or the named link's
+    /// origin): J a + J̇ v (Pinocchio's `getFrameClassicalAcceleration`, LOCAL_WORLD_ALIGNED).
+    #[pyo3(signature = (q, v, a, link = None))]
+    fn tool_acceleration<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+        link: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+            "tool_acceleration",
+            &[6],
+            |fb, ws, x, out| fb.tool_acceleration_into(ws, x[0], x[1], x[2], l, out),
+        )
+    }
+
     /// τ (nv) by Newton–Euler: the base wrench [f; n] (base frame), then the joint torques,
     /// that give the acceleration `a` (nv) at (q, v).
     fn inverse_dynamics<'py>(

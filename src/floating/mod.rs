@@ -37,6 +37,7 @@ pub mod crba;
 pub mod derivatives;
 pub mod forward_dynamics;
 pub mod free_joint;
+pub mod jacobian_dot;
 pub mod kinematics;
 pub mod linearize;
 pub mod minverse;

@@ -34,10 +34,12 @@ RTOL = 1e-9
 ROBOTS_DIR = robot_data.robots_dir()
 
 
-def assert_close(actual, expected, what, rtol=RTOL):
+def assert_close(actual, expected, what, rtol=RTOL, floor=1e-300):
+    """|actual − expected| ≤ rtol·(max|expected| + |expected|), max|expected| at least `floor`
+    (the scale of the quantity where this one vanishes)."""
     actual, expected = np.asarray(actual, float), np.asarray(expected, float)
     assert actual.shape == expected.shape, f"{what}: shape {actual.shape}, expected {expected.shape}"
-    scale = max(float(np.max(np.abs(expected), initial=0.0)), 1e-300)
+    scale = max(float(np.max(np.abs(expected), initial=0.0)), floor)
     err = np.abs(actual - expected)
     bad = err > rtol * scale + rtol * np.abs(expected)
     assert not np.any(bad) and np.all(np.isfinite(actual)), (
@@ -169,6 +171,14 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
             for frame, rf in (("world", pin.LOCAL_WORLD_ALIGNED), ("local", pin.LOCAL)):
                 J = pin.computeFrameJacobian(m, d, qp, frames[link], rf)
                 assert_close(robot.jacobian(q, frame=frame, link=link), ref.back(J), f"{rel} {frame} Jacobian of {link}")
+                pin.computeJointJacobiansTimeVariation(m, d, qp, vp)
+                Jd = pin.getFrameJacobianTimeVariation(m, d, frames[link], rf)
+                # J̇ vanishes for the root link in its own axes: the scale is |ω|·|J|
+                floor = float(np.abs(v).max() * np.abs(J).max())
+                assert_close(robot.jacobian_dot(q, v, frame=frame, link=link), ref.back(Jd), f"{rel} {frame} J̇ of {link}", floor=floor)
+            pin.forwardKinematics(m, d, qp, vp, ap)
+            acc = pin.getFrameClassicalAcceleration(m, d, frames[link], pin.LOCAL_WORLD_ALIGNED)
+            assert_close(robot.tool_acceleration(q, v, a, link=link), acc.vector, f"{rel} acceleration of {link}")
         assert_close(robot.center_of_mass(q), pin.centerOfMass(m, d, qp), f"{rel} com")
         assert_close(robot.com_jacobian(q), ref.back(pin.jacobianCenterOfMass(m, d, qp)), f"{rel} com Jacobian")
         ag = np.array(pin.ccrba(m, d, qp, vp))
