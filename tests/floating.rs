@@ -640,3 +640,35 @@ fn jacobian_dot_is_the_derivative_of_the_jacobian_along_the_motion() {
         close(&acc, &fd, 1e-7, "tool acceleration");
     }
 }
+
+#[test]
+fn coriolis_matrix_gives_the_bias_and_makes_hdot_minus_2c_skew() {
+    let robot = biped();
+    let nv = robot.nv();
+    for (q, v, _) in states(&robot, 3) {
+        let c = robot.coriolis_matrix(&q, &v).unwrap();
+        let mut ws = robot.workspace();
+        let (mut b, mut g) = (vec![0.0; nv], vec![0.0; nv]);
+        robot.bias_forces_into(&mut ws, &q, &v, &mut b).unwrap();
+        robot.gravity_into(&mut ws, &q, &mut g).unwrap();
+        let cv = &c * nalgebra::DVector::from_column_slice(&v);
+        let expect: Vec<f64> = b.iter().zip(&g).map(|(b, g)| b - g).collect();
+        close(cv.as_slice(), &expect, 1e-12, "C v = b − G");
+        // Ḣ along q ⊕ tv by central differences
+        let h = 1e-6;
+        let hp = robot
+            .mass_matrix(&robot.integrate(&q, &v, h).unwrap())
+            .unwrap();
+        let hm = robot
+            .mass_matrix(&robot.integrate(&q, &v, -h).unwrap())
+            .unwrap();
+        let hdot = (hp - hm) / (2.0 * h);
+        let n = &hdot - &c * 2.0;
+        let skew = (&n + n.transpose()).amax();
+        assert!(
+            skew < 1e-7 * hdot.amax().max(1.0),
+            "Ḣ − 2C not skew: {skew}"
+        );
+        assert!(c.amax() > 1e-3);
+    }
+}

@@ -309,6 +309,9 @@ class FloatingRobot:
         or "rk4") from (q, v) under `tau` held over the step: δx' = A δx + B δτ, A (2nv, 2nv)
         and B (2nv, nv) ((N, ...) for a batch), x = (q, v) with δq in the tangent spaces
         (at q for the columns, at q' for the rows; Pinocchio's `dIntegrate` convention)."""
+    def coriolis_matrix(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
+        """C(q, v), nv × nv: C v = b − G and Ḣ − 2C skew-symmetric (C = Σ Jₖᵀ(IₖJ̇ₖ +
+        vₖ×*IₖJₖ) over the bodies, in world coordinates)."""
     def mass_matrix_inverse(self, q: npt.ArrayLike) -> _FloatArray:
         """H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse)."""
     def linearize(

@@ -581,6 +581,24 @@ impl PyFloatingRobot {
         )
     }
 
+    /// C(q, v), nv × nv: C v = b − G and Ḣ − 2C skew-symmetric (C = Σ Jₖᵀ(IₖJ̇ₖ +
+    /// vₖ×*IₖJₖ) over the bodies, in world coordinates).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "coriolis_matrix",
+            &[nv, nv],
+            |fb, ws, x, out| fb.coriolis_matrix_into(ws, x[0], x[1], out),
+        )
+    }
+
     /// H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse).
     fn mass_matrix_inverse<'py>(
         &self,

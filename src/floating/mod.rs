@@ -33,6 +33,7 @@ pub mod aba;
 pub mod batch;
 pub mod centroidal;
 pub mod configuration;
+pub mod coriolis;
 pub mod crba;
 pub mod derivatives;
 pub mod forward_dynamics;

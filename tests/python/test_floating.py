@@ -151,6 +151,8 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
         assert_close(robot.mass_matrix(q), ref.mat(M), f"{rel} crba")
         assert_close(robot.gravity_torques(q), ref.back(pin.computeGeneralizedGravity(m, d, qp)), f"{rel} gravity")
         assert_close(robot.bias_torques(q, v), ref.back(pin.nonLinearEffects(m, d, qp, vp)), f"{rel} bias")
+        C = pin.computeCoriolisMatrix(m, d, qp, vp)
+        assert_close(robot.coriolis_matrix(q, v), ref.mat(C), f"{rel} coriolis", floor=float(np.abs(M).max() * np.abs(v).max()))
         H = robot.mass_matrix(q)
         conditioned = np.linalg.eigvalsh(H)[0] > 1e-9 * np.abs(H).max()
         try:
