@@ -203,6 +203,30 @@ impl FloatingRobot {
         Ok(())
     }
 
+    /// The forward-dynamics partials [F_q | F_v | H⁻¹] (row-major nv × nv each) at
+    /// (q, v, τ) in the workspace's buffer, taken out of it for the caller, who gives it
+    /// back to `ws.floating_partials` when done (the acceleration is left in `floating_b`).
+    pub(crate) fn take_aba_partials(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>> {
+        let nv = self.nv();
+        let mut parts = std::mem::take(&mut ws.floating_partials);
+        parts.resize(3 * nv * nv, 0.0);
+        let (fq, rest) = parts.split_at_mut(nv * nv);
+        let (fv, minv) = rest.split_at_mut(nv * nv);
+        match self.aba_derivatives_into(ws, q, v, tau, fq, fv, minv) {
+            Ok(()) => Ok(parts),
+            Err(e) => {
+                ws.floating_partials = parts;
+                Err(e)
+            }
+        }
+    }
+
     /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
     /// the free joint's six in a chain, each root joint of the tree on the last of them.
     pub(crate) fn velocity_parents(&self) -> Vec<usize> {

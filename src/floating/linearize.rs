@@ -36,12 +36,10 @@ impl FloatingRobot {
         let w = 2 * nv;
         check_room(a_out, w * w)?;
         check_room(b_out, w * nv)?;
-        let mut parts = std::mem::take(&mut ws.floating_partials);
-        parts.resize(3 * nv * nv, 0.0);
-        let (fq, rest) = parts.split_at_mut(nv * nv);
-        let (fv, minv) = rest.split_at_mut(nv * nv);
-        let solved = self.aba_derivatives_into(ws, q, v, tau, fq, fv, minv);
-        if solved.is_ok() {
+        let parts = self.take_aba_partials(ws, q, v, tau)?;
+        {
+            let (fq, rest) = parts.split_at(nv * nv);
+            let (fv, minv) = rest.split_at(nv * nv);
             let (top, bottom) = a_out[..w * w].split_at_mut(nv * w);
             let (b_top, b_bottom) = b_out[..w * nv].split_at_mut(nv * nv);
             top.fill(0.0);
@@ -65,7 +63,6 @@ impl FloatingRobot {
             debug_assert_eq!(NV, 6);
         }
         ws.floating_partials = parts;
-        solved?;
         let inputs = [("q", q), ("v", v), ("tau", tau)];
         check_output("linearize", &a_out[..w * w], &inputs)?;
         check_output("linearize", &b_out[..w * nv], &inputs)

@@ -89,15 +89,7 @@ impl FloatingRobot {
         let (w, h) = (2 * nv, dt);
         check_room(a_out, w * w)?;
         check_room(b_out, w * nv)?;
-        let mut parts = std::mem::take(&mut ws.floating_partials);
-        parts.resize(3 * nv * nv, 0.0);
-        let (fq, rest) = parts.split_at_mut(nv * nv);
-        let (fv, minv) = rest.split_at_mut(nv * nv);
-        let solved = self.aba_derivatives_into(ws, q, v, tau, fq, fv, minv);
-        if let Err(e) = solved {
-            ws.floating_partials = parts;
-            return Err(e);
-        }
+        let parts = self.take_aba_partials(ws, q, v, tau)?;
         let acc: [f64; NV] = std::array::from_fn(|k| ws.floating_b[k]);
         let rot = free_joint::pose(q).rot;
         let rt = rot.transpose();

@@ -159,15 +159,7 @@ impl FloatingRobot {
     ) -> Result<()> {
         let nv = self.nv();
         let w = 2 * nv;
-        let mut parts = std::mem::take(&mut ws.floating_partials);
-        parts.resize(3 * nv * nv, 0.0);
-        let (fq, rest) = parts.split_at_mut(nv * nv);
-        let (fv, minv) = rest.split_at_mut(nv * nv);
-        let solved = self.aba_derivatives_into(ws, q, v, tau, fq, fv, minv);
-        if let Err(e) = solved {
-            ws.floating_partials = parts;
-            return Err(e);
-        }
+        let parts = self.take_aba_partials(ws, q, v, tau)?;
         let (fq, rest) = parts.split_at(nv * nv);
         let (fv, minv) = rest.split_at(nv * nv);
         // The velocity rows.
