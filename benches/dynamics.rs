@@ -10,7 +10,7 @@
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 //! The floating-base robots solo12, anymal_c and talos (talos_reduced on a free joint) have
 //! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
-//! batched, and `constrained_dynamics`, `impulse_dynamics` (one call) and
+//! batched, rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
 //! `constrained_dynamics_batch` on solo12's four feet (points) and talos's soles (frames).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -548,6 +548,15 @@ fn floating_benches(c: &mut Criterion) {
                     .aba_derivatives_into(&mut ws, &qs[i], &vs[i], &ts[i], dq, dv, minv)
                     .unwrap();
                 black_box(dq[0])
+            })
+        });
+        c.bench_function(&format!("minverse/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                robot
+                    .minverse_into(&mut ws, &qs[i], &mut mats[..nv * nv])
+                    .unwrap();
+                black_box(mats[0])
             })
         });
         let mut big = vec![0.0; BATCH * nv * nv.max(6)];
