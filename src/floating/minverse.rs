@@ -52,12 +52,14 @@ impl FloatingRobot {
     ///
     /// ```
     /// use robodyn::{models, FloatingRobot};
-    /// let robot = FloatingRobot::new(models::panda()).unwrap();
+    /// let robot = FloatingRobot::new(models::puma560()).unwrap();
     /// let q = robot.neutral();
     /// let h = robot.mass_matrix(&q).unwrap();
     /// let hinv = robot.mass_matrix_inverse(&q).unwrap();
     /// let eye = nalgebra::DMatrix::<f64>::identity(robot.nv(), robot.nv());
-    /// assert!((h * hinv - eye).amax() < 1e-9);
+    /// // The residual is relative to the conditioning of H (light wrist links on heavy ones).
+    /// let cond = h.amax() * hinv.amax();
+    /// assert!((&h * &hinv - eye).amax() < 1e-12 * cond);
     /// ```
     pub fn mass_matrix_inverse(&self, q: &[f64]) -> Result<DMatrix<f64>> {
         let nv = self.nv();
