@@ -29,7 +29,7 @@ use crate::spatial::{skew, Inertia, Motion};
 use crate::workspace::Workspace;
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
-/// A spatial inertia as the 6 × 6 matrix on [ω; v] (Featherstone's [[Ī, [h]×], [[h]×ᵀ, m1]]).
+/// A spatial inertia as the 6 × 6 matrix on \[ω; v\] (Featherstone's \[\[Ī, \[h\]×\], \[\[h\]×ᵀ, m1\]\]).
 fn inertia_matrix(i: &Inertia) -> Matrix6<f64> {
     let hx = skew(&i.h);
     let mut m = Matrix6::zeros();
@@ -41,7 +41,7 @@ fn inertia_matrix(i: &Inertia) -> Matrix6<f64> {
     m
 }
 
-/// v×* as the 6 × 6 matrix on forces [n; f]: [[ω×, v×], [0, ω×]].
+/// v×* as the 6 × 6 matrix on forces \[n; f\]: \[\[ω×, v×\], \[0, ω×\]\].
 fn cross_force_matrix(v: &Motion) -> Matrix6<f64> {
     let (wx, vx) = (skew(&v.ang), skew(&v.lin));
     let mut m = Matrix6::zeros();
@@ -51,7 +51,7 @@ fn cross_force_matrix(v: &Motion) -> Matrix6<f64> {
     m
 }
 
-/// The matrix F(h) of x ↦ x ×* h (h = [n; f]): [[−[n]×, −[f]×], [−[f]×, 0]].
+/// The matrix F(h) of x ↦ x ×* h (h = \[n; f\]): \[\[−\[n\]×, −\[f\]×\], \[−\[f\]×, 0\]\].
 fn force_cross_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
     let nx = skew(&nalgebra::Vector3::new(h[0], h[1], h[2]));
     let fx = skew(&nalgebra::Vector3::new(h[3], h[4], h[5]));

@@ -2,15 +2,15 @@
 //! J v̇ + J̇ v.
 //!
 //! With the Jacobian in world axes of [`super::kinematics`],
-//!   J = [R_b  −R_b[r]ₓ  R_b J_v;  0  R_b  R_b J_ω]
+//!   J = \[R_b  −R_b\[r\]ₓ  R_b J_v;  0  R_b  R_b J_ω\]
 //! (r the frame's origin in the base frame, J_v, J_ω the tree's Jacobian in the base frame),
-//! the base turning at Ṙ_b = R_b[ω_b]ₓ and the point moving in the base frame at ṙ = J_v q̇:
+//! the base turning at Ṙ_b = R_b\[ω_b\]ₓ and the point moving in the base frame at ṙ = J_v q̇:
 //!
-//!   J̇ = [R_b[ω_b]ₓ  −R_b([ω_b]ₓ[r]ₓ + [ṙ]ₓ)  R_b([ω_b]ₓJ_v + J̇_v);
-//!        0          R_b[ω_b]ₓ               R_b([ω_b]ₓJ_ω + J̇_ω)],
+//!   J̇ = \[R_b\[ω_b\]ₓ  −R_b(\[ω_b\]ₓ\[r\]ₓ + \[ṙ\]ₓ)  R_b(\[ω_b\]ₓJ_v + J̇_v);
+//!        0          R_b\[ω_b\]ₓ               R_b(\[ω_b\]ₓJ_ω + J̇_ω)\],
 //!
 //! J̇_v, J̇_ω the fixed-base J̇ of the tree ([`crate::algorithms::jacobian_dot`]). In the
-//! frame's own axes J_l = diag(Rᵀ, Rᵀ)J with R = R_b R_l, so J̇_l = diag(Rᵀ, Rᵀ)(J̇ − [ω]ₓJ)
+//! frame's own axes J_l = diag(Rᵀ, Rᵀ)J with R = R_b R_l, so J̇_l = diag(Rᵀ, Rᵀ)(J̇ − \[ω\]ₓJ)
 //! with ω the frame's angular velocity in the world, the cross product taken with both
 //! halves of every column (Siciliano et al. 2009, §3.1).
 
@@ -24,7 +24,7 @@ use crate::workspace::Workspace;
 use crate::JacobianFrame;
 
 impl FloatingRobot {
-    /// J̇ (6 × nv, row-major, rows [v; ω]) of the tool (`link = None`) or of link `link`'s
+    /// J̇ (6 × nv, row-major, rows \[v; ω\]) of the tool (`link = None`) or of link `link`'s
     /// origin, along the velocity v: `JacobianFrame::Base` in world axes,
     /// `JacobianFrame::Tool` in the frame's own axes (module docs).
     pub fn jacobian_dot_into(
@@ -131,7 +131,7 @@ impl FloatingRobot {
         check_output("jacobian_dot", &out[..6 * nv], &[("q", q), ("v", v)])
     }
 
-    /// The classical acceleration [p̈; ω̇] (world axes) of the tool (`link = None`) or of
+    /// The classical acceleration \[p̈; ω̇\] (world axes) of the tool (`link = None`) or of
     /// link `link`'s origin: J v̇ + J̇ v.
     pub fn tool_acceleration_into(
         &self,

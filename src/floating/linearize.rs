@@ -5,10 +5,10 @@
 //! δv̇ = F_q δq + F_v δv + H⁻¹ δτ. The configuration rows follow from q̇ = q·v on the
 //! group: for q(t) = q̄(t) ⊕ δ(t), q̄̇ = q̄·v̄ and q̇ = q·v give, to first order,
 //!
-//!   δ̇ = δv − ad_v̄ δ,   ad_V = [[ω×, v×], [0, ω×]] for the free joint's V = [v; ω],
+//!   δ̇ = δv − ad_v̄ δ,   ad_V = \[\[ω×, v×\], \[0, ω×\]\] for the free joint's V = \[v; ω\],
 //!
 //! (the tangent moved by the base's own twist; Bullo & Lewis 2005, §4.3), δ̇ = δv on the
-//! joints. So A = [[−ad, 1], [F_q, F_v]] and B = [[0], [H⁻¹]]. One step of semi-implicit
+//! joints. So A = \[\[−ad, 1\], \[F_q, F_v\]\] and B = \[\[0\], \[H⁻¹\]\]. One step of semi-implicit
 //! Euler of length h has A_d = 1 + hA + O(h²).
 
 use super::configuration::check_room;
@@ -22,7 +22,7 @@ use nalgebra::DMatrix;
 
 impl FloatingRobot {
     /// (A, B) of the module docs at (q, v, τ): A 2nv × 2nv and B 2nv × nv, row-major into
-    /// `a_out` and `b_out`, rows and columns [δq; δv] (δq in the tangent space at q).
+    /// `a_out` and `b_out`, rows and columns \[δq; δv\] (δq in the tangent space at q).
     pub fn linearize_into(
         &self,
         ws: &mut Workspace,

@@ -1,7 +1,7 @@
 //! H⁻¹(q) of a floating robot from the tree factorisation H = LᵀL (Featherstone 2008,
 //! §6.5): H from the CRBA, L with the sparsity of the tree (the free joint's six axes a
 //! chain carrying every root joint of the tree), then H⁻¹ = L⁻¹L⁻ᵀ by two sparse
-//! triangular solves on the rows of the identity ([`crate::dense::ltl_inverse_rows`]).
+//! triangular solves on the rows of the identity (`dense::ltl_inverse_rows`).
 
 use super::configuration::check_room;
 use super::FloatingRobot;

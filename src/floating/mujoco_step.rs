@@ -5,16 +5,16 @@
 //! MuJoCo's state differs from robodyn's only on the free joint: its qvel holds the base's
 //! linear velocity in world axes, u = R v (ω stays in the base frame), its generalized
 //! forces f the force in world axes too (τ = Tᵀf with qvel = T v, T = diag(R, 1)), and its step moves
-//! the base on R³ × SO(3): with qacc = T v̇ + Ṫ v (Ṫv = [R(ω × v); 0]),
+//! the base on R³ × SO(3): with qacc = T v̇ + Ṫ v (Ṫv = \[R(ω × v); 0\]),
 //!
 //!   u' = u + h·qacc,   p' = p + h·u'_lin,   R' = R·exp(h ω'),   qⱼ' = qⱼ + h·u'ⱼ,
 //!
 //! its position tangent being (δp in world axes, δθ in the base frame: R exp(δθ)), the
 //! coordinates of `mj_differentiatePos`. The chain rule runs from robodyn's forward
 //! dynamics derivatives (F_q in robodyn's tangent δ = (Rᵀδp, δθ), F_v, H⁻¹): with
-//! v_lin = Rᵀu_lin and τ_lin = Rᵀf_lin, ∂v_lin/∂δθ = [v_lin]×, ∂τ_lin/∂δθ = [τ_lin]×;
+//! v_lin = Rᵀu_lin and τ_lin = Rᵀf_lin, ∂v_lin/∂δθ = \[v_lin\]×, ∂τ_lin/∂δθ = \[τ_lin\]×;
 //! the linear rows of qacc are R(s), s = v̇_lin + ω × v_lin, so
-//! δqacc_lin = R(δs − [s]× δθ), δs = δv̇_lin + ω × δv_lin − v_lin × δω; the rotation's
+//! δqacc_lin = R(δs − \[s\]× δθ), δs = δv̇_lin + ω × δv_lin − v_lin × δω; the rotation's
 //! tangent moves as δθ' = exp(−hω')δθ + J_r(hω') h δω'. Every correction touches six rows
 //! or columns: O(nv²) beyond the derivatives.
 
@@ -28,7 +28,7 @@ use crate::workspace::Workspace;
 impl FloatingRobot {
     /// (A, B) of MuJoCo's Euler step of length `dt` from MuJoCo's state (qpos, qvel) under
     /// the generalized forces `qfrc` (MuJoCo's qfrc_applied: the base force in world axes),
-    /// the free joint first, its quaternion scalar first (`qpos = [x y z qw qx qy qz, …]`);
+    /// the free joint first, its quaternion scalar first (`qpos = \[x y z qw qx qy qz, …\]`);
     /// see [`FloatingRobot::mujoco_euler_step_derivatives_into`] for A and B.
     #[allow(clippy::too_many_arguments)]
     pub fn mujoco_step_derivatives_into(
@@ -68,7 +68,7 @@ impl FloatingRobot {
 
     /// (A, B) of MuJoCo's Euler step of length `dt` from robodyn's state (q, v) under
     /// robodyn's generalized forces τ (τ = Tᵀ qfrc), in MuJoCo's coordinates (module docs):
-    /// A (2nv × 2nv) maps [δqpos; δqvel] (tangent of qpos as `mj_differentiatePos`, qvel)
+    /// A (2nv × 2nv) maps \[δqpos; δqvel\] (tangent of qpos as `mj_differentiatePos`, qvel)
     /// to the same at the next step, B (2nv × nv) maps δqfrc; both row-major into `a_out`,
     /// `b_out`, in robodyn's coordinate order (which a robot from MuJoCo shares).
     #[allow(clippy::too_many_arguments)]
