@@ -229,16 +229,8 @@ impl FloatingRobot {
 
     /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
     /// the free joint's six in a chain, each root joint of the tree on the last of them.
-    pub(crate) fn velocity_parents(&self) -> Vec<usize> {
-        let tree = &self.tree;
-        (0..NV)
-            .map(|k| k.checked_sub(1).unwrap_or(usize::MAX))
-            .chain(
-                tree.joints
-                    .iter()
-                    .map(|j| j.parent.map_or(NV - 1, |p| NV + p)),
-            )
-            .collect()
+    pub(crate) fn velocity_parents(&self) -> &[usize] {
+        &self.velocity_parents
     }
 
     /// (∂τ/∂q, ∂τ/∂v), nv × nv each; see [`FloatingRobot::rnea_derivatives_into`].

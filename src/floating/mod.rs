@@ -60,6 +60,9 @@ pub struct FloatingRobot {
     pub(crate) tree: Robot,
     /// The root body's inertia (the links fixed to the base frame), in the base frame.
     pub(crate) base_inertia: Inertia,
+    /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
+    /// the sparsity of H ([`FloatingRobot::velocity_parents`]), fixed by the tree.
+    velocity_parents: Vec<usize>,
 }
 
 /// The name of the free joint, first in [`FloatingRobot::joint_names`] (as Pinocchio names it).
@@ -86,7 +89,19 @@ impl FloatingRobot {
         for link in tree.links.iter().filter(|l| l.joint.is_none()) {
             base_inertia += link.placement.act_inertia(&link.inertia);
         }
-        Ok(FloatingRobot { tree, base_inertia })
+        let velocity_parents = (0..free_joint::NV)
+            .map(|k| k.checked_sub(1).unwrap_or(usize::MAX))
+            .chain(
+                tree.joints
+                    .iter()
+                    .map(|j| j.parent.map_or(free_joint::NV - 1, |p| free_joint::NV + p)),
+            )
+            .collect();
+        Ok(FloatingRobot {
+            tree,
+            base_inertia,
+            velocity_parents,
+        })
     }
 
     /// A URDF file's robot on a floating base: the free joint `root_joint` carries the
