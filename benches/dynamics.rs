@@ -12,6 +12,8 @@
 //! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
 //! batched, rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
 //! `constrained_dynamics_batch` on solo12's four feet (points) and talos's soles (frames).
+//! `machine/fma_peak` measures one core's AVX2 + FMA peak (throughput in floating-point
+//! operations per second), the yardstick for the kernels' flop counts.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::rngs::StdRng;
@@ -693,9 +695,49 @@ fn floating_benches(c: &mut Criterion) {
     }
 }
 
+/// Twelve independent chains of four-lane fused multiply-adds (two flops per lane each):
+/// enough chains to cover the FMA latency on both pipes, so the loop runs at the core's
+/// peak. Throughput: floating-point operations.
+fn machine_peak(c: &mut Criterion) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        const CHAINS: usize = 12;
+        const STEPS: usize = 4096;
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn chains(x: f64) -> f64 {
+            let m = _mm256_set1_pd(0.999_999);
+            let b = _mm256_set1_pd(1e-6);
+            let mut acc = [_mm256_set1_pd(x); CHAINS];
+            for _ in 0..STEPS {
+                for a in acc.iter_mut() {
+                    *a = _mm256_fmadd_pd(*a, m, b);
+                }
+            }
+            let mut sum = _mm256_setzero_pd();
+            for a in acc {
+                sum = _mm256_add_pd(sum, a);
+            }
+            let mut out = [0.0; 4];
+            _mm256_storeu_pd(out.as_mut_ptr(), sum);
+            out.iter().sum()
+        }
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            return;
+        }
+        let mut g = c.benchmark_group("machine");
+        g.throughput(Throughput::Elements((CHAINS * STEPS * 4 * 2) as u64));
+        // SAFETY: the CPU has AVX2 and FMA (checked above).
+        g.bench_function("fma_peak", |b| b.iter(|| unsafe { chains(black_box(1.0)) }));
+        g.finish();
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = c;
+}
+
 criterion_group! {
     name = dynamics;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(1)).sample_size(30);
-    targets = benches, floating_benches
+    targets = benches, floating_benches, machine_peak
 }
 criterion_main!(dynamics);

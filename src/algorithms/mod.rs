@@ -9,6 +9,8 @@ pub mod centroidal;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;
+#[cfg(test)]
+mod flops;
 pub mod forward_dynamics;
 pub mod forward_kinematics;
 pub mod inverse_kinematics;
