@@ -10,7 +10,7 @@
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 //! The floating-base robots solo12, anymal_c and talos (talos_reduced on a free joint) have
 //! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
-//! batched, rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
+//! batched, centroidal_map_dot (Ȧ_g), rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
 //! `constrained_dynamics_batch` on solo12's four feet (points) and talos's soles (frames).
 //! `machine/fma_peak` measures one core's AVX2 + FMA peak (throughput in floating-point
 //! operations per second), the yardstick for the kernels' flop counts.
@@ -521,6 +521,15 @@ fn floating_benches(c: &mut Criterion) {
                         .centroidal_map_into(&mut ws, &qs[next()], &mut out[..6 * nv])
                         .unwrap(),
                 )
+            })
+        });
+        c.bench_function(&format!("centroidal_map_dot/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                robot
+                    .centroidal_map_dot_into(&mut ws, &qs[i], &vs[i], &mut out[..6 * nv])
+                    .unwrap();
+                black_box(out[0])
             })
         });
         let mut mats = vec![0.0; 3 * nv * nv];

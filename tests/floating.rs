@@ -672,3 +672,59 @@ fn coriolis_matrix_gives_the_bias_and_makes_hdot_minus_2c_skew() {
         assert!(c.amax() > 1e-3);
     }
 }
+
+#[test]
+fn centroidal_momentum_rate_is_the_external_wrench() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let (nv, h) = (robot.nv(), 1e-6);
+    let map = |ws: &mut robodyn::Workspace, x: &[f64]| {
+        let mut a = vec![0.0; 6 * nv];
+        robot.centroidal_map_into(ws, x, &mut a).unwrap();
+        a
+    };
+    let times = |m: &[f64], x: &[f64]| -> Vec<f64> {
+        (0..6)
+            .map(|r| (0..nv).map(|c| m[r * nv + c] * x[c]).sum())
+            .collect()
+    };
+    for (q, v, a) in states(&robot, 3) {
+        let mut ag_dot = vec![0.0; 6 * nv];
+        robot
+            .centroidal_map_dot_into(&mut ws, &q, &v, &mut ag_dot)
+            .unwrap();
+        // Ȧ_g is the derivative of A_g along q ⊕ tv.
+        let (qp, qm) = (
+            robot.integrate(&q, &v, h).unwrap(),
+            robot.integrate(&q, &v, -h).unwrap(),
+        );
+        let (ap, am) = (map(&mut ws, &qp), map(&mut ws, &qm));
+        let fd: Vec<f64> = ap
+            .iter()
+            .zip(&am)
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect();
+        close(&ag_dot, &fd, 1e-7, "Ȧ_g");
+        // Newton and Euler for the whole robot: ḣ_g = A_g a + Ȧ_g v is the weight plus the
+        // wrench the base rows of τ = ID(q, v, a) apply at the base origin (base axes).
+        let ag = map(&mut ws, &q);
+        let rate: Vec<f64> = times(&ag, &a)
+            .iter()
+            .zip(times(&ag_dot, &v))
+            .map(|(x, y)| x + y)
+            .collect();
+        let tau = robot.inverse_dynamics(&q, &v, &a).unwrap();
+        let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[6], q[3], q[4], q[5],
+        ));
+        let f = rot * nalgebra::Vector3::new(tau[0], tau[1], tau[2]);
+        let m = rot * nalgebra::Vector3::new(tau[3], tau[4], tau[5]);
+        let base = nalgebra::Vector3::new(q[0], q[1], q[2]);
+        let c = robot.center_of_mass(&mut ws, &q).unwrap();
+        let weight = robot.fixed_base().gravity() * robot.total_mass();
+        let lin = f + weight;
+        let ang = m + (base - c).cross(&f);
+        let expected = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
+        close(&rate, &expected, 1e-10, "ḣ_g");
+    }
+}

@@ -352,6 +352,9 @@ class FloatingRobot:
         axes (Pinocchio's `ccrba`)."""
     def centroidal_momentum(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
         """h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass]."""
+    def centroidal_momentum_matrix_dot(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
+        """Ȧ_g (6 × nv), the rate of A_g along v (Pinocchio's `dccrba`): ḣ_g = A_g v̇ + Ȧ_g v,
+        world axes."""
 
     def simulate(
         self,

@@ -812,6 +812,24 @@ impl PyFloatingRobot {
         )
     }
 
+    /// Ȧ_g (6 × nv), the rate of A_g along v (Pinocchio's `dccrba`): ḣ_g = A_g v̇ + Ȧ_g v,
+    /// world axes.
+    fn centroidal_momentum_matrix_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "centroidal_momentum_matrix_dot",
+            &[6, nv],
+            |fb, ws, x, out| fb.centroidal_map_dot_into(ws, x[0], x[1], out),
+        )
+    }
+
     /// h_g = A_g v (6,): [linear momentum; angular momentum about the centre of mass].
     fn centroidal_momentum<'py>(
         &self,

@@ -12,7 +12,7 @@ use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::forward_kinematics::joint_poses;
 use crate::error::{check_output, Error, Result};
-use crate::spatial::{skew, Force, Vec3};
+use crate::spatial::{skew, Force, Inertia, Vec3};
 use crate::workspace::Workspace;
 
 impl FloatingRobot {
@@ -104,6 +104,101 @@ impl FloatingRobot {
         }
         check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
         Ok(free_joint::pose(q).act_point(&c))
+    }
+
+    /// Ȧ_g (6 × nv, row-major into `out`), the rate of the centroidal momentum matrix along
+    /// v (Pinocchio's `dccrba`): ḣ_g = A_g v̇ + Ȧ_g v.
+    ///
+    /// In the base's axes the map Ā = R_bᵀA_g depends on the joints' coordinates alone (the
+    /// base twist is in the base frame), so Ȧ_g = R_b(\[ω\]× Ā + Ā̇) row block by row block, ω
+    /// the base's angular velocity and Ā̇ the rate of Ā along the joint velocities: the
+    /// tree's fixed-base Ȧ (its subtree rates of first moment and rotational inertia)
+    /// moved to the whole robot's centre of mass as A_g is (k̇ ← k̇ + (ċ_t − ċ) × l +
+    /// (c_t − c) × l̇), and for the base columns the rate of the whole robot's inertia
+    /// about c (the base body's constant) times the base's unit twists.
+    pub fn centroidal_map_dot_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_state(ws, q, &[("v", v)])?;
+        let nv = self.nv();
+        super::configuration::check_room(out, 6 * nv)?;
+        let total = self.mass_for_com()?;
+        let tree = &self.tree;
+        let tree_mass: f64 = tree.joints.iter().map(|j| j.inertia.mass).sum();
+        let moving = tree_mass > 0.0;
+        if moving {
+            crate::algorithms::centroidal::centroidal_momentum_matrix_dot(
+                tree,
+                ws,
+                &q[NQ..],
+                &v[NV..],
+            )?;
+        } else {
+            joint_poses(tree, ws, &q[NQ..])?;
+        }
+        // The whole robot's inertia about the base origin and its rate (the base's own is
+        // constant in its frame).
+        let mut whole = self.base_inertia;
+        let mut rate = Inertia::ZERO;
+        if moving {
+            for (i, joint) in tree.joints.iter().enumerate() {
+                if joint.parent.is_none() {
+                    whole.mass += ws.subtree_mass[i];
+                    whole.h += ws.subtree_moment[i];
+                    whole.io += ws.subtree_inertia[i];
+                    rate.h += ws.subtree_moment_rate[i];
+                    rate.io += ws.subtree_inertia_rate[i];
+                }
+            }
+        }
+        let (c, c_dot) = (whole.h / total, rate.h / total);
+        let omega = Vec3::new(v[3], v[4], v[5]);
+        let rb = free_joint::pose(q).rot;
+        // Column `col` of Ȧ_g from Ā's (l, k) and Ā̇'s (l̇, k̇).
+        let mut put = |col: usize, l: Vec3, k: Vec3, l_dot: Vec3, k_dot: Vec3| {
+            let lin = rb * (omega.cross(&l) + l_dot);
+            let ang = rb * (omega.cross(&k) + k_dot);
+            for r in 0..3 {
+                out[r * nv + col] = lin[r];
+                out[(3 + r) * nv + col] = ang[r];
+            }
+        };
+        if moving {
+            let (a, a_dot) = (&ws.centroidal, &ws.centroidal_dot);
+            let c_tree = (whole.h - self.base_inertia.h) / tree_mass;
+            let (shift, shift_dot) = (c_tree - c, rate.h / tree_mass - c_dot);
+            for j in 0..self.n() {
+                let l = Vec3::new(a[(0, j)], a[(1, j)], a[(2, j)]);
+                let k = Vec3::new(a[(3, j)], a[(4, j)], a[(5, j)]) + shift.cross(&l);
+                let l_dot = Vec3::new(a_dot[(0, j)], a_dot[(1, j)], a_dot[(2, j)]);
+                let k_dot = Vec3::new(a_dot[(3, j)], a_dot[(4, j)], a_dot[(5, j)])
+                    + shift_dot.cross(&l)
+                    + shift.cross(&l_dot);
+                put(NV + j, l, k, l_dot, k_dot);
+            }
+        } else {
+            for j in 0..self.n() {
+                put(
+                    NV + j,
+                    Vec3::zeros(),
+                    Vec3::zeros(),
+                    Vec3::zeros(),
+                    Vec3::zeros(),
+                );
+            }
+        }
+        for k in 0..NV {
+            let twist = unit_twist(k);
+            let (f, f_dot) = (whole.mul_motion(&twist), rate.mul_motion(&twist));
+            let kc = f.ang - c.cross(&f.lin);
+            let kc_dot = f_dot.ang - c_dot.cross(&f.lin) - c.cross(&f_dot.lin);
+            put(k, f.lin, kc, f_dot.lin, kc_dot);
+        }
+        check_output("centroidal_momentum_matrix_dot", out, &[("q", q), ("v", v)])
     }
 
     /// [`FloatingRobot::centroidal_map_into`] from the composite inertias (for a tree whose

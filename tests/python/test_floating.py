@@ -187,6 +187,9 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
         assert_close(robot.centroidal_momentum_matrix(q), ref.back(ag), f"{rel} A_g")
         hg = pin.computeCentroidalMomentum(m, d, qp, vp)
         assert_close(robot.centroidal_momentum(q, v), np.r_[hg.linear, hg.angular], f"{rel} h_g")
+        dag = np.array(pin.dccrba(m, d, qp, vp))
+        floor = float(np.abs(ag).max() * np.abs(v).max())
+        assert_close(robot.centroidal_momentum_matrix_dot(q, v), ref.back(dag), f"{rel} Ȧ_g", floor=floor)
         # integrate and difference on the base and the joints (continuous joints compared
         # where Pinocchio's wrapped difference equals robodyn's plain one: small steps)
         step = 0.3 * v
