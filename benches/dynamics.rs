@@ -10,7 +10,7 @@
 //! the joint-torque regressor. Inputs are seeded random states, prepared outside the timed closures.
 //! The floating-base robots solo12, anymal_c and talos (talos_reduced on a free joint) have
 //! rnea, crba, aba, gravity, center_of_mass, com_jacobian and centroidal_map, one call and
-//! batched, centroidal_map_dot (Ȧ_g), rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
+//! batched, centroidal_map_dot (Ȧ_g), regressor, rnea_derivatives, aba_derivatives and minverse (one call), and `constrained_dynamics`, `impulse_dynamics` (one call) and
 //! `constrained_dynamics_batch` on solo12's four feet (points) and talos's soles (frames).
 //! `machine/fma_peak` measures one core's AVX2 + FMA peak (throughput in floating-point
 //! operations per second), the yardstick for the kernels' flop counts.
@@ -521,6 +521,17 @@ fn floating_benches(c: &mut Criterion) {
                         .centroidal_map_into(&mut ws, &qs[next()], &mut out[..6 * nv])
                         .unwrap(),
                 )
+            })
+        });
+        let layout = robodyn::ParameterLayout::STANDARD;
+        let mut y = vec![0.0; nv * robot.parameter_count(layout)];
+        c.bench_function(&format!("regressor/{name}"), |b| {
+            b.iter(|| {
+                let i = next();
+                robot
+                    .regressor_into(&mut ws, &qs[i], &vs[i], &vs[i], layout, &mut y)
+                    .unwrap();
+                black_box(y[0])
             })
         });
         c.bench_function(&format!("centroidal_map_dot/{name}"), |b| {

@@ -728,3 +728,66 @@ fn centroidal_momentum_rate_is_the_external_wrench() {
         close(&rate, &expected, 1e-10, "ḣ_g");
     }
 }
+
+#[test]
+fn the_regressor_times_the_parameters_is_the_inverse_dynamics() {
+    use robodyn::ParameterLayout;
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let nv = robot.nv();
+    for layout in [
+        ParameterLayout::STANDARD,
+        ParameterLayout {
+            motor_inertia: true,
+            friction: true,
+        },
+    ] {
+        let p = robot.parameter_count(layout);
+        let pi = robot.inertial_parameters(layout).unwrap();
+        assert_eq!(pi.len(), p);
+        for (q, v, a) in states(&robot, 3) {
+            let mut y = vec![0.0; nv * p];
+            robot
+                .regressor_into(&mut ws, &q, &v, &a, layout, &mut y)
+                .unwrap();
+            let y_pi: Vec<f64> = (0..nv)
+                .map(|r| (0..p).map(|k| y[r * p + k] * pi[k]).sum())
+                .collect();
+            let tau = robot.inverse_dynamics(&q, &v, &a).unwrap();
+            // The biped has no friction: the extra columns add nothing to τ.
+            close(&y_pi, &tau, 1e-12, "Y π");
+            // Y is linear in π: another robot's parameters give its dynamics.
+            let mut other = pi.clone();
+            for (k, x) in other.iter_mut().enumerate() {
+                if k % 10 == 0 && k < 10 * (robot.n() + 1) {
+                    *x *= 1.5; // heavier bodies, the same first moments and inertias
+                }
+            }
+            let heavier = robot
+                .with_inertial_parameters(other.as_slice(), layout)
+                .unwrap();
+            let y_other: Vec<f64> = (0..nv)
+                .map(|r| (0..p).map(|k| y[r * p + k] * other[k]).sum())
+                .collect();
+            close(
+                &y_other,
+                &heavier.inverse_dynamics(&q, &v, &a).unwrap(),
+                1e-12,
+                "Y π'",
+            );
+            assert_eq!(heavier.inertial_parameters(layout).unwrap(), other);
+        }
+    }
+    // The same parameters give back an equal robot; a wrong count is refused.
+    let pi = robot
+        .inertial_parameters(ParameterLayout::STANDARD)
+        .unwrap();
+    let same = robot
+        .with_inertial_parameters(pi.as_slice(), ParameterLayout::STANDARD)
+        .unwrap();
+    assert_eq!(same, robot);
+    let e = robot
+        .with_inertial_parameters(&pi.as_slice()[1..], ParameterLayout::STANDARD)
+        .unwrap_err();
+    assert!(e.to_string().contains("pi"), "{e}");
+}

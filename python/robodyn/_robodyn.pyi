@@ -355,6 +355,38 @@ class FloatingRobot:
     def centroidal_momentum_matrix_dot(self, q: npt.ArrayLike, v: npt.ArrayLike) -> _FloatArray:
         """Ȧ_g (6 × nv), the rate of A_g along v (Pinocchio's `dccrba`): ḣ_g = A_g v̇ + Ȧ_g v,
         world axes."""
+    def inertial_parameters(self, friction: bool = False, motor_inertia: bool = False) -> _FloatArray:
+        """The inertial parameters π, shape (10 + 10·n [+ n] [+ 2n],): the root body's ten
+        [m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (the links fixed to the base,
+        lumped, about the base origin in base axes: Pinocchio's `root_joint` body), then the
+        tree's as `Robot.inertial_parameters(friction, motor_inertia)` gives them;
+        τ = regressor(q, v, a, friction, motor_inertia) @ π."""
+    def with_inertial_parameters(
+        self, pi: npt.ArrayLike, friction: bool = False, motor_inertia: bool = False
+    ) -> FloatingRobot:
+        """A new robot with the inertial parameters `pi`, laid out as `inertial_parameters`
+        gives them: the root body's go to the root link (the other links fixed to the base
+        then carry none)."""
+    def regressor(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        a: npt.ArrayLike,
+        friction: bool = False,
+        motor_inertia: bool = False,
+    ) -> _FloatArray:
+        """The joint-torque regressor Y(q, v, a), shape (nv, p) ((N, nv, p) for a batch):
+        τ = Y @ π with π = inertial_parameters(friction, motor_inertia) is
+        inverse_dynamics(q, v, a) (plus the joints' friction with `friction`)."""
+    def regressor_stack(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        a: npt.ArrayLike,
+        friction: bool = False,
+        motor_inertia: bool = False,
+    ) -> _FloatArray:
+        """The regressors of a batch stacked for least squares: shape (N·nv, p)."""
 
     def simulate(
         self,

@@ -1,6 +1,7 @@
 //! The `FloatingRobot` class: a robot on a free joint.
 
-use super::arrays::{split_parts, write_pose, States};
+use super::arrays::{input, split_parts, write_pose, States};
+use super::identification::{layout_of, warn_unphysical_bodies};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -845,6 +846,104 @@ impl PyFloatingRobot {
             &[6],
             |fb, ws, x, out| fb.centroidal_momentum_into(ws, x[0], x[1], out),
         )
+    }
+}
+
+#[pymethods]
+impl PyFloatingRobot {
+    /// The inertial parameters π, shape (10 + 10·n [+ n] [+ 2n],): the root body's ten
+    /// [m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (the links fixed to the base,
+    /// lumped, about the base origin in base axes: Pinocchio's `root_joint` body), then the
+    /// tree's as `Robot.inertial_parameters(friction, motor_inertia)` gives them;
+    /// τ = regressor(q, v, a, friction, motor_inertia) @ π.
+    #[pyo3(signature = (friction = false, motor_inertia = false))]
+    fn inertial_parameters<'py>(
+        &self,
+        py: Python<'py>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let l = layout_of(friction, motor_inertia);
+        let pi = self.inner.inertial_parameters(l).map_err(to_py_err)?;
+        Ok(PyArray1::from_slice(py, pi.as_slice()))
+    }
+
+    /// A new robot with the inertial parameters `pi`, laid out as `inertial_parameters`
+    /// gives them: the root body's go to the root link (the other links fixed to the base
+    /// then carry none). Bad values are ValueErrors and bodies that are not physically
+    /// consistent PhysicalConsistencyWarnings, as for `Robot.with_inertial_parameters`.
+    #[pyo3(signature = (pi, friction = false, motor_inertia = false))]
+    fn with_inertial_parameters(
+        &self,
+        py: Python<'_>,
+        pi: &Bound<'_, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Self> {
+        let l = layout_of(friction, motor_inertia);
+        let p = self.inner.parameter_count(l);
+        let pi_in = input("pi", pi, p)?;
+        if let Some(rows) = pi_in.rows {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "pi: expected shape ({p},), got a batch of {rows}"
+            )));
+        }
+        let values = pi_in.all().to_vec();
+        let old = self.inner.inertial_parameters(l).map_err(to_py_err)?;
+        let robot = self
+            .inner
+            .with_inertial_parameters(&values, l)
+            .map_err(to_py_err)?;
+        warn_unphysical_bodies(py, &values, old.as_slice(), &robot.joint_names())?;
+        let tree = self.tree.borrow(py);
+        Self::wrap(py, &tree, robot)
+    }
+
+    /// The joint-torque regressor Y(q, v, a), shape (nv, p) ((N, nv, p) for a batch):
+    /// τ = Y @ π with π = inertial_parameters(friction, motor_inertia) is
+    /// inverse_dynamics(q, v, a) (plus B·q̇ + Fc·sign(q̇) on the joints with `friction`).
+    /// The first six rows are the base wrench, the first ten columns the root body's.
+    #[pyo3(signature = (q, v, a, friction = false, motor_inertia = false))]
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let l = layout_of(friction, motor_inertia);
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let p = self.inner.parameter_count(l);
+        self.run(
+            py,
+            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+            "regressor",
+            &[nv, p],
+            |fb, ws, x, out| fb.regressor_into(ws, x[0], x[1], x[2], l, out),
+        )
+    }
+
+    /// The regressors of a batch stacked for least squares: shape (N·nv, p), rows
+    /// k·nv .. k·nv + nv being Y of state k (a single state gives (nv, p)).
+    #[pyo3(signature = (q, v, a, friction = false, motor_inertia = false))]
+    fn regressor_stack<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+        friction: bool,
+        motor_inertia: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let y = self.regressor(py, q, v, a, friction, motor_inertia)?;
+        let shape = y.shape().to_vec();
+        if shape.len() == 3 {
+            y.reshape(vec![shape[0] * shape[1], shape[2]])
+        } else {
+            Ok(y)
+        }
     }
 }
 

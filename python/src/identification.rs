@@ -16,6 +16,41 @@ fn layout(friction: bool, motor_inertia: bool) -> ParameterLayout {
     }
 }
 
+/// A PhysicalConsistencyWarning for every body of `values` (ten parameters each, body j
+/// named by `names[j]`) that changed from `old` and is not physically consistent (bodies
+/// given as they were, such as a model loaded with such a tensor, pass quietly).
+pub(crate) fn warn_unphysical_bodies(
+    py: Python<'_>,
+    values: &[f64],
+    old: &[f64],
+    names: &[String],
+) -> PyResult<()> {
+    for (j, name) in names.iter().enumerate() {
+        let range = 10 * j..10 * j + 10;
+        if values[range.clone()] == old[range.clone()] {
+            continue;
+        }
+        if let Err(why) = physical_consistency(&values[range]) {
+            let module = py.import("robodyn")?;
+            let category = module
+                .getattr("PhysicalConsistencyWarning")
+                .unwrap_or_else(|_| py.get_type::<pyo3::exceptions::PyUserWarning>().into_any());
+            let message = std::ffi::CString::new(format!(
+                "pi[{}:{}] (body of joint {name:?}): not a physical body: {why}",
+                10 * j,
+                10 * j + 10
+            ))
+            .unwrap_or_default();
+            PyErr::warn(py, &category, &message, 1)?;
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn layout_of(friction: bool, motor_inertia: bool) -> ParameterLayout {
+    layout(friction, motor_inertia)
+}
+
 impl PyRobot {
     /// Y for one state (n, p) or a batch (N, n, p).
     fn regressor_array<'py>(
@@ -122,29 +157,7 @@ impl PyRobot {
             .clone()
             .with_inertial_parameters(&values, l)
             .map_err(to_py_err)?;
-        let names = robot.joint_names();
-        for (j, name) in names.iter().enumerate() {
-            // Bodies given as they were (a model loaded with such a tensor) pass quietly.
-            let range = 10 * j..10 * j + 10;
-            if values[range.clone()] == old.as_slice()[range] {
-                continue;
-            }
-            if let Err(why) = physical_consistency(&values[10 * j..10 * j + 10]) {
-                let module = py.import("robodyn")?;
-                let category = module
-                    .getattr("PhysicalConsistencyWarning")
-                    .unwrap_or_else(|_| {
-                        py.get_type::<pyo3::exceptions::PyUserWarning>().into_any()
-                    });
-                let message = std::ffi::CString::new(format!(
-                    "pi[{}:{}] (body of joint {name:?}): not a physical body: {why}",
-                    10 * j,
-                    10 * j + 10
-                ))
-                .unwrap_or_default();
-                PyErr::warn(py, &category, &message, 1)?;
-            }
-        }
+        warn_unphysical_bodies(py, &values, old.as_slice(), &robot.joint_names())?;
         Ok(self.derived(robot))
     }
 

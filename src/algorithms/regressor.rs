@@ -29,7 +29,7 @@
 //! torque of [`Robot::inverse_dynamics`] plus B·q̇ + Fc·sign(q̇).
 
 use super::check_workspace;
-use super::rnea::local_poses_of;
+use super::rnea::{local_poses_of, Root};
 use crate::batch::{
     checked_batch, row as row_of, run_in_lanes, split_rows, three_rows, RowArrays, RowError,
 };
@@ -47,7 +47,7 @@ use nalgebra::{DMatrix, Vector3};
 /// non-zero entries: the angular rows feed the first-moment and inertia columns (1..10;
 /// column 0, the mass, has no moment about the origin), the linear rows the mass and
 /// first-moment columns (0..4).
-struct BodyRegressor<T> {
+pub(crate) struct BodyRegressor<T> {
     /// ang[r][c]: angular component r of column c (ang[r][0] = 0).
     ang: [[T; 10]; 3],
     /// lin[r][c]: linear component r of column c, c < 4.
@@ -56,7 +56,7 @@ struct BodyRegressor<T> {
 
 impl<T: Real> BodyRegressor<T> {
     #[inline(always)]
-    fn new(v: &MotionT<T>, a: &MotionT<T>) -> Self {
+    pub(crate) fn new(v: &MotionT<T>, a: &MotionT<T>) -> Self {
         let (wx, wy, wz) = (v.ang.x, v.ang.y, v.ang.z);
         let (vx, vy, vz) = (v.lin.x, v.lin.y, v.lin.z);
         let (ax, ay, az) = (a.ang.x, a.ang.y, a.ang.z);
@@ -120,7 +120,7 @@ impl<T: Real> BodyRegressor<T> {
 
     /// sᵀ·Aⱼ, the ten entries of a row block, for a spatial axis s = (sₐ, sₗ) in frame j.
     #[inline(always)]
-    fn project(&self, s: &MotionT<T>, out: &mut [T]) {
+    pub(crate) fn project(&self, s: &MotionT<T>, out: &mut [T]) {
         let (a, l) = (&self.ang, &self.lin);
         let (sa, sl) = (&s.ang, &s.lin);
         // Written entry by entry (a copy of a finished block would be a memcpy call).
@@ -178,11 +178,46 @@ pub(crate) fn regressor_of<T: Real>(
     layout: ParameterLayout,
     out: &mut [T],
 ) {
+    let root = Root::Fixed(&robot.gravity);
+    regressor_from(
+        robot,
+        [q, qd, qdd],
+        sin_q,
+        cos_q,
+        li_m_i,
+        o_m_i,
+        [v, a, s_world],
+        root,
+        layout,
+        out,
+    );
+}
+
+/// [`regressor_of`] with the root joints mounted on `root` (a floating base's moving root
+/// body, of velocity v₀ and acceleration a₀ with −g in it, in its frame); ⁰Mⱼ and ⁰Sᵢ are
+/// then in the root body's frame.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn regressor_from<T: Real>(
+    robot: &Robot,
+    [q, qd, qdd]: [&[T]; 3],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    li_m_i: &mut [PoseT<T>],
+    o_m_i: &mut [PoseT<T>],
+    [v, a, s_world]: [&mut [MotionT<T>]; 3],
+    root: Root<'_, T>,
+    layout: ParameterLayout,
+    out: &mut [T],
+) {
     let n = robot.n();
     let p = layout.count(n);
     local_poses_of(robot, q, sin_q, cos_q, li_m_i);
     let (qd, qdd) = (&qd[..n], &qdd[..n]);
-    let a0 = MotionT::new(Vector3::zeros(), lift(&-robot.gravity));
+    let a0 = match root {
+        Root::Fixed(gravity) => MotionT::new(Vector3::zeros(), lift(&-gravity)),
+        Root::Moving(_, a0) => *a0,
+    };
     for (i, joint) in robot.joints.iter().enumerate() {
         let li = li_m_i[i];
         let shape = joint.rotation;
@@ -194,11 +229,20 @@ pub(crate) fn regressor_of<T: Real>(
                     + joint.cross_s(&vi, qd[i]);
                 (vi, ai, o_m_i[par].mul_shaped(&li, shape))
             }
-            None => (
-                joint.subspace_times(qd[i]),
-                li.inv_act_motion_shaped(shape, &a0) + joint.subspace_times(qdd[i]),
-                li,
-            ),
+            None => match root {
+                Root::Fixed(_) => (
+                    joint.subspace_times(qd[i]),
+                    li.inv_act_motion_shaped(shape, &a0) + joint.subspace_times(qdd[i]),
+                    li,
+                ),
+                Root::Moving(v0, _) => {
+                    let vi = li.inv_act_motion_shaped(shape, v0) + joint.subspace_times(qd[i]);
+                    let ai = li.inv_act_motion_shaped(shape, &a0)
+                        + joint.subspace_times(qdd[i])
+                        + joint.cross_s(&vi, qd[i]);
+                    (vi, ai, li)
+                }
+            },
         };
         v[i] = vi;
         a[i] = ai;

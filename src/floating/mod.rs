@@ -43,6 +43,7 @@ pub mod kinematics;
 pub mod linearize;
 pub mod minverse;
 pub mod mujoco_step;
+pub mod regressor;
 pub mod rnea;
 pub mod simulate;
 pub mod step_derivatives;

@@ -63,6 +63,8 @@ pub(crate) enum Step {
         values: Vec<f64>,
         layout: super::parameters::ParameterLayout,
     },
+    /// The inertia of the links fixed to the base (a floating base's parameters).
+    BaseInertia(crate::spatial::Inertia),
     /// [`Robot::with_mimic`].
     Mimic(Vec<super::mimic::MimicJoint>),
     /// The tool link by index (`missing`: the leaves of a tree that has no tool).
@@ -111,6 +113,7 @@ impl Origin {
                 Step::InertialParameters { values, layout } => {
                     robot.with_inertial_parameters(values, *layout)?
                 }
+                Step::BaseInertia(inertia) => robot.with_base_inertia(*inertia)?,
                 Step::Mimic(mimic) => robot.with_mimic(mimic)?,
                 Step::ToolLink { link, missing } => {
                     robot.set_tool_link(*link, missing.clone())?;

@@ -336,6 +336,32 @@ impl Robot {
         Ok(self)
     }
 
+    /// The same robot with `inertia` (base frame) as the links fixed to the base: on the
+    /// first of them (the root link), the others given none, as
+    /// [`Robot::with_inertial_parameters`] lumps a body's links. The fixed-base algorithms
+    /// never move these links; a floating base's root body is them.
+    pub(crate) fn with_base_inertia(mut self, inertia: Inertia) -> Result<Robot> {
+        check_inertia("pi[0..10] (the base body)", &inertia)?;
+        if !self.links.iter().any(|l| l.joint.is_none()) {
+            return Err(Error::invalid(
+                "robot",
+                "a link fixed to the base to carry the base body's inertia",
+                "no such link",
+            ));
+        }
+        let mut first = true;
+        for link in self.links.iter_mut().filter(|l| l.joint.is_none()) {
+            link.inertia = if first {
+                link.placement.inverse().act_inertia(&inertia)
+            } else {
+                Inertia::ZERO
+            };
+            first = false;
+        }
+        self.origin.push(Step::BaseInertia(inertia));
+        Ok(self)
+    }
+
     /// Writes the bodies' inertias and drives back into the DH table (DH row i describes
     /// the link of joint i, its inertia in that link's frame).
     fn sync_dh_table(&mut self, changed: &[bool]) {

@@ -73,6 +73,9 @@ class FreeFlyerRef:
             iv.append(m.idx_vs[jid])
         self.iq, self.nq = np.array(iq, dtype=int), np.array(nq, dtype=int)
         self.iv = np.concatenate([np.arange(6), np.array(iv, dtype=int)])
+        # the regressor's columns: ten per body, the root_joint's first
+        jids = [m.getJointId(name) for name in joint_names[1:]]
+        self.ip = np.concatenate([np.arange(10)] + [10 * (j - 1) + np.arange(10) for j in jids])
         assert sorted(self.iv) == list(range(m.nv))
         self.continuous = self.nq == 2
 
@@ -200,6 +203,50 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
     # batches give each row's answer
     assert_close(robot.inverse_dynamics(Q, V, A), np.array([robot.inverse_dynamics(*s) for s in zip(Q, V, A)]), f"{rel} batch")
     assert_close(robot.mass_matrix(Q), np.array([robot.mass_matrix(q) for q in Q]), f"{rel} batch crba")
+
+
+@pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
+@pytest.mark.parametrize("rel", URDFS)
+def test_floating_regressor_agrees_with_pinocchio(rel):
+    """Y against ``computeJointTorqueRegressor`` with the free flyer, π against the bodies'
+    ``dynamicParameters``, Y π against the inverse dynamics; a batch row by row."""
+    robot, ref = load_pair(rel)
+    m, d = ref.model, ref.data
+    pi = robot.inertial_parameters()
+    ref_pi = np.concatenate([m.inertias[j].toDynamicParameters() for j in range(1, m.njoints)])
+    assert_close(pi, ref_pi[ref.ip], f"{rel} parameters")
+    Q, V, A, _ = sample_states(robot, zlib.crc32(rel.encode()) + 2, count=2)
+    for q, v, a in zip(Q, V, A):
+        Y = robot.regressor(q, v, a)
+        ref_y = pin.computeJointTorqueRegressor(m, d, ref.q(q), ref.v(v), ref.v(a))
+        assert_close(Y, np.asarray(ref_y)[np.ix_(ref.iv, ref.ip)], f"{rel} regressor")
+        assert_close(Y @ pi, robot.inverse_dynamics(q, v, a), f"{rel} Y pi", rtol=1e-8)
+    assert_close(robot.regressor(Q, V, A), np.array([robot.regressor(*s) for s in zip(Q, V, A)]), f"{rel} batch")
+    assert robot.regressor_stack(Q, V, A).shape == (2 * robot.nv, pi.size)
+
+
+def test_floating_parameters_round_trip_and_refusals():
+    robot = FloatingRobot(models.panda())
+    pi = robot.inertial_parameters(friction=True, motor_inertia=True)
+    assert pi.size == 10 * (robot.n + 1) + 3 * robot.n
+    assert robot.with_inertial_parameters(pi, friction=True, motor_inertia=True) == robot
+    heavier = pi.copy()
+    heavier[0] *= 2.0  # the base twice as heavy, its first moment and inertia kept
+    other = robot.with_inertial_parameters(heavier, friction=True, motor_inertia=True)
+    assert other.total_mass == pytest.approx(robot.total_mass + pi[0])
+    q, v, a = robot.neutral(), np.full(robot.nv, 0.2), np.full(robot.nv, -0.1)
+    Y = robot.regressor(q, v, a, friction=True, motor_inertia=True)
+    friction = -np.r_[np.zeros(6), other.fixed_base.friction_torques(v[6:])]  # B q̇ + Fc sign q̇
+    assert_close(Y @ heavier, other.inverse_dynamics(q, v, a) + friction, "Y π of the heavier robot")
+    assert pickle.loads(pickle.dumps(other)) == other
+    with pytest.raises(ValueError, match="pi"):
+        robot.with_inertial_parameters(pi[:-1], friction=True, motor_inertia=True)
+    bad = heavier.copy()
+    bad[0] = -1.0
+    with pytest.raises(ValueError, match="mass"):
+        robot.with_inertial_parameters(bad, friction=True, motor_inertia=True)
+    with pytest.raises(ValueError, match="a"):
+        robot.regressor(q, v, a[:3])
 
 
 @pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
