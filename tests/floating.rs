@@ -791,3 +791,57 @@ fn the_regressor_times_the_parameters_is_the_inverse_dynamics() {
         .unwrap_err();
     assert!(e.to_string().contains("pi"), "{e}");
 }
+
+#[test]
+fn task_space_dynamics_give_the_force_of_the_frames_acceleration() {
+    let robot = biped();
+    let mut ws = robot.workspace();
+    let nv = robot.nv();
+    let foot = robot.fixed_base().link_index("link", "l_foot").unwrap();
+    for (q, v, _) in states(&robot, 3) {
+        // A wrench F at the foot (world axes) is τ = JᵀF; the foot then accelerates at
+        // ẍ = J v̇ + J̇v with v̇ = FD(q, v, JᵀF), and F = Λẍ + μ + p.
+        let f = [3.0, -2.0, 5.0, 0.4, -0.3, 0.2];
+        let mut j = vec![0.0; 6 * nv];
+        robot
+            .jacobian_into(
+                &mut ws,
+                &q,
+                Some(foot),
+                robodyn::JacobianFrame::Base,
+                &mut j,
+            )
+            .unwrap();
+        let tau: Vec<f64> = (0..nv)
+            .map(|c| (0..6).map(|r| j[r * nv + c] * f[r]).sum())
+            .collect();
+        let vd = robot.forward_dynamics(&q, &v, &tau).unwrap();
+        let mut xdd = [0.0; 6];
+        robot
+            .tool_acceleration_into(&mut ws, &q, &v, &vd, Some(foot), &mut xdd)
+            .unwrap();
+        let d = robot
+            .task_space_dynamics_into(&mut ws, &q, &v, Some(foot), &[true; 6], 0.0)
+            .unwrap();
+        let back = d.lambda * nalgebra::Vector6::from_column_slice(&xdd) + d.mu + d.p;
+        close(back.as_slice(), &f, 1e-9, "F = Λẍ + μ + p");
+        assert!((d.lambda - d.lambda.transpose()).amax() < 1e-9 * d.lambda.amax());
+        // A position task: the three linear rows, the others zero.
+        let mask = [true, true, true, false, false, false];
+        let p = robot
+            .task_space_dynamics_into(&mut ws, &q, &v, Some(foot), &mask, 0.0)
+            .unwrap();
+        assert!(p.lambda.fixed_view::<3, 3>(3, 3).amax() == 0.0 && p.mu[4] == 0.0);
+        assert!(p.lambda[(0, 0)] > 0.0);
+    }
+    // Bad input is named.
+    let q = robot.neutral();
+    let e = robot
+        .task_space_dynamics_into(&mut ws, &q, &[0.0; 3], None, &[true; 6], 0.0)
+        .unwrap_err();
+    assert!(e.to_string().contains('v'), "{e}");
+    let e = robot
+        .task_space_dynamics_into(&mut ws, &q, &vec![0.0; nv], None, &[true; 6], -1.0)
+        .unwrap_err();
+    assert!(e.to_string().contains("damping"), "{e}");
+}

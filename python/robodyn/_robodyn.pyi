@@ -387,6 +387,18 @@ class FloatingRobot:
         motor_inertia: bool = False,
     ) -> _FloatArray:
         """The regressors of a batch stacked for least squares: shape (N·nv, p)."""
+    def task_space_dynamics(
+        self,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        link: str | None = None,
+        mask: npt.ArrayLike | None = None,
+        damping: float = 1e-8,
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The operational-space dynamics (Λ, μ, p) of the tool or of the named link's origin
+        (Khatib 1987) with the base floating: F = Λ ẍ + μ + p is the wrench at that frame
+        (world axes, τ = JᵀF) that gives it the classical acceleration ẍ. Shapes (m, m),
+        (m,), (m,); (N, m, m), (N, m), (N, m) for a batch."""
 
     def simulate(
         self,

@@ -3,6 +3,7 @@
 use super::arrays::{input, split_parts, write_pose, States};
 use super::identification::{layout_of, warn_unphysical_bodies};
 use super::robot::PyRobot;
+use super::task_space::mask_arg;
 use super::to_py_err;
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -922,6 +923,53 @@ impl PyFloatingRobot {
             "regressor",
             &[nv, p],
             |fb, ws, x, out| fb.regressor_into(ws, x[0], x[1], x[2], l, out),
+        )
+    }
+
+    /// The operational-space dynamics (Λ, μ, p) of the tool or of the named link's origin
+    /// (Khatib 1987) with the base floating: F = Λ ẍ + μ + p is the wrench at that frame
+    /// (world axes, [f; m], τ = JᵀF with J = jacobian(q, "world", link)) that gives it the
+    /// classical acceleration ẍ, Λ = (J H⁻¹ Jᵀ)⁻¹, μ = Λ(J H⁻¹(b − G) − J̇v), p = Λ J H⁻¹ G.
+    /// `mask` (six booleans for [vx, vy, vz, ωx, ωy, ωz]) selects the task rows and
+    /// `damping` the damped inverse near singular rows, as for `Robot.task_space_dynamics`.
+    /// Shapes (m, m), (m,), (m,); (N, m, m), (N, m), (N, m) for a batch.
+    #[pyo3(signature = (q, v, link = None, mask = None, damping = 1e-8))]
+    fn task_space_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        link: Option<&str>,
+        mask: Option<&Bound<'py, PyAny>>,
+        damping: f64,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let l = self.link_arg(link)?;
+        self.fixed().target_link(l).map_err(to_py_err)?;
+        let mask = mask_arg(mask)?;
+        if !(damping.is_finite() && damping >= 0.0) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "damping: expected a finite number ≥ 0, got {damping}"
+            )));
+        }
+        let rows: Vec<usize> = (0..6).filter(|&k| mask[k]).collect();
+        let m = rows.len();
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        self.run_parts(
+            py,
+            &[("q", q, nq), ("v", v, nv)],
+            "task_space_dynamics",
+            &[&[m, m], &[m], &[m]],
+            |fb, ws, x, out| {
+                let d = fb.task_space_dynamics_into(ws, x[0], x[1], l, &mask, damping)?;
+                for (i, &a) in rows.iter().enumerate() {
+                    for (j, &b) in rows.iter().enumerate() {
+                        out[i * m + j] = d.lambda[(a, b)];
+                    }
+                    out[m * m + i] = d.mu[a];
+                    out[m * m + m + i] = d.p[a];
+                }
+                Ok(())
+            },
         )
     }
 

@@ -47,6 +47,7 @@ pub mod regressor;
 pub mod rnea;
 pub mod simulate;
 pub mod step_derivatives;
+pub mod task_space;
 
 use crate::error::{check_vector, Error, Result};
 use crate::model::Robot;

@@ -554,3 +554,30 @@ def test_locked_joints_and_the_urdf_keep_the_dynamics():
     v, a = np.ones(r.nv), np.linspace(-1, 1, r.nv)
     assert_close(back.mass_matrix(q), r.mass_matrix(q), "H after to_urdf")
     assert_close(back.inverse_dynamics(q, v, a), r.inverse_dynamics(q, v, a), "ID after to_urdf")
+
+
+def test_floating_task_space_dynamics_give_the_wrench_of_the_acceleration():
+    robot = FloatingRobot(models.puma560())
+    rng = np.random.default_rng(5)
+    Q = np.stack([robot.random_configuration(seed=s) for s in range(3)])
+    V = rng.standard_normal((3, robot.nv))
+    F = rng.standard_normal(6)
+    for q, v in zip(Q, V):
+        lam, mu, p = robot.task_space_dynamics(q, v)
+        J = robot.jacobian(q, frame="world")
+        a = robot.forward_dynamics(q, v, J.T @ F)
+        xdd = robot.tool_acceleration(q, v, a)
+        assert_close(lam @ xdd + mu + p, F, "F = Λẍ + μ + p", rtol=1e-8)
+        lp, mp, pp = robot.task_space_dynamics(q, v, mask=[1, 1, 1, 0, 0, 0])
+        assert lp.shape == (3, 3) and mp.shape == (3,) and pp.shape == (3,)
+    batch = robot.task_space_dynamics(Q, V, link=robot.link_names[-1])
+    for k in range(3):
+        one = robot.task_space_dynamics(Q[k], V[k], link=robot.link_names[-1])
+        for x, y in zip(batch, one):
+            assert_close(x[k], y, "batch row")
+    with pytest.raises(ValueError, match="damping"):
+        robot.task_space_dynamics(Q[0], V[0], damping=-1.0)
+    with pytest.raises(ValueError, match="link"):
+        robot.task_space_dynamics(Q[0], V[0], link="nowhere")
+    with pytest.raises(ValueError, match="v"):
+        robot.task_space_dynamics(Q[0], V[0, :4])
