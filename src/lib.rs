@@ -95,5 +95,5 @@ pub use model::{
 };
 pub use spatial::{Force, Inertia, Motion, Pose};
 #[cfg(feature = "urdf")]
-pub use urdf::UrdfOptions;
+pub use urdf::{load_urdf, load_urdf_string, UrdfLoad, UrdfOptions};
 pub use workspace::Workspace;

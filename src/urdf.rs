@@ -12,8 +12,9 @@
 //! prismatic joints become degrees of freedom; fixed joints merge their child's inertia into
 //! the parent body, but every link keeps its own frame for poses and Jacobians. Mimic joints
 //! load as independent joints (as Pinocchio does by default), or coupled to the joint they
-//! mimic with [`UrdfOptions::mimic`]. Floating, planar and spherical
-//! joints are refused. Joint order is a depth-first walk from the root, children in file
+//! mimic with [`UrdfOptions::mimic`]. A `floating` joint from a massless root link (the
+//! world) is the free joint of a floating base ([`UrdfOptions::floating_base`]); other
+//! floating joints, planar and spherical joints are refused. Joint order is a depth-first walk from the root, children in file
 //! order. `<limit>` and `<dynamics damping friction>` are kept on the joints (friction is
 //! applied only where the caller asks for it); a movable joint without `<limit>` has none.
 //!
@@ -64,6 +65,45 @@ pub struct UrdfOptions {
     /// joint it names, q = multiplier·q_named + offset, and is not a coordinate of the robot
     /// (see [`Robot::with_mimic`]). Off by default: mimic joints load as independent joints.
     pub mimic: bool,
+    /// Load for a floating base ([`crate::FloatingRobot::from_urdf`]): a `floating` joint
+    /// from a massless root link (the world) to the robot's base is the free joint itself,
+    /// and the robot is the tree from that base (the world link and the joint left out).
+    /// Without it such a joint is an error that says to load the robot on a floating base.
+    pub floating_base: bool,
+}
+
+/// What a URDF load gives: the robot, the physical inconsistencies of its inertias, and the
+/// `floating` joint that [`UrdfOptions::floating_base`] took as the free joint, if any.
+#[derive(Debug, Clone)]
+pub struct UrdfLoad {
+    pub robot: Robot,
+    pub findings: Vec<PhysicalFinding>,
+    pub floating_joint: Option<String>,
+}
+
+/// Loads URDF text as [`Robot::from_urdf_string_with`] does, and says which floating
+/// joint, if any, the load took as the free joint (with `options.floating_base`).
+pub fn load_urdf_string(xml: &str, options: &UrdfOptions) -> Result<UrdfLoad> {
+    let declared;
+    let doc = match Document::parse_with_options(xml, parsing_options()) {
+        Ok(doc) => doc,
+        Err(roxmltree::Error::UnknownNamespace(..)) => {
+            declared = declare_prefixes(xml)?;
+            Document::parse_with_options(&declared, parsing_options()).map_err(malformed)?
+        }
+        Err(e) => return Err(malformed(e)),
+    };
+    build(&doc, options)
+}
+
+/// [`load_urdf_string`] of a file.
+pub fn load_urdf(path: impl AsRef<Path>, options: &UrdfOptions) -> Result<UrdfLoad> {
+    let path = path.as_ref();
+    let xml = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: format!("cannot read the URDF file: {e}"),
+    })?;
+    load_urdf_string(&xml, options)
 }
 
 /// The line of the byte offset `start` of the document's text (error paths only: O(size)).
@@ -200,6 +240,7 @@ enum UrdfJointType {
     Continuous,
     Prismatic,
     Fixed,
+    Floating,
 }
 
 struct UrdfJoint {
@@ -263,10 +304,11 @@ fn parse_joint(node: Node<'_, '_>) -> Result<UrdfJoint> {
         "continuous" => UrdfJointType::Continuous,
         "prismatic" => UrdfJointType::Prismatic,
         "fixed" => UrdfJointType::Fixed,
-        other @ ("floating" | "planar" | "spherical") => {
+        "floating" => UrdfJointType::Floating,
+        other @ ("planar" | "spherical") => {
             return Err(urdf_error(
                 node,
-                format!("{element}: type {other:?} is not supported (only revolute, continuous, prismatic and fixed; the base is fixed)"),
+                format!("{element}: type {other:?} is not supported (only revolute, continuous, prismatic, fixed, and floating from the root link)"),
             ))
         }
         other => {
@@ -476,16 +518,7 @@ impl Robot {
         xml: &str,
         options: &UrdfOptions,
     ) -> Result<(Robot, Vec<PhysicalFinding>)> {
-        let declared;
-        let doc = match Document::parse_with_options(xml, parsing_options()) {
-            Ok(doc) => doc,
-            Err(roxmltree::Error::UnknownNamespace(..)) => {
-                declared = declare_prefixes(xml)?;
-                Document::parse_with_options(&declared, parsing_options()).map_err(malformed)?
-            }
-            Err(e) => return Err(malformed(e)),
-        };
-        build(&doc, options)
+        load_urdf_string(xml, options).map(|l| (l.robot, l.findings))
     }
 
     /// A robot from a URDF file, with its findings; see [`Robot::from_urdf_string_with`].
@@ -493,16 +526,11 @@ impl Robot {
         path: impl AsRef<Path>,
         options: &UrdfOptions,
     ) -> Result<(Robot, Vec<PhysicalFinding>)> {
-        let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: format!("cannot read the URDF file: {e}"),
-        })?;
-        Robot::from_urdf_string_with(&xml, options)
+        load_urdf(path, options).map(|l| (l.robot, l.findings))
     }
 }
 
-fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<PhysicalFinding>)> {
+fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<UrdfLoad> {
     let root_element = doc.root_element();
     if root_element.tag_name().name() != "robot" {
         return Err(urdf_error(
@@ -620,11 +648,35 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
         }
     };
 
+    let world = root;
+    let root = floating_root(
+        doc,
+        &links,
+        &joints,
+        &joint_nodes,
+        &children_of,
+        world,
+        options,
+    )?;
+    for ji in (0..joints.len()).filter(|&ji| joints[ji].kind == UrdfJointType::Floating) {
+        if parent_of[root] != Some(ji) {
+            return Err(urdf_error(
+                joint_nodes[ji],
+                format!(
+                    "joint {:?}: a floating joint is supported only from a massless root link \
+                     (the world) to the robot's base",
+                    joints[ji].name
+                ),
+            ));
+        }
+    }
+
     let mut b = RobotBuilder::new(name);
     // Depth-first walk. A stack entry is a link to visit, the body it hangs from, the frame of
     // its joint in that body's joint frame, and its joint when that joint is movable; joints
     // are created when their child is visited, so that every subtree is contiguous.
     let mut visited = vec![false; links.len()];
+    visited[world] = true;
     let mut stack: Vec<(usize, Option<usize>, Pose, Option<usize>)> =
         vec![(root, None, Pose::IDENTITY, None)];
     while let Some((l, parent_body, placement_in_body, movable)) = stack.pop() {
@@ -740,7 +792,13 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
         }
         robot = robot.with_mimic(&mimic)?;
     }
-    Ok((robot, findings))
+    let floating_joint =
+        (root != world).then(|| joints[parent_of[root].expect("floating")].name.clone());
+    Ok(UrdfLoad {
+        robot,
+        findings,
+        floating_joint,
+    })
 }
 
 /// The default tool: the single leaf of the link tree; else, for a serial chain (every
@@ -748,6 +806,61 @@ fn build(doc: &Document<'_>, options: &UrdfOptions) -> Result<(Robot, Vec<Physic
 /// last joint carries (fixed frames such as UR5's `ee_link` and `tool0`), the last in the
 /// depth-first walk, children in file order (`tool0`), as ROS tools expect. `None` for a
 /// tree, whose tool must be named.
+/// The root of the robot's tree: `root`, or, where `root` is a massless link whose only
+/// joint is `floating` (a world link) and `options.floating_base` asks for it, that joint's
+/// child. A floating joint without `floating_base` is an error that says so.
+#[allow(clippy::too_many_arguments)]
+fn floating_root(
+    doc: &Document<'_>,
+    links: &[UrdfLink],
+    joints: &[UrdfJoint],
+    joint_nodes: &[Node<'_, '_>],
+    children_of: &[Vec<usize>],
+    root: usize,
+    options: &UrdfOptions,
+) -> Result<usize> {
+    let [ji] = children_of[root].as_slice() else {
+        return Ok(root);
+    };
+    let joint = &joints[*ji];
+    if joint.kind != UrdfJointType::Floating {
+        return Ok(root);
+    }
+    let node = joint_nodes[*ji];
+    let name = &joint.name;
+    if !options.floating_base {
+        return Err(urdf_error(
+            node,
+            format!(
+                "joint {name:?}: a floating joint from the root link: load the robot on a \
+                 floating base (FloatingRobot::from_urdf; in Python \
+                 Robot.from_urdf(..., floating_base=True))"
+            ),
+        ));
+    }
+    if links[root].inertia.mass != 0.0 {
+        return Err(urdf_error(
+            node,
+            format!(
+                "joint {name:?}: a floating joint from a root link with mass (line {}): the \
+                 root link of a floating joint is the world",
+                line_at(doc, links[root].start)
+            ),
+        ));
+    }
+    let o = &joint.origin;
+    if (o.rot - Mat3::identity()).amax() > 1e-12 || o.trans.amax() > 1e-12 {
+        return Err(urdf_error(
+            node,
+            format!("joint {name:?}: a floating joint with an <origin> other than the identity"),
+        ));
+    }
+    Ok(links
+        .iter()
+        .position(|l| l.name == joint.child)
+        .expect("the joint's child exists"))
+}
+
 fn default_tool(robot: &Robot, leaves: &[usize]) -> Option<usize> {
     if leaves.len() == 1 {
         return Some(leaves[0]);

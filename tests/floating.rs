@@ -845,3 +845,55 @@ fn task_space_dynamics_give_the_force_of_the_frames_acceleration() {
         .unwrap_err();
     assert!(e.to_string().contains("damping"), "{e}");
 }
+
+#[test]
+fn a_urdf_floating_joint_from_the_world_is_the_free_joint() {
+    use robodyn::{load_urdf_string, UrdfOptions};
+    let floating = UrdfOptions {
+        floating_base: true,
+        ..UrdfOptions::default()
+    };
+    let with_world = |joint: &str| {
+        URDF.replacen(
+            "<link name=\"trunk\">",
+            &format!("<link name=\"world\"/>{joint}<link name=\"trunk\">"),
+            1,
+        )
+    };
+    let xml = with_world(
+        r#"<joint name="base_free" type="floating"><parent link="world"/><child link="trunk"/></joint>"#,
+    );
+    let load = load_urdf_string(&xml, &floating).unwrap();
+    assert_eq!(load.floating_joint.as_deref(), Some("base_free"));
+    assert!(!load.robot.link_names().iter().any(|l| l == "world"));
+    // The same robot as the file without the world link on a free joint.
+    let robot = FloatingRobot::new(load.robot).unwrap();
+    assert_eq!(robot, biped());
+    // Without a floating base, and where a floating joint cannot be the free joint: errors.
+    let e = load_urdf_string(&xml, &UrdfOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("\"base_free\"") && e.contains("floating base"),
+        "{e}"
+    );
+    let offset = xml.replace(
+        r#"<child link="trunk"/></joint>"#,
+        r#"<child link="trunk"/><origin xyz="0 0 1"/></joint>"#,
+    );
+    let e = load_urdf_string(&offset, &floating)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("origin"), "{e}");
+    let inner = URDF.replacen(
+        r#"type="revolute"><parent link="trunk"/><child link="l_thigh"/>"#,
+        r#"type="floating"><parent link="trunk"/><child link="l_thigh"/>"#,
+        1,
+    );
+    let e = load_urdf_string(&inner, &floating).unwrap_err().to_string();
+    assert!(e.contains("\"l_hip\"") && e.contains("root link"), "{e}");
+    // A file without a floating joint loads as before.
+    let plain = load_urdf_string(URDF, &floating).unwrap();
+    assert_eq!(plain.floating_joint, None);
+    assert_eq!(FloatingRobot::new(plain.robot).unwrap(), biped());
+}

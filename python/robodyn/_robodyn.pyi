@@ -536,7 +536,9 @@ class Robot:
         C, gravity, energies and simulation work in them (forward dynamics by CRBA and
         Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
         mimic joints as independent joints. `floating_base=True` returns a `FloatingRobot`:
-        the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`).
+        the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`); a
+        URDF whose massless root link (the world) is joined to the base by a `floating` joint
+        needs it, that joint becoming `root_joint` (without it such a joint is a ValueError).
         """
     @overload
     @staticmethod

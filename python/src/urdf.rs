@@ -7,7 +7,7 @@ use super::to_py_err;
 use pyo3::exceptions::PyUserWarning;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use robodyn::{PhysicalFinding, Robot, UrdfOptions};
+use robodyn::{PhysicalFinding, UrdfOptions};
 use std::ffi::CString;
 
 pyo3::create_exception!(
@@ -28,12 +28,24 @@ pub(crate) fn warn_findings(py: Python<'_>, findings: &[PhysicalFinding]) -> PyR
     Ok(())
 }
 
-fn options(tip: Option<&str>, mimic: bool, strict: bool) -> PyResult<UrdfOptions> {
+fn options(
+    tip: Option<&str>,
+    mimic: bool,
+    strict: bool,
+    floating_base: bool,
+) -> PyResult<UrdfOptions> {
     Ok(UrdfOptions {
         tip: tip.map(str::to_string),
         strict,
         mimic,
+        floating_base,
     })
+}
+
+/// The loaded robot as Python sees it: a `FloatingRobot` when asked for.
+fn loaded(py: Python<'_>, load: robodyn::UrdfLoad, floating_base: bool) -> PyResult<Py<PyAny>> {
+    warn_findings(py, &load.findings)?;
+    PyRobot::wrap(load.robot).floating_if(py, floating_base)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -57,7 +69,9 @@ impl PyRobot {
     /// C, gravity, energies and simulation work in them (forward dynamics by CRBA and
     /// Cholesky), other algorithms refuse such a robot. `mimic=False` (the default) loads
     /// mimic joints as independent joints. `floating_base=True` returns a `FloatingRobot`:
-    /// the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`).
+    /// the root link on a free joint `root_joint` (Pinocchio's `JointModelFreeFlyer`); a
+    /// URDF whose massless root link (the world) is joined to the base by a `floating` joint
+    /// needs it, that joint becoming `root_joint` (without it such a joint is a ValueError).
     #[staticmethod]
     #[pyo3(signature = (path, tip = None, mimic = false, strict = false, floating_base = false))]
     fn from_urdf(
@@ -68,12 +82,11 @@ impl PyRobot {
         strict: bool,
         floating_base: bool,
     ) -> PyResult<Py<PyAny>> {
-        let options = options(tip, mimic, strict)?;
-        let (robot, findings) = py
-            .detach(|| Robot::from_urdf_with(&path, &options))
+        let options = options(tip, mimic, strict, floating_base)?;
+        let load = py
+            .detach(|| robodyn::load_urdf(&path, &options))
             .map_err(to_py_err)?;
-        warn_findings(py, &findings)?;
-        PyRobot::wrap(robot).floating_if(py, floating_base)
+        loaded(py, load, floating_base)
     }
 
     /// A robot from URDF text; see `from_urdf`.
@@ -87,10 +100,9 @@ impl PyRobot {
         strict: bool,
         floating_base: bool,
     ) -> PyResult<Py<PyAny>> {
-        let options = options(tip, mimic, strict)?;
-        let (robot, findings) = Robot::from_urdf_string_with(xml, &options).map_err(to_py_err)?;
-        warn_findings(py, &findings)?;
-        PyRobot::wrap(robot).floating_if(py, floating_base)
+        let options = options(tip, mimic, strict, floating_base)?;
+        let load = robodyn::load_urdf_string(xml, &options).map_err(to_py_err)?;
+        loaded(py, load, floating_base)
     }
 
     /// The mimic joints of a robot loaded with `mimic=True`, one tuple (joint, mimicked,

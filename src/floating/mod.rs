@@ -109,8 +109,15 @@ impl FloatingRobot {
     /// A URDF file's robot on a floating base: the free joint `root_joint` carries the
     /// root link (Pinocchio's `buildModelFromUrdf(path, JointModelFreeFlyer())`).
     #[cfg(feature = "urdf")]
+    ///
+    /// A URDF whose root link is a massless world link joined to the base by a `floating`
+    /// joint loads with that joint as the free joint (the world link left out).
     pub fn from_urdf(path: impl AsRef<std::path::Path>) -> Result<Self> {
-        Self::new(Robot::from_urdf(path, None)?)
+        let options = crate::UrdfOptions {
+            floating_base: true,
+            ..crate::UrdfOptions::default()
+        };
+        Self::new(Robot::from_urdf_with(path, &options)?.0)
     }
 
     /// The tree bolted to the world at its root body (the base held still).

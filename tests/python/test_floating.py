@@ -581,3 +581,31 @@ def test_floating_task_space_dynamics_give_the_wrench_of_the_acceleration():
         robot.task_space_dynamics(Q[0], V[0], link="nowhere")
     with pytest.raises(ValueError, match="v"):
         robot.task_space_dynamics(Q[0], V[0, :4])
+
+
+@pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
+def test_a_urdf_floating_joint_from_the_world_loads_as_the_free_joint():
+    path = os.path.join(ROBOTS_DIR, "solo_description/robots/solo12.urdf")
+    text = open(path).read()
+    root = ET.fromstring(text).find("link").get("name")
+    world = (
+        '<link name="world"/><joint name="free" type="floating">'
+        f'<parent link="world"/><child link="{root}"/></joint>'
+    )
+    at = text.index("<link")
+    xml = text[:at] + world + text[at:]
+    robot = Robot.from_urdf_string(xml, floating_base=True)
+    assert robot == Robot.from_urdf(path, floating_base=True)
+    assert "world" not in robot.link_names
+    # Pinocchio reads the floating joint as its free flyer.
+    m = pin.buildModelFromXML(xml)
+    assert m.names[1] == "free" and m.nq == robot.nq and m.nvs[1] == 6
+    assert list(m.names[2:]) == robot.joint_names[1:]  # the tree in the same order
+    d = m.createData()
+    q = robot.random_configuration(seed=2)
+    v, a = np.random.default_rng(2).standard_normal((2, robot.nv))
+    H = np.array(pin.crba(m, d, q))
+    assert_close(robot.mass_matrix(q), np.triu(H) + np.triu(H, 1).T, "H")
+    assert_close(robot.inverse_dynamics(q, v, a), pin.rnea(m, d, q, v, a), "rnea")
+    with pytest.raises(ValueError, match="floating"):
+        Robot.from_urdf_string(xml)
