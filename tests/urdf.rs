@@ -149,7 +149,7 @@ fn each_bad_urdf_is_a_clear_error() {
         ("negative_mass.urdf", vec!["link \"b\"", "mass", "line "]),
         (
             "floating.urdf",
-            vec!["joint \"j\"", "floating", "not supported", "line 11"],
+            vec!["joint \"j\"", "floating base", "line 11"],
         ),
         ("malformed.urdf", vec!["malformed"]),
     ] {

@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
-    from ._robodyn import Robot
+    from ._robodyn import FloatingRobot, Robot
 
 __all__ = [
     "BaseParameters",
@@ -48,40 +48,70 @@ __all__ = [
 _BODY = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
-def parameter_names(robot: Robot, friction: bool = False, motor_inertia: bool = False) -> list[str]:
+def parameter_names(robot: Robot | FloatingRobot, friction: bool = False, motor_inertia: bool = False) -> list[str]:
     """The names of the entries of ``robot.inertial_parameters(friction, motor_inertia)``:
     ``"Izz[joint]"`` for body parameters (mx = m·cx, ...), ``"Ia[joint]"`` for G²·Jm,
-    ``"Fv[joint]"`` and ``"Fc[joint]"`` for viscous and Coulomb friction.
+    ``"Fv[joint]"`` and ``"Fc[joint]"`` for viscous and Coulomb friction; a
+    ``FloatingRobot``'s root body is ``"m[root_joint]"`` and so on.
     """
-    joints = robot.joint_names
-    names = [f"{p}[{j}]" for j in joints for p in _BODY]
+    bodies, drives = _bodies_and_drives(robot)
+    names = [f"{p}[{j}]" for j in bodies for p in _BODY]
     if motor_inertia:
-        names += [f"Ia[{j}]" for j in joints]
+        names += [f"Ia[{j}]" for j in drives]
     if friction:
-        names += [f"Fv[{j}]" for j in joints] + [f"Fc[{j}]" for j in joints]
+        names += [f"Fv[{j}]" for j in drives] + [f"Fc[{j}]" for j in drives]
     return names
 
 
-def _model_terms(robot: Robot, friction: bool | None, motor_inertia: bool | None) -> tuple[bool, bool]:
+def _floating(robot: Robot | FloatingRobot) -> bool:
+    return hasattr(robot, "fixed_base")
+
+
+def _bodies_and_drives(robot: Robot | FloatingRobot) -> tuple[list[str], list[str]]:
+    """The names of the bodies of π (a floating robot's root body is ``root_joint``'s, as
+    Pinocchio's) and of the joints with drive and friction parameters."""
+    joints = list(robot.joint_names)
+    return joints, joints[1:] if _floating(robot) else joints
+
+
+def _dimensions(robot: Robot | FloatingRobot) -> tuple[int, int]:
+    """(nq, nv): the widths of q and of q̇, q̈, τ (both n for a fixed-base robot)."""
+    if _floating(robot):
+        return robot.nq, robot.nv  # type: ignore[union-attr]
+    return robot.n, robot.n
+
+
+def _model_terms(robot: Robot | FloatingRobot, friction: bool | None, motor_inertia: bool | None) -> tuple[bool, bool]:
     """The identification model's terms, None meaning as the robot's own inverse dynamics:
     the reflected motor inertia G²·Jm where the robot has any (``inverse_dynamics`` always
     includes it), and no friction (``inverse_dynamics`` adds it only with ``friction=True``)."""
     if motor_inertia is None:
-        n = robot.n
-        motor_inertia = bool(np.any(robot.inertial_parameters(motor_inertia=True)[10 * n :] != 0.0))
+        bodies = len(_bodies_and_drives(robot)[0])
+        motor_inertia = bool(np.any(robot.inertial_parameters(motor_inertia=True)[10 * bodies :] != 0.0))
     if friction is None:
         friction = False
     return bool(friction), bool(motor_inertia)
 
 
-def _random_states(robot: Robot, count: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
-    n = robot.n
-    lo, hi = robot._joint_limits()[:2]
+def _random_states(robot: Robot | FloatingRobot, count: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
+    """Joint positions within the limits (±π where none); a floating base anywhere within
+    1 m of the origin in any orientation; velocities and accelerations in ±2 and ±4."""
+    floating = _floating(robot)
+    tree = robot.fixed_base if floating else robot  # type: ignore[union-attr]
+    n = tree.n
+    lo, hi = tree._joint_limits()[:2]
     lo = np.where(np.isfinite(lo), lo, -np.pi)
     hi = np.where(np.isfinite(hi), hi, np.pi)
-    q = rng.uniform(lo, hi, size=(count, n))
-    qd = rng.uniform(-2.0, 2.0, size=(count, n))
-    qdd = rng.uniform(-4.0, 4.0, size=(count, n))
+    joints = rng.uniform(lo, hi, size=(count, n))
+    if floating:
+        quat = rng.standard_normal((count, 4))
+        quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+        q = np.hstack([rng.uniform(-1.0, 1.0, size=(count, 3)), quat, joints])
+    else:
+        q = joints
+    nv = _dimensions(robot)[1]
+    qd = rng.uniform(-2.0, 2.0, size=(count, nv))
+    qdd = rng.uniform(-4.0, 4.0, size=(count, nv))
     return q, qd, qdd
 
 
@@ -146,7 +176,7 @@ class BaseParameters:
 
 
 def base_parameters(
-    robot: Robot,
+    robot: Robot | FloatingRobot,
     *,
     friction: bool | None = None,
     motor_inertia: bool | None = None,
@@ -161,7 +191,8 @@ def base_parameters(
     has any, no friction.
 
     The regressors of `samples` random states (default max(100, 2p); positions within the
-    joint limits, or ±π where none) are stacked into W (samples·n × p) and factored by
+    joint limits, or ±π where none; a floating base in any pose) are stacked into W
+    (samples·nv × p) and factored by
     Householder QR, columns taken in the order of π: a column whose component orthogonal to
     the earlier ones is below `tol` times the largest such component is dependent, so
     W[:, dependent] = W[:, independent]·K and W·π = W[:, independent]·(π_1 + K·π_2). Taking
@@ -170,9 +201,9 @@ def base_parameters(
     (e.g. Izz₁ + m₂l₁² for a planar arm). Coefficients below 1e-10 of the largest are
     dropped.
     """
-    n = robot.n
+    n = _dimensions(robot)[1]
     friction, motor_inertia = _model_terms(robot, friction, motor_inertia)
-    p = 10 * n + (n if motor_inertia else 0) + (2 * n if friction else 0)
+    p = len(parameter_names(robot, friction, motor_inertia))
     if samples is None:
         samples = max(100, 2 * p)
     if samples * n < p:
@@ -338,6 +369,11 @@ def excitation_trajectory(
         from scipy.optimize import minimize
     except ImportError as e:  # pragma: no cover - exercised only without scipy
         raise ImportError("excitation_trajectory needs scipy: pip install robodyn[identification]") from e
+    if _floating(robot):
+        raise ValueError(
+            "robot: expected a fixed-base Robot (the excitation is a joint trajectory; a floating "
+            "base moves as its contacts let it), got a FloatingRobot"
+        )
     n = robot.n
     if not (np.isfinite(period) and period > 0):
         raise ValueError(f"period: expected a positive number of seconds, got {period}")
@@ -456,7 +492,7 @@ class Identification:
 
 
 def identify(
-    robot: Robot,
+    robot: Robot | FloatingRobot,
     q: npt.ArrayLike,
     qd: npt.ArrayLike,
     qdd: npt.ArrayLike,
@@ -470,7 +506,9 @@ def identify(
     prior: npt.ArrayLike | None = None,
 ) -> Identification:
     """Estimates the base parameters from N measured states and torques (arrays (N, n)) by
-    least squares on the stacked base regressor, W_b·π_b = τ (Gautier 1997).
+    least squares on the stacked base regressor, W_b·π_b = τ (Gautier 1997). For a
+    ``FloatingRobot`` q is (N, nq) and qd, qdd, tau are (N, nv) (v, v̇ and the generalized
+    forces, the base wrench first: what a force plate or the contact wrenches give).
 
     `friction`, `motor_inertia`: the terms of the model. None (the default) means as the
     robot's own inverse dynamics, so that torques computed by ``robot.inverse_dynamics`` fit
@@ -490,12 +528,13 @@ def identify(
     is nearest the estimate in the metric of its covariance (:func:`physical_parameters`,
     with `prior`), returned as ``standard`` and ``physical``; needs scipy.
     """
-    n = robot.n
+    nq, n = _dimensions(robot)
     arrays = []
     for name, x in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)):
         a = np.asarray(x, dtype=float)
-        if a.ndim != 2 or a.shape[1] != n:
-            raise ValueError(f"{name}: expected shape (N, {n}), got {a.shape}")
+        width = nq if name == "q" else n
+        if a.ndim != 2 or a.shape[1] != width:
+            raise ValueError(f"{name}: expected shape (N, {width}), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"{name}: expected finite values")
         arrays.append(a)
@@ -615,7 +654,7 @@ def _body_parameters(j: np.ndarray) -> np.ndarray:
 
 
 def physical_parameters(
-    robot: Robot,
+    robot: Robot | FloatingRobot,
     base: BaseParameters,
     estimate: npt.ArrayLike,
     covariance: npt.ArrayLike | None = None,
@@ -647,8 +686,9 @@ def physical_parameters(
         from scipy.optimize import least_squares
     except ImportError as e:  # pragma: no cover - exercised only without scipy
         raise ImportError("physical_parameters needs scipy: pip install robodyn[identification]") from e
-    n = robot.n
-    extras = (n if base.motor_inertia else 0) + (2 * n if base.friction else 0)
+    bodies, drives = _bodies_and_drives(robot)
+    n, nd = len(bodies), len(drives)
+    extras = (nd if base.motor_inertia else 0) + (2 * nd if base.friction else 0)
     p = 10 * n + extras
     est = np.asarray(estimate, dtype=float)
     if est.shape != (base.count,):

@@ -281,7 +281,9 @@ fn flop_counts_grow_as_the_recursions_say() {
 
 #[test]
 fn flop_counts() {
+    #[allow(unused_mut)]
     let mut robots = vec![("panda_dh", crate::models::panda())];
+    #[cfg(feature = "urdf")]
     if let Ok(dir) = std::env::var("ROBODYN_URDF_DIR") {
         for (name, path, tip) in [
             ("ur5", "ur_description/urdf/ur5_robot.urdf", None),

@@ -487,3 +487,30 @@ def test_demo_identify_refuses_bad_options():
     from robodyn.cli import main
 
     assert main(["demo", "identify", "--noise", "-1"]) == 2
+
+
+def test_a_floating_robot_is_identified_from_its_base_wrench_and_joint_torques():
+    # The Panda through its URDF, whose root link carries the base body's parameters.
+    robot = robodyn.FloatingRobot(robodyn.Robot.from_urdf_string(models.panda().to_urdf()))
+    names = identification.parameter_names(robot, motor_inertia=True)
+    assert names[:2] == ["m[root_joint]", "mx[root_joint]"] and len(names) == robot.inertial_parameters(motor_inertia=True).size
+    assert "Ia[root_joint]" not in names
+    base = identification.base_parameters(robot, motor_inertia=True)
+    assert 0 < base.count < len(names)
+    q, v, a = identification._random_states(robot, 120, np.random.default_rng(3))
+    assert q.shape == (120, robot.nq) and v.shape == (120, robot.nv)
+    tau = robot.inverse_dynamics(q, v, a)
+    truth = base.from_standard(robot.inertial_parameters(motor_inertia=True))
+    est = identification.identify(robot, q, v, a, tau, base=base)
+    np.testing.assert_allclose(est.parameters, truth, rtol=1e-7, atol=1e-9 * np.abs(truth).max())
+    # The base rows alone (a force plate's wrench) already fix the base body's mass.
+    assert est.rms.shape == (robot.nv,) and np.all(est.rms < 1e-8 * np.abs(tau).max())
+    pytest.importorskip("scipy")
+    phys = identification.identify(robot, q, v, a, tau, base=base, physical=True)
+    found = robot.with_inertial_parameters(phys.standard, motor_inertia=True)
+    assert found.fixed_base.check_physical() == []
+    np.testing.assert_allclose(phys.physical, truth, rtol=1e-5, atol=1e-6 * np.abs(truth).max())
+    with pytest.raises(ValueError, match="q: expected shape"):
+        identification.identify(robot, v, v, a, tau, base=base)
+    with pytest.raises(ValueError, match="fixed-base"):
+        identification.excitation_trajectory(robot, period=10.0, harmonics=3)
