@@ -138,26 +138,39 @@ dispatched! {
     }
 }
 
+/// For each coordinate k of a depth-first tree (`parent[k] < k`, `usize::MAX` for a root)
+/// the end of its subtree's contiguous range [k, end_k).
+pub(crate) fn subtree_ends(parent: &[usize]) -> Vec<usize> {
+    let n = parent.len();
+    let mut end: Vec<usize> = (1..=n).collect();
+    for k in (0..n).rev() {
+        if parent[k] != usize::MAX {
+            end[parent[k]] = end[parent[k]].max(end[k]);
+        }
+    }
+    end
+}
+
 /// H⁻¹ (n × n, row-major, full) into `out` from H = LᵀL ([`ltl_in_place`]), by the two
 /// sweeps on the identity's rows with their sparsity: L⁻ᵀ's row i is nonzero only on the
 /// coordinates of i's subtree, the contiguous range [i, end_i) (`parent[k] < k`, a
 /// depth-first order), and by symmetry the root-to-leaves sweep needs row i's columns
 /// from i on only (its ancestors' rows are computed from theirs on, which include them);
 /// the lower triangle is then mirrored.
-pub(crate) fn ltl_inverse_rows(l: &[f64], n: usize, parent: &[usize], out: &mut [f64]) {
-    const NONE: usize = usize::MAX;
-    let mut end: Vec<usize> = (1..=n).collect();
-    for k in (0..n).rev() {
-        if parent[k] != NONE {
-            end[parent[k]] = end[parent[k]].max(end[k]);
-        }
-    }
+/// `end` is [`subtree_ends`] of `parent`.
+pub(crate) fn ltl_inverse_rows(
+    l: &[f64],
+    n: usize,
+    parent: &[usize],
+    end: &[usize],
+    out: &mut [f64],
+) {
     let out = &mut out[..n * n];
     out.fill(0.0);
     for r in 0..n {
         out[r * n + r] = 1.0;
     }
-    inverse_rows_dispatched(l, n, parent, &end, out);
+    inverse_rows_dispatched(l, n, parent, end, out);
     for i in 0..n {
         for j in 0..i {
             out[i * n + j] = out[j * n + i];
@@ -395,7 +408,7 @@ mod tests {
         assert!((nalgebra::DMatrix::from_column_slice(2, 2, &g) - expect).amax() < 1e-12);
         // H⁻¹ from the factor (the branches' subtrees [1, 3) and [3, 4))
         let mut inv = vec![0.0; 16];
-        ltl_inverse_rows(&l, 4, &parent, &mut inv);
+        ltl_inverse_rows(&l, 4, &parent, &subtree_ends(&parent), &mut inv);
         let expect = h.clone().cholesky().unwrap().inverse();
         assert!((nalgebra::DMatrix::from_row_slice(4, 4, &inv) - expect).amax() < 1e-12);
     }

@@ -84,6 +84,8 @@ pub struct Workspace {
     pub(crate) floating_partials: Vec<f64>,
     /// A floating state converted from other coordinates (nq + 2nv).
     pub(crate) floating_state: Vec<f64>,
+    /// The per-coordinate axes, rates and composites of a floating robot's C(q, v).
+    pub(crate) floating_coriolis: CoriolisScratch,
     /// The full model's scratch of a robot with mimic joints.
     pub(crate) coupled: Option<Box<crate::model::mimic::CoupledWorkspace>>,
 }
@@ -135,6 +137,7 @@ impl Workspace {
             floating_scratch: Vec::new(),
             floating_partials: Vec::new(),
             floating_state: Vec::new(),
+            floating_coriolis: CoriolisScratch::default(),
             coupled: robot
                 .coupled()
                 .map(|c| Box::new(crate::model::mimic::CoupledWorkspace::new(&c.full))),
@@ -152,4 +155,16 @@ impl Workspace {
     pub(crate) fn fits(&self, robot: &Robot) -> bool {
         self.n == robot.n() && self.o_m_l.len() == robot.links.len()
     }
+}
+
+/// The scratch of a floating robot's Coriolis matrix, per velocity coordinate (sized on
+/// first use): its world axis Sᵢ and rate Ṡᵢ, the bodies' velocities, and the subtree sums
+/// of the inertias and of the Bₖ matrices.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CoriolisScratch {
+    pub s: Vec<nalgebra::Vector6<f64>>,
+    pub sdot: Vec<nalgebra::Vector6<f64>>,
+    pub vel: Vec<Motion>,
+    pub ic: Vec<nalgebra::Matrix6<f64>>,
+    pub bc: Vec<nalgebra::Matrix6<f64>>,
 }

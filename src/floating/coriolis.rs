@@ -26,7 +26,7 @@ use super::FloatingRobot;
 use crate::algorithms::forward_kinematics::joint_poses_unchecked;
 use crate::error::{check_output, Result};
 use crate::spatial::{skew, Inertia, Motion};
-use crate::workspace::Workspace;
+use crate::workspace::{CoriolisScratch, Workspace};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 /// A spatial inertia as the 6 × 6 matrix on \[ω; v\] (Featherstone's \[\[Ī, \[h\]×\], \[\[h\]×ᵀ, m1\]\]).
@@ -84,18 +84,28 @@ impl FloatingRobot {
         out: &mut [f64],
     ) -> Result<()> {
         self.check_state(ws, q, &[("v", v)])?;
-        let (n, nv) = (self.n(), self.nv());
+        let nv = self.nv();
         check_room(out, nv * nv)?;
         let tree = &self.tree;
         joint_poses_unchecked(tree, ws, &q[NQ..]);
         let base = free_joint::pose(q);
         let vb = base.act_motion(&free_joint::motion(&v[..NV]));
         // World axes, their rates and the bodies' composites, coordinate by coordinate.
-        let mut s = Vec::with_capacity(nv);
-        let mut sdot = Vec::with_capacity(nv);
-        let mut vel: Vec<Motion> = Vec::with_capacity(n);
-        let mut ic = vec![Matrix6::zeros(); nv];
-        let mut bc = vec![Matrix6::zeros(); nv];
+        let mut scratch = std::mem::take(&mut ws.floating_coriolis);
+        let CoriolisScratch {
+            s,
+            sdot,
+            vel,
+            ic,
+            bc,
+        } = &mut scratch;
+        s.clear();
+        sdot.clear();
+        vel.clear();
+        ic.clear();
+        ic.resize(nv, Matrix6::zeros());
+        bc.clear();
+        bc.resize(nv, Matrix6::zeros());
         for k in 0..NV {
             let sk = base.act_motion(&unit_twist(k));
             sdot.push(six(&vb.cross_motion(&sk)));
@@ -142,6 +152,7 @@ impl FloatingRobot {
                 a = (parents[i] != usize::MAX).then_some(parents[i]);
             }
         }
+        ws.floating_coriolis = scratch;
         check_output("coriolis_matrix", &out[..nv * nv], &[("q", q), ("v", v)])
     }
 

@@ -184,7 +184,7 @@ impl FloatingRobot {
         // H⁻¹ by the two tree solves on the identity's rows, then the products
         // −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in column-major
         // views, H⁻¹ symmetric).
-        crate::dense::ltl_inverse_rows(l, nv, &parents, minv);
+        crate::dense::ltl_inverse_rows(l, nv, &parents, &self.velocity_subtree_ends, minv);
         rhs[..nv * nv].copy_from_slice(&dqdd_dq[..nv * nv]);
         rhs[nv * nv..2 * nv * nv].copy_from_slice(&dqdd_dv[..nv * nv]);
         {

@@ -41,7 +41,7 @@ impl FloatingRobot {
         let factored = self.factor_mass_matrix(ws, q, h.as_mut_slice(), &parents);
         if factored.is_ok() {
             let l = h.as_slice();
-            crate::dense::ltl_inverse_rows(l, nv, &parents, out);
+            crate::dense::ltl_inverse_rows(l, nv, &parents, &self.velocity_subtree_ends, out);
         }
         ws.floating_h = h;
         factored?;

@@ -65,6 +65,8 @@ pub struct FloatingRobot {
     /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
     /// the sparsity of H ([`FloatingRobot::velocity_parents`]), fixed by the tree.
     velocity_parents: Vec<usize>,
+    /// For each velocity coordinate the end of its subtree's range (`dense::subtree_ends`).
+    velocity_subtree_ends: Vec<usize>,
 }
 
 /// The name of the free joint, first in [`FloatingRobot::joint_names`] (as Pinocchio names it).
@@ -91,7 +93,7 @@ impl FloatingRobot {
         for link in tree.links.iter().filter(|l| l.joint.is_none()) {
             base_inertia += link.placement.act_inertia(&link.inertia);
         }
-        let velocity_parents = (0..free_joint::NV)
+        let velocity_parents: Vec<usize> = (0..free_joint::NV)
             .map(|k| k.checked_sub(1).unwrap_or(usize::MAX))
             .chain(
                 tree.joints
@@ -99,10 +101,12 @@ impl FloatingRobot {
                     .map(|j| j.parent.map_or(free_joint::NV - 1, |p| free_joint::NV + p)),
             )
             .collect();
+        let velocity_subtree_ends = crate::dense::subtree_ends(&velocity_parents);
         Ok(FloatingRobot {
             tree,
             base_inertia,
             velocity_parents,
+            velocity_subtree_ends,
         })
     }
 
