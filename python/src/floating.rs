@@ -1,7 +1,7 @@
 //! The `FloatingRobot` class: a robot on a free joint.
 
-use super::arrays::{input, split_parts, write_pose, States};
-use super::identification::{layout_of, warn_unphysical_bodies};
+use super::arrays::{split_parts, write_pose, States};
+use super::identification::{layout_of, parameter_vector, warn_unphysical_bodies};
 use super::robot::PyRobot;
 use super::task_space::mask_arg;
 use super::to_py_err;
@@ -883,13 +883,7 @@ impl PyFloatingRobot {
     ) -> PyResult<Self> {
         let l = layout_of(friction, motor_inertia);
         let p = self.inner.parameter_count(l);
-        let pi_in = input("pi", pi, p)?;
-        if let Some(rows) = pi_in.rows {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "pi: expected shape ({p},), got a batch of {rows}"
-            )));
-        }
-        let values = pi_in.all().to_vec();
+        let values = parameter_vector(pi, p)?;
         let old = self.inner.inertial_parameters(l).map_err(to_py_err)?;
         let robot = self
             .inner

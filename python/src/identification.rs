@@ -47,6 +47,17 @@ pub(crate) fn warn_unphysical_bodies(
     Ok(())
 }
 
+/// The values of a parameter vector `pi` of p entries (one vector, not a batch).
+pub(crate) fn parameter_vector(pi: &Bound<'_, PyAny>, p: usize) -> PyResult<Vec<f64>> {
+    let pi_in = input("pi", pi, p)?;
+    if let Some(rows) = pi_in.rows {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "pi: expected shape ({p},), got a batch of {rows}"
+        )));
+    }
+    Ok(pi_in.all().to_vec())
+}
+
 pub(crate) fn layout_of(friction: bool, motor_inertia: bool) -> ParameterLayout {
     layout(friction, motor_inertia)
 }
@@ -144,14 +155,7 @@ impl PyRobot {
         let l = layout(friction, motor_inertia);
         let n = self.inner.n();
         let p = l.count(n);
-        let pi_in = input("pi", pi, p)?;
-        if pi_in.rows.is_some() {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "pi: expected shape ({p},), got a batch of {}",
-                pi_in.rows.unwrap_or(0)
-            )));
-        }
-        let values = pi_in.all().to_vec();
+        let values = parameter_vector(pi, p)?;
         let old = self.inner.inertial_parameters(l).map_err(to_py_err)?;
         let robot = (*self.inner)
             .clone()
