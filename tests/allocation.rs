@@ -209,3 +209,46 @@ fn inverse_kinematics_and_operational_space_control_do_not_allocate() {
         );
     }
 }
+
+/// A floating robot's kernels allocate nothing after a warm-up call, the Coriolis matrix,
+/// H⁻¹, Ȧ_g, the regressor and the task-space dynamics included. (Not the ABA
+/// derivatives: their two dense products go through matrixmultiply, whose packing buffers
+/// are allocated per call.)
+#[cfg(feature = "urdf")]
+#[test]
+fn floating_kernels_do_not_allocate() {
+    let urdf = format!("{}/tests/urdf/branched.urdf", env!("CARGO_MANIFEST_DIR"));
+    let tree = robodyn::Robot::from_urdf(&urdf, Some("left_hand")).unwrap();
+    let robot = robodyn::FloatingRobot::new(tree).unwrap();
+    let (nq, nv) = (robot.nq(), robot.nv());
+    let mut ws = robot.workspace();
+    let q = robot.random_configuration(Some(4));
+    assert_eq!(q.len(), nq);
+    let v: Vec<f64> = (0..nv).map(|i| 0.3 - 0.05 * i as f64).collect();
+    let layout = robodyn::ParameterLayout {
+        motor_inertia: true,
+        friction: true,
+    };
+    let mut y = vec![0.0; nv * robot.parameter_count(layout)];
+    let mut a = vec![0.0; nv * nv];
+    let mut ag = vec![0.0; 6 * nv];
+    let mut tau = vec![0.0; nv];
+    let mut kernels = || {
+        robot.rnea_into(&mut ws, &q, &v, &v, &mut tau).unwrap();
+        robot.crba_into(&mut ws, &q, &mut a).unwrap();
+        robot.coriolis_matrix_into(&mut ws, &q, &v, &mut a).unwrap();
+        robot.minverse_into(&mut ws, &q, &mut a).unwrap();
+        robot.centroidal_map_into(&mut ws, &q, &mut ag).unwrap();
+        robot
+            .centroidal_map_dot_into(&mut ws, &q, &v, &mut ag)
+            .unwrap();
+        robot
+            .regressor_into(&mut ws, &q, &v, &v, layout, &mut y)
+            .unwrap();
+        robot
+            .task_space_dynamics_into(&mut ws, &q, &v, None, &[true; 6], 1e-8)
+            .unwrap();
+    };
+    kernels();
+    assert_eq!(allocations_in(&mut kernels), 0);
+}

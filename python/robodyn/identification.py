@@ -64,7 +64,9 @@ def parameter_names(robot: Robot | FloatingRobot, friction: bool = False, motor_
 
 
 def _floating(robot: Robot | FloatingRobot) -> bool:
-    return hasattr(robot, "fixed_base")
+    from ._robodyn import FloatingRobot
+
+    return isinstance(robot, FloatingRobot)
 
 
 def _bodies_and_drives(robot: Robot | FloatingRobot) -> tuple[list[str], list[str]]:

@@ -190,12 +190,15 @@ pub(crate) fn regressor_of<T: Real>(
         root,
         layout,
         out,
+        None,
     );
 }
 
 /// [`regressor_of`] with the root joints mounted on `root` (a floating base's moving root
 /// body, of velocity v₀ and acceleration a₀ with −g in it, in its frame); ⁰Mⱼ and ⁰Sᵢ are
-/// then in the root body's frame.
+/// then in the root body's frame. With `root_rows` (6 × p row-major) it also fills the six
+/// rows of the wrench the bodies put on the root body, along its unit twists Sₖ (linear
+/// first): body j's block is (ʲX₀Sₖ)ᵀAⱼ, from the same body regressor Aⱼ.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn regressor_from<T: Real>(
@@ -209,6 +212,7 @@ pub(crate) fn regressor_from<T: Real>(
     root: Root<'_, T>,
     layout: ParameterLayout,
     out: &mut [T],
+    mut root_rows: Option<&mut [T]>,
 ) {
     let n = robot.n();
     let p = layout.count(n);
@@ -270,6 +274,17 @@ pub(crate) fn regressor_from<T: Real>(
             for i in run {
                 let s = oj.inv_act_motion(&s_world[i]);
                 body.project(&s, &mut out[i * p + col..]);
+            }
+        }
+        if let Some(rows) = root_rows.as_deref_mut() {
+            for k in 0..6 {
+                let mut unit = [T::ZERO; 6];
+                unit[k] = T::ONE;
+                let twist = MotionT::new(
+                    Vector3::new(unit[3], unit[4], unit[5]),
+                    Vector3::new(unit[0], unit[1], unit[2]),
+                );
+                body.project(&oj.inv_act_motion(&twist), &mut rows[k * p + col..]);
             }
         }
     }

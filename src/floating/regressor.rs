@@ -22,8 +22,8 @@ use crate::workspace::Workspace;
 use nalgebra::DVector;
 
 dispatched! {
-    /// The tree's regressor on the moving root body (n × p_tree row-major into `out`),
-    /// leaving vⱼ, aⱼ and the bodies' poses in the base frame in `ws`.
+    /// The tree's regressor on the moving root body (n × p_tree row-major into `out`) and
+    /// the six base rows of the tree's columns (6 × p_tree into `root_rows`).
     fn tree_regressor(
         tree: &Robot,
         ws: &mut Workspace,
@@ -34,10 +34,11 @@ dispatched! {
         a0: &Motion,
         layout: ParameterLayout,
         out: &mut [f64],
+        root_rows: &mut [f64],
     ) {
         let Workspace { sin_q, cos_q, li_m_i, o_m_i, v, a, s_world, .. } = ws;
         let root = Root::Moving(v0, a0);
-        regressor_from(tree, [q, qd, qdd], sin_q, cos_q, li_m_i, o_m_i, [v, a, s_world], root, layout, out);
+        regressor_from(tree, [q, qd, qdd], sin_q, cos_q, li_m_i, o_m_i, [v, a, s_world], root, layout, out, Some(root_rows));
     }
 }
 
@@ -138,35 +139,30 @@ impl FloatingRobot {
         let v0 = free_joint::motion(&v[..NV]);
         let g = base.rot.transpose() * tree.gravity;
         let a0 = free_joint::motion(&a[..NV]) + Motion::new(Vec3::zeros(), -g);
+        // The tree's n rows, then its six base rows, in one scratch (rows of p_tree).
         let mut block = std::mem::take(&mut ws.floating_scratch);
-        block.resize(n * pt, 0.0);
+        block.clear();
+        block.resize((n + NV) * pt, 0.0);
         let (qt, vt, at) = (&q[NQ..], &v[NV..], &a[NV..]);
-        tree_regressor(tree, ws, qt, vt, at, &v0, &a0, layout, &mut block);
-        write_coulomb_signs(tree, vt, layout, &mut block);
-        let out = &mut out[..nv * p];
-        for i in 0..n {
-            let row = &mut out[(NV + i) * p..(NV + i + 1) * p];
-            row[..10].fill(0.0);
-            row[10..].copy_from_slice(&block[i * pt..(i + 1) * pt]);
+        {
+            let (rows, root_rows) = block.split_at_mut(n * pt);
+            tree_regressor(tree, ws, qt, vt, at, &v0, &a0, layout, rows, root_rows);
+            write_coulomb_signs(tree, vt, layout, rows);
         }
-        ws.floating_scratch = block;
-        // The base rows: the root body's own block, then every body's force carried to the
-        // base; the layout's extra columns (the joints' drives) are zero there.
-        let twists: [Motion; NV] = std::array::from_fn(unit_twist);
-        for k in 0..NV {
-            out[k * p..(k + 1) * p].fill(0.0);
-        }
+        // Row r of Y: the root body's ten columns (its own block in the base rows, zero in
+        // the joints'), then the tree's; the layout's extra columns are zero in the base rows.
         let root_body = BodyRegressor::new(&v0, &a0);
-        for (k, s) in twists.iter().enumerate() {
-            root_body.project(s, &mut out[k * p..]);
-        }
-        for j in 0..n {
-            let body = BodyRegressor::new(&ws.v[j], &ws.a[j]);
-            let bj = ws.o_m_i[j];
-            for (k, s) in twists.iter().enumerate() {
-                body.project(&bj.inv_act_motion(s), &mut out[k * p + 10 * (j + 1)..]);
+        let out = &mut out[..nv * p];
+        for r in 0..nv {
+            let tree_row = if r < NV { n + r } else { r - NV };
+            let row = &mut out[r * p..(r + 1) * p];
+            row[..10].fill(0.0);
+            row[10..].copy_from_slice(&block[tree_row * pt..(tree_row + 1) * pt]);
+            if r < NV {
+                root_body.project(&unit_twist(r), row);
             }
         }
+        ws.floating_scratch = block;
         check_output("regressor", out, &[("q", q), ("v", v), ("a", a)])
     }
 }
