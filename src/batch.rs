@@ -454,25 +454,49 @@ pub(crate) fn row(x: &[f64], n: usize, k: usize) -> &[f64] {
 }
 
 /// What a row driver reads and what it is called: its output's name and its inputs, each
-/// row-major with rows of n values. An overflow in row k names the output, the row and the
-/// input of largest magnitude in that row.
+/// row-major with rows of n values (or of a width of its own). An overflow in row k names
+/// the output, the row and the input of largest magnitude in that row.
 #[derive(Clone, Copy)]
 pub(crate) struct RowArrays<'a> {
     output: &'a str,
     inputs: &'a [(&'a str, &'a [f64])],
     n: usize,
+    widths: Option<&'a [usize]>,
 }
 
 impl<'a> RowArrays<'a> {
     pub(crate) fn new(output: &'a str, inputs: &'a [(&'a str, &'a [f64])], n: usize) -> Self {
-        RowArrays { output, inputs, n }
+        RowArrays {
+            output,
+            inputs,
+            n,
+            widths: None,
+        }
     }
 
-    /// The rows of a stretch: `out.len() / per`, every input holding that many rows of n.
+    /// Inputs of rows of `widths[i]` values each (a floating robot's q of nq, v of nv).
+    pub(crate) fn with_widths(
+        output: &'a str,
+        inputs: &'a [(&'a str, &'a [f64])],
+        widths: &'a [usize],
+    ) -> Self {
+        RowArrays {
+            output,
+            inputs,
+            n: 0,
+            widths: Some(widths),
+        }
+    }
+
+    fn width(&self, i: usize) -> usize {
+        self.widths.map_or(self.n, |w| w[i])
+    }
+
+    /// The rows of a stretch: `out.len() / per`, every input holding that many rows.
     pub(crate) fn rows(&self, out: &[f64], per: usize) -> std::result::Result<usize, RowError> {
         let rows = out.len().checked_div(per).unwrap_or(0);
-        for (name, x) in self.inputs {
-            batch_rows(name, x, self.n, Some(rows)).map_err(|e| (0, e))?;
+        for (i, (name, x)) in self.inputs.iter().enumerate() {
+            batch_rows(name, x, self.width(i), Some(rows)).map_err(|e| (0, e))?;
         }
         Ok(rows)
     }
@@ -483,8 +507,8 @@ impl<'a> RowArrays<'a> {
     pub(crate) fn overflow(&self, k: usize) -> Error {
         // Row k of each input (a row driver has at most four), without allocating.
         let mut rows: [(&str, &[f64]); 4] = [("", &[]); 4];
-        for (slot, (name, x)) in rows.iter_mut().zip(self.inputs) {
-            *slot = (name, row(x, self.n, k));
+        for (i, (slot, (name, x))) in rows.iter_mut().zip(self.inputs).enumerate() {
+            *slot = (name, row(x, self.width(i), k));
         }
         overflow_error(self.output, &rows[..self.inputs.len().min(4)])
     }

@@ -44,6 +44,9 @@ pub(crate) struct LaneWorkspace {
     /// The regressor of the four states, n×p row-major per lane (sized by its driver: p
     /// depends on the parameter layout).
     pub(crate) regressor: Lanes<F64x4>,
+    /// A floating robot's outputs of the four states (nv or nv × nv per lane, sized by
+    /// its driver).
+    pub(crate) floating: Lanes<F64x4>,
 }
 
 impl LaneWorkspace {
@@ -76,6 +79,7 @@ impl LaneWorkspace {
             jacobian: vec![F64x4::ZERO; 6 * n],
             s_world: vec![MotionT::ZERO; n],
             regressor: Vec::new(),
+            floating: Vec::new(),
         }
     }
 }

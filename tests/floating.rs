@@ -897,3 +897,75 @@ fn a_urdf_floating_joint_from_the_world_is_the_free_joint() {
     assert_eq!(plain.floating_joint, None);
     assert_eq!(FloatingRobot::new(plain.robot).unwrap(), biped());
 }
+
+/// The batches run four states per kernel call (and the remainder one by one): each row is
+/// the one-state answer to rounding, for row counts on and off a multiple of four, and a
+/// bad row is an error that names it.
+#[test]
+fn batches_in_lanes_give_each_rows_answer() {
+    let robot = biped();
+    let (nq, nv) = (robot.nq(), robot.nv());
+    for count in [1u64, 4, 7, 70] {
+        let all = states(&robot, count);
+        let rows = all.len();
+        let join = |f: &dyn Fn(&(Vec<f64>, Vec<f64>, Vec<f64>)) -> &Vec<f64>| -> Vec<f64> {
+            all.iter().flat_map(|s| f(s).clone()).collect()
+        };
+        let (q, v, a) = (join(&|s| &s.0), join(&|s| &s.1), join(&|s| &s.2));
+        let mut tau = vec![0.0; rows * nv];
+        let mut h = vec![0.0; rows * nv * nv];
+        let mut acc = vec![0.0; rows * nv];
+        robot.inverse_dynamics_batch(&q, &v, &a, &mut tau).unwrap();
+        robot.mass_matrix_batch(&q, &mut h).unwrap();
+        robot
+            .forward_dynamics_batch(&q, &v, &tau, &mut acc)
+            .unwrap();
+        for (k, (qk, vk, ak)) in all.iter().enumerate() {
+            let what = format!("{count} rows, row {k}");
+            close(
+                &tau[k * nv..][..nv],
+                &robot.inverse_dynamics(qk, vk, ak).unwrap(),
+                1e-13,
+                &what,
+            );
+            let hk = robot.mass_matrix(qk).unwrap().transpose();
+            close(&h[k * nv * nv..][..nv * nv], hk.as_slice(), 1e-13, &what);
+            // the batch's forward dynamics inverts its inverse dynamics
+            close(&acc[k * nv..][..nv], ak, 1e-9, &what);
+            let mut one = vec![0.0; nv];
+            robot
+                .aba_into(
+                    &mut robot.workspace(),
+                    qk,
+                    vk,
+                    &tau[k * nv..][..nv],
+                    &mut one,
+                )
+                .unwrap();
+            close(&acc[k * nv..][..nv], &one, 1e-12, &what);
+        }
+    }
+    // a bad row among good ones is an error naming that row and the argument
+    let all = states(&robot, 9);
+    let mut q: Vec<f64> = all.iter().flat_map(|s| s.0.clone()).collect();
+    let v: Vec<f64> = all.iter().flat_map(|s| s.1.clone()).collect();
+    let mut out = vec![0.0; all.len() * nv];
+    q[6 * nq + 3] = 0.9; // row 6's quaternion is no longer unit
+    let e = robot
+        .inverse_dynamics_batch(&q, &v, &v, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 6") && e.contains("quaternion"), "{e}");
+    q[6 * nq + 3] = all[6].0[3];
+    q[5 * nq + 8] = f64::NAN;
+    let e = robot
+        .forward_dynamics_batch(&q, &v, &v, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 5") && e.contains('q'), "{e}");
+    let e = robot
+        .mass_matrix_batch(&q[..nq * 3 + 1], &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains('q'), "{e}");
+}

@@ -12,25 +12,199 @@
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::aba::{aba_inward, aba_outward, RootLoad};
-use crate::algorithms::rnea::local_poses_unchecked;
+use crate::algorithms::rnea::{local_poses_of, local_poses_unchecked};
 use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::scalar::Real;
-use crate::spatial::{ArticulatedInertia, Force, Motion, Vec3};
+use crate::scalar::{F64x4, Real};
+use crate::spatial::{
+    lift, ops, ArticulatedInertia, ArticulatedInertiaT, Force, ForceT, Motion, MotionT, PoseT, Vec3,
+};
 use crate::workspace::Workspace;
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::Vector3;
 
-/// A motion or force as six values [angular; linear] (the spatial algebra's order).
-#[inline]
-fn six(ang: &Vec3, lin: &Vec3) -> Vector6<f64> {
-    Vector6::new(ang.x, ang.y, ang.z, lin.x, lin.y, lin.z)
+/// Solves M x = b in place for a symmetric positive definite 6 × 6 M (its lower triangle
+/// read) by LDLᵀ, in any scalar. A pivot that is not positive (relative to M's largest
+/// diagonal entry; NaN included) in any lane is returned as the error.
+#[inline(always)]
+fn solve_spd6<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> std::result::Result<(), T> {
+    let mut scale = m[0][0];
+    for (k, row) in m.iter().enumerate().skip(1) {
+        scale = scale.max(row[k]);
+    }
+    let mut d = [T::ZERO; 6];
+    for j in 0..6 {
+        // w = D·(row j of L), so that each entry below takes one product per term.
+        let mut w = [T::ZERO; 6];
+        let mut dj = m[j][j];
+        for k in 0..j {
+            w[k] = m[j][k] * d[k];
+            dj -= m[j][k] * w[k];
+        }
+        for l in 0..T::LANES {
+            // Written so that a NaN pivot or scale fails the test.
+            if !(dj.lane(l) > 1e-12 * scale.lane(l) && dj.lane(l).is_finite()) {
+                return Err(dj);
+            }
+        }
+        d[j] = dj;
+        let inv = T::ONE / dj;
+        for i in j + 1..6 {
+            let mut x = m[i][j];
+            for k in 0..j {
+                x -= m[i][k] * w[k];
+            }
+            m[i][j] = x * inv;
+        }
+    }
+    for i in 0..6 {
+        for k in 0..i {
+            let t = m[i][k] * b[k];
+            b[i] -= t;
+        }
+    }
+    for i in 0..6 {
+        b[i] /= d[i];
+    }
+    for i in (0..6).rev() {
+        for k in i + 1..6 {
+            let t = m[k][i] * b[k];
+            b[i] -= t;
+        }
+    }
+    Ok(())
+}
+
+/// The floating-base ABA for any scalar (one state, or four in lanes), the tree's local
+/// poses given (module docs): the free joint's coordinates in `base` (q, v, τ), the tree's
+/// q̇ and τ in `qd`, `tau`; v̇ (nv values) into `out`. A failing pivot is (joint, Dᵢ), the
+/// whole robot's articulated inertia on the base (`usize::MAX`, D).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn floating_aba_of<T: Real>(
+    robot: &FloatingRobot,
+    gravity: &Vec3,
+    base: [&[T]; 3],
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    tau: &[T],
+    w: AbaScratch<'_, T>,
+    out: &mut [T],
+) -> std::result::Result<(), (usize, T)> {
+    let tree = &robot.tree;
+    let [bq, bv, bt] = base;
+    let AbaScratch {
+        v,
+        a,
+        c,
+        ia,
+        pa,
+        u,
+        d_inv,
+        uu,
+        qdd,
+    } = w;
+    let v0 = free_joint::motion_of(bv);
+    let i0 = &robot.base_inertia;
+    let mut root = RootLoad {
+        v0: &v0,
+        ia: ArticulatedInertia::lift_from(i0),
+        pa: v0.cross_force(&i0.mul_motion_of(&v0)),
+    };
+    aba_inward(
+        tree,
+        li_m_i,
+        qd,
+        tau,
+        Some(&mut root),
+        v,
+        c,
+        ia,
+        pa,
+        u,
+        d_inv,
+        uu,
+    )?;
+    let a0 = base_acceleration_of(&root, bt).map_err(|d| (usize::MAX, d))?;
+    aba_outward(tree, li_m_i, &a0, c, u, d_inv, uu, a, qdd);
+    write_acceleration(gravity, bq, &a0, &qdd[..tree.n()], out);
+    Ok(())
+}
+
+/// The base's free motion a'₀ = (I^A₀)⁻¹(τ₀ − p^A₀) from the whole robot's articulated
+/// inertia and bias force on the base (`root`) and the free joint's τ₀ = `tau0` ([f; n]).
+#[inline(always)]
+fn base_acceleration_of<T: Real>(
+    root: &RootLoad<'_, T>,
+    tau0: &[T],
+) -> std::result::Result<MotionT<T>, T> {
+    // I^A₀ as a 6 × 6 matrix in [angular; linear] order, column k its product with unit k.
+    let mut m = [[T::ZERO; 6]; 6];
+    for k in 0..6 {
+        let mut e = [T::ZERO; 6];
+        e[k] = T::ONE;
+        let unit = MotionT::new(
+            Vector3::new(e[0], e[1], e[2]),
+            Vector3::new(e[3], e[4], e[5]),
+        );
+        let f = root.ia.mul_motion(&unit);
+        let col = [f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z];
+        for r in 0..6 {
+            m[r][k] = col[r];
+        }
+    }
+    let pa0 = &root.pa;
+    let mut x = [
+        tau0[3] - pa0.ang.x,
+        tau0[4] - pa0.ang.y,
+        tau0[5] - pa0.ang.z,
+        tau0[0] - pa0.lin.x,
+        tau0[1] - pa0.lin.y,
+        tau0[2] - pa0.lin.z,
+    ];
+    solve_spd6(&mut m, &mut x)?;
+    Ok(MotionT::new(
+        Vector3::new(x[0], x[1], x[2]),
+        Vector3::new(x[3], x[4], x[5]),
+    ))
+}
+
+/// v̇ into `out`: the base's a₀ = a'₀ + R_bᵀg in the free joint's order [v̇; ω̇], then q̈.
+#[inline(always)]
+fn write_acceleration<T: Real>(
+    gravity: &Vec3,
+    bq: &[T],
+    a0: &MotionT<T>,
+    qdd: &[T],
+    out: &mut [T],
+) {
+    let g = ops::mtv(&free_joint::pose_of(bq).rot, &lift(gravity));
+    let lin = ops::add(&a0.lin, &g);
+    out[..3].copy_from_slice(lin.as_slice());
+    out[3..6].copy_from_slice(a0.ang.as_slice());
+    out[NV..NV + qdd.len()].copy_from_slice(qdd);
+}
+
+/// The buffers the ABA passes fill (Featherstone's vᵢ, aᵢ, cᵢ, I^Aᵢ, p^Aᵢ, Uᵢ, Dᵢ⁻¹, uᵢ, q̈).
+pub(crate) struct AbaScratch<'a, T> {
+    v: &'a mut [MotionT<T>],
+    a: &'a mut [MotionT<T>],
+    c: &'a mut [MotionT<T>],
+    ia: &'a mut [ArticulatedInertiaT<T>],
+    pa: &'a mut [ForceT<T>],
+    u: &'a mut [ForceT<T>],
+    d_inv: &'a mut [T],
+    uu: &'a mut [T],
+    qdd: &'a mut [T],
 }
 
 dispatched! {
     /// ABA passes 1 and 2 of the tree on the root body moving at `v0[0]`, adding its
     /// subtrees' load to `load_ia[0]`, `load_pa[0]` (local poses in `ws`); a failing pivot
-    /// as (joint, Dᵢ).
+    /// as (joint, Dᵢ). The one-state path runs [`floating_aba_of`]'s three stages apart
+    /// (the tree's passes compiled without the base's solve between them take fewer
+    /// instructions than the whole in one body).
     fn inward(
         tree: &Robot,
         ws: &mut Workspace,
@@ -49,7 +223,6 @@ dispatched! {
         result.map_err(|(i, d)| (i, d.lane(0)))
     }
 }
-
 dispatched! {
     /// ABA pass 3 of the tree from the root's acceleration `a0[0]` (gravity-shifted); fills
     /// `ws.qdd`.
@@ -58,6 +231,21 @@ dispatched! {
         let qdd = qdd.as_mut_slice();
         view!(li_m_i, c, u, d_inv, uu, a, qdd, a0);
         aba_outward(tree, li_m_i, &a0[0], c, u, d_inv, uu, a, qdd);
+    }
+}
+
+dispatched! {
+    /// [`floating_aba_of`] on four states: the tree's coordinates in `lw.q`, `lw.qd` and
+    /// `lw.qdd` (τ), the free joint's in `base`; v̇ into `out` (nv lanes). False if a pivot
+    /// fails in any lane (the caller then runs those states one by one to report it).
+    pub(crate) fn aba_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: [&[F64x4]; 3], out: &mut [F64x4]) -> bool {
+        let tree = &robot.tree;
+        let LaneWorkspace { q, qd, qdd: tau, tau: qdd, sin_q, cos_q, li_m_i, v, a, c, ia, pa, u, d_inv, uu, .. } = lw;
+        view!(q, sin_q, cos_q, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd, out);
+        let base = base.map(|b| arith::of(b));
+        local_poses_of(tree, q, sin_q, cos_q, li_m_i);
+        let w = AbaScratch { v, a, c, ia, pa, u, d_inv, uu, qdd };
+        floating_aba_of(robot, &tree.gravity, base, li_m_i, qd, tau, w, out).is_ok()
     }
 }
 
@@ -74,12 +262,12 @@ impl FloatingRobot {
         self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
         super::configuration::check_room(out, self.nv())?;
         let tree = &self.tree;
-        let base = free_joint::pose(q);
         local_poses_unchecked(tree, ws, &q[NQ..]);
         let v0 = free_joint::motion(&v[..NV]);
         let i0 = &self.base_inertia;
         let mut load_ia = [ArticulatedInertia::from(i0)];
         let mut load_pa = [v0.cross_force(&i0.mul_motion(&v0))];
+        let singular = |detail: String| Error::SingularMassMatrix { detail };
         inward(
             tree,
             ws,
@@ -89,44 +277,22 @@ impl FloatingRobot {
             &mut load_ia,
             &mut load_pa,
         )
-        .map_err(|(i, d)| Error::SingularMassMatrix {
-            detail: format!(
+        .map_err(|(i, d)| {
+            singular(format!(
                 "joint {:?} has articulated inertia {d:.3e} about its axis",
                 tree.joints[i].name
-            ),
+            ))
         })?;
         let root = RootLoad {
             v0: &v0,
             ia: load_ia[0],
             pa: load_pa[0],
         };
-        // I^A₀ as a 6 × 6 matrix in [angular; linear] order, column k its product with unit k.
-        let mut m = Matrix6::zeros();
-        for k in 0..6 {
-            let mut e = [0.0; 6];
-            e[k] = 1.0;
-            let unit = Motion::new(Vec3::new(e[0], e[1], e[2]), Vec3::new(e[3], e[4], e[5]));
-            let f = root.ia.mul_motion(&unit);
-            m.set_column(k, &six(&f.ang, &f.lin));
-        }
-        let tau0 = Force::new(
-            Vec3::new(tau[3], tau[4], tau[5]),
-            Vec3::new(tau[0], tau[1], tau[2]),
-        );
-        let rhs = six(&(tau0.ang - root.pa.ang), &(tau0.lin - root.pa.lin));
-        let Some(chol) = nalgebra::linalg::Cholesky::new(m) else {
-            return Err(Error::SingularMassMatrix {
-                detail: "the articulated inertia of the whole robot on its base is not positive definite (a base without mass?)".to_string(),
-            });
-        };
-        let x = chol.solve(&rhs);
-        let a0 = Motion::new(Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]));
+        let a0 = base_acceleration_of(&root, &tau[..NV]).map_err(|_| {
+            singular("the articulated inertia of the whole robot on its base is not positive definite (a base without mass?)".to_string())
+        })?;
         outward(tree, ws, &[a0]);
-        let g = base.rot.transpose() * tree.gravity;
-        let lin = a0.lin + g;
-        out[..3].copy_from_slice(lin.as_slice());
-        out[3..6].copy_from_slice(a0.ang.as_slice());
-        out[NV..].copy_from_slice(ws.qdd.as_slice());
+        write_acceleration(&tree.gravity, q, &a0, ws.qdd.as_slice(), out);
         check_output("forward_dynamics", out, &[("q", q), ("v", v), ("tau", tau)])
     }
 }

@@ -2,9 +2,13 @@
 //! each), row-major, in parallel over rows with one workspace per worker
 //! ([`crate::batch::run_rows`]; below 64 rows on the calling thread).
 
-use super::FloatingRobot;
-use crate::batch::{run_rows, RowError};
-use crate::error::{Error, Result};
+use super::free_joint::{self, NQ, NV};
+use super::{FloatingRobot, ROOT_JOINT};
+use crate::batch::{check_rows, four_rows, row, run_in_lanes, run_rows, split_rows};
+use crate::batch::{RowArrays, RowError};
+use crate::error::{all_finite, Error, Result};
+use crate::lanes::{self, LaneWorkspace};
+use crate::scalar::F64x4;
 
 /// The number of rows of `x` (`width` values each) and a check that it is `rows`.
 fn rows_of(argument: &str, x: &[f64], width: usize, rows: Option<usize>) -> Result<usize> {
@@ -48,7 +52,78 @@ impl FloatingRobot {
         run_rows(&self.tree, rows, per, out, f).map_err(row_error)
     }
 
-    /// τ for N states (`out`: N × nv).
+    /// Runs a batch four states at a time: `one(ws, k, out_row)` on single rows, `four(lw,
+    /// rows, out)` on rows k..k + 4 of the inputs (q, then those of nv values), read into
+    /// `lw` (the tree's coordinates) and `base` (the free joint's, lanes of q's seven, then
+    /// six per further input), with their outputs (`per` lanes) into `lw.floating`.
+    /// An error names its row, counted from 0 in these arrays.
+    fn lanes_rows<F1, F4>(
+        &self,
+        output: &str,
+        inputs: &[(&str, &[f64])],
+        per: usize,
+        out: &mut [f64],
+        one: &F1,
+        four: &F4,
+    ) -> std::result::Result<(), RowError>
+    where
+        F1: Fn(&mut crate::Workspace, usize, &mut [f64]) -> Result<()> + Sync,
+        F4: Fn(&mut LaneWorkspace, &[[F64x4; NQ]; 3]) -> bool + Sync,
+    {
+        let (nq, nv) = (self.nq(), self.nv());
+        let widths = [nq, nv, nv];
+        let widths = &widths[..inputs.len()];
+        let arrays = RowArrays::with_widths(output, inputs, widths);
+        let rows = arrays.rows(out, per)?;
+        let clean = inputs.iter().all(|(_, x)| all_finite(x));
+        let n = self.n();
+        let four_states = |lw: &mut LaneWorkspace,
+                           ws: &mut crate::Workspace,
+                           k: usize,
+                           o: &mut [f64]|
+         -> std::result::Result<(), RowError> {
+            let mut base = [[F64x4::ZERO; NQ]; 3];
+            let tree: [&mut [F64x4]; 3] = [&mut lw.q, &mut lw.qd, &mut lw.qdd];
+            for (i, (name, x)) in inputs.iter().enumerate() {
+                let w = widths[i];
+                let r = four_rows(|j| row(x, w, j), k);
+                if !clean {
+                    check_rows(name, &r, w, k)?;
+                }
+                if i == 0 {
+                    for (j, q) in r.iter().enumerate() {
+                        free_joint::check_unit(name, ROOT_JOINT, q).map_err(|e| (k + j, e))?;
+                    }
+                }
+                let head = w - n;
+                lanes::load(r.map(|x| &x[..head]), &mut base[i][..head]);
+                lanes::load(r.map(|x| &x[head..]), &mut tree[i][..n]);
+            }
+            lw.floating.resize(per, F64x4::ZERO);
+            if four(lw, &base) {
+                lanes::store(&lw.floating[..per], split_rows(o, per));
+                return Ok(());
+            }
+            // A state the lanes could not take (a failing pivot): one by one, which
+            // reports the error.
+            for (j, row) in o.chunks_mut(per).enumerate() {
+                one(ws, k + j, row).map_err(|e| (k + j, e))?;
+            }
+            Ok(())
+        };
+        run_in_lanes(&self.tree, &arrays, rows, per, out, one, &four_states)
+    }
+
+    /// The shape checks of [`FloatingRobot::batch`]: q first, then inputs of nv values.
+    fn check_batch(&self, inputs: &[(&str, &[f64])], per: usize, out: &[f64]) -> Result<()> {
+        let rows = rows_of(inputs[0].0, inputs[0].1, self.nq(), None)?;
+        for (name, x) in &inputs[1..] {
+            rows_of(name, x, self.nv(), Some(rows))?;
+        }
+        rows_of("out", out, per, Some(rows)).map(|_| ())
+    }
+
+    /// τ for N states (`out`: N × nv), four at a time.
     pub fn inverse_dynamics_batch(
         &self,
         q: &[f64],
@@ -56,32 +131,66 @@ impl FloatingRobot {
         a: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
+        self.check_batch(&[("q", q), ("v", v), ("a", a)], self.nv(), out)?;
+        self.inverse_dynamics_rows(q, v, a, out).map_err(row_error)
+    }
+
+    /// [`FloatingRobot::inverse_dynamics_batch`] with an error that names its row (the row
+    /// driver of the Python bindings).
+    pub fn inverse_dynamics_rows(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(
-            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+        self.lanes_rows(
+            "inverse_dynamics",
+            &[("q", q), ("v", v), ("a", a)],
             nv,
             out,
-            &|ws, k, o| {
-                self.rnea_into(
-                    ws,
-                    &q[k * nq..][..nq],
-                    &v[k * nv..][..nv],
-                    &a[k * nv..][..nv],
-                    o,
-                )
+            &|ws, k, o| self.rnea_into(ws, row(q, nq, k), row(v, nv, k), row(a, nv, k), o),
+            &|lw, base| {
+                let mut out = std::mem::take(&mut lw.floating);
+                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
+                super::rnea::rnea_lanes(self, lw, base, &mut out);
+                lw.floating = out;
+                true
             },
         )
     }
 
-    /// H for N states (`out`: N × nv × nv).
+    /// H for N states (`out`: N × nv × nv), four at a time.
     pub fn mass_matrix_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
-        let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], nv * nv, out, &|ws, k, o| {
-            self.crba_into(ws, &q[k * nq..][..nq], o)
-        })
+        let nv = self.nv();
+        self.check_batch(&[("q", q)], nv * nv, out)?;
+        self.mass_matrix_rows(q, out).map_err(row_error)
     }
 
-    /// v̇ by ABA for N states (`out`: N × nv).
+    /// [`FloatingRobot::mass_matrix_batch`] with an error that names its row.
+    pub fn mass_matrix_rows(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        self.lanes_rows(
+            "mass_matrix",
+            &[("q", q)],
+            nv * nv,
+            out,
+            &|ws, k, o| self.crba_into(ws, row(q, nq, k), o),
+            &|lw, _| {
+                let mut out = std::mem::take(&mut lw.floating);
+                super::crba::crba_lanes(self, lw, &mut out);
+                lw.floating = out;
+                true
+            },
+        )
+    }
+
+    /// v̇ by ABA for N states (`out`: N × nv), four at a time.
     pub fn forward_dynamics_batch(
         &self,
         q: &[f64],
@@ -89,19 +198,32 @@ impl FloatingRobot {
         tau: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
+        self.check_batch(&[("q", q), ("v", v), ("tau", tau)], self.nv(), out)?;
+        self.forward_dynamics_rows(q, v, tau, out)
+            .map_err(row_error)
+    }
+
+    /// [`FloatingRobot::forward_dynamics_batch`] with an error that names its row.
+    pub fn forward_dynamics_rows(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(
-            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+        self.lanes_rows(
+            "forward_dynamics",
+            &[("q", q), ("v", v), ("tau", tau)],
             nv,
             out,
-            &|ws, k, o| {
-                self.aba_into(
-                    ws,
-                    &q[k * nq..][..nq],
-                    &v[k * nv..][..nv],
-                    &tau[k * nv..][..nv],
-                    o,
-                )
+            &|ws, k, o| self.aba_into(ws, row(q, nq, k), row(v, nv, k), row(tau, nv, k), o),
+            &|lw, base| {
+                let mut out = std::mem::take(&mut lw.floating);
+                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
+                let ok = super::aba::aba_lanes(self, lw, base, &mut out);
+                lw.floating = out;
+                ok
             },
         )
     }

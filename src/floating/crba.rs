@@ -15,8 +15,10 @@ use crate::algorithms::rnea::local_poses_of;
 use crate::algorithms::rnea::world_poses_from_local;
 use crate::dispatch::{dispatched, view};
 use crate::error::Result;
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::spatial::{Force, Inertia, Motion};
+use crate::scalar::{F64x4, Real};
+use crate::spatial::{skew, Force, ForceT, Inertia, InertiaT, Motion, PoseT};
 use crate::workspace::Workspace;
 
 /// The twist of unit k of the free joint's velocity ([v; ω] order).
@@ -64,6 +66,78 @@ dispatched! {
     }
 }
 
+/// The floating CRBA for any scalar (one state, or four in lanes): the tree's CRBA with
+/// its columns' base rows Fᵢ (`f`), I^c₀ from the composite inertias, and H (nv × nv,
+/// row-major) into `out` (module docs).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn floating_crba_of<T: Real>(
+    robot: &FloatingRobot,
+    q: &[T],
+    li_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    ic: &mut [InertiaT<T>],
+    h: &mut [T],
+    f: &mut [ForceT<T>],
+    out: &mut [T],
+) {
+    let tree = &robot.tree;
+    let (n, nv) = (tree.n(), robot.nv());
+    crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, Some(f));
+    let mut ic0 = InertiaT::lift(&robot.base_inertia);
+    for (i, joint) in tree.joints.iter().enumerate() {
+        if joint.parent.is_none() {
+            ic0 += li_m_i[i].act_inertia(&ic[i]);
+        }
+    }
+    let out = &mut out[..nv * nv];
+    // The base block, I^c₀ in the free joint's order: [m·1  −[h]ₓ; [h]ₓ  I_o].
+    let (m, io) = (ic0.mass, ic0.io);
+    let hx = skew(&ic0.h);
+    for r in 0..3 {
+        for k in 0..3 {
+            out[r * nv + k] = if r == k { m } else { T::ZERO };
+            out[r * nv + 3 + k] = -hx[(r, k)];
+            out[(3 + r) * nv + k] = hx[(r, k)];
+            // I_o's upper triangle is authoritative (it is read that way elsewhere).
+            out[(3 + r) * nv + 3 + k] = if r <= k { io[(r, k)] } else { io[(k, r)] };
+        }
+    }
+    // The base rows Fᵢ, and their transposes.
+    for i in 0..n {
+        let fi = &f[i];
+        let col = [fi.lin.x, fi.lin.y, fi.lin.z, fi.ang.x, fi.ang.y, fi.ang.z];
+        for r in 0..NV {
+            out[r * nv + NV + i] = col[r];
+        }
+        out[(NV + i) * nv..(NV + i) * nv + NV].copy_from_slice(&col);
+    }
+    // The tree's block, row by row (H is symmetric: a column is a row).
+    for i in 0..n {
+        out[(NV + i) * nv + NV..(NV + i + 1) * nv].copy_from_slice(&h[i * n..(i + 1) * n]);
+    }
+}
+
+dispatched! {
+    /// [`floating_crba_of`] on one state (the tree's q), H into `out`.
+    fn crba_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], out: &mut [f64]) {
+        let Workspace { li_m_i, sin_q, cos_q, ic, f, mass_matrix, .. } = ws;
+        let h = mass_matrix.as_mut_slice();
+        view!(q, li_m_i, sin_q, cos_q, ic, h, f, out);
+        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h, f, out);
+    }
+}
+
+dispatched! {
+    /// [`floating_crba_of`] on four states (the tree's q in `lw.q`), H into `out`.
+    pub(crate) fn crba_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, out: &mut [F64x4]) {
+        let LaneWorkspace { q, li_m_i, sin_q, cos_q, ic, h, f, .. } = lw;
+        view!(q, li_m_i, sin_q, cos_q, ic, h, f, out);
+        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h, f, out);
+    }
+}
+
 impl FloatingRobot {
     /// The composite inertias of the tree (`ws.ic`, joint frames) and I^c₀, the whole
     /// robot's composite inertia in the base frame, which it returns; with
@@ -106,32 +180,8 @@ impl FloatingRobot {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, nv * nv)?;
-        let ic0 = self.composite_passes(ws, &q[NQ..], true);
-        // The base block, I^c₀ in the free joint's order: [m·1  −[h]ₓ; [h]ₓ  I_o].
-        let (m, h, io) = (ic0.mass, ic0.h, ic0.io);
-        let hx = crate::spatial::skew(&h);
-        for r in 0..3 {
-            for k in 0..3 {
-                out[r * nv + k] = if r == k { m } else { 0.0 };
-                out[r * nv + 3 + k] = -hx[(r, k)];
-                out[(3 + r) * nv + k] = hx[(r, k)];
-                // I_o's upper triangle is authoritative (it is read that way elsewhere).
-                out[(3 + r) * nv + 3 + k] = if r <= k { io[(r, k)] } else { io[(k, r)] };
-            }
-        }
-        // The base rows Fᵢ, and their transposes.
-        for i in 0..self.n() {
-            let col = force_values(&ws.f[i]);
-            for (r, x) in col.into_iter().enumerate() {
-                out[r * nv + NV + i] = x;
-            }
-            out[(NV + i) * nv..(NV + i) * nv + NV].copy_from_slice(&col);
-        }
-        // The tree's block, row by row (H is symmetric: a column is a row).
-        let (n, h) = (self.n(), ws.mass_matrix.as_slice());
-        for i in 0..n {
-            out[(NV + i) * nv + NV..(NV + i + 1) * nv].copy_from_slice(&h[i * n..(i + 1) * n]);
-        }
+        ws.size_mass_matrix();
+        crba_passes(self, ws, &q[NQ..], &mut out[..nv * nv]);
         crate::error::check_output("mass_matrix", out, &[("q", q)])
     }
 

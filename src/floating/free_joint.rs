@@ -8,8 +8,9 @@
 //! q ⊕ v = M·exp(v̂) (Murray, Li & Sastry 1994, §2.4; Solà, Deray & Atchuthan 2018).
 
 use crate::error::{Error, Result};
-use crate::spatial::{skew, Force, Mat3, Motion, Pose, Vec3};
-use nalgebra::{Quaternion, UnitQuaternion};
+use crate::scalar::Real;
+use crate::spatial::{skew, Force, ForceT, Mat3, Motion, MotionT, Pose, PoseT, Vec3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Configuration coordinates of the free joint.
 pub const NQ: usize = 7;
@@ -45,6 +46,52 @@ pub fn check_unit(argument: &str, joint: &str, q: &[f64]) -> Result<()> {
 pub fn pose(q: &[f64]) -> Pose {
     let r = UnitQuaternion::new_unchecked(quaternion(q)).to_rotation_matrix();
     Pose::new(*r.matrix(), Vec3::new(q[0], q[1], q[2]))
+}
+
+/// M(q) in any scalar (one state, or four in lanes): the rotation of the quaternion
+/// (x, y, z, w) = q[3..7] formed as [`pose`] forms it, R = (w² + x² − y² − z², 2(xy − wz), …).
+#[inline(always)]
+pub(crate) fn pose_of<T: Real>(q: &[T]) -> PoseT<T> {
+    let (x, y, z, w) = (q[3], q[4], q[5], q[6]);
+    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
+    let two = |a: T, b: T| a * b * 2.0;
+    let (xy, wz, wy, xz, yz, wx) = (
+        two(x, y),
+        two(w, z),
+        two(w, y),
+        two(x, z),
+        two(y, z),
+        two(w, x),
+    );
+    let rot = Matrix3::new(
+        ww + xx - yy - zz,
+        xy - wz,
+        wy + xz,
+        wz + xy,
+        ww - xx + yy - zz,
+        yz - wx,
+        xz - wy,
+        wx + yz,
+        ww - xx - yy + zz,
+    );
+    PoseT::new(rot, Vector3::new(q[0], q[1], q[2]))
+}
+
+/// [`motion`] in any scalar.
+#[inline(always)]
+pub(crate) fn motion_of<T: Real>(v: &[T]) -> MotionT<T> {
+    MotionT::new(
+        Vector3::new(v[3], v[4], v[5]),
+        Vector3::new(v[0], v[1], v[2]),
+    )
+}
+
+/// [`write_force`] in any scalar.
+#[inline(always)]
+pub(crate) fn write_force_of<T: Real>(f: &ForceT<T>, out: &mut [T]) {
+    let out = &mut out[..NV];
+    out[..3].copy_from_slice(f.lin.as_slice());
+    out[3..].copy_from_slice(f.ang.as_slice());
 }
 
 /// The twist v = [v; ω] (linear first) as a spatial motion.

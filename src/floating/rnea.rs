@@ -11,13 +11,16 @@
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::rnea::{
-    gravity_in, local_poses_unchecked, rnea_backward, rnea_forward_from, Root,
+    gravity_in, local_poses_of, local_poses_unchecked, rnea_backward, rnea_forward_from, Root,
 };
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, overflow_error, Result};
+use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
-use crate::spatial::{Force, Motion, Vec3};
+use crate::scalar::{F64x4, Real};
+use crate::spatial::{lift, ops, Force, ForceT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
+use nalgebra::Vector3;
 
 dispatched! {
     /// The fixed-base G of the tree under gravity `g` (base frame), with the subtree sums.
@@ -29,12 +32,68 @@ dispatched! {
     }
 }
 
+/// The floating RNEA for any scalar (one state, or four in lanes), the tree's local poses
+/// given: the root body at v₀ = v_b and a₀ = v̇_b − R_bᵀg (module docs) from the free
+/// joint's coordinates `base_q`, `base_v`, `base_a`; the joints' τ into `tau` and the base
+/// wrench f₀ returned. Unfused, as the fixed-base RNEA (its passes are latency-bound chains).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn floating_rnea_of<T: Real>(
+    robot: &FloatingRobot,
+    gravity: &Vec3,
+    base: [&[T]; 3],
+    li_m_i: &[PoseT<T>],
+    qd: &[T],
+    qdd: &[T],
+    v: &mut [MotionT<T>],
+    a: &mut [MotionT<T>],
+    f: &mut [ForceT<T>],
+    tau: &mut [T],
+) -> ForceT<T> {
+    let tree = &robot.tree;
+    let [base_q, base_v, base_a] = base;
+    let rot = free_joint::pose_of(base_q).rot;
+    let g = ops::mtv(&rot, &lift(gravity));
+    let v0 = free_joint::motion_of(base_v);
+    let a0 = free_joint::motion_of(base_a) + MotionT::new(Vector3::zeros(), ops::neg(&g));
+    rnea_forward_from(tree, li_m_i, qd, qdd, Root::Moving(&v0, &a0), v, a, f);
+    rnea_backward(tree, li_m_i, qdd, f, tau);
+    let i0 = &robot.base_inertia;
+    let mut f0 = i0.mul_motion_of(&a0) + v0.cross_force(&i0.mul_motion_of(&v0));
+    for (i, joint) in tree.joints.iter().enumerate() {
+        if joint.parent.is_none() {
+            f0 += li_m_i[i].act_force(&f[i]);
+        }
+    }
+    f0
+}
+
 dispatched! {
-    /// The RNEA passes of the tree on the root body moving at v₀, a₀ (local poses in `ws`).
-    /// Unfused, as the fixed-base RNEA (its passes are latency-bound chains).
-    fn rnea_passes(tree: &Robot, ws: &mut Workspace, qd: &[f64], qdd: &[f64], v0: &Motion, a0: &Motion) {
-        rnea_forward_from(tree, &ws.li_m_i, qd, qdd, Root::Moving(v0, a0), &mut ws.v, &mut ws.a, &mut ws.f);
-        rnea_backward(tree, &ws.li_m_i, qdd, &mut ws.f, ws.tau.as_mut_slice());
+    /// [`floating_rnea_of`] on one state (local poses in `ws`): τ into `out`.
+    fn rnea_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], v: &[f64], a: &[f64], gravity: &Vec3, out: &mut [f64]) {
+        let base = [&q[..NQ], &v[..NV], &a[..NV]];
+        let Workspace { li_m_i, v: vel, a: acc, f, tau, .. } = ws;
+        let tau = tau.as_mut_slice();
+        let f0 = floating_rnea_of(robot, gravity, base, li_m_i, &v[NV..], &a[NV..], vel, acc, f, tau);
+        free_joint::write_force_of(&f0, &mut out[..NV]);
+        out[NV..].copy_from_slice(tau);
+    }
+}
+
+dispatched! {
+    /// [`floating_rnea_of`] on four states: the tree's coordinates in `lw.q`, `lw.qd`,
+    /// `lw.qdd`, the free joint's in `base`; τ into `out` (nv lanes).
+    pub(crate) fn rnea_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: [&[F64x4]; 3], out: &mut [F64x4]) {
+        let tree = &robot.tree;
+        {
+            let LaneWorkspace { q, sin_q, cos_q, li_m_i, .. } = &mut *lw;
+            view!(q, sin_q, cos_q, li_m_i);
+            local_poses_of(tree, q, sin_q, cos_q, li_m_i);
+        }
+        let LaneWorkspace { li_m_i, qd, qdd, v, a, f, tau, .. } = lw;
+        let f0 = floating_rnea_of(robot, &tree.gravity, base, li_m_i, qd, qdd, v, a, f, tau);
+        free_joint::write_force_of(&f0, &mut out[..NV]);
+        out[NV..].copy_from_slice(&tau[..tree.n()]);
     }
 }
 
@@ -71,22 +130,8 @@ impl FloatingRobot {
         gravity: &Vec3,
         out: &mut [f64],
     ) {
-        let tree = &self.tree;
-        let base = free_joint::pose(q);
-        local_poses_unchecked(tree, ws, &q[NQ..]);
-        let v0 = free_joint::motion(&v[..NV]);
-        let g = base.rot.transpose() * gravity;
-        let a0 = free_joint::motion(&a[..NV]) + Motion::new(Vec3::zeros(), -g);
-        rnea_passes(tree, ws, &v[NV..], &a[NV..], &v0, &a0);
-        let i0 = &self.base_inertia;
-        let mut f0: Force = i0.mul_motion(&a0) + v0.cross_force(&i0.mul_motion(&v0));
-        for (i, joint) in tree.joints.iter().enumerate() {
-            if joint.parent.is_none() {
-                f0 += ws.li_m_i[i].act_force(&ws.f[i]);
-            }
-        }
-        free_joint::write_force(&f0, &mut out[..NV]);
-        out[NV..].copy_from_slice(ws.tau.as_slice());
+        local_poses_unchecked(&self.tree, ws, &q[NQ..]);
+        rnea_passes(self, ws, q, v, a, gravity, out);
     }
 
     /// τ = RNEA(q, v, v̇): the generalized forces (nv) that give the acceleration v̇.
