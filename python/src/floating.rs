@@ -76,6 +76,37 @@ impl PyFloatingRobot {
         })
     }
 
+    /// [`Self::run`] for a kernel with a four-state batch form: a batch goes through
+    /// `rows(robot, stretches of the inputs, out)` stretch by stretch (an error's row counted
+    /// in the stretch), a single state through `f`.
+    fn run_rows<'py, F, R>(
+        &self,
+        py: Python<'py>,
+        args: &[(&'static str, &Bound<'py, PyAny>, usize)],
+        output: &str,
+        shape: &[usize],
+        f: F,
+        rows: R,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
+        R: Fn(&FloatingRobot, &[&[f64]], &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
+    {
+        let states = States::read_widths(args)?;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        let n = views.len();
+        states.run_rows(
+            py,
+            self.fixed(),
+            &self.ws,
+            output,
+            shape,
+            |ws, k, out| f(fb, ws, &gather(n, |i| views[i].row(k))[..n], out),
+            |start, m, out| rows(fb, &gather(n, |i| views[i].stretch(start, m))[..n], out),
+        )
+    }
+
     /// [`Self::run`] for results of several matrices: each state's output is the parts
     /// (shapes) one after the other, returned as a tuple of arrays (with the batch's N).
     fn run_parts<'py, F>(
@@ -423,12 +454,13 @@ impl PyFloatingRobot {
         a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
             "inverse_dynamics",
             &[nv],
             |fb, ws, x, out| fb.rnea_into(ws, x[0], x[1], x[2], out),
+            |fb, x, out| fb.inverse_dynamics_rows(x[0], x[1], x[2], out),
         )
     }
 
@@ -472,12 +504,13 @@ impl PyFloatingRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "mass_matrix",
             &[nv, nv],
             |fb, ws, x, out| fb.crba_into(ws, x[0], out),
+            |fb, x, out| fb.mass_matrix_rows(x[0], out),
         )
     }
 
@@ -711,12 +744,13 @@ impl PyFloatingRobot {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
             "forward_dynamics",
             &[nv],
             |fb, ws, x, out| fb.forward_dynamics_into(ws, x[0], x[1], x[2], out),
+            |fb, x, out| fb.forward_dynamics_rows(x[0], x[1], x[2], out),
         )
     }
 
@@ -1079,4 +1113,13 @@ impl PyFloatingRobot {
             forces: shaped(r.forces, m)?,
         })
     }
+}
+
+/// The first `n` (at most three) of the slices `g(0)`, `g(1)`, … in an array.
+fn gather<'a>(n: usize, g: impl Fn(usize) -> &'a [f64]) -> [&'a [f64]; 3] {
+    let mut x: [&[f64]; 3] = [&[]; 3];
+    for (k, r) in x.iter_mut().enumerate().take(n) {
+        *r = g(k);
+    }
+    x
 }
