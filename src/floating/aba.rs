@@ -235,6 +235,13 @@ dispatched! {
 }
 
 dispatched! {
+    /// [`base_acceleration_of`] on one state (compiled for the CPU's widest path).
+    fn base_acceleration(v0: &Motion, ia: &ArticulatedInertia, pa: &Force, tau0: &[f64]) -> std::result::Result<Motion, f64> {
+        base_acceleration_of(&RootLoad { v0, ia: *ia, pa: *pa }, tau0)
+    }
+}
+
+dispatched! {
     /// [`floating_aba_of`] on four states: the tree's coordinates in `lw.q`, `lw.qd` and
     /// `lw.qdd` (τ), the free joint's in `base`; v̇ into `out` (nv lanes). False if a pivot
     /// fails in any lane (the caller then runs those states one by one to report it).
@@ -283,12 +290,7 @@ impl FloatingRobot {
                 tree.joints[i].name
             ))
         })?;
-        let root = RootLoad {
-            v0: &v0,
-            ia: load_ia[0],
-            pa: load_pa[0],
-        };
-        let a0 = base_acceleration_of(&root, &tau[..NV]).map_err(|_| {
+        let a0 = base_acceleration(&v0, &load_ia[0], &load_pa[0], &tau[..NV]).map_err(|_| {
             singular("the articulated inertia of the whole robot on its base is not positive definite (a base without mass?)".to_string())
         })?;
         outward(tree, ws, &[a0]);
