@@ -495,11 +495,12 @@ dispatched! {
     /// The inverse-dynamics derivatives of the four states in `lw.q`, `lw.qd`, `lw.qdd`
     /// (with the tool wrenches `f_tip`, one per lane, when given), into `dl.dq` and
     /// `dl.dqd`: the recursion of the module documentation with every scalar holding four
-    /// states.
+    /// states. `root` as in `passes_of` (empty for a fixed base).
     pub(crate) fn rnea_derivatives_lanes(
         robot: &Robot,
         lw: &mut LaneWorkspace,
         dl: &mut DerivativeLanes,
+        root: &[MotionT<F64x4>],
         f_tip: Option<&[F64x4; 6]>,
         friction: bool,
     ) {
@@ -509,7 +510,7 @@ dispatched! {
         passes_of(
             robot,
             [arith::of(&q[..]), arith::of(&qd[..]), arith::of(&qdd[..])],
-            &[],
+            arith::of(root),
             arith::of(&mut o_m_i[..]),
             arith::of(&mut sin_q[..]),
             arith::of(&mut cos_q[..]),

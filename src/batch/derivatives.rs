@@ -211,7 +211,7 @@ fn derivative_rows(
             lanes::load(qd4, &mut lw.qd);
             lanes::load(qdd4, &mut lw.qdd);
             let dl = &mut ws.derivatives.lanes;
-            rnea_derivatives_lanes(robot, lw, dl, w4.as_ref(), friction);
+            rnea_derivatives_lanes(robot, lw, dl, &[], w4.as_ref(), friction);
             lanes::store_transposed(&dl.dq, n, n, parts(o, per, 0, n));
             lanes::store_transposed(&dl.dqd, n, n, parts(o, per, 1, n));
             Ok(())

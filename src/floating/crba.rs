@@ -18,20 +18,26 @@ use crate::error::Result;
 use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
-use crate::spatial::{skew, Force, ForceT, Inertia, InertiaT, Motion, PoseT};
+use crate::spatial::{skew, Force, ForceT, Inertia, InertiaT, Motion, MotionT, PoseT};
 use crate::workspace::Workspace;
 
 /// The twist of unit k of the free joint's velocity ([v; ω] order).
 #[inline]
 pub(crate) fn unit_twist(k: usize) -> Motion {
-    let mut e = [0.0; 6];
-    e[k] = 1.0;
-    super::free_joint::motion(&e)
+    unit_twist_of(k)
 }
 
-/// A force's six values in the free joint's order [f; n].
-#[inline]
-pub(crate) fn force_values(f: &Force) -> [f64; 6] {
+/// [`unit_twist`] in any scalar.
+#[inline(always)]
+pub(crate) fn unit_twist_of<T: Real>(k: usize) -> MotionT<T> {
+    let mut e = [T::ZERO; NV];
+    e[k] = T::ONE;
+    super::free_joint::motion_of(&e)
+}
+
+/// A force's six values in the free joint's order [f; n], in any scalar.
+#[inline(always)]
+pub(crate) fn force_values<T: Real>(f: &ForceT<T>) -> [T; 6] {
     [f.lin.x, f.lin.y, f.lin.z, f.ang.x, f.ang.y, f.ang.z]
 }
 
@@ -106,8 +112,7 @@ pub(crate) fn floating_crba_of<T: Real>(
     }
     // The base rows Fᵢ, and their transposes.
     for i in 0..n {
-        let fi = &f[i];
-        let col = [fi.lin.x, fi.lin.y, fi.lin.z, fi.ang.x, fi.ang.y, fi.ang.z];
+        let col = force_values(&f[i]);
         for r in 0..NV {
             out[r * nv + NV + i] = col[r];
         }

@@ -25,14 +25,105 @@
 //! follows from ∂v̇/∂x = −H⁻¹ ∂τ/∂x at v̇ = ABA(q, v, τ) and ∂v̇/∂τ = H⁻¹.
 
 use super::configuration::check_room;
-use super::crba::{force_values, unit_twist};
+use super::crba::{force_values, unit_twist_of};
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, InertiaRate};
+use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, InertiaRateT};
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Result};
-use crate::spatial::{Motion, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{ForceT, InertiaT, Motion, MotionT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
+
+/// What the floating rows read from the tree's derivative pass (module docs): its axes
+/// Sᵢ, composite inertias I^cᵢ and their rates Ẏ^cᵢ, forces Fᵢ, the column terms δaᵢ and
+/// δvᵢ, and its n × n column-major block [∂τ/∂q, ∂τ/∂q̇].
+pub(crate) struct TreeTerms<'a, T> {
+    s: &'a [MotionT<T>],
+    ic: &'a [InertiaT<T>],
+    dy: &'a [InertiaRateT<T>],
+    f: &'a [ForceT<T>],
+    da: &'a [MotionT<T>],
+    dv: &'a [MotionT<T>],
+    block: [&'a [T]; 2],
+}
+
+/// (∂τ/∂q, ∂τ/∂v) of a floating robot (row-major nv × nv into `dq`, `dv`) for any scalar,
+/// from the tree's pass on the root body moving at v₀ (`v0`) in the world accelerating at
+/// −⁰g (`world`, the base frame's acceleration of the world's gravity field): the free
+/// joint's block, its rows and columns over the tree's joints, and the tree's block.
+#[inline(always)]
+pub(crate) fn floating_derivatives_of<T: Real>(
+    robot: &FloatingRobot,
+    v0: &MotionT<T>,
+    world: &MotionT<T>,
+    t: TreeTerms<'_, T>,
+    dq: &mut [T],
+    dv: &mut [T],
+) {
+    let (n, nv) = (robot.n(), robot.nv());
+    // The whole robot's composite inertia and inertia rate, the root body's included.
+    let i0 = InertiaT::lift(&robot.base_inertia);
+    let mut ic0 = i0;
+    let mut dy0 = InertiaRateT::of(&i0, v0, &i0.mul_motion(v0));
+    for (i, joint) in robot.tree.joints.iter().enumerate() {
+        if joint.parent.is_none() {
+            ic0 += t.ic[i];
+            dy0 += t.dy[i];
+        }
+    }
+    let s: [MotionT<T>; NV] = std::array::from_fn(unit_twist_of);
+    let da: [MotionT<T>; NV] = std::array::from_fn(|k| world.cross_motion(&s[k]));
+    let w: [MotionT<T>; NV] = std::array::from_fn(|k| v0.cross_motion(&s[k]));
+    // The free joint's block.
+    for k in 0..NV {
+        let p = ic0.mul_motion(&s[k]);
+        let qv = dy0.tr_mul(&s[k]);
+        for l in 0..NV {
+            dq[k * nv + l] = da[l].dot(&p);
+            dv[k * nv + l] = w[l].dot(&p) + s[l].dot(&qv);
+        }
+    }
+    let [block_q, block_v] = t.block;
+    for i in 0..n {
+        let (si, ic, dy) = (t.s[i], t.ic[i], t.dy[i]);
+        // Row i over the free joint's columns.
+        let p = ic.mul_motion(&si);
+        let qv = dy.tr_mul(&si);
+        let row = (NV + i) * nv;
+        for k in 0..NV {
+            dq[row + k] = da[k].dot(&p);
+            dv[row + k] = w[k].dot(&p) + s[k].dot(&qv);
+        }
+        // The free joint's rows over column i.
+        let wq = si.cross_force(&t.f[i]) + ic.mul_motion(&t.da[i]) + dy.mul(&t.dv[i]);
+        let wv = ic.mul_motion(&t.dv[i]) * T::splat(2.0) + dy.mul(&si);
+        let (wq, wv) = (force_values(&wq), force_values(&wv));
+        for k in 0..NV {
+            dq[k * nv + NV + i] = wq[k];
+            dv[k * nv + NV + i] = wv[k];
+        }
+        // The tree's block.
+        for j in 0..n {
+            dq[row + NV + j] = block_q[i + n * j];
+            dv[row + NV + j] = block_v[i + n * j];
+        }
+    }
+}
+
+dispatched! {
+    /// [`floating_derivatives_of`] on one state, from the tree's pass in `ws.derivatives`
+    /// (`root` = [v₀, the world's −⁰g]).
+    fn floating_rows(robot: &FloatingRobot, ws: &Workspace, root: &[Motion], dq: &mut [f64], dv: &mut [f64]) {
+        let d = &ws.derivatives;
+        let (s, ic, dy, f, da, dvs) = (&d.s[..], &d.ic[..], &d.dy[..], &d.f[..], &d.da[..], &d.dv[..]);
+        let (bq, bv) = (d.dtau_dq.as_slice(), d.dtau_dqd.as_slice());
+        view!(s, ic, dy, f, da, dvs, bq, bv, root, dq, dv);
+        let t = TreeTerms { s, ic, dy, f, da, dv: dvs, block: [bq, bv] };
+        floating_derivatives_of(robot, &root[0], &root[1], t, dq, dv);
+    }
+}
 
 impl FloatingRobot {
     /// (∂τ/∂q, ∂τ/∂v) of τ = RNEA(q, v, a), each nv × nv row-major into `dtau_dq` and
@@ -68,60 +159,13 @@ impl FloatingRobot {
         dv: &mut [f64],
     ) {
         let tree = &self.tree;
-        let (n, nv) = (tree.n(), self.nv());
         let g = free_joint::pose(q).rot.transpose() * tree.gravity;
         let world = Motion::new(Vec3::zeros(), -g);
         let v0 = free_joint::motion(&v[..NV]);
         let a0 = free_joint::motion(&a[..NV]) + world;
         let root = [v0, a0];
         rnea_derivatives_passes(tree, ws, &q[NQ..], &v[NV..], &a[NV..], &root, None, false);
-        let d = &ws.derivatives;
-        // The whole robot's composite inertia and inertia rate, the root body's included.
-        let i0 = self.base_inertia;
-        let mut ic0 = i0;
-        let mut dy0 = InertiaRate::of(&i0, &v0, &i0.mul_motion(&v0));
-        for (i, joint) in tree.joints.iter().enumerate() {
-            if joint.parent.is_none() {
-                ic0 += d.ic[i];
-                dy0 += d.dy[i];
-            }
-        }
-        let s: [Motion; NV] = std::array::from_fn(unit_twist);
-        let da: [Motion; NV] = std::array::from_fn(|k| world.cross_motion(&s[k]));
-        let w: [Motion; NV] = std::array::from_fn(|k| v0.cross_motion(&s[k]));
-        // The free joint's block.
-        for k in 0..NV {
-            let p = ic0.mul_motion(&s[k]);
-            let qv = dy0.tr_mul(&s[k]);
-            for l in 0..NV {
-                dq[k * nv + l] = da[l].dot(&p);
-                dv[k * nv + l] = w[l].dot(&p) + s[l].dot(&qv);
-            }
-        }
-        for i in 0..n {
-            let (si, ic, dy) = (d.s[i], d.ic[i], d.dy[i]);
-            // Row i over the free joint's columns.
-            let p = ic.mul_motion(&si);
-            let qv = dy.tr_mul(&si);
-            let row = (NV + i) * nv;
-            for k in 0..NV {
-                dq[row + k] = da[k].dot(&p);
-                dv[row + k] = w[k].dot(&p) + s[k].dot(&qv);
-            }
-            // The free joint's rows over column i.
-            let wq = si.cross_force(&d.f[i]) + ic.mul_motion(&d.da[i]) + dy.mul(&d.dv[i]);
-            let wv = ic.mul_motion(&d.dv[i]) * 2.0 + dy.mul(&si);
-            let (wq, wv) = (force_values(&wq), force_values(&wv));
-            for k in 0..NV {
-                dq[k * nv + NV + i] = wq[k];
-                dv[k * nv + NV + i] = wv[k];
-            }
-            // The tree's block.
-            for j in 0..n {
-                dq[row + NV + j] = d.dtau_dq[(i, j)];
-                dv[row + NV + j] = d.dtau_dqd[(i, j)];
-            }
-        }
+        floating_rows(self, ws, &[v0, world], dq, dv);
     }
 
     /// (∂v̇/∂q, ∂v̇/∂v, ∂v̇/∂τ = H⁻¹) of v̇ = ABA(q, v, τ), each nv × nv row-major into
