@@ -920,6 +920,17 @@ fn batches_in_lanes_give_each_rows_answer() {
         robot
             .forward_dynamics_batch(&q, &v, &tau, &mut acc)
             .unwrap();
+        let mut d = vec![0.0; rows * 2 * nv * nv];
+        robot
+            .inverse_dynamics_derivatives_batch(&q, &v, &a, &mut d)
+            .unwrap();
+        for (k, (qk, vk, ak)) in all.iter().enumerate() {
+            let (dq, dv) = robot.inverse_dynamics_derivatives(qk, vk, ak).unwrap();
+            let what = format!("derivatives, {count} rows, row {k}");
+            let row = &d[k * 2 * nv * nv..][..2 * nv * nv];
+            close(&row[..nv * nv], dq.transpose().as_slice(), 1e-13, &what);
+            close(&row[nv * nv..], dv.transpose().as_slice(), 1e-13, &what);
+        }
         for (k, (qk, vk, ak)) in all.iter().enumerate() {
             let what = format!("{count} rows, row {k}");
             close(

@@ -120,14 +120,34 @@ impl PyFloatingRobot {
     where
         F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
     {
-        let per = parts
-            .iter()
-            .map(|p| p.iter().product::<usize>())
-            .sum::<usize>();
-        let out = self.run(py, args, output, &[per], f)?;
+        let out = self.run(py, args, output, &[per_state(parts)], f)?;
         let rows = (out.ndim() == 2).then(|| out.shape()[0]);
         split_parts(py, out, rows, parts)
     }
+
+    /// [`Self::run_parts`] for a kernel with a four-state batch form (as [`Self::run_rows`]).
+    fn run_parts_rows<'py, F, R>(
+        &self,
+        py: Python<'py>,
+        args: &[(&'static str, &Bound<'py, PyAny>, usize)],
+        output: &str,
+        parts: &[&[usize]],
+        f: F,
+        rows: R,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>>
+    where
+        F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
+        R: Fn(&FloatingRobot, &[&[f64]], &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
+    {
+        let out = self.run_rows(py, args, output, &[per_state(parts)], f, rows)?;
+        let n = (out.ndim() == 2).then(|| out.shape()[0]);
+        split_parts(py, out, n, parts)
+    }
+}
+
+/// The values of one state's parts (shapes), one after the other.
+fn per_state(parts: &[&[usize]]) -> usize {
+    parts.iter().map(|p| p.iter().product::<usize>()).sum()
 }
 
 #[pymethods]
@@ -525,7 +545,7 @@ impl PyFloatingRobot {
         a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run_parts(
+        self.run_parts_rows(
             py,
             &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
             "inverse_dynamics_derivatives",
@@ -534,6 +554,7 @@ impl PyFloatingRobot {
                 let (dq, dv) = out.split_at_mut(nv * nv);
                 fb.rnea_derivatives_into(ws, x[0], x[1], x[2], dq, dv)
             },
+            |fb, x, out| fb.inverse_dynamics_derivatives_rows(x[0], x[1], x[2], out),
         )
     }
 

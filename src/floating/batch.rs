@@ -68,7 +68,7 @@ impl FloatingRobot {
     ) -> std::result::Result<(), RowError>
     where
         F1: Fn(&mut crate::Workspace, usize, &mut [f64]) -> Result<()> + Sync,
-        F4: Fn(&mut LaneWorkspace, &[[F64x4; NQ]; 3]) -> bool + Sync,
+        F4: Fn(&mut LaneWorkspace, &mut crate::Workspace, &[[F64x4; NQ]; 3]) -> bool + Sync,
     {
         let (nq, nv) = (self.nq(), self.nv());
         let widths = [nq, nv, nv];
@@ -100,7 +100,7 @@ impl FloatingRobot {
                 lanes::load(r.map(|x| &x[head..]), &mut tree[i][..n]);
             }
             lw.floating.resize(per, F64x4::ZERO);
-            if four(lw, &base) {
+            if four(lw, ws, &base) {
                 lanes::store(&lw.floating[..per], split_rows(o, per));
                 return Ok(());
             }
@@ -151,7 +151,7 @@ impl FloatingRobot {
             nv,
             out,
             &|ws, k, o| self.rnea_into(ws, row(q, nq, k), row(v, nv, k), row(a, nv, k), o),
-            &|lw, base| {
+            &|lw, _, base| {
                 let mut out = std::mem::take(&mut lw.floating);
                 let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
                 super::rnea::rnea_lanes(self, lw, base, &mut out);
@@ -181,7 +181,7 @@ impl FloatingRobot {
             nv * nv,
             out,
             &|ws, k, o| self.crba_into(ws, row(q, nq, k), o),
-            &|lw, _| {
+            &|lw, _, _| {
                 let mut out = std::mem::take(&mut lw.floating);
                 super::crba::crba_lanes(self, lw, &mut out);
                 lw.floating = out;
@@ -218,7 +218,7 @@ impl FloatingRobot {
             nv,
             out,
             &|ws, k, o| self.aba_into(ws, row(q, nq, k), row(v, nv, k), row(tau, nv, k), o),
-            &|lw, base| {
+            &|lw, _, base| {
                 let mut out = std::mem::take(&mut lw.floating);
                 let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
                 let ok = super::aba::aba_lanes(self, lw, base, &mut out);
@@ -262,7 +262,8 @@ impl FloatingRobot {
         })
     }
 
-    /// (∂τ/∂q, ∂τ/∂v) for N states (`out`: N × 2 × nv × nv, each matrix row-major).
+    /// (∂τ/∂q, ∂τ/∂v) for N states (`out`: N × 2 × nv × nv, each matrix row-major), four
+    /// at a time.
     pub fn inverse_dynamics_derivatives_batch(
         &self,
         q: &[f64],
@@ -270,15 +271,39 @@ impl FloatingRobot {
         a: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
+        let nv = self.nv();
+        self.check_batch(&[("q", q), ("v", v), ("a", a)], 2 * nv * nv, out)?;
+        self.inverse_dynamics_derivatives_rows(q, v, a, out)
+            .map_err(row_error)
+    }
+
+    /// [`FloatingRobot::inverse_dynamics_derivatives_batch`] with an error that names its
+    /// row.
+    pub fn inverse_dynamics_derivatives_rows(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(
-            &[("q", q, nq), ("v", v, nv), ("a", a, nv)],
+        self.lanes_rows(
+            "inverse_dynamics_derivatives",
+            &[("q", q), ("v", v), ("a", a)],
             2 * nv * nv,
             out,
             &|ws, k, o| {
                 let (dq, dv) = o.split_at_mut(nv * nv);
-                let (q, v, a) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &a[k * nv..][..nv]);
+                let (q, v, a) = (row(q, nq, k), row(v, nv, k), row(a, nv, k));
                 self.rnea_derivatives_into(ws, q, v, a, dq, dv)
+            },
+            &|lw, ws, base| {
+                let mut out = std::mem::take(&mut lw.floating);
+                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
+                let dl = &mut ws.derivatives.lanes;
+                super::derivatives::rnea_derivatives_lanes(self, lw, dl, base, &mut out);
+                lw.floating = out;
+                true
             },
         )
     }

@@ -28,13 +28,18 @@ use super::configuration::check_room;
 use super::crba::{force_values, unit_twist_of};
 use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, InertiaRateT};
+use crate::algorithms::rnea_derivatives::rnea_derivatives_lanes as tree_derivatives_lanes;
+use crate::algorithms::rnea_derivatives::{rnea_derivatives_passes, DerivativeLanes, InertiaRateT};
 use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Result};
+use crate::lanes::LaneWorkspace;
+use crate::scalar::F64x4;
 use crate::scalar::Real;
+use crate::spatial::{lift, ops};
 use crate::spatial::{ForceT, InertiaT, Motion, MotionT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::DMatrix;
+use nalgebra::Vector3;
 
 /// What the floating rows read from the tree's derivative pass (module docs): its axes
 /// Sᵢ, composite inertias I^cᵢ and their rates Ẏ^cᵢ, forces Fᵢ, the column terms δaᵢ and
@@ -122,6 +127,28 @@ dispatched! {
         view!(s, ic, dy, f, da, dvs, bq, bv, root, dq, dv);
         let t = TreeTerms { s, ic, dy, f, da, dv: dvs, block: [bq, bv] };
         floating_derivatives_of(robot, &root[0], &root[1], t, dq, dv);
+    }
+}
+
+dispatched! {
+    /// (∂τ/∂q, ∂τ/∂v) of four states (the tree's coordinates in `lw.q`, `lw.qd`, `lw.qdd`,
+    /// the free joint's in `base`) into `out`: 2·nv² lanes, ∂τ/∂q then ∂τ/∂v, row-major.
+    pub(crate) fn rnea_derivatives_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, dl: &mut DerivativeLanes, base: [&[F64x4]; 3], out: &mut [F64x4]) {
+        let tree = &robot.tree;
+        let nv = robot.nv();
+        let [bq, bv, ba] = base;
+        let g = ops::mtv(&free_joint::pose_of(bq).rot, &lift(&tree.gravity));
+        let world = MotionT::new(Vector3::zeros(), ops::neg(&g));
+        let v0 = free_joint::motion_of(bv);
+        let a0 = free_joint::motion_of(ba) + world;
+        tree_derivatives_lanes(tree, lw, dl, &[v0, a0], None, false);
+        let root = [v0, world];
+        let DerivativeLanes { s, ic, dy, f, da, dv, dq, dqd, .. } = dl;
+        let (s, ic, dy, f, da, dvs, bq, bv, root) = (&s[..], &ic[..], &dy[..], &f[..], &da[..], &dv[..], &dq[..], &dqd[..], &root[..]);
+        let (oq, ov) = out.split_at_mut(nv * nv);
+        view!(s, ic, dy, f, da, dvs, bq, bv, root, oq, ov);
+        let t = TreeTerms { s, ic, dy, f, da, dv: dvs, block: [bq, bv] };
+        floating_derivatives_of(robot, &root[0], &root[1], t, oq, ov);
     }
 }
 
