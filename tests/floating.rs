@@ -899,8 +899,8 @@ fn a_urdf_floating_joint_from_the_world_is_the_free_joint() {
 }
 
 /// The batches run four states per kernel call (and the remainder one by one): each row is
-/// the one-state answer to rounding, for row counts on and off a multiple of four, and a
-/// bad row is an error that names it.
+/// the one-state answer bitwise (the same stages in the same scalars), for row counts on and
+/// off a multiple of four, and a bad row is an error that names it.
 #[test]
 fn batches_in_lanes_give_each_rows_answer() {
     let robot = biped();
@@ -928,19 +928,16 @@ fn batches_in_lanes_give_each_rows_answer() {
             let (dq, dv) = robot.inverse_dynamics_derivatives(qk, vk, ak).unwrap();
             let what = format!("derivatives, {count} rows, row {k}");
             let row = &d[k * 2 * nv * nv..][..2 * nv * nv];
-            close(&row[..nv * nv], dq.transpose().as_slice(), 1e-13, &what);
-            close(&row[nv * nv..], dv.transpose().as_slice(), 1e-13, &what);
+            assert_eq!(&row[..nv * nv], dq.transpose().as_slice(), "{what}");
+            assert_eq!(&row[nv * nv..], dv.transpose().as_slice(), "{what}");
         }
         for (k, (qk, vk, ak)) in all.iter().enumerate() {
             let what = format!("{count} rows, row {k}");
-            close(
-                &tau[k * nv..][..nv],
-                &robot.inverse_dynamics(qk, vk, ak).unwrap(),
-                1e-13,
-                &what,
-            );
+            // each row is its state's one-state result, bitwise
+            let tk = robot.inverse_dynamics(qk, vk, ak).unwrap();
+            assert_eq!(&tau[k * nv..][..nv], &tk[..], "{what}");
             let hk = robot.mass_matrix(qk).unwrap().transpose();
-            close(&h[k * nv * nv..][..nv * nv], hk.as_slice(), 1e-13, &what);
+            assert_eq!(&h[k * nv * nv..][..nv * nv], hk.as_slice(), "{what}");
             // the batch's forward dynamics inverts its inverse dynamics
             close(&acc[k * nv..][..nv], ak, 1e-9, &what);
             let mut one = vec![0.0; nv];
@@ -953,7 +950,7 @@ fn batches_in_lanes_give_each_rows_answer() {
                     &mut one,
                 )
                 .unwrap();
-            close(&acc[k * nv..][..nv], &one, 1e-12, &what);
+            assert_eq!(&acc[k * nv..][..nv], &one[..], "{what}");
         }
     }
     // a bad row among good ones is an error naming that row and the argument

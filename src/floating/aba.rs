@@ -19,7 +19,7 @@ use crate::lanes::LaneWorkspace;
 use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
 use crate::spatial::{
-    lift, ops, ArticulatedInertia, ArticulatedInertiaT, Force, ForceT, Motion, MotionT, PoseT, Vec3,
+    lift, ops, ArticulatedInertia, ArticulatedInertiaT, Force, ForceT, Motion, MotionT, Vec3,
 };
 use crate::workspace::Workspace;
 use nalgebra::Vector3;
@@ -73,62 +73,6 @@ fn solve_spd6<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> std::result::Resu
             b[i] -= t;
         }
     }
-    Ok(())
-}
-
-/// The floating-base ABA for any scalar (one state, or four in lanes), the tree's local
-/// poses given (module docs): the free joint's coordinates in `base` (q, v, τ), the tree's
-/// q̇ and τ in `qd`, `tau`; v̇ (nv values) into `out`. A failing pivot is (joint, Dᵢ), the
-/// whole robot's articulated inertia on the base (`usize::MAX`, D).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn floating_aba_of<T: Real>(
-    robot: &FloatingRobot,
-    gravity: &Vec3,
-    base: [&[T]; 3],
-    li_m_i: &[PoseT<T>],
-    qd: &[T],
-    tau: &[T],
-    w: AbaScratch<'_, T>,
-    out: &mut [T],
-) -> std::result::Result<(), (usize, T)> {
-    let tree = &robot.tree;
-    let [bq, bv, bt] = base;
-    let AbaScratch {
-        v,
-        a,
-        c,
-        ia,
-        pa,
-        u,
-        d_inv,
-        uu,
-        qdd,
-    } = w;
-    let v0 = free_joint::motion_of(bv);
-    let i0 = &robot.base_inertia;
-    let mut root = RootLoad {
-        v0: &v0,
-        ia: ArticulatedInertia::lift_from(i0),
-        pa: v0.cross_force(&i0.mul_motion_of(&v0)),
-    };
-    aba_inward(
-        tree,
-        li_m_i,
-        qd,
-        tau,
-        Some(&mut root),
-        v,
-        c,
-        ia,
-        pa,
-        u,
-        d_inv,
-        uu,
-    )?;
-    let a0 = base_acceleration_of(&root, bt).map_err(|d| (usize::MAX, d))?;
-    aba_outward(tree, li_m_i, &a0, c, u, d_inv, uu, a, qdd);
-    write_acceleration(gravity, bq, &a0, &qdd[..tree.n()], out);
     Ok(())
 }
 
@@ -186,19 +130,6 @@ fn write_acceleration<T: Real>(
     out[NV..NV + qdd.len()].copy_from_slice(qdd);
 }
 
-/// The buffers the ABA passes fill (Featherstone's vᵢ, aᵢ, cᵢ, I^Aᵢ, p^Aᵢ, Uᵢ, Dᵢ⁻¹, uᵢ, q̈).
-pub(crate) struct AbaScratch<'a, T> {
-    v: &'a mut [MotionT<T>],
-    a: &'a mut [MotionT<T>],
-    c: &'a mut [MotionT<T>],
-    ia: &'a mut [ArticulatedInertiaT<T>],
-    pa: &'a mut [ForceT<T>],
-    u: &'a mut [ForceT<T>],
-    d_inv: &'a mut [T],
-    uu: &'a mut [T],
-    qdd: &'a mut [T],
-}
-
 dispatched! {
     /// ABA passes 1 and 2 of the tree on the root body moving at `v0[0]`, adding its
     /// subtrees' load to `load_ia[0]`, `load_pa[0]` (local poses in `ws`); a failing pivot
@@ -242,18 +173,63 @@ dispatched! {
 }
 
 dispatched! {
-    /// [`floating_aba_of`] on four states: the tree's coordinates in `lw.q`, `lw.qd` and
-    /// `lw.qdd` (τ), the free joint's in `base`; v̇ into `out` (nv lanes). False if a pivot
-    /// fails in any lane (the caller then runs those states one by one to report it).
+    /// The floating-base ABA on four states: the tree's coordinates in `lw.q`, `lw.qd`
+    /// and `lw.qdd` (τ), the free joint's in `base`; v̇ into `out` (nv lanes). False if a
+    /// pivot fails in any lane (the caller then runs those states one by one to report
+    /// it). The stages and their scalars are those of the one-state path
+    /// ([`FloatingRobot::aba_into`]), so that each lane's result is its state's, bitwise.
     pub(crate) fn aba_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: [&[F64x4]; 3], out: &mut [F64x4]) -> bool {
         let tree = &robot.tree;
-        let LaneWorkspace { q, qd, qdd: tau, tau: qdd, sin_q, cos_q, li_m_i, v, a, c, ia, pa, u, d_inv, uu, .. } = lw;
-        view!(q, sin_q, cos_q, li_m_i, qd, tau, v, a, c, ia, pa, u, d_inv, uu, qdd, out);
-        let base = base.map(|b| arith::of(b));
-        local_poses_of(tree, q, sin_q, cos_q, li_m_i);
-        let w = AbaScratch { v, a, c, ia, pa, u, d_inv, uu, qdd };
-        floating_aba_of(robot, &tree.gravity, base, li_m_i, qd, tau, w, out).is_ok()
+        let [bq, bv, bt] = base;
+        {
+            let LaneWorkspace { q, sin_q, cos_q, li_m_i, .. } = &mut *lw;
+            view!(q, sin_q, cos_q, li_m_i);
+            local_poses_of(tree, q, sin_q, cos_q, li_m_i);
+        }
+        let v0 = [free_joint::motion_of(bv)];
+        let (mut load_ia, mut load_pa) = base_load(robot, &v0[0]);
+        let LaneWorkspace { qd, qdd: tau, tau: qdd, li_m_i, v, a, c, ia, pa, u, d_inv, uu, .. } = lw;
+        {
+            let (v0, load_ia, load_pa) = (&v0[..], &mut load_ia[..], &mut load_pa[..]);
+            let (li_m_i, qd, tau, v) = (&li_m_i[..], &qd[..], &tau[..], &mut v[..]);
+            let (c, ia, pa, u) = (&mut c[..], &mut ia[..], &mut pa[..], &mut u[..]);
+            let (d_inv, uu) = (&mut d_inv[..], &mut uu[..]);
+            view!(li_m_i, qd, tau, v, c, ia, pa, u, d_inv, uu, v0, load_ia, load_pa);
+            let mut root = RootLoad { v0: &v0[0], ia: load_ia[0], pa: load_pa[0] };
+            if aba_inward(tree, li_m_i, qd, tau, Some(&mut root), v, c, ia, pa, u, d_inv, uu).is_err() {
+                return false;
+            }
+            (load_ia[0], load_pa[0]) = (root.ia, root.pa);
+        }
+        let root = RootLoad { v0: &v0[0], ia: load_ia[0], pa: load_pa[0] };
+        let Ok(a0) = base_acceleration_of(&root, bt) else {
+            return false;
+        };
+        let a0 = [a0];
+        {
+            let a0 = &a0[..];
+            let (li_m_i, c, u, d_inv, uu) = (&li_m_i[..], &c[..], &u[..], &d_inv[..], &uu[..]);
+            let (a, qdd) = (&mut a[..], &mut qdd[..]);
+            view!(li_m_i, c, u, d_inv, uu, a, qdd, a0);
+            aba_outward(tree, li_m_i, &a0[0], c, u, d_inv, uu, a, qdd);
+        }
+        write_acceleration(&tree.gravity, bq, &a0[0], &qdd[..tree.n()], out);
+        true
     }
+}
+
+/// The root body's own articulated inertia and bias force, I₀ and v₀ ×* I₀v₀, before the
+/// tree's load is added (as one-element slices, for the views of the dispatched passes).
+#[inline(always)]
+fn base_load<T: Real>(
+    robot: &FloatingRobot,
+    v0: &MotionT<T>,
+) -> ([ArticulatedInertiaT<T>; 1], [ForceT<T>; 1]) {
+    let i0 = &robot.base_inertia;
+    (
+        [ArticulatedInertia::lift_from(i0)],
+        [v0.cross_force(&i0.mul_motion_of(v0))],
+    )
 }
 
 impl FloatingRobot {
@@ -270,10 +246,8 @@ impl FloatingRobot {
         super::configuration::check_room(out, self.nv())?;
         let tree = &self.tree;
         local_poses_unchecked(tree, ws, &q[NQ..]);
-        let v0 = free_joint::motion(&v[..NV]);
-        let i0 = &self.base_inertia;
-        let mut load_ia = [ArticulatedInertia::from(i0)];
-        let mut load_pa = [v0.cross_force(&i0.mul_motion(&v0))];
+        let v0 = free_joint::motion_of(&v[..NV]);
+        let (mut load_ia, mut load_pa) = base_load(self, &v0);
         let singular = |detail: String| Error::SingularMassMatrix { detail };
         inward(
             tree,

@@ -130,17 +130,26 @@ dispatched! {
     }
 }
 
+/// The root body's v₀ = v_b and a₀ = v̇_b + (world), the world's acceleration −R_bᵀg in
+/// the base frame (gravity as an acceleration of the world), from the free joint's q, v, v̇.
+#[inline(always)]
+fn base_terms<T: Real>(
+    gravity: &Vec3,
+    [q, v, a]: [&[T]; 3],
+) -> (MotionT<T>, MotionT<T>, MotionT<T>) {
+    let g = ops::mtv(&free_joint::pose_of(q).rot, &lift(gravity));
+    let world = MotionT::new(Vector3::zeros(), ops::neg(&g));
+    let v0 = free_joint::motion_of(v);
+    (v0, free_joint::motion_of(a) + world, world)
+}
+
 dispatched! {
     /// (∂τ/∂q, ∂τ/∂v) of four states (the tree's coordinates in `lw.q`, `lw.qd`, `lw.qdd`,
     /// the free joint's in `base`) into `out`: 2·nv² lanes, ∂τ/∂q then ∂τ/∂v, row-major.
     pub(crate) fn rnea_derivatives_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, dl: &mut DerivativeLanes, base: [&[F64x4]; 3], out: &mut [F64x4]) {
         let tree = &robot.tree;
         let nv = robot.nv();
-        let [bq, bv, ba] = base;
-        let g = ops::mtv(&free_joint::pose_of(bq).rot, &lift(&tree.gravity));
-        let world = MotionT::new(Vector3::zeros(), ops::neg(&g));
-        let v0 = free_joint::motion_of(bv);
-        let a0 = free_joint::motion_of(ba) + world;
+        let (v0, a0, world) = base_terms(&tree.gravity, base);
         tree_derivatives_lanes(tree, lw, dl, &[v0, a0], None, false);
         let root = [v0, world];
         let DerivativeLanes { s, ic, dy, f, da, dv, dq, dqd, .. } = dl;
@@ -186,10 +195,8 @@ impl FloatingRobot {
         dv: &mut [f64],
     ) {
         let tree = &self.tree;
-        let g = free_joint::pose(q).rot.transpose() * tree.gravity;
-        let world = Motion::new(Vec3::zeros(), -g);
-        let v0 = free_joint::motion(&v[..NV]);
-        let a0 = free_joint::motion(&a[..NV]) + world;
+        // The base's terms as the four-state form computes them (each lane bitwise its state's).
+        let (v0, a0, world) = base_terms(&tree.gravity, [&q[..NQ], &v[..NV], &a[..NV]]);
         let root = [v0, a0];
         rnea_derivatives_passes(tree, ws, &q[NQ..], &v[NV..], &a[NV..], &root, None, false);
         floating_rows(self, ws, &[v0, world], dq, dv);
