@@ -251,4 +251,29 @@ fn floating_kernels_do_not_allocate() {
     };
     kernels();
     assert_eq!(allocations_in(&mut kernels), 0);
+
+    // Whole-body inverse kinematics, two targets, after a warm-up solve.
+    use robodyn::algorithms::inverse_kinematics::IkOptions;
+    use robodyn::floating::inverse_kinematics::{FloatingIkWorkspace, IkBase, IkTarget};
+    let tree = robot.fixed_base();
+    let hands = ["left_hand", "right_wheel"].map(|l| tree.link_index("link", l).unwrap());
+    let targets = hands.map(|l| IkTarget {
+        link: Some(l),
+        pose: robot.frame_pose(&mut ws, &q, Some(l)).unwrap(),
+        mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]),
+    });
+    let mut iws = FloatingIkWorkspace::new(&robot);
+    let opts = IkOptions::default();
+    let mut solve = || {
+        let st = robot
+            .inverse_kinematics_into(&mut iws, &targets, None, IkBase::Free, &opts)
+            .unwrap();
+        assert!(st.success, "{st:?}");
+    };
+    solve();
+    assert_eq!(
+        allocations_in(&mut solve),
+        0,
+        "inverse_kinematics allocated"
+    );
 }

@@ -977,3 +977,219 @@ fn batches_in_lanes_give_each_rows_answer() {
         .to_string();
     assert!(e.contains('q'), "{e}");
 }
+
+mod whole_body_ik {
+    use super::biped;
+    use robodyn::algorithms::inverse_kinematics::{IkOptions, IkStatus};
+    use robodyn::floating::inverse_kinematics::{FloatingIkWorkspace, IkBase, IkTarget};
+    use robodyn::{FloatingRobot, Pose};
+
+    fn link(robot: &FloatingRobot, name: &str) -> Option<usize> {
+        Some(robot.fixed_base().link_index("link", name).unwrap())
+    }
+
+    fn pose_at(robot: &FloatingRobot, q: &[f64], l: Option<usize>) -> Pose {
+        robot.frame_pose(&mut robot.workspace(), q, l).unwrap()
+    }
+
+    /// The distances of `reached` from `target`: position (m) and rotation angle (rad).
+    fn distance(reached: &Pose, target: &Pose) -> (f64, f64) {
+        let r = target.rot * reached.rot.transpose();
+        let angle = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0).acos();
+        ((reached.trans - target.trans).norm(), angle)
+    }
+
+    fn within_limits(robot: &FloatingRobot, q: &[f64]) -> bool {
+        let tree = robot.fixed_base();
+        (0..robot.n()).all(|i| {
+            let lim = &tree.joints()[i].limits;
+            q[7 + i] >= lim.lower && q[7 + i] <= lim.upper
+        })
+    }
+
+    /// Both feet at their poses of a random configuration and the trunk at a point: the base
+    /// and the legs together reach them; the answer's frames are at their targets.
+    #[test]
+    fn feet_and_trunk_reach_their_targets_with_the_base_free() {
+        let robot = biped();
+        let opts = IkOptions {
+            seed: 3,
+            ..IkOptions::default()
+        };
+        let (foot_l, shank_r, trunk) = (
+            link(&robot, "l_foot"),
+            link(&robot, "r_shank"),
+            link(&robot, "trunk"),
+        );
+        let mut iws = FloatingIkWorkspace::new(&robot);
+        for seed in 0..5 {
+            let goal = robot.random_configuration(Some(100 + seed));
+            let point = Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+            let targets = [
+                IkTarget {
+                    link: foot_l,
+                    pose: pose_at(&robot, &goal, foot_l),
+                    mask: None,
+                },
+                IkTarget {
+                    link: shank_r,
+                    pose: pose_at(&robot, &goal, shank_r),
+                    mask: point,
+                },
+                IkTarget {
+                    link: trunk,
+                    pose: pose_at(&robot, &goal, trunk),
+                    mask: point,
+                },
+            ];
+            let st = robot
+                .inverse_kinematics_into(&mut iws, &targets, None, IkBase::Free, &opts)
+                .unwrap();
+            assert!(st.success && st.residual <= 1e-10, "seed {seed}: {st:?}");
+            let q = iws.q().to_vec();
+            let quat_norm = q[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(
+                (quat_norm - 1.0).abs() < 1e-12,
+                "unit quaternion, got {quat_norm}"
+            );
+            assert!(within_limits(&robot, &q));
+            let (dp, dr) = distance(&pose_at(&robot, &q, foot_l), &targets[0].pose);
+            assert!(
+                dp < 1e-10 && dr < 1e-10,
+                "left foot off by {dp} m, {dr} rad"
+            );
+            for t in &targets[1..] {
+                let (dp, _) = distance(&pose_at(&robot, &q, t.link), &t.pose);
+                assert!(dp < 1e-10, "point target off by {dp} m");
+            }
+        }
+    }
+
+    /// With the base held, the base stays at the start's pose bit for bit and the legs
+    /// alone reach a target their joints can reach; one the legs cannot reach fails.
+    #[test]
+    fn a_held_base_stays_where_it_starts() {
+        let robot = biped();
+        let opts = IkOptions {
+            seed: 5,
+            max_restarts: 20,
+            ..IkOptions::default()
+        };
+        let foot = link(&robot, "l_foot");
+        let mut q0 = robot.random_configuration(Some(7));
+        let mut goal = q0.clone();
+        goal[7..10].copy_from_slice(&[0.4, -1.1, 0.02]);
+        let target = [IkTarget {
+            link: foot,
+            pose: pose_at(&robot, &goal, foot),
+            mask: None,
+        }];
+        q0[7..].iter_mut().for_each(|x| *x = 0.0);
+        let mut iws = FloatingIkWorkspace::new(&robot);
+        let st = robot
+            .inverse_kinematics_into(&mut iws, &target, Some(&q0), IkBase::Fixed, &opts)
+            .unwrap();
+        assert!(st.success, "{st:?}");
+        assert_eq!(&iws.q()[..7], &q0[..7]);
+        let (dp, dr) = distance(&pose_at(&robot, iws.q(), foot), &target[0].pose);
+        assert!(dp < 1e-10 && dr < 1e-10);
+        // Two metres away: out of the leg's reach with the base held, within it when free.
+        let mut far = target;
+        far[0].pose.trans.x += 2.0;
+        let held = robot
+            .inverse_kinematics_into(&mut iws, &far, Some(&q0), IkBase::Fixed, &opts)
+            .unwrap();
+        assert!(!held.success && held.residual > 1.0, "{held:?}");
+        assert_eq!(&iws.q()[..7], &q0[..7]);
+        let free = robot
+            .inverse_kinematics_into(&mut iws, &far, Some(&q0), IkBase::Free, &opts)
+            .unwrap();
+        assert!(free.success, "{free:?}");
+    }
+
+    #[test]
+    fn batches_equal_the_single_solves_and_bad_input_is_named() {
+        let robot = biped();
+        let opts = IkOptions {
+            seed: 9,
+            ..IkOptions::default()
+        };
+        let (foot_l, shank_r) = (link(&robot, "l_foot"), link(&robot, "r_shank"));
+        let rows = 5;
+        let targets: Vec<IkTarget> = (0..rows)
+            .flat_map(|k| {
+                let goal = robot.random_configuration(Some(40 + k));
+                [
+                    IkTarget {
+                        link: foot_l,
+                        pose: pose_at(&robot, &goal, foot_l),
+                        mask: None,
+                    },
+                    IkTarget {
+                        link: shank_r,
+                        pose: pose_at(&robot, &goal, shank_r),
+                        mask: Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]),
+                    },
+                ]
+            })
+            .collect();
+        let nq = robot.nq();
+        let mut q = vec![0.0; rows as usize * nq];
+        let blank = IkStatus {
+            success: false,
+            iterations: 0,
+            restarts: 0,
+            residual: 0.0,
+        };
+        let mut status = vec![blank; rows as usize];
+        robot
+            .inverse_kinematics_batch(&targets, 2, None, IkBase::Free, &opts, &mut q, &mut status)
+            .unwrap();
+        let mut iws = FloatingIkWorkspace::new(&robot);
+        for k in 0..rows as usize {
+            let o = IkOptions {
+                seed: opts.seed + k as u64,
+                ..opts
+            };
+            let st = robot
+                .inverse_kinematics_into(
+                    &mut iws,
+                    &targets[2 * k..2 * k + 2],
+                    None,
+                    IkBase::Free,
+                    &o,
+                )
+                .unwrap();
+            assert!(st.success);
+            assert_eq!(st, status[k]);
+            assert_eq!(iws.q(), &q[k * nq..(k + 1) * nq]);
+        }
+        // Bad input: no target, a negative weight, a start off the unit quaternion, rows
+        // that do not divide the targets.
+        let err = |r: robodyn::Result<IkStatus>| r.unwrap_err().to_string();
+        let one = &targets[..1];
+        let e = err(robot.inverse_kinematics_into(&mut iws, &[], None, IkBase::Free, &opts));
+        assert!(e.contains("targets"), "{e}");
+        let mut bad = one.to_vec();
+        bad[0].mask = Some([1.0, -1.0, 1.0, 1.0, 1.0, 1.0]);
+        let e = err(robot.inverse_kinematics_into(&mut iws, &bad, None, IkBase::Free, &opts));
+        assert!(e.contains("targets[0].mask"), "{e}");
+        let mut q0 = robot.neutral();
+        q0[6] = 2.0;
+        let e = err(robot.inverse_kinematics_into(&mut iws, one, Some(&q0), IkBase::Free, &opts));
+        assert!(e.contains("q0") && e.contains("root_joint"), "{e}");
+        let e = robot
+            .inverse_kinematics_batch(
+                &targets[..3],
+                2,
+                None,
+                IkBase::Free,
+                &opts,
+                &mut q,
+                &mut status,
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("targets"), "{e}");
+    }
+}

@@ -97,19 +97,59 @@ pub struct IkResult {
     pub residual: f64,
 }
 
+/// The iterates and the normal equations of the Levenberg–Marquardt driver: q and its
+/// trial (nq values), the best q found, and the d × d system of the step (d the dimension
+/// of the tangent space the step lives in).
+#[derive(Debug, Clone)]
+pub(crate) struct LmBuffers {
+    pub(crate) q: Vec<f64>,
+    trial: Vec<f64>,
+    best: Vec<f64>,
+    dq: Vec<f64>,
+    g: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl LmBuffers {
+    pub(crate) fn new(nq: usize, d: usize) -> Self {
+        LmBuffers {
+            q: vec![0.0; nq],
+            trial: vec![0.0; nq],
+            best: vec![0.0; nq],
+            dq: vec![0.0; d],
+            g: vec![0.0; d],
+            a: vec![0.0; d * d],
+        }
+    }
+}
+
+/// A pose-matching least-squares problem for [`levenberg_marquardt`]: the weighted error
+/// e(q) of one or more frames from their targets, its Jacobian with respect to a step in
+/// the tangent space of q, and the step q ⊕ Δ.
+pub(crate) trait IkProblem {
+    /// The start of attempt `attempt` into `q`: `q0` (or a default) first, then random
+    /// restarts drawn by `rng`; within the limits when they are kept.
+    fn start(&self, attempt: usize, q0: Option<&[f64]>, rng: &mut Rng, q: &mut [f64]);
+    /// Places the frames at `q` and returns E(q) = ½ eᵀ W e, keeping e for
+    /// [`IkProblem::normal_equations`].
+    fn evaluate(&mut self, q: &[f64]) -> f64;
+    /// JᵀWJ (its lower triangle, row-major d × d) into `a` and JᵀWe into `g`, at the q
+    /// last evaluated.
+    fn normal_equations(&mut self, a: &mut [f64], g: &mut [f64]);
+    /// `trial` = q ⊕ Δ, within the limits when they are kept.
+    fn retract(&self, q: &[f64], step: &[f64], trial: &mut [f64]);
+}
+
 /// Scratch space of [`inverse_kinematics`]: a kinematics [`Workspace`] and the
 /// Levenberg–Marquardt system, built once per robot so that solves allocate nothing.
 #[derive(Debug, Clone)]
 pub struct IkWorkspace {
     ws: Workspace,
     n: usize,
-    q: Vec<f64>,
-    trial: Vec<f64>,
-    best: Vec<f64>,
-    dq: Vec<f64>,
-    g: Vec<f64>,
-    a: Vec<f64>,
+    lm: LmBuffers,
     jac: DMatrix<f64>,
+    e: [f64; 6],
+    p: Vec3,
 }
 
 impl IkWorkspace {
@@ -118,28 +158,25 @@ impl IkWorkspace {
         IkWorkspace {
             ws: Workspace::new(robot),
             n,
-            q: vec![0.0; n],
-            trial: vec![0.0; n],
-            best: vec![0.0; n],
-            dq: vec![0.0; n],
-            g: vec![0.0; n],
-            a: vec![0.0; n * n],
+            lm: LmBuffers::new(n, n),
             jac: DMatrix::zeros(6, n),
+            e: [0.0; 6],
+            p: Vec3::zeros(),
         }
     }
 
     /// The joint vector of the last solve.
     pub fn q(&self) -> &[f64] {
-        &self.q
+        &self.lm.q
     }
 }
 
 /// A small, fast, seedable generator (xoshiro256**, Blackman & Vigna 2018), seeded
 /// through SplitMix64.
-struct Rng([u64; 4]);
+pub(crate) struct Rng([u64; 4]);
 
 impl Rng {
-    fn new(seed: u64) -> Self {
+    pub(crate) fn new(seed: u64) -> Self {
         let mut x = seed;
         let mut next = || {
             x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -165,14 +202,14 @@ impl Rng {
     }
 
     /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
+    pub(crate) fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 }
 
 /// The interval restarts draw joint i from: its limits, or ±π (revolute) / ±1 m
 /// (prismatic) where a limit is missing.
-fn sample_range(robot: &Robot, i: usize) -> (f64, f64) {
+pub(crate) fn sample_range(robot: &Robot, i: usize) -> (f64, f64) {
     let j = &robot.joints[i];
     let span = match j.kind {
         JointKind::Revolute => std::f64::consts::PI,
@@ -222,26 +259,20 @@ pub(crate) fn rotation_log(r: &Mat3) -> Vec3 {
     a * theta
 }
 
-/// e = [p_d − p; log(R_d Rᵀ)] weighted by √W, and E = ½ eᵀ W e, at the joint poses in `ws`.
-fn pose_error(
-    robot: &Robot,
-    ws: &Workspace,
-    link: Option<usize>,
-    target: &Pose,
-    mask: &[f64; 6],
-) -> ([f64; 6], f64, Vec3) {
-    let pose = target_pose(robot, ws, link);
+/// e = [p_d − p; log(R_d Rᵀ)] of a frame at `pose` from its `target`, and its share
+/// ½ eᵀ W e of E.
+pub(crate) fn pose_error(pose: &Pose, target: &Pose, mask: &[f64; 6]) -> ([f64; 6], f64) {
     let dp = target.trans - pose.trans;
     let dr = rotation_log(&(target.rot * pose.rot.transpose()));
     let e = [dp.x, dp.y, dp.z, dr.x, dr.y, dr.z];
     let energy = 0.5 * (0..6).map(|k| mask[k] * e[k] * e[k]).sum::<f64>();
-    (e, energy, pose.trans)
+    (e, energy)
 }
 
 /// Solves A x = b in place for a symmetric positive definite n×n A (row-major, lower
 /// triangle read and overwritten by its Cholesky factor); false if A is not positive
 /// definite.
-fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+pub(crate) fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -277,21 +308,27 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
     true
 }
 
-fn check_options(opts: &IkOptions) -> Result<()> {
-    if let Some(k) = opts.mask.iter().position(|w| !w.is_finite() || *w < 0.0) {
+/// That `mask` holds six finite weights ≥ 0, one at least positive.
+pub(crate) fn check_mask(argument: &str, mask: &[f64; 6]) -> Result<()> {
+    if let Some(k) = mask.iter().position(|w| !w.is_finite() || *w < 0.0) {
         return Err(Error::invalid(
-            "mask",
+            argument,
             "six finite weights ≥ 0",
-            format!("{} at index {k}", opts.mask[k]),
+            format!("{} at index {k}", mask[k]),
         ));
     }
-    if opts.mask.iter().all(|w| *w == 0.0) {
+    if mask.iter().all(|w| *w == 0.0) {
         return Err(Error::invalid(
-            "mask",
+            argument,
             "at least one positive weight of six",
             "all zero",
         ));
     }
+    Ok(())
+}
+
+pub(crate) fn check_options(opts: &IkOptions) -> Result<()> {
+    check_mask("mask", &opts.mask)?;
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
         return Err(Error::invalid("tol", "a finite number > 0", opts.tol));
     }
@@ -310,7 +347,7 @@ fn check_options(opts: &IkOptions) -> Result<()> {
 
 /// The target's finiteness and rotation (as the model builder checks poses, without
 /// formatting argument names on the hot path).
-fn check_target(target: &Pose) -> Result<()> {
+pub(crate) fn check_target(target: &Pose) -> Result<()> {
     let finite = crate::error::all_finite(target.rot.as_slice())
         && crate::error::all_finite(target.trans.as_slice());
     let orth = (target.rot.transpose() * target.rot - Mat3::identity()).amax();
@@ -363,9 +400,96 @@ pub fn inverse_kinematics(
     Ok(solve(robot, iws, target, q0, link, target_link, opts))
 }
 
-fn clamp_into(robot: &Robot, q: &mut [f64]) {
+pub(crate) fn clamp_into(robot: &Robot, q: &mut [f64]) {
     for (x, j) in q.iter_mut().zip(&robot.joints) {
         *x = x.clamp(j.limits.lower, j.limits.upper);
+    }
+}
+
+/// The start of attempt `attempt` of a robot's joints: `q0`, else the middle of the
+/// sampling ranges; restarts drawn uniformly within them.
+pub(crate) fn start_joints(
+    robot: &Robot,
+    attempt: usize,
+    q0: Option<&[f64]>,
+    rng: &mut Rng,
+    joint_limits: bool,
+    q: &mut [f64],
+) {
+    match (attempt, q0) {
+        (0, Some(q0)) => q.copy_from_slice(q0),
+        (0, None) => {
+            for (i, x) in q.iter_mut().enumerate() {
+                let (lo, hi) = sample_range(robot, i);
+                *x = 0.5 * (lo + hi);
+            }
+        }
+        _ => {
+            for (i, x) in q.iter_mut().enumerate() {
+                let (lo, hi) = sample_range(robot, i);
+                *x = lo + (hi - lo) * rng.uniform();
+            }
+        }
+    }
+    if joint_limits {
+        clamp_into(robot, q);
+    }
+}
+
+/// The tool (or one link) of a fixed-base robot at one target, in the base frame.
+struct ToolAtTarget<'a> {
+    robot: &'a Robot,
+    ws: &'a mut Workspace,
+    jac: &'a mut DMatrix<f64>,
+    e: &'a mut [f64; 6],
+    p: &'a mut Vec3,
+    link: Option<usize>,
+    body: Option<usize>,
+    target: &'a Pose,
+    mask: &'a [f64; 6],
+    joint_limits: bool,
+}
+
+impl IkProblem for ToolAtTarget<'_> {
+    fn start(&self, attempt: usize, q0: Option<&[f64]>, rng: &mut Rng, q: &mut [f64]) {
+        start_joints(self.robot, attempt, q0, rng, self.joint_limits, q);
+    }
+
+    fn evaluate(&mut self, q: &[f64]) -> f64 {
+        joint_poses_unchecked(self.robot, self.ws, q);
+        let pose = target_pose(self.robot, self.ws, self.link);
+        let (e, energy) = pose_error(&pose, self.target, self.mask);
+        (*self.e, *self.p) = (e, pose.trans);
+        energy
+    }
+
+    fn normal_equations(&mut self, a: &mut [f64], g: &mut [f64]) {
+        // J at q (the joint poses in ws are those of q).
+        point_jacobian_into(self.robot, self.ws, self.body, self.p, None, self.jac);
+        let (jac, mask, e, n) = (&*self.jac, self.mask, &*self.e, self.robot.n());
+        for r in 0..n {
+            let mut s = 0.0;
+            for k in 0..6 {
+                s += jac[(k, r)] * mask[k] * e[k];
+            }
+            g[r] = s;
+            for c in 0..=r {
+                let mut s = 0.0;
+                for k in 0..6 {
+                    s += jac[(k, r)] * mask[k] * jac[(k, c)];
+                }
+                a[r * n + c] = s;
+            }
+        }
+    }
+
+    fn retract(&self, q: &[f64], step: &[f64], trial: &mut [f64]) {
+        for ((t, x), d) in trial.iter_mut().zip(q).zip(step) {
+            *t = x + d;
+        }
+        if self.joint_limits {
+            clamp_into(self.robot, trial);
+        }
     }
 }
 
@@ -378,46 +502,50 @@ fn solve(
     target_link: usize,
     opts: &IkOptions,
 ) -> IkStatus {
-    let n = robot.n();
-    let body = robot.links[target_link].joint;
-    let mask = &opts.mask;
+    let IkWorkspace {
+        ws, lm, jac, e, p, ..
+    } = iws;
+    let mut problem = ToolAtTarget {
+        robot,
+        ws,
+        jac,
+        e,
+        p,
+        link,
+        body: robot.links[target_link].joint,
+        target,
+        mask: &opts.mask,
+        joint_limits: opts.joint_limits,
+    };
+    levenberg_marquardt(&mut problem, lm, q0, opts)
+}
+
+/// Levenberg–Marquardt with Sugihara's adaptive damping and restarts (see the module
+/// documentation) on `problem`; the answer (the best found if the solve fails) is left in
+/// `lm.q`.
+pub(crate) fn levenberg_marquardt(
+    problem: &mut impl IkProblem,
+    lm: &mut LmBuffers,
+    q0: Option<&[f64]>,
+    opts: &IkOptions,
+) -> IkStatus {
+    let d = lm.dq.len();
     let mut rng = Rng::new(opts.seed);
     let mut iterations = 0;
     let mut best_energy = f64::INFINITY;
-    let IkWorkspace {
-        ws,
+    let LmBuffers {
         q,
         trial,
         best,
         dq,
         g,
         a,
-        jac,
-        ..
-    } = iws;
+    } = lm;
     // The weighted residual √(2E) reaches tol when E ≤ tol²/2.
     let goal = 0.5 * opts.tol * opts.tol;
     for attempt in 0..=opts.max_restarts {
-        match (attempt, q0) {
-            (0, Some(q0)) => q.copy_from_slice(q0),
-            (0, None) => {
-                for (i, x) in q.iter_mut().enumerate() {
-                    let (lo, hi) = sample_range(robot, i);
-                    *x = 0.5 * (lo + hi);
-                }
-            }
-            _ => {
-                for (i, x) in q.iter_mut().enumerate() {
-                    let (lo, hi) = sample_range(robot, i);
-                    *x = lo + (hi - lo) * rng.uniform();
-                }
-            }
-        }
-        if opts.joint_limits {
-            clamp_into(robot, q);
-        }
-        joint_poses_unchecked(robot, ws, q);
-        let (mut e, mut energy, mut p) = pose_error(robot, ws, link, target, mask);
+        problem.start(attempt, q0, &mut rng, q);
+        let mut energy = problem.evaluate(q);
         let mut boost = 1.0;
         let mut checkpoint = energy;
         for it in 0..opts.max_iter {
@@ -432,44 +560,25 @@ fn solve(
                 checkpoint = energy;
             }
             iterations += 1;
-            // J at q (the joint poses in ws are those of q).
-            point_jacobian_into(robot, ws, body, &p, None, jac);
+            problem.normal_equations(a, g);
             let lambda = (energy + opts.damping) * boost;
-            for r in 0..n {
-                let mut s = 0.0;
-                for k in 0..6 {
-                    s += jac[(k, r)] * mask[k] * e[k];
-                }
-                g[r] = s;
-                for c in 0..=r {
-                    let mut s = 0.0;
-                    for k in 0..6 {
-                        s += jac[(k, r)] * mask[k] * jac[(k, c)];
-                    }
-                    a[r * n + c] = s;
-                }
-                a[r * n + r] += lambda;
+            for r in 0..d {
+                a[r * d + r] += lambda;
             }
             dq.copy_from_slice(g);
-            if !cholesky_solve(a, dq, n) {
+            if !cholesky_solve(a, dq, d) {
                 break;
             }
-            for i in 0..n {
-                trial[i] = q[i] + dq[i];
-            }
-            if opts.joint_limits {
-                clamp_into(robot, trial);
-            }
-            joint_poses_unchecked(robot, ws, trial);
-            let (e2, energy2, p2) = pose_error(robot, ws, link, target, mask);
+            problem.retract(q, dq, trial);
+            let energy2 = problem.evaluate(trial);
             if energy2 < energy {
                 q.copy_from_slice(trial);
-                (e, energy, p) = (e2, energy2, p2);
+                energy = energy2;
                 boost = (boost * 0.1).max(1.0);
             } else {
-                // Rejected: back to the poses of q, more damping; give up when the step
+                // Rejected: back to the frames of q, more damping; give up when the step
                 // no longer moves q.
-                joint_poses_unchecked(robot, ws, q);
+                problem.evaluate(q);
                 boost *= 10.0;
                 let step = dq.iter().map(|x| x * x).sum::<f64>().sqrt();
                 if boost > 1e12 || step < 1e-15 * (1.0 + q.iter().map(|x| x.abs()).sum::<f64>()) {
@@ -521,7 +630,42 @@ pub fn inverse_kinematics_batch(
     let rows = targets.len();
     check_options(opts)?;
     robot.target_link(link)?;
-    crate::batch::batch_rows("q_out", q_out, n, Some(rows))?;
+    for (k, t) in targets.iter().enumerate() {
+        check_target(t).map_err(|e| crate::batch::row_error((k, e)))?;
+    }
+    solve_rows(
+        rows,
+        n,
+        q0,
+        opts,
+        q_out,
+        status,
+        || IkWorkspace::new(robot),
+        |iws, k, start, o_k| {
+            let st = inverse_kinematics(robot, iws, &targets[k], start, link, o_k)?;
+            Ok((st, iws.q()))
+        },
+    )
+}
+
+/// Runs `solve(workspace, k, start, options)` for rows k = 0..rows in parallel, one
+/// workspace per thread: `q0` holds one start (nq values) for all or one per row; row k
+/// uses the seed `opts.seed + k`. Writes each row's answer into `q_out` (rows of nq) and
+/// its status into `status`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_rows<W>(
+    rows: usize,
+    nq: usize,
+    q0: Option<&[f64]>,
+    opts: &IkOptions,
+    q_out: &mut [f64],
+    status: &mut [IkStatus],
+    workspace: impl Fn() -> W + Sync + Send,
+    solve: impl for<'w> Fn(&'w mut W, usize, Option<&[f64]>, &IkOptions) -> Result<(IkStatus, &'w [f64])>
+        + Sync
+        + Send,
+) -> Result<()> {
+    crate::batch::batch_rows("q_out", q_out, nq, Some(rows))?;
     if status.len() != rows {
         return Err(Error::shape(
             "status",
@@ -531,57 +675,46 @@ pub fn inverse_kinematics_batch(
     }
     let per_row_start = match q0 {
         None => None,
-        Some(q0) if q0.len() == n => Some(false),
+        Some(q0) if q0.len() == nq => Some(false),
         Some(q0) => {
-            crate::batch::batch_rows("q0", q0, n, Some(rows))?;
+            crate::batch::batch_rows("q0", q0, nq, Some(rows))?;
             Some(true)
         }
     };
     if let Some(q0) = q0 {
         crate::error::check_finite("q0", q0)?;
     }
-    for (k, t) in targets.iter().enumerate() {
-        check_target(t).map_err(|e| crate::batch::row_error((k, e)))?;
-    }
-    // Each row writes n joint values and its four status numbers into one buffer row.
-    let per = n + 4;
+    // Each row writes nq coordinates and its four status numbers into one buffer row.
+    let per = nq + 4;
     let mut buf = vec![0.0; rows * per];
-    let work = |iws: &mut IkWorkspace, (k, o): (usize, &mut [f64])| {
+    let work = |iws: &mut W, (k, o): (usize, &mut [f64])| {
         let start = match per_row_start {
             None => None,
             Some(false) => q0,
-            Some(true) => q0.map(|x| crate::batch::row(x, n, k)),
+            Some(true) => q0.map(|x| crate::batch::row(x, nq, k)),
         };
         let o_k = IkOptions {
             seed: opts.seed.wrapping_add(k as u64),
             ..*opts
         };
-        let st =
-            inverse_kinematics(robot, iws, &targets[k], start, link, &o_k).map_err(|e| (k, e))?;
-        o[..n].copy_from_slice(iws.q());
-        o[n] = if st.success { 1.0 } else { 0.0 };
-        o[n + 1] = st.iterations as f64;
-        o[n + 2] = st.restarts as f64;
-        o[n + 3] = st.residual;
+        let (st, q) = solve(iws, k, start, &o_k).map_err(|e| (k, e))?;
+        o[..nq].copy_from_slice(q);
+        o[nq] = if st.success { 1.0 } else { 0.0 };
+        o[nq + 1] = st.iterations as f64;
+        o[nq + 2] = st.restarts as f64;
+        o[nq + 3] = st.residual;
         Ok::<(), crate::batch::RowError>(())
     };
-    crate::threads::try_for_each_chunk(
-        &mut buf,
-        per.max(1),
-        rows < 4,
-        1,
-        || IkWorkspace::new(robot),
-        work,
-    )
-    .map_err(crate::batch::row_error)?;
+    crate::threads::try_for_each_chunk(&mut buf, per.max(1), rows < 4, 1, workspace, work)
+        .map_err(crate::batch::row_error)?;
     for k in 0..rows {
         let o = &buf[k * per..(k + 1) * per];
-        q_out[k * n..(k + 1) * n].copy_from_slice(&o[..n]);
+        q_out[k * nq..(k + 1) * nq].copy_from_slice(&o[..nq]);
         status[k] = IkStatus {
-            success: o[n] != 0.0,
-            iterations: o[n + 1] as usize,
-            restarts: o[n + 2] as usize,
-            residual: o[n + 3],
+            success: o[nq] != 0.0,
+            iterations: o[nq + 1] as usize,
+            restarts: o[nq + 2] as usize,
+            residual: o[nq + 3],
         };
     }
     Ok(())

@@ -38,6 +38,7 @@ pub mod crba;
 pub mod derivatives;
 pub mod forward_dynamics;
 pub mod free_joint;
+pub mod inverse_kinematics;
 pub mod jacobian_dot;
 pub mod kinematics;
 pub mod linearize;

@@ -14,10 +14,12 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import pickle
 import socket
 import sys
 import warnings
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -366,6 +368,216 @@ def test_robot_show_is_the_one_line_entry_point():
         assert isinstance(v, viewer.Viewer) and np.allclose(v.q, [0.3, 0.4])
     finally:
         v.close()
+
+
+# --------------------------------------------------------------------------------------
+# A floating base (legged robots, humanoids): q = [x, y, z, qx, qy, qz, qw, joints...]
+
+SOLO12_URDF = "solo_description/robots/solo12.urdf"
+
+
+def solo12() -> robodyn.FloatingRobot:
+    base = robot_data.robots_dir(SOLO12_URDF)
+    if base is None:
+        pytest.skip("example-robot-data's URDFs not found")
+    return robodyn.Robot.from_urdf(os.path.join(base, SOLO12_URDF), floating_base=True)
+
+
+def far_configuration(robot, seed: int = 3) -> np.ndarray:
+    """A random configuration with the base far from the world origin."""
+    q = robot.random_configuration(seed=seed)
+    q[:3] = [25.0, -12.0, 0.4]
+    return q
+
+
+def node_pose(node) -> np.ndarray:
+    """A scene node's pose in its parent's frame, (4, 4)."""
+    w, x, y, z = np.asarray(node.wxyz, dtype=float) / np.linalg.norm(node.wxyz)
+    T = np.eye(4)
+    T[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    T[:3, 3] = node.position
+    return T
+
+
+def base_pose(robot, q) -> np.ndarray:
+    """The base's world pose as the robot computes it: a link's pose over its pose in the tree."""
+    return robot.link_poses(q)[0] @ np.linalg.inv(robot.fixed_base.link_poses(q[7:])[0])
+
+
+def assert_posed(v: viewer.Viewer, q) -> None:
+    """The viewer shows q: every link frame at the robot's link_poses(q)."""
+    assert np.array_equal(v.q, q)
+    poses = v.robot.link_poses(q)
+    for k, node in enumerate(v._link_nodes):
+        assert np.allclose(node_pose(node), poses[k], atol=1e-9), v.robot.link_names[k]
+
+
+def test_from_urdf_records_a_floating_robots_file(tmp_path):
+    path = tmp_path / "boxes.urdf"
+    path.write_text(BOX_URDF)
+    robot = robodyn.Robot.from_urdf(str(path), floating_base=True)
+    assert isinstance(robot, robodyn.FloatingRobot)
+    assert viewer._source_of(robot) == (str(path), None)
+    assert viewer._source_of(pickle.loads(pickle.dumps(robot))) == (str(path), None)  # equal robots, equal hashes
+    assert viewer._source_of(robodyn.Robot.from_urdf_string(BOX_URDF, floating_base=True)) == (None, BOX_URDF)
+    # A floating robot made of a loaded tree finds the tree's file.
+    other = tmp_path / "other.urdf"
+    other.write_text(BOX_URDF.replace('name="boxes"', 'name="other_boxes"'))
+    assert viewer._source_of(robodyn.FloatingRobot(robodyn.Robot.from_urdf(str(other)))) == (str(other), None)
+    assert viewer._source_of(robodyn.FloatingRobot(models.puma560())) == (None, None)
+
+
+def test_a_floating_robots_figure_is_its_trees_carried_to_the_base_pose():
+    robot = robodyn.FloatingRobot(models.puma560())
+    q = far_configuration(robot)
+    skel = viewer._skeleton(robot, q)
+    tree = viewer._skeleton(robot.fixed_base, q[7:])
+    M = base_pose(robot, q)
+    assert np.allclose(viewer._base_pose(q), M, atol=1e-12)
+    assert np.allclose(skel.link_poses, robot.link_poses(q), atol=1e-12)
+    assert np.allclose(skel.joint_poses, M @ tree.joint_poses, atol=1e-12)
+    assert np.allclose(skel.axes, tree.axes @ M[:3, :3].T, atol=1e-12)
+    assert np.allclose(skel.points()[-1], q[:3])  # the base's origin, not the world's
+    for (a, b), (a0, b0) in zip(skel.segments, tree.segments):
+        assert np.allclose(a, M[:3, :3] @ a0 + M[:3, 3]) and np.allclose(b, M[:3, :3] @ b0 + M[:3, 3])
+
+
+@needs_viser
+def test_solo12_is_drawn_from_its_meshes_with_its_base_where_q_puts_it():
+    robot = solo12()
+    assert robot.joint_names[0] == "root_joint" and robot.nq == robot.n + 7 == 19
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", viewer.MeshWarning)  # every mesh is found and read
+        v = start(robot)
+    with v:
+        assert v.missing_meshes == [] and v._skeleton_parts is None
+        assert_posed(v, robot.neutral())  # the default q
+        in_file = [vis for vis in viewer._parse_visuals(Path(viewer._source_of(robot)[0]).read_text()) if vis.link in v._link_index]
+        assert len(v._visual_nodes) == len(in_file) > 12 and all(vis.kind == "mesh" for vis, _ in v._visual_nodes)
+        assert not v._has_tool and not v._tool_node.visible  # a quadruped has no tool frame
+        for q in (far_configuration(robot, seed=3), far_configuration(robot, seed=4)):
+            v.display(q)
+            assert_posed(v, q)
+            # Each mesh hangs from its link's frame, at the visual's origin in that frame.
+            poses = robot.link_poses(q)
+            for vis, node in v._visual_nodes:
+                parent = v._link_nodes[v._link_index[vis.link]]
+                assert node.name.startswith(parent.name + "/")
+                world = node_pose(parent) @ node_pose(node)
+                assert np.allclose(world, poses[v._link_index[vis.link]] @ vis.origin, atol=1e-9)
+            assert np.allclose(v.center_of_mass(), robot.center_of_mass(q), atol=1e-9)
+        with pytest.raises(ValueError, match=r"link: expected one of the robot's link names"):
+            v.show_wrench(None, np.zeros(6))  # no tool: the link must be named
+        foot = v.show_wrench("FL_FOOT", [0, 0, 20, 0, 0, 0])
+        assert np.allclose(foot.position, robot.forward_kinematics(q, link="FL_FOOT")[:3, 3])
+
+
+@needs_viser
+def test_a_base_far_from_the_origin_is_framed_and_has_the_grid_under_it():
+    robot = solo12()
+    q = far_configuration(robot)
+    with viewer.Viewer(robot, q=q, port=0, controls=False, verbose=False) as v:
+        cam = v._server.initial_camera
+        feet = robot.link_poses(q)[:, :3, 3]
+        assert np.linalg.norm(np.asarray(cam.look_at) - feet.mean(axis=0)) < v._size
+        assert np.linalg.norm(np.asarray(cam.position) - np.asarray(cam.look_at)) < 5 * v._size
+        px = project(v, feet)
+        assert np.all((px >= 0) & (px <= SIZE)), px  # every link frame in the picture
+        assert np.allclose(v._grid.position, [25.0, -12.0, 0.0])
+
+
+@needs_viser
+def test_a_floating_base_has_sliders_for_its_pose_beside_the_joints():
+    robot = solo12()
+    q0 = far_configuration(robot)
+    with start(robot, q=q0) as v:
+        assert [s.label for s in v._base_sliders] == ["x (m)", "y (m)", "z (m)", "roll", "pitch", "yaw"]
+        assert [s.label for s in v._joint_sliders] == robot.joint_names[1:]  # no slider for root_joint
+        lim = robot.fixed_base.qlim
+        assert [(s.min, s.max) for s in v._joint_sliders] == [(lo, hi) for lo, hi in zip(lim[0], lim[1])]
+        # The base sliders show q0's base: its position, and the roll-pitch-yaw of its rotation.
+        x, y, z, roll, pitch, yaw = (s.value for s in v._base_sliders)
+        assert [x, y, z] == pytest.approx(list(q0[:3]), abs=1e-12)
+        R0 = base_pose(robot, q0)[:3, :3]
+        assert np.allclose(viewer._rpy(roll, pitch, yaw), R0, atol=1e-9)
+        # Sliding x moves the base along x and nothing else.
+        v._base_sliders[0].value = x + 0.5
+        q1 = v.q
+        assert q1[0] == pytest.approx(x + 0.5) and np.allclose(q1[1:3], q0[1:3])
+        assert np.allclose(base_pose(robot, q1)[:3, :3], R0, atol=1e-9) and np.array_equal(q1[7:], q0[7:])
+        assert_posed(v, q1)
+        # Sliding the yaw turns the base about the world's z axis.
+        v._base_sliders[5].value = yaw + 0.3
+        q2 = v.q
+        c, s = math.cos(0.3), math.sin(0.3)
+        Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        assert np.allclose(base_pose(robot, q2)[:3, :3], Rz @ R0, atol=1e-9)
+        assert np.allclose(q2[:3], q1[:3]) and np.array_equal(q2[7:], q0[7:])
+        assert np.linalg.norm(q2[3:7]) == pytest.approx(1.0, abs=1e-12)
+        # A joint slider moves its joint, the base stays.
+        v._joint_sliders[2].value = 0.7
+        q3 = v.q
+        assert q3[7 + 2] == pytest.approx(0.7) and np.array_equal(q3[:7], q2[:7])
+        assert np.allclose(np.delete(q3[7:], 2), np.delete(q0[7:], 2))
+        assert_posed(v, q3)
+        # display() moves the sliders with the robot.
+        v.display(q0)
+        assert [s.value for s in v._base_sliders[:3]] == pytest.approx(list(q0[:3]), abs=1e-12)
+        assert [s.value for s in v._joint_sliders] == pytest.approx(list(q0[7:]), abs=1e-12)
+
+
+@needs_viser
+def test_a_floating_robots_simulation_and_trajectories_play_with_the_base_moving():
+    robot = solo12()
+    q0 = robot.neutral()
+    q0[2] = 0.5
+    v0 = np.zeros(robot.nv)
+    v0[[0, 5]] = [1.0, 2.0]  # forwards along x, turning about z, in free fall
+    result = robot.simulate(q0, v0, 0.1, dt=0.01)
+    assert result.q.shape == (11, robot.nq)
+    with robot.show(q0, port=0, verbose=False, controls=False) as v:
+        assert isinstance(v, viewer.Viewer)
+        shown = v._shown
+        v.play(result, speed=1.0)
+        assert not v.playing and v._shown - shown >= 2
+        assert_posed(v, result.q[-1])
+        assert result.q[-1][0] - q0[0] > 0.05  # the base has moved
+        assert v._gui_playback["slider"].value == pytest.approx(result.t[-1])
+        assert v._base_sliders[0].value == pytest.approx(result.q[-1][0])
+        # An (N, nq) trajectory with its times: the geodesic to a far pose.
+        q1 = far_configuration(robot)
+        path = np.array([robot.interpolate(q0, q1, s) for s in np.linspace(0, 1, 6)])
+        v.play(SimpleNamespace(t=np.linspace(0.0, 0.05, 6), q=path), speed=1.0)
+        assert_posed(v, path[-1])
+        assert np.allclose(v.q, q1, atol=1e-9)
+
+
+@needs_viser
+def test_a_floating_robots_q_has_nq_values_and_a_unit_quaternion():
+    robot = solo12()
+    q = robot.neutral()
+    with pytest.raises(ValueError, match=r"q: expected shape \(19,\), got \(12,\)"):
+        viewer.Viewer(robot, q=np.zeros(12), verbose=False)
+    with pytest.raises(ValueError, match=r"q: .*unit quaternion"):
+        viewer.Viewer(robot, q=np.zeros(19), verbose=False)
+    with start(robot) as v:
+        for bad, message in [
+            (q[7:], r"q: expected shape \(19,\), got \(12,\)"),
+            (np.append(q, 0.0), r"q: expected shape \(19,\), got \(20,\)"),
+            (np.r_[q[:3], [0, 0, 0, 2.0], q[7:]], r"q: .*unit quaternion.*norm 2"),
+        ]:
+            with pytest.raises(ValueError, match=message):
+                v.display(bad)
+        assert np.array_equal(v.q, q)  # nothing shown
+        t = np.array([0.0, 0.1])
+        with pytest.raises(ValueError, match=r"result: expected q of shape \(N, 19\)"):
+            v.play(SimpleNamespace(t=t, q=np.zeros((2, 12))))
+        with pytest.raises(ValueError, match=r"result: .*unit quaternion"):
+            v.play(SimpleNamespace(t=t, q=np.array([q, np.r_[q[:3], [0, 0, 0, 2.0], q[7:]]])))
 
 
 # --------------------------------------------------------------------------------------
