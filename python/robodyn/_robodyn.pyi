@@ -470,6 +470,10 @@ class FloatingRobot:
         least-norm contact forces carry them, τ = RNEA(q, v, q̈) − J_cᵀ f. `residual`
         is zero when q̈ agrees with the contacts (J_c q̈ + γ = 0) and the forces can
         carry the unactuated coordinates; else it measures by how much they fail."""
+    def show(self, q: npt.ArrayLike | None = None, **kwargs: Any) -> Any:
+        """Shows the robot at `q` (nq values; `neutral()` by default) in a 3-D viewer in the
+        web browser, its base where q puts it, and returns the `robodyn.viewer.Viewer`; see
+        `Robot.show`. Needs viser (`pip install 'robodyn[viewer]'`)."""
 
 @final
 class Robot:

@@ -36,9 +36,12 @@ def _pyplot():
 
 
 class _Skeleton:
-    """The robot posed at one configuration: the points and directions the picture draws."""
+    """The robot posed at one configuration: the points and directions the picture draws.
 
-    def __init__(self, robot, q):
+    ``base``: the world pose (4, 4) of the robot's base frame, for a tree on a floating base
+    (``robot`` the tree, ``q`` its joints); everything is then in the world frame."""
+
+    def __init__(self, robot, q, base=None):
         poses, axes, parents, kinds, link_joints = robot._skeleton(q)
         n = robot.n
         self.joint_poses = np.asarray(poses).reshape(n, 4, 4)
@@ -69,9 +72,18 @@ class _Skeleton:
             if j is not None:
                 segments.append((self.joint_poses[j, :3, 3], self.link_poses[k, :3, 3]))
         self.segments = segments
+        self.origin = np.zeros(3)  # the base frame's origin
+        if base is not None:
+            T = np.asarray(base, dtype=float).reshape(4, 4)
+            R, p = T[:3, :3], T[:3, 3]
+            self.joint_poses = T @ self.joint_poses
+            self.link_poses = T @ self.link_poses
+            self.axes = self.axes @ R.T
+            self.segments = [(R @ a + p, R @ b + p) for a, b in segments]
+            self.origin = p.copy()
 
     def points(self) -> np.ndarray:
-        return np.vstack([self.joint_poses[:, :3, 3], self.link_poses[:, :3, 3], np.zeros((1, 3))])
+        return np.vstack([self.joint_poses[:, :3, 3], self.link_poses[:, :3, 3], self.origin[None]])
 
 
 def _scale(skeleton: _Skeleton) -> float:

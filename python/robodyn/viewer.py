@@ -28,6 +28,11 @@ What is drawn:
   Robotics Toolbox's PyPlot draws it: links as capsules from each body's frame to the
   next joint and to its link frames, joint axes as short cylinders (revolute; boxes for
   prismatic joints) through the joint origins, the base as a disc.
+- Floating robots (:class:`robodyn.FloatingRobot`, legged robots and humanoids): the same
+  pictures, with the base where q's first seven values [x, y, z, qx, qy, qz, qw] put it
+  in the world; the link frames, the overlays and the floor grid are in the world frame.
+  ``Robot.from_urdf(path, floating_base=True)`` records its file too, and
+  ``FloatingRobot(robot)`` finds the file of ``robot``.
 - Overlays: the link frames (x red, y green, z blue; ``frames=True``), the tool frame
   (``tool_frame=True``, the default), the centre of mass (``com=True``: the mass-weighted
   mean of the links' centres of mass, ``robot.link(name)["com"]`` posed by
@@ -35,8 +40,9 @@ What is drawn:
   (:meth:`Viewer.show_path`, an (N, 3) array) and wrenches (:meth:`Viewer.show_wrench`,
   [f; m] in base-frame axes, drawn at a link's origin).
 
-The page's panel has a checkbox per overlay, a slider per joint and, once
-:meth:`Viewer.play` has been called, a time slider with play and pause.
+The page's panel has a checkbox per overlay, a slider per joint (and, for a floating
+base, sliders for its position and roll-pitch-yaw) and, once :meth:`Viewer.play` has been
+called, a time slider with play and pause.
 
 Why viser rather than meshcat: meshcat-python (the viewer Pinocchio and Drake long used)
 serves a three.js page whose scene is driven by ZeroMQ through a tornado server, and is no
@@ -69,6 +75,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from ._robodyn import FloatingRobot
 
 __all__ = ["Viewer", "MeshWarning", "show"]
 
@@ -117,12 +125,42 @@ def _record_source(robot, path: str | None, xml: str | None) -> None:
 
 
 def _source_of(robot) -> tuple[str | None, str | None]:
-    """(path, text) of the URDF the robot was loaded from, (None, None) if unknown."""
-    try:
-        with _SOURCES_LOCK:
-            return _SOURCES.get(robot, (None, None))
-    except TypeError:
-        return (None, None)
+    """(path, text) of the URDF the robot was loaded from, (None, None) if unknown. A
+    floating robot made of a loaded one (``FloatingRobot(robot)``) finds its tree's."""
+    candidates = [robot, robot.fixed_base] if _is_floating(robot) else [robot]
+    for candidate in candidates:
+        try:
+            with _SOURCES_LOCK:
+                found = _SOURCES.get(candidate)
+        except TypeError:
+            found = None
+        if found is not None:
+            return found
+    return (None, None)
+
+
+# --------------------------------------------------------------------------------------
+# Fixed and floating bases
+
+
+def _is_floating(robot) -> bool:
+    """Whether q starts with a floating base's pose [x, y, z, qx, qy, qz, qw] (a
+    FloatingRobot), the tree's joints after it."""
+    return isinstance(robot, FloatingRobot)
+
+
+def _base_pose(q) -> np.ndarray:
+    """The floating base's pose in the world, (4, 4), of q[:7] = [x, y, z, qx, qy, qz, qw]
+    (a unit quaternion, scalar last)."""
+    x, y, z, w = (float(c) for c in q[3:7])
+    T = np.eye(4)
+    T[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    T[:3, 3] = q[:3]
+    return T
 
 
 # --------------------------------------------------------------------------------------
@@ -139,6 +177,16 @@ def _rpy(r: float, p: float, y: float) -> np.ndarray:
             [-sp, cp * sr, cp * cr],
         ]
     )
+
+
+def _rpy_of(R: np.ndarray) -> tuple[float, float, float]:
+    """The roll-pitch-yaw (r, p, y) of a rotation matrix, ``_rpy``'s inverse with p in
+    [−π/2, π/2] (at p = ±π/2 the roll is 0 and the yaw takes the whole turn about z)."""
+    R = np.asarray(R, dtype=float)
+    pitch = math.asin(min(max(-R[2, 0], -1.0), 1.0))
+    if abs(R[2, 0]) < 1.0 - 1e-12:
+        return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+    return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
 
 
 def _wxyz(R: np.ndarray) -> np.ndarray:
@@ -332,8 +380,11 @@ def _load_mesh_glb(path: str, rgba: tuple | None) -> tuple[bytes, np.ndarray]:
 
 
 def _skeleton(robot, q):
+    """The kinematic figure at ``q``; a floating robot's is its tree's, carried to the base pose."""
     from .plot import _Skeleton
 
+    if _is_floating(robot):
+        return _Skeleton(robot.fixed_base, q[7:], base=_base_pose(q))
     return _Skeleton(robot, q)
 
 
@@ -369,7 +420,8 @@ class Viewer:
     ``port``: the port to serve on (None: 8080, or the next free one above; 0: any free
     port); ``host``: the address to bind (127.0.0.1, this machine only, by default).
     ``open``: open the page in the default web browser. ``q``: the configuration to show
-    first (zeros, clipped into the joint limits, by default). ``urdf``: the URDF file whose
+    first (by default zeros, or a floating robot's ``neutral()``, the joints clipped into
+    their limits). ``urdf``: the URDF file whose
     ``<visual>`` elements to draw (by default the file ``Robot.from_urdf`` loaded the robot
     from, if any); ``package_dirs``: directories in which to look up ``package://`` mesh
     names (a path or a list of paths). ``frames``, ``tool_frame``, ``com``: the initial
@@ -377,6 +429,12 @@ class Viewer:
     the robot has no visual geometry); ``grid``: a floor grid in the base's xy plane;
     ``controls``: open the page's control panel (overlays, joint sliders, playback), else
     start it minimised. ``verbose``: print the page's address.
+
+    A :class:`robodyn.FloatingRobot` is drawn with its base where q puts it: q (in
+    :meth:`display`, ``viewer.q`` and the rows of a played result) has its ``nq`` values
+    [x, y, z, qx, qy, qz, qw, joints…], the page has sliders for the base's position and
+    roll-pitch-yaw beside the joints', the floor grid lies under the robot in the world's
+    xy plane, and the overlays are in the world frame.
 
     The address is ``viewer.url``. ``close()`` stops the server (so does leaving a
     ``with`` block).
@@ -409,7 +467,7 @@ class Viewer:
         if skeleton is not None and not isinstance(skeleton, (bool, np.bool_)):
             raise ValueError(f"skeleton: expected True, False or None, got {skeleton!r}")
         if not (hasattr(robot, "link_poses") and hasattr(robot, "link_names") and hasattr(robot, "n")):
-            raise ValueError(f"robot: expected a robodyn.Robot, got {type(robot).__name__}")
+            raise ValueError(f"robot: expected a robodyn.Robot or FloatingRobot, got {type(robot).__name__}")
         if port is None:
             port_number = 8080
         elif isinstance(port, (int, np.integer)) and not isinstance(port, bool) and 0 <= int(port) <= 65535:
@@ -434,6 +492,11 @@ class Viewer:
         self._playback: _Playback | None = None
         self._wrenches: dict[str, tuple[Any, np.ndarray]] = {}
         self._shown = 0  # configurations displayed so far
+        # q = [base pose (7, floating only); the tree's joints]
+        self._floating = _is_floating(robot)
+        self._tree = robot.fixed_base if self._floating else robot  # joint limits, link inertias
+        self._nq = robot.nq if self._floating else robot.n
+        self._joints = slice(7, None) if self._floating else slice(None)
         q0 = self._initial_q() if q is None else self._configuration(q, "q")
 
         # What to draw: URDF visuals, if the robot has a URDF with any.
@@ -496,17 +559,24 @@ class Viewer:
             self._skeleton_parts = None
             if draw_skeleton or fallback_links:
                 self._add_skeleton(skel, size, None if draw_skeleton else fallback_links)
+            self._grid = None
             if grid:
                 extent = max(2.0, math.ceil(2.5 * size))
-                server.scene.add_grid(
+                section = 0.5 if size < 2 else 2.5
+                # Under the robot: a floating base may stand anywhere in the world.
+                centre = np.zeros(3)
+                if self._floating:
+                    centre[:2] = np.round((points.min(axis=0) + points.max(axis=0))[:2] / 2 / section) * section
+                self._grid = server.scene.add_grid(
                     "/grid",
                     width=extent,
                     height=extent,
                     cell_size=0.1 if size < 2 else 0.5,
-                    section_size=0.5 if size < 2 else 2.5,
+                    section_size=section,
                     cell_color=(225, 225, 225),
                     section_color=(200, 200, 200),
                     plane="xy",
+                    position=centre,
                 )
             T_tool = self._tool_pose(q0)
             self._has_tool = T_tool is not None
@@ -542,25 +612,30 @@ class Viewer:
     # ---------------------------------------------------------------- building the scene
 
     def _tool_pose(self, q) -> np.ndarray | None:
-        """The tool pose, None for a tree robot that has no tool."""
+        """The tool pose, None for a tree robot (a legged robot, say) that has no tool."""
         try:
             return np.asarray(self.robot.forward_kinematics(q), dtype=float)
         except ValueError:
             return None
 
     def _initial_q(self) -> np.ndarray:
-        lim = np.asarray(self.robot.qlim, dtype=float).reshape(2, -1)
-        return np.clip(np.zeros(self.robot.n), lim[0], lim[1])
+        """Zeros, or the floating robot's neutral configuration, the joints clipped into their limits."""
+        q = np.array(self.robot.neutral(), dtype=float) if self._floating else np.zeros(self._nq)
+        lim = np.asarray(self._tree.qlim, dtype=float).reshape(2, -1)
+        q[self._joints] = np.clip(q[self._joints], lim[0], lim[1])
+        return q
 
     def _configuration(self, q, name: str = "q") -> np.ndarray:
         try:
             q = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
-            raise ValueError(f"{name}: expected a configuration of shape ({self.robot.n},), got {q!r}") from None
-        if q.shape != (self.robot.n,):
-            raise ValueError(f"{name}: expected shape ({self.robot.n},), got {q.shape}")
+            raise ValueError(f"{name}: expected a configuration of shape ({self._nq},), got {q!r}") from None
+        if q.shape != (self._nq,):
+            raise ValueError(f"{name}: expected shape ({self._nq},), got {q.shape}")
         if not np.all(np.isfinite(q)):
             raise ValueError(f"{name}: expected finite numbers, got {q}")
+        if self._floating:
+            self.robot.link_poses(q)  # the robot's own check: a ValueError unless q[3:7] is a unit quaternion
         return q
 
     def _load_visuals(self, visuals: list[_Visual], base_dir, dirs):
@@ -614,9 +689,11 @@ class Viewer:
         return loaded, fallback, bounds
 
     def _add_visuals(self, loaded) -> None:
-        """Adds the URDF geometry under the link frames."""
+        """Adds the URDF geometry under the link frames; ``self._visual_nodes`` holds
+        (visual, scene handle) in the order drawn."""
         server = self._server
         counts: dict[str, int] = {}
+        self._visual_nodes = []
         for v, glb in loaded:
             parent = self._link_nodes[self._link_index[v.link]].name
             k = counts[v.link] = counts.get(v.link, -1) + 1
@@ -625,23 +702,25 @@ class Viewer:
             rgb = tuple(int(round(255 * c)) for c in v.rgba[:3]) if v.rgba is not None else _DEFAULT_VISUAL_COLOUR
             opacity = float(v.rgba[3]) if v.rgba is not None and v.rgba[3] < 1 else None
             if v.kind == "mesh":
-                server.scene.add_glb(name, glb, scale=tuple(v.size), **pose)
+                node = server.scene.add_glb(name, glb, scale=tuple(v.size), **pose)
             elif v.kind == "box":
-                server.scene.add_box(name, color=rgb, dimensions=v.size, opacity=opacity, flat_shading=False, **pose)
+                node = server.scene.add_box(name, color=rgb, dimensions=v.size, opacity=opacity, flat_shading=False, **pose)
             elif v.kind == "cylinder":
-                server.scene.add_cylinder(name, radius=v.size[0], height=v.size[1], color=rgb, opacity=opacity, **pose)
+                node = server.scene.add_cylinder(name, radius=v.size[0], height=v.size[1], color=rgb, opacity=opacity, **pose)
             elif v.kind == "sphere":
-                server.scene.add_icosphere(name, radius=v.size[0], color=rgb, opacity=opacity, **pose)
+                node = server.scene.add_icosphere(name, radius=v.size[0], color=rgb, opacity=opacity, **pose)
             elif v.kind == "capsule":
                 radius, length = v.size
-                server.scene.add_cylinder(name, radius=radius, height=length, color=rgb, opacity=opacity, **pose)
+                node = server.scene.add_cylinder(name, radius=radius, height=length, color=rgb, opacity=opacity, **pose)
                 for end, sign in (("a", 1), ("b", -1)):
                     p = v.origin[:3, :3] @ np.array([0, 0, sign * length / 2]) + v.origin[:3, 3]
                     server.scene.add_icosphere(f"{name}_{end}", radius=radius, color=rgb, opacity=opacity, position=p)
+            self._visual_nodes.append((v, node))
 
     def _add_skeleton(self, skel, size: float, only_links: set[str] | None) -> None:
-        """The kinematic chain: capsules, joint axes and a base disc. ``only_links``: draw
-        only the parts that belong to these links (the stand-ins for missing meshes)."""
+        """The kinematic chain: capsules, joint axes and a base disc (for a fixed base only:
+        a floating base is its root link's sphere). ``only_links``: draw only the parts that
+        belong to these links (the stand-ins for missing meshes)."""
         server = self._server
         r = 0.022 * size
         names = list(self.robot.link_names)
@@ -678,6 +757,7 @@ class Viewer:
                 else:
                     node = server.scene.add_cylinder(f"/skeleton/joint_{i:03d}", radius=1.9 * r, height=0.12 * size, color=_JOINT_COLOUR, **pose)
                 parts["axes"].append((i, node))
+        if only_links is None and not self._floating:
             base = np.asarray(getattr(self.robot, "base", np.eye(4)), dtype=float).reshape(4, 4)
             server.scene.add_cylinder(
                 "/skeleton/base", radius=0.07 * size, height=0.02 * size, color=_BASE_COLOUR,
@@ -690,7 +770,7 @@ class Viewer:
         masses, coms = [], []
         for name in self.robot.link_names:
             try:
-                info = self.robot.link(name)
+                info = self._tree.link(name)
             except Exception:
                 return None
             masses.append(float(info["mass"]))
@@ -714,7 +794,8 @@ class Viewer:
 
     def _add_gui(self, q0, frames: bool, tool_frame: bool, com: bool) -> None:
         gui = self._server.gui
-        gui.add_markdown(f"**{self.robot.name}** ({self.robot.n} joints)")
+        base = ", floating base" if self._floating else ""
+        gui.add_markdown(f"**{self.robot.name}** ({self.robot.n} joints{base})")
         with gui.add_folder("Show"):
             self._gui_frames = gui.add_checkbox("Link frames", frames)
             self._gui_tool = gui.add_checkbox("Tool frame", tool_frame and self._has_tool, disabled=not self._has_tool)
@@ -732,28 +813,62 @@ class Viewer:
         def _(_event) -> None:
             self.set_overlays(com=self._gui_com.value)
 
-        lim = np.asarray(self.robot.qlim, dtype=float).reshape(2, -1)
+        # A floating base: its position (within 2 m or twice the robot's size of where it
+        # starts) and its roll-pitch-yaw (URDF's R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+        self._base_sliders = []
+        if self._floating:
+            reach = max(2.0, 2.0 * self._size)
+            ranges = [(q0[k] - reach, q0[k] + reach) for k in range(3)]
+            ranges += [(-math.pi, math.pi), (-math.pi / 2, math.pi / 2), (-math.pi, math.pi)]
+            with gui.add_folder("Base", expand_by_default=False):
+                for label, (lo, hi), value in zip(("x (m)", "y (m)", "z (m)", "roll", "pitch", "yaw"), ranges, self._base_values(q0)):
+                    self._base_sliders.append(self._slider(label, lo, hi, value, "base"))
+
+        lim = np.asarray(self._tree.qlim, dtype=float).reshape(2, -1)
         kinds = _skeleton(self.robot, q0).kinds
+        names = list(self._tree.joint_names)
         self._joint_sliders = []
         with gui.add_folder("Joints", expand_by_default=False):
-            for i, name in enumerate(self.robot.joint_names):
+            for i, value in enumerate(q0[self._joints]):
                 span = math.pi if kinds[i] != "prismatic" else 1.0
                 lo = lim[0, i] if np.isfinite(lim[0, i]) else -span
                 hi = lim[1, i] if np.isfinite(lim[1, i]) else span
-                if not hi > lo:
-                    lo, hi = lo - 1e-3, hi + 1e-3
-                slider = gui.add_slider(name, min=float(lo), max=float(hi), step=float((hi - lo) / 1000), initial_value=float(np.clip(q0[i], lo, hi)))
-                self._joint_sliders.append(slider)
-
-                @slider.on_update
-                def _(_event) -> None:
-                    if self._updating_gui:
-                        return
-                    self.pause()
-                    q = np.array([s.value for s in self._joint_sliders], dtype=float)
-                    self.display(q)
+                self._joint_sliders.append(self._slider(names[i], lo, hi, value, "joints"))
 
         self._gui_playback = None
+
+    def _slider(self, label: str, lo: float, hi: float, value: float, part: str):
+        """A slider over [lo, hi] that poses the robot's ``part`` ("joints" or "base")."""
+        if not hi > lo:
+            lo, hi = lo - 1e-3, hi + 1e-3
+        slider = self._server.gui.add_slider(
+            label, min=float(lo), max=float(hi), step=float((hi - lo) / 1000), initial_value=float(np.clip(value, lo, hi))
+        )
+
+        @slider.on_update
+        def _(_event) -> None:
+            if self._updating_gui:
+                return
+            self.pause()
+            self.display(self._slid(part))
+
+        return slider
+
+    def _slid(self, part: str) -> np.ndarray:
+        """The configuration shown with its ``part`` ("joints" or "base") as the sliders set it."""
+        q = self._q.copy()
+        if part == "joints":
+            q[self._joints] = [s.value for s in self._joint_sliders]
+        else:
+            x, y, z, roll, pitch, yaw = (s.value for s in self._base_sliders)
+            w, qx, qy, qz = _wxyz(_rpy(roll, pitch, yaw))
+            q[:7] = [x, y, z, qx, qy, qz, w]
+        return q
+
+    @staticmethod
+    def _base_values(q) -> list[float]:
+        """The base sliders' values (x, y, z, roll, pitch, yaw) for a floating robot's q."""
+        return [float(c) for c in q[:3]] + list(_rpy_of(_base_pose(q)[:3, :3]))
 
     # ---------------------------------------------------------------- public
 
@@ -768,7 +883,8 @@ class Viewer:
         return list(self._missing_meshes)
 
     def display(self, q) -> None:
-        """Shows the robot at configuration ``q`` (shape (n,))."""
+        """Shows the robot at configuration ``q``: shape (n,), or (nq,) for a floating robot
+        (its quaternion q[3:7] of unit norm)."""
         q = self._configuration(q, "q")
         with self._lock:
             self._check_open()
@@ -792,11 +908,12 @@ class Viewer:
                     node.position = poses[self._link_index[link], :3, 3]
             self._q = q
             self._shown += 1
-            self._set_gui_values(joints=q)
+            self._set_gui_values(q=q)
 
     def center_of_mass(self, q=None) -> np.ndarray | None:
         """The centre of mass drawn for ``q`` (the configuration shown by default), in the
-        base frame, (3,); None for a robot without mass."""
+        base frame (the world frame for a floating robot), (3,); None for a robot without
+        mass."""
         q = self._q if q is None else self._configuration(q, "q")
         if self._masses is None:
             return None
@@ -841,7 +958,8 @@ class Viewer:
             self._set_gui_values(frames=frames, tool_frame=tool_frame, com=com)
 
     def show_path(self, points, color: Any = _PATH_COLOUR, *, name: str = "path", width: float | None = None):
-        """Draws a polyline through ``points`` ((N, 3), base frame), e.g. the tool's path
+        """Draws a polyline through ``points`` ((N, 3), base frame; world frame for a
+        floating robot), e.g. the tool's path
         ``robot.forward_kinematics(result.q)[:, :3, 3]``. A second call with the same
         ``name`` replaces it. Returns the viser scene handle (``.remove()`` deletes it)."""
         p = np.asarray(points, dtype=float)
@@ -861,14 +979,15 @@ class Viewer:
             return self._server.scene.add_line_segments(f"/paths/{_scene_name(name)}", segments, rgb, thickness=thickness)
 
     def show_wrench(self, link: str | None, wrench, *, scale: float | None = None):
-        """Draws the wrench ``[f; m]`` (6, base-frame axes) at the origin of ``link`` (the
-        tool link when None): the force as a red arrow of ``scale`` metres per newton, the
+        """Draws the wrench ``[f; m]`` (6, base-frame axes; world axes for a floating robot)
+        at the origin of ``link`` (the tool link when None; a robot without a tool needs a
+        link name): the force as a red arrow of ``scale`` metres per newton, the
         moment as a blue arrow of ``scale`` metres per newton-metre (default: the arrow of
         the larger of ‖f‖ and ‖m‖ a quarter of the robot's size). The arrows follow the link
         as the robot moves. ``wrench=None`` removes the link's wrench. Returns the viser
         scene handle."""
-        if link is None:
-            link = self.robot.tool_link
+        if link is None and self._has_tool:
+            link = self._tree.tool_link
         if not isinstance(link, str) or link not in self._link_index:
             raise ValueError(f"link: expected one of the robot's link names ({', '.join(self.robot.link_names)}), got {link!r}")
         with self._lock:
@@ -913,7 +1032,8 @@ class Viewer:
 
     def play(self, result, speed: float = 1.0, *, loop: bool = False, wait: bool = True) -> None:
         """Plays a simulation in real time (times ``speed``): ``result`` is a
-        :class:`robodyn.SimulationResult` (or anything with ``t`` and ``q``). The page gets
+        :class:`robodyn.SimulationResult` or a floating robot's ``FloatingSimulationResult``
+        (or anything with ``t``, shape (N,), and ``q``, (N, n) or (N, nq)). The page gets
         a time slider (dragging it pauses and shows that instant) and a play/pause button.
         ``loop``: start over at the end; ``wait``: return when the run has been played
         (with ``loop``, never: Ctrl-C stops it), else play in the background.
@@ -922,10 +1042,15 @@ class Viewer:
             raise ValueError(f"result: expected a SimulationResult (with t and q), got {type(result).__name__}")
         t = np.asarray(result.t, dtype=float).reshape(-1)
         qs = np.asarray(result.q, dtype=float)
-        if qs.ndim != 2 or qs.shape[1] != self.robot.n or len(qs) == 0 or len(t) != len(qs):
-            raise ValueError(f"result: expected q of shape (N, {self.robot.n}) and t of shape (N,), got {qs.shape} and {t.shape}")
+        if qs.ndim != 2 or qs.shape[1] != self._nq or len(qs) == 0 or len(t) != len(qs):
+            raise ValueError(f"result: expected q of shape (N, {self._nq}) and t of shape (N,), got {qs.shape} and {t.shape}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(qs))) or np.any(np.diff(t) < 0):
             raise ValueError("result: expected finite samples at increasing times")
+        if self._floating:
+            try:
+                self.robot.link_poses(qs)  # the robot's check of every row's quaternion
+            except ValueError as e:
+                raise ValueError(f"result: {e}") from None
         if not (isinstance(speed, (int, float, np.floating)) and not isinstance(speed, bool) and math.isfinite(speed) and speed > 0):
             raise ValueError(f"speed: expected a positive number, got {speed!r}")
         for name, value in [("loop", loop), ("wait", wait)]:
@@ -1020,8 +1145,7 @@ class Viewer:
         t0, t1 = float(pb.t[0]), float(pb.t[-1])
         step = (t1 - t0) / max(len(pb.t) - 1, 1) if t1 > t0 else 1.0
         if self._gui_playback is not None:
-            for handle in self._gui_playback.values():
-                handle.remove()
+            self._gui_playback["folder"].remove()  # and the controls in it
         folder = gui.add_folder("Playback")
         with folder:
             slider = gui.add_slider("t (s)", min=t0, max=max(t1, t0 + step), step=step, initial_value=t0)
@@ -1056,15 +1180,18 @@ class Viewer:
             pb.speed = float(speed.value)
             pb.clock = time.monotonic() - (now - pb.t[0]) / pb.speed
 
-    def _set_gui_values(self, *, joints=None, frames=None, tool_frame=None, com=None, time=None, playing=None) -> None:
+    def _set_gui_values(self, *, q=None, frames=None, tool_frame=None, com=None, time=None, playing=None) -> None:
         """Mirrors the state in the page's controls without triggering their callbacks."""
         if self._closed:
             return
         with self._lock:
             self._updating_gui = True
             try:
-                if joints is not None:
-                    for s, v in zip(self._joint_sliders, joints):
+                if q is not None:
+                    values = list(q[self._joints])
+                    if self._floating:
+                        values = self._base_values(q) + values
+                    for s, v in zip(self._base_sliders + self._joint_sliders, values):
                         s.value = float(np.clip(v, s.min, s.max))
                 if frames is not None:
                     self._gui_frames.value = bool(frames)
@@ -1122,8 +1249,9 @@ def show(robot, q=None, **kwargs) -> Viewer:
 
 
 def _attach() -> None:
-    """Makes ``show`` a method of Robot, and has ``Robot.from_urdf`` and
-    ``Robot.from_urdf_string`` record the file (or text) each robot came from."""
+    """Makes ``show`` a method of Robot and FloatingRobot, and has ``Robot.from_urdf`` and
+    ``Robot.from_urdf_string`` record the file (or text) each robot, fixed or floating, came
+    from."""
     import functools
     import inspect
 
@@ -1134,12 +1262,15 @@ def _attach() -> None:
 
     robot_show.__doc__ = (
         "Shows the robot at ``q`` in a 3-D viewer in the web browser and returns the "
-        ":class:`robodyn.viewer.Viewer` (its address is ``viewer.url``); the keyword arguments "
+        ":class:`robodyn.viewer.Viewer` (its address is ``viewer.url``). ``q``: n values, or nq "
+        "for a floating robot, whose base is drawn where q puts it (by default zeros, or the "
+        "floating robot's ``neutral()``, the joints clipped into their limits); the keyword arguments "
         "are the Viewer's (``port``, ``host``, ``open``, ``package_dirs``, ``urdf``, ...). Needs "
         "viser: ``pip install 'robodyn[viewer]'``."
     )
     robot_show.__name__ = robot_show.__qualname__ = "show"
     Robot.show = robot_show
+    FloatingRobot.show = robot_show
 
     original_from_urdf = Robot.__dict__["from_urdf"]
     original_from_urdf_string = Robot.__dict__["from_urdf_string"]
@@ -1151,8 +1282,6 @@ def _attach() -> None:
     @functools.wraps(load_file)
     def from_urdf(path, *args, **kwargs):
         robot = load_file(path, *args, **kwargs)
-        if not isinstance(robot, Robot):  # a FloatingRobot
-            return robot
         try:
             _record_source(robot, os.path.abspath(os.fspath(path)), None)
         except TypeError:
@@ -1162,7 +1291,7 @@ def _attach() -> None:
     @functools.wraps(load_text)
     def from_urdf_string(xml, *args, **kwargs):
         robot = load_text(xml, *args, **kwargs)
-        if isinstance(xml, str) and isinstance(robot, Robot):
+        if isinstance(xml, str):
             _record_source(robot, None, xml)
         return robot
 

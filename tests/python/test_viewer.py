@@ -553,7 +553,7 @@ def test_a_floating_robots_simulation_and_trajectories_play_with_the_base_moving
         path = np.array([robot.interpolate(q0, q1, s) for s in np.linspace(0, 1, 6)])
         v.play(SimpleNamespace(t=np.linspace(0.0, 0.05, 6), q=path), speed=1.0)
         assert_posed(v, path[-1])
-        assert np.allclose(v.q, q1, atol=1e-9)
+        assert np.allclose(base_pose(robot, v.q), base_pose(robot, q1), atol=1e-9) and np.allclose(v.q[7:], q1[7:])
 
 
 @needs_viser
