@@ -263,6 +263,36 @@ class FloatingRobot:
         """q with its quaternion scaled to unit norm."""
     def forward_kinematics(self, q: npt.ArrayLike, link: str | None = None) -> _FloatArray:
         """The 4×4 pose of the tool (or of the named link) in the world."""
+    def inverse_kinematics(
+        self,
+        T: npt.ArrayLike | Mapping[str, npt.ArrayLike],
+        q0: npt.ArrayLike | None = None,
+        link: str | None = None,
+        mask: Sequence[float] | npt.ArrayLike | Mapping[str, Sequence[float] | npt.ArrayLike] | None = None,
+        tol: float = 1e-10,
+        max_iter: int = 50,
+        max_restarts: int = 100,
+        joint_limits: bool = True,
+        seed: int | None = None,
+        base: Literal["free", "fixed"] = "free",
+    ) -> IKResult:
+        """Whole-body inverse kinematics: a configuration q (nq values) that puts the tool
+        (or the named link) at the pose T (4×4, world frame), or several frames at once
+        with T a dict {link name: 4×4} (the feet where they stand and a hand at its
+        target), by the Levenberg–Marquardt solver of `Robot.inverse_kinematics` on the
+        stacked errors e_k = [p_d − p; log(R_d Rᵀ)] in world axes, stepping on the
+        configuration manifold (the base by the exponential map of SE(3)).
+
+        `base="free"` lets the base move with the joints; `base="fixed"` holds it at q0's
+        pose (the neutral pose without q0). `mask` six weights ≥ 0 of the rows
+        [x, y, z, ωx, ωy, ωz] (world axes) for every target, or a dict {link name: six
+        weights} (links not named there get all ones); [1, 1, 1, 0, 0, 0] makes a point
+        target. `q0` the start (default: the neutral base and the middle of the joint
+        limits); the other settings as in `Robot.inverse_kinematics`. T of shape (N, 4, 4)
+        (or dict values of that shape) solves N target sets in parallel without the GIL
+        (`q0` (nq,) or (N, nq)); set k uses the seed `seed + k`, so a batch equals the
+        single solves. Returns an `IKResult` whose `q` has nq values (rows of nq).
+        """
     def link_poses(self, q: npt.ArrayLike) -> _FloatArray:
         """The world pose of every link frame, shape (links, 4, 4)."""
     def jacobian(self, q: npt.ArrayLike, frame: _JacobianFrame = "world", link: str | None = None) -> _FloatArray:
@@ -1279,14 +1309,16 @@ class SimulationResult:
 
 @final
 class IKResult:
-    """The answer of `Robot.inverse_kinematics`: `q` the joint vector (the best found when
-    the solve failed), `success` whether the weighted residual reached `tol`, `iterations`
-    over all attempts, `restarts` used, `residual` √(eᵀ W e) at `q` (m and rad). For a batch
-    of N targets: `q` (N, n) and arrays of N for the others."""
+    """The answer of `Robot.inverse_kinematics` and `FloatingRobot.inverse_kinematics`: `q`
+    the joint vector or configuration (the best found when the solve failed), `success`
+    whether the weighted residual reached `tol`, `iterations` over all attempts, `restarts`
+    used, `residual` √(eᵀ W e) at `q` (m and rad). For a batch of N targets: `q` (N, n) or
+    (N, nq) and arrays of N for the others."""
 
     @property
     def q(self) -> _FloatArray:
-        """The joint vector, shape (n,) or (N, n) (the best found where a solve failed)."""
+        """The joint vector (n,) or configuration (nq,), or (N, ·) for a batch (the best found
+        where a solve failed)."""
     @property
     def success(self) -> bool | npt.NDArray[np.bool_]:
         """Whether the weighted residual reached `tol`: a bool, or (N,) bools."""

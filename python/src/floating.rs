@@ -46,7 +46,7 @@ impl PyFloatingRobot {
         self.inner.fixed_base()
     }
 
-    fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
+    pub(crate) fn link_arg(&self, link: Option<&str>) -> PyResult<Option<usize>> {
         link.map(|name| self.fixed().link_index("link", name))
             .transpose()
             .map_err(to_py_err)

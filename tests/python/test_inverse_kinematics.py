@@ -165,3 +165,102 @@ def test_a_batch_row_with_a_bad_pose_is_named():
     T[1, :3, :3] *= 2
     with pytest.raises(ValueError, match=r"T\[1\]"):
         models.puma560().inverse_kinematics(T)
+
+
+# --------------------------------------------------------------------------------------
+# Whole-body inverse kinematics of floating robots
+
+
+def _floating(name: str) -> robodyn.FloatingRobot:
+    import robot_data
+
+    root = robot_data.robots_dir()
+    if root is None:
+        pytest.skip("example-robot-data's URDFs not found")
+    rel = {"solo12": "solo_description/robots/solo12.urdf", "talos": "talos_data/robots/talos_reduced.urdf"}[name]
+    return robodyn.Robot.from_urdf(f"{root}/{rel}", floating_base=True)
+
+
+SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+POINT = [1, 1, 1, 0, 0, 0]
+
+
+def test_solo_feet_and_trunk_reach_their_targets_with_the_base_free():
+    """Four feet (points) and the trunk (a full pose) at those of random configurations:
+    18 equations in 18 unknowns, reached to 1e-10 with the quaternion of unit norm."""
+    robot = _floating("solo12")
+    goals = np.array([robot.random_configuration(seed=k) for k in range(50)])
+    links = SOLO_FEET + ["base_link"]
+    index = {name: k for k, name in enumerate(robot.link_names)}
+    poses = robot.link_poses(goals)
+    T = {name: poses[:, index[name]] for name in links}
+    res = robot.inverse_kinematics(T, mask={f: POINT for f in SOLO_FEET}, seed=2)
+    assert res.q.shape == (50, robot.nq)
+    assert res.success.mean() >= 0.95, f"{res.success.sum()} of 50 reached"
+    ok = res.success
+    reached = robot.link_poses(res.q[ok])
+    for name in SOLO_FEET:
+        dp = np.linalg.norm(reached[:, index[name], :3, 3] - T[name][ok, :3, 3], axis=-1)
+        assert np.all(dp <= 1e-10), f"{name}: {dp.max():.2e} m"
+    dp, dr = _pose_distance(reached[:, index["base_link"]], T["base_link"][ok])
+    assert np.all(dp <= 1e-10) and np.all(dr <= 1e-10)
+    assert np.allclose(np.linalg.norm(res.q[:, 3:7], axis=1), 1.0, atol=1e-12, rtol=0)
+    assert np.all(res.residual[ok] <= 1e-10) and np.all(res.residual[~ok] > 1e-10)
+
+
+def test_talos_stands_on_its_soles_and_reaches_with_a_hand():
+    """Both soles kept where they stand (full poses) while the left wrist moves 10 cm
+    forward: the base and all 32 joints move together; held still, the base stays put."""
+    robot = _floating("talos")
+    q0 = robot.neutral()
+    q0[2] = 1.0
+    index = {name: k for k, name in enumerate(robot.link_names)}
+    poses = robot.link_poses(q0)
+    hand = poses[index["arm_left_7_link"]].copy()
+    hand[:3, 3] += [0.1, 0.0, 0.05]
+    T = {"left_sole_link": poses[index["left_sole_link"]], "right_sole_link": poses[index["right_sole_link"]], "arm_left_7_link": hand}
+    res = robot.inverse_kinematics(T, q0, mask={"arm_left_7_link": POINT}, seed=0)
+    assert res.success, res
+    reached = robot.link_poses(res.q)
+    for sole in ["left_sole_link", "right_sole_link"]:
+        dp, dr = _pose_distance(reached[index[sole]], T[sole])
+        assert dp <= 1e-10 and dr <= 1e-10, (sole, dp, dr)
+    assert np.linalg.norm(reached[index["arm_left_7_link"], :3, 3] - hand[:3, 3]) <= 1e-10
+    lo, hi = robot.fixed_base.qlim
+    assert np.all((res.q[7:] >= lo) & (res.q[7:] <= hi))
+    # The base held at q0: only the joints move, the base's seven coordinates stay bit for bit.
+    held = robot.inverse_kinematics({"arm_left_7_link": hand}, q0, mask=POINT, base="fixed", seed=0)
+    assert held.success, held
+    assert np.array_equal(held.q[:7], q0[:7])
+    assert np.linalg.norm(robot.forward_kinematics(held.q, "arm_left_7_link")[:3, 3] - hand[:3, 3]) <= 1e-10
+
+
+def test_floating_batches_equal_single_solves_and_bad_input_is_named():
+    robot = _floating("solo12")
+    goals = np.array([robot.random_configuration(seed=10 + k) for k in range(6)])
+    T = robot.forward_kinematics(goals, "FL_FOOT")
+    q0 = robot.neutral()
+    batch = robot.inverse_kinematics(T, q0, link="FL_FOOT", mask=POINT, seed=4)
+    assert batch.q.shape == (6, robot.nq) and batch.success.all()
+    for k in range(6):
+        one = robot.inverse_kinematics(T[k], q0, link="FL_FOOT", mask=POINT, seed=4 + k)
+        assert np.array_equal(one.q, batch.q[k])
+        assert one.iterations == batch.iterations[k] and one.residual == batch.residual[k]
+    # Target sets by dict, batched: the same as the single-link form.
+    by_dict = robot.inverse_kinematics({"FL_FOOT": T}, q0, mask={"FL_FOOT": POINT}, seed=4)
+    assert np.array_equal(by_dict.q, batch.q)
+    bad = [
+        (dict(T=T[0], base="moving"), "base"),
+        (dict(T={"nope": T[0]}), "nope"),
+        (dict(T={"FL_FOOT": T[0]}, link="FR_FOOT"), "link"),
+        (dict(T={}), "T"),
+        (dict(T={"FL_FOOT": T[0], "FR_FOOT": T}), "FR_FOOT"),
+        (dict(T={"FL_FOOT": T[0]}, mask={"FR_FOOT": POINT}), "mask"),
+        (dict(T=T[0], link="FL_FOOT", mask=[1, -1, 1, 1, 1, 1]), "mask"),
+        (dict(T=T[0], link="FL_FOOT", q0=np.zeros(robot.nq - 1)), "q0"),
+        (dict(T=T[0], link="FL_FOOT", q0=np.r_[0, 0, 0, 0, 0, 0, 2.0, np.zeros(12)]), "root_joint"),
+        (dict(T=T[0]), "link"),  # Solo's tree has leaves and no tool
+    ]
+    for kwargs, word in bad:
+        with pytest.raises(ValueError, match=word):
+            robot.inverse_kinematics(**kwargs)
