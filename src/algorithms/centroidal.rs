@@ -96,7 +96,7 @@ fn unit_motion(kind: JointKind, z: &Vec3, p: &Vec3) -> (Vec3, Vec3) {
 /// The checks and the passes every algorithm here starts with: the joint poses at `q` and
 /// the subtree sums (with the rotational inertias when `rotational`); returns the total mass
 /// (an error for none) and the first moment h.
-fn poses_and_sums(
+pub(crate) fn poses_and_sums(
     robot: &Robot,
     ws: &mut Workspace,
     q: &[f64],
@@ -150,16 +150,8 @@ pub fn centroidal_momentum_matrix<'w>(
     let (total, h) = poses_and_sums(robot, ws, q, true)?;
     let c = h / total;
     sized(&mut ws.centroidal, 6, n);
-    for (j, joint) in robot.joints.iter().enumerate() {
-        let m = &ws.o_m_i[j];
-        let (w, v) = unit_motion(joint.kind, &joint.axis_in(m), &m.trans);
-        let (mass, hj, k) = (
-            ws.subtree_mass[j],
-            ws.subtree_moment[j],
-            &ws.subtree_inertia[j],
-        );
-        let p = v * mass - hj.cross(&w);
-        let l = k * w + hj.cross(&v) - c.cross(&p);
+    for j in 0..n {
+        let (p, l) = centroidal_column(robot, ws, j, &c);
         write_column(&mut ws.centroidal, j, &p, &l);
     }
     check_output(
@@ -168,6 +160,21 @@ pub fn centroidal_momentum_matrix<'w>(
         &[("q", q)],
     )?;
     Ok(&ws.centroidal)
+}
+
+/// Column j of A_g about the point `c` (base axes), [p; L_O − c × p], from the joint poses
+/// and the subtree sums in `ws`.
+#[inline]
+pub(crate) fn centroidal_column(robot: &Robot, ws: &Workspace, j: usize, c: &Vec3) -> (Vec3, Vec3) {
+    let (joint, m) = (&robot.joints[j], &ws.o_m_i[j]);
+    let (w, v) = unit_motion(joint.kind, &joint.axis_in(m), &m.trans);
+    let (mass, hj, k) = (
+        ws.subtree_mass[j],
+        ws.subtree_moment[j],
+        &ws.subtree_inertia[j],
+    );
+    let p = v * mass - hj.cross(&w);
+    (p, k * w + hj.cross(&v) - c.cross(&p))
 }
 
 /// Ȧ_g (6×n), the time derivative of the centroidal momentum matrix along q̇ (Pinocchio's

@@ -12,8 +12,15 @@ use super::free_joint::{self, NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::forward_kinematics::joint_poses;
 use crate::error::{check_output, Error, Result};
-use crate::spatial::{skew, Force, Inertia, Vec3};
+use crate::spatial::{skew, Force, Inertia, Mat3, Vec3};
 use crate::workspace::Workspace;
+
+/// The three rows (of `nv` values) of a 3 × nv row-major block.
+fn rows3(block: &mut [f64], nv: usize) -> [&mut [f64]; 3] {
+    let (a, rest) = block.split_at_mut(nv);
+    let (b, c) = rest.split_at_mut(nv);
+    [a, b, c]
+}
 
 impl FloatingRobot {
     /// The total mass, or an error for a massless robot.
@@ -51,11 +58,11 @@ impl FloatingRobot {
 
     /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame).
     ///
-    /// The tree's own A_g (the fixed-base centroidal map: subtree masses, first moments and
-    /// rotational inertias about the base origin, summed once) gives the joint columns,
-    /// moved from the tree's centre of mass c_t to the whole robot's c (k ← k + (c_t − c) × l);
-    /// the base columns are the whole robot's inertia (those sums and the base body's)
-    /// times the base's unit twists. Both are rotated into the world.
+    /// The tree's subtree masses, first moments and rotational inertias about the base
+    /// origin (summed once, as for the fixed-base centroidal map) give the joint columns
+    /// about the whole robot's centre of mass c; the base columns are the whole robot's
+    /// inertia (those sums and the base body's) times the base's unit twists. Both are
+    /// rotated into the world.
     pub fn centroidal_map_into(
         &self,
         ws: &mut Workspace,
@@ -71,8 +78,7 @@ impl FloatingRobot {
         if tree_mass <= 0.0 {
             return self.centroidal_map_by_composites(ws, q, out, total);
         }
-        crate::algorithms::centroidal::centroidal_momentum_matrix(tree, ws, &q[NQ..])?;
-        let ag = &ws.centroidal;
+        crate::algorithms::centroidal::poses_and_sums(tree, ws, &q[NQ..], true)?;
         let mut whole = self.base_inertia;
         for (i, joint) in tree.joints.iter().enumerate() {
             if joint.parent.is_none() {
@@ -82,25 +88,33 @@ impl FloatingRobot {
             }
         }
         let c = whole.h / total;
-        let c_tree = (whole.h - self.base_inertia.h) / tree_mass;
-        let shift = c_tree - c;
         let rb = free_joint::pose(q).rot;
-        for j in 0..self.n() {
-            let l = Vec3::new(ag[(0, j)], ag[(1, j)], ag[(2, j)]);
-            let k = Vec3::new(ag[(3, j)], ag[(4, j)], ag[(5, j)]) + shift.cross(&l);
-            let (l, k) = (rb * l, rb * k);
-            for r in 0..3 {
-                out[r * nv + NV + j] = l[r];
-                out[(3 + r) * nv + NV + j] = k[r];
-            }
+        let (top, bottom) = out.split_at_mut(3 * nv);
+        let [r0, r1, r2] = rows3(top, nv);
+        let [r3, r4, r5] = rows3(bottom, nv);
+        // The base block in base axes, the whole robot's inertia at unit twists moved to c:
+        // [m·1, −m[c]ₓ; 0, I_c] (h = m c), I_c = I_o − m[c]ₓᵀ[c]ₓ; rotated, [m R_b, −m R_b[c]ₓ; 0, R_b I_c].
+        let m = whole.mass;
+        let ic = whole.io - (Mat3::identity() * c.dot(&c) - c * c.transpose()) * m;
+        let lin = rb * skew(&c) * -m;
+        let ang = rb * ic;
+        for k in 0..3 {
+            let (a, b) = (rb.column(k) * m, lin.column(k));
+            let w = ang.column(k);
+            (r0[k], r1[k], r2[k]) = (a[0], a[1], a[2]);
+            (r3[k], r4[k], r5[k]) = (0.0, 0.0, 0.0);
+            (r0[3 + k], r1[3 + k], r2[3 + k]) = (b[0], b[1], b[2]);
+            (r3[3 + k], r4[3 + k], r5[3 + k]) = (w[0], w[1], w[2]);
         }
-        for k in 0..NV {
-            let f = whole.mul_motion(&unit_twist(k));
-            let (l, kc) = (rb * f.lin, rb * (f.ang - c.cross(&f.lin)));
-            for r in 0..3 {
-                out[r * nv + k] = l[r];
-                out[(3 + r) * nv + k] = kc[r];
-            }
+        let columns = r0[NV..]
+            .iter_mut()
+            .zip(&mut r1[NV..])
+            .zip(&mut r2[NV..])
+            .zip(r3[NV..].iter_mut().zip(&mut r4[NV..]).zip(&mut r5[NV..]));
+        for (j, (((o0, o1), o2), ((o3, o4), o5))) in columns.enumerate() {
+            let (l, k) = crate::algorithms::centroidal::centroidal_column(tree, ws, j, &c);
+            let (l, k) = (rb * l, rb * k);
+            (*o0, *o1, *o2, *o3, *o4, *o5) = (l[0], l[1], l[2], k[0], k[1], k[2]);
         }
         check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
         Ok(free_joint::pose(q).act_point(&c))
