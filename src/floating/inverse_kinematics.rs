@@ -405,7 +405,7 @@ impl FloatingRobot {
     ) -> Result<()> {
         crate::threads::check()?;
         check_options(opts)?;
-        if per_row == 0 || targets.len() % per_row != 0 {
+        if per_row == 0 || !targets.len().is_multiple_of(per_row) {
             return Err(Error::shape(
                 "targets",
                 format!("rows of {per_row} targets (at least one)"),
