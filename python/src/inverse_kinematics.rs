@@ -222,9 +222,11 @@ fn start_arg(
     match (i.rows, batched) {
         (None, _) => {}
         (Some(k), true) if k == m => {}
-        (Some(k), true) => return Err(PyValueError::new_err(format!(
+        (Some(k), true) => {
+            return Err(PyValueError::new_err(format!(
             "q0: expected shape ({width},) or ({m}, {width}) for {m} targets, got ({k}, {width})"
-        ))),
+        )))
+        }
         (Some(k), false) => {
             return Err(PyValueError::new_err(format!(
                 "q0: expected shape ({width},) for one target, got ({k}, {width})"

@@ -80,33 +80,44 @@ impl FloatingRobot {
         self.check_state(ws, q, &[])?;
         super::configuration::check_room(out, 6 * self.nv())?;
         let (nv, n) = (self.nv(), self.n());
-        let qj = &q[NQ..];
-        let local = forward_kinematics::frame_pose(&self.tree, ws, qj, link)?;
-        let jt = jacobian::jacobian(&self.tree, ws, qj, link, JacobianFrame::Base)?;
+        let tree = &self.tree;
+        let body = tree.links[tree.target_link(link)?].joint;
+        // One pass of forward kinematics; the tree's columns (only the chain's are not
+        // zero) rotated in the kernel, the base's in closed form.
+        forward_kinematics::joint_poses(tree, ws, &q[NQ..])?;
+        let local = forward_kinematics::target_pose(tree, ws, link);
         let rb = free_joint::pose(q).rot;
-        // Rows are rotated by `rot`: R_b for world axes, R_lᵀ for the frame's own.
-        let (rot, base_rot) = match frame {
-            JacobianFrame::Base => (rb, rb),
-            JacobianFrame::Tool => (local.rot.transpose(), local.rot.transpose()),
+        // Rows rotated by `rot`: R_b for world axes, R_lᵀ for the frame's own (R = R_b R_l).
+        let rot = match frame {
+            JacobianFrame::Base => rb,
+            JacobianFrame::Tool => local.rot.transpose(),
         };
-        let lin = base_rot * -skew(&local.trans);
+        let mut jt = std::mem::take(&mut ws.jacobian);
+        jacobian::point_jacobian_into(
+            tree,
+            ws,
+            body,
+            &local.trans,
+            Some(&rot.transpose()),
+            &mut jt,
+        );
+        let lin = rot * -skew(&local.trans);
         let mut put = |r: usize, c: usize, x: f64| out[r * nv + c] = x;
         for i in 0..3 {
             for k in 0..3 {
-                put(i, k, base_rot[(i, k)]);
+                put(i, k, rot[(i, k)]);
                 put(i, 3 + k, lin[(i, k)]);
                 put(3 + i, k, 0.0);
-                put(3 + i, 3 + k, base_rot[(i, k)]);
+                put(3 + i, 3 + k, rot[(i, k)]);
             }
         }
-        for c in 0..n {
-            let v = rot * jt.fixed_view::<3, 1>(0, c);
-            let w = rot * jt.fixed_view::<3, 1>(3, c);
-            for i in 0..3 {
-                put(i, NV + c, v[i]);
-                put(3 + i, NV + c, w[i]);
+        for (row, out_row) in out.chunks_exact_mut(nv).enumerate() {
+            for (o, col) in out_row[NV..].iter_mut().zip(jt.as_slice().chunks_exact(6)) {
+                *o = col[row];
             }
         }
+        debug_assert_eq!(jt.ncols(), n);
+        ws.jacobian = jt;
         crate::error::check_output("jacobian", out, &[("q", q)])
     }
 
