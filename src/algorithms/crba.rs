@@ -23,28 +23,30 @@ use nalgebra::DMatrix;
 ///
 /// # Safety
 ///
-/// `h` holds n × n entries and j and both columns are below n.
+/// As [`set_one`], for j and both columns.
 #[inline(always)]
-unsafe fn set_pair<T: Real>(h: &mut [T], n: usize, j: usize, cols: [usize; 2], x: [T; 2]) {
+unsafe fn set_pair<T: Real>(h: &mut [T], stride: usize, j: usize, cols: [usize; 2], x: [T; 2]) {
     for (c, v) in cols.into_iter().zip(x) {
         // SAFETY: the caller's guarantee, for each column.
-        unsafe { set_one(h, n, j, c, v) };
+        unsafe { set_one(h, stride, j, c, v) };
     }
 }
 
-/// Entries (j, c) and (c, j) of H, stored without bounds checks: the walk's stores are
-/// most of what the compiler checks otherwise (4 % of the instructions of a call).
+/// Entries (j, c) and (c, j) of H (rows `stride` apart), stored without bounds checks: the
+/// walk's stores are most of what the compiler checks otherwise (4 % of the instructions of
+/// a call).
 ///
 /// # Safety
 ///
-/// `h` holds n × n entries and j and c are below n.
+/// j and c are below n, and `h` holds stride·(n − 1) + n entries, stride ≥ n.
 #[inline(always)]
-unsafe fn set_one<T: Real>(h: &mut [T], n: usize, j: usize, c: usize, x: T) {
-    debug_assert!(j < n && c < n && h.len() == n * n);
-    // SAFETY: j + n·c and c + n·j are below n², the length of h (the caller's guarantee).
+unsafe fn set_one<T: Real>(h: &mut [T], stride: usize, j: usize, c: usize, x: T) {
+    debug_assert!(j.max(c) * (stride + 1) < h.len());
+    // SAFETY: j + stride·c and c + stride·j are at most (n − 1)(stride + 1), below the length
+    // of h (the caller's guarantee).
     unsafe {
-        *h.get_unchecked_mut(j + n * c) = x;
-        *h.get_unchecked_mut(c + n * j) = x;
+        *h.get_unchecked_mut(j + stride * c) = x;
+        *h.get_unchecked_mut(c + stride * j) = x;
     }
 }
 
@@ -67,11 +69,12 @@ pub(crate) fn crba_of<T: Real>(
     ic: &mut [InertiaT<T>],
     h: &mut [T],
 ) {
-    crba_with_root(robot, q, li_m_i, sin_q, cos_q, ic, h, None);
+    crba_with_root(robot, q, li_m_i, sin_q, cos_q, ic, h, robot.n(), None);
 }
 
-/// [`crba_of`], also leaving in `root_forces[i]` (when given) each column's force Fᵢ carried
-/// past its branch's root joint into the base frame (the base rows of a floating base's H).
+/// [`crba_of`] into the n × n block of `h` whose rows are `stride` apart (`stride` = n: all of
+/// h), also leaving in `root_forces[i]` (when given) each column's force Fᵢ carried past its
+/// branch's root joint into the base frame (the base rows of a floating base's H).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn crba_with_root<T: Real>(
@@ -82,16 +85,25 @@ pub(crate) fn crba_with_root<T: Real>(
     cos_q: &mut [T],
     ic: &mut [InertiaT<T>],
     h: &mut [T],
+    stride: usize,
     mut root_forces: Option<&mut [ForceT<T>]>,
 ) {
     let n = robot.n();
+    debug_assert!(stride >= n, "a row stride of at least n");
     local_poses_of(robot, q, sin_q, cos_q, li_m_i);
-    let (li_m_i, ic, h) = (&li_m_i[..n], &mut ic[..n], &mut h[..n * n]);
+    let block = if n == 0 { 0 } else { stride * (n - 1) + n };
+    let (li_m_i, ic, h) = (&li_m_i[..n], &mut ic[..n], &mut h[..block]);
     for (i, joint) in robot.joints.iter().enumerate() {
         ic[i] = InertiaT::lift(&joint.inertia);
     }
     if !robot.is_serial() {
-        h.fill(T::ZERO);
+        if stride == n {
+            h.fill(T::ZERO);
+        } else {
+            for row in h.chunks_mut(stride) {
+                row[..n].fill(T::ZERO);
+            }
+        }
     }
     let joints = &robot.joints;
     let mut i = n;
@@ -99,7 +111,7 @@ pub(crate) fn crba_with_root<T: Real>(
         i -= 1;
         let joint = &joints[i];
         let mut f = ic[i].mul_subspace(joint);
-        h[i + n * i] = joint.s_dot(&f) + T::splat(joint.armature());
+        h[i + stride * i] = joint.s_dot(&f) + T::splat(joint.armature());
         if let Some(p) = joint.parent {
             let moved = li_m_i[i].act_inertia_shaped(joint.rotation, &ic[i]);
             ic[p] += moved;
@@ -117,9 +129,9 @@ pub(crate) fn crba_with_root<T: Real>(
                 f = li_m_i[j].act_force_shaped(joints[j].rotation, &f);
                 j = p;
                 let hji = joints[j].s_dot(&f);
-                // SAFETY: h is n × n (sliced above); i < n, and j indexes `joints`
+                // SAFETY: h holds the block (sliced above); i < n, and j indexes `joints`
                 // (checked on the line above), whose length is n.
-                unsafe { set_one(h, n, j, i, hji) };
+                unsafe { set_one(h, stride, j, i, hji) };
             }
             if let Some(rf) = root_forces.as_deref_mut() {
                 rf[i] = li_m_i[j].act_force_shaped(joints[j].rotation, &f);
@@ -128,7 +140,7 @@ pub(crate) fn crba_with_root<T: Real>(
         }
         let other = &joints[k];
         let mut g = ic[k].mul_subspace(other);
-        h[k + n * k] = other.s_dot(&g) + T::splat(other.armature());
+        h[k + stride * k] = other.s_dot(&g) + T::splat(other.armature());
         if let Some(p) = other.parent {
             let moved = li_m_i[k].act_inertia_shaped(other.rotation, &ic[k]);
             ic[p] += moved;
@@ -137,21 +149,22 @@ pub(crate) fn crba_with_root<T: Real>(
         let mut j = joint.parent.unwrap_or(k);
         if j == k {
             let hki = other.s_dot(&f);
-            // SAFETY: h is n × n; i < n, and k indexes `joints` (checked above).
-            unsafe { set_one(h, n, k, i, hki) };
+            // SAFETY: h holds the block; i < n, and k indexes `joints` (checked above).
+            unsafe { set_one(h, stride, k, i, hki) };
         } else {
             g = li_m_i[k].act_force_shaped(other.rotation, &g);
             let x = joints[j].s_dot_pair(&[f, g]);
-            // SAFETY: h is n × n; i < n, and j and k index `joints` (checked), of length n.
-            unsafe { set_pair(h, n, j, [i, k], x) };
+            // SAFETY: h holds the block; i < n, and j and k index `joints` (checked), of
+            // length n.
+            unsafe { set_pair(h, stride, j, [i, k], x) };
         }
         let mut fg = [f, g];
         while let Some(p) = joints[j].parent {
             fg = li_m_i[j].act_forces_shaped(joints[j].rotation, &fg);
             j = p;
             let x = joints[j].s_dot_pair(&fg);
-            // SAFETY: as above: j and k index `joints` (checked), i < n, h is n × n.
-            unsafe { set_pair(h, n, j, [i, k], x) };
+            // SAFETY: as above: j and k index `joints` (checked), i < n, h holds the block.
+            unsafe { set_pair(h, stride, j, [i, k], x) };
         }
         if let Some(rf) = root_forces.as_deref_mut() {
             let [a, b] = li_m_i[j].act_forces_shaped(joints[j].rotation, &fg);

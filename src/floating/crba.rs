@@ -48,7 +48,7 @@ dispatched! {
         let Workspace { li_m_i, sin_q, cos_q, ic, f, mass_matrix, .. } = ws;
         let h = mass_matrix.as_mut_slice();
         view!(q, li_m_i, sin_q, cos_q, ic, h, f);
-        crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, Some(f));
+        crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, tree.n(), Some(f));
     }
 }
 
@@ -84,20 +84,30 @@ pub(crate) fn floating_crba_of<T: Real>(
     sin_q: &mut [T],
     cos_q: &mut [T],
     ic: &mut [InertiaT<T>],
-    h: &mut [T],
     f: &mut [ForceT<T>],
     out: &mut [T],
 ) {
     let tree = &robot.tree;
     let (n, nv) = (tree.n(), robot.nv());
-    crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, Some(f));
+    let out = &mut out[..nv * nv];
+    // The tree's block in place, rows nv apart.
+    crba_with_root(
+        tree,
+        q,
+        li_m_i,
+        sin_q,
+        cos_q,
+        ic,
+        &mut out[NV * nv + NV..],
+        nv,
+        Some(f),
+    );
     let mut ic0 = InertiaT::lift(&robot.base_inertia);
     for (i, joint) in tree.joints.iter().enumerate() {
         if joint.parent.is_none() {
             ic0 += li_m_i[i].act_inertia(&ic[i]);
         }
     }
-    let out = &mut out[..nv * nv];
     // The base block, I^c₀ in the free joint's order: [m·1  −[h]ₓ; [h]ₓ  I_o].
     let (m, io) = (ic0.mass, ic0.io);
     let hx = skew(&ic0.h);
@@ -118,28 +128,23 @@ pub(crate) fn floating_crba_of<T: Real>(
         }
         out[(NV + i) * nv..(NV + i) * nv + NV].copy_from_slice(&col);
     }
-    // The tree's block, row by row (H is symmetric: a column is a row).
-    for i in 0..n {
-        out[(NV + i) * nv + NV..(NV + i + 1) * nv].copy_from_slice(&h[i * n..(i + 1) * n]);
-    }
 }
 
 dispatched! {
     /// [`floating_crba_of`] on one state (the tree's q), H into `out`.
     fn crba_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], out: &mut [f64]) {
-        let Workspace { li_m_i, sin_q, cos_q, ic, f, mass_matrix, .. } = ws;
-        let h = mass_matrix.as_mut_slice();
-        view!(q, li_m_i, sin_q, cos_q, ic, h, f, out);
-        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h, f, out);
+        let Workspace { li_m_i, sin_q, cos_q, ic, f, .. } = ws;
+        view!(q, li_m_i, sin_q, cos_q, ic, f, out);
+        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, f, out);
     }
 }
 
 dispatched! {
     /// [`floating_crba_of`] on four states (the tree's q in `lw.q`), H into `out`.
     pub(crate) fn crba_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, out: &mut [F64x4]) {
-        let LaneWorkspace { q, li_m_i, sin_q, cos_q, ic, h, f, .. } = lw;
-        view!(q, li_m_i, sin_q, cos_q, ic, h, f, out);
-        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, h, f, out);
+        let LaneWorkspace { q, li_m_i, sin_q, cos_q, ic, f, .. } = lw;
+        view!(q, li_m_i, sin_q, cos_q, ic, f, out);
+        floating_crba_of(robot, q, li_m_i, sin_q, cos_q, ic, f, out);
     }
 }
 
@@ -185,7 +190,6 @@ impl FloatingRobot {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, nv * nv)?;
-        ws.size_mass_matrix();
         crba_passes(self, ws, &q[NQ..], &mut out[..nv * nv]);
         crate::error::check_output("mass_matrix", out, &[("q", q)])
     }
