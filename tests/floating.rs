@@ -1193,3 +1193,27 @@ mod whole_body_ik {
         assert!(e.contains("targets"), "{e}");
     }
 }
+
+/// A lone floating body (a quadrotor's frame, no joints): H is its spatial inertia in the
+/// free joint's order, [m·1, −[h]ₓ; [h]ₓ, I_o], in one call and in batches.
+#[test]
+fn a_lone_body_has_its_spatial_inertia_as_mass_matrix() {
+    let urdf = r#"<robot name="body"><link name="frame"><inertial><origin xyz="0.1 -0.2 0.05"/>
+      <mass value="2"/><inertia ixx="0.3" ixy="0.01" ixz="0" iyy="0.4" iyz="0" izz="0.5"/></inertial></link></robot>"#;
+    let robot = FloatingRobot::new(Robot::from_urdf_string(urdf, None).unwrap()).unwrap();
+    assert_eq!((robot.n(), robot.nv()), (0, 6));
+    let q = robot.random_configuration(Some(1));
+    let h = robot.mass_matrix(&q).unwrap();
+    let (c, m) = ([0.1, -0.2, 0.05], 2.0);
+    for i in 0..3 {
+        assert_eq!(h[(i, i)], m);
+    }
+    // −[h]ₓ with h = m·c: entry (0, 4) is −(−h_z) = m·c_z, entry (1, 3) = −h_z.
+    assert!((h[(0, 4)] - m * c[2]).abs() < 1e-15 && (h[(1, 3)] + m * c[2]).abs() < 1e-15);
+    assert!((h[(3, 3)] - (0.3 + m * (c[1] * c[1] + c[2] * c[2]))).abs() < 1e-12);
+    let mut batch = vec![0.0; 5 * 36];
+    robot.mass_matrix_rows(&q.repeat(5), &mut batch).unwrap();
+    for row in batch.chunks_exact(36) {
+        assert_eq!(row, h.transpose().as_slice());
+    }
+}

@@ -90,7 +90,8 @@ pub(crate) fn floating_crba_of<T: Real>(
     let tree = &robot.tree;
     let (n, nv) = (tree.n(), robot.nv());
     let out = &mut out[..nv * nv];
-    // The tree's block in place, rows nv apart.
+    // The tree's block in place, rows nv apart (none for a lone body).
+    let block = if n == 0 { nv * nv } else { NV * nv + NV };
     crba_with_root(
         tree,
         q,
@@ -98,7 +99,7 @@ pub(crate) fn floating_crba_of<T: Real>(
         sin_q,
         cos_q,
         ic,
-        &mut out[NV * nv + NV..],
+        &mut out[block..],
         nv,
         Some(f),
     );
