@@ -336,6 +336,63 @@ pub(crate) fn solve_upper_transposed(l: &[f64], n: usize, x: &mut [f64]) {
     }
 }
 
+/// R ← A⁻¹R for the k columns of R (column-major m × k, each column's m values contiguous),
+/// A = LLᵀ with L from [`cholesky_in_place`]: the columns gathered into rows of k values in
+/// `t` (m·k scratch), so that each step of the two substitutions is one row operation over
+/// every column at once (in the CPU's widest path).
+pub(crate) fn solve_factored_columns(l: &[f64], m: usize, r: &mut [f64], k: usize, t: &mut [f64]) {
+    solve_factored_columns_dispatched(l, m, r, k, t)
+}
+
+dispatched! {
+    fn solve_factored_columns_dispatched(l: &[f64], m: usize, r: &mut [f64], k: usize, t: &mut [f64]) {
+        view!(l, r, t);
+        factored_columns(l, m, r, k, t);
+    }
+}
+
+/// The substitutions of [`solve_factored_columns`], for either scalar of the copies.
+#[inline(always)]
+fn factored_columns<T: Real>(l: &[T], m: usize, r: &mut [T], k: usize, t: &mut [T]) {
+    let (r, t) = (&mut r[..m * k], &mut t[..m * k]);
+    for (c, col) in r.chunks_exact(m).enumerate() {
+        for (a, &x) in col.iter().enumerate() {
+            t[a * k + c] = x;
+        }
+    }
+    // L y = b: y_j = t_j / L_jj, then t_a −= L_aj y_j below it.
+    for j in 0..m {
+        let (head, below) = t.split_at_mut((j + 1) * k);
+        let yj = &mut head[j * k..];
+        let inv = T::ONE / l[j * m + j];
+        yj.iter_mut().for_each(|x| *x *= inv);
+        for (a, row) in (j + 1..m).zip(below.chunks_exact_mut(k)) {
+            let minus_laj = -l[j * m + a];
+            row.iter_mut()
+                .zip(&*yj)
+                .for_each(|(x, &y)| *x = minus_laj.mul_add(y, *x));
+        }
+    }
+    // Lᵀ x = y: x_j = t_j / L_jj, then t_a −= L_ja x_j above it.
+    for j in (0..m).rev() {
+        let (above, tail) = t.split_at_mut(j * k);
+        let xj = &mut tail[..k];
+        let inv = T::ONE / l[j * m + j];
+        xj.iter_mut().for_each(|x| *x *= inv);
+        for (a, row) in above.chunks_exact_mut(k).enumerate() {
+            let minus_lja = -l[a * m + j];
+            row.iter_mut()
+                .zip(&*xj)
+                .for_each(|(x, &y)| *x = minus_lja.mul_add(y, *x));
+        }
+    }
+    for (c, col) in r.chunks_exact_mut(m).enumerate() {
+        for (a, x) in col.iter_mut().enumerate() {
+            *x = t[a * k + c];
+        }
+    }
+}
+
 /// x ← A⁻¹x with A = LLᵀ (one column).
 pub(crate) fn solve_factored(l: &[f64], n: usize, x: &mut [f64]) {
     solve_lower(l, n, x, 1);

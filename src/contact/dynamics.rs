@@ -64,8 +64,12 @@ fn solve_psd_columns(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work
         scale = scale.max(work[i * m + i]);
     }
     if dense::cholesky_in_place(work, m) && dense::pivot_ratio(work, m, scale) > 1e-10 {
-        for col in r[..m * k].chunks_exact_mut(m) {
-            dense::solve_factored(work, m, col);
+        if k == 1 {
+            dense::solve_factored(work, m, r);
+        } else {
+            work.resize(m * m + m * k, 0.0);
+            let (l, t) = work.split_at_mut(m * m);
+            dense::solve_factored_columns(l, m, r, k, t);
         }
         return;
     }
@@ -372,28 +376,52 @@ impl ConstrainedDynamics {
         let m = if k == 0 { 0 } else { r2.len() / k };
         let (l, parents) = (self.h.as_slice(), &self.parents);
         dense::ltl_solve_transposed_rows(l, nv, parents, r1, k);
-        if m > 0 {
-            let y = &self.y; // nv rows of m
-            for i in 0..nv {
-                let (yi, zi) = (&y[i * m..(i + 1) * m], &r1[i * k..(i + 1) * k]);
-                for (c, &z) in zi.iter().enumerate() {
-                    if z != 0.0 {
-                        for (x, ya) in r2[c * m..(c + 1) * m].iter_mut().zip(yi) {
-                            *x -= ya * z;
-                        }
-                    }
-                }
+        if m > 0 && k > 0 {
+            // Y = L⁻ᵀJ_cᵀ, nv rows of m. With Z the k right-hand sides after the first solve
+            // (r1, nv rows of k) and R₂ the contact rows (k columns of m): R₂ ← R₂ − ZᵀY,
+            // R₂ ← (G + μ1)⁻¹R₂, Z ← Z + Y R₂ᵀ, the two products dense (matrixmultiply,
+            // strided views of the buffers as they lie).
+            let y = &self.y[..nv * m];
+            let (r1, r2) = (&mut r1[..nv * k], &mut r2[..k * m]);
+            // SAFETY: each view's extent lies in its slice: A = r1 as k × nv (strides 1, k),
+            // B = y as nv × m (m, 1), C = r2 as k × m (m, 1); the slices do not overlap.
+            unsafe {
+                matrixmultiply::dgemm(
+                    k,
+                    nv,
+                    m,
+                    -1.0,
+                    r1.as_ptr(),
+                    1,
+                    k as isize,
+                    y.as_ptr(),
+                    m as isize,
+                    1,
+                    1.0,
+                    r2.as_mut_ptr(),
+                    m as isize,
+                    1,
+                );
             }
             solve_psd_columns(&self.g, m, damping, r2, k, &mut self.work);
-            for i in 0..nv {
-                let yi = &y[i * m..(i + 1) * m];
-                for (c, z) in r1[i * k..(i + 1) * k].iter_mut().enumerate() {
-                    *z += yi
-                        .iter()
-                        .zip(&r2[c * m..(c + 1) * m])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                }
+            // SAFETY: A = y as nv × m (m, 1), B = r2 as m × k (1, m), C = r1 as nv × k (k, 1).
+            unsafe {
+                matrixmultiply::dgemm(
+                    nv,
+                    m,
+                    k,
+                    1.0,
+                    y.as_ptr(),
+                    m as isize,
+                    1,
+                    r2.as_ptr(),
+                    1,
+                    m as isize,
+                    1.0,
+                    r1.as_mut_ptr(),
+                    k as isize,
+                    1,
+                );
             }
         }
         dense::ltl_solve_lower_rows(l, nv, parents, r1, k);
