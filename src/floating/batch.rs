@@ -52,10 +52,11 @@ impl FloatingRobot {
         run_rows(&self.tree, rows, per, out, f).map_err(row_error)
     }
 
-    /// Runs a batch four states at a time: `one(ws, k, out_row)` on single rows, `four(lw,
-    /// rows, out)` on rows k..k + 4 of the inputs (q, then those of nv values), read into
+    /// Runs a batch four states at a time: `one(ws, k, out_row)` on single rows, `four(lw, ws,
+    /// base, out)` on rows k..k + 4 of the inputs (q, then those of nv values), read into
     /// `lw` (the tree's coordinates) and `base` (the free joint's, lanes of q's seven, then
-    /// six per further input), with their outputs (`per` lanes) into `lw.floating`.
+    /// six per further input), with their outputs into `out` (`per` lanes; false: a state the
+    /// lanes could not take).
     /// An error names its row, counted from 0 in these arrays.
     fn lanes_rows<F1, F4>(
         &self,
@@ -68,7 +69,8 @@ impl FloatingRobot {
     ) -> std::result::Result<(), RowError>
     where
         F1: Fn(&mut crate::Workspace, usize, &mut [f64]) -> Result<()> + Sync,
-        F4: Fn(&mut LaneWorkspace, &mut crate::Workspace, &[[F64x4; NQ]; 3]) -> bool + Sync,
+        F4: Fn(&mut LaneWorkspace, &mut crate::Workspace, [&[F64x4]; 3], &mut [F64x4]) -> bool
+            + Sync,
     {
         let (nq, nv) = (self.nq(), self.nv());
         let widths = [nq, nv, nv];
@@ -99,9 +101,15 @@ impl FloatingRobot {
                 lanes::load(r.map(|x| &x[..head]), &mut base[i][..head]);
                 lanes::load(r.map(|x| &x[head..]), &mut tree[i][..n]);
             }
-            lw.floating.resize(per, F64x4::ZERO);
-            if four(lw, ws, &base) {
-                lanes::store(&lw.floating[..per], split_rows(o, per));
+            let mut lanes_out = std::mem::take(&mut lw.floating);
+            lanes_out.resize(per, F64x4::ZERO);
+            let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
+            let done = four(lw, ws, base, &mut lanes_out);
+            if done {
+                lanes::store(&lanes_out[..per], split_rows(o, per));
+            }
+            lw.floating = lanes_out;
+            if done {
                 return Ok(());
             }
             // A state the lanes could not take (a failing pivot): one by one, which
@@ -151,11 +159,8 @@ impl FloatingRobot {
             nv,
             out,
             &|ws, k, o| self.rnea_into(ws, row(q, nq, k), row(v, nv, k), row(a, nv, k), o),
-            &|lw, _, base| {
-                let mut out = std::mem::take(&mut lw.floating);
-                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
-                super::rnea::rnea_lanes(self, lw, base, &mut out);
-                lw.floating = out;
+            &|lw, _, base, out| {
+                super::rnea::rnea_lanes(self, lw, base, out);
                 true
             },
         )
@@ -181,10 +186,8 @@ impl FloatingRobot {
             nv * nv,
             out,
             &|ws, k, o| self.crba_into(ws, row(q, nq, k), o),
-            &|lw, _, _| {
-                let mut out = std::mem::take(&mut lw.floating);
-                super::crba::crba_lanes(self, lw, &mut out);
-                lw.floating = out;
+            &|lw, _, _, out| {
+                super::crba::crba_lanes(self, lw, out);
                 true
             },
         )
@@ -218,13 +221,7 @@ impl FloatingRobot {
             nv,
             out,
             &|ws, k, o| self.aba_into(ws, row(q, nq, k), row(v, nv, k), row(tau, nv, k), o),
-            &|lw, _, base| {
-                let mut out = std::mem::take(&mut lw.floating);
-                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
-                let ok = super::aba::aba_lanes(self, lw, base, &mut out);
-                lw.floating = out;
-                ok
-            },
+            &|lw, _, base, out| super::aba::aba_lanes(self, lw, base, out),
         )
     }
 
@@ -297,12 +294,9 @@ impl FloatingRobot {
                 let (q, v, a) = (row(q, nq, k), row(v, nv, k), row(a, nv, k));
                 self.rnea_derivatives_into(ws, q, v, a, dq, dv)
             },
-            &|lw, ws, base| {
-                let mut out = std::mem::take(&mut lw.floating);
-                let base = [&base[0][..NQ], &base[1][..NV], &base[2][..NV]];
+            &|lw, ws, base, out| {
                 let dl = &mut ws.derivatives.lanes;
-                super::derivatives::rnea_derivatives_lanes(self, lw, dl, base, &mut out);
-                lw.floating = out;
+                super::derivatives::rnea_derivatives_lanes(self, lw, dl, base, out);
                 true
             },
         )
