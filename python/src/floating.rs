@@ -67,12 +67,9 @@ impl PyFloatingRobot {
         let states = States::read_widths(args)?;
         let views = states.all_views();
         let fb = &*self.inner;
+        let n = views.len();
         states.run(py, self.fixed(), &self.ws, output, shape, |ws, k, out| {
-            let mut rows: [&[f64]; 3] = [&[]; 3];
-            for (r, v) in rows.iter_mut().zip(&views) {
-                *r = v.row(k);
-            }
-            f(fb, ws, &rows[..views.len()], out)
+            f(fb, ws, &gather(n, |i| views[i].row(k))[..n], out)
         })
     }
 

@@ -97,14 +97,13 @@ pub(crate) fn write_force_of<T: Real>(f: &ForceT<T>, out: &mut [T]) {
 /// The twist v = [v; ω] (linear first) as a spatial motion.
 #[inline]
 pub fn motion(v: &[f64]) -> Motion {
-    Motion::new(Vec3::new(v[3], v[4], v[5]), Vec3::new(v[0], v[1], v[2]))
+    motion_of(v)
 }
 
 /// Writes a wrench as [f; n] (linear first), the free joint's generalized force.
 #[inline]
 pub fn write_force(f: &Force, out: &mut [f64]) {
-    out[..3].copy_from_slice(f.lin.as_slice());
-    out[3..6].copy_from_slice(f.ang.as_slice());
+    write_force_of(f, out)
 }
 
 /// The left Jacobian of SO(3) and the coefficients (a, b) with V = 1 + a·[ω]ₓ + b·[ω]ₓ²,
