@@ -648,49 +648,62 @@ fn floating_benches(c: &mut Criterion) {
         c.bench_function(&format!("constrained_dynamics/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                black_box(
-                    solver
-                        .forward(
-                            &robot,
-                            &mut ws,
-                            &qs[i],
-                            &vs[i],
-                            &ts[i],
-                            &contacts,
-                            (0.0, 0.0),
-                            0.0,
-                        )
-                        .unwrap(),
-                )
+                let (qdd, forces) = out.split_at_mut(nv);
+                solver
+                    .forward_into(
+                        &robot,
+                        &mut ws,
+                        &qs[i],
+                        &vs[i],
+                        &ts[i],
+                        &contacts,
+                        (0.0, 0.0),
+                        0.0,
+                        qdd,
+                        &mut forces[..m],
+                    )
+                    .unwrap();
+                black_box(out[0])
             })
         });
         c.bench_function(&format!("impulse_dynamics/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                black_box(
-                    solver
-                        .impulse(&robot, &mut ws, &qs[i], &vs[i], &contacts, 0.0, 0.0)
-                        .unwrap(),
-                )
+                let (v_plus, impulses) = out.split_at_mut(nv);
+                solver
+                    .impulse_into(
+                        &robot,
+                        &mut ws,
+                        &qs[i],
+                        &vs[i],
+                        &contacts,
+                        0.0,
+                        0.0,
+                        v_plus,
+                        &mut impulses[..m],
+                    )
+                    .unwrap();
+                black_box(out[0])
             })
         });
+        let mut partials = vec![0.0; 3 * nv * nv + 3 * m * nv];
         c.bench_function(&format!("constrained_dynamics_derivatives/{name}"), |b| {
             b.iter(|| {
                 let i = next();
-                black_box(
-                    solver
-                        .derivatives(
-                            &robot,
-                            &mut ws,
-                            &qs[i],
-                            &vs[i],
-                            &ts[i],
-                            &contacts,
-                            (0.0, 0.0),
-                            0.0,
-                        )
-                        .unwrap(),
-                )
+                solver
+                    .derivatives_into(
+                        &robot,
+                        &mut ws,
+                        &qs[i],
+                        &vs[i],
+                        &ts[i],
+                        &contacts,
+                        (0.0, 0.0),
+                        0.0,
+                        &mut partials,
+                    )
+                    .unwrap();
+                black_box(partials[0])
             })
         });
         let mut joined = vec![0.0; BATCH * (nv + m)];

@@ -211,7 +211,7 @@ fn inverse_kinematics_and_operational_space_control_do_not_allocate() {
 }
 
 /// A floating robot's kernels allocate nothing after a warm-up call, the Coriolis matrix,
-/// H⁻¹, Ȧ_g, the regressor and the task-space dynamics included. (Not the ABA
+/// H⁻¹, Ȧ_g, the regressor, the task-space dynamics and the contact solves included. (Not the ABA
 /// derivatives: their two dense products go through matrixmultiply, whose packing buffers
 /// are allocated per call.)
 #[cfg(feature = "urdf")]
@@ -251,6 +251,56 @@ fn floating_kernels_do_not_allocate() {
     };
     kernels();
     assert_eq!(allocations_in(&mut kernels), 0);
+
+    // Constrained dynamics and impacts, a point and a frame contact (the constrained
+    // derivatives' dense products go through matrixmultiply, which allocates).
+    use robodyn::contact::{ConstrainedDynamics, Contact, ContactKind};
+    let tree = robot.fixed_base();
+    let contacts = [
+        Contact::new(
+            tree.link_index("link", "left_hand").unwrap(),
+            ContactKind::Point,
+            robodyn::Pose::IDENTITY,
+        ),
+        Contact::new(
+            tree.link_index("link", "right_wheel").unwrap(),
+            ContactKind::Frame,
+            robodyn::Pose::IDENTITY,
+        ),
+    ];
+    let mut solver = ConstrainedDynamics::new();
+    let (mut qdd, mut forces) = (vec![0.0; nv], vec![0.0; 9]);
+    let mut contact = || {
+        solver
+            .forward_into(
+                &robot,
+                &mut ws,
+                &q,
+                &v,
+                &v,
+                &contacts,
+                (10.0, 2.0),
+                0.0,
+                &mut qdd,
+                &mut forces,
+            )
+            .unwrap();
+        solver
+            .impulse_into(
+                &robot,
+                &mut ws,
+                &q,
+                &v,
+                &contacts,
+                0.5,
+                0.0,
+                &mut qdd,
+                &mut forces,
+            )
+            .unwrap();
+    };
+    contact();
+    assert_eq!(allocations_in(&mut contact), 0, "contact solves allocated");
 
     // Whole-body inverse kinematics, two targets, after a warm-up solve.
     use robodyn::algorithms::inverse_kinematics::IkOptions;

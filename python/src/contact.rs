@@ -1,7 +1,7 @@
 //! Contacts on `Robot` and `FloatingRobot`: contact Jacobians and drifts, constrained and
 //! impulse dynamics, inverse dynamics with contacts.
 
-use super::arrays::{pose_arg, split_parts, write_matrix, States};
+use super::arrays::{pose_arg, split_parts, States};
 use super::floating::PyFloatingRobot;
 use super::robot::PyRobot;
 use super::to_py_err;
@@ -12,6 +12,17 @@ use pyo3::types::PyTuple;
 use robodyn::contact::{rows_of, ConstrainedDynamics, Contact, ContactKind, Multibody};
 use robodyn::{Robot, Workspace};
 use std::sync::Mutex;
+
+thread_local! {
+    /// Each thread's contact solver: its buffers are sized once per robot and contact set.
+    static SOLVER: std::cell::RefCell<ConstrainedDynamics> =
+        std::cell::RefCell::new(ConstrainedDynamics::new());
+}
+
+/// `f` with this thread's contact solver.
+fn with_solver<T>(f: impl FnOnce(&mut ConstrainedDynamics) -> T) -> T {
+    SOLVER.with(|s| f(&mut s.borrow_mut()))
+}
 
 /// The contacts of a Python sequence of `robodyn.Contact` (anything with the attributes
 /// link, kind, placement, other, other_placement), errors naming `contacts[k]`.
@@ -194,19 +205,21 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
             "constrained_dynamics",
             &[nv + m],
             |ws, k, out| {
-                let s = ConstrainedDynamics::new().forward(
-                    r,
-                    ws,
-                    views[0].row(k),
-                    views[1].row(k),
-                    views[2].row(k),
-                    &cs,
-                    gains,
-                    damping,
-                )?;
-                out[..nv].copy_from_slice(&s.qdd);
-                out[nv..].copy_from_slice(&s.forces);
-                Ok(())
+                let (qdd, forces) = out.split_at_mut(nv);
+                with_solver(|s| {
+                    s.forward_into(
+                        r,
+                        ws,
+                        views[0].row(k),
+                        views[1].row(k),
+                        views[2].row(k),
+                        &cs,
+                        gains,
+                        damping,
+                        qdd,
+                        forces,
+                    )
+                })
             },
         )?;
         split(py, joined, nv)
@@ -240,30 +253,19 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
             "constrained_dynamics_derivatives",
             &[per],
             |ws, k, out| {
-                let (_, d) = ConstrainedDynamics::new().derivatives(
-                    r,
-                    ws,
-                    views[0].row(k),
-                    views[1].row(k),
-                    views[2].row(k),
-                    &cs,
-                    gains,
-                    damping,
-                )?;
-                let mut at = 0;
-                for x in [
-                    &d.dqdd_dq,
-                    &d.dqdd_dv,
-                    &d.dqdd_dtau,
-                    &d.df_dq,
-                    &d.df_dv,
-                    &d.df_dtau,
-                ] {
-                    let len = x.len();
-                    write_matrix(x, &mut out[at..at + len]);
-                    at += len;
-                }
-                Ok(())
+                with_solver(|s| {
+                    s.derivatives_into(
+                        r,
+                        ws,
+                        views[0].row(k),
+                        views[1].row(k),
+                        views[2].row(k),
+                        &cs,
+                        gains,
+                        damping,
+                        out,
+                    )
+                })
             },
         )?;
         split_parts(
@@ -303,18 +305,20 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
             "impulse_dynamics",
             &[nv + m],
             |ws, k, out| {
-                let s = ConstrainedDynamics::new().impulse(
-                    r,
-                    ws,
-                    views[0].row(k),
-                    views[1].row(k),
-                    &cs,
-                    restitution,
-                    damping,
-                )?;
-                out[..nv].copy_from_slice(&s.qdd);
-                out[nv..].copy_from_slice(&s.forces);
-                Ok(())
+                let (v_plus, impulses) = out.split_at_mut(nv);
+                with_solver(|s| {
+                    s.impulse_into(
+                        r,
+                        ws,
+                        views[0].row(k),
+                        views[1].row(k),
+                        &cs,
+                        restitution,
+                        damping,
+                        v_plus,
+                        impulses,
+                    )
+                })
             },
         )?;
         split(py, joined, nv)

@@ -46,7 +46,7 @@ pub struct ConstrainedDerivatives {
 
 /// A coordinate supporting a body: its velocity index and, for a joint of the tree, its
 /// index there (None: one of the free joint's six axes, whose index it is).
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct Coordinate {
     index: usize,
     joint: Option<usize>,
@@ -156,11 +156,41 @@ fn left_jacobian_inverse(phi: &Vec3) -> Mat3 {
     Mat3::identity() - 0.5 * x + c * x * x
 }
 
+/// Reusable buffers of [`ConstrainedDynamics::derivatives_into`].
+#[derive(Debug, Clone, Default)]
+pub(super) struct DerivativeScratch {
+    qdd: Vec<f64>,
+    forces: Vec<f64>,
+    dq: Vec<f64>,
+    dv: Vec<f64>,
+    rq: Vec<f64>,
+    rv: Vec<f64>,
+    jtf: Vec<f64>,
+    r1: Vec<f64>,
+    r2: Vec<f64>,
+    turns: Vec<Option<Mat3>>,
+    coords: Vec<Coordinate>,
+}
+
+/// `buffer` holding `len` zeros.
+fn zeroed(buffer: &mut Vec<f64>, len: usize) -> &mut [f64] {
+    buffer.clear();
+    buffer.resize(len, 0.0);
+    buffer
+}
+
+/// `buffer` holding `len` values, to be overwritten.
+fn sized(buffer: &mut Vec<f64>, len: usize) -> &mut [f64] {
+    buffer.resize(len, 0.0);
+    &mut buffer[..len]
+}
+
 impl ConstrainedDynamics {
     /// Constrained forward dynamics at (q, v, τ) (as [`ConstrainedDynamics::forward`]) and
     /// its derivatives (module docs). Robots with enforced mimic joints are refused. Where
     /// Λ⁻¹ + μ1 is singular the forward solution is a least-norm one and these are the
-    /// derivatives of the system solved with the same pseudo-inverse.
+    /// derivatives of the system solved with the same pseudo-inverse. See
+    /// [`Self::derivatives_into`] for the form that writes into the caller's buffer.
     #[allow(clippy::too_many_arguments)]
     pub fn derivatives<R: Multibody>(
         &mut self,
@@ -173,6 +203,51 @@ impl ConstrainedDynamics {
         baumgarte: (f64, f64),
         damping: f64,
     ) -> Result<(ContactSolve, ConstrainedDerivatives)> {
+        let (nv, m) = (robot.nv(), super::rows_of(robot.tree(), contacts)?);
+        let mut out = vec![0.0; 3 * nv * nv + 3 * m * nv];
+        self.derivatives_into(robot, ws, q, v, tau, contacts, baumgarte, damping, &mut out)?;
+        let block = |k: usize, rows: usize| {
+            let at = if k < 3 {
+                k * nv * nv
+            } else {
+                3 * nv * nv + (k - 3) * m * nv
+            };
+            DMatrix::from_row_slice(rows, nv, &out[at..at + rows * nv])
+        };
+        let solved = ContactSolve {
+            qdd: self.derivative_scratch.qdd.clone(),
+            forces: self.derivative_scratch.forces.clone(),
+        };
+        Ok((
+            solved,
+            ConstrainedDerivatives {
+                dqdd_dq: block(0, nv),
+                dqdd_dv: block(1, nv),
+                dqdd_dtau: block(2, nv),
+                df_dq: block(3, m),
+                df_dv: block(4, m),
+                df_dtau: block(5, m),
+            },
+        ))
+    }
+
+    /// [`Self::derivatives`] into `out` (3·nv² + 3·m·nv values): ∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ
+    /// (nv × nv each), then ∂f/∂q, ∂f/∂v, ∂f/∂τ (m × nv each), all row-major; allocating
+    /// nothing once the solver has seen this robot and number of rows. The forward
+    /// solution is left in the solver's buffers.
+    #[allow(clippy::too_many_arguments)]
+    pub fn derivatives_into<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        contacts: &[Contact],
+        baumgarte: (f64, f64),
+        damping: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
         if robot.tree().coupled().is_some() {
             return Err(Error::invalid(
                 "robot",
@@ -180,10 +255,62 @@ impl ConstrainedDynamics {
                 "mimic joints",
             ));
         }
-        let solved = self.forward(robot, ws, q, v, tau, contacts, baumgarte, damping)?;
-        let (nv, m) = (robot.nv(), solved.forces.len());
+        let (nv, m) = (robot.nv(), super::rows_of(robot.tree(), contacts)?);
+        if out.len() != 3 * nv * nv + 3 * m * nv {
+            return Err(Error::shape(
+                "out",
+                format!("{} values", 3 * nv * nv + 3 * m * nv),
+                format!("{} values", out.len()),
+            ));
+        }
+        let mut scratch = std::mem::take(&mut self.derivative_scratch);
+        let result = self.derivatives_with(
+            robot,
+            ws,
+            (q, v, tau),
+            contacts,
+            baumgarte,
+            damping,
+            &mut scratch,
+            out,
+        );
+        self.derivative_scratch = scratch;
+        result
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn derivatives_with<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        (q, v, tau): (&[f64], &[f64], &[f64]),
+        contacts: &[Contact],
+        baumgarte: (f64, f64),
+        damping: f64,
+        scratch: &mut DerivativeScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let (nv, m) = (robot.nv(), super::rows_of(robot.tree(), contacts)?);
+        let DerivativeScratch {
+            qdd,
+            forces,
+            dq,
+            dv,
+            rq,
+            rv,
+            jtf,
+            r1,
+            r2,
+            turns,
+            coords,
+        } = scratch;
+        let (qdd, forces) = (sized(qdd, nv), sized(forces, m));
+        self.forward_into(
+            robot, ws, q, v, tau, contacts, baumgarte, damping, qdd, forces,
+        )?;
+        let (qdd, forces) = (&*qdd, &*forces);
         // Each contact's Baumgarte target rotation X = R R*ᵀ, where it has a target.
-        let mut turns = Vec::with_capacity(contacts.len());
+        turns.clear();
         for c in contacts {
             let target = match (c.other, c.other_placement) {
                 (Some(o), p) => Some(robot.link_pose(ws, q, o)? * p.unwrap_or(Pose::IDENTITY)),
@@ -193,28 +320,25 @@ impl ConstrainedDynamics {
             turns.push(target.map(|t| pose.rot * t.rot.transpose()));
         }
         // ∂RNEA/∂q and ∂RNEA/∂v at (q, v, q̈), row-major; the pass stays in ws.derivatives.
-        let mut dq = vec![0.0; nv * nv];
-        let mut dv = vec![0.0; nv * nv];
-        robot.rnea_derivatives_into(ws, q, v, &solved.qdd, &mut dq, &mut dv)?;
+        let (dq, dv) = (sized(dq, nv * nv), sized(dv, nv * nv));
+        robot.rnea_derivatives_into(ws, q, v, qdd, dq, dv)?;
         let base = robot.base_pose(q);
         let rot = base.rot;
         let g = rot.transpose() * robot.tree().gravity();
         let world = Motion::new(Vec3::zeros(), -g);
         let v0 = robot.base_twist(v);
         let a0 = match v0 {
-            Some(_) => crate::floating::free_joint::motion(&solved.qdd[..6]) + world,
+            Some(_) => crate::floating::free_joint::motion(&qdd[..6]) + world,
             None => world,
         };
         let pass = Pass { ws, v0, world, a0 };
         let (kp, kd) = baumgarte;
         // ∂α/∂q + k_p ∂e/∂q + k_d ∂(J v)/∂q and ∂α/∂v (m × nv), and ∂(J_cᵀ f)/∂q (nv × nv).
-        let mut rq = vec![0.0; m * nv];
-        let mut rv = vec![0.0; m * nv];
-        let mut jtf = vec![0.0; nv * nv];
-        let mut coords = Vec::new();
+        let (rq, rv) = (zeroed(rq, m * nv), zeroed(rv, m * nv));
+        let jtf = zeroed(jtf, nv * nv);
         let tree = robot.tree();
         let mut row = 0;
-        for (c, &x_rot) in contacts.iter().zip(&turns) {
+        for (c, &x_rot) in contacts.iter().zip(turns.iter()) {
             let rows = c.kind.rows();
             let frames = [
                 Some((c.link, c.placement, 1.0)),
@@ -224,17 +348,9 @@ impl ConstrainedDynamics {
             let jl_inv = x_rot.map(|x| {
                 left_jacobian_inverse(&crate::algorithms::inverse_kinematics::rotation_log(&x))
             });
-            let f_world = Vec3::new(
-                solved.forces[row],
-                solved.forces[row + 1],
-                solved.forces[row + 2],
-            );
+            let f_world = Vec3::new(forces[row], forces[row + 1], forces[row + 2]);
             let m_world = if rows == 6 {
-                Vec3::new(
-                    solved.forces[row + 3],
-                    solved.forces[row + 4],
-                    solved.forces[row + 5],
-                )
+                Vec3::new(forces[row + 3], forces[row + 4], forces[row + 5])
             } else {
                 Vec3::zeros()
             };
@@ -249,14 +365,14 @@ impl ConstrainedDynamics {
                 let (vb, ab) = pass.motion(body);
                 let w = vb.ang;
                 let vp = vb.lin + w.cross(&p);
-                supporting(robot, body, &mut coords);
+                supporting(robot, body, coords);
                 let put = |buf: &mut [f64], r: usize, col: usize, x: &Vec3| {
                     let x = rot * x;
                     for k in 0..3 {
                         buf[(row + r + k) * nv + col] += sign * x[k];
                     }
                 };
-                for cq in &coords {
+                for cq in coords.iter() {
                     let (dvb, dab, dp) = pass.by_position(cq, &vb, &ab, &p);
                     let dvp = dvb.lin + dvb.ang.cross(&p) + w.cross(&dp);
                     let dalpha = dab.lin
@@ -278,16 +394,16 @@ impl ConstrainedDynamics {
                         let jl = jl_inv.expect("a target");
                         ang += kp * (rot.transpose() * (jl * (rot * turn)));
                     }
-                    put(&mut rq, 0, cq.index, &lin);
+                    put(rq, 0, cq.index, &lin);
                     if rows == 6 {
-                        put(&mut rq, 3, cq.index, &ang);
+                        put(rq, 3, cq.index, &ang);
                     }
                     let (dvb, dab) = pass.by_velocity(cq, &vb);
                     let dvp = dvb.lin + dvb.ang.cross(&p);
                     let dalpha = dab.lin + dab.ang.cross(&p) + dvb.ang.cross(&vp) + w.cross(&dvp);
-                    put(&mut rv, 0, cq.index, &dalpha);
+                    put(rv, 0, cq.index, &dalpha);
                     if rows == 6 {
-                        put(&mut rv, 3, cq.index, &dab.ang);
+                        put(rv, 3, cq.index, &dab.ang);
                     }
                 }
                 // The force's generalized forces, differentiated.
@@ -296,11 +412,11 @@ impl ConstrainedDynamics {
                     rot.transpose() * m_world * sign,
                 );
                 let e = Force::new(mb + p.cross(&fb), fb);
-                for cj in &coords {
+                for cj in coords.iter() {
                     let sj = pass.axis(cj);
                     let dpj = sj.ang.cross(&p) + sj.lin;
                     let d = Force::new(dpj.cross(&fb), Vec3::zeros());
-                    for cl in &coords {
+                    for cl in coords.iter() {
                         let sl = pass.axis(cl);
                         let mut x = sl.dot(&d);
                         if cj.turns(cl) {
@@ -315,8 +431,7 @@ impl ConstrainedDynamics {
         // Right-hand sides, the columns δq, δv, δτ side by side (k = 3nv): r₁ = −(∂RNEA −
         // ∂(Jᵀf)), −∂RNEA/∂v, 1 (nv rows of k); r₂ = −∂α…, −∂α/∂v − k_d J, 0 (k columns of m).
         let k = 3 * nv;
-        let mut r1 = vec![0.0; nv * k];
-        let mut r2 = vec![0.0; m * k];
+        let (r1, r2) = (sized(r1, nv * k), sized(r2, m * k));
         let jc = self.jacobian_rows();
         for i in 0..nv {
             let row = &mut r1[i * k..(i + 1) * k];
@@ -324,34 +439,34 @@ impl ConstrainedDynamics {
                 row[c] = -(dq[i * nv + c] - jtf[i * nv + c]);
                 row[nv + c] = -dv[i * nv + c];
             }
+            row[2 * nv..].fill(0.0);
             row[2 * nv + i] = 1.0;
         }
+        r2[2 * nv * m..].fill(0.0);
         for c in 0..nv {
             for r in 0..m {
                 r2[c * m + r] = -rq[r * nv + c];
                 r2[(nv + c) * m + r] = -rv[r * nv + c] - kd * jc[r * nv + c];
             }
         }
-        self.solve_many(robot, &mut r1, &mut r2, k, damping);
-        let out = ConstrainedDerivatives {
-            dqdd_dq: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + c]),
-            dqdd_dv: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + nv + c]),
-            dqdd_dtau: DMatrix::from_fn(nv, nv, |i, c| r1[i * k + 2 * nv + c]),
-            df_dq: DMatrix::from_fn(m, nv, |r, c| r2[c * m + r]),
-            df_dv: DMatrix::from_fn(m, nv, |r, c| r2[(nv + c) * m + r]),
-            df_dtau: DMatrix::from_fn(m, nv, |r, c| r2[(2 * nv + c) * m + r]),
-        };
-        let inputs = [("q", q), ("v", v), ("tau", tau)];
-        for x in [
-            &out.dqdd_dq,
-            &out.dqdd_dv,
-            &out.dqdd_dtau,
-            &out.df_dq,
-            &out.df_dv,
-            &out.df_dtau,
-        ] {
-            check_output("constrained_dynamics_derivatives", x.as_slice(), &inputs)?;
+        self.solve_many(robot, r1, r2, k, damping);
+        let (dqdd, df) = out.split_at_mut(3 * nv * nv);
+        for (b, block) in dqdd.chunks_exact_mut(nv * nv).enumerate() {
+            for (i, row) in block.chunks_exact_mut(nv).enumerate() {
+                row.copy_from_slice(&r1[i * k + b * nv..i * k + (b + 1) * nv]);
+            }
         }
-        Ok((solved, out))
+        for (b, block) in df.chunks_exact_mut(m * nv).enumerate() {
+            for (c, col) in r2[b * nv * m..(b + 1) * nv * m].chunks_exact(m).enumerate() {
+                for (r, &x) in col.iter().enumerate() {
+                    block[r * nv + c] = x;
+                }
+            }
+        }
+        check_output(
+            "constrained_dynamics_derivatives",
+            out,
+            &[("q", q), ("v", v), ("tau", tau)],
+        )
     }
 }

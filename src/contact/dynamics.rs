@@ -10,7 +10,8 @@
 //! pseudo-inverse (the contact-space directions the robot cannot move carry no force).
 
 use super::kinematics::{
-    contact_drift_after_bias, contact_drift_into, contact_error_into, contact_jacobian_into,
+    carrying_coordinate, contact_drift_after_bias, contact_drift_into, contact_error_into,
+    contact_jacobian_into, jacobian_supports,
 };
 use super::{rows_of, Contact, Multibody};
 use crate::dense;
@@ -40,6 +41,12 @@ pub struct ConstrainedDynamics {
     g: Vec<f64>,
     work: Vec<f64>,
     parents: Vec<usize>,
+    /// The columns [lo, hi) outside which each row of Y is zero.
+    supports: Vec<(usize, usize)>,
+    /// Each contact's first column, width and carrying coordinate.
+    blocks: Vec<(usize, usize, usize)>,
+    work_nv: Vec<f64>,
+    pub(super) derivative_scratch: super::derivatives::DerivativeScratch,
 }
 
 /// Solves the symmetric positive semi-definite system (G + μ1) x = r (m × m,
@@ -161,8 +168,9 @@ impl ConstrainedDynamics {
     }
 
     /// The tree factorisation H = LᵀL in `self.h`, Y = L⁻ᵀJᵀ (`self.y`, nv rows of m) and
-    /// Λ⁻¹ = YᵀY (`self.g`), after [`Self::prepare`].
-    fn schur<R: Multibody>(&mut self, robot: &R, m: usize) -> Result<()> {
+    /// Λ⁻¹ = YᵀY (`self.g`), after [`Self::prepare`]. A contact's column of Y is zero
+    /// outside the rows of its link's ancestors, and both products skip those zeros.
+    fn schur<R: Multibody>(&mut self, robot: &R, contacts: &[Contact], m: usize) -> Result<()> {
         let nv = robot.nv();
         robot.velocity_parents_into(&mut self.parents);
         let parents = &self.parents;
@@ -177,14 +185,36 @@ impl ConstrainedDynamics {
                 self.y[i * m + c] = *x;
             }
         }
-        dense::ltl_solve_transposed_rows(l, nv, parents, &mut self.y, m);
         self.g.resize(m * m, 0.0);
-        dense::gram_rows(&self.y, nv, m, &mut self.g);
+        if contacts.iter().all(|c| c.other.is_none()) {
+            // Each contact's columns live on one chain: solve and multiply block by block.
+            self.blocks.clear();
+            let mut c0 = 0;
+            for c in contacts {
+                let w = c.kind.rows();
+                self.blocks
+                    .push((c0, w, carrying_coordinate(robot, c.link)));
+                c0 += w;
+            }
+            for &(c0, w, top) in &self.blocks {
+                dense::ltl_solve_transposed_chain(l, nv, parents, &mut self.y, m, c0, w, top);
+            }
+            for (a, &c) in self.blocks.iter().enumerate() {
+                for &d in &self.blocks[a..] {
+                    dense::gram_chain_block(&self.y, m, parents, c, d, &mut self.g);
+                }
+            }
+        } else {
+            jacobian_supports(robot, contacts, parents, &mut self.supports);
+            dense::ltl_solve_transposed_rows_in(l, nv, parents, &mut self.y, m, &self.supports);
+            dense::gram_rows(&self.y, nv, m, &self.supports, &mut self.g);
+        }
         Ok(())
     }
 
     /// Constrained forward dynamics: q̈ and the contact forces at (q, v) under τ, the
     /// contacts' accelerations held to −k_p e − k_d ė (`baumgarte` = (k_p, k_d) ≥ 0).
+    /// See [`Self::forward_into`] for the form that writes into the caller's buffers.
     #[allow(clippy::too_many_arguments)]
     pub fn forward<R: Multibody>(
         &mut self,
@@ -197,55 +227,104 @@ impl ConstrainedDynamics {
         baumgarte: (f64, f64),
         damping: f64,
     ) -> Result<ContactSolve> {
+        let mut out = ContactSolve {
+            qdd: vec![0.0; robot.nv()],
+            forces: vec![0.0; rows_of(robot.tree(), contacts)?],
+        };
+        self.forward_into(
+            robot,
+            ws,
+            q,
+            v,
+            tau,
+            contacts,
+            baumgarte,
+            damping,
+            &mut out.qdd,
+            &mut out.forces,
+        )?;
+        Ok(out)
+    }
+
+    /// [`Self::forward`] into `qdd` (nv values) and `forces` (the contacts' m rows),
+    /// allocating nothing once the solver has seen this robot and number of rows.
+    ///
+    /// ```
+    /// use robodyn::contact::{ConstrainedDynamics, Contact, ContactKind};
+    /// use robodyn::{FloatingRobot, Pose};
+    /// // a Puma 560 on a free base, its last link held at a point
+    /// let robot = FloatingRobot::new(robodyn::models::puma560()).unwrap();
+    /// let tip = robot.fixed_base().links().len() - 1;
+    /// let contacts = [Contact::new(tip, ContactKind::Point, Pose::IDENTITY)];
+    /// let (mut solver, mut ws) = (ConstrainedDynamics::new(), robot.workspace());
+    /// let (q, v, tau) = (robot.neutral(), vec![0.0; 12], vec![0.5; 12]);
+    /// let (mut qdd, mut forces) = (vec![0.0; 12], vec![0.0; 3]);
+    /// solver
+    ///     .forward_into(&robot, &mut ws, &q, &v, &tau, &contacts, (0.0, 0.0), 0.0, &mut qdd, &mut forces)
+    ///     .unwrap();
+    /// // at rest the held point does not accelerate: J q̈ = 0
+    /// let j = solver.jacobian(&robot, &mut ws, &q, &contacts).unwrap();
+    /// let a: Vec<f64> = j.chunks(12).map(|r| r.iter().zip(&qdd).map(|(x, y)| x * y).sum()).collect();
+    /// assert!(a.iter().all(|x| x.abs() < 1e-9));
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward_into<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        contacts: &[Contact],
+        baumgarte: (f64, f64),
+        damping: f64,
+        qdd: &mut [f64],
+        forces: &mut [f64],
+    ) -> Result<()> {
         robot.check(ws, q, &[("v", v), ("tau", tau)])?;
         check_gains(baumgarte, damping)?;
         let m = self.prepare(robot, ws, q, v, contacts)?;
+        let nv = robot.nv();
+        check_len("qdd", qdd, nv)?;
+        check_len("forces", forces, m)?;
         contact_drift_after_bias(robot, ws, q, v, contacts, self.gamma.as_mut_slice());
         let (kp, kd) = baumgarte;
         if kp != 0.0 {
             contact_error_into(robot, ws, q, contacts, self.err.as_mut_slice())?;
         }
-        let nv = robot.nv();
-        self.schur(robot, m)?;
+        self.schur(robot, contacts, m)?;
         let (l, parents) = (self.h.as_slice(), &self.parents);
         // z = L⁻ᵀ(τ − b): q̈₀ = L⁻¹z, and J q̈₀ = Yᵀz.
-        let mut qdd = DVector::from_column_slice(tau);
-        qdd -= &self.b;
-        dense::ltl_solve_transposed(l, nv, parents, qdd.as_mut_slice());
-        let mut f = DVector::zeros(m);
+        for ((x, t), b) in qdd.iter_mut().zip(tau).zip(self.b.iter()) {
+            *x = t - b;
+        }
+        dense::ltl_solve_transposed(l, nv, parents, qdd);
         if m > 0 {
             let jt = nalgebra::DMatrixView::from_slice(&self.rows, nv, m); // Jᵀ
-            let vv = nalgebra::DVectorView::from_slice(v, nv);
             let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv); // Yᵀ
-                                                                        // r = −γ − k_p e − k_d J v − Yᵀz
+            let mut z = nalgebra::DVectorViewMut::from_slice(qdd, nv);
+            let mut f = nalgebra::DVectorViewMut::from_slice(forces, m);
+            // r = −γ − k_p e − k_d J v − Yᵀz
             f.copy_from(&self.gamma);
             f.axpy(-kp, &self.err, -1.0);
-            f.gemv_tr(-kd, &jt, &vv, 1.0);
-            f.gemv(-1.0, &yt, &qdd, 1.0);
+            if kd != 0.0 {
+                f.gemv_tr(-kd, &jt, &nalgebra::DVectorView::from_slice(v, nv), 1.0);
+            }
+            f.gemv(-1.0, &yt, &z, 1.0);
             solve_psd_in_place(&self.g, m, damping, f.as_mut_slice(), &mut self.work);
             // q̈ = L⁻¹(z + Y f)
-            qdd.gemv_tr(1.0, &yt, &f, 1.0);
+            z.gemv_tr(1.0, &yt, &f, 1.0);
         }
-        dense::ltl_solve_lower(l, nv, parents, qdd.as_mut_slice());
-        let out = ContactSolve {
-            qdd: qdd.as_slice().to_vec(),
-            forces: f.as_slice().to_vec(),
-        };
-        check_output(
-            "constrained_dynamics",
-            &out.qdd,
-            &[("q", q), ("v", v), ("tau", tau)],
-        )?;
-        check_output(
-            "constrained_dynamics",
-            &out.forces,
-            &[("q", q), ("v", v), ("tau", tau)],
-        )?;
-        Ok(out)
+        dense::ltl_solve_lower(l, nv, parents, qdd);
+        let inputs = [("q", q), ("v", v), ("tau", tau)];
+        check_output("constrained_dynamics", qdd, &inputs)?;
+        check_output("constrained_dynamics", forces, &inputs)
     }
 
     /// An impact: the velocity v⁺ just after it and the contact impulses, with
     /// J_c v⁺ = −e·J_c v⁻ (`restitution` e in [0, 1]): H(v⁺ − v⁻) = J_cᵀ λ.
+    /// See [`Self::impulse_into`] for the form that writes into the caller's buffers.
+    #[allow(clippy::too_many_arguments)]
     pub fn impulse<R: Multibody>(
         &mut self,
         robot: &R,
@@ -256,6 +335,39 @@ impl ConstrainedDynamics {
         restitution: f64,
         damping: f64,
     ) -> Result<ContactSolve> {
+        let mut out = ContactSolve {
+            qdd: vec![0.0; robot.nv()],
+            forces: vec![0.0; rows_of(robot.tree(), contacts)?],
+        };
+        self.impulse_into(
+            robot,
+            ws,
+            q,
+            v_minus,
+            contacts,
+            restitution,
+            damping,
+            &mut out.qdd,
+            &mut out.forces,
+        )?;
+        Ok(out)
+    }
+
+    /// [`Self::impulse`] into `v_plus` (nv values) and `impulses` (the contacts' m rows),
+    /// allocating nothing once the solver has seen this robot and number of rows.
+    #[allow(clippy::too_many_arguments)]
+    pub fn impulse_into<R: Multibody>(
+        &mut self,
+        robot: &R,
+        ws: &mut Workspace,
+        q: &[f64],
+        v_minus: &[f64],
+        contacts: &[Contact],
+        restitution: f64,
+        damping: f64,
+        v_plus: &mut [f64],
+        impulses: &mut [f64],
+    ) -> Result<()> {
         robot.check(ws, q, &[("v_minus", v_minus)])?;
         check_finite("restitution", &[restitution])?;
         if !(0.0..=1.0).contains(&restitution) {
@@ -268,31 +380,33 @@ impl ConstrainedDynamics {
         check_gains((0.0, 0.0), damping)?;
         let m = self.prepare_with(robot, ws, q, None, contacts)?;
         let nv = robot.nv();
-        self.schur(robot, m)?;
+        check_len("v_plus", v_plus, nv)?;
+        check_len("impulses", impulses, m)?;
+        self.schur(robot, contacts, m)?;
         let (l, parents) = (self.h.as_slice(), &self.parents);
-        let mut vp = DVector::from_column_slice(v_minus);
-        let mut lambda = DVector::zeros(m);
+        impulses.fill(0.0);
+        self.work_nv.clear();
+        self.work_nv.resize(nv, 0.0);
         if m > 0 {
             // (Λ⁻¹ + μ1) λ = −(1 + e) J v⁻; v⁺ = v⁻ + L⁻¹(Y λ)
             let jt = nalgebra::DMatrixView::from_slice(&self.rows, nv, m);
             let yt = nalgebra::DMatrixView::from_slice(&self.y, m, nv);
-            lambda.gemv_tr(-(1.0 + restitution), &jt, &vp, 0.0);
+            let mut lambda = nalgebra::DVectorViewMut::from_slice(impulses, m);
+            let vm = nalgebra::DVectorView::from_slice(v_minus, nv);
+            lambda.gemv_tr(-(1.0 + restitution), &jt, &vm, 0.0);
             solve_psd_in_place(&self.g, m, damping, lambda.as_mut_slice(), &mut self.work);
-            let mut dv = DVector::zeros(nv);
+            let mut dv = nalgebra::DVectorViewMut::from_slice(&mut self.work_nv, nv);
             dv.gemv_tr(1.0, &yt, &lambda, 0.0);
-            dense::ltl_solve_lower(l, nv, parents, dv.as_mut_slice());
-            vp += dv;
+            dense::ltl_solve_lower(l, nv, parents, &mut self.work_nv);
         }
-        let out = ContactSolve {
-            qdd: vp.as_slice().to_vec(),
-            forces: lambda.as_slice().to_vec(),
-        };
+        for ((x, a), d) in v_plus.iter_mut().zip(v_minus).zip(&self.work_nv) {
+            *x = a + d;
+        }
         check_output(
             "impulse_dynamics",
-            &out.qdd,
+            v_plus,
             &[("q", q), ("v_minus", v_minus)],
-        )?;
-        Ok(out)
+        )
     }
 
     /// Whole-body inverse dynamics: τ and the contact forces that give q̈ with the joints
@@ -465,6 +579,18 @@ fn singular_h() -> Error {
     }
 }
 
+/// An output buffer of the wrong length is an error naming it.
+fn check_len(output: &str, buffer: &[f64], expected: usize) -> Result<()> {
+    if buffer.len() != expected {
+        return Err(Error::shape(
+            output,
+            format!("{expected} values"),
+            format!("{} values", buffer.len()),
+        ));
+    }
+    Ok(())
+}
+
 fn check_gains((kp, kd): (f64, f64), damping: f64) -> Result<()> {
     check_finite("baumgarte", &[kp, kd])?;
     if kp < 0.0 || kd < 0.0 {
@@ -534,10 +660,10 @@ pub fn constrained_dynamics_batch<R: Multibody + Sync>(
     let inputs = [("q", q, nq), ("v", v, nv), ("tau", tau, nv)];
     contact_batch(robot, &inputs, nv + m, out, |solver, ws, k, o| {
         let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
-        let s = solver.forward(robot, ws, q, v, t, contacts, baumgarte, damping)?;
-        o[..nv].copy_from_slice(&s.qdd);
-        o[nv..].copy_from_slice(&s.forces);
-        Ok(())
+        let (qdd, forces) = o.split_at_mut(nv);
+        solver.forward_into(
+            robot, ws, q, v, t, contacts, baumgarte, damping, qdd, forces,
+        )
     })
 }
 
@@ -558,10 +684,18 @@ pub fn impulse_dynamics_batch<R: Multibody + Sync>(
     let inputs = [("q", q, nq), ("v_minus", v_minus, nv)];
     contact_batch(robot, &inputs, nv + m, out, |solver, ws, k, o| {
         let (q, v) = (&q[k * nq..][..nq], &v_minus[k * nv..][..nv]);
-        let s = solver.impulse(robot, ws, q, v, contacts, restitution, damping)?;
-        o[..nv].copy_from_slice(&s.qdd);
-        o[nv..].copy_from_slice(&s.forces);
-        Ok(())
+        let (v_plus, impulses) = o.split_at_mut(nv);
+        solver.impulse_into(
+            robot,
+            ws,
+            q,
+            v,
+            contacts,
+            restitution,
+            damping,
+            v_plus,
+            impulses,
+        )
     })
 }
 
@@ -589,24 +723,7 @@ pub fn constrained_dynamics_derivatives_batch<R: Multibody + Sync>(
         out,
         |solver, ws, k, o| {
             let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
-            let (_, d) = solver.derivatives(robot, ws, q, v, t, contacts, baumgarte, damping)?;
-            let mut at = 0;
-            for x in [
-                &d.dqdd_dq,
-                &d.dqdd_dv,
-                &d.dqdd_dtau,
-                &d.df_dq,
-                &d.df_dv,
-                &d.df_dtau,
-            ] {
-                for r in 0..x.nrows() {
-                    for c in 0..x.ncols() {
-                        o[at + r * x.ncols() + c] = x[(r, c)];
-                    }
-                }
-                at += x.len();
-            }
-            Ok(())
+            solver.derivatives_into(robot, ws, q, v, t, contacts, baumgarte, damping, o)
         },
     )
 }

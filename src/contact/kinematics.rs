@@ -75,6 +75,46 @@ fn add_frame_jacobian<R: Multibody>(
     }
 }
 
+/// The deepest velocity coordinate that moves `link` (its joint's, the base's last for a
+/// link fixed to a floating base, `usize::MAX` for one fixed to the world): the link's
+/// Jacobian columns are zero outside it and its ancestors.
+pub(super) fn carrying_coordinate<R: Multibody>(robot: &R, link: usize) -> usize {
+    let tree = robot.tree();
+    let offset = robot.nv() - tree.n();
+    match tree.links()[link].joint {
+        Some(j) => offset + j,
+        None => offset.wrapping_sub(1),
+    }
+}
+
+/// For each velocity coordinate i, the rows [lo, hi) of J_c (`contacts` in order) outside
+/// which column i of J_c may be nonzero, for the coordinates of i's subtree as well (empty
+/// when hi ≤ lo): a contact's rows reach only the coordinates that carry its links, the
+/// base's and those of the joints supporting them. `parents` are the velocity parents
+/// ([`Multibody::velocity_parents_into`]).
+pub(super) fn jacobian_supports<R: Multibody>(
+    robot: &R,
+    contacts: &[Contact],
+    parents: &[usize],
+    out: &mut Vec<(usize, usize)>,
+) {
+    out.clear();
+    out.resize(robot.nv(), (usize::MAX, 0));
+    let mut row = 0;
+    for c in contacts {
+        let end = row + c.kind.rows();
+        for link in std::iter::once(c.link).chain(c.other) {
+            let mut k = carrying_coordinate(robot, link);
+            while k != usize::MAX {
+                let r = &mut out[k];
+                *r = (r.0.min(row), r.1.max(end));
+                k = parents[k];
+            }
+        }
+        row = end;
+    }
+}
+
 /// J_c (m × nv, row-major) of `contacts` into `out`, from one pass of joint poses.
 pub fn contact_jacobian_into<R: Multibody>(
     robot: &R,
