@@ -695,30 +695,24 @@ pub(crate) fn solve_upper_transposed(l: &[f64], n: usize, x: &mut [f64]) {
     }
 }
 
-/// R ← A⁻¹R for the k columns of R (column-major m × k, each column's m values contiguous),
-/// A = LLᵀ with L from [`cholesky_in_place`]: the columns gathered into rows of k values in
-/// `t` (m·k scratch), so that each step of the two substitutions is one row operation over
+/// T ← A⁻¹T for T of k columns stored row-major (m rows of k), A = LLᵀ with L from
+/// [`cholesky_in_place`]: each step of the two substitutions is one row operation over
 /// every column at once (in the CPU's widest path).
-pub(crate) fn solve_factored_columns(l: &[f64], m: usize, r: &mut [f64], k: usize, t: &mut [f64]) {
-    solve_factored_columns_dispatched(l, m, r, k, t)
+pub(crate) fn solve_factored_rows(l: &[f64], m: usize, t: &mut [f64], k: usize) {
+    solve_factored_rows_dispatched(l, m, t, k)
 }
 
 dispatched! {
-    fn solve_factored_columns_dispatched(l: &[f64], m: usize, r: &mut [f64], k: usize, t: &mut [f64]) {
-        view!(l, r, t);
-        factored_columns(l, m, r, k, t);
+    fn solve_factored_rows_dispatched(l: &[f64], m: usize, t: &mut [f64], k: usize) {
+        view!(l, t);
+        factored_rows(l, m, t, k);
     }
 }
 
-/// The substitutions of [`solve_factored_columns`], for either scalar of the copies.
+/// The substitutions of [`solve_factored_rows`], for either scalar of the copies.
 #[inline(always)]
-fn factored_columns<T: Real>(l: &[T], m: usize, r: &mut [T], k: usize, t: &mut [T]) {
-    let (r, t) = (&mut r[..m * k], &mut t[..m * k]);
-    for (c, col) in r.chunks_exact(m).enumerate() {
-        for (a, &x) in col.iter().enumerate() {
-            t[a * k + c] = x;
-        }
-    }
+fn factored_rows<T: Real>(l: &[T], m: usize, t: &mut [T], k: usize) {
+    let t = &mut t[..m * k];
     // L y = b: y_j = t_j / L_jj, then t_a −= L_aj y_j below it.
     for j in 0..m {
         let (head, below) = t.split_at_mut((j + 1) * k);
@@ -745,9 +739,65 @@ fn factored_columns<T: Real>(l: &[T], m: usize, r: &mut [T], k: usize, t: &mut [
                 .for_each(|(x, &y)| *x = minus_lja.mul_add(y, *x));
         }
     }
-    for (c, col) in r.chunks_exact_mut(m).enumerate() {
-        for (a, x) in col.iter_mut().enumerate() {
-            *x = t[a * k + c];
+}
+
+/// B ← B + α·YᵀZ (`transposed`) or Z ← Z + α·Y B for Y of n rows of m and Z of n rows of
+/// k, B of m rows of k, all row-major: one k-wide row operation for each nonzero entry of
+/// Y (a contact's columns of Y are zero off its chain, so about half are skipped).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn product_rows(
+    y: &[f64],
+    n: usize,
+    m: usize,
+    z: &mut [f64],
+    b: &mut [f64],
+    k: usize,
+    alpha: f64,
+    transposed: bool,
+) {
+    product_rows_dispatched(y, n, m, z, b, k, alpha, transposed)
+}
+
+dispatched! {
+    fn product_rows_dispatched(
+        y: &[f64],
+        n: usize,
+        m: usize,
+        z: &mut [f64],
+        b: &mut [f64],
+        k: usize,
+        alpha: f64,
+        transposed: bool,
+    ) {
+        view!(y, z, b);
+        product(y, n, m, z, b, k, alpha, transposed);
+    }
+}
+
+/// The row operations of [`product_rows`], for either scalar of the copies.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn product<T: Real>(
+    y: &[T],
+    n: usize,
+    m: usize,
+    z: &mut [T],
+    b: &mut [T],
+    k: usize,
+    alpha: f64,
+    transposed: bool,
+) {
+    let (z, b) = (&mut z[..n * k], &mut b[..m * k]);
+    for (y_i, z_i) in y[..n * m].chunks_exact(m).zip(z.chunks_exact_mut(k)) {
+        for (&yir, b_r) in y_i.iter().zip(b.chunks_exact_mut(k)) {
+            if yir.lane(0) == 0.0 {
+                continue;
+            }
+            let w = yir * T::splat(alpha);
+            let (to, from): (&mut [T], &[T]) = if transposed { (b_r, z_i) } else { (z_i, b_r) };
+            to.iter_mut()
+                .zip(from)
+                .for_each(|(x, &f)| *x = w.mul_add(f, *x));
         }
     }
 }
@@ -781,6 +831,14 @@ mod tests {
             for i in 0..n {
                 assert!((x[i] - expect[i]).abs() < 1e-12);
             }
+            // three right-hand sides as rows of 3
+            let rhs = nalgebra::DMatrix::<f64>::from_fn(n, 3, |i, j| (i * 3 + j) as f64 - 4.0);
+            let mut t: Vec<f64> = (0..n)
+                .flat_map(|i| (0..3).map(move |j| (i * 3 + j) as f64 - 4.0))
+                .collect();
+            solve_factored_rows(&l, n, &mut t, 3);
+            let expect = a.clone().cholesky().unwrap().solve(&rhs);
+            assert!((nalgebra::DMatrix::from_row_slice(n, 3, &t) - expect).amax() < 1e-12);
         }
         let mut not_pd = vec![1.0, 2.0, 2.0, 1.0];
         assert!(!cholesky_in_place(&mut not_pd, 2));
@@ -901,6 +959,22 @@ mod tests {
             }
         }
         let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-13);
+        // B ← B − YᵀZ and Z ← Z + 2·Y B by rows, against nalgebra
+        let k = 4;
+        let z0: Vec<f64> = (0..n * k).map(|i| (i as f64 * 0.7).cos()).collect();
+        let b0: Vec<f64> = (0..m * k).map(|i| (i as f64 * 0.3).sin()).collect();
+        let (ym, zm, bm) = (
+            nalgebra::DMatrix::from_row_slice(n, m, &full),
+            nalgebra::DMatrix::from_row_slice(n, k, &z0),
+            nalgebra::DMatrix::from_row_slice(m, k, &b0),
+        );
+        let (mut z, mut b) = (z0.clone(), b0.clone());
+        product_rows(&full, n, m, &mut z, &mut b, k, -1.0, true);
+        let b_expect = &bm - ym.transpose() * &zm;
+        assert!((nalgebra::DMatrix::from_row_slice(m, k, &b) - &b_expect).amax() < 1e-13);
+        product_rows(&full, n, m, &mut z, &mut b, k, 2.0, false);
+        let z_expect = &zm + 2.0 * &ym * &b_expect;
+        assert!((nalgebra::DMatrix::from_row_slice(n, k, &z) - z_expect).amax() < 1e-12);
         assert!(close(&y, &full) && close(&ranged, &full));
         assert!(
             close(&g, &g_full) && close(&g_ranged, &g_full),

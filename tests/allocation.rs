@@ -270,6 +270,7 @@ fn floating_kernels_do_not_allocate() {
     ];
     let mut solver = ConstrainedDynamics::new();
     let (mut qdd, mut forces) = (vec![0.0; nv], vec![0.0; 9]);
+    let mut partials = vec![0.0; 3 * nv * nv + 3 * 9 * nv];
     let mut contact = || {
         solver
             .forward_into(

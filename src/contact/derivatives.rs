@@ -429,7 +429,7 @@ impl ConstrainedDynamics {
             row += rows;
         }
         // Right-hand sides, the columns δq, δv, δτ side by side (k = 3nv): r₁ = −(∂RNEA −
-        // ∂(Jᵀf)), −∂RNEA/∂v, 1 (nv rows of k); r₂ = −∂α…, −∂α/∂v − k_d J, 0 (k columns of m).
+        // ∂(Jᵀf)), −∂RNEA/∂v, 1 (nv rows of k); r₂ = −∂α…, −∂α/∂v − k_d J, 0 (m rows of k).
         let k = 3 * nv;
         let (r1, r2) = (sized(r1, nv * k), sized(r2, m * k));
         let jc = self.jacobian_rows();
@@ -442,12 +442,13 @@ impl ConstrainedDynamics {
             row[2 * nv..].fill(0.0);
             row[2 * nv + i] = 1.0;
         }
-        r2[2 * nv * m..].fill(0.0);
-        for c in 0..nv {
-            for r in 0..m {
-                r2[c * m + r] = -rq[r * nv + c];
-                r2[(nv + c) * m + r] = -rv[r * nv + c] - kd * jc[r * nv + c];
+
+        for (r, row) in r2.chunks_exact_mut(k).enumerate() {
+            for c in 0..nv {
+                row[c] = -rq[r * nv + c];
+                row[nv + c] = -rv[r * nv + c] - kd * jc[r * nv + c];
             }
+            row[2 * nv..].fill(0.0);
         }
         self.solve_many(robot, r1, r2, k, damping);
         let (dqdd, df) = out.split_at_mut(3 * nv * nv);
@@ -457,10 +458,8 @@ impl ConstrainedDynamics {
             }
         }
         for (b, block) in df.chunks_exact_mut(m * nv).enumerate() {
-            for (c, col) in r2[b * nv * m..(b + 1) * nv * m].chunks_exact(m).enumerate() {
-                for (r, &x) in col.iter().enumerate() {
-                    block[r * nv + c] = x;
-                }
+            for (r, row) in block.chunks_exact_mut(nv).enumerate() {
+                row.copy_from_slice(&r2[r * k + b * nv..r * k + (b + 1) * nv]);
             }
         }
         check_output(

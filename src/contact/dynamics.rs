@@ -54,12 +54,12 @@ pub struct ConstrainedDynamics {
 /// by the pseudo-inverse of its eigendecomposition (least-norm x, eigenvalues below
 /// 10⁻¹²·max discarded). `work` is scratch.
 fn solve_psd_in_place(g: &[f64], m: usize, mu: f64, r: &mut [f64], work: &mut Vec<f64>) {
-    solve_psd_columns(g, m, mu, r, 1, work);
+    solve_psd_rows(g, m, mu, r, 1, work);
 }
 
-/// [`solve_psd_in_place`] for `k` right-hand sides at once (`r`: k columns of m, each
-/// contiguous), with one factorisation.
-fn solve_psd_columns(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work: &mut Vec<f64>) {
+/// [`solve_psd_in_place`] for `k` right-hand sides at once (`r`: m rows of k, row-major),
+/// with one factorisation.
+fn solve_psd_rows(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work: &mut Vec<f64>) {
     if m == 0 {
         return;
     }
@@ -74,9 +74,7 @@ fn solve_psd_columns(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work
         if k == 1 {
             dense::solve_factored(work, m, r);
         } else {
-            work.resize(m * m + m * k, 0.0);
-            let (l, t) = work.split_at_mut(m * m);
-            dense::solve_factored_columns(l, m, r, k, t);
+            dense::solve_factored_rows(work, m, r, k);
         }
         return;
     }
@@ -86,15 +84,18 @@ fn solve_psd_columns(g: &[f64], m: usize, mu: f64, r: &mut [f64], k: usize, work
     }
     let eig = a.symmetric_eigen();
     let tol = 1e-12 * eig.eigenvalues.amax().max(f64::MIN_POSITIVE);
-    for col in r[..m * k].chunks_exact_mut(m) {
-        let qt_r = eig.eigenvectors.transpose() * DVector::from_column_slice(col);
+    for c in 0..k {
+        let col = DVector::from_iterator(m, (0..m).map(|a| r[a * k + c]));
+        let qt_r = eig.eigenvectors.transpose() * col;
         let scaled = DVector::from_iterator(
             m,
             qt_r.iter()
                 .zip(eig.eigenvalues.iter())
                 .map(|(x, l)| if *l > tol { x / l } else { 0.0 }),
         );
-        col.copy_from_slice((&eig.eigenvectors * scaled).as_slice());
+        for (a, x) in (&eig.eigenvectors * scaled).iter().enumerate() {
+            r[a * k + c] = *x;
+        }
     }
 }
 
@@ -476,7 +477,7 @@ impl ConstrainedDynamics {
 
     /// Solves H a = r₁ + J_cᵀ f, J_c a = r₂ (Λ⁻¹ damped by μ) for `k` right-hand sides
     /// with the factorisation of the last [`Self::forward`]: `r1` (nv rows of k,
-    /// row-major) becomes the a's, `r2` (k columns of m) the f's. With z = L⁻ᵀr₁:
+    /// row-major) becomes the a's, `r2` (m rows of k) the f's. With z = L⁻ᵀr₁:
     /// (Λ⁻¹ + μ1) f = r₂ − Yᵀz and a = L⁻¹(z + Y f).
     pub(super) fn solve_many<R: Multibody>(
         &mut self,
@@ -492,51 +493,13 @@ impl ConstrainedDynamics {
         dense::ltl_solve_transposed_rows(l, nv, parents, r1, k);
         if m > 0 && k > 0 {
             // Y = L⁻ᵀJ_cᵀ, nv rows of m. With Z the k right-hand sides after the first solve
-            // (r1, nv rows of k) and R₂ the contact rows (k columns of m): R₂ ← R₂ − ZᵀY,
-            // R₂ ← (G + μ1)⁻¹R₂, Z ← Z + Y R₂ᵀ, the two products dense (matrixmultiply,
-            // strided views of the buffers as they lie).
+            // (r1, nv rows of k) and R₂ the contact rows (m rows of k): R₂ ← R₂ − YᵀZ,
+            // R₂ ← (G + μ1)⁻¹R₂, Z ← Z + Y R₂, the products one row operation per nonzero
+            // entry of Y.
             let y = &self.y[..nv * m];
-            let (r1, r2) = (&mut r1[..nv * k], &mut r2[..k * m]);
-            // SAFETY: each view's extent lies in its slice: A = r1 as k × nv (strides 1, k),
-            // B = y as nv × m (m, 1), C = r2 as k × m (m, 1); the slices do not overlap.
-            unsafe {
-                matrixmultiply::dgemm(
-                    k,
-                    nv,
-                    m,
-                    -1.0,
-                    r1.as_ptr(),
-                    1,
-                    k as isize,
-                    y.as_ptr(),
-                    m as isize,
-                    1,
-                    1.0,
-                    r2.as_mut_ptr(),
-                    m as isize,
-                    1,
-                );
-            }
-            solve_psd_columns(&self.g, m, damping, r2, k, &mut self.work);
-            // SAFETY: A = y as nv × m (m, 1), B = r2 as m × k (1, m), C = r1 as nv × k (k, 1).
-            unsafe {
-                matrixmultiply::dgemm(
-                    nv,
-                    m,
-                    k,
-                    1.0,
-                    y.as_ptr(),
-                    m as isize,
-                    1,
-                    r2.as_ptr(),
-                    1,
-                    m as isize,
-                    1.0,
-                    r1.as_mut_ptr(),
-                    k as isize,
-                    1,
-                );
-            }
+            dense::product_rows(y, nv, m, r1, r2, k, -1.0, true);
+            solve_psd_rows(&self.g, m, damping, r2, k, &mut self.work);
+            dense::product_rows(y, nv, m, r1, r2, k, 1.0, false);
         }
         dense::ltl_solve_lower_rows(l, nv, parents, r1, k);
     }
