@@ -299,6 +299,19 @@ fn floating_kernels_do_not_allocate() {
                 &mut forces,
             )
             .unwrap();
+        solver
+            .derivatives_into(
+                &robot,
+                &mut ws,
+                &q,
+                &v,
+                &v,
+                &contacts,
+                (10.0, 2.0),
+                0.0,
+                &mut partials,
+            )
+            .unwrap();
     };
     contact();
     assert_eq!(allocations_in(&mut contact), 0, "contact solves allocated");
