@@ -347,15 +347,17 @@ impl<'a, R: Multibody + Sync> Contacts<'a, R> {
             "inverse_dynamics_with_contacts",
             &[nv + m + 1],
             |ws, k, out| {
-                let (tau, f, res) = ConstrainedDynamics::new().inverse(
-                    r,
-                    ws,
-                    views[0].row(k),
-                    views[1].row(k),
-                    views[2].row(k),
-                    &cs,
-                    &unactuated,
-                )?;
+                let (tau, f, res) = with_solver(|s| {
+                    s.inverse(
+                        r,
+                        ws,
+                        views[0].row(k),
+                        views[1].row(k),
+                        views[2].row(k),
+                        &cs,
+                        &unactuated,
+                    )
+                })?;
                 out[..nv].copy_from_slice(&tau);
                 out[nv..nv + m].copy_from_slice(&f);
                 out[nv + m] = res;

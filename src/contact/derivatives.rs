@@ -256,13 +256,7 @@ impl ConstrainedDynamics {
             ));
         }
         let (nv, m) = (robot.nv(), super::rows_of(robot.tree(), contacts)?);
-        if out.len() != 3 * nv * nv + 3 * m * nv {
-            return Err(Error::shape(
-                "out",
-                format!("{} values", 3 * nv * nv + 3 * m * nv),
-                format!("{} values", out.len()),
-            ));
-        }
+        super::dynamics::check_len("out", out, 3 * nv * nv + 3 * m * nv)?;
         let mut scratch = std::mem::take(&mut self.derivative_scratch);
         let result = self.derivatives_with(
             robot,

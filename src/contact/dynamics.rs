@@ -27,6 +27,16 @@ pub struct ContactSolve {
     pub forces: Vec<f64>,
 }
 
+impl ContactSolve {
+    /// nv and m zeros for `robot` and `contacts`.
+    fn zeros<R: Multibody>(robot: &R, contacts: &[Contact]) -> Result<Self> {
+        Ok(ContactSolve {
+            qdd: vec![0.0; robot.nv()],
+            forces: vec![0.0; rows_of(robot.tree(), contacts)?],
+        })
+    }
+}
+
 /// Reusable scratch for the contact algorithms (sized at first use for one robot and one
 /// number of constraint rows).
 #[derive(Debug, Clone, Default)]
@@ -228,10 +238,7 @@ impl ConstrainedDynamics {
         baumgarte: (f64, f64),
         damping: f64,
     ) -> Result<ContactSolve> {
-        let mut out = ContactSolve {
-            qdd: vec![0.0; robot.nv()],
-            forces: vec![0.0; rows_of(robot.tree(), contacts)?],
-        };
+        let mut out = ContactSolve::zeros(robot, contacts)?;
         self.forward_into(
             robot,
             ws,
@@ -336,10 +343,7 @@ impl ConstrainedDynamics {
         restitution: f64,
         damping: f64,
     ) -> Result<ContactSolve> {
-        let mut out = ContactSolve {
-            qdd: vec![0.0; robot.nv()],
-            forces: vec![0.0; rows_of(robot.tree(), contacts)?],
-        };
+        let mut out = ContactSolve::zeros(robot, contacts)?;
         self.impulse_into(
             robot,
             ws,
@@ -543,7 +547,7 @@ fn singular_h() -> Error {
 }
 
 /// An output buffer of the wrong length is an error naming it.
-fn check_len(output: &str, buffer: &[f64], expected: usize) -> Result<()> {
+pub(super) fn check_len(output: &str, buffer: &[f64], expected: usize) -> Result<()> {
     if buffer.len() != expected {
         return Err(Error::shape(
             output,
