@@ -480,38 +480,9 @@ dispatched! {
         match w {
             3 => transposed_chain::<_, 3>(l, n, parent, y, m, c0, top),
             6 => transposed_chain::<_, 6>(l, n, parent, y, m, c0, top),
-            _ => transposed_chain_any(l, n, parent, y, m, (c0, w), top),
+            // Columns are independent: any other width one column at a time.
+            _ => (c0..c0 + w).for_each(|c| transposed_chain::<_, 1>(l, n, parent, y, m, c, top)),
         }
-    }
-}
-
-/// [`transposed_chain`] for any width.
-#[inline(always)]
-fn transposed_chain_any<T: Real>(
-    l: &[T],
-    n: usize,
-    parent: &[usize],
-    y: &mut [T],
-    m: usize,
-    (c0, w): (usize, usize),
-    top: usize,
-) {
-    let mut i = top;
-    while i != usize::MAX {
-        let inv = T::ONE / l[i * n + i];
-        let (head, tail) = y.split_at_mut(i * m);
-        let row_i = &mut tail[c0..c0 + w];
-        row_i.iter_mut().for_each(|x| *x *= inv);
-        let mut j = parent[i];
-        while j != usize::MAX {
-            let minus_lij = -l[i * n + j];
-            head[j * m + c0..j * m + c0 + w]
-                .iter_mut()
-                .zip(row_i.iter())
-                .for_each(|(x, &r)| *x = minus_lij.mul_add(r, *x));
-            j = parent[j];
-        }
-        i = parent[i];
     }
 }
 
@@ -586,32 +557,14 @@ dispatched! {
             (3, 6) => gram_block::<_, 3, 6>(y, m, parent, c.0, d.0, a, g),
             (6, 3) => gram_block::<_, 6, 3>(y, m, parent, c.0, d.0, a, g),
             (6, 6) => gram_block::<_, 6, 6>(y, m, parent, c.0, d.0, a, g),
-            (wc, wd) => gram_block_any(y, m, parent, (c.0, wc), (d.0, wd), a, g),
-        }
-    }
-}
-
-/// [`gram_block`] for any widths.
-#[inline(always)]
-fn gram_block_any<T: Real>(
-    y: &[T],
-    m: usize,
-    parent: &[usize],
-    (c0, wc): (usize, usize),
-    (d0, wd): (usize, usize),
-    top: usize,
-    g: &mut [T],
-) {
-    for r in 0..wc {
-        for s in 0..wd {
-            let mut x = T::ZERO;
-            let mut k = top;
-            while k != usize::MAX {
-                x = y[k * m + c0 + r].mul_add(y[k * m + d0 + s], x);
-                k = parent[k];
+            // Any other widths entry by entry.
+            (wc, wd) => {
+                for r in c.0..c.0 + wc {
+                    for s in d.0..d.0 + wd {
+                        gram_block::<_, 1, 1>(y, m, parent, r, s, a, g);
+                    }
+                }
             }
-            g[(c0 + r) * m + d0 + s] = x;
-            g[(d0 + s) * m + c0 + r] = x;
         }
     }
 }

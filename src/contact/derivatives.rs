@@ -262,7 +262,7 @@ impl ConstrainedDynamics {
             robot,
             ws,
             (q, v, tau),
-            contacts,
+            (contacts, m),
             baumgarte,
             damping,
             &mut scratch,
@@ -278,13 +278,13 @@ impl ConstrainedDynamics {
         robot: &R,
         ws: &mut Workspace,
         (q, v, tau): (&[f64], &[f64], &[f64]),
-        contacts: &[Contact],
+        (contacts, m): (&[Contact], usize),
         baumgarte: (f64, f64),
         damping: f64,
         scratch: &mut DerivativeScratch,
         out: &mut [f64],
     ) -> Result<()> {
-        let (nv, m) = (robot.nv(), super::rows_of(robot.tree(), contacts)?);
+        let nv = robot.nv();
         let DerivativeScratch {
             qdd,
             forces,
