@@ -581,7 +581,7 @@ fn floating_benches(c: &mut Criterion) {
                 black_box(mats[0])
             })
         });
-        let mut big = vec![0.0; BATCH * nv * nv.max(6)];
+        let mut big = vec![0.0; BATCH * 3 * nv * nv];
         let mut bench = |algorithm: &str, f: &mut dyn FnMut()| {
             let mut g = c.benchmark_group(format!("{algorithm}_batch"));
             g.throughput(Throughput::Elements(BATCH as u64));
@@ -605,6 +605,21 @@ fn floating_benches(c: &mut Criterion) {
         });
         bench("gravity", &mut || {
             robot.gravity_batch(&q, &mut big[..BATCH * nv]).unwrap()
+        });
+        bench("rnea_derivatives", &mut || {
+            robot
+                .inverse_dynamics_derivatives_batch(&q, &v, &a, &mut big[..BATCH * 2 * nv * nv])
+                .unwrap()
+        });
+        bench("aba_derivatives", &mut || {
+            robot
+                .forward_dynamics_derivatives_batch(&q, &v, &tau, &mut big[..BATCH * 3 * nv * nv])
+                .unwrap()
+        });
+        bench("minverse", &mut || {
+            robot
+                .mass_matrix_inverse_batch(&q, &mut big[..BATCH * nv * nv])
+                .unwrap()
         });
         bench("center_of_mass", &mut || {
             robot

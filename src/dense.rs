@@ -193,92 +193,6 @@ dispatched! {
     }
 }
 
-/// For each coordinate k of a depth-first tree (`parent[k] < k`, `usize::MAX` for a root)
-/// the end of its subtree's contiguous range [k, end_k).
-pub(crate) fn subtree_ends(parent: &[usize]) -> Vec<usize> {
-    let n = parent.len();
-    let mut end: Vec<usize> = (1..=n).collect();
-    for k in (0..n).rev() {
-        if parent[k] != usize::MAX {
-            end[parent[k]] = end[parent[k]].max(end[k]);
-        }
-    }
-    end
-}
-
-/// H⁻¹ (n × n, row-major, full) into `out` from H = LᵀL ([`ltl_in_place`]), by the two
-/// sweeps on the identity's rows with their sparsity: L⁻ᵀ's row i is nonzero only on the
-/// coordinates of i's subtree, the contiguous range [i, end_i) (`parent[k] < k`, a
-/// depth-first order), and by symmetry the root-to-leaves sweep needs row i's columns
-/// from i on only (its ancestors' rows are computed from theirs on, which include them);
-/// the lower triangle is then mirrored.
-/// `end` is [`subtree_ends`] of `parent`.
-pub(crate) fn ltl_inverse_rows(
-    l: &[f64],
-    n: usize,
-    parent: &[usize],
-    end: &[usize],
-    out: &mut [f64],
-) {
-    let out = &mut out[..n * n];
-    out.fill(0.0);
-    for r in 0..n {
-        out[r * n + r] = 1.0;
-    }
-    inverse_rows_dispatched(l, n, parent, end, out);
-    for i in 0..n {
-        for j in 0..i {
-            out[i * n + j] = out[j * n + i];
-        }
-    }
-}
-
-dispatched! {
-    fn inverse_rows_dispatched(l: &[f64], n: usize, parent: &[usize], end: &[usize], y: &mut [f64]) {
-        view!(l, y);
-        inverse_rows(l, n, parent, end, y);
-    }
-}
-
-/// The two sweeps of [`ltl_inverse_rows`] on the identity's rows, for either scalar.
-#[inline(always)]
-fn inverse_rows<T: Real>(l: &[T], n: usize, parent: &[usize], end: &[usize], y: &mut [T]) {
-    const NONE: usize = usize::MAX;
-    for i in (0..n).rev() {
-        let (lo, hi) = (i, end[i]);
-        let inv = T::ONE / l[i * n + i];
-        let (head, tail) = y.split_at_mut(i * n);
-        let row_i = &mut tail[lo..hi];
-        for x in row_i.iter_mut() {
-            *x *= inv;
-        }
-        let mut j = parent[i];
-        while j != NONE {
-            let minus_lij = -l[i * n + j];
-            for (x, &r) in head[j * n + lo..j * n + hi].iter_mut().zip(row_i.iter()) {
-                *x = minus_lij.mul_add(r, *x);
-            }
-            j = parent[j];
-        }
-    }
-    for i in 0..n {
-        let (head, tail) = y.split_at_mut(i * n);
-        let row_i = &mut tail[i..n];
-        let mut j = parent[i];
-        while j != NONE {
-            let minus_lij = -l[i * n + j];
-            for (x, &r) in row_i.iter_mut().zip(&head[j * n + i..(j + 1) * n]) {
-                *x = minus_lij.mul_add(r, *x);
-            }
-            j = parent[j];
-        }
-        let inv = T::ONE / l[i * n + i];
-        for x in row_i.iter_mut() {
-            *x *= inv;
-        }
-    }
-}
-
 /// The leaves-to-root sweep of [`ltl_solve_transposed_rows`], for either scalar of the copies.
 #[inline(always)]
 fn transposed_rows<T: Real>(l: &[T], n: usize, parent: &[usize], y: &mut [T], m: usize) {
@@ -839,11 +753,6 @@ mod tests {
         gram_rows(&y, 4, 2, &range, &mut g);
         let expect = b.transpose() * h.clone().cholesky().unwrap().inverse() * &b;
         assert!((nalgebra::DMatrix::from_column_slice(2, 2, &g) - expect).amax() < 1e-12);
-        // H⁻¹ from the factor (the branches' subtrees [1, 3) and [3, 4))
-        let mut inv = vec![0.0; 16];
-        ltl_inverse_rows(&l, 4, &parent, &subtree_ends(&parent), &mut inv);
-        let expect = h.clone().cholesky().unwrap().inverse();
-        assert!((nalgebra::DMatrix::from_row_slice(4, 4, &inv) - expect).amax() < 1e-12);
     }
 
     #[test]

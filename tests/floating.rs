@@ -924,6 +924,13 @@ fn batches_in_lanes_give_each_rows_answer() {
         robot
             .inverse_dynamics_derivatives_batch(&q, &v, &a, &mut d)
             .unwrap();
+        let mut minv = vec![0.0; rows * nv * nv];
+        robot.mass_matrix_inverse_batch(&q, &mut minv).unwrap();
+        for (k, (qk, _, _)) in all.iter().enumerate() {
+            let one = robot.mass_matrix_inverse(qk).unwrap().transpose();
+            let what = format!("H⁻¹, {count} rows, row {k}");
+            assert_eq!(&minv[k * nv * nv..][..nv * nv], one.as_slice(), "{what}");
+        }
         for (k, (qk, vk, ak)) in all.iter().enumerate() {
             let (dq, dv) = robot.inverse_dynamics_derivatives(qk, vk, ak).unwrap();
             let what = format!("derivatives, {count} rows, row {k}");
@@ -968,6 +975,12 @@ fn batches_in_lanes_give_each_rows_answer() {
     q[5 * nq + 8] = f64::NAN;
     let e = robot
         .forward_dynamics_batch(&q, &v, &v, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 5") && e.contains('q'), "{e}");
+    let mut minv = vec![0.0; all.len() * nv * nv];
+    let e = robot
+        .mass_matrix_inverse_batch(&q, &mut minv)
         .unwrap_err()
         .to_string();
     assert!(e.contains("row 5") && e.contains('q'), "{e}");

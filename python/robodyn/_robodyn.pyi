@@ -343,7 +343,8 @@ class FloatingRobot:
         """C(q, v), nv × nv: C v = b − G and Ḣ − 2C skew-symmetric (C = Σ Jₖᵀ(IₖJ̇ₖ +
         vₖ×*IₖJₖ) over the bodies, in world coordinates)."""
     def mass_matrix_inverse(self, q: npt.ArrayLike) -> _FloatArray:
-        """H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse)."""
+        """H(q)⁻¹, nv × nv ((N, nv, nv) for a batch), by the articulated-body recursion with the
+        base as its root (no H formed, factorised or inverted)."""
     def linearize(
         self, q: npt.ArrayLike, v: npt.ArrayLike, tau: npt.ArrayLike
     ) -> tuple[_FloatArray, _FloatArray]:

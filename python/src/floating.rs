@@ -652,19 +652,21 @@ impl PyFloatingRobot {
         )
     }
 
-    /// H(q)⁻¹, nv × nv, from the tree factorisation H = LᵀL (no dense inverse).
+    /// H(q)⁻¹, nv × nv, by the articulated-body recursion with the base as its root (no
+    /// H formed, factorised or inverted).
     fn mass_matrix_inverse<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "mass_matrix_inverse",
             &[nv, nv],
             |fb, ws, x, out| fb.minverse_into(ws, x[0], out),
+            |fb, x, out| fb.mass_matrix_inverse_rows(x[0], out),
         )
     }
 

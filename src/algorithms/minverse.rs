@@ -54,15 +54,40 @@ pub(crate) fn minverse_recursion_of<T: Real>(
     acc: &mut [MotionT<T>],
     minv: &mut [T],
 ) -> std::result::Result<(), (usize, f64)> {
+    minverse_backward_of(robot, sv, iav, uv, dv, endv, pf, minv, None)?;
+    minverse_forward_of(robot, sv, uv, dv, endv, acc, minv, None);
+    Ok(())
+}
+
+/// The backward pass of the module documentation (see [`minverse_recursion_of`] for the
+/// arguments). With `root` = Some(r), the tree hangs from a moving root body in slot r
+/// (r = n; `iav`, `pf` then have n + 1 rows): its root joints pass their articulated
+/// inertias and pᵢₖ to slot r as to a parent, leaving there the root body's I^A and the
+/// p_rₖ of every joint k (a floating base's, [`crate::floating::minverse`]). With None
+/// the tree is fixed at its base.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn minverse_backward_of<T: Real>(
+    robot: &Robot,
+    sv: &[MotionT<T>],
+    iav: &mut [ArticulatedInertiaT<T>],
+    uv: &mut [ForceT<T>],
+    dv: &mut [T],
+    endv: &mut [usize],
+    pf: &mut [ForceT<T>],
+    minv: &mut [T],
+    root: Option<usize>,
+) -> std::result::Result<(), (usize, f64)> {
     let n = robot.n();
     for i in (1..n).rev() {
         if let Some(p) = robot.joints[i].parent {
             endv[p] = endv[p].max(endv[i]);
         }
     }
+    let slots = n + usize::from(root.is_some());
     let (sv, endv) = (&sv[..n], &endv[..n]);
-    let (iav, uv, dv) = (&mut iav[..n], &mut uv[..n], &mut dv[..n]);
-    let (pf, acc) = (&mut pf[..n * n], &mut acc[..n * n]);
+    let (iav, uv, dv) = (&mut iav[..slots], &mut uv[..n], &mut dv[..n]);
+    let pf = &mut pf[..slots * n];
     // Column-major: entry (r, c) at r + n·c.
     let minv = &mut minv[..n * n];
     for i in (0..n).rev() {
@@ -87,7 +112,7 @@ pub(crate) fn minverse_recursion_of<T: Real>(
         // pᵢₖ for k in the subtree of i below i was written by the one child whose
         // subtree holds k (siblings' subtrees are disjoint), and pᵢᵢ = 0: so nothing
         // needs clearing, and each parent entry is written once.
-        match joint.parent {
+        match joint.parent.or(root) {
             Some(p) => {
                 add_reduced(&mut iav[p], &ia, &u, d_inv);
                 pf[p * n + i] = u * d_inv;
@@ -105,13 +130,36 @@ pub(crate) fn minverse_recursion_of<T: Real>(
             }
         }
     }
+    Ok(())
+}
+
+/// The forward pass of the module documentation, after [`minverse_backward_of`] with the
+/// same `root`: with Some(r), row r of `acc` (n + 1 rows) holds the root body's
+/// acceleration a_rₖ under each unit torque k, from which the root joints start.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn minverse_forward_of<T: Real>(
+    robot: &Robot,
+    sv: &[MotionT<T>],
+    uv: &[ForceT<T>],
+    dv: &[T],
+    endv: &[usize],
+    acc: &mut [MotionT<T>],
+    minv: &mut [T],
+    root: Option<usize>,
+) {
+    let n = robot.n();
+    let slots = n + usize::from(root.is_some());
+    let (sv, endv, uv, dv) = (&sv[..n], &endv[..n], &uv[..n], &dv[..n]);
+    let acc = &mut acc[..slots * n];
+    let minv = &mut minv[..n * n];
     for i in 0..n {
         let joint = &robot.joints[i];
         let s = sv[i];
         let ud = uv[i] * dv[i];
         let end = endv[i];
         // Row i from column i on, mirrored into column i as it is written.
-        match joint.parent {
+        match joint.parent.or(root) {
             Some(p) => {
                 for k in i..end {
                     let ap = acc[p * n + k];
@@ -142,7 +190,6 @@ pub(crate) fn minverse_recursion_of<T: Real>(
             }
         }
     }
-    Ok(())
 }
 
 /// The largest |diagonal entry| of the blocks A and C: for a positive semi-definite

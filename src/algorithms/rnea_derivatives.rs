@@ -79,13 +79,15 @@ pub struct Derivatives {
     pub(crate) f: Vec<Force>,
     /// The momenta hᵢ = Iᵢvᵢ.
     pub(crate) h: Vec<Force>,
-    /// Articulated inertias, U = I^A S and 1/D of the H⁻¹ recursion (base frame).
+    /// Articulated inertias, U = I^A S and 1/D of the H⁻¹ recursion (base frame); `ia`
+    /// has one more slot, for a floating robot's root body.
     pub(crate) ia: Vec<ArticulatedInertia>,
     pub(crate) u: Vec<Force>,
     pub(crate) d_inv: Vec<f64>,
     /// One past the last joint of each subtree (joints are in depth-first order).
     pub(crate) end: Vec<usize>,
-    /// n×n forces and motions of the H⁻¹ recursion: row i, column k at i·n + k.
+    /// n×n forces and motions of the H⁻¹ recursion: row i, column k at i·n + k (and a
+    /// row n for a floating robot's root body).
     pub(crate) pf: Vec<Force>,
     pub(crate) acc: Vec<Motion>,
     /// ∂τ/∂q and ∂τ/∂q̇ (n×n), filled by [`rnea_derivatives`].
@@ -114,7 +116,7 @@ impl Derivatives {
     /// Sizes the buffers for `n` joints (a no-op once sized).
     #[inline]
     pub(crate) fn ensure(&mut self, n: usize) {
-        if self.n == n && self.s.len() == n && self.dtau_dq.nrows() == n {
+        if self.n == n && self.ia.len() == n + 1 && self.dtau_dq.nrows() == n {
             return;
         }
         self.resize(n);
@@ -134,12 +136,12 @@ impl Derivatives {
             dy: vec![InertiaRate::default(); n],
             f: vec![Force::ZERO; n],
             h: vec![Force::ZERO; n],
-            ia: vec![ArticulatedInertia::default(); n],
+            ia: vec![ArticulatedInertia::default(); n + 1],
             u: vec![Force::ZERO; n],
             d_inv: vec![0.0; n],
             end: vec![0; n],
-            pf: vec![Force::ZERO; n * n],
-            acc: vec![Motion::ZERO; n * n],
+            pf: vec![Force::ZERO; (n + 1) * n],
+            acc: vec![Motion::ZERO; (n + 1) * n],
             dtau_dq: m(n, n),
             dtau_dqd: m(n, n),
             minv: m(n, n),
@@ -453,7 +455,7 @@ pub(crate) struct DerivativeLanes {
 impl DerivativeLanes {
     #[inline]
     pub(crate) fn ensure(&mut self, n: usize) {
-        if self.n == n && self.s.len() == n {
+        if self.n == n && self.ia.len() == n + 1 {
             return;
         }
         self.resize(n);
@@ -476,12 +478,12 @@ impl DerivativeLanes {
             h: vec![ForceT::ZERO; n],
             dq: z.clone(),
             dqd: z.clone(),
-            ia: vec![ArticulatedInertiaT::default(); n],
+            ia: vec![ArticulatedInertiaT::default(); n + 1],
             u: vec![ForceT::ZERO; n],
             d_inv: vec![F64x4::ZERO; n],
             end: vec![0; n],
-            pf: vec![ForceT::ZERO; n * n],
-            acc: vec![MotionT::ZERO; n * n],
+            pf: vec![ForceT::ZERO; (n + 1) * n],
+            acc: vec![MotionT::ZERO; (n + 1) * n],
             minv: z.clone(),
             state: vec![F64x4::ZERO; n],
             dqdd_dq: z.clone(),

@@ -24,11 +24,12 @@ use crate::spatial::{
 use crate::workspace::Workspace;
 use nalgebra::Vector3;
 
-/// Solves M x = b in place for a symmetric positive definite 6 × 6 M (its lower triangle
-/// read) by LDLᵀ, in any scalar. A pivot that is not positive (relative to M's largest
-/// diagonal entry; NaN included) in any lane is returned as the error.
+/// Factors a symmetric positive definite 6 × 6 M = LDLᵀ in place (its lower triangle
+/// read, L's strict lower triangle written there), in any scalar, returning D. A pivot
+/// that is not positive (relative to M's largest diagonal entry; NaN included) in any lane
+/// is returned as the error.
 #[inline(always)]
-fn solve_spd6<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> std::result::Result<(), T> {
+pub(super) fn factor_spd6<T: Real>(m: &mut [[T; 6]; 6]) -> std::result::Result<[T; 6], T> {
     let mut scale = m[0][0];
     for (k, row) in m.iter().enumerate().skip(1) {
         scale = scale.max(row[k]);
@@ -58,9 +59,15 @@ fn solve_spd6<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> std::result::Resu
             m[i][j] = x * inv;
         }
     }
+    Ok(d)
+}
+
+/// Solves M x = b in place with M = LDLᵀ from [`factor_spd6`].
+#[inline(always)]
+pub(super) fn solve_factored6<T: Real>(l: &[[T; 6]; 6], d: &[T; 6], b: &mut [T; 6]) {
     for i in 0..6 {
         for k in 0..i {
-            let t = m[i][k] * b[k];
+            let t = l[i][k] * b[k];
             b[i] -= t;
         }
     }
@@ -69,11 +76,31 @@ fn solve_spd6<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> std::result::Resu
     }
     for i in (0..6).rev() {
         for k in i + 1..6 {
-            let t = m[k][i] * b[k];
+            let t = l[k][i] * b[k];
             b[i] -= t;
         }
     }
-    Ok(())
+}
+
+/// An articulated inertia as a 6 × 6 matrix in [angular; linear] order, column k its
+/// product with unit k.
+#[inline(always)]
+pub(super) fn matrix6_of<T: Real>(ia: &ArticulatedInertiaT<T>) -> [[T; 6]; 6] {
+    let mut m = [[T::ZERO; 6]; 6];
+    for k in 0..6 {
+        let mut e = [T::ZERO; 6];
+        e[k] = T::ONE;
+        let unit = MotionT::new(
+            Vector3::new(e[0], e[1], e[2]),
+            Vector3::new(e[3], e[4], e[5]),
+        );
+        let f = ia.mul_motion(&unit);
+        let col = [f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z];
+        for r in 0..6 {
+            m[r][k] = col[r];
+        }
+    }
+    m
 }
 
 /// The base's free motion a'₀ = (I^A₀)⁻¹(τ₀ − p^A₀) from the whole robot's articulated
@@ -83,21 +110,7 @@ fn base_acceleration_of<T: Real>(
     root: &RootLoad<'_, T>,
     tau0: &[T],
 ) -> std::result::Result<MotionT<T>, T> {
-    // I^A₀ as a 6 × 6 matrix in [angular; linear] order, column k its product with unit k.
-    let mut m = [[T::ZERO; 6]; 6];
-    for k in 0..6 {
-        let mut e = [T::ZERO; 6];
-        e[k] = T::ONE;
-        let unit = MotionT::new(
-            Vector3::new(e[0], e[1], e[2]),
-            Vector3::new(e[3], e[4], e[5]),
-        );
-        let f = root.ia.mul_motion(&unit);
-        let col = [f.ang.x, f.ang.y, f.ang.z, f.lin.x, f.lin.y, f.lin.z];
-        for r in 0..6 {
-            m[r][k] = col[r];
-        }
-    }
+    let mut m = matrix6_of(&root.ia);
     let pa0 = &root.pa;
     let mut x = [
         tau0[3] - pa0.ang.x,
@@ -107,7 +120,8 @@ fn base_acceleration_of<T: Real>(
         tau0[1] - pa0.lin.y,
         tau0[2] - pa0.lin.z,
     ];
-    solve_spd6(&mut m, &mut x)?;
+    let d = factor_spd6(&mut m)?;
+    solve_factored6(&m, &d, &mut x);
     Ok(MotionT::new(
         Vector3::new(x[0], x[1], x[2]),
         Vector3::new(x[3], x[4], x[5]),

@@ -225,6 +225,33 @@ impl FloatingRobot {
         )
     }
 
+    /// H⁻¹ for N states (`out`: N × nv × nv, each row-major), four at a time by the
+    /// articulated-body recursion ([`super::minverse`]).
+    pub fn mass_matrix_inverse_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
+        let nv = self.nv();
+        self.check_batch(&[("q", q)], nv * nv, out)?;
+        self.mass_matrix_inverse_rows(q, out).map_err(row_error)
+    }
+
+    /// [`FloatingRobot::mass_matrix_inverse_batch`] with an error that names its row.
+    pub fn mass_matrix_inverse_rows(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        self.lanes_rows(
+            "mass_matrix_inverse",
+            &[("q", q)],
+            nv * nv,
+            out,
+            &|ws, k, o| self.minverse_into(ws, row(q, nq, k), o),
+            &|lw, ws, _, out| {
+                super::minverse::minverse_lanes(self, lw, &mut ws.derivatives.lanes, out)
+            },
+        )
+    }
+
     /// G for N states (`out`: N × nv).
     pub fn gravity_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
         let (nq, nv) = (self.nq(), self.nv());

@@ -220,49 +220,39 @@ impl FloatingRobot {
         check_room(dqdd_dv, nv * nv)?;
         check_room(minv, nv * nv)?;
         self.check_state(ws, q, &[("v", v), ("tau", tau)])?;
-        // H = LᵀL by the tree's sparsity (H from the CRBA, row-major); v̇ = H⁻¹(τ − b) with
-        // the bias b = RNEA(q, v, 0) (cheaper than a separate articulated-body pass, the
-        // factor being needed anyway), left in floating_b (step_derivatives reads it there).
-        let mut h = std::mem::take(&mut ws.floating_h);
-        if h.shape() != (nv, nv) {
-            h = DMatrix::zeros(nv, nv);
-        }
+        // H⁻¹ by the articulated-body recursion (`minverse`); v̇ = H⁻¹(τ − b) with the bias
+        // b = RNEA(q, v, 0) (cheaper than a separate articulated-body pass, H⁻¹ being needed
+        // anyway), left in floating_b (step_derivatives reads it there).
         let mut acc = std::mem::take(&mut ws.floating_b);
         if acc.len() != nv {
             acc = nalgebra::DVector::zeros(nv);
         }
-        let l = h.as_mut_slice();
-        let parents = self.velocity_parents();
-        let factored = self.factor_mass_matrix(ws, q, l, &parents);
-        if let Err(e) = factored {
-            (ws.floating_h, ws.floating_b) = (h, acc);
+        if let Err(e) = self.minverse_unchecked(ws, q, minv) {
+            ws.floating_b = acc;
             return Err(e);
         }
+        let mut rhs = std::mem::take(&mut ws.floating_scratch);
+        rhs.resize(3 * nv * nv, 0.0);
         let zeros = std::mem::take(&mut ws.zeros_nv);
-        let a = acc.as_mut_slice();
-        self.rnea_unchecked(ws, q, v, &zeros, &self.tree.gravity, a);
+        let b = &mut rhs[..nv];
+        self.rnea_unchecked(ws, q, v, &zeros, &self.tree.gravity, b);
         ws.zeros_nv = zeros;
-        for (x, t) in a.iter_mut().zip(tau) {
+        for (x, t) in b.iter_mut().zip(tau) {
             *x = t - *x;
         }
-        crate::dense::ltl_solve_transposed(l, nv, &parents, a);
-        crate::dense::ltl_solve_lower(l, nv, &parents, a);
+        let a = acc.as_mut_slice();
+        for (ai, row) in a.iter_mut().zip(minv[..nv * nv].chunks_exact(nv)) {
+            *ai = row.iter().zip(&rhs[..nv]).map(|(m, x)| m * x).sum();
+        }
         let inputs = [("q", q), ("v", v), ("tau", tau)];
         if let Err(e) = check_output("forward_dynamics", a, &inputs) {
-            (ws.floating_h, ws.floating_b) = (h, acc);
+            (ws.floating_b, ws.floating_scratch) = (acc, rhs);
             return Err(e);
         }
         self.rnea_derivatives_unchecked(ws, q, v, acc.as_slice(), dqdd_dq, dqdd_dv);
         ws.floating_b = acc;
-        // H⁻¹ [−∂τ/∂q, −∂τ/∂v, 1] by two sparse triangular solves on the rows of the three
-        // blocks at once (row operations of 3nv contiguous values): O(nv² d) for depth d.
-        let mut rhs = std::mem::take(&mut ws.floating_scratch);
-        rhs.resize(3 * nv * nv, 0.0);
-        let l = h.as_slice();
-        // H⁻¹ by the two tree solves on the identity's rows, then the products
-        // −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in column-major
-        // views, H⁻¹ symmetric).
-        crate::dense::ltl_inverse_rows(l, nv, &parents, &self.velocity_subtree_ends, minv);
+        // The products −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in
+        // column-major views, H⁻¹ symmetric).
         rhs[..nv * nv].copy_from_slice(&dqdd_dq[..nv * nv]);
         rhs[nv * nv..2 * nv * nv].copy_from_slice(&dqdd_dv[..nv * nv]);
         {
@@ -274,7 +264,7 @@ impl FloatingRobot {
                 x.gemm(-1.0, &dt, &m, 0.0);
             }
         }
-        (ws.floating_h, ws.floating_scratch) = (h, rhs);
+        ws.floating_scratch = rhs;
         for m in [&*dqdd_dq, &*dqdd_dv, &*minv] {
             check_output("forward_dynamics_derivatives", m, &inputs)?;
         }

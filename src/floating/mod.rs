@@ -66,8 +66,6 @@ pub struct FloatingRobot {
     /// For each velocity coordinate the one whose body carries it (`usize::MAX` for none):
     /// the sparsity of H ([`FloatingRobot::velocity_parents`]), fixed by the tree.
     velocity_parents: Vec<usize>,
-    /// For each velocity coordinate the end of its subtree's range (`dense::subtree_ends`).
-    velocity_subtree_ends: Vec<usize>,
 }
 
 /// The name of the free joint, first in [`FloatingRobot::joint_names`] (as Pinocchio names it).
@@ -102,12 +100,10 @@ impl FloatingRobot {
                     .map(|j| j.parent.map_or(free_joint::NV - 1, |p| free_joint::NV + p)),
             )
             .collect();
-        let velocity_subtree_ends = crate::dense::subtree_ends(&velocity_parents);
         Ok(FloatingRobot {
             tree,
             base_inertia,
             velocity_parents,
-            velocity_subtree_ends,
         })
     }
 

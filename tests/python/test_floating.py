@@ -503,6 +503,13 @@ def test_linearize_is_forward_dynamics_derivatives_and_the_euler_steps_limit(nam
     np.testing.assert_array_equal(B[nv:], minv)
     np.testing.assert_array_equal(B[:nv], 0.0)
     assert_close(r.mass_matrix_inverse(q) @ r.mass_matrix(q), np.eye(nv), "H⁻¹H", rtol=1e-9)
+    # H⁻¹ batched four states at a time: each row its state's, bitwise (five rows: one
+    # group of four and one state alone)
+    Q5 = sample_states(r, 9, count=5)[0]
+    M5 = r.mass_matrix_inverse(Q5)
+    assert M5.shape == (5, nv, nv)
+    for k in range(5):
+        np.testing.assert_array_equal(M5[k], r.mass_matrix_inverse(Q5[k]))
     # A_d(h) = 1 + hA + O(h²) for the Euler step: extrapolated from h and h/2
     h = 1e-4
     d = [(r.step_derivatives(q, v, tau, s, "euler")[0] - np.eye(2 * nv)) / s for s in (h, h / 2)]
