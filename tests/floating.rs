@@ -924,6 +924,25 @@ fn batches_in_lanes_give_each_rows_answer() {
         robot
             .inverse_dynamics_derivatives_batch(&q, &v, &a, &mut d)
             .unwrap();
+        // the forward-dynamics derivatives in lanes: the same stages, their last product
+        // summed in another order than the one-state path's
+        let mut fd = vec![0.0; rows * 3 * nv * nv];
+        robot
+            .forward_dynamics_derivatives_batch(&q, &v, &a, &mut fd)
+            .unwrap();
+        for (k, (qk, vk, tk)) in all.iter().enumerate() {
+            let (fq, fv, mi) = robot.forward_dynamics_derivatives(qk, vk, tk).unwrap();
+            let what = format!("forward-dynamics derivatives, {count} rows, row {k}");
+            let row = &fd[k * 3 * nv * nv..][..3 * nv * nv];
+            close(&row[..nv * nv], fq.transpose().as_slice(), 1e-11, &what);
+            close(
+                &row[nv * nv..2 * nv * nv],
+                fv.transpose().as_slice(),
+                1e-11,
+                &what,
+            );
+            assert_eq!(&row[2 * nv * nv..], mi.transpose().as_slice(), "{what}");
+        }
         let mut minv = vec![0.0; rows * nv * nv];
         robot.mass_matrix_inverse_batch(&q, &mut minv).unwrap();
         for (k, (qk, _, _)) in all.iter().enumerate() {

@@ -566,7 +566,7 @@ impl PyFloatingRobot {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let (nq, nv) = (self.inner.nq(), self.inner.nv());
-        self.run_parts(
+        self.run_parts_rows(
             py,
             &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
             "forward_dynamics_derivatives",
@@ -576,6 +576,7 @@ impl PyFloatingRobot {
                 let (dv, minv) = rest.split_at_mut(nv * nv);
                 fb.aba_derivatives_into(ws, x[0], x[1], x[2], dq, dv, minv)
             },
+            |fb, x, out| fb.forward_dynamics_derivatives_rows(x[0], x[1], x[2], out),
         )
     }
 

@@ -37,10 +37,11 @@ use nalgebra::DMatrix;
 
 /// The two passes of the module documentation for any scalar (f64 for one state,
 /// [`crate::scalar::F64x4`] for four): from the base-frame axes `sv` and the body inertias
-/// in `iav` (the start of the articulated inertias; `endv[i] = i + 1`) into `minv` (n×n
-/// column-major), leaving Uᵢ and 1/Dᵢ in `uv`, `dv`. `pf` and `acc` hold n×n forces and
-/// motions (row i, column k at i·n + k). On a pivot Dᵢ that is not positive in some lane,
-/// the joint and that lane's value of Dᵢ.
+/// in `iav` (the start of the articulated inertias; `endv[i] = i + 1` for the n joints,
+/// `endv` holding 2n) into `minv` (n×n column-major), leaving Uᵢ and 1/Dᵢ in `uv`, `dv`.
+/// `pf` and `acc` hold n×n forces and motions, used one row of n per depth of the tree
+/// (see [`minverse_backward_of`]). On a pivot Dᵢ that is not positive in some lane, the
+/// joint and that lane's value of Dᵢ.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn minverse_recursion_of<T: Real>(
@@ -60,11 +61,20 @@ pub(crate) fn minverse_recursion_of<T: Real>(
 }
 
 /// The backward pass of the module documentation (see [`minverse_recursion_of`] for the
-/// arguments). With `root` = Some(r), the tree hangs from a moving root body in slot r
-/// (r = n; `iav`, `pf` then have n + 1 rows): its root joints pass their articulated
-/// inertias and pᵢₖ to slot r as to a parent, leaving there the root body's I^A and the
-/// p_rₖ of every joint k (a floating base's, [`crate::floating::minverse`]). With None
-/// the tree is fixed at its base.
+/// arguments).
+///
+/// The rows pᵢ· and aᵢ· of joint i live in row slotᵢ = depth of i of `pf` and `acc`
+/// (written to `endv[n..]`), not row i: in the backward pass a joint reads its own row on
+/// its subtree's columns and writes its parent's on the same columns, and joints of one
+/// depth have disjoint subtrees; in the forward pass (depth-first order) the joints run
+/// between a parent and its child all lie deeper than the parent. So the recursion touches
+/// (depth + 1)·n entries rather than n², which keeps a humanoid's rows in the L1 cache.
+///
+/// With `root` = Some(r), the tree hangs from a moving root body (r = n; `iav` then has
+/// n + 1 entries, `pf` and `acc` a row more): its root joints pass their articulated
+/// inertias to `iav[r]` and their pᵢₖ to row 0, as to a parent, leaving there the root
+/// body's I^A and the p_rₖ of every joint k (a floating base's,
+/// [`crate::floating::minverse`]). With None the tree is fixed at its base.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn minverse_backward_of<T: Real>(
@@ -79,13 +89,21 @@ pub(crate) fn minverse_backward_of<T: Real>(
     root: Option<usize>,
 ) -> std::result::Result<(), (usize, f64)> {
     let n = robot.n();
+    let (endv, slotv) = endv[..2 * n].split_at_mut(n);
+    let top = usize::from(root.is_some());
+    for (i, joint) in robot.joints.iter().enumerate() {
+        slotv[i] = match joint.parent {
+            Some(p) => slotv[p] + 1,
+            None => top,
+        };
+    }
     for i in (1..n).rev() {
         if let Some(p) = robot.joints[i].parent {
             endv[p] = endv[p].max(endv[i]);
         }
     }
-    let slots = n + usize::from(root.is_some());
-    let (sv, endv) = (&sv[..n], &endv[..n]);
+    let slots = n + top;
+    let sv = &sv[..n];
     let (iav, uv, dv) = (&mut iav[..slots], &mut uv[..n], &mut dv[..n]);
     let pf = &mut pf[..slots * n];
     // Column-major: entry (r, c) at r + n·c.
@@ -109,23 +127,25 @@ pub(crate) fn minverse_backward_of<T: Real>(
         dv[i] = d_inv;
         let end = endv[i];
         minv[i + n * i] = d_inv;
+        let own = slotv[i] * n;
         // pᵢₖ for k in the subtree of i below i was written by the one child whose
         // subtree holds k (siblings' subtrees are disjoint), and pᵢᵢ = 0: so nothing
         // needs clearing, and each parent entry is written once.
         match joint.parent.or(root) {
             Some(p) => {
                 add_reduced(&mut iav[p], &ia, &u, d_inv);
-                pf[p * n + i] = u * d_inv;
+                let up = own - n;
+                pf[up + i] = u * d_inv;
                 for k in i + 1..end {
-                    let pk = pf[i * n + k];
+                    let pk = pf[own + k];
                     let x = -s.dot(&pk) * d_inv;
                     minv[i + n * k] = x;
-                    pf[p * n + k] = u.mul_add(x, &pk);
+                    pf[up + k] = u.mul_add(x, &pk);
                 }
             }
             None => {
                 for k in i + 1..end {
-                    minv[i + n * k] = -s.dot(&pf[i * n + k]) * d_inv;
+                    minv[i + n * k] = -s.dot(&pf[own + k]) * d_inv;
                 }
             }
         }
@@ -134,7 +154,7 @@ pub(crate) fn minverse_backward_of<T: Real>(
 }
 
 /// The forward pass of the module documentation, after [`minverse_backward_of`] with the
-/// same `root`: with Some(r), row r of `acc` (n + 1 rows) holds the root body's
+/// same `root` and `endv`: with Some(r), row 0 of `acc` holds the root body's
 /// acceleration a_rₖ under each unit torque k, from which the root joints start.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -150,7 +170,8 @@ pub(crate) fn minverse_forward_of<T: Real>(
 ) {
     let n = robot.n();
     let slots = n + usize::from(root.is_some());
-    let (sv, endv, uv, dv) = (&sv[..n], &endv[..n], &uv[..n], &dv[..n]);
+    let (endv, slotv) = endv[..2 * n].split_at(n);
+    let (sv, uv, dv) = (&sv[..n], &uv[..n], &dv[..n]);
     let acc = &mut acc[..slots * n];
     let minv = &mut minv[..n * n];
     for i in 0..n {
@@ -158,34 +179,36 @@ pub(crate) fn minverse_forward_of<T: Real>(
         let s = sv[i];
         let ud = uv[i] * dv[i];
         let end = endv[i];
+        let own = slotv[i] * n;
         // Row i from column i on, mirrored into column i as it is written.
         match joint.parent.or(root) {
-            Some(p) => {
+            Some(_) => {
+                let up = own - n;
                 for k in i..end {
-                    let ap = acc[p * n + k];
+                    let ap = acc[up + k];
                     let x = minv[i + n * k] - ap.dot(&ud);
                     minv[i + n * k] = x;
                     minv[k + n * i] = x;
-                    acc[i * n + k] = s.mul_add(x, &ap);
+                    acc[own + k] = s.mul_add(x, &ap);
                 }
                 for k in end..n {
-                    let ap = acc[p * n + k];
+                    let ap = acc[up + k];
                     let x = -ap.dot(&ud);
                     minv[i + n * k] = x;
                     minv[k + n * i] = x;
-                    acc[i * n + k] = s.mul_add(x, &ap);
+                    acc[own + k] = s.mul_add(x, &ap);
                 }
             }
             None => {
                 for k in i..end {
                     let x = minv[i + n * k];
                     minv[k + n * i] = x;
-                    acc[i * n + k] = s * x;
+                    acc[own + k] = s * x;
                 }
                 for k in end..n {
                     minv[i + n * k] = T::ZERO;
                     minv[k + n * i] = T::ZERO;
-                    acc[i * n + k] = MotionT::ZERO;
+                    acc[own + k] = MotionT::ZERO;
                 }
             }
         }

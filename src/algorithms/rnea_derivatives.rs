@@ -84,10 +84,11 @@ pub struct Derivatives {
     pub(crate) ia: Vec<ArticulatedInertia>,
     pub(crate) u: Vec<Force>,
     pub(crate) d_inv: Vec<f64>,
-    /// One past the last joint of each subtree (joints are in depth-first order).
+    /// One past the last joint of each subtree (joints are in depth-first order), then
+    /// each joint's row in `pf` and `acc` (its depth; [`crate::algorithms::minverse`]).
     pub(crate) end: Vec<usize>,
-    /// n×n forces and motions of the H⁻¹ recursion: row i, column k at i·n + k (and a
-    /// row n for a floating robot's root body).
+    /// Forces and motions of the H⁻¹ recursion, one row of n per depth of the tree (and
+    /// one for a floating robot's root body): the row of joint i, column k at slotᵢ·n + k.
     pub(crate) pf: Vec<Force>,
     pub(crate) acc: Vec<Motion>,
     /// ∂τ/∂q and ∂τ/∂q̇ (n×n), filled by [`rnea_derivatives`].
@@ -139,7 +140,7 @@ impl Derivatives {
             ia: vec![ArticulatedInertia::default(); n + 1],
             u: vec![Force::ZERO; n],
             d_inv: vec![0.0; n],
-            end: vec![0; n],
+            end: vec![0; 2 * n],
             pf: vec![Force::ZERO; (n + 1) * n],
             acc: vec![Motion::ZERO; (n + 1) * n],
             dtau_dq: m(n, n),
@@ -450,6 +451,9 @@ pub(crate) struct DerivativeLanes {
     pub(crate) dqdd_dqd: Vec<F64x4>,
     /// Scratch of the Runge–Kutta step Jacobians.
     pub(crate) rk4: Rk4Scratch<F64x4>,
+    /// Scratch of a floating robot's forward-dynamics derivatives (τ, τ − b, q̈ and the
+    /// two nv × nv blocks of ∂τ), sized by them.
+    pub(crate) floating: Vec<F64x4>,
 }
 
 impl DerivativeLanes {
@@ -481,7 +485,7 @@ impl DerivativeLanes {
             ia: vec![ArticulatedInertiaT::default(); n + 1],
             u: vec![ForceT::ZERO; n],
             d_inv: vec![F64x4::ZERO; n],
-            end: vec![0; n],
+            end: vec![0; 2 * n],
             pf: vec![ForceT::ZERO; (n + 1) * n],
             acc: vec![MotionT::ZERO; (n + 1) * n],
             minv: z.clone(),
@@ -489,6 +493,7 @@ impl DerivativeLanes {
             dqdd_dq: z.clone(),
             dqdd_dqd: z,
             rk4: Rk4Scratch::default(),
+            floating: Vec::new(),
         };
     }
 }

@@ -329,7 +329,8 @@ impl FloatingRobot {
         )
     }
 
-    /// (∂v̇/∂q, ∂v̇/∂v, H⁻¹) for N states (`out`: N × 3 × nv × nv, each row-major).
+    /// (∂v̇/∂q, ∂v̇/∂v, H⁻¹) for N states (`out`: N × 3 × nv × nv, each row-major), four
+    /// at a time.
     pub fn forward_dynamics_derivatives_batch(
         &self,
         q: &[f64],
@@ -337,16 +338,36 @@ impl FloatingRobot {
         tau: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
+        let nv = self.nv();
+        self.check_batch(&[("q", q), ("v", v), ("tau", tau)], 3 * nv * nv, out)?;
+        self.forward_dynamics_derivatives_rows(q, v, tau, out)
+            .map_err(row_error)
+    }
+
+    /// [`FloatingRobot::forward_dynamics_derivatives_batch`] with an error that names its
+    /// row.
+    pub fn forward_dynamics_derivatives_rows(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
         let (nq, nv) = (self.nq(), self.nv());
-        self.batch(
-            &[("q", q, nq), ("v", v, nv), ("tau", tau, nv)],
+        self.lanes_rows(
+            "forward_dynamics_derivatives",
+            &[("q", q), ("v", v), ("tau", tau)],
             3 * nv * nv,
             out,
             &|ws, k, o| {
                 let (dq, rest) = o.split_at_mut(nv * nv);
                 let (dv, minv) = rest.split_at_mut(nv * nv);
-                let (q, v, t) = (&q[k * nq..][..nq], &v[k * nv..][..nv], &tau[k * nv..][..nv]);
+                let (q, v, t) = (row(q, nq, k), row(v, nv, k), row(tau, nv, k));
                 self.aba_derivatives_into(ws, q, v, t, dq, dv, minv)
+            },
+            &|lw, ws, base, out| {
+                let dl = &mut ws.derivatives.lanes;
+                super::derivatives::aba_derivatives_lanes(self, lw, dl, base, out)
             },
         )
     }

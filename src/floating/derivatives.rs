@@ -161,6 +161,85 @@ dispatched! {
     }
 }
 
+/// x = −H⁻¹·D for the two row-major nv × nv blocks of `d` (∂τ/∂q, ∂τ/∂v) into `x`, H⁻¹
+/// row-major in `minv`, for any scalar: each row of x a sum of rows of D, one contiguous
+/// multiply-add per entry of H⁻¹.
+#[inline(always)]
+fn minus_minv_products_of<T: Real>(nv: usize, d: &[T], x: &mut [T], minv: &[T]) {
+    for b in 0..2 {
+        let (db, xb) = (
+            &d[b * nv * nv..][..nv * nv],
+            &mut x[b * nv * nv..][..nv * nv],
+        );
+        for (xr, mr) in xb
+            .chunks_exact_mut(nv)
+            .zip(minv[..nv * nv].chunks_exact(nv))
+        {
+            xr.fill(T::ZERO);
+            for (&m, dr) in mr.iter().zip(db.chunks_exact(nv)) {
+                let m = -m;
+                for (xv, &dv) in xr.iter_mut().zip(dr) {
+                    *xv = m.mul_add(dv, *xv);
+                }
+            }
+        }
+    }
+}
+
+dispatched! {
+    /// [`minus_minv_products_of`] on four states per lane, H⁻¹ the third block of `out`.
+    fn minus_minv_products(nv: usize, d: &[F64x4], out: &mut [F64x4]) {
+        let (x, minv) = out.split_at_mut(2 * nv * nv);
+        view!(d, x, minv);
+        minus_minv_products_of(nv, d, x, minv);
+    }
+}
+
+/// The forward-dynamics derivatives of four states (the tree's coordinates in `lw.q`,
+/// `lw.qd`, `lw.qdd` = τ, the free joint's in `base`) into `out`: 3·nv² lanes, ∂v̇/∂q, ∂v̇/∂v
+/// and H⁻¹, row-major, by the stages of [`FloatingRobot::aba_derivatives_into`] (H⁻¹ by the
+/// recursion, v̇ = H⁻¹(τ − b), the RNEA derivatives at v̇, −H⁻¹∂τ/∂x). False if a pivot
+/// fails in some lane.
+pub(crate) fn aba_derivatives_lanes(
+    robot: &FloatingRobot,
+    lw: &mut LaneWorkspace,
+    dl: &mut DerivativeLanes,
+    base: [&[F64x4]; 3],
+    out: &mut [F64x4],
+) -> bool {
+    let (n, nv) = (robot.n(), robot.nv());
+    if !super::minverse::minverse_lanes(robot, lw, dl, &mut out[2 * nv * nv..3 * nv * nv]) {
+        return false;
+    }
+    let mut t = std::mem::take(&mut dl.floating);
+    t.resize(3 * nv + 2 * nv * nv, F64x4::ZERO);
+    let (state, d) = t.split_at_mut(3 * nv);
+    let (tau, rest) = state.split_at_mut(nv);
+    let (b, qdd) = rest.split_at_mut(nv);
+    // τ aside, then the bias b = RNEA(q, v, 0) and τ − b
+    tau[..NV].copy_from_slice(&base[2][..NV]);
+    tau[NV..].copy_from_slice(&lw.qdd[..n]);
+    lw.qdd[..n].fill(F64x4::ZERO);
+    let zero = [F64x4::ZERO; NV];
+    super::rnea::rnea_lanes(robot, lw, [base[0], base[1], &zero], b);
+    for (x, &ti) in b.iter_mut().zip(tau.iter()) {
+        *x = ti - *x;
+    }
+    // v̇ = H⁻¹(τ − b), in the one-state path's order of sums
+    let minv = &out[2 * nv * nv..3 * nv * nv];
+    for (a, row) in qdd.iter_mut().zip(minv.chunks_exact(nv)) {
+        *a = row
+            .iter()
+            .zip(b.iter())
+            .fold(F64x4::ZERO, |s, (&m, &x)| s + m * x);
+    }
+    lw.qdd[..n].copy_from_slice(&qdd[NV..]);
+    rnea_derivatives_lanes(robot, lw, dl, [base[0], base[1], &qdd[..NV]], d);
+    minus_minv_products(nv, d, out);
+    dl.floating = t;
+    true
+}
+
 impl FloatingRobot {
     /// (∂τ/∂q, ∂τ/∂v) of τ = RNEA(q, v, a), each nv × nv row-major into `dtau_dq` and
     /// `dtau_dv` (entry (i, j) = ∂τᵢ/∂xⱼ, q in the tangent space; see the module docs).

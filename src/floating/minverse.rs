@@ -81,11 +81,8 @@ fn floating_minverse_of<T: Real>(
     let mut m = matrix6_of(&ia[n]);
     let d = factor_spd6(&mut m).map_err(|x| (n, x.lane(0)))?;
     let out = &mut out[..nv * nv];
-    for (k, (p, a)) in pf[n * n..(n + 1) * n]
-        .iter()
-        .zip(&mut acc[n * n..(n + 1) * n])
-        .enumerate()
-    {
+    // Row 0 of pf and acc is the root body's (`minverse_backward_of`).
+    for (k, (p, a)) in pf[..n].iter().zip(&mut acc[..n]).enumerate() {
         let mut x = [p.ang.x, p.ang.y, p.ang.z, p.lin.x, p.lin.y, p.lin.z].map(|x| -x);
         solve_factored6(&m, &d, &mut x);
         *a = MotionT::new(

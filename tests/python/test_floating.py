@@ -510,6 +510,15 @@ def test_linearize_is_forward_dynamics_derivatives_and_the_euler_steps_limit(nam
     assert M5.shape == (5, nv, nv)
     for k in range(5):
         np.testing.assert_array_equal(M5[k], r.mass_matrix_inverse(Q5[k]))
+    # and so are the forward-dynamics derivatives (their last product summed in another
+    # order than one call's)
+    _, V5, _, T5 = sample_states(r, 9, count=5)
+    FQ, FV, MI = r.forward_dynamics_derivatives(Q5, V5, T5)
+    for k in range(5):
+        fq, fv, mi = r.forward_dynamics_derivatives(Q5[k], V5[k], T5[k])
+        assert_close(FQ[k], fq, f"∂v̇/∂q, row {k}", rtol=1e-11)
+        assert_close(FV[k], fv, f"∂v̇/∂v, row {k}", rtol=1e-11)
+        np.testing.assert_array_equal(MI[k], mi)
     # A_d(h) = 1 + hA + O(h²) for the Euler step: extrapolated from h and h/2
     h = 1e-4
     d = [(r.step_derivatives(q, v, tau, s, "euler")[0] - np.eye(2 * nv)) / s for s in (h, h / 2)]
