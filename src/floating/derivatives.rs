@@ -162,26 +162,76 @@ dispatched! {
 }
 
 /// x = −H⁻¹·D for the two row-major nv × nv blocks of `d` (∂τ/∂q, ∂τ/∂v) into `x`, H⁻¹
-/// row-major in `minv`, for any scalar: each row of x a sum of rows of D, one contiguous
-/// multiply-add per entry of H⁻¹.
+/// row-major in `minv`, for any scalar: in blocks of 4 × 3 entries of x held in registers
+/// over the sum, so that each load of H⁻¹ or D feeds three or four multiply-adds.
 #[inline(always)]
 fn minus_minv_products_of<T: Real>(nv: usize, d: &[T], x: &mut [T], minv: &[T]) {
+    let minv = &minv[..nv * nv];
     for b in 0..2 {
         let (db, xb) = (
             &d[b * nv * nv..][..nv * nv],
             &mut x[b * nv * nv..][..nv * nv],
         );
-        for (xr, mr) in xb
-            .chunks_exact_mut(nv)
-            .zip(minv[..nv * nv].chunks_exact(nv))
-        {
-            xr.fill(T::ZERO);
-            for (&m, dr) in mr.iter().zip(db.chunks_exact(nv)) {
-                let m = -m;
-                for (xv, &dv) in xr.iter_mut().zip(dr) {
-                    *xv = m.mul_add(dv, *xv);
+        for i in (0..nv).step_by(4) {
+            for j in (0..nv).step_by(3) {
+                match (nv - i >= 4, nv - j >= 3) {
+                    (true, true) => product_block::<T, 4, 3>(nv, i, j, db, minv, xb),
+                    _ => product_edge(nv, i, j, (nv - i).min(4), (nv - j).min(3), db, minv, xb),
                 }
             }
+        }
+    }
+}
+
+/// Rows i..i + R and columns j..j + C of x = −H⁻¹·D ([`minus_minv_products_of`]).
+#[inline(always)]
+fn product_block<T: Real, const R: usize, const C: usize>(
+    nv: usize,
+    i: usize,
+    j: usize,
+    d: &[T],
+    minv: &[T],
+    x: &mut [T],
+) {
+    let mut acc = [[T::ZERO; C]; R];
+    let rows: [&[T]; R] = std::array::from_fn(|r| &minv[(i + r) * nv..][..nv]);
+    for k in 0..nv {
+        let dk: &[T; C] = d[k * nv + j..][..C].try_into().unwrap();
+        for r in 0..R {
+            let m = rows[r][k];
+            for c in 0..C {
+                acc[r][c] = m.mul_add(dk[c], acc[r][c]);
+            }
+        }
+    }
+    for (r, row) in acc.iter().enumerate() {
+        for (c, &v) in row.iter().enumerate() {
+            x[(i + r) * nv + j + c] = -v;
+        }
+    }
+}
+
+/// An edge block of [`minus_minv_products_of`] (`rows` ≤ 4, `cols` ≤ 3 at the last rows or
+/// columns).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn product_edge<T: Real>(
+    nv: usize,
+    i: usize,
+    j: usize,
+    rows: usize,
+    cols: usize,
+    d: &[T],
+    minv: &[T],
+    x: &mut [T],
+) {
+    for r in i..i + rows {
+        for c in j..j + cols {
+            let mut acc = T::ZERO;
+            for k in 0..nv {
+                acc = minv[r * nv + k].mul_add(d[k * nv + c], acc);
+            }
+            x[r * nv + c] = -acc;
         }
     }
 }
