@@ -161,29 +161,41 @@ dispatched! {
     }
 }
 
-/// x = −H⁻¹·D for the two row-major nv × nv blocks of `d` (∂τ/∂q, ∂τ/∂v) into `x`, H⁻¹
-/// row-major in `minv`, for any scalar: in blocks of 4 × 3 entries of x held in registers
-/// over the sum, so that each load of H⁻¹ or D feeds three or four multiply-adds.
+/// X = −H⁻¹·D for the two row-major nv × nv blocks of `d` (∂τ/∂q, ∂τ/∂v) into `xs`, H⁻¹
+/// row-major in `minv`, for any scalar: in blocks of 4 × C entries of X held in registers
+/// over the sum, so that each load of H⁻¹ or D feeds several multiply-adds (C = 3 for
+/// four-state lanes: 12 accumulators and a row of D in the 16 vector registers).
 #[inline(always)]
-fn minus_minv_products_of<T: Real>(nv: usize, d: &[T], x: &mut [T], minv: &[T]) {
+fn minus_minv_products_of<T: Real, const C: usize>(
+    nv: usize,
+    d: &[T],
+    xs: [&mut [T]; 2],
+    minv: &[T],
+) {
     let minv = &minv[..nv * nv];
-    for b in 0..2 {
-        let (db, xb) = (
-            &d[b * nv * nv..][..nv * nv],
-            &mut x[b * nv * nv..][..nv * nv],
-        );
-        for i in (0..nv).step_by(4) {
-            for j in (0..nv).step_by(3) {
-                match (nv - i >= 4, nv - j >= 3) {
-                    (true, true) => product_block::<T, 4, 3>(nv, i, j, db, minv, xb),
-                    _ => product_edge(nv, i, j, (nv - i).min(4), (nv - j).min(3), db, minv, xb),
-                }
+    let (rows4, cols) = (nv - nv % 4, nv - nv % C);
+    for (db, xb) in d[..2 * nv * nv].chunks_exact(nv * nv).zip(xs) {
+        let xb = &mut xb[..nv * nv];
+        for i in (0..rows4).step_by(4) {
+            for j in (0..cols).step_by(C) {
+                product_block::<T, 4, C>(nv, i, j, db, minv, xb);
+            }
+            for j in cols..nv {
+                product_block::<T, 4, 1>(nv, i, j, db, minv, xb);
+            }
+        }
+        for i in rows4..nv {
+            for j in (0..cols).step_by(C) {
+                product_block::<T, 1, C>(nv, i, j, db, minv, xb);
+            }
+            for j in cols..nv {
+                product_block::<T, 1, 1>(nv, i, j, db, minv, xb);
             }
         }
     }
 }
 
-/// Rows i..i + R and columns j..j + C of x = −H⁻¹·D ([`minus_minv_products_of`]).
+/// Rows i..i + R and columns j..j + C of X = −H⁻¹·D ([`minus_minv_products_of`]).
 #[inline(always)]
 fn product_block<T: Real, const R: usize, const C: usize>(
     nv: usize,
@@ -211,37 +223,13 @@ fn product_block<T: Real, const R: usize, const C: usize>(
     }
 }
 
-/// An edge block of [`minus_minv_products_of`] (`rows` ≤ 4, `cols` ≤ 3 at the last rows or
-/// columns).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn product_edge<T: Real>(
-    nv: usize,
-    i: usize,
-    j: usize,
-    rows: usize,
-    cols: usize,
-    d: &[T],
-    minv: &[T],
-    x: &mut [T],
-) {
-    for r in i..i + rows {
-        for c in j..j + cols {
-            let mut acc = T::ZERO;
-            for k in 0..nv {
-                acc = minv[r * nv + k].mul_add(d[k * nv + c], acc);
-            }
-            x[r * nv + c] = -acc;
-        }
-    }
-}
-
 dispatched! {
     /// [`minus_minv_products_of`] on four states per lane, H⁻¹ the third block of `out`.
-    fn minus_minv_products(nv: usize, d: &[F64x4], out: &mut [F64x4]) {
+    fn minus_minv_products_lanes(nv: usize, d: &[F64x4], out: &mut [F64x4]) {
         let (x, minv) = out.split_at_mut(2 * nv * nv);
-        view!(d, x, minv);
-        minus_minv_products_of(nv, d, x, minv);
+        let (xq, xv) = x.split_at_mut(nv * nv);
+        view!(d, xq, xv, minv);
+        minus_minv_products_of::<_, 3>(nv, d, [xq, xv], minv);
     }
 }
 
@@ -285,7 +273,7 @@ pub(crate) fn aba_derivatives_lanes(
     }
     lw.qdd[..n].copy_from_slice(&qdd[NV..]);
     rnea_derivatives_lanes(robot, lw, dl, [base[0], base[1], &qdd[..NV]], d);
-    minus_minv_products(nv, d, out);
+    minus_minv_products_lanes(nv, d, out);
     dl.floating = t;
     true
 }
@@ -381,7 +369,8 @@ impl FloatingRobot {
         self.rnea_derivatives_unchecked(ws, q, v, acc.as_slice(), dqdd_dq, dqdd_dv);
         ws.floating_b = acc;
         // The products −H⁻¹ ∂τ/∂x as dense products (row-major X = −H⁻¹D is Xᵀ = −DᵀH⁻¹ in
-        // column-major views, H⁻¹ symmetric).
+        // column-major views, H⁻¹ symmetric): for one state, the packed, register-blocked
+        // matrix product takes fewer instructions than `minus_minv_products_of`.
         rhs[..nv * nv].copy_from_slice(&dqdd_dq[..nv * nv]);
         rhs[nv * nv..2 * nv * nv].copy_from_slice(&dqdd_dv[..nv * nv]);
         {
