@@ -270,8 +270,29 @@ pub(crate) fn singular(joint: &crate::model::Joint, dd: f64) -> Error {
     }
 }
 
-/// H⁻¹ from q for any scalar: the joint poses, each body's base-frame axis and inertia
-/// (the start of its articulated inertia), then [`minverse_recursion_of`].
+/// The recursion's start from q for any scalar: the joint poses, and each body's
+/// base-frame axis and inertia (the start of its articulated inertia).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn minverse_start_of<T: Real>(
+    robot: &Robot,
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    s: &mut [MotionT<T>],
+    ia: &mut [ArticulatedInertiaT<T>],
+    end: &mut [usize],
+) {
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
+        let joint = &robot.joints[i];
+        s[i] = joint.subspace_in(oi);
+        ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
+        end[i] = i + 1;
+    });
+}
+
+/// H⁻¹ from q for any scalar: [`minverse_start_of`], then [`minverse_recursion_of`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn minverse_passes_of<T: Real>(
@@ -289,12 +310,7 @@ fn minverse_passes_of<T: Real>(
     acc: &mut [MotionT<T>],
     minv: &mut [T],
 ) -> std::result::Result<(), (usize, f64)> {
-    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &robot.joints[i];
-        s[i] = joint.subspace_in(oi);
-        ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-        end[i] = i + 1;
-    });
+    minverse_start_of(robot, q, o_m_i, sin_q, cos_q, s, ia, end);
     minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv)
 }
 

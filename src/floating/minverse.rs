@@ -23,8 +23,9 @@ use super::aba::{factor_spd6, matrix6_of, solve_factored6};
 use super::configuration::check_room;
 use super::free_joint::{NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::forward_kinematics::joint_poses_then;
-use crate::algorithms::minverse::{minverse_backward_of, minverse_forward_of, singular};
+use crate::algorithms::minverse::{
+    minverse_backward_of, minverse_forward_of, minverse_start_of, singular,
+};
 use crate::algorithms::rnea_derivatives::{DerivativeLanes, Derivatives};
 use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Error, Result};
@@ -69,12 +70,7 @@ fn floating_minverse_of<T: Real>(
     let tree = &robot.tree;
     let n = tree.n();
     let nv = n + NV;
-    joint_poses_then(tree, q, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &tree.joints[i];
-        s[i] = joint.subspace_in(oi);
-        ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-        end[i] = i + 1;
-    });
+    minverse_start_of(tree, q, o_m_i, sin_q, cos_q, s, ia, end);
     ia[n] = ArticulatedInertia::lift_from(&robot.base_inertia);
     minverse_backward_of(tree, s, ia, u, d_inv, end, pf, minv, Some(n))?;
     // The root body's pivot I^A₀ (module docs).
