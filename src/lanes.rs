@@ -7,7 +7,7 @@
 use crate::model::Robot;
 use crate::scalar::{F64x4, LANES};
 use crate::spatial::{ArticulatedInertiaT, ForceT, InertiaT, MotionT, PoseT};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 type Lanes<T> = Vec<T>;
 
@@ -34,9 +34,11 @@ pub(crate) struct LaneWorkspace {
     pub(crate) uu: Lanes<F64x4>,
     /// H for the four states, n×n column-major per lane.
     pub(crate) h: Lanes<F64x4>,
-    /// Subtree masses (model constants) and first moments (gravity torques).
+    /// Subtree masses (model constants), first moments (gravity torques, the centre of
+    /// mass) and rotational inertias about the base origin (the centroidal map).
     pub(crate) subtree_mass: Vec<f64>,
     pub(crate) subtree_moment: Lanes<Vector3<F64x4>>,
+    pub(crate) subtree_inertia: Lanes<Matrix3<F64x4>>,
     /// The Jacobian of the four states, 6×n column-major per lane.
     pub(crate) jacobian: Lanes<F64x4>,
     /// The joint axes in the base frame (the regressor's).
@@ -76,6 +78,7 @@ impl LaneWorkspace {
             h: vec![F64x4::ZERO; n * n],
             subtree_mass: vec![0.0; n],
             subtree_moment: vec![Vector3::from_element(F64x4::ZERO); n],
+            subtree_inertia: vec![Matrix3::from_element(F64x4::ZERO); n],
             jacobian: vec![F64x4::ZERO; 6 * n],
             s_world: vec![MotionT::ZERO; n],
             regressor: Vec::new(),

@@ -957,6 +957,30 @@ fn batches_in_lanes_give_each_rows_answer() {
             assert_eq!(&row[..nv * nv], dq.transpose().as_slice(), "{what}");
             assert_eq!(&row[nv * nv..], dv.transpose().as_slice(), "{what}");
         }
+        // the functions of q alone: gravity, the centre of mass, its Jacobian and A_g
+        let mut g = vec![0.0; rows * nv];
+        let mut com = vec![0.0; rows * 3];
+        let mut jc = vec![0.0; rows * 3 * nv];
+        let mut ag = vec![0.0; rows * 6 * nv];
+        robot.gravity_batch(&q, &mut g).unwrap();
+        robot.center_of_mass_batch(&q, &mut com).unwrap();
+        robot.com_jacobian_batch(&q, &mut jc).unwrap();
+        robot.centroidal_map_batch(&q, &mut ag).unwrap();
+        let mut ws = robot.workspace();
+        for (k, (qk, _, _)) in all.iter().enumerate() {
+            let what = format!("functions of q, {count} rows, row {k}");
+            let mut one = vec![0.0; 6 * nv];
+            robot.gravity_into(&mut ws, qk, &mut one[..nv]).unwrap();
+            assert_eq!(&g[k * nv..][..nv], &one[..nv], "G, {what}");
+            let c = robot.center_of_mass(&mut ws, qk).unwrap();
+            assert_eq!(&com[k * 3..][..3], c.as_slice(), "c, {what}");
+            robot
+                .com_jacobian_into(&mut ws, qk, &mut one[..3 * nv])
+                .unwrap();
+            assert_eq!(&jc[k * 3 * nv..][..3 * nv], &one[..3 * nv], "J_c, {what}");
+            robot.centroidal_map_into(&mut ws, qk, &mut one).unwrap();
+            assert_eq!(&ag[k * 6 * nv..][..6 * nv], &one[..], "A_g, {what}");
+        }
         for (k, (qk, vk, ak)) in all.iter().enumerate() {
             let what = format!("{count} rows, row {k}");
             // each row is its state's one-state result, bitwise

@@ -505,12 +505,13 @@ impl PyFloatingRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "gravity_torques",
             &[nv],
             |fb, ws, x, out| fb.gravity_into(ws, x[0], out),
+            |fb, x, out| fb.gravity_rows(x[0], out),
         )
     }
 
@@ -824,7 +825,7 @@ impl PyFloatingRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "center_of_mass",
@@ -833,6 +834,7 @@ impl PyFloatingRobot {
                 out.copy_from_slice(fb.center_of_mass(ws, x[0])?.as_slice());
                 Ok(())
             },
+            |fb, x, out| fb.center_of_mass_rows(x[0], out),
         )
     }
 
@@ -843,12 +845,13 @@ impl PyFloatingRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "com_jacobian",
             &[3, nv],
             |fb, ws, x, out| fb.com_jacobian_into(ws, x[0], out),
+            |fb, x, out| fb.com_jacobian_rows(x[0], out),
         )
     }
 
@@ -860,12 +863,13 @@ impl PyFloatingRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.inner.nv();
-        self.run(
+        self.run_rows(
             py,
             &[("q", q, self.inner.nq())],
             "centroidal_momentum_matrix",
             &[6, nv],
             |fb, ws, x, out| fb.centroidal_map_into(ws, x[0], out).map(|_| ()),
+            |fb, x, out| fb.centroidal_map_rows(x[0], out),
         )
     }
 

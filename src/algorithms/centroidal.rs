@@ -24,40 +24,67 @@ use super::forward_kinematics::joint_poses_unchecked;
 use super::jacobian_dot::base_velocities_unchecked;
 use crate::error::{check_output, check_vector, Error, Result};
 use crate::model::{JointKind, Robot};
-use crate::spatial::{Mat3, Vec3};
+use crate::scalar::Real;
+use crate::spatial::{ops, sym_sandwich, Mat3, PoseT, Vec3};
 use crate::workspace::Workspace;
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// The subtree sums (Mⱼ, hⱼ, and with `rotational` Kⱼ) of every joint from the joint poses
 /// in `ws`, and the total (M, h) of the robot.
 fn subtree_sums(robot: &Robot, ws: &mut Workspace, rotational: bool) -> (f64, Vec3) {
+    let Workspace {
+        o_m_i,
+        subtree_mass,
+        subtree_moment,
+        subtree_inertia,
+        ..
+    } = ws;
+    let inertia = rotational.then_some(&mut subtree_inertia[..]);
+    subtree_sums_of(robot, o_m_i, subtree_mass, subtree_moment, inertia)
+}
+
+/// The subtree sums for any scalar (one state, or four in lanes) from the joint poses ⁰Mᵢ:
+/// the masses Mⱼ (model constants), the first moments hⱼ and, when `subtree_inertia` is
+/// given, the rotational inertias Kⱼ about the base origin; returns the whole tree's (M, h).
+#[inline(always)]
+pub(crate) fn subtree_sums_of<T: Real>(
+    robot: &Robot,
+    o_m_i: &[PoseT<T>],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    mut subtree_inertia: Option<&mut [Matrix3<T>]>,
+) -> (f64, Vector3<T>) {
     let n = robot.n();
+    let (o_m_i, subtree_mass, subtree_moment) = (
+        &o_m_i[..n],
+        &mut subtree_mass[..n],
+        &mut subtree_moment[..n],
+    );
     for (i, joint) in robot.joints.iter().enumerate() {
-        let m = &ws.o_m_i[i];
+        let m = &o_m_i[i];
         let mass = joint.inertia.mass;
-        let c = m.act_point(&joint.com);
-        ws.subtree_mass[i] = mass;
-        ws.subtree_moment[i] = c * mass;
-        if rotational {
-            let about_com = m.rot * joint.inertia_at_com * m.rot.transpose();
-            ws.subtree_inertia[i] = about_com + parallel_axis(mass, &c);
+        let c = ops::add(&ops::mv_fx(&m.rot, &joint.com), &m.trans);
+        subtree_mass[i] = mass;
+        subtree_moment[i] = ops::scale(&c, T::splat(mass));
+        if let Some(k) = subtree_inertia.as_deref_mut() {
+            let about_com = sym_sandwich(&m.rot, &ops::lift_m(&joint.inertia_at_com));
+            k[i] = ops::madd(&about_com, &parallel_axis(mass, &c));
         }
     }
-    let (mut total, mut moment) = (0.0, Vec3::zeros());
+    let (mut total, mut moment) = (0.0, Vector3::from_element(T::ZERO));
     for i in (0..n).rev() {
+        let (mass, h) = (subtree_mass[i], subtree_moment[i]);
         match robot.joints[i].parent {
             Some(p) => {
-                ws.subtree_mass[p] += ws.subtree_mass[i];
-                let h = ws.subtree_moment[i];
-                ws.subtree_moment[p] += h;
-                if rotational {
-                    let k = ws.subtree_inertia[i];
-                    ws.subtree_inertia[p] += k;
+                subtree_mass[p] += mass;
+                subtree_moment[p] = ops::add(&subtree_moment[p], &h);
+                if let Some(k) = subtree_inertia.as_deref_mut() {
+                    k[p] = ops::madd(&k[p], &k[i]);
                 }
             }
             None => {
-                total += ws.subtree_mass[i];
-                moment += ws.subtree_moment[i];
+                total += mass;
+                moment = ops::add(&moment, &h);
             }
         }
     }
@@ -65,9 +92,17 @@ fn subtree_sums(robot: &Robot, ws: &mut Workspace, rotational: bool) -> (f64, Ve
 }
 
 /// m\[c\]×ᵀ\[c\]× = m((c·c)1 − ccᵀ): the inertia about the origin of a point mass m at c.
-#[inline]
-fn parallel_axis(m: f64, c: &Vec3) -> Mat3 {
-    (Mat3::identity() * c.dot(c) - c * c.transpose()) * m
+#[inline(always)]
+pub(crate) fn parallel_axis<T: Real>(m: f64, c: &Vector3<T>) -> Matrix3<T> {
+    let (x, y, z) = (c.x, c.y, c.z);
+    ops::sym(
+        (y * y + z * z) * m,
+        -(x * y) * m,
+        -(x * z) * m,
+        (x * x + z * z) * m,
+        -(y * z) * m,
+        (x * x + y * y) * m,
+    )
 }
 
 /// The total mass, or an error for a robot whose joints carry none.
@@ -85,11 +120,15 @@ fn massive(total: f64) -> Result<f64> {
 
 /// The spatial velocity (ω, v_O) that joint j at unit rate gives its subtree (v_O: the
 /// velocity of the point at the base origin), from its axis z through p.
-#[inline]
-fn unit_motion(kind: JointKind, z: &Vec3, p: &Vec3) -> (Vec3, Vec3) {
+#[inline(always)]
+fn unit_motion<T: Real>(
+    kind: JointKind,
+    z: &Vector3<T>,
+    p: &Vector3<T>,
+) -> (Vector3<T>, Vector3<T>) {
     match kind {
-        JointKind::Revolute => (*z, p.cross(z)),
-        JointKind::Prismatic => (Vec3::zeros(), *z),
+        JointKind::Revolute => (*z, ops::cross(p, z)),
+        JointKind::Prismatic => (Vector3::from_element(T::ZERO), *z),
     }
 }
 
@@ -166,15 +205,29 @@ pub fn centroidal_momentum_matrix<'w>(
 /// and the subtree sums in `ws`.
 #[inline]
 pub(crate) fn centroidal_column(robot: &Robot, ws: &Workspace, j: usize, c: &Vec3) -> (Vec3, Vec3) {
-    let (joint, m) = (&robot.joints[j], &ws.o_m_i[j]);
-    let (w, v) = unit_motion(joint.kind, &joint.axis_in(m), &m.trans);
-    let (mass, hj, k) = (
+    let sums = (
         ws.subtree_mass[j],
-        ws.subtree_moment[j],
+        &ws.subtree_moment[j],
         &ws.subtree_inertia[j],
     );
-    let p = v * mass - hj.cross(&w);
-    (p, k * w + hj.cross(&v) - c.cross(&p))
+    centroidal_column_of(robot, &ws.o_m_i[j], j, sums, c)
+}
+
+/// [`centroidal_column`] for any scalar, from joint j's pose ⁰Mⱼ and its subtree's sums
+/// (Mⱼ, hⱼ, Kⱼ).
+#[inline(always)]
+pub(crate) fn centroidal_column_of<T: Real>(
+    robot: &Robot,
+    pose: &PoseT<T>,
+    j: usize,
+    (mass, hj, k): (f64, &Vector3<T>, &Matrix3<T>),
+    c: &Vector3<T>,
+) -> (Vector3<T>, Vector3<T>) {
+    let joint = &robot.joints[j];
+    let (w, v) = unit_motion(joint.kind, &joint.axis_in(pose), &pose.trans);
+    let p = ops::sub(&ops::scale(&v, T::splat(mass)), &ops::cross(hj, &w));
+    let l_o = ops::add(&ops::sym_mv(k, &w), &ops::cross(hj, &v));
+    (p, ops::sub(&l_o, &ops::cross(c, &p)))
 }
 
 /// Ȧ_g (6×n), the time derivative of the centroidal momentum matrix along q̇ (Pinocchio's

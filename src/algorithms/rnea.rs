@@ -309,7 +309,7 @@ pub(crate) fn gravity_of<T: Real>(
 ) {
     gravity_in(
         robot,
-        &robot.gravity,
+        &lift(&robot.gravity),
         q,
         o_m_i,
         sin_q,
@@ -320,12 +320,13 @@ pub(crate) fn gravity_of<T: Real>(
     );
 }
 
-/// [`gravity_of`] with the gravity vector `g` (base frame) in place of the robot's.
+/// [`gravity_of`] with the gravity vector `g` (base frame, one per state) in place of the
+/// robot's.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gravity_in<T: Real>(
     robot: &Robot,
-    g: &Vec3,
+    g: &Vector3<T>,
     q: &[T],
     o_m_i: &mut [PoseT<T>],
     sin_q: &mut [T],
@@ -354,9 +355,9 @@ pub(crate) fn gravity_in<T: Real>(
         tau[i] = match joint.kind {
             JointKind::Revolute => {
                 let x = ops::sub(&mc, &ops::scale(&oi.trans, T::splat(m)));
-                ops::dot(&axis, &ops::cross_f(g, &x))
+                ops::dot(&axis, &ops::cross(g, &x))
             }
-            JointKind::Prismatic => ops::dot_f(g, &axis) * -m,
+            JointKind::Prismatic => ops::dot(g, &axis) * -m,
         };
         if let Some(p) = joint.parent {
             subtree_mass[p] += m;

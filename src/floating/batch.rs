@@ -1,10 +1,11 @@
 //! Batches of states for a floating robot: N rows of q (nq each) and of v, v̇ or τ (nv
-//! each), row-major, in parallel over rows with one workspace per worker
-//! ([`crate::batch::run_rows`]; below 64 rows on the calling thread).
+//! each), row-major, four states per kernel call (SIMD across states) in parallel over
+//! groups of rows with one workspace per worker ([`crate::batch::run_in_lanes`]; small
+//! batches on the calling thread).
 
 use super::free_joint::{self, NQ, NV};
 use super::{FloatingRobot, ROOT_JOINT};
-use crate::batch::{check_rows, four_rows, row, run_in_lanes, run_rows, split_rows};
+use crate::batch::{check_rows, four_rows, row, run_in_lanes, split_rows};
 use crate::batch::{RowArrays, RowError};
 use crate::error::{all_finite, Error, Result};
 use crate::lanes::{self, LaneWorkspace};
@@ -32,26 +33,6 @@ fn row_error((k, e): RowError) -> Error {
 }
 
 impl FloatingRobot {
-    /// Runs `f(ws, k, out_row)` over the rows of the inputs `(name, data, width)`, the
-    /// first being q; `out` holds `per` values per row.
-    fn batch<F>(
-        &self,
-        inputs: &[(&str, &[f64], usize)],
-        per: usize,
-        out: &mut [f64],
-        f: &F,
-    ) -> Result<()>
-    where
-        F: Fn(&mut crate::Workspace, usize, &mut [f64]) -> Result<()> + Sync,
-    {
-        let rows = rows_of(inputs[0].0, inputs[0].1, inputs[0].2, None)?;
-        for (name, x, w) in &inputs[1..] {
-            rows_of(name, x, *w, Some(rows))?;
-        }
-        rows_of("out", out, per, Some(rows))?;
-        run_rows(&self.tree, rows, per, out, f).map_err(row_error)
-    }
-
     /// Runs a batch four states at a time: `one(ws, k, out_row)` on single rows, `four(lw, ws,
     /// base, out)` on rows k..k + 4 of the inputs (q, then those of nv values), read into
     /// `lw` (the tree's coordinates) and `base` (the free joint's, lanes of q's seven, then
@@ -252,38 +233,140 @@ impl FloatingRobot {
         )
     }
 
-    /// G for N states (`out`: N × nv).
-    pub fn gravity_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
-        let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], nv, out, &|ws, k, o| {
-            self.gravity_into(ws, &q[k * nq..][..nq], o)
-        })
-    }
-
-    /// The centre of mass for N states (`out`: N × 3).
-    pub fn center_of_mass_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
+    /// A batch of a function of q alone (`per` values a state), four states at a time:
+    /// `one(robot, ws, q, out)` on single rows, `four(robot, lw, base, out)` on the lanes
+    /// (the tree's q in `lw.q`, the free joint's seven coordinates in `base`).
+    fn q_rows<F1, F4>(
+        &self,
+        output: &str,
+        q: &[f64],
+        per: usize,
+        out: &mut [f64],
+        one: F1,
+        four: F4,
+    ) -> std::result::Result<(), RowError>
+    where
+        F1: Fn(&Self, &mut crate::Workspace, &[f64], &mut [f64]) -> Result<()> + Sync,
+        F4: Fn(&Self, &mut LaneWorkspace, &[F64x4], &mut [F64x4]) -> bool + Sync,
+    {
         let nq = self.nq();
-        self.batch(&[("q", q, nq)], 3, out, &|ws, k, o| {
-            o.copy_from_slice(self.center_of_mass(ws, &q[k * nq..][..nq])?.as_slice());
-            Ok(())
-        })
+        self.lanes_rows(
+            output,
+            &[("q", q)],
+            per,
+            out,
+            &|ws, k, o| one(self, ws, row(q, nq, k), o),
+            &|lw, _, base, o| four(self, lw, base[0], o),
+        )
     }
 
-    /// J_c for N states (`out`: N × 3 × nv).
+    /// G for N states (`out`: N × nv), four at a time.
+    pub fn gravity_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_batch(&[("q", q)], self.nv(), out)?;
+        self.gravity_rows(q, out).map_err(row_error)
+    }
+
+    /// [`FloatingRobot::gravity_batch`] with an error that names its row.
+    pub fn gravity_rows(&self, q: &[f64], out: &mut [f64]) -> std::result::Result<(), RowError> {
+        self.q_rows(
+            "gravity_torques",
+            q,
+            self.nv(),
+            out,
+            |fb, ws, q, o| fb.gravity_into(ws, q, o),
+            |fb, lw, base, o| {
+                super::rnea::gravity_lanes(fb, lw, base, o);
+                true
+            },
+        )
+    }
+
+    /// The centre of mass for N states (`out`: N × 3), four at a time.
+    pub fn center_of_mass_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_batch(&[("q", q)], 3, out)?;
+        self.center_of_mass_rows(q, out).map_err(row_error)
+    }
+
+    /// [`FloatingRobot::center_of_mass_batch`] with an error that names its row.
+    pub fn center_of_mass_rows(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
+        self.q_rows(
+            "center_of_mass",
+            q,
+            3,
+            out,
+            |fb, ws, q, o| {
+                o.copy_from_slice(fb.center_of_mass(ws, q)?.as_slice());
+                Ok(())
+            },
+            // A massless robot: row by row, which reports it.
+            |fb, lw, base, o| {
+                let massive = fb.total_mass() > 0.0;
+                if massive {
+                    super::centroidal::center_of_mass_lanes(fb, lw, base, o);
+                }
+                massive
+            },
+        )
+    }
+
+    /// J_c for N states (`out`: N × 3 × nv), four at a time.
     pub fn com_jacobian_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
-        let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], 3 * nv, out, &|ws, k, o| {
-            self.com_jacobian_into(ws, &q[k * nq..][..nq], o)
-        })
+        self.check_batch(&[("q", q)], 3 * self.nv(), out)?;
+        self.com_jacobian_rows(q, out).map_err(row_error)
     }
 
-    /// A_g for N states (`out`: N × 6 × nv).
+    /// [`FloatingRobot::com_jacobian_batch`] with an error that names its row.
+    pub fn com_jacobian_rows(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
+        self.q_rows(
+            "com_jacobian",
+            q,
+            3 * self.nv(),
+            out,
+            |fb, ws, q, o| fb.com_jacobian_into(ws, q, o),
+            |fb, lw, base, o| {
+                let massive = fb.total_mass() > 0.0;
+                if massive {
+                    super::centroidal::com_jacobian_lanes(fb, lw, base, o);
+                }
+                massive
+            },
+        )
+    }
+
+    /// A_g for N states (`out`: N × 6 × nv), four at a time.
     pub fn centroidal_map_batch(&self, q: &[f64], out: &mut [f64]) -> Result<()> {
-        let (nq, nv) = (self.nq(), self.nv());
-        self.batch(&[("q", q, nq)], 6 * nv, out, &|ws, k, o| {
-            self.centroidal_map_into(ws, &q[k * nq..][..nq], o)
-                .map(|_| ())
-        })
+        self.check_batch(&[("q", q)], 6 * self.nv(), out)?;
+        self.centroidal_map_rows(q, out).map_err(row_error)
+    }
+
+    /// [`FloatingRobot::centroidal_map_batch`] with an error that names its row.
+    pub fn centroidal_map_rows(
+        &self,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), RowError> {
+        self.q_rows(
+            "centroidal_momentum_matrix",
+            q,
+            6 * self.nv(),
+            out,
+            |fb, ws, q, o| fb.centroidal_map_into(ws, q, o).map(|_| ()),
+            |fb, lw, base, o| {
+                let massive = fb.total_mass() > 0.0;
+                if massive {
+                    super::centroidal::centroidal_map_lanes(fb, lw, base, o);
+                }
+                massive
+            },
+        )
     }
 
     /// (∂τ/∂q, ∂τ/∂v) for N states (`out`: N × 2 × nv × nv, each matrix row-major), four

@@ -8,18 +8,220 @@
 //! mass (k_G = k₀ − c × l) and rotated into the world: A_g = R_b·[l; k₀ − c × l].
 
 use super::crba::unit_twist;
-use super::free_joint::{self, NQ, NV};
+use super::free_joint::{self, pose_of, NQ, NV};
 use super::FloatingRobot;
-use crate::algorithms::forward_kinematics::joint_poses;
+use crate::algorithms::centroidal::{centroidal_column_of, parallel_axis, subtree_sums_of};
+use crate::algorithms::forward_kinematics::{joint_poses, joint_poses_then};
+use crate::dispatch::{dispatched, view};
 use crate::error::{check_output, Error, Result};
-use crate::spatial::{skew, Force, Inertia, Mat3, Vec3};
+use crate::lanes::LaneWorkspace;
+use crate::scalar::{F64x4, Real};
+use crate::spatial::{lift, lift_mat, ops, skew, Inertia, PoseT, Vec3};
 use crate::workspace::Workspace;
+use nalgebra::{Matrix3, Vector3};
 
-/// The three rows (of `nv` values) of a 3 × nv row-major block.
-fn rows3(block: &mut [f64], nv: usize) -> [&mut [f64]; 3] {
-    let (a, rest) = block.split_at_mut(nv);
-    let (b, c) = rest.split_at_mut(nv);
-    [a, b, c]
+/// x / d, entry by entry.
+#[inline(always)]
+fn div<T: Real>(x: &Vector3<T>, d: f64) -> Vector3<T> {
+    let d = T::splat(d);
+    ops::v3(x.x / d, x.y / d, x.z / d)
+}
+
+/// The centre of mass c (world frame) for any scalar (one state, or four in lanes), from
+/// the free joint's seven coordinates `base` and the tree's q: the base body's first moment
+/// and each joint body's mᵢ⁰Mᵢcᵢ, summed as the joint poses are formed, over the total
+/// mass `total`, then placed by the base pose.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn center_of_mass_of<T: Real>(
+    robot: &FloatingRobot,
+    base: &[T],
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    total: f64,
+    out: &mut [T],
+) {
+    let joints = &robot.tree.joints;
+    let mut h = lift(&robot.base_inertia.h);
+    joint_poses_then(&robot.tree, q, o_m_i, sin_q, cos_q, |i, pose| {
+        let c = ops::add(&ops::mv_fx(&pose.rot, &joints[i].com), &pose.trans);
+        h = ops::add(&h, &ops::scale(&c, T::splat(joints[i].inertia.mass)));
+    });
+    let c = pose_of(base).act_point(&div(&h, total));
+    out[..3].copy_from_slice(c.as_slice());
+}
+
+/// J_c (3 × nv, world frame, row-major into `out`) for any scalar: the joint columns from
+/// the tree's subtree sums, R_b·(zⱼ × (hⱼ − Mⱼpⱼ))/M (revolute) or R_b·zⱼMⱼ/M (prismatic),
+/// and the base's [R_b, −R_b\[c\]×] (ċ = R_b(v + ω × c), c in the base frame).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn com_jacobian_of<T: Real>(
+    robot: &FloatingRobot,
+    base: &[T],
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    total: f64,
+    out: &mut [T],
+) {
+    let (tree, nv) = (&robot.tree, robot.nv());
+    joint_poses_then(tree, q, o_m_i, sin_q, cos_q, |_, _| {});
+    let (_, h) = subtree_sums_of(tree, o_m_i, subtree_mass, subtree_moment, None);
+    let rb = pose_of(base).rot;
+    for (j, joint) in tree.joints.iter().enumerate() {
+        let m = &o_m_i[j];
+        let z = joint.axis_in(m);
+        let col = match joint.kind {
+            crate::JointKind::Revolute => {
+                let arm = ops::sub(
+                    &subtree_moment[j],
+                    &ops::scale(&m.trans, T::splat(subtree_mass[j])),
+                );
+                ops::cross(&z, &arm)
+            }
+            crate::JointKind::Prismatic => ops::scale(&z, T::splat(subtree_mass[j])),
+        };
+        let col = div(&ops::mv(&rb, &col), total);
+        for r in 0..3 {
+            out[r * nv + NV + j] = col[r];
+        }
+    }
+    let c = div(&ops::add(&lift(&robot.base_inertia.h), &h), total);
+    let lin = ops::mm(&rb, &skew(&c));
+    for r in 0..3 {
+        for k in 0..3 {
+            out[r * nv + k] = rb[(r, k)];
+            out[r * nv + 3 + k] = -lin[(r, k)];
+        }
+    }
+}
+
+/// A_g (6 × nv, row-major into `out`) for any scalar, and the centre of mass c (base
+/// frame) into `com`: the tree's subtree masses, first moments and rotational inertias about
+/// the base origin (one pass) give the joint columns about the whole robot's c; the base
+/// columns are the whole robot's inertia (those sums and the base body's) at the base's
+/// unit twists moved to c, [m·1, −m\[c\]×; 0, I_c] with I_c = I_o − m\[c\]×ᵀ\[c\]×. Both are
+/// rotated into the world by R_b.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn centroidal_map_of<T: Real>(
+    robot: &FloatingRobot,
+    base: &[T],
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    subtree_inertia: &mut [Matrix3<T>],
+    out: &mut [T],
+    com: &mut [T],
+) {
+    let (tree, nv) = (&robot.tree, robot.nv());
+    joint_poses_then(tree, q, o_m_i, sin_q, cos_q, |_, _| {});
+    let inertia = &mut subtree_inertia[..tree.n()];
+    let (tree_mass, h) = subtree_sums_of(tree, o_m_i, subtree_mass, subtree_moment, Some(inertia));
+    let b = &robot.base_inertia;
+    let m = b.mass + tree_mass;
+    let mut io = lift_mat(&b.io);
+    for (i, joint) in tree.joints.iter().enumerate() {
+        if joint.parent.is_none() {
+            io = ops::madd(&io, &subtree_inertia[i]);
+        }
+    }
+    let c = div(&ops::add(&lift(&b.h), &h), m);
+    let rb = pose_of(base).rot;
+    // The base block: [m R_b, −m R_b[c]ₓ; 0, R_b I_c] (I_o's upper triangle read).
+    let ic = ops::madd(&io, &parallel_axis(-m, &c));
+    let ic = ops::sym(ic.m11, ic.m12, ic.m13, ic.m22, ic.m23, ic.m33);
+    let lin = ops::mm(&rb, &skew(&c));
+    let ang = ops::mm(&rb, &ic);
+    for r in 0..3 {
+        for k in 0..3 {
+            out[r * nv + k] = rb[(r, k)] * m;
+            out[(3 + r) * nv + k] = T::ZERO;
+            out[r * nv + 3 + k] = lin[(r, k)] * -m;
+            out[(3 + r) * nv + 3 + k] = ang[(r, k)];
+        }
+    }
+    for j in 0..tree.n() {
+        let sums = (subtree_mass[j], &subtree_moment[j], &subtree_inertia[j]);
+        let (l, k) = centroidal_column_of(tree, &o_m_i[j], j, sums, &c);
+        let (l, k) = (ops::mv(&rb, &l), ops::mv(&rb, &k));
+        for r in 0..3 {
+            out[r * nv + NV + j] = l[r];
+            out[(3 + r) * nv + NV + j] = k[r];
+        }
+    }
+    com[..3].copy_from_slice(c.as_slice());
+}
+
+dispatched! {
+    /// [`center_of_mass_of`] on one state (q: all nq coordinates).
+    fn center_of_mass_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], total: f64, out: &mut [f64]) {
+        let (base, q) = q.split_at(NQ);
+        let Workspace { o_m_i, sin_q, cos_q, .. } = ws;
+        view!(base, q, o_m_i, sin_q, cos_q, out);
+        center_of_mass_of(robot, base, q, o_m_i, sin_q, cos_q, total, out);
+    }
+}
+
+dispatched! {
+    /// [`center_of_mass_of`] on four states (the tree's q in `lw.q`, the free joint's in
+    /// `base`).
+    pub(crate) fn center_of_mass_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: &[F64x4], out: &mut [F64x4]) {
+        let total = robot.total_mass();
+        let LaneWorkspace { q, o_m_i, sin_q, cos_q, .. } = lw;
+        view!(base, q, o_m_i, sin_q, cos_q, out);
+        center_of_mass_of(robot, base, q, o_m_i, sin_q, cos_q, total, out);
+    }
+}
+
+dispatched! {
+    /// [`com_jacobian_of`] on one state.
+    fn com_jacobian_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], total: f64, out: &mut [f64]) {
+        let (base, q) = q.split_at(NQ);
+        let Workspace { o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, .. } = ws;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, out);
+        com_jacobian_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, total, out);
+    }
+}
+
+dispatched! {
+    /// [`com_jacobian_of`] on four states.
+    pub(crate) fn com_jacobian_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: &[F64x4], out: &mut [F64x4]) {
+        let total = robot.total_mass();
+        let LaneWorkspace { q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, .. } = lw;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, out);
+        com_jacobian_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, total, out);
+    }
+}
+
+dispatched! {
+    /// [`centroidal_map_of`] on one state; c (base frame) into `com`.
+    fn centroidal_map_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], out: &mut [f64], com: &mut [f64]) {
+        let (base, q) = q.split_at(NQ);
+        let Workspace { o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, subtree_inertia, .. } = ws;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, subtree_inertia, out, com);
+        centroidal_map_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, subtree_inertia, out, com);
+    }
+}
+
+dispatched! {
+    /// [`centroidal_map_of`] on four states.
+    pub(crate) fn centroidal_map_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: &[F64x4], out: &mut [F64x4]) {
+        let mut com = [F64x4::ZERO; 3];
+        let com = &mut com[..];
+        let LaneWorkspace { q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, subtree_inertia, .. } = lw;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, subtree_inertia, out, com);
+        centroidal_map_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, subtree_inertia, out, com);
+    }
 }
 
 impl FloatingRobot {
@@ -37,32 +239,18 @@ impl FloatingRobot {
         }
     }
 
-    /// The centre of mass in the base frame, from the joint poses already in `ws`.
-    fn com_in_base(&self, ws: &Workspace, total: f64) -> Vec3 {
-        let mut h = self.base_inertia.h;
-        for (joint, pose) in self.tree.joints.iter().zip(&ws.o_m_i) {
-            h += pose.act_point(&joint.com) * joint.inertia.mass;
-        }
-        h / total
-    }
-
     /// The centre of mass c (world frame).
     pub fn center_of_mass(&self, ws: &mut Workspace, q: &[f64]) -> Result<Vec3> {
         self.check_state(ws, q, &[])?;
         let total = self.mass_for_com()?;
-        joint_poses(&self.tree, ws, &q[NQ..])?;
-        let c = free_joint::pose(q).act_point(&self.com_in_base(ws, total));
+        let mut c = Vec3::zeros();
+        center_of_mass_passes(self, ws, q, total, c.as_mut_slice());
         check_output("center_of_mass", c.as_slice(), &[("q", q)])?;
         Ok(c)
     }
 
-    /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame).
-    ///
-    /// The tree's subtree masses, first moments and rotational inertias about the base
-    /// origin (summed once, as for the fixed-base centroidal map) give the joint columns
-    /// about the whole robot's centre of mass c; the base columns are the whole robot's
-    /// inertia (those sums and the base body's) times the base's unit twists. Both are
-    /// rotated into the world.
+    /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame)
+    /// ([`centroidal_map_of`]).
     pub fn centroidal_map_into(
         &self,
         ws: &mut Workspace,
@@ -72,50 +260,9 @@ impl FloatingRobot {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, 6 * nv)?;
-        let total = self.mass_for_com()?;
-        let tree = &self.tree;
-        let tree_mass: f64 = tree.joints.iter().map(|j| j.inertia.mass).sum();
-        if tree_mass <= 0.0 {
-            return self.centroidal_map_by_composites(ws, q, out, total);
-        }
-        crate::algorithms::centroidal::poses_and_sums(tree, ws, &q[NQ..], true)?;
-        let mut whole = self.base_inertia;
-        for (i, joint) in tree.joints.iter().enumerate() {
-            if joint.parent.is_none() {
-                whole.mass += ws.subtree_mass[i];
-                whole.h += ws.subtree_moment[i];
-                whole.io += ws.subtree_inertia[i];
-            }
-        }
-        let c = whole.h / total;
-        let rb = free_joint::pose(q).rot;
-        let (top, bottom) = out.split_at_mut(3 * nv);
-        let [r0, r1, r2] = rows3(top, nv);
-        let [r3, r4, r5] = rows3(bottom, nv);
-        // The base block in base axes, the whole robot's inertia at unit twists moved to c:
-        // [m·1, −m[c]ₓ; 0, I_c] (h = m c), I_c = I_o − m[c]ₓᵀ[c]ₓ; rotated, [m R_b, −m R_b[c]ₓ; 0, R_b I_c].
-        let m = whole.mass;
-        let ic = whole.io - (Mat3::identity() * c.dot(&c) - c * c.transpose()) * m;
-        let lin = rb * skew(&c) * -m;
-        let ang = rb * ic;
-        for k in 0..3 {
-            let (a, b) = (rb.column(k) * m, lin.column(k));
-            let w = ang.column(k);
-            (r0[k], r1[k], r2[k]) = (a[0], a[1], a[2]);
-            (r3[k], r4[k], r5[k]) = (0.0, 0.0, 0.0);
-            (r0[3 + k], r1[3 + k], r2[3 + k]) = (b[0], b[1], b[2]);
-            (r3[3 + k], r4[3 + k], r5[3 + k]) = (w[0], w[1], w[2]);
-        }
-        let columns = r0[NV..]
-            .iter_mut()
-            .zip(&mut r1[NV..])
-            .zip(&mut r2[NV..])
-            .zip(r3[NV..].iter_mut().zip(&mut r4[NV..]).zip(&mut r5[NV..]));
-        for (j, (((o0, o1), o2), ((o3, o4), o5))) in columns.enumerate() {
-            let (l, k) = crate::algorithms::centroidal::centroidal_column(tree, ws, j, &c);
-            let (l, k) = (rb * l, rb * k);
-            (*o0, *o1, *o2, *o3, *o4, *o5) = (l[0], l[1], l[2], k[0], k[1], k[2]);
-        }
+        self.mass_for_com()?;
+        let mut c = Vec3::zeros();
+        centroidal_map_passes(self, ws, q, &mut out[..6 * nv], c.as_mut_slice());
         check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
         Ok(free_joint::pose(q).act_point(&c))
     }
@@ -215,72 +362,14 @@ impl FloatingRobot {
         check_output("centroidal_momentum_matrix_dot", out, &[("q", q), ("v", v)])
     }
 
-    /// [`FloatingRobot::centroidal_map_into`] from the composite inertias (for a tree whose
-    /// joints move no mass).
-    fn centroidal_map_by_composites(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        out: &mut [f64],
-        total: f64,
-    ) -> Result<Vec3> {
-        let nv = self.nv();
-        let ic0 = self.composite_passes(ws, &q[NQ..], false);
-        let c = ic0.h / total;
-        let rb = free_joint::pose(q).rot;
-        let mut put = |col: usize, f: &Force| {
-            let l = rb * f.lin;
-            let k = rb * (f.ang - c.cross(&f.lin));
-            for r in 0..3 {
-                out[r * nv + col] = l[r];
-                out[(3 + r) * nv + col] = k[r];
-            }
-        };
-        for k in 0..NV {
-            put(k, &ic0.mul_motion(&unit_twist(k)));
-        }
-        for i in 0..self.n() {
-            put(NV + i, &self.subtree_momentum(ws, i));
-        }
-        check_output("centroidal_momentum_matrix", out, &[("q", q)])?;
-        Ok(free_joint::pose(q).act_point(&c))
-    }
-
     /// J_c = ∂c/∂q (3 × nv, world frame, row-major into `out`): the linear rows of A_g
-    /// divided by the total mass.
+    /// divided by the total mass ([`com_jacobian_of`]).
     pub fn com_jacobian_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();
         super::configuration::check_room(out, 3 * nv)?;
         let total = self.mass_for_com()?;
-        let tree_mass: f64 = self.tree.joints.iter().map(|j| j.inertia.mass).sum();
-        let rb = free_joint::pose(q).rot;
-        // The joints: the tree's centre-of-mass Jacobian of its moving bodies (which places
-        // the joints, ws.o_m_i), weighed by their share of the mass.
-        if tree_mass > 0.0 {
-            let jc = crate::algorithms::centroidal::com_jacobian(&self.tree, ws, &q[NQ..])?;
-            let share = tree_mass / total;
-            for i in 0..self.n() {
-                let col = rb * jc.fixed_view::<3, 1>(0, i) * share;
-                for r in 0..3 {
-                    out[r * nv + NV + i] = col[r];
-                }
-            }
-        } else {
-            joint_poses(&self.tree, ws, &q[NQ..])?;
-            for r in 0..3 {
-                out[r * nv + NV..(r + 1) * nv].fill(0.0);
-            }
-        }
-        let c = self.com_in_base(ws, total);
-        // The base: ċ = R_b(v + ω × c).
-        let lin = rb * -skew(&c);
-        for r in 0..3 {
-            for k in 0..3 {
-                out[r * nv + k] = rb[(r, k)];
-                out[r * nv + 3 + k] = lin[(r, k)];
-            }
-        }
+        com_jacobian_passes(self, ws, q, total, &mut out[..3 * nv]);
         check_output("com_jacobian", out, &[("q", q)])
     }
 

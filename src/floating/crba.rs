@@ -11,14 +11,11 @@
 use super::free_joint::{NQ, NV};
 use super::FloatingRobot;
 use crate::algorithms::crba::crba_with_root;
-use crate::algorithms::rnea::local_poses_of;
-use crate::algorithms::rnea::world_poses_from_local;
 use crate::dispatch::{dispatched, view};
 use crate::error::Result;
 use crate::lanes::LaneWorkspace;
-use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
-use crate::spatial::{skew, Force, ForceT, Inertia, InertiaT, Motion, MotionT, PoseT};
+use crate::spatial::{skew, ForceT, InertiaT, Motion, MotionT, PoseT};
 use crate::workspace::Workspace;
 
 /// The twist of unit k of the free joint's velocity ([v; ω] order).
@@ -39,37 +36,6 @@ pub(crate) fn unit_twist_of<T: Real>(k: usize) -> MotionT<T> {
 #[inline(always)]
 pub(crate) fn force_values<T: Real>(f: &ForceT<T>) -> [T; 6] {
     [f.lin.x, f.lin.y, f.lin.z, f.ang.x, f.ang.y, f.ang.z]
-}
-
-dispatched! {
-    /// The tree's CRBA (`ws.mass_matrix`, `ws.ic`, the local poses), with each column's
-    /// force carried into the base frame in `ws.f`.
-    fn crba_and_base_rows(tree: &Robot, ws: &mut Workspace, q: &[f64]) {
-        let Workspace { li_m_i, sin_q, cos_q, ic, f, mass_matrix, .. } = ws;
-        let h = mass_matrix.as_mut_slice();
-        view!(q, li_m_i, sin_q, cos_q, ic, h, f);
-        crba_with_root(tree, q, li_m_i, sin_q, cos_q, ic, h, tree.n(), Some(f));
-    }
-}
-
-dispatched! {
-    /// The composite inertias I^cᵢ of the tree's subtrees in their joint frames
-    /// (`ws.ic`), with the local poses, from q (no mass matrix).
-    fn composite_inertias(tree: &Robot, ws: &mut Workspace, q: &[f64]) {
-        let Workspace { li_m_i, sin_q, cos_q, ic, .. } = ws;
-        view!(q, li_m_i, sin_q, cos_q, ic);
-        local_poses_of(tree, q, sin_q, cos_q, li_m_i);
-        for (i, joint) in tree.joints.iter().enumerate() {
-            ic[i] = crate::spatial::InertiaT::lift(&joint.inertia);
-        }
-        for i in (0..tree.n()).rev() {
-            let joint = &tree.joints[i];
-            if let Some(p) = joint.parent {
-                let moved = li_m_i[i].act_inertia_shaped(joint.rotation, &ic[i]);
-                ic[p] += moved;
-            }
-        }
-    }
 }
 
 /// The floating CRBA for any scalar (one state, or four in lanes): the tree's CRBA with
@@ -150,42 +116,6 @@ dispatched! {
 }
 
 impl FloatingRobot {
-    /// The composite inertias of the tree (`ws.ic`, joint frames) and I^c₀, the whole
-    /// robot's composite inertia in the base frame, which it returns; with
-    /// `with_tree_matrix` the tree's mass matrix and the base rows Fᵢ (`ws.f`), else the
-    /// joint poses in the base frame (`ws.o_m_i`, for [`FloatingRobot::subtree_momentum`]).
-    pub(crate) fn composite_passes(
-        &self,
-        ws: &mut Workspace,
-        qj: &[f64],
-        with_tree_matrix: bool,
-    ) -> Inertia {
-        let tree = &self.tree;
-        if with_tree_matrix {
-            ws.size_mass_matrix();
-            crba_and_base_rows(tree, ws, qj);
-        } else {
-            composite_inertias(tree, ws, qj);
-            world_poses_from_local(tree, ws);
-        }
-        let mut ic0 = self.base_inertia;
-        for (i, joint) in tree.joints.iter().enumerate() {
-            if joint.parent.is_none() {
-                ic0 += ws.li_m_i[i].act_inertia(&ws.ic[i]);
-            }
-        }
-        ic0
-    }
-
-    /// Fᵢ = ⁰Xᵢ* I^cᵢ Sᵢ after [`FloatingRobot::composite_passes`]: the momentum about the
-    /// base origin, base axes, of joint i's subtree moving at unit rate.
-    #[inline]
-    pub(crate) fn subtree_momentum(&self, ws: &Workspace, i: usize) -> Force {
-        let joint = &self.tree.joints[i];
-        let f = ws.ic[i].mul_subspace(joint);
-        ws.o_m_i[i].act_force(&f)
-    }
-
     /// H(q) (nv × nv, symmetric) into `out`.
     pub fn crba_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;

@@ -16,19 +16,75 @@ use crate::algorithms::rnea::{
 use crate::dispatch::{dispatched, view};
 use crate::error::{all_finite, overflow_error, Result};
 use crate::lanes::LaneWorkspace;
-use crate::model::Robot;
 use crate::scalar::{F64x4, Real};
-use crate::spatial::{lift, ops, Force, ForceT, MotionT, PoseT, Vec3};
+use crate::spatial::{lift, ops, ForceT, MotionT, PoseT, Vec3};
 use crate::workspace::Workspace;
 use nalgebra::Vector3;
 
+/// G(q) (nv values into `out`) for any scalar (one state, or four in lanes), from the free
+/// joint's seven coordinates `base` and the tree's q. At rest the base is a fixed base: the
+/// joints carry the fixed-base G of the tree under gravity in the base frame, g_b = R_bᵀg
+/// (subtree masses and first moments, as the fixed-base G), and the base the whole weight,
+/// f = −m g_b, n = −(m c) × g_b about its origin.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn floating_gravity_of<T: Real>(
+    robot: &FloatingRobot,
+    base: &[T],
+    q: &[T],
+    o_m_i: &mut [PoseT<T>],
+    sin_q: &mut [T],
+    cos_q: &mut [T],
+    subtree_mass: &mut [f64],
+    subtree_moment: &mut [Vector3<T>],
+    out: &mut [T],
+) {
+    let tree = &robot.tree;
+    let rot = free_joint::pose_of(base).rot;
+    let g = ops::mtv(&rot, &lift(&tree.gravity));
+    let (head, tau) = out[..robot.nv()].split_at_mut(NV);
+    gravity_in(
+        tree,
+        &g,
+        q,
+        o_m_i,
+        sin_q,
+        cos_q,
+        subtree_mass,
+        subtree_moment,
+        tau,
+    );
+    let (mut mass, mut moment) = (robot.base_inertia.mass, lift(&robot.base_inertia.h));
+    for (i, joint) in tree.joints.iter().enumerate() {
+        if joint.parent.is_none() {
+            mass += subtree_mass[i];
+            moment = ops::add(&moment, &subtree_moment[i]);
+        }
+    }
+    let f = ForceT::new(
+        ops::neg(&ops::cross(&moment, &g)),
+        ops::scale(&g, T::splat(-mass)),
+    );
+    free_joint::write_force_of(&f, head);
+}
+
 dispatched! {
-    /// The fixed-base G of the tree under gravity `g` (base frame), with the subtree sums.
-    fn tree_gravity(tree: &Robot, ws: &mut Workspace, q: &[f64], g: &Vec3) {
-        let Workspace { o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau, .. } = ws;
-        let tau = tau.as_mut_slice();
-        view!(q, o_m_i, sin_q, cos_q, subtree_moment, tau);
-        gravity_in(tree, g, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, tau);
+    /// [`floating_gravity_of`] on one state (q: all nq coordinates).
+    fn gravity_passes(robot: &FloatingRobot, ws: &mut Workspace, q: &[f64], out: &mut [f64]) {
+        let (base, q) = q.split_at(NQ);
+        let Workspace { o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, .. } = ws;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, out);
+        floating_gravity_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, out);
+    }
+}
+
+dispatched! {
+    /// [`floating_gravity_of`] on four states (the tree's q in `lw.q`, the free joint's in
+    /// `base`).
+    pub(crate) fn gravity_lanes(robot: &FloatingRobot, lw: &mut LaneWorkspace, base: &[F64x4], out: &mut [F64x4]) {
+        let LaneWorkspace { q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, .. } = lw;
+        view!(base, q, o_m_i, sin_q, cos_q, subtree_moment, out);
+        floating_gravity_of(robot, base, q, o_m_i, sin_q, cos_q, subtree_mass, subtree_moment, out);
     }
 }
 
@@ -159,26 +215,11 @@ impl FloatingRobot {
     }
 
     /// G(q) (nv): the generalized gravity forces, the RNEA at rest; the first six are the
-    /// base wrench that holds the whole robot up. At rest the base is a fixed base: the
-    /// joints carry the fixed-base G of the tree under gravity in the base frame,
-    /// g_b = R_bᵀg (subtree masses and first moments, as the fixed-base G), and the base
-    /// the whole weight, f = −m g_b, n = −(m c) × g_b about its origin.
+    /// base wrench that holds the whole robot up ([`floating_gravity_of`]).
     pub fn gravity_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;
         super::configuration::check_room(out, self.nv())?;
-        let tree = &self.tree;
-        let g = free_joint::pose(q).rot.transpose() * tree.gravity;
-        tree_gravity(tree, ws, &q[NQ..], &g);
-        let (mut mass, mut moment) = (self.base_inertia.mass, self.base_inertia.h);
-        for (i, joint) in tree.joints.iter().enumerate() {
-            if joint.parent.is_none() {
-                mass += ws.subtree_mass[i];
-                moment += ws.subtree_moment[i];
-            }
-        }
-        let f = Force::new(-moment.cross(&g), -g * mass);
-        free_joint::write_force(&f, &mut out[..NV]);
-        out[NV..].copy_from_slice(ws.tau.as_slice());
+        gravity_passes(self, ws, q, out);
         crate::error::check_output("gravity_torques", out, &[("q", q)])
     }
 }
