@@ -89,7 +89,6 @@ dispatched! {
             ia,
             u,
             d_inv,
-            end,
             pf,
             acc,
             minv,
@@ -106,7 +105,7 @@ dispatched! {
         view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
         view!(dqdd_dq, dqdd_dqd, q, qd, tau, o_m_i, sin_q, cos_q);
         let b = Buffers {
-            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd,
             dqdd_dq, dqdd_dqd,
         };
         passes_of(robot, q, qd, tau, o_m_i, sin_q, cos_q, b, friction)
@@ -129,13 +128,13 @@ dispatched! {
         dl.ensure(robot.n());
         let LaneWorkspace { q, qd, tau, qdd, sin_q, cos_q, o_m_i, .. } = lw;
         let DerivativeLanes {
-            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, dq, dqd,
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, dq, dqd,
             dqdd_dq, dqdd_dqd, ..
         } = dl;
         view!(s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd);
         view!(dqdd_dq, dqdd_dqd, q, qd, tau, o_m_i, sin_q, cos_q);
         let b = Buffers {
-            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, end, pf, acc, minv, state, qdd, dq, dqd,
+            s, v, a, dv, da, ic, dy, f, h, ia, u, d_inv, pf, acc, minv, state, qdd, dq, dqd,
             dqdd_dq, dqdd_dqd,
         };
         passes_of(robot, q, qd, tau, o_m_i, sin_q, cos_q, b, friction)
@@ -157,7 +156,6 @@ struct Buffers<'a, T> {
     ia: &'a mut [ArticulatedInertiaT<T>],
     u: &'a mut [ForceT<T>],
     d_inv: &'a mut [T],
-    end: &'a mut [usize],
     pf: &'a mut [ForceT<T>],
     acc: &'a mut [MotionT<T>],
     minv: &'a mut [T],
@@ -199,7 +197,6 @@ fn passes_of<T: Real>(
         ia,
         u,
         d_inv,
-        end,
         pf,
         acc,
         minv,
@@ -230,7 +227,6 @@ fn passes_of<T: Real>(
         f[i] = bs.f;
         dy[i] = bs.dy;
         ia[i] = ArticulatedInertiaT::from(&bs.inertia);
-        end[i] = i + 1;
     }
     // Backward: the bias torques b = C q̇ + G are the joints' shares of the composite
     // forces at q̈ = 0; then H⁻¹.
@@ -241,7 +237,7 @@ fn passes_of<T: Real>(
             f[p] += fi;
         }
     }
-    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv)?;
+    minverse_recursion_of(robot, s, ia, u, d_inv, pf, acc, minv)?;
     // q̈ = H⁻¹ (τ − b).
     let (minv, x, qdd) = (&minv[..n * n], &state[..n], &mut qdd[..n]);
     qdd.fill(T::ZERO);

@@ -75,9 +75,9 @@ dispatched! {
     /// The passes of the module documentation into `out` (no checks).
     fn mass_matrix_derivatives_passes(robot: &Robot, ws: &mut Workspace, q: &[f64], out: &mut [f64]) {
         let Workspace { o_m_i, sin_q, cos_q, derivatives: d, .. } = ws;
-        let Derivatives { s, ic, end, h, dv, .. } = d;
+        let Derivatives { s, ic, h, dv, .. } = d;
         view!(q, o_m_i, sin_q, cos_q, out);
-        passes_of(robot, q, o_m_i, sin_q, cos_q, arith::of(&mut s[..]), arith::of(&mut ic[..]), end, arith::of(&mut h[..]), arith::of(&mut dv[..]), out);
+        passes_of(robot, q, o_m_i, sin_q, cos_q, arith::of(&mut s[..]), arith::of(&mut ic[..]), arith::of(&mut h[..]), arith::of(&mut dv[..]), out);
     }
 }
 
@@ -96,23 +96,20 @@ fn passes_of<T: Real>(
     cos_q: &mut [T],
     s: &mut [MotionT<T>],
     ic: &mut [InertiaT<T>],
-    end: &mut [usize],
     p: &mut [ForceT<T>],
     da: &mut [MotionT<T>],
     out: &mut [T],
 ) {
-    let n = robot.n();
+    let (n, end) = (robot.n(), &robot.subtree_end);
     joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
         let joint = &robot.joints[i];
         s[i] = joint.subspace_in(oi);
         ic[i] = joint.inertia_in(oi);
-        end[i] = i + 1;
     });
     for i in (0..n).rev() {
         if let Some(parent) = robot.joints[i].parent {
             let c = ic[i];
             ic[parent] += c;
-            end[parent] = end[parent].max(end[i]);
         }
     }
     for i in 0..n {

@@ -37,8 +37,8 @@ use nalgebra::DMatrix;
 
 /// The two passes of the module documentation for any scalar (f64 for one state,
 /// [`crate::scalar::F64x4`] for four): from the base-frame axes `sv` and the body inertias
-/// in `iav` (the start of the articulated inertias; `endv[i] = i + 1` for the n joints,
-/// `endv` holding 2n) into `minv` (n×n column-major), leaving Uᵢ and 1/Dᵢ in `uv`, `dv`.
+/// in `iav` (the start of the articulated inertias) into `minv` (n×n column-major), leaving
+/// Uᵢ and 1/Dᵢ in `uv`, `dv`; each joint's subtree ends and depth are the model's.
 /// `pf` and `acc` hold n×n forces and motions, used one row of n per depth of the tree
 /// (see [`minverse_backward_of`]). On a pivot Dᵢ that is not positive in some lane, the
 /// joint and that lane's value of Dᵢ.
@@ -50,13 +50,12 @@ pub(crate) fn minverse_recursion_of<T: Real>(
     iav: &mut [ArticulatedInertiaT<T>],
     uv: &mut [ForceT<T>],
     dv: &mut [T],
-    endv: &mut [usize],
     pf: &mut [ForceT<T>],
     acc: &mut [MotionT<T>],
     minv: &mut [T],
 ) -> std::result::Result<(), (usize, f64)> {
-    minverse_backward_of(robot, sv, iav, uv, dv, endv, pf, minv, None)?;
-    minverse_forward_of(robot, sv, uv, dv, endv, acc, minv, None);
+    minverse_backward_of(robot, sv, iav, uv, dv, pf, minv, None)?;
+    minverse_forward_of(robot, sv, uv, dv, acc, minv, None);
     Ok(())
 }
 
@@ -64,7 +63,7 @@ pub(crate) fn minverse_recursion_of<T: Real>(
 /// arguments).
 ///
 /// The rows pᵢ· and aᵢ· of joint i live in row slotᵢ = depth of i of `pf` and `acc`
-/// (written to `endv[n..]`), not row i: in the backward pass a joint reads its own row on
+/// (one more with a moving root), not row i: in the backward pass a joint reads its own row on
 /// its subtree's columns and writes its parent's on the same columns, and joints of one
 /// depth have disjoint subtrees; in the forward pass (depth-first order) the joints run
 /// between a parent and its child all lie deeper than the parent. So the recursion touches
@@ -83,25 +82,13 @@ pub(crate) fn minverse_backward_of<T: Real>(
     iav: &mut [ArticulatedInertiaT<T>],
     uv: &mut [ForceT<T>],
     dv: &mut [T],
-    endv: &mut [usize],
     pf: &mut [ForceT<T>],
     minv: &mut [T],
     root: Option<usize>,
 ) -> std::result::Result<(), (usize, f64)> {
     let n = robot.n();
-    let (endv, slotv) = endv[..2 * n].split_at_mut(n);
     let top = usize::from(root.is_some());
-    for (i, joint) in robot.joints.iter().enumerate() {
-        slotv[i] = match joint.parent {
-            Some(p) => slotv[p] + 1,
-            None => top,
-        };
-    }
-    for i in (1..n).rev() {
-        if let Some(p) = robot.joints[i].parent {
-            endv[p] = endv[p].max(endv[i]);
-        }
-    }
+    let (endv, depthv) = (&robot.subtree_end[..n], &robot.depth[..n]);
     let slots = n + top;
     let sv = &sv[..n];
     let (iav, uv, dv) = (&mut iav[..slots], &mut uv[..n], &mut dv[..n]);
@@ -127,7 +114,7 @@ pub(crate) fn minverse_backward_of<T: Real>(
         dv[i] = d_inv;
         let end = endv[i];
         minv[i + n * i] = d_inv;
-        let own = slotv[i] * n;
+        let own = (depthv[i] + top) * n;
         // pᵢₖ for k in the subtree of i below i was written by the one child whose
         // subtree holds k (siblings' subtrees are disjoint), and pᵢᵢ = 0: so nothing
         // needs clearing, and each parent entry is written once.
@@ -154,7 +141,7 @@ pub(crate) fn minverse_backward_of<T: Real>(
 }
 
 /// The forward pass of the module documentation, after [`minverse_backward_of`] with the
-/// same `root` and `endv`: with Some(r), row 0 of `acc` holds the root body's
+/// same `root`: with Some(r), row 0 of `acc` holds the root body's
 /// acceleration a_rₖ under each unit torque k, from which the root joints start.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -163,14 +150,14 @@ pub(crate) fn minverse_forward_of<T: Real>(
     sv: &[MotionT<T>],
     uv: &[ForceT<T>],
     dv: &[T],
-    endv: &[usize],
     acc: &mut [MotionT<T>],
     minv: &mut [T],
     root: Option<usize>,
 ) {
     let n = robot.n();
-    let slots = n + usize::from(root.is_some());
-    let (endv, slotv) = endv[..2 * n].split_at(n);
+    let top = usize::from(root.is_some());
+    let slots = n + top;
+    let (endv, depthv) = (&robot.subtree_end[..n], &robot.depth[..n]);
     let (sv, uv, dv) = (&sv[..n], &uv[..n], &dv[..n]);
     let acc = &mut acc[..slots * n];
     let minv = &mut minv[..n * n];
@@ -179,7 +166,7 @@ pub(crate) fn minverse_forward_of<T: Real>(
         let s = sv[i];
         let ud = uv[i] * dv[i];
         let end = endv[i];
-        let own = slotv[i] * n;
+        let own = (depthv[i] + top) * n;
         // Row i from column i on, mirrored into column i as it is written.
         match joint.parent.or(root) {
             Some(_) => {
@@ -282,13 +269,11 @@ pub(crate) fn minverse_start_of<T: Real>(
     cos_q: &mut [T],
     s: &mut [MotionT<T>],
     ia: &mut [ArticulatedInertiaT<T>],
-    end: &mut [usize],
 ) {
     joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
         let joint = &robot.joints[i];
         s[i] = joint.subspace_in(oi);
         ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-        end[i] = i + 1;
     });
 }
 
@@ -305,13 +290,12 @@ fn minverse_passes_of<T: Real>(
     ia: &mut [ArticulatedInertiaT<T>],
     u: &mut [ForceT<T>],
     d_inv: &mut [T],
-    end: &mut [usize],
     pf: &mut [ForceT<T>],
     acc: &mut [MotionT<T>],
     minv: &mut [T],
 ) -> std::result::Result<(), (usize, f64)> {
-    minverse_start_of(robot, q, o_m_i, sin_q, cos_q, s, ia, end);
-    minverse_recursion_of(robot, s, ia, u, d_inv, end, pf, acc, minv)
+    minverse_start_of(robot, q, o_m_i, sin_q, cos_q, s, ia);
+    minverse_recursion_of(robot, s, ia, u, d_inv, pf, acc, minv)
 }
 
 dispatched! {
@@ -327,10 +311,10 @@ dispatched! {
             ..
         } = ws;
         d.ensure(n);
-        let Derivatives { s, ia, u, d_inv, end, pf, acc, minv, .. } = d;
+        let Derivatives { s, ia, u, d_inv, pf, acc, minv, .. } = d;
         let minv = minv.as_mut_slice();
         view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
-        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
+        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv)
             .map_err(|(i, dd)| singular(&robot.joints[i], dd))
     }
 }
@@ -344,9 +328,9 @@ dispatched! {
         let n = robot.n();
         dl.ensure(n);
         let LaneWorkspace { q, sin_q, cos_q, o_m_i, .. } = lw;
-        let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
+        let DerivativeLanes { s, ia, u, d_inv, pf, acc, minv, .. } = dl;
         view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv);
-        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv)
+        minverse_passes_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv)
         .is_ok()
     }
 }

@@ -84,11 +84,9 @@ pub struct Derivatives {
     pub(crate) ia: Vec<ArticulatedInertia>,
     pub(crate) u: Vec<Force>,
     pub(crate) d_inv: Vec<f64>,
-    /// One past the last joint of each subtree (joints are in depth-first order), then
-    /// each joint's row in `pf` and `acc` (its depth; [`crate::algorithms::minverse`]).
-    pub(crate) end: Vec<usize>,
     /// Forces and motions of the H⁻¹ recursion, one row of n per depth of the tree (and
-    /// one for a floating robot's root body): the row of joint i, column k at slotᵢ·n + k.
+    /// one for a floating robot's root body): the row of joint i, column k at slotᵢ·n + k
+    /// (slotᵢ its depth; [`crate::algorithms::minverse`]).
     pub(crate) pf: Vec<Force>,
     pub(crate) acc: Vec<Motion>,
     /// ∂τ/∂q and ∂τ/∂q̇ (n×n), filled by [`rnea_derivatives`].
@@ -140,7 +138,6 @@ impl Derivatives {
             ia: vec![ArticulatedInertia::default(); n + 1],
             u: vec![Force::ZERO; n],
             d_inv: vec![0.0; n],
-            end: vec![0; 2 * n],
             pf: vec![Force::ZERO; (n + 1) * n],
             acc: vec![Motion::ZERO; (n + 1) * n],
             dtau_dq: m(n, n),
@@ -441,7 +438,6 @@ pub(crate) struct DerivativeLanes {
     pub(crate) ia: Vec<ArticulatedInertiaT<F64x4>>,
     pub(crate) u: Vec<ForceT<F64x4>>,
     pub(crate) d_inv: Vec<F64x4>,
-    pub(crate) end: Vec<usize>,
     pub(crate) pf: Vec<ForceT<F64x4>>,
     pub(crate) acc: Vec<MotionT<F64x4>>,
     pub(crate) minv: Vec<F64x4>,
@@ -485,7 +481,6 @@ impl DerivativeLanes {
             ia: vec![ArticulatedInertiaT::default(); n + 1],
             u: vec![ForceT::ZERO; n],
             d_inv: vec![F64x4::ZERO; n],
-            end: vec![0; 2 * n],
             pf: vec![ForceT::ZERO; (n + 1) * n],
             acc: vec![MotionT::ZERO; (n + 1) * n],
             minv: z.clone(),

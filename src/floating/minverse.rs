@@ -61,7 +61,6 @@ fn floating_minverse_of<T: Real>(
     ia: &mut [ArticulatedInertiaT<T>],
     u: &mut [ForceT<T>],
     d_inv: &mut [T],
-    end: &mut [usize],
     pf: &mut [ForceT<T>],
     acc: &mut [MotionT<T>],
     minv: &mut [T],
@@ -70,9 +69,9 @@ fn floating_minverse_of<T: Real>(
     let tree = &robot.tree;
     let n = tree.n();
     let nv = n + NV;
-    minverse_start_of(tree, q, o_m_i, sin_q, cos_q, s, ia, end);
+    minverse_start_of(tree, q, o_m_i, sin_q, cos_q, s, ia);
     ia[n] = ArticulatedInertia::lift_from(&robot.base_inertia);
-    minverse_backward_of(tree, s, ia, u, d_inv, end, pf, minv, Some(n))?;
+    minverse_backward_of(tree, s, ia, u, d_inv, pf, minv, Some(n))?;
     // The root body's pivot I^A₀ (module docs).
     let mut m = matrix6_of(&ia[n]);
     let d = factor_spd6(&mut m).map_err(|x| (n, x.lane(0)))?;
@@ -100,7 +99,7 @@ fn floating_minverse_of<T: Real>(
             out[swap_halves(r) * nv + col] = xr;
         }
     }
-    minverse_forward_of(tree, s, u, d_inv, end, acc, minv, Some(n));
+    minverse_forward_of(tree, s, u, d_inv, acc, minv, Some(n));
     // The tree's block, symmetric: row i is minv's column i, contiguous.
     for (i, row) in out[NV * nv..].chunks_exact_mut(nv).enumerate() {
         row[NV..].copy_from_slice(&minv[i * n..(i + 1) * n]);
@@ -115,10 +114,10 @@ dispatched! {
         let n = robot.tree.n();
         let Workspace { o_m_i, sin_q, cos_q, derivatives: d, .. } = ws;
         d.ensure(n);
-        let Derivatives { s, ia, u, d_inv, end, pf, acc, minv, .. } = d;
+        let Derivatives { s, ia, u, d_inv, pf, acc, minv, .. } = d;
         let minv = minv.as_mut_slice();
         view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv, out);
-        floating_minverse_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv, out)
+        floating_minverse_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv, out)
     }
 }
 
@@ -130,9 +129,9 @@ dispatched! {
         let n = robot.tree.n();
         dl.ensure(n);
         let LaneWorkspace { q, sin_q, cos_q, o_m_i, .. } = lw;
-        let DerivativeLanes { s, ia, u, d_inv, end, pf, acc, minv, .. } = dl;
+        let DerivativeLanes { s, ia, u, d_inv, pf, acc, minv, .. } = dl;
         view!(q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv, out);
-        floating_minverse_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, end, pf, acc, minv, out)
+        floating_minverse_of(robot, q, o_m_i, sin_q, cos_q, s, ia, u, d_inv, pf, acc, minv, out)
             .is_ok()
     }
 }

@@ -364,6 +364,12 @@ impl RobotBuilder {
             on_path[i] = true;
         }
         let mut subtree_end: Vec<usize> = (1..=n).collect();
+        let mut depth = vec![0; n];
+        for i in 0..n {
+            if let Some(p) = self.joints[i].parent {
+                depth[i] = depth[p] + 1;
+            }
+        }
         for i in (0..n).rev() {
             if let Some(p) = self.joints[i].parent {
                 subtree_end[p] = subtree_end[p].max(subtree_end[i]);
@@ -414,6 +420,7 @@ impl RobotBuilder {
             serial,
             run_start,
             subtree_end,
+            depth,
             coupling: None,
             origin,
         })

@@ -35,6 +35,8 @@ pub struct Robot {
     pub(crate) tool_missing: Option<String>,
     /// For each joint, one past the last joint of its subtree (joints are in depth-first order).
     pub(crate) subtree_end: Vec<usize>,
+    /// For each joint, its depth in the tree (0 for a joint on the base).
+    pub(crate) depth: Vec<usize>,
     /// Whether every joint's parent is the joint before it (derived when built).
     pub(crate) serial: bool,
     /// For each joint i, the first joint s of the unbranched run ending at i: every joint
