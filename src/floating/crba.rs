@@ -72,7 +72,7 @@ pub(crate) fn floating_crba_of<T: Real>(
     let mut ic0 = InertiaT::lift(&robot.base_inertia);
     for (i, joint) in tree.joints.iter().enumerate() {
         if joint.parent.is_none() {
-            ic0 += li_m_i[i].act_inertia(&ic[i]);
+            ic0 += li_m_i[i].act_inertia_shaped(joint.rotation, &ic[i]);
         }
     }
     // The base block, I^c₀ in the free joint's order: [m·1  −[h]ₓ; [h]ₓ  I_o].
@@ -87,13 +87,21 @@ pub(crate) fn floating_crba_of<T: Real>(
             out[(3 + r) * nv + 3 + k] = if r <= k { io[(r, k)] } else { io[(k, r)] };
         }
     }
-    // The base rows Fᵢ, and their transposes.
-    for i in 0..n {
-        let col = force_values(&f[i]);
-        for r in 0..NV {
-            out[r * nv + NV + i] = col[r];
+    // The base rows Fᵢ, row by row (contiguous stores), and their transposes.
+    let f = &f[..n];
+    for (r, row) in out[..NV * nv].chunks_exact_mut(nv).enumerate() {
+        let row = row[NV..].iter_mut().zip(f);
+        match r {
+            0 => row.for_each(|(o, fi)| *o = fi.lin.x),
+            1 => row.for_each(|(o, fi)| *o = fi.lin.y),
+            2 => row.for_each(|(o, fi)| *o = fi.lin.z),
+            3 => row.for_each(|(o, fi)| *o = fi.ang.x),
+            4 => row.for_each(|(o, fi)| *o = fi.ang.y),
+            _ => row.for_each(|(o, fi)| *o = fi.ang.z),
         }
-        out[(NV + i) * nv..(NV + i) * nv + NV].copy_from_slice(&col);
+    }
+    for (row, fi) in out[NV * nv..].chunks_exact_mut(nv).zip(f) {
+        row[..NV].copy_from_slice(&force_values(fi));
     }
 }
 
