@@ -235,7 +235,10 @@ impl FloatingRobot {
 
     /// A batch of a function of q alone (`per` values a state), four states at a time:
     /// `one(robot, ws, q, out)` on single rows, `four(robot, lw, base, out)` on the lanes
-    /// (the tree's q in `lw.q`, the free joint's seven coordinates in `base`).
+    /// (the tree's q in `lw.q`, the free joint's seven coordinates in `base`). With
+    /// `of_mass` (the centre of mass and what follows from it) a massless robot runs row by
+    /// row, which reports it.
+    #[allow(clippy::too_many_arguments)]
     fn q_rows<F1, F4>(
         &self,
         output: &str,
@@ -244,19 +247,26 @@ impl FloatingRobot {
         out: &mut [f64],
         one: F1,
         four: F4,
+        of_mass: bool,
     ) -> std::result::Result<(), RowError>
     where
         F1: Fn(&Self, &mut crate::Workspace, &[f64], &mut [f64]) -> Result<()> + Sync,
-        F4: Fn(&Self, &mut LaneWorkspace, &[F64x4], &mut [F64x4]) -> bool + Sync,
+        F4: Fn(&Self, &mut LaneWorkspace, &[F64x4], &mut [F64x4]) + Sync,
     {
         let nq = self.nq();
+        let lanes = !of_mass || self.total_mass() > 0.0;
         self.lanes_rows(
             output,
             &[("q", q)],
             per,
             out,
             &|ws, k, o| one(self, ws, row(q, nq, k), o),
-            &|lw, _, base, o| four(self, lw, base[0], o),
+            &|lw, _, base, o| {
+                if lanes {
+                    four(self, lw, base[0], o);
+                }
+                lanes
+            },
         )
     }
 
@@ -274,10 +284,8 @@ impl FloatingRobot {
             self.nv(),
             out,
             |fb, ws, q, o| fb.gravity_into(ws, q, o),
-            |fb, lw, base, o| {
-                super::rnea::gravity_lanes(fb, lw, base, o);
-                true
-            },
+            super::rnea::gravity_lanes,
+            false,
         )
     }
 
@@ -302,14 +310,8 @@ impl FloatingRobot {
                 o.copy_from_slice(fb.center_of_mass(ws, q)?.as_slice());
                 Ok(())
             },
-            // A massless robot: row by row, which reports it.
-            |fb, lw, base, o| {
-                let massive = fb.total_mass() > 0.0;
-                if massive {
-                    super::centroidal::center_of_mass_lanes(fb, lw, base, o);
-                }
-                massive
-            },
+            super::centroidal::center_of_mass_lanes,
+            true,
         )
     }
 
@@ -331,13 +333,8 @@ impl FloatingRobot {
             3 * self.nv(),
             out,
             |fb, ws, q, o| fb.com_jacobian_into(ws, q, o),
-            |fb, lw, base, o| {
-                let massive = fb.total_mass() > 0.0;
-                if massive {
-                    super::centroidal::com_jacobian_lanes(fb, lw, base, o);
-                }
-                massive
-            },
+            super::centroidal::com_jacobian_lanes,
+            true,
         )
     }
 
@@ -359,13 +356,8 @@ impl FloatingRobot {
             6 * self.nv(),
             out,
             |fb, ws, q, o| fb.centroidal_map_into(ws, q, o).map(|_| ()),
-            |fb, lw, base, o| {
-                let massive = fb.total_mass() > 0.0;
-                if massive {
-                    super::centroidal::centroidal_map_lanes(fb, lw, base, o);
-                }
-                massive
-            },
+            super::centroidal::centroidal_map_lanes,
+            true,
         )
     }
 

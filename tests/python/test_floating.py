@@ -203,6 +203,9 @@ def test_floating_base_agrees_with_pinocchio_free_flyer(rel):
     # batches give each row's answer
     assert_close(robot.inverse_dynamics(Q, V, A), np.array([robot.inverse_dynamics(*s) for s in zip(Q, V, A)]), f"{rel} batch")
     assert_close(robot.mass_matrix(Q), np.array([robot.mass_matrix(q) for q in Q]), f"{rel} batch crba")
+    # the functions of q alone run four states per kernel call: each row its state's, bitwise
+    for f in (robot.gravity_torques, robot.center_of_mass, robot.com_jacobian, robot.centroidal_momentum_matrix):
+        np.testing.assert_array_equal(f(Q), np.array([f(q) for q in Q]), f"{rel} batch {f.__name__}")
 
 
 @pytest.mark.skipif(not URDFS, reason="example-robot-data's URDFs not found")
