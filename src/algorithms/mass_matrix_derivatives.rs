@@ -101,11 +101,13 @@ fn passes_of<T: Real>(
     out: &mut [T],
 ) {
     let (n, end) = (robot.n(), &robot.subtree_end);
-    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &robot.joints[i];
+    // After the poses rather than in a visitor closure ([`crate::algorithms::minverse`]'s
+    // start says why).
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
+    for (i, (joint, oi)) in robot.joints.iter().zip(&o_m_i[..n]).enumerate() {
         s[i] = joint.subspace_in(oi);
         ic[i] = joint.inertia_in(oi);
-    });
+    }
     for i in (0..n).rev() {
         if let Some(parent) = robot.joints[i].parent {
             let c = ic[i];

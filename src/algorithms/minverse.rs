@@ -270,11 +270,14 @@ pub(crate) fn minverse_start_of<T: Real>(
     s: &mut [MotionT<T>],
     ia: &mut [ArticulatedInertiaT<T>],
 ) {
-    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |i, oi| {
-        let joint = &robot.joints[i];
+    // After the poses rather than in a visitor closure: a closure the compiler does not
+    // inline is compiled without the dispatched copy's CPU features (its fused
+    // multiply-adds become calls).
+    joint_poses_then(robot, q, o_m_i, sin_q, cos_q, |_, _| {});
+    for (i, (joint, oi)) in robot.joints.iter().zip(&o_m_i[..robot.n()]).enumerate() {
         s[i] = joint.subspace_in(oi);
         ia[i] = ArticulatedInertiaT::from(&joint.inertia_in(oi));
-    });
+    }
 }
 
 /// H⁻¹ from q for any scalar: [`minverse_start_of`], then [`minverse_recursion_of`].

@@ -43,12 +43,15 @@ pub(crate) fn center_of_mass_of<T: Real>(
     total: f64,
     out: &mut [T],
 ) {
-    let joints = &robot.tree.joints;
+    let tree = &robot.tree;
     let mut h = lift(&robot.base_inertia.h);
-    joint_poses_then(&robot.tree, q, o_m_i, sin_q, cos_q, |i, pose| {
-        let c = ops::add(&ops::mv_fx(&pose.rot, &joints[i].com), &pose.trans);
-        h = ops::add(&h, &ops::scale(&c, T::splat(joints[i].inertia.mass)));
-    });
+    // After the poses rather than in a visitor closure ([`crate::algorithms::minverse`]'s
+    // start says why).
+    joint_poses_then(tree, q, o_m_i, sin_q, cos_q, |_, _| {});
+    for (joint, pose) in tree.joints.iter().zip(&o_m_i[..tree.n()]) {
+        let c = ops::add(&ops::mv_fx(&pose.rot, &joint.com), &pose.trans);
+        h = ops::add(&h, &ops::scale(&c, T::splat(joint.inertia.mass)));
+    }
     let c = pose_of(base).act_point(&div(&h, total));
     out[..3].copy_from_slice(c.as_slice());
 }

@@ -295,17 +295,23 @@ impl Joint {
     /// v × (S·x), the velocity-product term of a joint moving at rate x.
     #[inline(always)]
     pub(crate) fn cross_s<T: Real>(&self, v: &MotionT<T>, x: T) -> MotionT<T> {
-        let cross_axis = |u: &Vector3<T>| -> Vector3<T> {
-            match self.axis_kind {
+        // u × (axis·x), a function rather than a closure: a closure the compiler does not
+        // inline loses the dispatched copy's CPU features.
+        #[inline(always)]
+        fn cross_axis<T: Real>(axis: Axis, u: &Vector3<T>, x: T) -> Vector3<T> {
+            match axis {
                 Axis::Z => Vector3::new(u.y * x, -u.x * x, T::ZERO),
                 Axis::X => Vector3::new(T::ZERO, u.z * x, -u.y * x),
                 Axis::Y => Vector3::new(-u.z * x, T::ZERO, u.x * x),
                 Axis::General(a) => ops::cross(u, &ops::scale_f(&a, x)),
             }
-        };
+        }
+        let axis = self.axis_kind;
         match self.kind {
-            JointKind::Revolute => MotionT::new(cross_axis(&v.ang), cross_axis(&v.lin)),
-            JointKind::Prismatic => MotionT::new(Vector3::zeros(), cross_axis(&v.ang)),
+            JointKind::Revolute => {
+                MotionT::new(cross_axis(axis, &v.ang, x), cross_axis(axis, &v.lin, x))
+            }
+            JointKind::Prismatic => MotionT::new(Vector3::zeros(), cross_axis(axis, &v.ang, x)),
         }
     }
 
