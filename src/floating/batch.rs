@@ -1,6 +1,6 @@
 //! Batches of states for a floating robot: N rows of q (nq each) and of v, v̇ or τ (nv
 //! each), row-major, four states per kernel call (SIMD across states) in parallel over
-//! groups of rows with one workspace per worker ([`crate::batch::run_in_lanes`]; small
+//! groups of rows with one workspace per worker (`run_in_lanes`; small
 //! batches on the calling thread).
 
 use super::free_joint::{self, NQ, NV};

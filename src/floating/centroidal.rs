@@ -253,7 +253,7 @@ impl FloatingRobot {
     }
 
     /// A_g (6 × nv, row-major into `out`); returns the centre of mass (world frame)
-    /// ([`centroidal_map_of`]).
+    /// (the generic kernel `centroidal_map_of`).
     pub fn centroidal_map_into(
         &self,
         ws: &mut Workspace,
@@ -366,7 +366,7 @@ impl FloatingRobot {
     }
 
     /// J_c = ∂c/∂q (3 × nv, world frame, row-major into `out`): the linear rows of A_g
-    /// divided by the total mass ([`com_jacobian_of`]).
+    /// divided by the total mass (the generic kernel `com_jacobian_of`).
     pub fn com_jacobian_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;
         let nv = self.nv();

@@ -215,7 +215,7 @@ impl FloatingRobot {
     }
 
     /// G(q) (nv): the generalized gravity forces, the RNEA at rest; the first six are the
-    /// base wrench that holds the whole robot up ([`floating_gravity_of`]).
+    /// base wrench that holds the whole robot up (the generic kernel `floating_gravity_of`).
     pub fn gravity_into(&self, ws: &mut Workspace, q: &[f64], out: &mut [f64]) -> Result<()> {
         self.check_state(ws, q, &[])?;
         super::configuration::check_room(out, self.nv())?;
