@@ -29,8 +29,8 @@ fn div<T: Real>(x: &Vector3<T>, d: f64) -> Vector3<T> {
 
 /// The centre of mass c (world frame) for any scalar (one state, or four in lanes), from
 /// the free joint's seven coordinates `base` and the tree's q: the base body's first moment
-/// and each joint body's mᵢ⁰Mᵢcᵢ, summed as the joint poses are formed, over the total
-/// mass `total`, then placed by the base pose.
+/// and each joint body's mᵢ⁰Mᵢcᵢ, summed after the joint poses, over the total mass
+/// `total`, then placed by the base pose.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn center_of_mass_of<T: Real>(
