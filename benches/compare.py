@@ -97,11 +97,13 @@ RUST_BATCHED += ["center_of_mass", "com_jacobian", "centroidal_map"]
 RUST_BATCHED += ["constrained_dynamics"]
 PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
+PY_ALGORITHMS += ["gravity", "bias", "forward_kinematics", "jacobian", "jacobian_dot", "minverse", "regressor"]
+PY_BATCHED = ["rnea", "crba", "aba", "rnea_derivatives", "aba_derivatives"]
 
 GOAL_RUST = 0.5  # robodyn Rust time / Pinocchio C++ time, at most
 GOAL_RUST_BATCH = 0.3  # robodyn batched time per state (one thread) / Pinocchio C++ one call, at most
-GOAL_PY_CALL = 0.8  # robodyn Python time / pin Python time, at most
-GOAL_PY_BATCH = 10.0  # robodyn batched throughput / Python loop over pin, at least
+GOAL_PY_CALL = 0.5  # robodyn Python time / pin Python time, at most
+GOAL_PY_BATCH = 25.0  # robodyn batched throughput / Python loop over pin, at least
 
 
 def note(msg: str) -> None:
@@ -466,8 +468,12 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
             except Exception as exc:
                 skipped.append(f"Python {robot}: agreement check failed: {exc.__class__.__name__}: {exc}")
             out["agreement"][robot] = diffs
+            # The tool frame (robodyn's tool link) for the frame Jacobians; the link's own
+            # frame on both sides when robodyn's tool has no offset from it.
+            fid = model.getFrameId(rb.tool_link)
             g = {"pin": pin, "model": model, "data": data, "qp": qp, "vp": vp, "ap": ap, "tp": tp,
-                 "rb": rb, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+                 "rb": rb, "q": q, "qd": qd, "qdd": qdd, "tau": tau, "fid": fid,
+                 "LWA": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED}
             stmts = {
                 "rnea": ("rb.inverse_dynamics(q, qd, qdd)", "pin.rnea(model, data, qp, vp, ap)"),
                 "crba": ("rb.mass_matrix(q)", "pin.crba(model, data, qp)"),
@@ -480,7 +486,27 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                     "rb.forward_dynamics_derivatives(q, qd, tau)",
                     "pin.computeABADerivatives(model, data, qp, vp, tp)",
                 ),
+                "gravity": ("rb.gravity_torques(q)", "pin.computeGeneralizedGravity(model, data, qp)"),
+                "bias": ("rb.bias_torques(q, qd)", "pin.nonLinearEffects(model, data, qp, vp)"),
+                # pin: the joint placements only (no frame, nothing returned), as in C++.
+                "forward_kinematics": ("rb.forward_kinematics(q)", "pin.forwardKinematics(model, data, qp)"),
+                "jacobian": ("rb.jacobian(q)", "pin.computeFrameJacobian(model, data, qp, fid, LWA)"),
+                "jacobian_dot": (
+                    "rb.jacobian_dot(q, qd)",
+                    "pin.computeJointJacobiansTimeVariation(model, data, qp, vp); "
+                    "pin.getFrameJacobianTimeVariation(model, data, fid, LWA)",
+                ),
+                "minverse": ("rb.mass_matrix_inverse(q)", "pin.computeMinverse(model, data, qp)"),
+                "regressor": ("rb.regressor(q, qd, qdd)", "pin.computeJointTorqueRegressor(model, data, qp, vp, ap)"),
             }
+            # The same calls writing into the caller's arrays (`out=`), where robodyn has it.
+            outs = {"rnea": ("tau_out", (len(q),)), "crba": ("H_out", (len(q), len(q))),
+                    "aba": ("tau_out", (len(q),)), "gravity": ("tau_out", (len(q),)),
+                    "bias": ("tau_out", (len(q),)), "jacobian": ("J_out", (6, len(q)))}
+            for alg, (name, shape) in outs.items():
+                g[name] = np.empty(shape)
+                s_rb, s_pin = stmts[alg]
+                stmts[f"{alg} (out=)"] = (s_rb[:-1] + f", out={name})", s_pin)
             note(f"Python one-call timings: {robot}")
             call = {}
             for alg, (s_rb, s_pin) in stmts.items():
@@ -492,6 +518,7 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                 except Exception as exc:
                     skipped.append(f"Python one call {robot} {alg}: {exc.__class__.__name__}: {exc}")
             out["call"][robot] = call
+            out["call_order"] = list(stmts)
             note(f"Python batch of {args.batch}: {robot}")
             batch = {}
             N = args.batch
@@ -777,24 +804,33 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "",
         f"## Python, one call (μs): minimum over rounds of the median of repeats; goal ratio ≤ {GOAL_PY_CALL}",
         "",
-        "| robot | algorithm | robodyn | pin | ratio | goal met | rel. difference of results |",
-        "|---|---|---|---|---|---|---|",
+        "Overhead: the Python call's time less the same kernel's one-call time in this run (robodyn: "
+        "criterion, the fastest sample; pin: the C++ harness, the fastest run); `out=` rows write into "
+        "a preallocated array.",
+        "",
+        "| robot | algorithm | robodyn | pin | ratio | goal met | robodyn overhead | pin overhead | rel. difference of results |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     any_row = False
     for robot in robots:
-        for alg in PY_ALGORITHMS:
+        for alg in py.get("call_order", PY_ALGORITHMS):
             t = py["call"].get(robot, {}).get(alg)
             if not t:
                 continue
             any_row = True
             ratio = t["robodyn"] / t["pin"]
             d = py["agreement"].get(robot, {}).get(alg)
+            kernel = alg.split(" ")[0]
+            r = rust.get(robot, {}).get(kernel)
+            c = cpp.get(robot, {}).get(CPP_NAMES.get(kernel, ""))
+            over_rb = fmt(t["robodyn"] * 1e6 - r / 1e3) if r is not None else "—"
+            over_pin = fmt(t["pin"] * 1e6 - c[1] / 1e3) if c is not None and kernel != "jacobian" else "—"
             L.append(
                 f"| {robot} | {alg} | {fmt(t['robodyn'] * 1e6)} | {fmt(t['pin'] * 1e6)} | {fmt(ratio, 2)} | "
-                f"{'yes' if ratio <= GOAL_PY_CALL else 'no'} | {'—' if d is None else f'{d:.1e}'} |"
+                f"{'yes' if ratio <= GOAL_PY_CALL else 'no'} | {over_rb} | {over_pin} | {'—' if d is None else f'{d:.1e}'} |"
             )
     if not any_row:
-        L.append("| — | no Python numbers this run | | | | | |")
+        L.append("| — | no Python numbers this run | | | | | | | |")
     L += [
         "",
         "robodyn's `mass_matrix` returns a new full symmetric array; `pin.crba` returns Pinocchio's `data.M`, "
@@ -810,7 +846,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
     ]
     any_row = False
     for robot in robots:
-        for alg in PY_ALGORITHMS:
+        for alg in PY_BATCHED:
             t = py["batch"].get(robot, {}).get(alg)
             if not t:
                 continue

@@ -59,8 +59,8 @@ rm -rf target/wheels/ci
 .venv/bin/maturin build --release --quiet --out target/wheels/ci
 wheel=$(ls target/wheels/ci/robodyn-*.whl)
 case "$(basename "$wheel")" in
-  *-cp39-abi3-*.whl) echo "wheel: $(basename "$wheel")" ;;
-  *) echo "expected a cp39-abi3 wheel, got $(basename "$wheel")" >&2; exit 1 ;;
+  *-cp310-abi3-*.whl) echo "wheel: $(basename "$wheel")" ;;
+  *) echo "expected a cp310-abi3 wheel, got $(basename "$wheel")" >&2; exit 1 ;;
 esac
 .venv/bin/python -m pip install -q --disable-pip-version-check --force-reinstall --no-deps "$wheel"
 rm -rf target/clean-venv

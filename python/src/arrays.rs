@@ -2,13 +2,14 @@
 
 use super::to_py_err;
 use numpy::{
-    AllowTypeChange, PyArrayDescrMethods, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    AllowTypeChange, PyArrayDescr, PyArrayDescrMethods, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
     PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use robodyn::{Robot, Workspace};
+use smallvec::SmallVec;
 use std::borrow::Cow;
 
 /// A float64 view of an array-like argument: its rows of length `width` (one row when 1-D).
@@ -40,17 +41,40 @@ enum Held<'py> {
     Converted(PyArrayLikeDyn<'py, f64, AllowTypeChange>),
 }
 
+/// numpy's float64 descriptor, looked up once: the one nearly every float64 array carries.
+static FLOAT64: PyOnceLock<Py<PyArrayDescr>> = PyOnceLock::new();
+
+fn float64(py: Python<'_>) -> *mut numpy::npyffi::PyArray_Descr {
+    FLOAT64
+        .get_or_init(py, || numpy::dtype::<f64>(py).unbind())
+        .bind(py)
+        .as_dtype_ptr()
+}
+
 /// An exact `numpy.ndarray` of native float64, C-contiguous and aligned: what nearly every
 /// call passes, read in place without rust-numpy's borrow bookkeeping (which costs more
 /// than the dynamics of a small robot). The data are only read, and the array is held for
 /// as long as they are.
+#[inline(always)]
 fn plain_float_array<'py>(
     obj: &Bound<'py, PyAny>,
 ) -> Option<(Bound<'py, PyArrayDyn<f64>>, &'py [f64])> {
     if !obj.is_exact_instance_of::<PyUntypedArray>() {
         return None;
     }
-    let array = obj.cast::<PyArrayDyn<f64>>().ok()?;
+    // SAFETY: `obj` is exactly a numpy.ndarray, whose object starts with these fields.
+    let descr = unsafe {
+        (*(obj.as_ptr() as *mut numpy::npyffi::PyArrayObject))
+            .fields
+            .descr
+    };
+    let array = if descr == float64(obj.py()) {
+        // SAFETY: an ndarray whose descriptor is numpy's float64 one.
+        unsafe { obj.cast_unchecked::<PyArrayDyn<f64>>() }
+    } else {
+        // Another descriptor object may still be native float64 (numpy compares them).
+        obj.cast::<PyArrayDyn<f64>>().ok()?
+    };
     let ptr = array.data();
     if !array.is_c_contiguous() || ptr.align_offset(std::mem::align_of::<f64>()) != 0 {
         return None;
@@ -65,6 +89,46 @@ fn plain_float_array<'py>(
         unsafe { std::slice::from_raw_parts(ptr, len) }
     };
     Some((array.clone(), data))
+}
+
+/// A new, uninitialised C-contiguous float64 array of shape `lead + shape`, made by numpy's
+/// C API directly (the dimensions on the stack, the descriptor looked up once).
+pub(crate) fn new_array<'py>(
+    py: Python<'py>,
+    lead: &[usize],
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    use numpy::npyffi::{npy_intp, NpyTypes, PY_ARRAY_API};
+    const MAX: usize = 8;
+    let nd = lead.len() + shape.len();
+    if nd > MAX {
+        let full: Vec<usize> = lead.iter().chain(shape).copied().collect();
+        return Ok(unsafe { PyArrayDyn::<f64>::new(py, full, false) });
+    }
+    let mut dims = [0 as npy_intp; MAX];
+    for (d, &x) in dims.iter_mut().zip(lead.iter().chain(shape)) {
+        *d = x as npy_intp;
+    }
+    let descr = float64(py);
+    // SAFETY: NewFromDescr steals a reference to the descriptor, which is taken here; the
+    // dimensions are `nd` valid sizes, numpy allocates the data (C order, no strides
+    // given); the result is a new float64 ndarray, or NULL with a Python error set
+    // (MemoryError).
+    unsafe {
+        pyo3::ffi::Py_INCREF(descr as *mut pyo3::ffi::PyObject);
+        let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
+            py,
+            numpy::npyffi::get_type_object(py, NpyTypes::PyArray_Type),
+            descr,
+            nd as std::ffi::c_int,
+            dims.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            0,
+            std::ptr::null_mut(),
+        );
+        Ok(Bound::from_owned_ptr_or_err(py, ptr)?.cast_into_unchecked())
+    }
 }
 
 /// Row access to an input's data (Send + Sync, unlike the numpy handle).
@@ -178,6 +242,7 @@ pub(crate) fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<B
 }
 
 /// Reads `obj` as float64 with shape (width,) or (N, width).
+#[inline(always)]
 pub(crate) fn input<'py>(
     name: &str,
     obj: &Bound<'py, PyAny>,
@@ -242,22 +307,25 @@ pub(crate) fn checked<'py>(
     result: PyResult<Bound<'py, PyArrayDyn<f64>>>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let out = result?;
-    let bad = {
+    {
         // SAFETY: `out` is the fresh, C-contiguous array the call just filled; nothing else
         // holds it yet.
         let data = unsafe { out.as_slice() }.map_err(|e| PyValueError::new_err(e.to_string()))?;
-        // The core's vectorised test first; the offending index only when it fails.
-        if robodyn::check_output(output, data, &[]).is_ok() {
-            None
-        } else {
-            data.iter()
-                .position(|x| !x.is_finite())
-                .map(|i| (i, data.len()))
-        }
+        check_values(output, inputs, data)?;
+    }
+    Ok(out)
+}
+
+/// [`checked`] on the values of an output (all rows of a batch, or one state's).
+fn check_values(output: &str, inputs: &[(&str, Input)], data: &[f64]) -> PyResult<()> {
+    // The core's vectorised test first; the offending index only when it fails.
+    if robodyn::check_output(output, data, &[]).is_ok() {
+        return Ok(());
+    }
+    let Some(i) = data.iter().position(|x| !x.is_finite()) else {
+        return Ok(());
     };
-    let Some((i, len)) = bad else {
-        return Ok(out);
-    };
+    let len = data.len();
     let rows = inputs.iter().find_map(|(_, x)| x.rows);
     let (k, prefix) = match rows {
         Some(m) if m > 0 => {
@@ -281,7 +349,7 @@ pub(crate) fn checked<'py>(
 }
 
 /// The batch size shared by all inputs (None when every input is a single state).
-pub(crate) fn common_rows(inputs: &[(&str, &Input)]) -> PyResult<Option<usize>> {
+pub(crate) fn common_rows(inputs: &[(&'static str, Input)]) -> PyResult<Option<usize>> {
     let first = inputs[0].1.rows;
     for (name, i) in inputs {
         if i.rows != first {
@@ -340,15 +408,22 @@ fn output_array<'py>(
     lead: &[usize],
     shape: &[usize],
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let full: Vec<usize> = lead.iter().chain(shape).copied().collect();
     match dest {
-        None => Ok(unsafe { PyArrayDyn::<f64>::new(py, full, false) }),
-        Some(out) if out.shape() == full.as_slice() => Ok(out.clone()),
-        Some(out) => Err(PyValueError::new_err(format!(
-            "out: expected shape {}, got {}",
-            shape_str(&full),
-            shape_str(out.shape())
-        ))),
+        None => new_array(py, lead, shape),
+        Some(out)
+            if out.ndim() == lead.len() + shape.len()
+                && out.shape().iter().eq(lead.iter().chain(shape)) =>
+        {
+            Ok(out.clone())
+        }
+        Some(out) => {
+            let full: Vec<usize> = lead.iter().chain(shape).copied().collect();
+            Err(PyValueError::new_err(format!(
+                "out: expected shape {}, got {}",
+                shape_str(&full),
+                shape_str(out.shape())
+            )))
+        }
     }
 }
 
@@ -538,7 +613,9 @@ pub(crate) fn write_pose(p: &robodyn::Pose, out: &mut [f64]) {
 /// read together: one batch size for all of them, their rows, and outputs checked against
 /// them by name.
 pub(crate) struct States<'py> {
-    inputs: Vec<(&'static str, Input<'py>)>,
+    /// Held inline: a call reads a few arguments, and a heap allocation for them would
+    /// cost more than the dynamics of a small robot.
+    inputs: SmallVec<[(&'static str, Input<'py>); 4]>,
     /// The batch size (None for a single state).
     pub rows: Option<usize>,
     /// The caller's `out=` array, if any.
@@ -548,13 +625,13 @@ pub(crate) struct States<'py> {
 impl<'py> States<'py> {
     /// Reads every `(name, value)` as rows of `width` floats; they must agree on the batch
     /// size (all single states, or all N rows).
+    #[inline(always)]
     pub fn read(width: usize, args: &[(&'static str, &Bound<'py, PyAny>)]) -> PyResult<Self> {
         let inputs = args
             .iter()
             .map(|&(name, obj)| Ok((name, input(name, obj, width)?)))
-            .collect::<PyResult<Vec<_>>>()?;
-        let named: Vec<(&str, &Input)> = inputs.iter().map(|(n, i)| (*n, i)).collect();
-        let rows = common_rows(&named)?;
+            .collect::<PyResult<SmallVec<_>>>()?;
+        let rows = common_rows(&inputs)?;
         Ok(Self {
             inputs,
             rows,
@@ -564,13 +641,13 @@ impl<'py> States<'py> {
 
     /// Reads every `(name, value, width)` as rows of its own width (q of nq values beside v
     /// of nv, for a floating robot); they must agree on the batch size.
+    #[inline(always)]
     pub fn read_widths(args: &[(&'static str, &Bound<'py, PyAny>, usize)]) -> PyResult<Self> {
         let inputs = args
             .iter()
             .map(|&(name, obj, width)| Ok((name, input(name, obj, width)?)))
-            .collect::<PyResult<Vec<_>>>()?;
-        let named: Vec<(&str, &Input)> = inputs.iter().map(|(n, i)| (*n, i)).collect();
-        let rows = common_rows(&named)?;
+            .collect::<PyResult<SmallVec<_>>>()?;
+        let rows = common_rows(&inputs)?;
         Ok(Self {
             inputs,
             rows,
@@ -581,6 +658,7 @@ impl<'py> States<'py> {
     /// The `out=` argument of the call (see [`out_arg`]): the result is written into it
     /// (its shape is checked when the call knows the result's) and it is returned. It may
     /// not share memory with an input, which the kernels read while they write it.
+    #[inline(always)]
     pub fn output(mut self, out: Option<&Bound<'py, PyAny>>) -> PyResult<Self> {
         let Some(out) = out_arg(out)? else {
             return Ok(self);
@@ -734,6 +812,36 @@ impl<'py> States<'py> {
         }
     }
 
+    /// [`States::run_rows`] for an output of several parts (the derivatives' matrices),
+    /// returned as a tuple of arrays of the given shapes (each with the leading N of a
+    /// batch). A single state is written into a scratch buffer and copied straight into
+    /// the parts: no joined array is made for it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_rows_split<F1, FN>(
+        &self,
+        py: Python<'py>,
+        robot: &Robot,
+        cached: &std::sync::Mutex<Workspace>,
+        output: &str,
+        parts: &[&[usize]],
+        one: F1,
+        many: FN,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>>
+    where
+        F1: Fn(&mut Workspace, usize, &mut [f64]) -> robodyn::Result<()> + Sync,
+        FN: Fn(usize, usize, &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
+    {
+        let total: usize = parts.iter().map(|s| s.iter().product::<usize>()).sum();
+        if self.rows.is_some() || self.out.is_some() {
+            let out = self.run_rows(py, robot, cached, output, &[total], one, many)?;
+            return split_parts(py, out, self.rows, parts);
+        }
+        let mut scratch = vec![0.0; total];
+        with_workspace(robot, cached, |ws| one(ws, 0, &mut scratch)).map_err(to_py_err)?;
+        check_values(output, &self.inputs, &scratch)?;
+        parts_of(py, &scratch, parts)
+    }
+
     fn check(
         &self,
         output: &str,
@@ -806,18 +914,7 @@ pub(crate) fn split_parts<'py>(
     if rows.is_none() {
         // SAFETY: `out` is a new contiguous array that nothing else holds yet.
         let src = unsafe { out.as_slice() }.expect("new array is contiguous");
-        let mut start = 0usize;
-        let mut items = Vec::with_capacity(parts.len());
-        for shape in parts {
-            let len: usize = shape.iter().product();
-            let part = unsafe { PyArrayDyn::<f64>::new(py, shape.to_vec(), false) };
-            // SAFETY: a new contiguous array, fully written here.
-            let dst = unsafe { part.as_slice_mut() }.expect("new array is contiguous");
-            dst.copy_from_slice(&src[start..start + len]);
-            items.push(part);
-            start += len;
-        }
-        return pyo3::types::PyTuple::new(py, items);
+        return parts_of(py, src, parts);
     }
     let mut start = 0usize;
     let mut items = Vec::with_capacity(parts.len());
@@ -830,6 +927,26 @@ pub(crate) fn split_parts<'py>(
             None => out.get_item(cut)?,
         };
         items.push(part.call_method1("reshape", (full,))?);
+        start += len;
+    }
+    pyo3::types::PyTuple::new(py, items)
+}
+
+/// New arrays of the given shapes, filled in order from `src` (one state's parts).
+fn parts_of<'py>(
+    py: Python<'py>,
+    src: &[f64],
+    parts: &[&[usize]],
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let mut start = 0usize;
+    let mut items: SmallVec<[Bound<'py, PyArrayDyn<f64>>; 4]> = SmallVec::new();
+    for shape in parts {
+        let len: usize = shape.iter().product();
+        let part = new_array(py, &[], shape)?;
+        // SAFETY: a new contiguous array, fully written here.
+        let dst = unsafe { part.as_slice_mut() }.expect("new array is contiguous");
+        dst.copy_from_slice(&src[start..start + len]);
+        items.push(part);
         start += len;
     }
     pyo3::types::PyTuple::new(py, items)

@@ -1,7 +1,7 @@
 //! `Robot` methods for the derivatives of the dynamics: inverse- and forward-dynamics
 //! derivatives, H⁻¹, the linearisation and the Jacobians of one integration step.
 
-use super::arrays::{split_parts, write_matrix, States};
+use super::arrays::{write_matrix, States};
 use super::robot::PyRobot;
 use super::to_py_err;
 use numpy::PyArrayDyn;
@@ -52,12 +52,12 @@ impl PyRobot {
         let tip = tip.as_ref().map(|f| f.view());
         let [qv, qdv, qddv] = states.views();
         if tip.is_none() {
-            let out = states.run_rows(
+            return states.run_rows_split(
                 py,
                 r,
                 &self.ws,
                 "inverse_dynamics_derivatives",
-                &[2 * n * n],
+                &[&[n, n], &[n, n]],
                 |ws, k, out| {
                     let (a, b) = rnea_derivatives::rnea_derivatives(
                         r,
@@ -78,15 +78,14 @@ impl PyRobot {
                     let qdd = qddv.stretch(start, m);
                     inverse_dynamics_derivatives_rows(r, q, qd, qdd, friction, out)
                 },
-            )?;
-            return split_parts(py, out, states.rows, &[&[n, n], &[n, n]]);
+            );
         }
-        let out = states.run_rows(
+        states.run_rows_split(
             py,
             r,
             &self.ws,
             "inverse_dynamics_derivatives",
-            &[2 * n * n],
+            &[&[n, n], &[n, n]],
             |ws, k, out| {
                 let w = tip.map(|f| f.wrench(k)).transpose()?;
                 let (a, b) = rnea_derivatives::rnea_derivatives(
@@ -111,8 +110,7 @@ impl PyRobot {
                 );
                 inverse_dynamics_derivatives_wrench_rows(r, q, qd, qdd, w, friction, out)
             },
-        )?;
-        split_parts(py, out, states.rows, &[&[n, n], &[n, n]])
+        )
     }
 
     /// H(q)⁻¹ (n×n, symmetric, or (N, n, n) for a batch), computed directly by the
@@ -183,12 +181,12 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
         let [qv, qdv, tv] = states.views();
-        let out = states.run_rows(
+        states.run_rows_split(
             py,
             r,
             &self.ws,
             "forward_dynamics_derivatives",
-            &[3 * n * n],
+            &[&[n, n], &[n, n], &[n, n]],
             |ws, k, out| {
                 let (a, b, c) = aba_derivatives::aba_derivatives(
                     r,
@@ -209,8 +207,7 @@ impl PyRobot {
                 let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
                 forward_dynamics_derivatives_rows(r, q, qd, tv.stretch(start, m), friction, out)
             },
-        )?;
-        split_parts(py, out, states.rows, &[&[n, n], &[n, n], &[n, n]])
+        )
     }
 
     /// (A, B) of ẋ = f(x, τ) with x = [q; q̇]: A = [[0, 1], [∂q̈/∂q, ∂q̈/∂q̇]] (2n×2n),
@@ -269,12 +266,12 @@ impl PyRobot {
         let n = r.n();
         let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
         let [qv, qdv, tv] = states.views();
-        let out = states.run_rows(
+        states.run_rows_split(
             py,
             r,
             &self.ws,
             name,
-            &[6 * n * n],
+            &[&[2 * n, 2 * n], &[2 * n, n]],
             |ws, k, out| {
                 let (qk, qdk, tk) = (qv.row(k), qdv.row(k), tv.row(k));
                 let (a, b) = match step {
@@ -290,7 +287,6 @@ impl PyRobot {
                 let (q, qd) = (qv.stretch(start, m), qdv.stretch(start, m));
                 linearize_rows(r, q, qd, tv.stretch(start, m), step, friction, out)
             },
-        )?;
-        split_parts(py, out, states.rows, &[&[2 * n, 2 * n], &[2 * n, n]])
+        )
     }
 }

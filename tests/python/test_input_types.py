@@ -78,6 +78,9 @@ def test_every_memory_layout_of_a_float_array_gives_the_same_results(puma):
         readonly,
         q.view(Sub),
         q.tolist(),
+        # native float64 under another descriptor object than numpy's own float64
+        q.view(np.dtype(np.float64, metadata={"unit": "rad"})),
+        q.astype(np.dtype("=f8")),
     ]:
         np.testing.assert_array_equal(puma.inverse_dynamics(layout, qd, qdd), expected)
     np.testing.assert_array_equal(puma.inverse_dynamics(q[2], qd[2], qdd[2]), expected[2])

@@ -25,7 +25,7 @@ def test_version_option_of_the_module_entry_point():
 
 
 def test_extension_module_uses_the_stable_abi():
-    # One wheel for every CPython from 3.9 on: the module is named for the stable ABI
+    # One wheel for every CPython from 3.10 on: the module is named for the stable ABI
     # (*.abi3.so), not for one interpreter (*.cpython-311-*.so).
     path = robodyn._robodyn.__file__
     assert ".abi3." in path, path
