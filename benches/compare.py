@@ -99,6 +99,9 @@ PY_ALGORITHMS = ["rnea", "crba", "aba"]
 PY_ALGORITHMS += ["rnea_derivatives", "aba_derivatives"]
 PY_ALGORITHMS += ["gravity", "bias", "forward_kinematics", "jacobian", "jacobian_dot", "minverse", "regressor"]
 PY_BATCHED = ["rnea", "crba", "aba", "rnea_derivatives", "aba_derivatives"]
+# The frame the Python Jacobians and the tool pose are taken at, for robots that load
+# without a tool (a tree): as in benches/dynamics.rs.
+TOOL_LINKS = {"panda": "panda_hand_tcp"}
 
 GOAL_RUST = 0.5  # robodyn Rust time / Pinocchio C++ time, at most
 GOAL_RUST_BATCH = 0.3  # robodyn batched time per state (one thread) / Pinocchio C++ one call, at most
@@ -407,6 +410,22 @@ def pin_loops(pin, np, model, data, st, n_states: int) -> dict:
     return {"rnea": rnea, "crba": crba, "aba": aba, "rnea_derivatives": rnea_derivatives,
             "aba_derivatives": aba_derivatives, "minverse": minverse}
 
+def fastest_interleaved(timers: dict, rounds: int, repeat: int, seconds: float = 0.005) -> dict:
+    """timers: {label: timeit.Timer}; each round runs every label's `repeat` repeats of about
+    `seconds` each, label after label, and each label keeps its fastest repeat over all
+    rounds: on a shared host whose speed drifts, both sides meet the quiet phases alike.
+    Seconds per call."""
+    numbers = {}
+    for label, t in timers.items():
+        n, elapsed = t.autorange()
+        numbers[label] = max(1, int(n * seconds / max(elapsed, 1e-9)))
+    best = {label: math.inf for label in timers}
+    for _ in range(rounds):
+        for label, t in timers.items():
+            best[label] = min(best[label], min(t.repeat(repeat=repeat, number=numbers[label])) / numbers[label])
+    return best
+
+
 def min_of_medians(timers: dict, rounds: int, repeat: int) -> dict:
     """timers: {label: timeit.Timer}; rounds interleave the labels. Seconds per call."""
     numbers = {}
@@ -438,6 +457,7 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
         skipped.append("Python: `pin` is not importable (pip install pin); no Pinocchio columns.")
     if robodyn is not None and pin is not None and urdf_dir is not None:
         rounds, repeat = (2, 3) if args.quick else (5, 7)
+        call_rounds = 3 if args.quick else 20
         for robot in robots:
             if robot in FLOATING:
                 skipped.append(f"Python: {robot} (floating base) is compared in Rust and C++ only.")
@@ -470,10 +490,12 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
             out["agreement"][robot] = diffs
             # The tool frame (robodyn's tool link) for the frame Jacobians; the link's own
             # frame on both sides when robodyn's tool has no offset from it.
-            fid = model.getFrameId(rb.tool_link)
+            tool = TOOL_LINKS.get(robot)
+            fid = model.getFrameId(tool or rb.tool_link)
             g = {"pin": pin, "model": model, "data": data, "qp": qp, "vp": vp, "ap": ap, "tp": tp,
                  "rb": rb, "q": q, "qd": qd, "qdd": qdd, "tau": tau, "fid": fid,
                  "LWA": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED}
+            at = f", link={tool!r}" if tool else ""
             stmts = {
                 "rnea": ("rb.inverse_dynamics(q, qd, qdd)", "pin.rnea(model, data, qp, vp, ap)"),
                 "crba": ("rb.mass_matrix(q)", "pin.crba(model, data, qp)"),
@@ -488,11 +510,15 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                 ),
                 "gravity": ("rb.gravity_torques(q)", "pin.computeGeneralizedGravity(model, data, qp)"),
                 "bias": ("rb.bias_torques(q, qd)", "pin.nonLinearEffects(model, data, qp, vp)"),
-                # pin: the joint placements only (no frame, nothing returned), as in C++.
-                "forward_kinematics": ("rb.forward_kinematics(q)", "pin.forwardKinematics(model, data, qp)"),
-                "jacobian": ("rb.jacobian(q)", "pin.computeFrameJacobian(model, data, qp, fid, LWA)"),
+                # The tool's pose as an array on both sides: pin places the joints, then
+                # the tool frame.
+                "forward_kinematics": (
+                    f"rb.forward_kinematics(q{at})",
+                    "pin.forwardKinematics(model, data, qp); pin.updateFramePlacement(model, data, fid).homogeneous",
+                ),
+                "jacobian": (f"rb.jacobian(q{at})", "pin.computeFrameJacobian(model, data, qp, fid, LWA)"),
                 "jacobian_dot": (
-                    "rb.jacobian_dot(q, qd)",
+                    f"rb.jacobian_dot(q, qd{at})",
                     "pin.computeJointJacobiansTimeVariation(model, data, qp, vp); "
                     "pin.getFrameJacobianTimeVariation(model, data, fid, LWA)",
                 ),
@@ -511,8 +537,9 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
             call = {}
             for alg, (s_rb, s_pin) in stmts.items():
                 try:
-                    best = min_of_medians(
-                        {"robodyn": timeit.Timer(s_rb, globals=g), "pin": timeit.Timer(s_pin, globals=g)}, rounds, repeat
+                    best = fastest_interleaved(
+                        {"robodyn": timeit.Timer(s_rb, globals=g), "pin": timeit.Timer(s_pin, globals=g)},
+                        call_rounds, 3,
                     )
                     call[alg] = best
                 except Exception as exc:
@@ -802,7 +829,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         L.append("| — | no batched Rust numbers this run | | | | |")
     L += [
         "",
-        f"## Python, one call (μs): minimum over rounds of the median of repeats; goal ratio ≤ {GOAL_PY_CALL}",
+        f"## Python, one call (μs): the fastest of 60 interleaved repeats of about 5 ms; goal ratio ≤ {GOAL_PY_CALL}",
         "",
         "Overhead: the Python call's time less the same kernel's one-call time in this run (robodyn: "
         "criterion, the fastest sample; pin: the C++ harness, the fastest run); `out=` rows write into "
@@ -824,7 +851,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             r = rust.get(robot, {}).get(kernel)
             c = cpp.get(robot, {}).get(CPP_NAMES.get(kernel, ""))
             over_rb = fmt(t["robodyn"] * 1e6 - r / 1e3) if r is not None else "—"
-            over_pin = fmt(t["pin"] * 1e6 - c[1] / 1e3) if c is not None and kernel != "jacobian" else "—"
+            over_pin = fmt(t["pin"] * 1e6 - c[1] / 1e3) if c is not None and kernel not in ("jacobian", "forward_kinematics") else "—"
             L.append(
                 f"| {robot} | {alg} | {fmt(t['robodyn'] * 1e6)} | {fmt(t['pin'] * 1e6)} | {fmt(ratio, 2)} | "
                 f"{'yes' if ratio <= GOAL_PY_CALL else 'no'} | {over_rb} | {over_pin} | {'—' if d is None else f'{d:.1e}'} |"

@@ -591,10 +591,12 @@ pub(crate) fn vector_arg(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResu
 /// Writes a column-major nalgebra matrix into a row-major output slice.
 #[inline]
 pub(crate) fn write_matrix(m: &nalgebra::DMatrix<f64>, out: &mut [f64]) {
-    let c = m.ncols();
-    for i in 0..m.nrows() {
-        for j in 0..c {
-            out[i * c + j] = m[(i, j)];
+    let (r, c) = m.shape();
+    let column_major = m.as_slice();
+    // Row i of the output is every r-th value of the column-major data from i on.
+    for (i, row) in out[..r * c].chunks_exact_mut(c.max(1)).enumerate() {
+        for (x, &v) in row.iter_mut().zip(column_major[i..].iter().step_by(r)) {
+            *x = v;
         }
     }
 }
@@ -627,10 +629,10 @@ impl<'py> States<'py> {
     /// size (all single states, or all N rows).
     #[inline(always)]
     pub fn read(width: usize, args: &[(&'static str, &Bound<'py, PyAny>)]) -> PyResult<Self> {
-        let inputs = args
-            .iter()
-            .map(|&(name, obj)| Ok((name, input(name, obj, width)?)))
-            .collect::<PyResult<SmallVec<_>>>()?;
+        let mut inputs = SmallVec::new();
+        for &(name, obj) in args {
+            inputs.push((name, input(name, obj, width)?));
+        }
         let rows = common_rows(&inputs)?;
         Ok(Self {
             inputs,
@@ -643,10 +645,10 @@ impl<'py> States<'py> {
     /// of nv, for a floating robot); they must agree on the batch size.
     #[inline(always)]
     pub fn read_widths(args: &[(&'static str, &Bound<'py, PyAny>, usize)]) -> PyResult<Self> {
-        let inputs = args
-            .iter()
-            .map(|&(name, obj, width)| Ok((name, input(name, obj, width)?)))
-            .collect::<PyResult<SmallVec<_>>>()?;
+        let mut inputs = SmallVec::new();
+        for &(name, obj, width) in args {
+            inputs.push((name, input(name, obj, width)?));
+        }
         let rows = common_rows(&inputs)?;
         Ok(Self {
             inputs,
@@ -659,9 +661,9 @@ impl<'py> States<'py> {
     /// (its shape is checked when the call knows the result's) and it is returned. It may
     /// not share memory with an input, which the kernels read while they write it.
     #[inline(always)]
-    pub fn output(mut self, out: Option<&Bound<'py, PyAny>>) -> PyResult<Self> {
+    pub fn output(&mut self, out: Option<&Bound<'py, PyAny>>) -> PyResult<()> {
         let Some(out) = out_arg(out)? else {
-            return Ok(self);
+            return Ok(());
         };
         let start = out.data() as usize;
         let end = start + out.len() * std::mem::size_of::<f64>();
@@ -678,7 +680,7 @@ impl<'py> States<'py> {
             }
         }
         self.out = Some(out);
-        Ok(self)
+        Ok(())
     }
 
     /// The rows of every argument, in the order they were read.
@@ -815,7 +817,9 @@ impl<'py> States<'py> {
     /// [`States::run_rows`] for an output of several parts (the derivatives' matrices),
     /// returned as a tuple of arrays of the given shapes (each with the leading N of a
     /// batch). A single state is written into a scratch buffer and copied straight into
-    /// the parts: no joined array is made for it.
+    /// the parts: no joined array is made for it. Every value comes from a core function
+    /// that checks its output for finiteness, so a single state's is not checked again here
+    /// (a robot with mimic joints still is, as in [`States::run_checked_in_core`]).
     #[allow(clippy::too_many_arguments)]
     pub fn run_rows_split<F1, FN>(
         &self,
@@ -838,7 +842,9 @@ impl<'py> States<'py> {
         }
         let mut scratch = vec![0.0; total];
         with_workspace(robot, cached, |ws| one(ws, 0, &mut scratch)).map_err(to_py_err)?;
-        check_values(output, &self.inputs, &scratch)?;
+        if !robot.mimic_joints().is_empty() {
+            check_values(output, &self.inputs, &scratch)?;
+        }
         parts_of(py, &scratch, parts)
     }
 

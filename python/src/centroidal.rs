@@ -20,7 +20,8 @@ impl PyRobot {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "center_of_mass", &[3], |ws, k, out| {
             let c = centroidal::center_of_mass(r, ws, qv.row(k))?;
@@ -40,7 +41,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "com_jacobian", &[3, n], |ws, k, out| {
             write_matrix(centroidal::com_jacobian(r, ws, qv.row(k))?, out);
@@ -60,7 +62,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         let name = "centroidal_momentum_matrix";
         states.run_checked_in_core(py, r, &self.ws, name, &[6, n], |ws, k, out| {
@@ -84,7 +87,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd)])?;
+        states.output(out)?;
         let [qv, qdv] = states.views();
         states.run(
             py,
@@ -115,7 +119,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd)])?;
+        states.output(out)?;
         let [qv, qdv] = states.views();
         let name = "centroidal_momentum_matrix_dot";
         states.run_checked_in_core(py, r, &self.ws, name, &[6, n], |ws, k, out| {

@@ -125,7 +125,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r: &Robot = &self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,

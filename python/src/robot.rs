@@ -262,7 +262,8 @@ impl PyRobot {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         // frame_pose checks the pose for finiteness.
         states.run_checked_in_core(
@@ -288,7 +289,8 @@ impl PyRobot {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         let nl = r.links().len();
         // link_poses checks the poses for finiteness.
@@ -316,7 +318,8 @@ impl PyRobot {
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -378,7 +381,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        states.output(out)?;
         let tip = states.beside("f_tip", f_tip, 6)?;
         let tip = tip.as_ref().map(|f| f.view());
         let [qv, qdv, qddv] = states.views();
@@ -436,7 +440,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -464,7 +469,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd)])?;
+        states.output(out)?;
         let [qv, qdv] = states.views();
         // coriolis_matrix checks C for finiteness.
         states.run_checked_in_core(py, r, &self.ws, "coriolis_matrix", &[n, n], |ws, k, out| {
@@ -485,7 +491,8 @@ impl PyRobot {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let [qv] = states.views();
         states.run_rows(
             py,
@@ -512,7 +519,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &*self.inner;
         let n = r.n();
-        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd)])?;
+        states.output(out)?;
         let [qv, qdv] = states.views();
         states.run(py, r, &self.ws, "bias_torques", &[n], |ws, k, out| {
             out.copy_from_slice(rnea::bias_torques(r, ws, qv.row(k), qdv.row(k))?.as_slice());
@@ -537,7 +545,8 @@ impl PyRobot {
         let r = &*self.inner;
         let n = r.n();
         let m = ForwardDynamicsMethod::parse(method).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd), ("tau", tau)])?;
+        states.output(out)?;
         let [qv, qdv, tv] = states.views();
         if !friction && m == ForwardDynamicsMethod::Aba {
             return states.run_rows(
@@ -608,7 +617,8 @@ impl PyRobot {
         let r = &*self.inner;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(r.n(), &[("q", q)])?.output(out)?;
+        let mut states = States::read(r.n(), &[("q", q)])?;
+        states.output(out)?;
         let wrench = states.beside("wrench", Some(wrench), 6)?;
         let wv = wrench.as_ref().map(|w| w.view());
         let [qv] = states.views();

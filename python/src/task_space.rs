@@ -70,7 +70,8 @@ impl PyRobot {
         let fr = JacobianFrame::parse(frame).map_err(to_py_err)?;
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd)])?;
+        states.output(out)?;
         let [qv, qdv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "jacobian_dot", &[6, n], |ws, k, out| {
             let jd = jacobian_dot::jacobian_dot(r, ws, qv.row(k), qdv.row(k), l, fr)?;
@@ -95,7 +96,8 @@ impl PyRobot {
         let n = r.n();
         let l = self.link_arg(link)?;
         r.target_link(l).map_err(to_py_err)?;
-        let states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?.output(out)?;
+        let mut states = States::read(n, &[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        states.output(out)?;
         let [qv, qdv, qddv] = states.views();
         states.run_checked_in_core(py, r, &self.ws, "tool_acceleration", &[6], |ws, k, out| {
             let (qk, qdk, qddk) = (qv.row(k), qdv.row(k), qddv.row(k));
