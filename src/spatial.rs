@@ -1038,16 +1038,8 @@ impl<T: Real> ArticulatedInertiaT<T> {
             &cross(t, &ops::col(&c, 1)),
             &cross(t, &ops::col(&c, 2)),
         );
-        let right = |m: &Matrix3<T>| {
-            let (r0, r1, r2) = (
-                cross(&ops::row(m, 0), t),
-                cross(&ops::row(m, 1), t),
-                cross(&ops::row(m, 2), t),
-            );
-            Matrix3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
-        };
-        let bt = right(&b);
-        let tct = right(&tc);
+        let bt = times_cross(&b, t);
+        let tct = times_cross(&tc, t);
         // A' = A − B[t]ₓ − (B[t]ₓ)ᵀ − [t]ₓC[t]ₓ, symmetric.
         ArticulatedInertiaT {
             a: sym(
@@ -1062,6 +1054,19 @@ impl<T: Real> ArticulatedInertiaT<T> {
             c,
         }
     }
+}
+
+/// M[t]ₓ, row by row (mᵢ × t). A function rather than a closure: a closure the compiler
+/// keeps out of line loses the dispatched copy's AVX2 and FMA (it is compiled for the
+/// baseline), and this one ran as SSE pairs inside the four-state kernels.
+#[inline(always)]
+fn times_cross<T: Real>(m: &Matrix3<T>, t: &Vector3<T>) -> Matrix3<T> {
+    let (r0, r1, r2) = (
+        cross(&ops::row(m, 0), t),
+        cross(&ops::row(m, 1), t),
+        cross(&ops::row(m, 2), t),
+    );
+    Matrix3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z)
 }
 
 /// A·Bᵀ (entry (i, j) the dot product of row i of A and row j of B).
