@@ -103,8 +103,17 @@ PY_BATCHED = ["rnea", "crba", "aba", "rnea_derivatives", "aba_derivatives"]
 # without a tool (a tree): as in benches/dynamics.rs.
 TOOL_LINKS = {"panda": "panda_hand_tcp"}
 
-GOAL_RUST = 0.5  # robodyn Rust time / Pinocchio C++ time, at most
+GOAL_RUST = 0.5  # robodyn Rust time / Pinocchio C++ time, at most (floating bases)
 GOAL_RUST_BATCH = 0.3  # robodyn batched time per state (one thread) / Pinocchio C++ one call, at most
+# The fixed-base arms' goals, tighter: their kernels have had longer.
+GOAL_RUST_ARM = 0.35
+GOAL_RUST_BATCH_ARM = 0.2
+
+
+def goal_rust(robot: str, batch: bool = False) -> float:
+    if robot in FLOATING:
+        return GOAL_RUST_BATCH if batch else GOAL_RUST
+    return GOAL_RUST_BATCH_ARM if batch else GOAL_RUST_ARM
 GOAL_PY_CALL = 0.5  # robodyn Python time / pin Python time, at most
 GOAL_PY_BATCH = 25.0  # robodyn batched throughput / Python loop over pin, at least
 
@@ -721,7 +730,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "fastest over the runs is kept. "
         "The machine is shared and noise only adds time, so both sides are compared at their best "
         "(medians of both are in latest.json). "
-        f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST}.",
+        f"Ratio = robodyn / Pinocchio; goal ≤ {GOAL_RUST_ARM} for the fixed-base arms, ≤ {GOAL_RUST} for floating bases.",
         "",
         "| robot | algorithm | robodyn Rust | Pinocchio C++ | ratio | goal met |",
         "|---|---|---|---|---|---|",
@@ -741,7 +750,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
                 "jacobian": "jacobian (robodyn: tool; Pinocchio: all joints)",
                 "regressor": "regressor (Pinocchio: torque_regressor)",
             }.get(alg, alg)
-            met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST else "no")
+            met = "—" if ratio is None else ("yes" if ratio <= goal_rust(robot) else "no")
             L.append(
                 f"| {robot} | {label} | {fmt(r / 1e3 if r is not None else None)} | "
                 f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
@@ -805,7 +814,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
         "fastest sample. Pinocchio C++: one call, as above (its wheel has no batched kernels). "
         "Multiply by the cores for a machine's throughput.",
         "",
-        f"Goal: ratio ≤ {GOAL_RUST_BATCH}.",
+        f"Goal: ratio ≤ {GOAL_RUST_BATCH_ARM} for the fixed-base arms, ≤ {GOAL_RUST_BATCH} for floating bases.",
         "",
         "| robot | algorithm | robodyn batched, per state | robodyn one call | Pinocchio C++ one call | ratio to Pinocchio | goal met |",
         "|---|---|---|---|---|---|---|",
@@ -820,7 +829,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
             r = rust.get(robot, {}).get(alg)
             c = cpp.get(robot, {}).get(CPP_NAMES[alg])
             ratio = b / c[1] if c is not None else None
-            met = "—" if ratio is None else ("yes" if ratio <= GOAL_RUST_BATCH else "no")
+            met = "—" if ratio is None else ("yes" if ratio <= goal_rust(robot, batch=True) else "no")
             L.append(
                 f"| {robot} | {alg} | {fmt(b / 1e3)} | {fmt(r / 1e3 if r is not None else None)} | "
                 f"{fmt(c[1] / 1e3 if c is not None else None)} | {fmt(ratio, 2)} | {met} |"
