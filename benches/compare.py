@@ -449,6 +449,51 @@ def min_of_medians(timers: dict, rounds: int, repeat: int) -> dict:
     return best
 
 
+FLOATING_PY = {
+    "rnea": ("rb.inverse_dynamics(q, v, a)", "pin.rnea(model, data, qp, vp, ap)"),
+    "crba": ("rb.mass_matrix(q)", "pin.crba(model, data, qp)"),
+    "aba": ("rb.forward_dynamics(q, v, tau)", "pin.aba(model, data, qp, vp, tp)"),
+    "rnea_derivatives": ("rb.inverse_dynamics_derivatives(q, v, a)", "pin.computeRNEADerivatives(model, data, qp, vp, ap)"),
+    "aba_derivatives": ("rb.forward_dynamics_derivatives(q, v, tau)", "pin.computeABADerivatives(model, data, qp, vp, tp)"),
+    "gravity": ("rb.gravity_torques(q)", "pin.computeGeneralizedGravity(model, data, qp)"),
+    "minverse": ("rb.mass_matrix_inverse(q)", "pin.computeMinverse(model, data, qp)"),
+    "center_of_mass": ("rb.center_of_mass(q)", "pin.centerOfMass(model, data, qp)"),
+    "com_jacobian": ("rb.com_jacobian(q)", "pin.jacobianCenterOfMass(model, data, qp)"),
+    "centroidal_map": ("rb.centroidal_momentum_matrix(q)", "pin.ccrba(model, data, qp, vp)"),
+}
+
+
+def floating_python_calls(pin, np, robodyn, urdf: str, rounds: int, skipped: list[str], robot: str) -> dict:
+    """One-call timings of a floating-base robot from Python: robodyn's FloatingRobot against
+    pin on the same URDF with a free-flyer root. Each side draws its own random state (a
+    unit quaternion; joint orders differ between the two), so the results are not compared
+    here (tests/python/test_floating.py does that)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rb = robodyn.Robot.from_urdf(urdf, floating_base=True)
+    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    q = rb.random_configuration(seed=11)
+    v, a, tau = (rng.standard_normal(rb.nv) for _ in range(3))
+    qp = pin.integrate(model, pin.neutral(model), rng.standard_normal(model.nv))
+    vp, ap, tp = (rng.standard_normal(model.nv) for _ in range(3))
+    g = {"pin": pin, "model": model, "data": data, "qp": qp, "vp": vp, "ap": ap, "tp": tp,
+         "rb": rb, "q": q, "v": v, "a": a, "tau": tau}
+    note(f"Python one-call timings: {robot} (floating base)")
+    call = {}
+    for alg, (s_rb, s_pin) in FLOATING_PY.items():
+        try:
+            call[alg] = fastest_interleaved(
+                {"robodyn": timeit.Timer(s_rb, globals=g), "pin": timeit.Timer(s_pin, globals=g)}, rounds, 3
+            )
+        except Exception as exc:
+            skipped.append(f"Python one call {robot} {alg}: {exc.__class__.__name__}: {exc}")
+    return call
+
+
 def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[str]) -> dict:
     out = {"call": {}, "batch": {}, "agreement": {}, "rtb": {}}
     if args.skip_python:
@@ -469,7 +514,12 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
         call_rounds = 3 if args.quick else 20
         for robot in robots:
             if robot in FLOATING:
-                skipped.append(f"Python: {robot} (floating base) is compared in Rust and C++ only.")
+                try:
+                    out["call"][robot] = floating_python_calls(
+                        pin, np, robodyn, os.path.join(urdf_dir, URDFS[robot]), call_rounds, skipped, robot
+                    )
+                except Exception as exc:
+                    skipped.append(f"Python {robot}: {exc.__class__.__name__}: {exc}")
                 continue
             urdf = os.path.join(urdf_dir, URDFS[robot])
             try:
@@ -554,7 +604,7 @@ def python_timings(args, robots: list[str], urdf_dir: str | None, skipped: list[
                 except Exception as exc:
                     skipped.append(f"Python one call {robot} {alg}: {exc.__class__.__name__}: {exc}")
             out["call"][robot] = call
-            out["call_order"] = list(stmts)
+            out["call_order"] = list(dict.fromkeys(out.get("call_order", []) + list(stmts)))
             note(f"Python batch of {args.batch}: {robot}")
             batch = {}
             N = args.batch
@@ -849,7 +899,7 @@ def report(args, info, robots, cpp, rust, py, skipped) -> str:
     ]
     any_row = False
     for robot in robots:
-        for alg in py.get("call_order", PY_ALGORITHMS):
+        for alg in dict.fromkeys(py.get("call_order", PY_ALGORITHMS) + list(FLOATING_PY)):
             t = py["call"].get(robot, {}).get(alg)
             if not t:
                 continue
