@@ -262,3 +262,22 @@ def test_against_pinocchio(pinref, name):
         pinref.assert_close(minv, sym(d.Minv)[ix], f"{name}: dqdd_dtau, state {i}")
         expected = sym(pin.computeMinverse(m, d, q))[ix]
         pinref.assert_close(robot.mass_matrix_inverse(Q[i]), expected, f"{name}: mass_matrix_inverse, state {i}")
+
+
+def test_a_single_state_whose_derivatives_overflow_is_a_value_error_naming_the_input(robot):
+    # One state's derivative matrices are written straight into their arrays and checked
+    # once, in the core: an overflow still reaches Python as an error naming the input.
+    n = robot.n
+    q, big = np.zeros(n), np.full(n, 1e300)
+    calls = {
+        "inverse_dynamics_derivatives": lambda: robot.inverse_dynamics_derivatives(q, big, q),
+        "forward_dynamics_derivatives": lambda: robot.forward_dynamics_derivatives(q, big, q),
+        "linearize": lambda: robot.linearize(q, big, q),
+    }
+    for name, call in calls.items():
+        with pytest.raises(ValueError, match=rf"^{name}: .*overflow.*\bqd\b"):
+            call()
+    # and a finite state gives finite, separate arrays
+    parts = robot.forward_dynamics_derivatives(q, np.ones(n), q)
+    assert len(parts) == 3 and all(p.shape == (n, n) and p.flags.owndata for p in parts)
+    assert all(np.isfinite(p).all() for p in parts)
