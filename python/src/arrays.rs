@@ -467,6 +467,12 @@ pub(crate) fn out_arg<'py>(
     Ok(Some(array.clone()))
 }
 
+thread_local! {
+    /// A single state's output of several parts on its way into their arrays, kept between
+    /// calls (its fillers write every value): no allocation or zeroing per call.
+    static PARTS: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Rows per stretch of a batch: between stretches the loop looks at Python's signals, so
 /// that Ctrl-C stops a large batch within a few milliseconds (a multiple of the four-state
 /// kernels' width).
@@ -684,7 +690,7 @@ impl<'py> States<'py> {
     }
 
     /// The rows of every argument, in the order they were read.
-    pub fn all_views(&self) -> Vec<Rows<'_>> {
+    pub fn all_views(&self) -> SmallVec<[Rows<'_>; 4]> {
         self.inputs.iter().map(|(_, i)| i.rows_view()).collect()
     }
 
@@ -816,7 +822,7 @@ impl<'py> States<'py> {
 
     /// [`States::run_rows`] for an output of several parts (the derivatives' matrices),
     /// returned as a tuple of arrays of the given shapes (each with the leading N of a
-    /// batch). A single state is written into a scratch buffer and copied straight into
+    /// batch). A single state is written into a buffer kept on the thread and copied into
     /// the parts: no joined array is made for it. Every value comes from a core function
     /// that checks its output for finiteness, so a single state's is not checked again here
     /// (a robot with mimic joints still is, as in [`States::run_checked_in_core`]).
@@ -840,12 +846,20 @@ impl<'py> States<'py> {
             let out = self.run_rows(py, robot, cached, output, &[total], one, many)?;
             return split_parts(py, out, self.rows, parts);
         }
-        let mut scratch = vec![0.0; total];
-        with_workspace(robot, cached, |ws| one(ws, 0, &mut scratch)).map_err(to_py_err)?;
-        if !robot.mimic_joints().is_empty() {
-            check_values(output, &self.inputs, &scratch)?;
-        }
-        parts_of(py, &scratch, parts)
+        PARTS.with(|cell| {
+            // The buffer kept on this thread, or a fresh one should it be in use already.
+            let (mut kept, mut fresh) = (cell.try_borrow_mut().ok(), Vec::new());
+            let buf = kept.as_deref_mut().unwrap_or(&mut fresh);
+            if buf.len() < total {
+                buf.resize(total, 0.0);
+            }
+            let scratch = &mut buf[..total];
+            with_workspace(robot, cached, |ws| one(ws, 0, scratch)).map_err(to_py_err)?;
+            if !robot.mimic_joints().is_empty() {
+                check_values(output, &self.inputs, scratch)?;
+            }
+            parts_of(py, scratch, parts)
+        })
     }
 
     fn check(

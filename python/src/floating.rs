@@ -122,7 +122,9 @@ impl PyFloatingRobot {
         split_parts(py, out, rows, parts)
     }
 
-    /// [`Self::run_parts`] for a kernel with a four-state batch form (as [`Self::run_rows`]).
+    /// [`Self::run_parts`] for a kernel with a four-state batch form (as [`Self::run_rows`]),
+    /// whose core function checks its outputs (a single state is written straight into
+    /// its parts, see `States::run_rows_split`).
     fn run_parts_rows<'py, F, R>(
         &self,
         py: Python<'py>,
@@ -136,9 +138,19 @@ impl PyFloatingRobot {
         F: Fn(&FloatingRobot, &mut Workspace, &[&[f64]], &mut [f64]) -> robodyn::Result<()> + Sync,
         R: Fn(&FloatingRobot, &[&[f64]], &mut [f64]) -> Result<(), robodyn::batch::RowError> + Sync,
     {
-        let out = self.run_rows(py, args, output, &[per_state(parts)], f, rows)?;
-        let n = (out.ndim() == 2).then(|| out.shape()[0]);
-        split_parts(py, out, n, parts)
+        let states = States::read_widths(args)?;
+        let views = states.all_views();
+        let fb = &*self.inner;
+        let n = views.len();
+        states.run_rows_split(
+            py,
+            self.fixed(),
+            &self.ws,
+            output,
+            parts,
+            |ws, k, out| f(fb, ws, &gather(n, |i| views[i].row(k))[..n], out),
+            |start, m, out| rows(fb, &gather(n, |i| views[i].stretch(start, m))[..n], out),
+        )
     }
 }
 
